@@ -1,0 +1,78 @@
+//! Command-line arguments (clap derive), validated into jobs by each subcommand.
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+/// volray: a CPU volume renderer built into a ray tracer.
+#[derive(Debug, Parser)]
+#[command(name = "volray", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render a TOML scene file to a PNG or PFM image.
+    Render(RenderArgs),
+    /// Print dims, voxel type, spacing, value range and a histogram of a volume file.
+    Info(InfoArgs),
+}
+
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// The scene file (TOML; see docs/scene-format.md).
+    pub scene: PathBuf,
+    /// Output image; the format follows the extension (.png or .pfm).
+    /// Default: the scene's name with .png, in the current folder.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Image width in pixels (overrides the scene's).
+    #[arg(long)]
+    pub width: Option<u32>,
+    /// Image height in pixels (overrides the scene's).
+    #[arg(long)]
+    pub height: Option<u32>,
+    /// Worker threads (default: one per logical CPU).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar and no report.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum VoxelTypeArg {
+    U8,
+    I8,
+    U16,
+    I16,
+    U32,
+    I32,
+    F32,
+    F64,
+}
+
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum EndianArg {
+    Little,
+    Big,
+}
+
+#[derive(Debug, Args)]
+pub struct InfoArgs {
+    /// A volume file: .nrrd, .nhdr, .nii, .nii.gz, or raw (then give --dims and --type).
+    pub file: PathBuf,
+    /// Raw files: voxels per axis, x fastest, as NX,NY,NZ.
+    #[arg(long, value_delimiter = ',', num_args = 3)]
+    pub dims: Option<Vec<usize>>,
+    /// Raw files: voxel type.
+    #[arg(long = "type", value_enum)]
+    pub voxel_type: Option<VoxelTypeArg>,
+    /// Raw files: byte order.
+    #[arg(long, value_enum, default_value = "little")]
+    pub endian: EndianArg,
+    /// Raw files: bytes to skip at the start.
+    #[arg(long, default_value_t = 0)]
+    pub offset: u64,
+}

@@ -1,0 +1,65 @@
+//! `volray info FILE`.
+
+use crate::args::{EndianArg, InfoArgs, VoxelTypeArg};
+use anyhow::{Result, bail};
+use volray::io::raw::Endian;
+use volray::io::{RawLayout, load_volume};
+use volray::volume::{VolumeStats, VoxelType};
+
+/// Histogram bins printed.
+const BINS: usize = 16;
+
+pub fn run(args: InfoArgs) -> Result<()> {
+    let layout = match (&args.dims, args.voxel_type) {
+        (Some(d), Some(t)) => Some(RawLayout { dims: [d[0], d[1], d[2]], voxel_type: voxel_type(t), endian: endian(args.endian), offset: args.offset }),
+        (None, None) => None,
+        _ => bail!("--dims and --type go together"),
+    };
+    let loaded = load_volume(&args.file, layout)?;
+    let stats = VolumeStats::of(&loaded.data, BINS);
+    let [nx, ny, nz] = stats.dims;
+    println!("file      {}", args.file.display());
+    println!("dims      {nx} x {ny} x {nz} ({} voxels)", nx * ny * nz);
+    println!("type      {}", stats.voxel_type.name());
+    match loaded.spacing {
+        Some(s) => println!("spacing   {} x {} x {}", s.x, s.y, s.z),
+        None => println!("spacing   (not in the file)"),
+    }
+    let Some((lo, hi)) = stats.range else {
+        println!("range     (no finite values)");
+        return Ok(());
+    };
+    println!("range     {lo} .. {hi}");
+    if stats.non_finite > 0 {
+        println!("non-finite voxels {}", stats.non_finite);
+    }
+    println!("histogram ({BINS} bins)");
+    let most = stats.histogram.iter().copied().max().unwrap_or(1).max(1);
+    let width = (hi - lo) / BINS as f32;
+    for (i, &count) in stats.histogram.iter().enumerate() {
+        // A square-root scale keeps small bins visible next to a huge background bin.
+        let bar = ((count as f64 / most as f64).sqrt() * 40.0).round() as usize;
+        println!("  {:>12.6} {:>10} {}", lo + i as f32 * width, count, "#".repeat(bar));
+    }
+    Ok(())
+}
+
+fn voxel_type(t: VoxelTypeArg) -> VoxelType {
+    match t {
+        VoxelTypeArg::U8 => VoxelType::U8,
+        VoxelTypeArg::I8 => VoxelType::I8,
+        VoxelTypeArg::U16 => VoxelType::U16,
+        VoxelTypeArg::I16 => VoxelType::I16,
+        VoxelTypeArg::U32 => VoxelType::U32,
+        VoxelTypeArg::I32 => VoxelType::I32,
+        VoxelTypeArg::F32 => VoxelType::F32,
+        VoxelTypeArg::F64 => VoxelType::F64,
+    }
+}
+
+fn endian(e: EndianArg) -> Endian {
+    match e {
+        EndianArg::Little => Endian::Little,
+        EndianArg::Big => Endian::Big,
+    }
+}

@@ -1,0 +1,51 @@
+//! `volray render SCENE`: load, render, write, report.
+
+use crate::args::RenderArgs;
+use crate::progress::Progress;
+use crate::report::Report;
+use anyhow::{Result, bail};
+use std::path::PathBuf;
+use std::time::Instant;
+use volray::io::image_out::{ImageFormat, write_image};
+use volray::io::load_scene;
+use volray::render::{RenderOptions, render};
+
+pub fn run(args: RenderArgs) -> Result<()> {
+    let output = args.output.clone().unwrap_or_else(|| default_output(&args.scene));
+    // Check the output format before the (possibly long) load and render.
+    let format = ImageFormat::from_path(&output)?;
+    if args.width == Some(0) || args.height == Some(0) {
+        bail!("--width and --height must be at least 1");
+    }
+    if args.threads == Some(0) {
+        bail!("--threads must be at least 1");
+    }
+    let setup_start = Instant::now();
+    let mut loaded = load_scene(&args.scene)?;
+    let setup_time = setup_start.elapsed();
+    if let Some(w) = args.width {
+        loaded.scene.width = w;
+    }
+    if let Some(h) = args.height {
+        loaded.scene.height = h;
+    }
+    let progress = Progress::new(!args.quiet);
+    let render_start = Instant::now();
+    let (image, stats) = render(&loaded.scene, RenderOptions { threads: args.threads.unwrap_or(0) }, &|d, t| progress.update(d, t))?;
+    let render_time = render_start.elapsed();
+    progress.finish();
+    let post_start = Instant::now();
+    write_image(&output, &image, loaded.srgb)?;
+    let post_time = post_start.elapsed();
+    if !args.quiet {
+        let report = Report { scene: &args.scene, output: &output, format, srgb: loaded.srgb, loaded: &loaded, stats, setup_time, render_time, post_time };
+        print!("{report}");
+    }
+    Ok(())
+}
+
+/// `<scene stem>.png` in the current folder.
+fn default_output(scene: &std::path::Path) -> PathBuf {
+    let stem = scene.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "volray".into());
+    PathBuf::from(format!("{stem}.png"))
+}

@@ -1,0 +1,56 @@
+//! The statistics report printed after a render, in the spirit of the classic render report.
+
+use std::fmt;
+use std::path::Path;
+use std::time::Duration;
+use volray::io::image_out::ImageFormat;
+use volray::io::scene_build::LoadedScene;
+use volray::render::RenderStats;
+
+pub struct Report<'a> {
+    pub scene: &'a Path,
+    pub output: &'a Path,
+    pub format: ImageFormat,
+    pub srgb: bool,
+    pub loaded: &'a LoadedScene,
+    pub stats: RenderStats,
+    pub setup_time: Duration,
+    pub render_time: Duration,
+    pub post_time: Duration,
+}
+
+impl fmt::Display for Report<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let s = &self.loaded.scene;
+        let secs = self.render_time.as_secs_f64().max(1e-9);
+        let format = match (self.format, self.srgb) {
+            (ImageFormat::Png, true) => "PNG, 8-bit sRGB",
+            (ImageFormat::Png, false) => "PNG, 8-bit linear",
+            (ImageFormat::Pfm, _) => "PFM, float linear",
+        };
+        writeln!(f, "volray render report")?;
+        writeln!(f, "  scene           {}", self.scene.display())?;
+        for data in &self.loaded.data_files {
+            writeln!(f, "  volume data     {}", data.display())?;
+        }
+        writeln!(f, "  output          {} ({}x{}, {format})", self.output.display(), s.width, s.height)?;
+        writeln!(f, "  cpu             {}", cpu_model())?;
+        writeln!(f, "  threads         {}", self.stats.threads)?;
+        writeln!(f, "  setup + load    {:.3} s (volume data {:.3} s)", self.setup_time.as_secs_f64(), self.loaded.data_load_time.as_secs_f64())?;
+        writeln!(f, "  render          {:.3} s", self.render_time.as_secs_f64())?;
+        writeln!(f, "  post-process    {:.3} s (encode and write)", self.post_time.as_secs_f64())?;
+        writeln!(f, "  image size      {} x {} = {} pixels", s.width, s.height, s.width as u64 * s.height as u64)?;
+        let rays = self.stats.rays.rays;
+        writeln!(f, "  rays            {rays} ({:.2} M/s)", rays as f64 / secs / 1e6)?;
+        let samples = self.stats.rays.volume_samples;
+        writeln!(f, "  volume samples  {samples} ({:.2} M/s)", samples as f64 / secs / 1e6)
+    }
+}
+
+/// The `model name` of the first CPU in /proc/cpuinfo, or "unknown".
+fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| t.lines().find(|l| l.starts_with("model name")).and_then(|l| l.split_once(':')).map(|(_, v)| v.trim().to_string()))
+        .unwrap_or_else(|| "unknown".into())
+}

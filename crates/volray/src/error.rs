@@ -1,0 +1,62 @@
+//! The library's error type. Every variant names where the problem is (file, line, key).
+
+use std::path::PathBuf;
+
+/// Result with the library's [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Everything that can go wrong with user input or files.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A file could not be opened, read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's error.
+        source: std::io::Error,
+    },
+    /// A text file (scene, colormap, NRRD header) has a problem at a line.
+    #[error("{}:{line}: {message}", path.display())]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// A scene value is invalid; `key` is its dotted path, e.g. `volume[0].dims`.
+    #[error("{}: {key}: {message}", path.display())]
+    Scene {
+        /// The scene file.
+        path: PathBuf,
+        /// The dotted key path.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A volume data file is malformed or does not match its description.
+    #[error("{}: {message}", path.display())]
+    Data {
+        /// The data file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// An invalid value given to the library directly (not from a file).
+    #[error("{0}")]
+    Invalid(String),
+}
+
+impl Error {
+    /// An [`Error::Io`] for `path`.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Error::Io { path: path.into(), source }
+    }
+
+    /// An [`Error::Data`] for `path`.
+    pub fn data(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
+        Error::Data { path: path.into(), message: message.into() }
+    }
+}

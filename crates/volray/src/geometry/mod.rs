@@ -1,0 +1,62 @@
+//! Layer 2: opaque surfaces and their ray intersections.
+
+mod aabox;
+mod plane;
+mod sphere;
+mod triangle;
+
+use crate::math::{Interval, Ray, Vec3};
+
+/// A ray-surface intersection.
+#[derive(Clone, Copy, Debug)]
+pub struct Hit {
+    /// Ray parameter (world distance) of the hit.
+    pub t: f32,
+    /// Hit point in world space.
+    pub point: Vec3,
+    /// Unit geometric normal, oriented outward (not flipped towards the ray).
+    pub normal: Vec3,
+}
+
+/// A surface shape; a closed set.
+#[derive(Clone, Copy, Debug)]
+pub enum Shape {
+    /// A sphere.
+    Sphere {
+        /// Centre.
+        center: Vec3,
+        /// Radius (> 0).
+        radius: f32,
+    },
+    /// An infinite plane through `point` with unit `normal`.
+    Plane {
+        /// A point on the plane.
+        point: Vec3,
+        /// Unit normal.
+        normal: Vec3,
+    },
+    /// An axis-aligned solid box.
+    Box(crate::math::Aabb),
+    /// A triangle `a b c` (normal by the right-hand rule).
+    Triangle {
+        /// First vertex.
+        a: Vec3,
+        /// Second vertex.
+        b: Vec3,
+        /// Third vertex.
+        c: Vec3,
+    },
+}
+
+impl Shape {
+    /// The nearest hit with `t` strictly inside `range`, if any.
+    #[must_use]
+    pub fn intersect(&self, ray: &Ray, range: Interval) -> Option<Hit> {
+        match *self {
+            Shape::Sphere { center, radius } => sphere::intersect(center, radius, ray, range),
+            Shape::Plane { point, normal } => plane::intersect(point, normal, ray, range),
+            Shape::Box(aabb) => aabox::intersect(&aabb, ray, range),
+            Shape::Triangle { a, b, c } => triangle::intersect(a, b, c, ray, range),
+        }
+    }
+}

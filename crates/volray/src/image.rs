@@ -1,0 +1,60 @@
+//! Layer 1: the film, a width x height array of linear RGB pixels, and its 8-bit encoding.
+
+use crate::color::{Rgb, quantize_u8, srgb_encode};
+
+/// A rendered image in linear RGB. Row 0 is the top row.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Image {
+    width: u32,
+    height: u32,
+    pixels: Vec<Rgb>,
+}
+
+impl Image {
+    /// A black image.
+    #[must_use]
+    pub fn new(width: u32, height: u32) -> Self {
+        Image { width, height, pixels: vec![Rgb::ZERO; width as usize * height as usize] }
+    }
+
+    /// Width in pixels.
+    #[must_use]
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in pixels.
+    #[must_use]
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The pixel at column `x`, row `y` (row 0 on top).
+    #[must_use]
+    pub fn get(&self, x: u32, y: u32) -> Rgb {
+        self.pixels[self.index(x, y)]
+    }
+
+    /// Sets the pixel at column `x`, row `y`.
+    pub fn set(&mut self, x: u32, y: u32, c: Rgb) {
+        let i = self.index(x, y);
+        self.pixels[i] = c;
+    }
+
+    /// All pixels, row by row from the top.
+    #[must_use]
+    pub fn pixels(&self) -> &[Rgb] {
+        &self.pixels
+    }
+
+    fn index(&self, x: u32, y: u32) -> usize {
+        y as usize * self.width as usize + x as usize
+    }
+
+    /// Interleaved 8-bit RGB: sRGB-encoded when `srgb`, else linear values clamped to `[0, 1]`.
+    #[must_use]
+    pub fn to_rgb8(&self, srgb: bool) -> Vec<u8> {
+        let encode = |v: f32| if srgb { quantize_u8(srgb_encode(v)) } else { quantize_u8(v) };
+        self.pixels.iter().flat_map(|c| [encode(c.x), encode(c.y), encode(c.z)]).collect()
+    }
+}

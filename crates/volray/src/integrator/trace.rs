@@ -1,0 +1,59 @@
+//! Radiance along a ray: volumes in front of the nearest surface, composited in order, then the
+//! surface (or the background) seen through them.
+
+use super::surface::{reflect, shade_local};
+use super::{Composite, RayStats, march};
+use crate::color::Rgb;
+use crate::math::{Interval, Ray, spawn_ray};
+use crate::scene::Scene;
+
+/// The colour seen along `ray` within `range`; `depth` counts mirror bounces so far.
+///
+/// The see-through material: volumes between the ray start and the nearest opaque surface are
+/// marched front to back; unless the ray terminated, the exit colour (the shaded surface, or the
+/// background) is added with weight `1 - opacity`. A surface inside or cutting through a volume
+/// box ends that volume's march at the surface.
+pub fn trace(scene: &Scene, ray: &Ray, range: Interval, depth: u32, stats: &mut RayStats) -> Rgb {
+    stats.rays += 1;
+    let surface = scene.intersect_surfaces(ray, range);
+    let t_end = surface.map_or(range.max, |(hit, _)| hit.t);
+    let mut acc = Composite::default();
+    if composite_volumes(scene, ray, Interval::new(range.min, t_end), &mut acc, stats) {
+        return acc.color;
+    }
+    let exit_color = match surface {
+        None => scene.background,
+        Some((hit, material)) => {
+            let local = shade_local(scene, &hit, material, ray.dir);
+            if material.reflect > 0.0 && depth < scene.max_depth {
+                let dir = reflect(ray.dir, hit.normal);
+                let mirror = trace(scene, &spawn_ray(hit.point, hit.normal, dir), Interval::POSITIVE, depth + 1, stats);
+                local * (1.0 - material.reflect) + mirror * material.reflect
+            } else {
+                local
+            }
+        }
+    };
+    acc.color + exit_color * (1.0 - acc.opacity)
+}
+
+/// Marches every volume the ray crosses within `range`, nearest first. Volume boxes do not
+/// overlap, so their segments are disjoint and ordering by entry is front-to-back order. Returns
+/// true when the ray terminated. Picks the next volume by a linear scan: no allocation per ray,
+/// and scenes hold few volumes.
+fn composite_volumes(scene: &Scene, ray: &Ray, range: Interval, acc: &mut Composite, stats: &mut RayStats) -> bool {
+    let mut after = f32::NEG_INFINITY;
+    loop {
+        let next = scene
+            .volumes
+            .iter()
+            .map(|v| (v, v.ray_interval(ray, range)))
+            .filter(|(_, seg)| !seg.is_empty() && seg.min > after)
+            .min_by(|a, b| a.1.min.total_cmp(&b.1.min));
+        let Some((volume, segment)) = next else { return false };
+        after = segment.min;
+        if march(volume, ray, segment, &scene.lights, acc, stats) {
+            return true;
+        }
+    }
+}

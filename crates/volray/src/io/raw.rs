@@ -1,0 +1,105 @@
+//! Headerless ("raw") voxel files and the byte decoding shared by all readers.
+
+use super::memory::checked_volume_bytes;
+use crate::error::{Error, Result};
+use crate::volume::{Grid, VoxelData, VoxelType};
+use std::io::{Read, Seek, SeekFrom};
+use std::path::Path;
+
+/// Byte order of multi-byte voxels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Endian {
+    /// Least significant byte first.
+    Little,
+    /// Most significant byte first.
+    Big,
+}
+
+/// Decodes `bytes` (exactly the voxel count times the type size) into typed voxels.
+pub fn decode(bytes: &[u8], dims: [usize; 3], voxel_type: VoxelType, endian: Endian) -> Result<VoxelData> {
+    macro_rules! typed {
+        ($variant:ident, $t:ty) => {{
+            const N: usize = std::mem::size_of::<$t>();
+            let values: Vec<$t> = bytes
+                .chunks_exact(N)
+                .map(|c| {
+                    let a: [u8; N] = c.try_into().expect("chunks_exact yields N bytes");
+                    match endian {
+                        Endian::Little => <$t>::from_le_bytes(a),
+                        Endian::Big => <$t>::from_be_bytes(a),
+                    }
+                })
+                .collect();
+            VoxelData::$variant(Grid::new(dims, values)?)
+        }};
+    }
+    Ok(match voxel_type {
+        VoxelType::U8 => VoxelData::U8(Grid::new(dims, bytes.to_vec())?),
+        VoxelType::I8 => typed!(I8, i8),
+        VoxelType::U16 => typed!(U16, u16),
+        VoxelType::I16 => typed!(I16, i16),
+        VoxelType::U32 => typed!(U32, u32),
+        VoxelType::I32 => typed!(I32, i32),
+        VoxelType::F32 => typed!(F32, f32),
+        VoxelType::F64 => typed!(F64, f64),
+    })
+}
+
+/// Reads a raw file of `dims` voxels of `voxel_type` starting `offset` bytes into the file.
+/// The file must hold exactly that many bytes after the offset: a shorter file is truncated, a
+/// longer one almost always means wrong dims or type, and both are refused with the sizes.
+pub fn read_raw(path: &Path, dims: [usize; 3], voxel_type: VoxelType, endian: Endian, offset: u64) -> Result<VoxelData> {
+    let bytes = checked_volume_bytes(path, dims.map(|n| n as u64), voxel_type)?;
+    let mut file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let len = file.metadata().map_err(|e| Error::io(path, e))?.len();
+    let available = len.saturating_sub(offset);
+    let needed = bytes as u64;
+    let desc = format!("{}x{}x{} {}", dims[0], dims[1], dims[2], voxel_type.name());
+    if available < needed {
+        return Err(Error::data(
+            path,
+            format!("truncated: dims {desc} need {needed} bytes after offset {offset}, the file has {available}"),
+        ));
+    }
+    if available > needed {
+        return Err(Error::data(
+            path,
+            format!("dims {desc} need {needed} bytes after offset {offset}, the file has {available}: check dims, type and offset"),
+        ));
+    }
+    let mut buf = vec![0u8; bytes];
+    file.seek(SeekFrom::Start(offset)).and_then(|_| file.read_exact(&mut buf)).map_err(|e| Error::io(path, e))?;
+    decode(&buf, dims, voxel_type, endian)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn byte_swapping_round_trips() {
+        let values: Vec<u16> = vec![0, 1, 0x1234, 0xffff, 3272, 256, 2, 7];
+        let be: Vec<u8> = values.iter().flat_map(|v| v.to_be_bytes()).collect();
+        let le: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let from_be = decode(&be, [2, 2, 2], VoxelType::U16, Endian::Big).unwrap();
+        let from_le = decode(&le, [2, 2, 2], VoxelType::U16, Endian::Little).unwrap();
+        assert_eq!(from_be, from_le);
+        assert_eq!(from_be.at(0, 1, 0), 0x1234 as f32);
+        // Reading big-endian bytes as little-endian swaps each value.
+        let swapped = decode(&be, [2, 2, 2], VoxelType::U16, Endian::Little).unwrap();
+        assert_eq!(swapped.at(0, 1, 0), 0x3412 as f32);
+
+        let floats: Vec<f64> = vec![1.5, -2.25, 1e-300, 3.0, 0.0, -0.0, 7.0, 8.0];
+        let be: Vec<u8> = floats.iter().flat_map(|v| v.to_be_bytes()).collect();
+        let d = decode(&be, [2, 2, 2], VoxelType::F64, Endian::Big).unwrap();
+        assert_eq!(d.at(1, 0, 0), -2.25);
+        let ints: Vec<i32> = vec![-5, 5, i32::MIN, i32::MAX, 0, 1, 2, 3];
+        let le: Vec<u8> = ints.iter().flat_map(|v| v.to_le_bytes()).collect();
+        assert_eq!(decode(&le, [2, 2, 2], VoxelType::I32, Endian::Little).unwrap().at(0, 0, 0), -5.0);
+    }
+
+    #[test]
+    fn wrong_byte_count_is_refused() {
+        assert!(decode(&[0u8; 15], [2, 2, 2], VoxelType::U16, Endian::Little).is_err());
+    }
+}

@@ -1,0 +1,171 @@
+//! The scene file as written: TOML parsed into these types with serde, unknown keys refused.
+//! Validation and defaults happen in [`scene_build`](super::scene_build); the keys are
+//! documented one by one in `docs/scene-format.md`.
+#![allow(missing_docs)] // Each field is documented in docs/scene-format.md, key by key.
+
+use serde::Deserialize;
+
+/// `[f32; 3]` as written in the file.
+pub type Vec3Desc = [f32; 3];
+
+/// The whole file.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    pub ambient: Option<Vec3Desc>,
+    pub max_depth: Option<u32>,
+    pub image: ImageDesc,
+    pub camera: CameraDesc,
+    #[serde(default)]
+    pub light: Vec<LightDesc>,
+    #[serde(default)]
+    pub material: Vec<MaterialDesc>,
+    #[serde(default)]
+    pub object: Vec<ObjectDesc>,
+    #[serde(default)]
+    pub volume: Vec<VolumeDesc>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImageDesc {
+    pub width: u32,
+    pub height: u32,
+    pub background: Option<Vec3Desc>,
+    pub srgb: Option<bool>,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum CameraKind {
+    Perspective,
+    Orthographic,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraDesc {
+    pub kind: CameraKind,
+    pub eye: Vec3Desc,
+    pub lookat: Vec3Desc,
+    pub up: Option<Vec3Desc>,
+    pub fov: Option<f32>,
+    pub height: Option<f32>,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum LightKind {
+    Point,
+    Directional,
+    Headlight,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LightDesc {
+    pub kind: LightKind,
+    pub position: Option<Vec3Desc>,
+    pub direction: Option<Vec3Desc>,
+    pub color: Option<Vec3Desc>,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum MaterialKind {
+    Lambert,
+    Phong,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialDesc {
+    pub name: String,
+    pub kind: MaterialKind,
+    pub diffuse: Option<Vec3Desc>,
+    pub specular: Option<Vec3Desc>,
+    pub shininess: Option<f32>,
+    pub reflect: Option<f32>,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum ObjectKind {
+    Sphere,
+    Plane,
+    Box,
+    Triangle,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectDesc {
+    pub kind: ObjectKind,
+    pub material: Option<String>,
+    pub center: Option<Vec3Desc>,
+    pub radius: Option<f32>,
+    pub point: Option<Vec3Desc>,
+    pub normal: Option<Vec3Desc>,
+    pub min: Option<Vec3Desc>,
+    pub max: Option<Vec3Desc>,
+    pub a: Option<Vec3Desc>,
+    pub b: Option<Vec3Desc>,
+    pub c: Option<Vec3Desc>,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum VoxelTypeDesc {
+    U8,
+    I8,
+    U16,
+    I16,
+    U32,
+    I32,
+    F32,
+    F64,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum EndianDesc {
+    Little,
+    Big,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum ShadingDesc {
+    Emission,
+    Lambert,
+    Phong,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VolumeDesc {
+    pub data: String,
+    pub dims: Option<[usize; 3]>,
+    #[serde(rename = "type")]
+    pub voxel_type: Option<VoxelTypeDesc>,
+    pub endian: Option<EndianDesc>,
+    pub offset: Option<u64>,
+    pub spacing: Option<Vec3Desc>,
+    pub flip: Option<[bool; 3]>,
+    pub min: Option<Vec3Desc>,
+    pub max: Option<Vec3Desc>,
+    pub center: Option<Vec3Desc>,
+    pub size: Option<f32>,
+    pub scale: Option<f32>,
+    pub colormap: String,
+    pub density_scale: Option<f32>,
+    pub cell_step: Option<f32>,
+    pub world_step: Option<f32>,
+    pub shading: Option<ShadingDesc>,
+    pub termination: Option<f32>,
+    pub ambient: Option<f32>,
+    pub diffuse: Option<f32>,
+    pub specular: Option<f32>,
+    pub shininess: Option<f32>,
+    pub clip: Option<Vec<[f32; 4]>>,
+}

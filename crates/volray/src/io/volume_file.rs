@@ -1,0 +1,71 @@
+//! Picking the reader for a volume file.
+
+use super::nifti::read_nifti;
+use super::nrrd::read_nrrd;
+use super::raw::{Endian, read_raw};
+use crate::error::{Error, Result};
+use crate::math::Vec3;
+use crate::volume::{VoxelData, VoxelType};
+use std::path::Path;
+
+/// How to read a headerless raw file.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RawLayout {
+    /// Voxels per axis, x fastest.
+    pub dims: [usize; 3],
+    /// Voxel type.
+    pub voxel_type: VoxelType,
+    /// Byte order.
+    pub endian: Endian,
+    /// Bytes to skip at the start of the file.
+    pub offset: u64,
+}
+
+/// A volume read from a file.
+#[derive(Clone, Debug)]
+pub struct LoadedVolume {
+    /// The voxels.
+    pub data: VoxelData,
+    /// Voxel spacing from the file's header, when it has one.
+    pub spacing: Option<Vec3>,
+}
+
+/// The formats volray reads; chosen by file name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VolumeFormat {
+    /// `.nrrd`, `.nhdr`
+    Nrrd,
+    /// `.nii`, `.nii.gz`
+    Nifti,
+    /// anything else: headerless voxels described by a [`RawLayout`]
+    Raw,
+}
+
+impl VolumeFormat {
+    /// The format a file name implies.
+    #[must_use]
+    pub fn of(path: &Path) -> Self {
+        let name = path.file_name().map(|n| n.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+        if name.ends_with(".nrrd") || name.ends_with(".nhdr") {
+            VolumeFormat::Nrrd
+        } else if name.ends_with(".nii") || name.ends_with(".nii.gz") {
+            VolumeFormat::Nifti
+        } else {
+            VolumeFormat::Raw
+        }
+    }
+}
+
+/// Reads the volume at `path`. A raw file needs `raw`; a file with a header must not get one.
+pub fn load_volume(path: &Path, raw: Option<RawLayout>) -> Result<LoadedVolume> {
+    let (data, spacing) = match (VolumeFormat::of(path), raw) {
+        (VolumeFormat::Raw, Some(l)) => (read_raw(path, l.dims, l.voxel_type, l.endian, l.offset)?, None),
+        (VolumeFormat::Raw, None) => {
+            return Err(Error::data(path, "a raw file (not .nrrd, .nhdr, .nii, .nii.gz) needs `dims` and `type`"));
+        }
+        (_, Some(_)) => return Err(Error::data(path, "`dims`, `type`, `endian` and `offset` apply to raw files only; this file has a header")),
+        (VolumeFormat::Nrrd, None) => read_nrrd(path)?,
+        (VolumeFormat::Nifti, None) => read_nifti(path)?,
+    };
+    Ok(LoadedVolume { data, spacing })
+}

@@ -1,0 +1,36 @@
+//! Layer 2: surface materials.
+
+use crate::color::Rgb;
+
+/// The reflection model of a surface; a closed set.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SurfaceModel {
+    /// Ideal diffuse reflection.
+    Lambert,
+    /// Diffuse plus a Phong specular lobe `specular * max(0, r . v)^shininess`.
+    Phong {
+        /// Specular colour.
+        specular: Rgb,
+        /// Phong exponent (> 0).
+        shininess: f32,
+    },
+}
+
+/// An opaque surface material.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Material {
+    /// Diffuse colour (linear RGB); also scales the scene's ambient light.
+    pub diffuse: Rgb,
+    /// Local reflection model.
+    pub model: SurfaceModel,
+    /// Mirror reflection weight in `[0, 1]`: the result is `(1 - reflect) * local + reflect * mirror`.
+    pub reflect: f32,
+}
+
+impl Material {
+    /// A grey Lambert material without reflection.
+    #[must_use]
+    pub fn lambert(diffuse: Rgb) -> Self {
+        Material { diffuse, model: SurfaceModel::Lambert, reflect: 0.0 }
+    }
+}

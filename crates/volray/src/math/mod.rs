@@ -1,0 +1,12 @@
+//! Layer 0: vectors (glam re-exports), rays, t intervals, boxes and the secondary-ray offset rule.
+
+mod aabb;
+mod interval;
+mod offset;
+mod ray;
+
+pub use aabb::Aabb;
+pub use glam::{UVec3, Vec3};
+pub use interval::Interval;
+pub use offset::{offset_origin, spawn_ray};
+pub use ray::Ray;

@@ -1,0 +1,249 @@
+//! Voxel storage: a dense x-fastest array in the file's native type.
+
+use crate::error::{Error, Result};
+
+/// The voxel types volray reads; a closed set.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VoxelType {
+    /// unsigned 8-bit
+    U8,
+    /// signed 8-bit
+    I8,
+    /// unsigned 16-bit
+    U16,
+    /// signed 16-bit
+    I16,
+    /// unsigned 32-bit
+    U32,
+    /// signed 32-bit
+    I32,
+    /// 32-bit float
+    F32,
+    /// 64-bit float
+    F64,
+}
+
+impl VoxelType {
+    /// Bytes per voxel.
+    #[must_use]
+    pub fn size(self) -> usize {
+        match self {
+            VoxelType::U8 | VoxelType::I8 => 1,
+            VoxelType::U16 | VoxelType::I16 => 2,
+            VoxelType::U32 | VoxelType::I32 | VoxelType::F32 => 4,
+            VoxelType::F64 => 8,
+        }
+    }
+
+    /// The short name used in scene files (`u8`, `i16`, `f32`, ...).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            VoxelType::U8 => "u8",
+            VoxelType::I8 => "i8",
+            VoxelType::U16 => "u16",
+            VoxelType::I16 => "i16",
+            VoxelType::U32 => "u32",
+            VoxelType::I32 => "i32",
+            VoxelType::F32 => "f32",
+            VoxelType::F64 => "f64",
+        }
+    }
+
+    /// All types, for messages and parsing.
+    pub const ALL: [VoxelType; 8] = [
+        VoxelType::U8,
+        VoxelType::I8,
+        VoxelType::U16,
+        VoxelType::I16,
+        VoxelType::U32,
+        VoxelType::I32,
+        VoxelType::F32,
+        VoxelType::F64,
+    ];
+
+    /// The type with short name `name`.
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|t| t.name() == name)
+    }
+}
+
+/// A voxel value type: plain numbers converted to f32 for reconstruction.
+pub trait Voxel: Copy + Send + Sync + 'static {
+    /// The value as f32 (exact for 8/16-bit integers, rounded for wider types).
+    fn to_f32(self) -> f32;
+}
+
+macro_rules! impl_voxel {
+    ($($t:ty),*) => { $(impl Voxel for $t { #[inline] fn to_f32(self) -> f32 { self as f32 } })* };
+}
+impl_voxel!(u8, i8, u16, i16, u32, i32, f32, f64);
+
+/// A dense 3D array, x varying fastest (`index = x + nx * (y + ny * z)`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Grid<T> {
+    dims: [usize; 3],
+    data: Vec<T>,
+}
+
+impl<T: Voxel> Grid<T> {
+    /// A grid of `dims` over `data`; errors unless `data.len()` is the voxel count.
+    pub fn new(dims: [usize; 3], data: Vec<T>) -> Result<Self> {
+        let count = dims.iter().try_fold(1usize, |acc, &n| acc.checked_mul(n));
+        if count != Some(data.len()) {
+            return Err(Error::Invalid(format!(
+                "grid of {}x{}x{} needs that many voxels, got {}",
+                dims[0],
+                dims[1],
+                dims[2],
+                data.len()
+            )));
+        }
+        Ok(Grid { dims, data })
+    }
+
+    /// Voxels per axis.
+    #[must_use]
+    pub fn dims(&self) -> [usize; 3] {
+        self.dims
+    }
+
+    /// The raw voxels, x fastest.
+    #[must_use]
+    pub fn data(&self) -> &[T] {
+        &self.data
+    }
+
+    /// The grid mirrored along `axis` (0 = x, 1 = y, 2 = z): index `i` becomes `n - 1 - i`.
+    #[must_use]
+    pub fn flipped(&self, axis: usize) -> Self {
+        let [nx, ny, nz] = self.dims;
+        let mut data = Vec::with_capacity(self.data.len());
+        for z in 0..nz {
+            for y in 0..ny {
+                for x in 0..nx {
+                    let mut src = [x, y, z];
+                    src[axis] = self.dims[axis] - 1 - src[axis];
+                    data.push(self.data[src[0] + nx * (src[1] + ny * src[2])]);
+                }
+            }
+        }
+        Grid { dims: self.dims, data }
+    }
+
+    /// The value at lattice index `(x, y, z)`; indices must be in range.
+    #[must_use]
+    #[inline]
+    pub fn at(&self, x: usize, y: usize, z: usize) -> f32 {
+        self.data[x + self.dims[0] * (y + self.dims[1] * z)].to_f32()
+    }
+}
+
+/// Voxel data in its native type; a closed set dispatched with [`with_grid!`](crate::with_grid).
+#[derive(Clone, Debug, PartialEq)]
+pub enum VoxelData {
+    /// u8 voxels
+    U8(Grid<u8>),
+    /// i8 voxels
+    I8(Grid<i8>),
+    /// u16 voxels
+    U16(Grid<u16>),
+    /// i16 voxels
+    I16(Grid<i16>),
+    /// u32 voxels
+    U32(Grid<u32>),
+    /// i32 voxels
+    I32(Grid<i32>),
+    /// f32 voxels
+    F32(Grid<f32>),
+    /// f64 voxels
+    F64(Grid<f64>),
+}
+
+/// Runs `$body` with `$g` bound to the typed [`Grid`] inside a [`VoxelData`], so generic code is
+/// monomorphized per voxel type and the match happens once per call, not per voxel.
+#[macro_export]
+macro_rules! with_grid {
+    ($data:expr, $g:ident => $body:expr) => {
+        match $data {
+            $crate::volume::VoxelData::U8($g) => $body,
+            $crate::volume::VoxelData::I8($g) => $body,
+            $crate::volume::VoxelData::U16($g) => $body,
+            $crate::volume::VoxelData::I16($g) => $body,
+            $crate::volume::VoxelData::U32($g) => $body,
+            $crate::volume::VoxelData::I32($g) => $body,
+            $crate::volume::VoxelData::F32($g) => $body,
+            $crate::volume::VoxelData::F64($g) => $body,
+        }
+    };
+}
+
+impl VoxelData {
+    /// Voxels per axis.
+    #[must_use]
+    pub fn dims(&self) -> [usize; 3] {
+        with_grid!(self, g => g.dims())
+    }
+
+    /// The voxel type.
+    #[must_use]
+    pub fn voxel_type(&self) -> VoxelType {
+        match self {
+            VoxelData::U8(_) => VoxelType::U8,
+            VoxelData::I8(_) => VoxelType::I8,
+            VoxelData::U16(_) => VoxelType::U16,
+            VoxelData::I16(_) => VoxelType::I16,
+            VoxelData::U32(_) => VoxelType::U32,
+            VoxelData::I32(_) => VoxelType::I32,
+            VoxelData::F32(_) => VoxelType::F32,
+            VoxelData::F64(_) => VoxelType::F64,
+        }
+    }
+
+    /// The data mirrored along `axis` (0 = x, 1 = y, 2 = z).
+    #[must_use]
+    pub fn flipped(&self, axis: usize) -> Self {
+        match self {
+            VoxelData::U8(g) => VoxelData::U8(g.flipped(axis)),
+            VoxelData::I8(g) => VoxelData::I8(g.flipped(axis)),
+            VoxelData::U16(g) => VoxelData::U16(g.flipped(axis)),
+            VoxelData::I16(g) => VoxelData::I16(g.flipped(axis)),
+            VoxelData::U32(g) => VoxelData::U32(g.flipped(axis)),
+            VoxelData::I32(g) => VoxelData::I32(g.flipped(axis)),
+            VoxelData::F32(g) => VoxelData::F32(g.flipped(axis)),
+            VoxelData::F64(g) => VoxelData::F64(g.flipped(axis)),
+        }
+    }
+
+    /// The value at a lattice index, as f32.
+    #[must_use]
+    pub fn at(&self, x: usize, y: usize, z: usize) -> f32 {
+        with_grid!(self, g => g.at(x, y, z))
+    }
+
+    /// Smallest and largest finite value (NaN voxels are ignored); `None` if there is none.
+    #[must_use]
+    pub fn value_range(&self) -> Option<(f32, f32)> {
+        with_grid!(self, g => {
+            let (lo, hi) = g.data().iter().map(|v| v.to_f32()).filter(|v| v.is_finite())
+                .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+            (lo <= hi).then_some((lo, hi))
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flip_mirrors_one_axis() {
+        let g = Grid::new([2, 3, 2], (0u8..12).collect()).unwrap();
+        let f = g.flipped(1);
+        for (x, y, z) in [(0, 0, 0), (1, 2, 1), (0, 1, 1)] {
+            assert_eq!(f.at(x, y, z), g.at(x, 2 - y, z));
+        }
+        assert_eq!(f.flipped(1), g);
+    }
+}

@@ -1,0 +1,67 @@
+//! Built-in transfer functions, documented with their control points in `docs/colormaps.md`.
+//!
+//! The CT presets use the storage convention of the classic CT heads shipped with volray and of
+//! most unsigned CT files: stored value = Hounsfield units + 1024 (air 0, water about 1024, soft
+//! tissue 1050-1100, bone above 1300). Attenuations are per world unit and assume a volume box
+//! of about 1 to 3 world units; scale them with the volume's `density_scale`.
+
+use super::{ControlPoint, TransferFunction};
+use crate::color::Rgb;
+
+/// The names [`preset`] accepts.
+pub const PRESET_NAMES: [&str; 4] = ["grey", "fire", "ct-bone", "ct-skin-bone"];
+
+/// The built-in transfer function `name`, or `None` for an unknown name. `grey` and `fire` span
+/// the data's `value_range` (`(min, max)`); the CT presets are in absolute CT numbers.
+#[must_use]
+pub fn preset(name: &str, value_range: (f32, f32)) -> Option<TransferFunction> {
+    let (lo, hi) = value_range;
+    // A flat data set still gets a valid (strictly increasing) two-point ramp.
+    let hi = if hi > lo { hi } else { lo + 1.0 };
+    let at = |f: f32| lo + f * (hi - lo);
+    let p = |value: f32, r: f32, g: f32, b: f32, attenuation: f32| ControlPoint { value, color: Rgb::new(r, g, b), attenuation };
+    let points = match name {
+        "grey" => vec![p(at(0.0), 0.0, 0.0, 0.0, 0.0), p(at(1.0), 1.0, 1.0, 1.0, 4.0)],
+        "fire" => vec![
+            p(at(0.0), 0.0, 0.0, 0.0, 0.0),
+            p(at(0.05), 0.3, 0.0, 0.0, 0.5),
+            p(at(0.3), 1.0, 0.35, 0.0, 4.0),
+            p(at(0.6), 1.0, 0.85, 0.2, 12.0),
+            p(at(1.0), 1.0, 1.0, 1.0, 30.0),
+        ],
+        "ct-bone" => vec![
+            p(0.0, 0.0, 0.0, 0.0, 0.0),
+            p(1150.0, 0.9, 0.8, 0.6, 0.0),
+            p(1400.0, 0.95, 0.9, 0.8, 30.0),
+            p(3000.0, 1.0, 1.0, 0.95, 60.0),
+        ],
+        "ct-skin-bone" => vec![
+            p(0.0, 0.0, 0.0, 0.0, 0.0),
+            p(500.0, 0.9, 0.6, 0.5, 0.0),
+            p(800.0, 0.9, 0.6, 0.5, 20.0),
+            p(1000.0, 0.9, 0.6, 0.5, 0.5),
+            p(1150.0, 0.9, 0.8, 0.6, 0.0),
+            p(1400.0, 0.95, 0.9, 0.8, 30.0),
+            p(3000.0, 1.0, 1.0, 0.95, 60.0),
+        ],
+        _ => return None,
+    };
+    // The tables above are increasing by construction, so validation cannot fail.
+    TransferFunction::new(points).ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_preset_builds_and_unknown_names_do_not() {
+        for name in PRESET_NAMES {
+            assert!(preset(name, (0.0, 255.0)).is_some(), "{name}");
+            assert!(preset(name, (3.0, 3.0)).is_some(), "{name} on flat data");
+        }
+        assert!(preset("nope", (0.0, 1.0)).is_none());
+        let grey = preset("grey", (10.0, 20.0)).unwrap();
+        assert_eq!(grey.lookup(15.0).0, Rgb::splat(0.5));
+    }
+}

@@ -1,0 +1,195 @@
+//! Transfer functions: data value -> colour and attenuation, and their per-step rescaling.
+
+use crate::color::Rgb;
+
+/// One control point of a transfer function.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControlPoint {
+    /// Data value, in the data's own units.
+    pub value: f32,
+    /// Linear RGB colour.
+    pub color: Rgb,
+    /// Attenuation coefficient per world unit (>= 0, may exceed 1).
+    pub attenuation: f32,
+}
+
+/// A piecewise-linear transfer function over strictly increasing control points, clamped to the
+/// first and last point outside their range.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TransferFunction {
+    points: Vec<ControlPoint>,
+}
+
+/// Why a list of control points is not a transfer function; `index` is 0-based.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TransferError {
+    /// No control points.
+    #[error("a transfer function needs at least one control point")]
+    Empty,
+    /// A value is not larger than the one before.
+    #[error("values must increase strictly: {value} after {previous}")]
+    NotIncreasing {
+        /// Offending point.
+        index: usize,
+        /// Its value.
+        value: f32,
+        /// The value before it.
+        previous: f32,
+    },
+    /// A number is NaN/infinite, or an attenuation or colour is negative.
+    #[error("{0}")]
+    BadNumber(String, usize),
+}
+
+impl TransferError {
+    /// The index of the offending control point, when there is one.
+    #[must_use]
+    pub fn index(&self) -> Option<usize> {
+        match self {
+            TransferError::Empty => None,
+            TransferError::NotIncreasing { index, .. } | TransferError::BadNumber(_, index) => Some(*index),
+        }
+    }
+}
+
+impl TransferFunction {
+    /// A transfer function over `points`, validated.
+    pub fn new(points: Vec<ControlPoint>) -> Result<Self, TransferError> {
+        if points.is_empty() {
+            return Err(TransferError::Empty);
+        }
+        for (index, p) in points.iter().enumerate() {
+            if !p.value.is_finite() || !p.color.is_finite() || !p.attenuation.is_finite() {
+                return Err(TransferError::BadNumber("numbers must be finite".into(), index));
+            }
+            if p.attenuation < 0.0 || p.color.min_element() < 0.0 {
+                return Err(TransferError::BadNumber("colour and attenuation must not be negative".into(), index));
+            }
+            if index > 0 && p.value <= points[index - 1].value {
+                return Err(TransferError::NotIncreasing { index, value: p.value, previous: points[index - 1].value });
+            }
+        }
+        Ok(TransferFunction { points })
+    }
+
+    /// The control points.
+    #[must_use]
+    pub fn points(&self) -> &[ControlPoint] {
+        &self.points
+    }
+
+    /// Colour and attenuation at `value`.
+    #[must_use]
+    pub fn lookup(&self, value: f32) -> (Rgb, f32) {
+        let (i, f) = segment(self.points.len(), |k| self.points[k].value, value);
+        let (a, b) = (&self.points[i], &self.points[(i + 1).min(self.points.len() - 1)]);
+        (a.color.lerp(b.color, f), a.attenuation + (b.attenuation - a.attenuation) * f)
+    }
+
+    /// The per-step form for a march with opacity `alpha = 1 - exp(-attenuation * scale)`, where
+    /// `scale = density_scale * world_step`.
+    #[must_use]
+    pub fn rescale(&self, scale: f32) -> RescaledTransfer {
+        RescaledTransfer {
+            values: self.points.iter().map(|p| p.value).collect(),
+            colors: self.points.iter().map(|p| p.color).collect(),
+            alphas: self.points.iter().map(|p| 1.0 - (-p.attenuation * scale).exp()).collect(),
+        }
+    }
+}
+
+/// The segment `[i, i + 1]` holding `value` and the offset in it, by binary search over `n`
+/// increasing values; clamps to the ends (offset 0 at the first point, 1 past the last).
+#[inline]
+fn segment(n: usize, value_at: impl Fn(usize) -> f32, value: f32) -> (usize, f32) {
+    if n == 1 || value <= value_at(0) {
+        return (0, 0.0);
+    }
+    if value >= value_at(n - 1) {
+        return (n - 1, 0.0);
+    }
+    // Largest i with value_at(i) <= value; value_at(0) <= value < value_at(n - 1).
+    let (mut lo, mut hi) = (0, n - 1);
+    while hi - lo > 1 {
+        let mid = (lo + hi) / 2;
+        if value_at(mid) <= value { lo = mid } else { hi = mid }
+    }
+    let (a, b) = (value_at(lo), value_at(lo + 1));
+    (lo, (value - a) / (b - a))
+}
+
+/// A transfer function rescaled for one marching step: per-control-point opacity
+/// `alpha_i = 1 - exp(-attenuation_i * density_scale * world_step)`, computed once per volume.
+///
+/// Between control points colour and alpha are interpolated linearly. For small `alpha` this is
+/// the same as interpolating attenuation; for large steps it is the classic rescaled colormap.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RescaledTransfer {
+    values: Vec<f32>,
+    colors: Vec<Rgb>,
+    alphas: Vec<f32>,
+}
+
+impl RescaledTransfer {
+    /// Colour and per-step opacity at `value`.
+    #[must_use]
+    #[inline]
+    pub fn lookup(&self, value: f32) -> (Rgb, f32) {
+        let n = self.values.len();
+        let (i, f) = segment(n, |k| self.values[k], value);
+        let j = (i + 1).min(n - 1);
+        (self.colors[i].lerp(self.colors[j], f), self.alphas[i] + (self.alphas[j] - self.alphas[i]) * f)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tf() -> TransferFunction {
+        TransferFunction::new(vec![
+            ControlPoint { value: 0.0, color: Rgb::new(0.0, 0.0, 0.0), attenuation: 0.0 },
+            ControlPoint { value: 10.0, color: Rgb::new(1.0, 0.5, 0.0), attenuation: 4.0 },
+            ControlPoint { value: 30.0, color: Rgb::new(1.0, 1.0, 1.0), attenuation: 2.0 },
+        ])
+        .unwrap()
+    }
+
+    #[test]
+    fn lookup_at_between_and_outside_control_points() {
+        let tf = tf();
+        assert_eq!(tf.lookup(10.0), (Rgb::new(1.0, 0.5, 0.0), 4.0));
+        assert_eq!(tf.lookup(30.0), (Rgb::ONE, 2.0));
+        let (c, a) = tf.lookup(5.0);
+        assert!((c - Rgb::new(0.5, 0.25, 0.0)).length() < 1e-6 && (a - 2.0).abs() < 1e-6);
+        let (c, a) = tf.lookup(20.0);
+        assert!((c - Rgb::new(1.0, 0.75, 0.5)).length() < 1e-6 && (a - 3.0).abs() < 1e-6);
+        assert_eq!(tf.lookup(-5.0), (Rgb::ZERO, 0.0));
+        assert_eq!(tf.lookup(100.0), (Rgb::ONE, 2.0));
+    }
+
+    #[test]
+    fn rescale_gives_per_step_opacity() {
+        let r = tf().rescale(0.1);
+        let (_, a) = r.lookup(10.0);
+        assert!((a - (1.0 - (-0.4f32).exp())).abs() < 1e-6);
+        assert_eq!(r.lookup(-1.0).1, 0.0);
+    }
+
+    #[test]
+    fn single_point_is_constant() {
+        let tf = TransferFunction::new(vec![ControlPoint { value: 1.0, color: Rgb::ONE, attenuation: 3.0 }]).unwrap();
+        assert_eq!(tf.lookup(-10.0), (Rgb::ONE, 3.0));
+        assert_eq!(tf.lookup(10.0), (Rgb::ONE, 3.0));
+    }
+
+    #[test]
+    fn unsorted_or_bad_points_are_refused() {
+        let p = |value, attenuation| ControlPoint { value, color: Rgb::ONE, attenuation };
+        assert_eq!(TransferFunction::new(vec![]), Err(TransferError::Empty));
+        let e = TransferFunction::new(vec![p(0.0, 1.0), p(2.0, 1.0), p(2.0, 1.0)]).unwrap_err();
+        assert_eq!(e.index(), Some(2));
+        assert_eq!(TransferFunction::new(vec![p(0.0, -1.0)]).unwrap_err().index(), Some(0));
+        assert!(TransferFunction::new(vec![p(f32::NAN, 1.0)]).is_err());
+    }
+}

@@ -1,0 +1,102 @@
+//! A sampled volume: lattice data in a box, its transfer function and how it is marched.
+
+use super::{Lattice, PhongParams, RescaledTransfer, TransferFunction, VolumeShading, VoxelData};
+use crate::math::{Aabb, Interval, Ray, Vec3};
+
+/// A half-space cut away from a volume: samples with `normal . p > d` are skipped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClipPlane {
+    /// Plane normal (any length; the test is `normal . p > d`).
+    pub normal: Vec3,
+    /// Plane offset.
+    pub d: f32,
+}
+
+/// How the marching step is chosen.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StepSize {
+    /// A fraction of a cell: `world_step = cell_step * |cellsize| / sqrt(3)`, which for cubic
+    /// cells is `cell_step` times the cell side.
+    Cells(f32),
+    /// A step in world units.
+    World(f32),
+}
+
+/// A box-bounded sampled volume ready to be marched.
+#[derive(Clone, Debug)]
+pub struct Volume {
+    /// Where the lattice sits.
+    pub lattice: Lattice,
+    /// The voxels.
+    pub data: VoxelData,
+    /// The transfer function in data units.
+    pub transfer: TransferFunction,
+    /// The transfer function rescaled to per-step opacity for `world_step`.
+    pub rescaled: RescaledTransfer,
+    /// Distance between samples along a ray, in world units.
+    pub world_step: f32,
+    /// Multiplies every attenuation.
+    pub density_scale: f32,
+    /// Sample shading.
+    pub shading: VolumeShading,
+    /// Phong/Lambert coefficients.
+    pub phong: PhongParams,
+    /// Opacity above which the march stops.
+    pub termination: f32,
+    /// Cut-away half-spaces.
+    pub clip: Vec<ClipPlane>,
+}
+
+impl Volume {
+    /// The volume of `data` on `lattice` with `transfer`; the per-step opacities are computed
+    /// here (the "rescale" step). `step` must be positive.
+    #[must_use]
+    pub fn new(lattice: Lattice, data: VoxelData, transfer: TransferFunction, step: StepSize, density_scale: f32) -> Self {
+        let world_step = match step {
+            StepSize::Cells(c) => c * lattice.cellsize().length() / 3f32.sqrt(),
+            StepSize::World(w) => w,
+        };
+        let rescaled = transfer.rescale(density_scale * world_step);
+        Volume {
+            lattice,
+            data,
+            transfer,
+            rescaled,
+            world_step,
+            density_scale,
+            shading: VolumeShading::Emission,
+            phong: PhongParams::default(),
+            termination: 0.999,
+            clip: Vec::new(),
+        }
+    }
+
+    /// The world box.
+    #[must_use]
+    pub fn bounds(&self) -> Aabb {
+        self.lattice.bounds()
+    }
+
+    /// The part of `range` where the ray is inside the box and on the kept side of every clip
+    /// plane. The kept set is convex (a box cut by half-spaces), so this is one interval.
+    #[must_use]
+    pub fn ray_interval(&self, ray: &Ray, range: Interval) -> Interval {
+        let mut out = self.bounds().clip(ray, range);
+        for plane in &self.clip {
+            if out.is_empty() {
+                break;
+            }
+            let along = plane.normal.dot(ray.dir);
+            let at_origin = plane.normal.dot(ray.origin);
+            if along == 0.0 {
+                if at_origin > plane.d {
+                    return Interval::EMPTY;
+                }
+                continue;
+            }
+            let t_cross = (plane.d - at_origin) / along;
+            if along > 0.0 { out.max = out.max.min(t_cross) } else { out.min = out.min.max(t_cross) }
+        }
+        out
+    }
+}
