@@ -64,7 +64,7 @@ pub struct InfoArgs {
     /// A volume file: .nrrd, .nhdr, .nii, .nii.gz, or raw (then give --dims and --type).
     pub file: PathBuf,
     /// Raw files: voxels per axis, x fastest, as NX,NY,NZ.
-    #[arg(long, value_delimiter = ',', num_args = 3)]
+    #[arg(long, value_delimiter = ',')]
     pub dims: Option<Vec<usize>>,
     /// Raw files: voxel type.
     #[arg(long = "type", value_enum)]

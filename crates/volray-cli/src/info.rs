@@ -10,8 +10,16 @@ use volray::volume::{VolumeStats, VoxelType};
 const BINS: usize = 16;
 
 pub fn run(args: InfoArgs) -> Result<()> {
+    if args.dims.as_ref().is_some_and(|d| d.len() != 3) {
+        bail!("--dims takes three numbers: NX,NY,NZ");
+    }
     let layout = match (&args.dims, args.voxel_type) {
-        (Some(d), Some(t)) => Some(RawLayout { dims: [d[0], d[1], d[2]], voxel_type: voxel_type(t), endian: endian(args.endian), offset: args.offset }),
+        (Some(d), Some(t)) => Some(RawLayout {
+            dims: [d[0], d[1], d[2]],
+            voxel_type: voxel_type(t),
+            endian: endian(args.endian),
+            offset: args.offset,
+        }),
         (None, None) => None,
         _ => bail!("--dims and --type go together"),
     };
@@ -39,7 +47,12 @@ pub fn run(args: InfoArgs) -> Result<()> {
     for (i, &count) in stats.histogram.iter().enumerate() {
         // A square-root scale keeps small bins visible next to a huge background bin.
         let bar = ((count as f64 / most as f64).sqrt() * 40.0).round() as usize;
-        println!("  {:>12.6} {:>10} {}", lo + i as f32 * width, count, "#".repeat(bar));
+        println!(
+            "  {:>12.6} {:>10} {}",
+            lo + i as f32 * width,
+            count,
+            "#".repeat(bar)
+        );
     }
     Ok(())
 }

@@ -11,7 +11,10 @@ use volray::io::load_scene;
 use volray::render::{RenderOptions, render};
 
 pub fn run(args: RenderArgs) -> Result<()> {
-    let output = args.output.clone().unwrap_or_else(|| default_output(&args.scene));
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| default_output(&args.scene));
     // Check the output format before the (possibly long) load and render.
     let format = ImageFormat::from_path(&output)?;
     if args.width == Some(0) || args.height == Some(0) {
@@ -31,14 +34,30 @@ pub fn run(args: RenderArgs) -> Result<()> {
     }
     let progress = Progress::new(!args.quiet);
     let render_start = Instant::now();
-    let (image, stats) = render(&loaded.scene, RenderOptions { threads: args.threads.unwrap_or(0) }, &|d, t| progress.update(d, t))?;
+    let (image, stats) = render(
+        &loaded.scene,
+        RenderOptions {
+            threads: args.threads.unwrap_or(0),
+        },
+        &|d, t| progress.update(d, t),
+    )?;
     let render_time = render_start.elapsed();
     progress.finish();
     let post_start = Instant::now();
     write_image(&output, &image, loaded.srgb)?;
     let post_time = post_start.elapsed();
     if !args.quiet {
-        let report = Report { scene: &args.scene, output: &output, format, srgb: loaded.srgb, loaded: &loaded, stats, setup_time, render_time, post_time };
+        let report = Report {
+            scene: &args.scene,
+            output: &output,
+            format,
+            srgb: loaded.srgb,
+            loaded: &loaded,
+            stats,
+            setup_time,
+            render_time,
+            post_time,
+        };
         print!("{report}");
     }
     Ok(())
@@ -46,6 +65,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
 
 /// `<scene stem>.png` in the current folder.
 fn default_output(scene: &std::path::Path) -> PathBuf {
-    let stem = scene.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "volray".into());
+    let stem = scene
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "volray".into());
     PathBuf::from(format!("{stem}.png"))
 }

@@ -33,17 +33,50 @@ impl fmt::Display for Report<'_> {
         for data in &self.loaded.data_files {
             writeln!(f, "  volume data     {}", data.display())?;
         }
-        writeln!(f, "  output          {} ({}x{}, {format})", self.output.display(), s.width, s.height)?;
+        writeln!(
+            f,
+            "  output          {} ({}x{}, {format})",
+            self.output.display(),
+            s.width,
+            s.height
+        )?;
         writeln!(f, "  cpu             {}", cpu_model())?;
         writeln!(f, "  threads         {}", self.stats.threads)?;
-        writeln!(f, "  setup + load    {:.3} s (volume data {:.3} s)", self.setup_time.as_secs_f64(), self.loaded.data_load_time.as_secs_f64())?;
-        writeln!(f, "  render          {:.3} s", self.render_time.as_secs_f64())?;
-        writeln!(f, "  post-process    {:.3} s (encode and write)", self.post_time.as_secs_f64())?;
-        writeln!(f, "  image size      {} x {} = {} pixels", s.width, s.height, s.width as u64 * s.height as u64)?;
+        writeln!(
+            f,
+            "  setup + load    {:.3} s (volume data {:.3} s)",
+            self.setup_time.as_secs_f64(),
+            self.loaded.data_load_time.as_secs_f64()
+        )?;
+        writeln!(
+            f,
+            "  render          {:.3} s",
+            self.render_time.as_secs_f64()
+        )?;
+        writeln!(
+            f,
+            "  post-process    {:.3} s (encode and write)",
+            self.post_time.as_secs_f64()
+        )?;
+        writeln!(
+            f,
+            "  image size      {} x {} = {} pixels",
+            s.width,
+            s.height,
+            s.width as u64 * s.height as u64
+        )?;
         let rays = self.stats.rays.rays;
-        writeln!(f, "  rays            {rays} ({:.2} M/s)", rays as f64 / secs / 1e6)?;
+        writeln!(
+            f,
+            "  rays            {rays} ({:.2} M/s)",
+            rays as f64 / secs / 1e6
+        )?;
         let samples = self.stats.rays.volume_samples;
-        writeln!(f, "  volume samples  {samples} ({:.2} M/s)", samples as f64 / secs / 1e6)
+        writeln!(
+            f,
+            "  volume samples  {samples} ({:.2} M/s)",
+            samples as f64 / secs / 1e6
+        )
     }
 }
 
@@ -51,6 +84,11 @@ impl fmt::Display for Report<'_> {
 fn cpu_model() -> String {
     std::fs::read_to_string("/proc/cpuinfo")
         .ok()
-        .and_then(|t| t.lines().find(|l| l.starts_with("model name")).and_then(|l| l.split_once(':')).map(|(_, v)| v.trim().to_string()))
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_string())
+        })
         .unwrap_or_else(|| "unknown".into())
 }

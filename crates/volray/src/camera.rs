@@ -18,7 +18,12 @@ impl Frame {
         let forward = (lookat - eye).try_normalize()?;
         let right = forward.cross(up).try_normalize()?;
         let up = right.cross(forward);
-        Some(Frame { eye, right, up, forward })
+        Some(Frame {
+            eye,
+            right,
+            up,
+            forward,
+        })
     }
 }
 
@@ -43,22 +48,44 @@ impl Camera {
     /// A perspective camera with vertical field of view `fov_degrees` in (0, 180) and
     /// `aspect = width / height`. `None` for a degenerate view (see [`Camera::orthographic`]).
     #[must_use]
-    pub fn perspective(eye: Vec3, lookat: Vec3, up: Vec3, fov_degrees: f32, aspect: f32) -> Option<Self> {
+    pub fn perspective(
+        eye: Vec3,
+        lookat: Vec3,
+        up: Vec3,
+        fov_degrees: f32,
+        aspect: f32,
+    ) -> Option<Self> {
         if !(fov_degrees > 0.0 && fov_degrees < 180.0) {
             return None;
         }
         let tan_half_fov = (0.5 * fov_degrees.to_radians()).tan();
-        Some(Camera { frame: Frame::look_at(eye, lookat, up)?, projection: Projection::Perspective { tan_half_fov }, aspect })
+        Some(Camera {
+            frame: Frame::look_at(eye, lookat, up)?,
+            projection: Projection::Perspective { tan_half_fov },
+            aspect,
+        })
     }
 
     /// An orthographic camera showing `height` world units vertically. `None` when `height` is
     /// not positive, `eye == lookat`, or `up` is parallel to the view direction.
     #[must_use]
-    pub fn orthographic(eye: Vec3, lookat: Vec3, up: Vec3, height: f32, aspect: f32) -> Option<Self> {
-        if !(height > 0.0) {
+    pub fn orthographic(
+        eye: Vec3,
+        lookat: Vec3,
+        up: Vec3,
+        height: f32,
+        aspect: f32,
+    ) -> Option<Self> {
+        if height.is_nan() || height <= 0.0 {
             return None;
         }
-        Some(Camera { frame: Frame::look_at(eye, lookat, up)?, projection: Projection::Orthographic { half_height: 0.5 * height }, aspect })
+        Some(Camera {
+            frame: Frame::look_at(eye, lookat, up)?,
+            projection: Projection::Orthographic {
+                half_height: 0.5 * height,
+            },
+            aspect,
+        })
     }
 
     /// The same camera for an image of aspect ratio `aspect = width / height`.
@@ -79,11 +106,14 @@ impl Camera {
         let f = &self.frame;
         match self.projection {
             Projection::Perspective { tan_half_fov } => {
-                let dir = f.forward + (u * self.aspect * tan_half_fov) * f.right + (v * tan_half_fov) * f.up;
+                let dir = f.forward
+                    + (u * self.aspect * tan_half_fov) * f.right
+                    + (v * tan_half_fov) * f.up;
                 Ray::new(f.eye, dir)
             }
             Projection::Orthographic { half_height } => {
-                let origin = f.eye + (u * self.aspect * half_height) * f.right + (v * half_height) * f.up;
+                let origin =
+                    f.eye + (u * self.aspect * half_height) * f.right + (v * half_height) * f.up;
                 Ray::new(origin, f.forward)
             }
         }
@@ -96,7 +126,8 @@ mod tests {
 
     #[test]
     fn centre_ray_looks_at_lookat() {
-        let cam = Camera::perspective(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 40.0, 1.5).unwrap();
+        let cam =
+            Camera::perspective(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 40.0, 1.5).unwrap();
         let r = cam.ray(0.0, 0.0);
         assert!((r.dir - -Vec3::Z).length() < 1e-6);
         // The top edge of the film is fov/2 above the axis.
@@ -106,7 +137,8 @@ mod tests {
 
     #[test]
     fn orthographic_rays_are_parallel_and_span_height() {
-        let cam = Camera::orthographic(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 4.0, 1.0).unwrap();
+        let cam =
+            Camera::orthographic(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 4.0, 1.0).unwrap();
         let a = cam.ray(0.0, 1.0);
         let b = cam.ray(0.0, -1.0);
         assert_eq!(a.dir, b.dir);

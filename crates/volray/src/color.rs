@@ -10,14 +10,22 @@ pub type Rgb = glam::Vec3;
 #[must_use]
 pub fn srgb_encode(linear: f32) -> f32 {
     let c = linear.clamp(0.0, 1.0);
-    if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
+    if c <= 0.003_130_8 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
 }
 
 /// The linear value of one sRGB-encoded channel in `[0, 1]`.
 #[must_use]
 pub fn srgb_decode(encoded: f32) -> f32 {
     let c = encoded.clamp(0.0, 1.0);
-    if c <= 0.040_45 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+    if c <= 0.040_45 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
 }
 
 /// A value in `[0, 1]` quantized to 8 bits with rounding.

@@ -14,7 +14,11 @@ impl Image {
     /// A black image.
     #[must_use]
     pub fn new(width: u32, height: u32) -> Self {
-        Image { width, height, pixels: vec![Rgb::ZERO; width as usize * height as usize] }
+        Image {
+            width,
+            height,
+            pixels: vec![Rgb::ZERO; width as usize * height as usize],
+        }
     }
 
     /// Width in pixels.
@@ -54,7 +58,16 @@ impl Image {
     /// Interleaved 8-bit RGB: sRGB-encoded when `srgb`, else linear values clamped to `[0, 1]`.
     #[must_use]
     pub fn to_rgb8(&self, srgb: bool) -> Vec<u8> {
-        let encode = |v: f32| if srgb { quantize_u8(srgb_encode(v)) } else { quantize_u8(v) };
-        self.pixels.iter().flat_map(|c| [encode(c.x), encode(c.y), encode(c.z)]).collect()
+        let encode = |v: f32| {
+            if srgb {
+                quantize_u8(srgb_encode(v))
+            } else {
+                quantize_u8(v)
+            }
+        };
+        self.pixels
+            .iter()
+            .flat_map(|c| [encode(c.x), encode(c.y), encode(c.z)])
+            .collect()
     }
 }

@@ -46,11 +46,17 @@ impl Light {
                 let to_light = position - p;
                 let distance = to_light.length();
                 let wi = to_light.try_normalize()?;
-                Some(LightSample { wi, distance, color })
+                Some(LightSample {
+                    wi,
+                    distance,
+                    color,
+                })
             }
-            Light::Directional { direction, color } => {
-                Some(LightSample { wi: -direction, distance: f32::INFINITY, color })
-            }
+            Light::Directional { direction, color } => Some(LightSample {
+                wi: -direction,
+                distance: f32::INFINITY,
+                color,
+            }),
         }
     }
 }

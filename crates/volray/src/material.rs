@@ -31,6 +31,10 @@ impl Material {
     /// A grey Lambert material without reflection.
     #[must_use]
     pub fn lambert(diffuse: Rgb) -> Self {
-        Material { diffuse, model: SurfaceModel::Lambert, reflect: 0.0 }
+        Material {
+            diffuse,
+            model: SurfaceModel::Lambert,
+            reflect: 0.0,
+        }
     }
 }

@@ -35,10 +35,16 @@ pub struct RenderStats {
 
 /// Renders `scene` at its width and height. `progress(done, total)` is called from worker
 /// threads after each finished tile.
-pub fn render(scene: &Scene, options: RenderOptions, progress: &(dyn Fn(usize, usize) + Sync)) -> Result<(Image, RenderStats)> {
+pub fn render(
+    scene: &Scene,
+    options: RenderOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<(Image, RenderStats)> {
     let (width, height) = (scene.width, scene.height);
     if width == 0 || height == 0 {
-        return Err(Error::Invalid(format!("image size {width}x{height} has no pixels")));
+        return Err(Error::Invalid(format!(
+            "image size {width}x{height} has no pixels"
+        )));
     }
     let camera = scene.camera.with_aspect(width as f32 / height as f32);
     let pool = rayon::ThreadPoolBuilder::new()
@@ -58,7 +64,10 @@ pub fn render(scene: &Scene, options: RenderOptions, progress: &(dyn Fn(usize, u
             .collect()
     });
     let mut image = Image::new(width, height);
-    let mut stats = RenderStats { threads: pool.current_num_threads(), ..RenderStats::default() };
+    let mut stats = RenderStats {
+        threads: pool.current_num_threads(),
+        ..RenderStats::default()
+    };
     for (tile, (pixels, tile_stats)) in tiles.iter().zip(rendered) {
         stats.rays += tile_stats;
         for (i, c) in pixels.into_iter().enumerate() {
@@ -82,7 +91,12 @@ fn tiles(width: u32, height: u32) -> Vec<Tile> {
     let mut out = Vec::new();
     for y0 in (0..height).step_by(TILE as usize) {
         for x0 in (0..width).step_by(TILE as usize) {
-            out.push(Tile { x0, y0, w: TILE.min(width - x0), h: TILE.min(height - y0) });
+            out.push(Tile {
+                x0,
+                y0,
+                w: TILE.min(width - x0),
+                h: TILE.min(height - y0),
+            });
         }
     }
     out

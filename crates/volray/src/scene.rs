@@ -49,7 +49,11 @@ impl Scene {
     pub fn validate(&self) -> Result<()> {
         for (i, o) in self.objects.iter().enumerate() {
             if o.material >= self.materials.len() {
-                return Err(Error::Invalid(format!("object {i} uses material {} of {}", o.material, self.materials.len())));
+                return Err(Error::Invalid(format!(
+                    "object {i} uses material {} of {}",
+                    o.material,
+                    self.materials.len()
+                )));
             }
         }
         for (i, a) in self.volumes.iter().enumerate() {
@@ -83,6 +87,8 @@ impl Scene {
     #[must_use]
     pub fn occluded(&self, ray: &Ray, max_t: f32) -> bool {
         let range = Interval::new(0.0, max_t);
-        self.objects.iter().any(|o| o.shape.intersect(ray, range).is_some())
+        self.objects
+            .iter()
+            .any(|o| o.shape.intersect(ray, range).is_some())
     }
 }

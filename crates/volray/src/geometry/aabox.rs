@@ -7,9 +7,15 @@ pub(super) fn intersect(aabb: &Aabb, ray: &Ray, range: Interval) -> Option<Hit> 
     if inside.is_empty() {
         return None;
     }
-    let t = [inside.min, inside.max].into_iter().find(|&t| range.surrounds(t))?;
+    let t = [inside.min, inside.max]
+        .into_iter()
+        .find(|&t| range.surrounds(t))?;
     let point = ray.at(t);
-    Some(Hit { t, point, normal: face_normal(aabb, point) })
+    Some(Hit {
+        t,
+        point,
+        normal: face_normal(aabb, point),
+    })
 }
 
 /// The outward normal of the face nearest to `p` (relative to the box size).

@@ -11,9 +11,15 @@ pub(super) fn intersect(center: Vec3, radius: f32, ray: &Ray, range: Interval) -
         return None;
     }
     let root = discriminant.sqrt();
-    let t = [-half_b - root, -half_b + root].into_iter().find(|&t| range.surrounds(t))?;
+    let t = [-half_b - root, -half_b + root]
+        .into_iter()
+        .find(|&t| range.surrounds(t))?;
     let point = ray.at(t);
-    Some(Hit { t, point, normal: (point - center) / radius })
+    Some(Hit {
+        t,
+        point,
+        normal: (point - center) / radius,
+    })
 }
 
 #[cfg(test)]
@@ -27,7 +33,14 @@ mod tests {
         assert!((hit.t - 4.0).abs() < 1e-5);
         assert!((hit.normal - -Vec3::Z).length() < 1e-5);
         let inside = Ray::new(Vec3::ZERO, Vec3::X);
-        assert!((intersect(Vec3::ZERO, 1.0, &inside, Interval::POSITIVE).unwrap().t - 1.0).abs() < 1e-6);
+        assert!(
+            (intersect(Vec3::ZERO, 1.0, &inside, Interval::POSITIVE)
+                .unwrap()
+                .t
+                - 1.0)
+                .abs()
+                < 1e-6
+        );
         assert!(intersect(Vec3::new(0.0, 3.0, 0.0), 1.0, &ray, Interval::POSITIVE).is_none());
     }
 }

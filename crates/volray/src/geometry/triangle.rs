@@ -22,7 +22,11 @@ pub(super) fn intersect(a: Vec3, b: Vec3, c: Vec3, ray: &Ray, range: Interval) -
         return None;
     }
     let t = e2.dot(q) * inv_det;
-    range.surrounds(t).then(|| Hit { t, point: ray.at(t), normal: e1.cross(e2).normalize() })
+    range.surrounds(t).then(|| Hit {
+        t,
+        point: ray.at(t),
+        normal: e1.cross(e2).normalize(),
+    })
 }
 
 #[cfg(test)]

@@ -32,7 +32,14 @@ impl Composite {
 /// Samples sit on a global grid `t = k * world_step` with `t` in `[segment.min, segment.max)`,
 /// so the pieces of one ray (split at surfaces or at other volumes) sample consistently and
 /// never twice.
-pub fn march(volume: &Volume, ray: &Ray, segment: Interval, lights: &[Light], acc: &mut Composite, stats: &mut RayStats) -> bool {
+pub fn march(
+    volume: &Volume,
+    ray: &Ray,
+    segment: Interval,
+    lights: &[Light],
+    acc: &mut Composite,
+    stats: &mut RayStats,
+) -> bool {
     with_grid!(&volume.data, grid => march_grid(volume, grid, ray, segment, lights, acc, stats))
 }
 

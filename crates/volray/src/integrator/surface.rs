@@ -11,21 +11,34 @@ use crate::scene::Scene;
 #[must_use]
 pub fn shade_local(scene: &Scene, hit: &Hit, material: &Material, ray_dir: Vec3) -> Rgb {
     let to_viewer = -ray_dir;
-    let n = if hit.normal.dot(to_viewer) < 0.0 { -hit.normal } else { hit.normal };
+    let n = if hit.normal.dot(to_viewer) < 0.0 {
+        -hit.normal
+    } else {
+        hit.normal
+    };
     let mut color = scene.ambient * material.diffuse;
     for light in &scene.lights {
-        let Some(ls) = light.sample(hit.point) else { continue };
+        let Some(ls) = light.sample(hit.point) else {
+            continue;
+        };
         let n_dot_l = n.dot(ls.wi);
         if n_dot_l <= 0.0 {
             continue;
         }
         let shadow_ray = spawn_ray(hit.point, hit.normal, ls.wi);
         // The shadow ray starts a little off the surface; measure the remaining distance from there.
-        if scene.occluded(&shadow_ray, (ls.distance - (shadow_ray.origin - hit.point).length()).max(0.0)) {
+        if scene.occluded(
+            &shadow_ray,
+            (ls.distance - (shadow_ray.origin - hit.point).length()).max(0.0),
+        ) {
             continue;
         }
         color += ls.color * material.diffuse * n_dot_l;
-        if let SurfaceModel::Phong { specular, shininess } = material.model {
+        if let SurfaceModel::Phong {
+            specular,
+            shininess,
+        } = material.model
+        {
             let r = 2.0 * n_dot_l * n - ls.wi;
             let r_dot_v = r.dot(to_viewer);
             if r_dot_v > 0.0 {

@@ -27,7 +27,13 @@ pub fn trace(scene: &Scene, ray: &Ray, range: Interval, depth: u32, stats: &mut 
             let local = shade_local(scene, &hit, material, ray.dir);
             if material.reflect > 0.0 && depth < scene.max_depth {
                 let dir = reflect(ray.dir, hit.normal);
-                let mirror = trace(scene, &spawn_ray(hit.point, hit.normal, dir), Interval::POSITIVE, depth + 1, stats);
+                let mirror = trace(
+                    scene,
+                    &spawn_ray(hit.point, hit.normal, dir),
+                    Interval::POSITIVE,
+                    depth + 1,
+                    stats,
+                );
                 local * (1.0 - material.reflect) + mirror * material.reflect
             } else {
                 local
@@ -41,7 +47,13 @@ pub fn trace(scene: &Scene, ray: &Ray, range: Interval, depth: u32, stats: &mut 
 /// overlap, so their segments are disjoint and ordering by entry is front-to-back order. Returns
 /// true when the ray terminated. Picks the next volume by a linear scan: no allocation per ray,
 /// and scenes hold few volumes.
-fn composite_volumes(scene: &Scene, ray: &Ray, range: Interval, acc: &mut Composite, stats: &mut RayStats) -> bool {
+fn composite_volumes(
+    scene: &Scene,
+    ray: &Ray,
+    range: Interval,
+    acc: &mut Composite,
+    stats: &mut RayStats,
+) -> bool {
     let mut after = f32::NEG_INFINITY;
     loop {
         let next = scene
@@ -50,7 +62,9 @@ fn composite_volumes(scene: &Scene, ray: &Ray, range: Interval, acc: &mut Compos
             .map(|v| (v, v.ray_interval(ray, range)))
             .filter(|(_, seg)| !seg.is_empty() && seg.min > after)
             .min_by(|a, b| a.1.min.total_cmp(&b.1.min));
-        let Some((volume, segment)) = next else { return false };
+        let Some((volume, segment)) = next else {
+            return false;
+        };
         after = segment.min;
         if march(volume, ray, segment, &scene.lights, acc, stats) {
             return true;

@@ -9,7 +9,10 @@ use std::path::{Path, PathBuf};
 /// Writes `path` by calling `write` on a buffered temporary file in the same folder and renaming
 /// it to `path` once everything is flushed. On any error the temporary file is removed and
 /// `path` is left as it was.
-pub fn write_atomically(path: &Path, write: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>) -> Result<()> {
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut BufWriter<File>) -> std::io::Result<()>,
+) -> Result<()> {
     let tmp = temporary_path(path);
     let result = File::create(&tmp).and_then(|file| {
         let mut w = BufWriter::new(file);
@@ -28,7 +31,10 @@ pub fn write_atomically(path: &Path, write: impl FnOnce(&mut BufWriter<File>) ->
 /// `dir/.name.tmp-PID`: hidden, in the target's folder (so the rename stays on one file system),
 /// and distinct per process.
 fn temporary_path(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
 

@@ -18,10 +18,17 @@ pub enum ImageFormat {
 impl ImageFormat {
     /// The format for `path`'s extension, or an error naming it.
     pub fn from_path(path: &Path) -> Result<Self> {
-        match path.extension().map(|e| e.to_string_lossy().to_ascii_lowercase()).as_deref() {
+        match path
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase())
+            .as_deref()
+        {
             Some("png") => Ok(ImageFormat::Png),
             Some("pfm") => Ok(ImageFormat::Pfm),
-            _ => Err(Error::Invalid(format!("{}: unknown image format (use .png or .pfm)", path.display()))),
+            _ => Err(Error::Invalid(format!(
+                "{}: unknown image format (use .png or .pfm)",
+                path.display()
+            ))),
         }
     }
 }
@@ -45,7 +52,9 @@ fn write_png(path: &Path, image: &Image, srgb: bool) -> Result<()> {
             encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
         }
         let mut writer = encoder.write_header().map_err(std::io::Error::other)?;
-        writer.write_image_data(&bytes).map_err(std::io::Error::other)?;
+        writer
+            .write_image_data(&bytes)
+            .map_err(std::io::Error::other)?;
         writer.finish().map_err(std::io::Error::other)
     })
 }
@@ -99,12 +108,20 @@ pub fn read_pfm(path: &Path) -> Result<Image> {
     let mut image = Image::new(w, h);
     let read = |i: usize| {
         let b: [u8; 4] = data[4 * i..4 * i + 4].try_into().expect("4 bytes");
-        if scale < 0.0 { f32::from_le_bytes(b) } else { f32::from_be_bytes(b) }
+        if scale < 0.0 {
+            f32::from_le_bytes(b)
+        } else {
+            f32::from_be_bytes(b)
+        }
     };
     for row in 0..h {
         for x in 0..w {
             let i = 3 * (row as usize * w as usize + x as usize);
-            image.set(x, h - 1 - row, crate::color::Rgb::new(read(i), read(i + 1), read(i + 2)));
+            image.set(
+                x,
+                h - 1 - row,
+                crate::color::Rgb::new(read(i), read(i + 1), read(i + 2)),
+            );
         }
     }
     Ok(image)

@@ -28,10 +28,16 @@ pub fn checked_volume_bytes(path: &Path, dims: [u64; 3], voxel_type: VoxelType) 
     if bytes > limit {
         return Err(Error::data(
             path,
-            format!("dims {} need {} of memory, more than this machine has ({})", desc(), gib(bytes), gib(limit)),
+            format!(
+                "dims {} need {} of memory, more than this machine has ({})",
+                desc(),
+                gib(bytes),
+                gib(limit)
+            ),
         ));
     }
-    usize::try_from(bytes).map_err(|_| Error::data(path, format!("dims {} do not fit in memory", desc())))
+    usize::try_from(bytes)
+        .map_err(|_| Error::data(path, format!("dims {} do not fit in memory", desc())))
 }
 
 fn gib(bytes: u64) -> String {
@@ -45,10 +51,17 @@ mod tests {
     #[test]
     fn overflow_and_huge_sizes_are_refused() {
         let p = Path::new("x.raw");
-        assert_eq!(checked_volume_bytes(p, [2, 3, 4], VoxelType::U16).unwrap(), 48);
-        let e = checked_volume_bytes(p, [u64::MAX, 2, 2], VoxelType::U8).unwrap_err().to_string();
+        assert_eq!(
+            checked_volume_bytes(p, [2, 3, 4], VoxelType::U16).unwrap(),
+            48
+        );
+        let e = checked_volume_bytes(p, [u64::MAX, 2, 2], VoxelType::U8)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("overflows"), "{e}");
-        let e = checked_volume_bytes(p, [100_000, 100_000, 100_000], VoxelType::F32).unwrap_err().to_string();
+        let e = checked_volume_bytes(p, [100_000, 100_000, 100_000], VoxelType::F32)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("more than this machine has"), "{e}");
     }
 }

@@ -32,7 +32,13 @@ pub fn read_nifti(path: &Path) -> Result<(VoxelData, Option<Vec3>)> {
     let count: usize = dims.iter().product();
     let needed = count * voxel_type.size();
     if raw.len() < needed {
-        return Err(Error::data(path, format!("truncated: {} bytes of voxels, the header's dims need {needed}", raw.len())));
+        return Err(Error::data(
+            path,
+            format!(
+                "truncated: {} bytes of voxels, the header's dims need {needed}",
+                raw.len()
+            ),
+        ));
     }
     let data = decode(&raw[..needed], dims, voxel_type, endian)?;
     let spacing = Vec3::new(header.pixdim[1], header.pixdim[2], header.pixdim[3]);
@@ -52,7 +58,13 @@ fn check_header(path: &Path, header: &NiftiHeader) -> Result<([usize; 3], VoxelT
     }
     let dim = |i: usize| if i <= rank { header.dim[i] as usize } else { 1 };
     if (4..=rank).any(|i| dim(i) != 1) {
-        return Err(Error::data(path, format!("a {rank}D image with extra dims {:?}: only 3D volumes are supported", &header.dim[4..=rank])));
+        return Err(Error::data(
+            path,
+            format!(
+                "a {rank}D image with extra dims {:?}: only 3D volumes are supported",
+                &header.dim[4..=rank]
+            ),
+        ));
     }
     let voxel_type = match header.data_type() {
         Ok(NiftiType::Uint8) => VoxelType::U8,
@@ -63,7 +75,12 @@ fn check_header(path: &Path, header: &NiftiHeader) -> Result<([usize; 3], VoxelT
         Ok(NiftiType::Int32) => VoxelType::I32,
         Ok(NiftiType::Float32) => VoxelType::F32,
         Ok(NiftiType::Float64) => VoxelType::F64,
-        _ => return Err(Error::data(path, format!("NIfTI datatype {} is not supported", header.datatype))),
+        _ => {
+            return Err(Error::data(
+                path,
+                format!("NIfTI datatype {} is not supported", header.datatype),
+            ));
+        }
     };
     Ok(([dim(1), dim(2), dim(3)], voxel_type))
 }

@@ -52,7 +52,8 @@ pub fn read_nrrd(path: &Path) -> Result<(VoxelData, Option<Vec3>)> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let (header_text, data_start) = split_header(path, &bytes)?;
     let header = parse_header(path, header_text)?;
-    let bytes_needed = checked_volume_bytes(path, header.dims.map(|n| n as u64), header.voxel_type)?;
+    let bytes_needed =
+        checked_volume_bytes(path, header.dims.map(|n| n as u64), header.voxel_type)?;
     let (data_path, payload) = match &header.data_file {
         Some(file) => {
             let data = std::fs::read(file).map_err(|e| Error::io(file, e))?;
@@ -63,7 +64,12 @@ pub fn read_nrrd(path: &Path) -> Result<(VoxelData, Option<Vec3>)> {
     let payload = skip(&data_path, &payload, header.line_skip, header.byte_skip)?;
     let data = match header.encoding {
         Encoding::Raw => binary(&data_path, &header, payload.to_vec(), bytes_needed)?,
-        Encoding::Gzip => binary(&data_path, &header, gunzip(&data_path, payload, bytes_needed)?, bytes_needed)?,
+        Encoding::Gzip => binary(
+            &data_path,
+            &header,
+            gunzip(&data_path, payload, bytes_needed)?,
+            bytes_needed,
+        )?,
         Encoding::Ascii => ascii(&data_path, &header, payload)?,
     };
     Ok((data, header.spacing))
@@ -72,18 +78,37 @@ pub fn read_nrrd(path: &Path) -> Result<(VoxelData, Option<Vec3>)> {
 /// The header text (without the blank line ending it) and where the data starts.
 fn split_header<'a>(path: &Path, bytes: &'a [u8]) -> Result<(&'a str, usize)> {
     if !bytes.starts_with(b"NRRD000") {
-        return Err(Error::Parse { path: path.into(), line: 1, message: "not a NRRD file (no NRRD000x magic)".into() });
+        return Err(Error::Parse {
+            path: path.into(),
+            line: 1,
+            message: "not a NRRD file (no NRRD000x magic)".into(),
+        });
     }
-    let end = bytes.windows(2).position(|w| w == b"\n\n").map(|i| (i, i + 2));
-    let end = end.or_else(|| bytes.windows(4).position(|w| w == b"\r\n\r\n").map(|i| (i, i + 4)));
+    let end = bytes
+        .windows(2)
+        .position(|w| w == b"\n\n")
+        .map(|i| (i, i + 2));
+    let end = end.or_else(|| {
+        bytes
+            .windows(4)
+            .position(|w| w == b"\r\n\r\n")
+            .map(|i| (i, i + 4))
+    });
     let (header_end, data_start) = end.unwrap_or((bytes.len(), bytes.len()));
-    let text = std::str::from_utf8(&bytes[..header_end])
-        .map_err(|_| Error::Parse { path: path.into(), line: 1, message: "header is not text".into() })?;
+    let text = std::str::from_utf8(&bytes[..header_end]).map_err(|_| Error::Parse {
+        path: path.into(),
+        line: 1,
+        message: "header is not text".into(),
+    })?;
     Ok((text, data_start))
 }
 
 fn parse_header(path: &Path, text: &str) -> Result<NrrdHeader> {
-    let err = |line: usize, message: String| Error::Parse { path: path.into(), line, message };
+    let err = |line: usize, message: String| Error::Parse {
+        path: path.into(),
+        line,
+        message,
+    };
     let mut fields = std::collections::HashMap::new();
     for (i, line) in text.lines().enumerate().skip(1) {
         let line = line.trim_end_matches('\r');
@@ -93,16 +118,23 @@ fn parse_header(path: &Path, text: &str) -> Result<NrrdHeader> {
         let Some((key, value)) = line.split_once(": ") else {
             return Err(err(i + 1, format!("expected `field: value`, got `{line}`")));
         };
-        fields.insert(key.trim().to_ascii_lowercase(), (i + 1, value.trim().to_string()));
+        fields.insert(
+            key.trim().to_ascii_lowercase(),
+            (i + 1, value.trim().to_string()),
+        );
     }
     let get = |key: &str| fields.get(key).map(|(l, v)| (*l, v.as_str()));
-    let require = |key: &str| get(key).ok_or_else(|| err(1, format!("missing required field `{key}`")));
+    let require =
+        |key: &str| get(key).ok_or_else(|| err(1, format!("missing required field `{key}`")));
 
     let (line, ty) = require("type")?;
     let voxel_type = parse_type(ty).ok_or_else(|| err(line, format!("unsupported type `{ty}`")))?;
     let (line, dim) = require("dimension")?;
     if dim != "3" {
-        return Err(err(line, format!("dimension {dim}: only 3D scalar volumes are supported")));
+        return Err(err(
+            line,
+            format!("dimension {dim}: only 3D scalar volumes are supported"),
+        ));
     }
     let (line, sizes) = require("sizes")?;
     let dims = parse_numbers::<usize>(sizes)
@@ -120,23 +152,40 @@ fn parse_header(path: &Path, text: &str) -> Result<NrrdHeader> {
         "raw" => Encoding::Raw,
         "gzip" | "gz" => Encoding::Gzip,
         "ascii" | "text" | "txt" => Encoding::Ascii,
-        other => return Err(err(line, format!("encoding `{other}` is not supported (raw, gzip, ascii are)"))),
+        other => {
+            return Err(err(
+                line,
+                format!("encoding `{other}` is not supported (raw, gzip, ascii are)"),
+            ));
+        }
     };
     if voxel_type.size() > 1 && encoding != Encoding::Ascii && endian.is_none() {
-        return Err(err(line, "multi-byte binary data needs an `endian` field".into()));
+        return Err(err(
+            line,
+            "multi-byte binary data needs an `endian` field".into(),
+        ));
     }
-    let spacing = parse_spacing(&get("spacings"), &get("space directions")).map_err(|(l, m)| err(l, m))?;
+    let spacing =
+        parse_spacing(&get("spacings"), &get("space directions")).map_err(|(l, m)| err(l, m))?;
     let data_file = match get("data file").or(get("datafile")) {
         None => None,
         Some((line, f)) if f.starts_with("LIST") || f.split_whitespace().count() > 1 => {
-            return Err(err(line, format!("data file `{f}`: multi-file data is not supported")));
+            return Err(err(
+                line,
+                format!("data file `{f}`: multi-file data is not supported"),
+            ));
         }
         Some((_, f)) => Some(path.parent().unwrap_or(Path::new("")).join(f)),
     };
     let skip_field = |key: &str, alias: &str| -> Result<usize> {
         match get(key).or(get(alias)) {
             None => Ok(0),
-            Some((line, v)) => v.parse().map_err(|_| err(line, format!("{key} `{v}`: expected a non-negative integer"))),
+            Some((line, v)) => v.parse().map_err(|_| {
+                err(
+                    line,
+                    format!("{key} `{v}`: expected a non-negative integer"),
+                )
+            }),
         }
     };
     Ok(NrrdHeader {
@@ -155,8 +204,12 @@ fn parse_type(ty: &str) -> Option<VoxelType> {
     Some(match ty {
         "uchar" | "unsigned char" | "uint8" | "uint8_t" => VoxelType::U8,
         "signed char" | "int8" | "int8_t" => VoxelType::I8,
-        "ushort" | "unsigned short" | "unsigned short int" | "uint16" | "uint16_t" => VoxelType::U16,
-        "short" | "short int" | "signed short" | "signed short int" | "int16" | "int16_t" => VoxelType::I16,
+        "ushort" | "unsigned short" | "unsigned short int" | "uint16" | "uint16_t" => {
+            VoxelType::U16
+        }
+        "short" | "short int" | "signed short" | "signed short int" | "int16" | "int16_t" => {
+            VoxelType::I16
+        }
         "uint" | "unsigned int" | "uint32" | "uint32_t" => VoxelType::U32,
         "int" | "signed int" | "int32" | "int32_t" => VoxelType::I32,
         "float" => VoxelType::F32,
@@ -170,21 +223,41 @@ fn parse_numbers<T: std::str::FromStr>(s: &str) -> Option<Vec<T>> {
 }
 
 /// Spacing from `spacings` or from the lengths of `space directions` vectors `(x,y,z)`.
-fn parse_spacing(spacings: &Option<(usize, &str)>, directions: &Option<(usize, &str)>) -> Result<Option<Vec3>, (usize, String)> {
+fn parse_spacing(
+    spacings: &Option<(usize, &str)>,
+    directions: &Option<(usize, &str)>,
+) -> Result<Option<Vec3>, (usize, String)> {
     if let Some((line, s)) = spacings {
-        let v = parse_numbers::<f32>(s).filter(|v| v.len() == 3).ok_or((*line, format!("spacings `{s}`: expected 3 numbers")))?;
-        return Ok(Some(Vec3::new(v[0], v[1], v[2])).filter(|s| s.is_finite() && s.min_element() > 0.0));
+        let v = parse_numbers::<f32>(s)
+            .filter(|v| v.len() == 3)
+            .ok_or((*line, format!("spacings `{s}`: expected 3 numbers")))?;
+        return Ok(
+            Some(Vec3::new(v[0], v[1], v[2])).filter(|s| s.is_finite() && s.min_element() > 0.0)
+        );
     }
-    let Some((line, s)) = directions else { return Ok(None) };
-    let bad = || (*line, format!("space directions `{s}`: expected 3 vectors like (1,0,0)"));
+    let Some((line, s)) = directions else {
+        return Ok(None);
+    };
+    let bad = || {
+        (
+            *line,
+            format!("space directions `{s}`: expected 3 vectors like (1,0,0)"),
+        )
+    };
     let vectors: Vec<&str> = s.split_whitespace().collect();
     if vectors.len() != 3 {
         return Err(bad());
     }
     let mut lengths = [0.0f32; 3];
     for (axis, v) in vectors.iter().enumerate() {
-        let inner = v.strip_prefix('(').and_then(|v| v.strip_suffix(')')).ok_or_else(bad)?;
-        let c: Vec<f32> = inner.split(',').map(|t| t.trim().parse().map_err(|_| bad())).collect::<Result<_, _>>()?;
+        let inner = v
+            .strip_prefix('(')
+            .and_then(|v| v.strip_suffix(')'))
+            .ok_or_else(bad)?;
+        let c: Vec<f32> = inner
+            .split(',')
+            .map(|t| t.trim().parse().map_err(|_| bad()))
+            .collect::<Result<_, _>>()?;
         lengths[axis] = c.iter().map(|x| x * x).sum::<f32>().sqrt();
     }
     Ok(Some(Vec3::from_array(lengths)).filter(|s| s.is_finite() && s.min_element() > 0.0))
@@ -193,10 +266,14 @@ fn parse_spacing(spacings: &Option<(usize, &str)>, directions: &Option<(usize, &
 fn skip<'a>(path: &Path, data: &'a [u8], lines: usize, bytes: usize) -> Result<&'a [u8]> {
     let mut rest = data;
     for _ in 0..lines {
-        let nl = rest.iter().position(|&b| b == b'\n').ok_or_else(|| Error::data(path, "line skip runs past the end of the data"))?;
+        let nl = rest
+            .iter()
+            .position(|&b| b == b'\n')
+            .ok_or_else(|| Error::data(path, "line skip runs past the end of the data"))?;
         rest = &rest[nl + 1..];
     }
-    rest.get(bytes..).ok_or_else(|| Error::data(path, "byte skip runs past the end of the data"))
+    rest.get(bytes..)
+        .ok_or_else(|| Error::data(path, "byte skip runs past the end of the data"))
 }
 
 /// Decompresses at most `expected + 1` bytes, so a corrupt or hostile stream cannot grow past
@@ -212,25 +289,46 @@ fn gunzip(path: &Path, data: &[u8], expected: usize) -> Result<Vec<u8>> {
 
 fn binary(path: &Path, h: &NrrdHeader, data: Vec<u8>, needed: usize) -> Result<VoxelData> {
     if data.len() < needed {
-        return Err(Error::data(path, format!("truncated: {} bytes of data, sizes and type need {needed}", data.len())));
+        return Err(Error::data(
+            path,
+            format!(
+                "truncated: {} bytes of data, sizes and type need {needed}",
+                data.len()
+            ),
+        ));
     }
     // Trailing bytes (a final newline, padding) are allowed by the format; use the first `needed`.
-    decode(&data[..needed], h.dims, h.voxel_type, h.endian.unwrap_or(Endian::Little))
+    decode(
+        &data[..needed],
+        h.dims,
+        h.voxel_type,
+        h.endian.unwrap_or(Endian::Little),
+    )
 }
 
 fn ascii(path: &Path, h: &NrrdHeader, data: &[u8]) -> Result<VoxelData> {
-    let text = std::str::from_utf8(data).map_err(|_| Error::data(path, "ascii data is not text"))?;
+    let text =
+        std::str::from_utf8(data).map_err(|_| Error::data(path, "ascii data is not text"))?;
     let count = h.dims.iter().product::<usize>();
     let values: Vec<f64> = text
         .split_whitespace()
         .take(count)
-        .map(|t| t.parse::<f64>().map_err(|_| Error::data(path, format!("ascii data: `{t}` is not a number"))))
+        .map(|t| {
+            t.parse::<f64>()
+                .map_err(|_| Error::data(path, format!("ascii data: `{t}` is not a number")))
+        })
         .collect::<Result<_>>()?;
     if values.len() < count {
-        return Err(Error::data(path, format!("truncated: {} values, sizes need {count}", values.len())));
+        return Err(Error::data(
+            path,
+            format!("truncated: {} values, sizes need {count}", values.len()),
+        ));
     }
     // Ascii values are kept as f32: the text holds no more precision than that in practice.
-    Ok(VoxelData::F32(Grid::new(h.dims, values.into_iter().map(|v| v as f32).collect())?))
+    Ok(VoxelData::F32(Grid::new(
+        h.dims,
+        values.into_iter().map(|v| v as f32).collect(),
+    )?))
 }
 
 #[cfg(test)]
@@ -274,7 +372,9 @@ mod tests {
         let h = b"NRRD0004\ntype: quaternion\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n\n";
         let e = read_nrrd(&write("bad.nrrd", h)).unwrap_err().to_string();
         assert!(e.contains("bad.nrrd:2:") && e.contains("quaternion"), "{e}");
-        let mut t = b"NRRD0004\ntype: short\ndimension: 3\nsizes: 2 2 2\nendian: little\nencoding: raw\n\n".to_vec();
+        let mut t =
+            b"NRRD0004\ntype: short\ndimension: 3\nsizes: 2 2 2\nendian: little\nencoding: raw\n\n"
+                .to_vec();
         t.extend([0u8; 10]);
         let e = read_nrrd(&write("short.nrrd", &t)).unwrap_err().to_string();
         assert!(e.contains("truncated"), "{e}");

@@ -16,7 +16,12 @@ pub enum Endian {
 }
 
 /// Decodes `bytes` (exactly the voxel count times the type size) into typed voxels.
-pub fn decode(bytes: &[u8], dims: [usize; 3], voxel_type: VoxelType, endian: Endian) -> Result<VoxelData> {
+pub fn decode(
+    bytes: &[u8],
+    dims: [usize; 3],
+    voxel_type: VoxelType,
+    endian: Endian,
+) -> Result<VoxelData> {
     macro_rules! typed {
         ($variant:ident, $t:ty) => {{
             const N: usize = std::mem::size_of::<$t>();
@@ -48,7 +53,13 @@ pub fn decode(bytes: &[u8], dims: [usize; 3], voxel_type: VoxelType, endian: End
 /// Reads a raw file of `dims` voxels of `voxel_type` starting `offset` bytes into the file.
 /// The file must hold exactly that many bytes after the offset: a shorter file is truncated, a
 /// longer one almost always means wrong dims or type, and both are refused with the sizes.
-pub fn read_raw(path: &Path, dims: [usize; 3], voxel_type: VoxelType, endian: Endian, offset: u64) -> Result<VoxelData> {
+pub fn read_raw(
+    path: &Path,
+    dims: [usize; 3],
+    voxel_type: VoxelType,
+    endian: Endian,
+    offset: u64,
+) -> Result<VoxelData> {
     let bytes = checked_volume_bytes(path, dims.map(|n| n as u64), voxel_type)?;
     let mut file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let len = file.metadata().map_err(|e| Error::io(path, e))?.len();
@@ -58,17 +69,23 @@ pub fn read_raw(path: &Path, dims: [usize; 3], voxel_type: VoxelType, endian: En
     if available < needed {
         return Err(Error::data(
             path,
-            format!("truncated: dims {desc} need {needed} bytes after offset {offset}, the file has {available}"),
+            format!(
+                "truncated: dims {desc} need {needed} bytes after offset {offset}, the file has {available}"
+            ),
         ));
     }
     if available > needed {
         return Err(Error::data(
             path,
-            format!("dims {desc} need {needed} bytes after offset {offset}, the file has {available}: check dims, type and offset"),
+            format!(
+                "dims {desc} need {needed} bytes after offset {offset}, the file has {available}: check dims, type and offset"
+            ),
         ));
     }
     let mut buf = vec![0u8; bytes];
-    file.seek(SeekFrom::Start(offset)).and_then(|_| file.read_exact(&mut buf)).map_err(|e| Error::io(path, e))?;
+    file.seek(SeekFrom::Start(offset))
+        .and_then(|_| file.read_exact(&mut buf))
+        .map_err(|e| Error::io(path, e))?;
     decode(&buf, dims, voxel_type, endian)
 }
 
@@ -95,7 +112,12 @@ mod tests {
         assert_eq!(d.at(1, 0, 0), -2.25);
         let ints: Vec<i32> = vec![-5, 5, i32::MIN, i32::MAX, 0, 1, 2, 3];
         let le: Vec<u8> = ints.iter().flat_map(|v| v.to_le_bytes()).collect();
-        assert_eq!(decode(&le, [2, 2, 2], VoxelType::I32, Endian::Little).unwrap().at(0, 0, 0), -5.0);
+        assert_eq!(
+            decode(&le, [2, 2, 2], VoxelType::I32, Endian::Little)
+                .unwrap()
+                .at(0, 0, 0),
+            -5.0
+        );
     }
 
     #[test]

@@ -45,7 +45,10 @@ impl VolumeFormat {
     /// The format a file name implies.
     #[must_use]
     pub fn of(path: &Path) -> Self {
-        let name = path.file_name().map(|n| n.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().to_ascii_lowercase())
+            .unwrap_or_default();
         if name.ends_with(".nrrd") || name.ends_with(".nhdr") {
             VolumeFormat::Nrrd
         } else if name.ends_with(".nii") || name.ends_with(".nii.gz") {
@@ -59,11 +62,22 @@ impl VolumeFormat {
 /// Reads the volume at `path`. A raw file needs `raw`; a file with a header must not get one.
 pub fn load_volume(path: &Path, raw: Option<RawLayout>) -> Result<LoadedVolume> {
     let (data, spacing) = match (VolumeFormat::of(path), raw) {
-        (VolumeFormat::Raw, Some(l)) => (read_raw(path, l.dims, l.voxel_type, l.endian, l.offset)?, None),
+        (VolumeFormat::Raw, Some(l)) => (
+            read_raw(path, l.dims, l.voxel_type, l.endian, l.offset)?,
+            None,
+        ),
         (VolumeFormat::Raw, None) => {
-            return Err(Error::data(path, "a raw file (not .nrrd, .nhdr, .nii, .nii.gz) needs `dims` and `type`"));
+            return Err(Error::data(
+                path,
+                "a raw file (not .nrrd, .nhdr, .nii, .nii.gz) needs `dims` and `type`",
+            ));
         }
-        (_, Some(_)) => return Err(Error::data(path, "`dims`, `type`, `endian` and `offset` apply to raw files only; this file has a header")),
+        (_, Some(_)) => {
+            return Err(Error::data(
+                path,
+                "`dims`, `type`, `endian` and `offset` apply to raw files only; this file has a header",
+            ));
+        }
         (VolumeFormat::Nrrd, None) => read_nrrd(path)?,
         (VolumeFormat::Nifti, None) => read_nifti(path)?,
     };

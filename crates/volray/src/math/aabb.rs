@@ -14,7 +14,10 @@ impl Aabb {
     /// The box spanned by two corners (in any order).
     #[must_use]
     pub fn new(a: Vec3, b: Vec3) -> Self {
-        Aabb { min: a.min(b), max: a.max(b) }
+        Aabb {
+            min: a.min(b),
+            max: a.max(b),
+        }
     }
 
     /// Size along each axis.

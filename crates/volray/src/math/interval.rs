@@ -9,9 +9,15 @@ pub struct Interval {
 
 impl Interval {
     /// The interval that contains nothing.
-    pub const EMPTY: Interval = Interval { min: f32::INFINITY, max: f32::NEG_INFINITY };
+    pub const EMPTY: Interval = Interval {
+        min: f32::INFINITY,
+        max: f32::NEG_INFINITY,
+    };
     /// The interval of all non-negative parameters.
-    pub const POSITIVE: Interval = Interval { min: 0.0, max: f32::INFINITY };
+    pub const POSITIVE: Interval = Interval {
+        min: 0.0,
+        max: f32::INFINITY,
+    };
 
     /// `[min, max]`.
     #[must_use]
@@ -22,13 +28,18 @@ impl Interval {
     /// True when no parameter lies in the interval.
     #[must_use]
     pub fn is_empty(&self) -> bool {
-        !(self.min <= self.max)
+        // NaN ends make the interval empty too.
+        self.min.is_nan() || self.max.is_nan() || self.min > self.max
     }
 
     /// `max - min`, or 0 for an empty interval.
     #[must_use]
     pub fn length(&self) -> f32 {
-        if self.is_empty() { 0.0 } else { self.max - self.min }
+        if self.is_empty() {
+            0.0
+        } else {
+            self.max - self.min
+        }
     }
 
     /// `min <= t <= max`.
@@ -46,13 +57,19 @@ impl Interval {
     /// The common part of two intervals (possibly empty).
     #[must_use]
     pub fn intersect(&self, other: Interval) -> Interval {
-        Interval { min: self.min.max(other.min), max: self.max.min(other.max) }
+        Interval {
+            min: self.min.max(other.min),
+            max: self.max.min(other.max),
+        }
     }
 
     /// The same interval with its upper end lowered to `max` if that is smaller.
     #[must_use]
     pub fn with_max(&self, max: f32) -> Interval {
-        Interval { min: self.min, max: self.max.min(max) }
+        Interval {
+            min: self.min,
+            max: self.max.min(max),
+        }
     }
 }
 

@@ -17,7 +17,11 @@ const RELATIVE_OFFSET: f32 = 1.0 / 8192.0;
 #[must_use]
 pub fn offset_origin(p: Vec3, n: Vec3, dir: Vec3) -> Vec3 {
     let magnitude = RELATIVE_OFFSET * (1.0 + p.abs().max_element());
-    if n.dot(dir) >= 0.0 { p + magnitude * n } else { p - magnitude * n }
+    if n.dot(dir) >= 0.0 {
+        p + magnitude * n
+    } else {
+        p - magnitude * n
+    }
 }
 
 /// A secondary ray leaving the surface point `p` (geometric normal `n`) along `dir`.

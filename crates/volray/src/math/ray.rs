@@ -16,7 +16,10 @@ impl Ray {
     /// A ray from `origin` along `dir`, which is normalized here.
     #[must_use]
     pub fn new(origin: Vec3, dir: Vec3) -> Self {
-        Ray { origin, dir: dir.normalize() }
+        Ray {
+            origin,
+            dir: dir.normalize(),
+        }
     }
 
     /// The point at distance `t` along the ray.

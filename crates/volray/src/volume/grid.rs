@@ -129,7 +129,10 @@ impl<T: Voxel> Grid<T> {
                 }
             }
         }
-        Grid { dims: self.dims, data }
+        Grid {
+            dims: self.dims,
+            data,
+        }
     }
 
     /// The value at lattice index `(x, y, z)`; indices must be in range.

@@ -22,9 +22,17 @@ impl Lattice {
         if dims.iter().any(|&n| n < 2) {
             return None;
         }
-        let cells = Vec3::new(dims[0] as f32 - 1.0, dims[1] as f32 - 1.0, dims[2] as f32 - 1.0);
+        let cells = Vec3::new(
+            dims[0] as f32 - 1.0,
+            dims[1] as f32 - 1.0,
+            dims[2] as f32 - 1.0,
+        );
         let cellsize = bounds.extent() / cells;
-        (cellsize.min_element() > 0.0 && cellsize.is_finite()).then_some(Lattice { bounds, dims, cellsize })
+        (cellsize.min_element() > 0.0 && cellsize.is_finite()).then_some(Lattice {
+            bounds,
+            dims,
+            cellsize,
+        })
     }
 
     /// The world box the lattice spans.

@@ -5,16 +5,16 @@
 mod grid;
 mod lattice;
 mod presets;
+mod sampled;
 pub mod sampler;
 mod shading;
 mod stats;
 mod transfer;
-mod volume;
 
 pub use grid::{Grid, Voxel, VoxelData, VoxelType};
 pub use lattice::Lattice;
 pub use presets::{PRESET_NAMES, preset};
+pub use sampled::{ClipPlane, StepSize, Volume};
 pub use shading::{PhongParams, VolumeShading};
 pub use stats::VolumeStats;
 pub use transfer::{ControlPoint, RescaledTransfer, TransferFunction};
-pub use volume::{ClipPlane, StepSize, Volume};

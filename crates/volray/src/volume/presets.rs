@@ -19,9 +19,16 @@ pub fn preset(name: &str, value_range: (f32, f32)) -> Option<TransferFunction> {
     // A flat data set still gets a valid (strictly increasing) two-point ramp.
     let hi = if hi > lo { hi } else { lo + 1.0 };
     let at = |f: f32| lo + f * (hi - lo);
-    let p = |value: f32, r: f32, g: f32, b: f32, attenuation: f32| ControlPoint { value, color: Rgb::new(r, g, b), attenuation };
+    let p = |value: f32, r: f32, g: f32, b: f32, attenuation: f32| ControlPoint {
+        value,
+        color: Rgb::new(r, g, b),
+        attenuation,
+    };
     let points = match name {
-        "grey" => vec![p(at(0.0), 0.0, 0.0, 0.0, 0.0), p(at(1.0), 1.0, 1.0, 1.0, 4.0)],
+        "grey" => vec![
+            p(at(0.0), 0.0, 0.0, 0.0, 0.0),
+            p(at(1.0), 1.0, 1.0, 1.0, 4.0),
+        ],
         "fire" => vec![
             p(at(0.0), 0.0, 0.0, 0.0, 0.0),
             p(at(0.05), 0.3, 0.0, 0.0, 0.5),
@@ -31,17 +38,17 @@ pub fn preset(name: &str, value_range: (f32, f32)) -> Option<TransferFunction> {
         ],
         "ct-bone" => vec![
             p(0.0, 0.0, 0.0, 0.0, 0.0),
-            p(1150.0, 0.9, 0.8, 0.6, 0.0),
-            p(1400.0, 0.95, 0.9, 0.8, 30.0),
+            p(1250.0, 0.9, 0.8, 0.6, 0.0),
+            p(1500.0, 0.95, 0.9, 0.8, 40.0),
             p(3000.0, 1.0, 1.0, 0.95, 60.0),
         ],
         "ct-skin-bone" => vec![
             p(0.0, 0.0, 0.0, 0.0, 0.0),
-            p(500.0, 0.9, 0.6, 0.5, 0.0),
-            p(800.0, 0.9, 0.6, 0.5, 20.0),
-            p(1000.0, 0.9, 0.6, 0.5, 0.5),
-            p(1150.0, 0.9, 0.8, 0.6, 0.0),
-            p(1400.0, 0.95, 0.9, 0.8, 30.0),
+            p(450.0, 0.9, 0.6, 0.5, 0.0),
+            p(700.0, 0.9, 0.6, 0.5, 20.0),
+            p(950.0, 0.9, 0.6, 0.5, 0.0),
+            p(1250.0, 0.9, 0.8, 0.6, 0.0),
+            p(1500.0, 0.95, 0.9, 0.8, 40.0),
             p(3000.0, 1.0, 1.0, 0.95, 60.0),
         ],
         _ => return None,

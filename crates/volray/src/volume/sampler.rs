@@ -22,8 +22,16 @@ where
     V: Copy + std::ops::Mul<f32, Output = V> + std::ops::Add<Output = V>,
 {
     let lerp = |a: V, b: V, t: f32| a * (1.0 - t) + b * t;
-    let y0 = lerp(lerp(c[0][0][0], c[0][0][1], f.x), lerp(c[0][1][0], c[0][1][1], f.x), f.y);
-    let y1 = lerp(lerp(c[1][0][0], c[1][0][1], f.x), lerp(c[1][1][0], c[1][1][1], f.x), f.y);
+    let y0 = lerp(
+        lerp(c[0][0][0], c[0][0][1], f.x),
+        lerp(c[0][1][0], c[0][1][1], f.x),
+        f.y,
+    );
+    let y1 = lerp(
+        lerp(c[1][0][0], c[1][0][1], f.x),
+        lerp(c[1][1][0], c[1][1][1], f.x),
+        f.y,
+    );
     lerp(y0, y1, f.z)
 }
 
@@ -54,7 +62,13 @@ fn axis_difference(value_at: impl Fn(usize) -> f32, i: usize, n: usize, h: f32) 
 
 /// The data gradient (value per world unit) at lattice point `(x, y, z)`.
 #[must_use]
-pub fn lattice_gradient<T: Voxel>(grid: &Grid<T>, x: usize, y: usize, z: usize, cellsize: Vec3) -> Vec3 {
+pub fn lattice_gradient<T: Voxel>(
+    grid: &Grid<T>,
+    x: usize,
+    y: usize,
+    z: usize,
+    cellsize: Vec3,
+) -> Vec3 {
     let [nx, ny, nz] = grid.dims();
     Vec3::new(
         axis_difference(|i| grid.at(i, y, z), x, nx, cellsize.x),
@@ -96,7 +110,9 @@ mod tests {
 
     #[test]
     fn exact_at_lattice_points() {
-        let g = grid_of([4, 3, 5], |x, y, z| (x * 7.0 + y * y * 3.0 - z * z * z).sin());
+        let g = grid_of([4, 3, 5], |x, y, z| {
+            (x * 7.0 + y * y * 3.0 - z * z * z).sin()
+        });
         for (x, y, z) in [(0, 0, 0), (3, 2, 4), (1, 2, 3), (2, 0, 4)] {
             let l = Vec3::new(x as f32, y as f32, z as f32);
             assert_eq!(trilinear(&g, l), g.at(x, y, z));
@@ -107,7 +123,11 @@ mod tests {
     fn exact_for_linear_fields() {
         let f = |x: f32, y: f32, z: f32| 2.0 * x - 3.0 * y + 0.5 * z + 1.0;
         let g = grid_of([5, 4, 6], f);
-        for l in [Vec3::new(0.3, 1.7, 4.2), Vec3::new(3.99, 0.01, 0.5), Vec3::new(4.0, 3.0, 5.0)] {
+        for l in [
+            Vec3::new(0.3, 1.7, 4.2),
+            Vec3::new(3.99, 0.01, 0.5),
+            Vec3::new(4.0, 3.0, 5.0),
+        ] {
             assert!((trilinear(&g, l) - f(l.x, l.y, l.z)).abs() < 1e-4, "{l}");
         }
     }
@@ -126,7 +146,9 @@ mod tests {
         let slope = Vec3::new(2.0, -3.0, 0.5);
         let cellsize = Vec3::new(0.5, 2.0, 0.25);
         // Value as a function of world position: slope . (l * cellsize).
-        let g = grid_of([5, 4, 6], |x, y, z| slope.dot(Vec3::new(x, y, z) * cellsize));
+        let g = grid_of([5, 4, 6], |x, y, z| {
+            slope.dot(Vec3::new(x, y, z) * cellsize)
+        });
         let [nx, ny, nz] = g.dims();
         for z in 0..nz {
             for y in 0..ny {
@@ -136,7 +158,11 @@ mod tests {
                 }
             }
         }
-        for l in [Vec3::new(0.0, 0.0, 0.0), Vec3::new(3.5, 2.9, 5.0), Vec3::new(0.1, 1.5, 2.5)] {
+        for l in [
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::new(3.5, 2.9, 5.0),
+            Vec3::new(0.1, 1.5, 2.5),
+        ] {
             assert!((gradient(&g, l, cellsize) - slope).abs().max_element() < 1e-4);
         }
     }

@@ -26,6 +26,11 @@ pub struct PhongParams {
 
 impl Default for PhongParams {
     fn default() -> Self {
-        PhongParams { ambient: 0.2, diffuse: 0.7, specular: 0.3, shininess: 20.0 }
+        PhongParams {
+            ambient: 0.2,
+            diffuse: 0.7,
+            specular: 0.3,
+            shininess: 20.0,
+        }
     }
 }

@@ -39,7 +39,13 @@ impl VolumeStats {
                 histogram[bin] += 1;
             }
         });
-        VolumeStats { dims: data.dims(), voxel_type: data.voxel_type(), range, histogram, non_finite }
+        VolumeStats {
+            dims: data.dims(),
+            voxel_type: data.voxel_type(),
+            range,
+            histogram,
+            non_finite,
+        }
     }
 }
 

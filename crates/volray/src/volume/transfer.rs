@@ -47,7 +47,9 @@ impl TransferError {
     pub fn index(&self) -> Option<usize> {
         match self {
             TransferError::Empty => None,
-            TransferError::NotIncreasing { index, .. } | TransferError::BadNumber(_, index) => Some(*index),
+            TransferError::NotIncreasing { index, .. } | TransferError::BadNumber(_, index) => {
+                Some(*index)
+            }
         }
     }
 }
@@ -60,13 +62,23 @@ impl TransferFunction {
         }
         for (index, p) in points.iter().enumerate() {
             if !p.value.is_finite() || !p.color.is_finite() || !p.attenuation.is_finite() {
-                return Err(TransferError::BadNumber("numbers must be finite".into(), index));
+                return Err(TransferError::BadNumber(
+                    "numbers must be finite".into(),
+                    index,
+                ));
             }
             if p.attenuation < 0.0 || p.color.min_element() < 0.0 {
-                return Err(TransferError::BadNumber("colour and attenuation must not be negative".into(), index));
+                return Err(TransferError::BadNumber(
+                    "colour and attenuation must not be negative".into(),
+                    index,
+                ));
             }
             if index > 0 && p.value <= points[index - 1].value {
-                return Err(TransferError::NotIncreasing { index, value: p.value, previous: points[index - 1].value });
+                return Err(TransferError::NotIncreasing {
+                    index,
+                    value: p.value,
+                    previous: points[index - 1].value,
+                });
             }
         }
         Ok(TransferFunction { points })
@@ -82,8 +94,14 @@ impl TransferFunction {
     #[must_use]
     pub fn lookup(&self, value: f32) -> (Rgb, f32) {
         let (i, f) = segment(self.points.len(), |k| self.points[k].value, value);
-        let (a, b) = (&self.points[i], &self.points[(i + 1).min(self.points.len() - 1)]);
-        (a.color.lerp(b.color, f), a.attenuation + (b.attenuation - a.attenuation) * f)
+        let (a, b) = (
+            &self.points[i],
+            &self.points[(i + 1).min(self.points.len() - 1)],
+        );
+        (
+            a.color.lerp(b.color, f),
+            a.attenuation + (b.attenuation - a.attenuation) * f,
+        )
     }
 
     /// The per-step form for a march with opacity `alpha = 1 - exp(-attenuation * scale)`, where
@@ -93,7 +111,11 @@ impl TransferFunction {
         RescaledTransfer {
             values: self.points.iter().map(|p| p.value).collect(),
             colors: self.points.iter().map(|p| p.color).collect(),
-            alphas: self.points.iter().map(|p| 1.0 - (-p.attenuation * scale).exp()).collect(),
+            alphas: self
+                .points
+                .iter()
+                .map(|p| 1.0 - (-p.attenuation * scale).exp())
+                .collect(),
         }
     }
 }
@@ -112,7 +134,11 @@ fn segment(n: usize, value_at: impl Fn(usize) -> f32, value: f32) -> (usize, f32
     let (mut lo, mut hi) = (0, n - 1);
     while hi - lo > 1 {
         let mid = (lo + hi) / 2;
-        if value_at(mid) <= value { lo = mid } else { hi = mid }
+        if value_at(mid) <= value {
+            lo = mid
+        } else {
+            hi = mid
+        }
     }
     let (a, b) = (value_at(lo), value_at(lo + 1));
     (lo, (value - a) / (b - a))
@@ -138,7 +164,10 @@ impl RescaledTransfer {
         let n = self.values.len();
         let (i, f) = segment(n, |k| self.values[k], value);
         let j = (i + 1).min(n - 1);
-        (self.colors[i].lerp(self.colors[j], f), self.alphas[i] + (self.alphas[j] - self.alphas[i]) * f)
+        (
+            self.colors[i].lerp(self.colors[j], f),
+            self.alphas[i] + (self.alphas[j] - self.alphas[i]) * f,
+        )
     }
 }
 
@@ -148,9 +177,21 @@ mod tests {
 
     fn tf() -> TransferFunction {
         TransferFunction::new(vec![
-            ControlPoint { value: 0.0, color: Rgb::new(0.0, 0.0, 0.0), attenuation: 0.0 },
-            ControlPoint { value: 10.0, color: Rgb::new(1.0, 0.5, 0.0), attenuation: 4.0 },
-            ControlPoint { value: 30.0, color: Rgb::new(1.0, 1.0, 1.0), attenuation: 2.0 },
+            ControlPoint {
+                value: 0.0,
+                color: Rgb::new(0.0, 0.0, 0.0),
+                attenuation: 0.0,
+            },
+            ControlPoint {
+                value: 10.0,
+                color: Rgb::new(1.0, 0.5, 0.0),
+                attenuation: 4.0,
+            },
+            ControlPoint {
+                value: 30.0,
+                color: Rgb::new(1.0, 1.0, 1.0),
+                attenuation: 2.0,
+            },
         ])
         .unwrap()
     }
@@ -178,18 +219,32 @@ mod tests {
 
     #[test]
     fn single_point_is_constant() {
-        let tf = TransferFunction::new(vec![ControlPoint { value: 1.0, color: Rgb::ONE, attenuation: 3.0 }]).unwrap();
+        let tf = TransferFunction::new(vec![ControlPoint {
+            value: 1.0,
+            color: Rgb::ONE,
+            attenuation: 3.0,
+        }])
+        .unwrap();
         assert_eq!(tf.lookup(-10.0), (Rgb::ONE, 3.0));
         assert_eq!(tf.lookup(10.0), (Rgb::ONE, 3.0));
     }
 
     #[test]
     fn unsorted_or_bad_points_are_refused() {
-        let p = |value, attenuation| ControlPoint { value, color: Rgb::ONE, attenuation };
+        let p = |value, attenuation| ControlPoint {
+            value,
+            color: Rgb::ONE,
+            attenuation,
+        };
         assert_eq!(TransferFunction::new(vec![]), Err(TransferError::Empty));
         let e = TransferFunction::new(vec![p(0.0, 1.0), p(2.0, 1.0), p(2.0, 1.0)]).unwrap_err();
         assert_eq!(e.index(), Some(2));
-        assert_eq!(TransferFunction::new(vec![p(0.0, -1.0)]).unwrap_err().index(), Some(0));
+        assert_eq!(
+            TransferFunction::new(vec![p(0.0, -1.0)])
+                .unwrap_err()
+                .index(),
+            Some(0)
+        );
         assert!(TransferFunction::new(vec![p(f32::NAN, 1.0)]).is_err());
     }
 }

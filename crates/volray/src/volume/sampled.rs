@@ -51,7 +51,13 @@ impl Volume {
     /// The volume of `data` on `lattice` with `transfer`; the per-step opacities are computed
     /// here (the "rescale" step). `step` must be positive.
     #[must_use]
-    pub fn new(lattice: Lattice, data: VoxelData, transfer: TransferFunction, step: StepSize, density_scale: f32) -> Self {
+    pub fn new(
+        lattice: Lattice,
+        data: VoxelData,
+        transfer: TransferFunction,
+        step: StepSize,
+        density_scale: f32,
+    ) -> Self {
         let world_step = match step {
             StepSize::Cells(c) => c * lattice.cellsize().length() / 3f32.sqrt(),
             StepSize::World(w) => w,
@@ -95,7 +101,11 @@ impl Volume {
                 continue;
             }
             let t_cross = (plane.d - at_origin) / along;
-            if along > 0.0 { out.max = out.max.min(t_cross) } else { out.min = out.min.max(t_cross) }
+            if along > 0.0 {
+                out.max = out.max.min(t_cross)
+            } else {
+                out.min = out.min.max(t_cross)
+            }
         }
         out
     }

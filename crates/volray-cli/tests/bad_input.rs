@@ -1,0 +1,230 @@
+//! Bad input exits with code 2, one message naming the problem, and no output file.
+
+mod common;
+use common::*;
+use std::path::Path;
+
+const GOOD_SCENE: &str = r#"
+[image]
+width = 16
+height = 16
+
+[camera]
+kind = "perspective"
+eye = [0.0, 0.0, 4.0]
+lookat = [0.0, 0.0, 0.0]
+
+[[volume]]
+data = "v.raw"
+dims = [4, 4, 4]
+type = "u8"
+colormap = "grey"
+"#;
+
+/// Runs `render` on `scene_text` in a folder holding a valid 4^3 u8 `v.raw`, and checks the
+/// failure: exit code 2, stderr mentions every string in `expect`, no output (or temp) file.
+fn assert_refused(name: &str, scene_text: &str, setup: impl Fn(&Path), expect: &[&str]) {
+    let dir = scratch(name);
+    std::fs::write(dir.join("v.raw"), [7u8; 64]).unwrap();
+    setup(&dir);
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, scene_text).unwrap();
+    let out = dir.join("out.png");
+    let run = volray(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{name}: {stderr}");
+    for e in expect {
+        assert!(stderr.contains(e), "{name}: `{e}` not in: {stderr}");
+    }
+    assert_eq!(
+        stderr.trim().lines().count(),
+        1,
+        "{name}: one line expected: {stderr}"
+    );
+    assert!(!stderr.contains("panicked"), "{name}: {stderr}");
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains("out"))
+        .collect();
+    assert!(left.is_empty(), "{name}: left {left:?}");
+}
+
+#[test]
+fn the_good_scene_renders() {
+    let dir = scratch("good");
+    std::fs::write(dir.join("v.raw"), [7u8; 64]).unwrap();
+    std::fs::write(dir.join("scene.toml"), GOOD_SCENE).unwrap();
+    let out = dir.join("out.png");
+    let run = volray(&[
+        "render",
+        dir.join("scene.toml").to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(out.exists());
+}
+
+#[test]
+fn missing_scene_file() {
+    let dir = scratch("missing-scene");
+    let out = dir.join("out.png");
+    let run = volray(&[
+        "render",
+        dir.join("nope.toml").to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("nope.toml"));
+    assert!(!out.exists());
+}
+
+#[test]
+fn missing_data_file() {
+    assert_refused(
+        "missing-data",
+        &GOOD_SCENE.replace("v.raw", "gone.raw"),
+        |_| {},
+        &["gone.raw", "No such file"],
+    );
+}
+
+#[test]
+fn truncated_raw_data() {
+    assert_refused(
+        "truncated",
+        GOOD_SCENE,
+        |d| std::fs::write(d.join("v.raw"), [7u8; 50]).unwrap(),
+        &["v.raw", "truncated", "64 bytes"],
+    );
+}
+
+#[test]
+fn unknown_scene_key() {
+    let text = GOOD_SCENE.replace("colormap = \"grey\"", "colormap = \"grey\"\ncolour = 3");
+    assert_refused(
+        "unknown-key",
+        &text,
+        |_| {},
+        &["scene.toml:", "unknown field `colour`"],
+    );
+}
+
+#[test]
+fn unknown_top_level_table() {
+    assert_refused(
+        "unknown-table",
+        &format!("{GOOD_SCENE}\n[render]\nspp = 4\n"),
+        |_| {},
+        &["scene.toml:", "unknown field `render`"],
+    );
+}
+
+#[test]
+fn unsorted_colormap() {
+    let text = GOOD_SCENE.replace("\"grey\"", "\"tf.txt\"");
+    assert_refused(
+        "unsorted-colormap",
+        &text,
+        |d| {
+            std::fs::write(
+                d.join("tf.txt"),
+                "# tf\n0 0 0 0 0\n100 1 1 1 1\n50 1 1 1 1\n",
+            )
+            .unwrap()
+        },
+        &["tf.txt:4:", "increase"],
+    );
+}
+
+#[test]
+fn voxel_count_overflow() {
+    let text = GOOD_SCENE.replace("[4, 4, 4]", "[18446744073709551615, 4, 4]");
+    assert_refused("overflow", &text, |_| {}, &["v.raw", "overflows"]);
+}
+
+#[test]
+fn dims_needing_more_memory_than_the_machine_has() {
+    let text = GOOD_SCENE.replace("[4, 4, 4]", "[200000, 200000, 200000]");
+    assert_refused(
+        "too-big",
+        &text,
+        |_| {},
+        &["v.raw", "more than this machine has"],
+    );
+}
+
+#[test]
+fn bad_values_name_their_key() {
+    assert_refused(
+        "bad-step",
+        &GOOD_SCENE.replace("colormap = \"grey\"", "colormap = \"grey\"\ncell_step = -1"),
+        |_| {},
+        &["volume[0].cell_step", "positive"],
+    );
+    assert_refused(
+        "bad-preset",
+        &GOOD_SCENE.replace("\"grey\"", "\"greyish\""),
+        |_| {},
+        &["volume[0].colormap", "greyish"],
+    );
+    assert_refused(
+        "bad-type",
+        &GOOD_SCENE.replace("\"u8\"", "\"u12\""),
+        |_| {},
+        &["scene.toml:", "u12"],
+    );
+}
+
+#[test]
+fn overlapping_volumes_are_refused() {
+    let text = format!(
+        "{GOOD_SCENE}\n[[volume]]\ndata = \"v.raw\"\ndims = [4, 4, 4]\ntype = \"u8\"\ncolormap = \"grey\"\ncenter = [0.2, 0.0, 0.0]\n"
+    );
+    assert_refused("overlap", &text, |_| {}, &["overlap"]);
+}
+
+#[test]
+fn unknown_output_format() {
+    let dir = scratch("bad-format");
+    std::fs::write(dir.join("v.raw"), [7u8; 64]).unwrap();
+    std::fs::write(dir.join("scene.toml"), GOOD_SCENE).unwrap();
+    let out = dir.join("out.jpg");
+    let run = volray(&[
+        "render",
+        dir.join("scene.toml").to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&run.stderr).contains(".png or .pfm"));
+    assert!(!out.exists());
+}
+
+#[test]
+fn a_failed_render_keeps_the_previous_output() {
+    let dir = scratch("keep-previous");
+    std::fs::write(dir.join("scene.toml"), GOOD_SCENE).unwrap();
+    let out = dir.join("out.png");
+    std::fs::write(&out, b"previous").unwrap();
+    let run = volray(&[
+        "render",
+        dir.join("scene.toml").to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(run.status.code(), Some(2));
+    assert_eq!(std::fs::read(&out).unwrap(), b"previous");
+}

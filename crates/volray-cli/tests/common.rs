@@ -1,0 +1,63 @@
+//! Helpers shared by the CLI integration tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The repository root.
+pub fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .canonicalize()
+        .unwrap()
+}
+
+/// `../shared/data` beside the checkout, if present. Tests that need it print why they skip.
+pub fn shared_data() -> Option<PathBuf> {
+    let p = repo().join("../shared/data");
+    if p.is_dir() {
+        Some(p)
+    } else {
+        eprintln!(
+            "SKIPPED: {} is missing (CI has it; a fresh clone does not)",
+            p.display()
+        );
+        None
+    }
+}
+
+/// A fresh empty folder for one test.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("volray-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Runs the volray binary with `args`.
+pub fn volray(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_volray"))
+        .args(args)
+        .output()
+        .expect("volray runs")
+}
+
+/// Writes a raw little-endian f32 volume of `dims` with values `f(x, y, z)`.
+pub fn write_f32_volume(path: &Path, dims: [usize; 3], f: impl Fn(usize, usize, usize) -> f32) {
+    let mut bytes = Vec::new();
+    for z in 0..dims[2] {
+        for y in 0..dims[1] {
+            for x in 0..dims[0] {
+                bytes.extend(f(x, y, z).to_le_bytes());
+            }
+        }
+    }
+    std::fs::write(path, bytes).unwrap();
+}
+
+/// Reads a PFM image written by volray: (width, height, rgb floats top row first).
+pub fn read_pfm(path: &Path) -> (u32, u32, Vec<[f32; 3]>) {
+    let image = volray::io::image_out::read_pfm(path).unwrap();
+    let pixels = image.pixels().iter().map(|c| [c.x, c.y, c.z]).collect();
+    (image.width(), image.height(), pixels)
+}

@@ -1,0 +1,44 @@
+//! The same scene gives the same bytes with 1 or 2 threads.
+
+mod common;
+use common::*;
+
+#[test]
+fn one_and_two_threads_give_identical_bytes() {
+    let dir = scratch("determinism");
+    let scene = repo().join("examples/spheres-in-volume.toml");
+    let scene = scene.to_str().unwrap();
+    let mut outputs = Vec::new();
+    for threads in ["1", "2"] {
+        for ext in ["png", "pfm"] {
+            let out = dir.join(format!("t{threads}.{ext}"));
+            let run = volray(&[
+                "render",
+                scene,
+                "-o",
+                out.to_str().unwrap(),
+                "--threads",
+                threads,
+                "--width",
+                "96",
+                "--height",
+                "64",
+                "-q",
+            ]);
+            assert!(
+                run.status.success(),
+                "{}",
+                String::from_utf8_lossy(&run.stderr)
+            );
+            outputs.push(std::fs::read(&out).unwrap());
+        }
+    }
+    assert_eq!(
+        outputs[0], outputs[2],
+        "PNG differs between 1 and 2 threads"
+    );
+    assert_eq!(
+        outputs[1], outputs[3],
+        "PFM differs between 1 and 2 threads"
+    );
+}

@@ -1,0 +1,66 @@
+//! Every example scene renders, and the pictures are not blank.
+
+mod common;
+use common::*;
+
+/// Renders `name` small and returns the PFM pixels.
+fn render_example(name: &str) -> Vec<[f32; 3]> {
+    let dir = scratch(&format!("example-{name}"));
+    let out = dir.join("out.pfm");
+    let scene = repo().join("examples").join(format!("{name}.toml"));
+    let run = volray(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--width",
+        "64",
+        "--height",
+        "64",
+    ]);
+    assert!(
+        run.status.success(),
+        "{name}: {}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let report = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        report.contains("volume samples"),
+        "{name}: no report: {report}"
+    );
+    read_pfm(&out).2
+}
+
+/// Luminance spread of an image: a blank (single-colour) image has none.
+fn spread(pixels: &[[f32; 3]]) -> f32 {
+    let lum: Vec<f32> = pixels
+        .iter()
+        .map(|p| 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2])
+        .collect();
+    lum.iter().cloned().fold(f32::MIN, f32::max) - lum.iter().cloned().fold(f32::MAX, f32::min)
+}
+
+#[test]
+fn shipped_examples_render_with_content() {
+    for name in ["head", "hydrogen", "spheres-in-volume"] {
+        let pixels = render_example(name);
+        assert!(spread(&pixels) > 0.2, "{name} looks blank");
+    }
+}
+
+#[test]
+fn full_ct_head_example_renders() {
+    if shared_data().is_none() {
+        return;
+    }
+    assert!(spread(&render_example("cthead")) > 0.2);
+}
+
+#[test]
+fn volume_shows_in_front_of_the_background() {
+    // The head example's centre pixel is the head, brighter than the floor/background colour.
+    let pixels = render_example("head");
+    let centre = pixels[32 * 64 + 28];
+    let corner = pixels[0];
+    assert!(centre != corner);
+}

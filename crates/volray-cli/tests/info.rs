@@ -1,0 +1,52 @@
+//! `volray info` on real files.
+
+mod common;
+use common::*;
+
+#[test]
+fn info_on_the_shipped_nrrd() {
+    let f = repo().join("examples/data/hydrogen.nrrd");
+    let run = volray(&["info", f.to_str().unwrap()]);
+    assert!(run.status.success());
+    let out = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        out.contains("64 x 64 x 64") && out.contains("f32") && out.contains("range     0 .. 1"),
+        "{out}"
+    );
+    assert_eq!(
+        out.lines().filter(|l| l.starts_with("  ")).count(),
+        16,
+        "{out}"
+    );
+}
+
+#[test]
+fn info_on_the_big_endian_ct_head() {
+    let Some(data) = shared_data() else { return };
+    let f = data.join("cthead_256x256x113_uint16_be.raw");
+    let run = volray(&[
+        "info",
+        f.to_str().unwrap(),
+        "--dims",
+        "256,256,113",
+        "--type",
+        "u16",
+        "--endian",
+        "big",
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let out = String::from_utf8_lossy(&run.stdout);
+    assert!(out.contains("range     0 .. 3272"), "{out}");
+}
+
+#[test]
+fn info_refuses_a_raw_file_without_dims() {
+    let f = repo().join("examples/data/headsq_quarter_64x64x93_int16_le.raw");
+    let run = volray(&["info", f.to_str().unwrap()]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("needs `dims` and `type`"));
+}

@@ -1,0 +1,113 @@
+//! The readers on the real datasets in ../shared/data (skipped, with a message, when absent)
+//! and on the files shipped in examples/data.
+
+use std::path::{Path, PathBuf};
+use volray::io::raw::Endian;
+use volray::io::{RawLayout, load_volume};
+use volray::volume::VoxelType;
+
+fn shared_data() -> Option<PathBuf> {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
+    if p.is_dir() {
+        Some(p)
+    } else {
+        eprintln!(
+            "SKIPPED: {} is missing (CI has it; a fresh clone does not)",
+            p.display()
+        );
+        None
+    }
+}
+
+fn raw(dims: [usize; 3], voxel_type: VoxelType, endian: Endian) -> Option<RawLayout> {
+    Some(RawLayout {
+        dims,
+        voxel_type,
+        endian,
+        offset: 0,
+    })
+}
+
+#[test]
+fn ct_head_big_endian_u16() {
+    let Some(d) = shared_data() else { return };
+    let v = load_volume(
+        &d.join("cthead_256x256x113_uint16_be.raw"),
+        raw([256, 256, 113], VoxelType::U16, Endian::Big),
+    )
+    .unwrap();
+    assert_eq!(v.data.dims(), [256, 256, 113]);
+    assert_eq!(v.data.value_range(), Some((0.0, 3272.0)));
+    // Read with the wrong byte order, the values are nonsense (the data README's check).
+    let wrong = load_volume(
+        &d.join("cthead_256x256x113_uint16_be.raw"),
+        raw([256, 256, 113], VoxelType::U16, Endian::Little),
+    )
+    .unwrap();
+    assert_eq!(wrong.data.value_range().unwrap().1, 65291.0);
+}
+
+#[test]
+fn nifti_gz_files() {
+    let Some(d) = shared_data() else { return };
+    let engine = load_volume(&d.join("engine.nii.gz"), None).unwrap();
+    assert_eq!(engine.data.dims(), [256, 256, 128]);
+    assert_eq!(engine.data.voxel_type(), VoxelType::U8);
+    assert_eq!(engine.spacing, Some(volray::math::Vec3::ONE));
+    let mni = load_volume(
+        &d.join("mni_icbm152_t1_tal_nlin_sym_09a_converted.nii.gz"),
+        None,
+    )
+    .unwrap();
+    assert_eq!(mni.data.dims(), [197, 233, 189]);
+    let (lo, hi) = mni.data.value_range().unwrap();
+    assert!(lo >= 0.0 && hi <= 255.0 && hi > 100.0, "{lo} {hi}");
+}
+
+#[test]
+fn raw_u8_and_f32() {
+    let Some(d) = shared_data() else { return };
+    let tooth = load_volume(
+        &d.join("tooth_103x94x161_uint8.raw"),
+        raw([103, 94, 161], VoxelType::U8, Endian::Little),
+    )
+    .unwrap();
+    assert_eq!(tooth.data.dims(), [103, 94, 161]);
+    let (_, hi) = tooth.data.value_range().unwrap();
+    assert!(hi > 200.0, "{hi}");
+    let h = load_volume(
+        &d.join("hydrogen_64x64x64_float32_le.raw"),
+        raw([64, 64, 64], VoxelType::F32, Endian::Little),
+    )
+    .unwrap();
+    assert_eq!(h.data.value_range(), Some((0.0, 1.0)));
+    let headsq = load_volume(
+        &d.join("headsq_quarter_64x64x93_int16_le.raw"),
+        raw([64, 64, 93], VoxelType::I16, Endian::Little),
+    )
+    .unwrap();
+    assert_eq!(headsq.data.value_range(), Some((0.0, 3926.0)));
+}
+
+#[test]
+fn shipped_files_match_their_sources() {
+    let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/data");
+    let nrrd = load_volume(&examples.join("hydrogen.nrrd"), None).unwrap();
+    assert_eq!(nrrd.data.dims(), [64, 64, 64]);
+    assert_eq!(nrrd.data.value_range(), Some((0.0, 1.0)));
+    let headsq = load_volume(
+        &examples.join("headsq_quarter_64x64x93_int16_le.raw"),
+        raw([64, 64, 93], VoxelType::I16, Endian::Little),
+    )
+    .unwrap();
+    assert_eq!(headsq.data.value_range(), Some((0.0, 3926.0)));
+    // The gzip NRRD holds exactly the raw float file of ../shared (when it is there).
+    if let Some(d) = shared_data() {
+        let h = load_volume(
+            &d.join("hydrogen_64x64x64_float32_le.raw"),
+            raw([64, 64, 64], VoxelType::F32, Endian::Little),
+        )
+        .unwrap();
+        assert_eq!(h.data, nrrd.data);
+    }
+}
