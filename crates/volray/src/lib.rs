@@ -5,6 +5,36 @@
 //! `volume`), the runtime `scene`, the `integrator` and `render` loop, and `io`, the only module
 //! that touches files. The library never prints, exits or panics on user input: every failure is
 //! an [`Error`].
+//!
+//! A scene can come from a TOML file ([`io::load_scene`]) or be built in code. Here, a glowing
+//! constant box seen head-on, checked against Beer-Lambert:
+//!
+//! ```
+//! use volray::camera::Camera;
+//! use volray::color::Rgb;
+//! use volray::math::{Aabb, Vec3};
+//! use volray::render::{render, RenderOptions};
+//! use volray::scene::Scene;
+//! use volray::volume::*;
+//!
+//! let bounds = Aabb::new(Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, 1.0, 1.0));
+//! let lattice = Lattice::new(bounds, [2, 2, 2]).unwrap();
+//! let data = VoxelData::U8(Grid::new([2, 2, 2], vec![200; 8])?);
+//! let color = Rgb::new(1.0, 0.5, 0.0);
+//! let tf = TransferFunction::new(vec![ControlPoint { value: 0.0, color, attenuation: 2.0 }]).unwrap();
+//! let mut volume = Volume::new(lattice, data, tf, StepSize::World(1.0 / 512.0), 1.0);
+//! volume.shading = VolumeShading::Emission;
+//! let camera = Camera::orthographic(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 1.0, 1.0).unwrap();
+//! let scene = Scene {
+//!     camera, width: 8, height: 8, background: Rgb::ZERO, ambient: Rgb::ZERO,
+//!     lights: vec![], materials: vec![], objects: vec![], volumes: vec![volume], max_depth: 0,
+//! };
+//! let (image, stats) = render(&scene, RenderOptions::default(), &|_, _| {})?;
+//! let expected = color * (1.0 - (-2.0f32).exp());
+//! assert!((image.get(4, 4) - expected).abs().max_element() < 1e-3);
+//! assert!(stats.rays.volume_samples > 0);
+//! # Ok::<(), volray::Error>(())
+//! ```
 #![warn(missing_docs)]
 
 pub mod camera;
