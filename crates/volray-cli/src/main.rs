@@ -19,7 +19,8 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("volray: error: {e:#}");
+            // Library errors already carry their cause in their message: print it once.
+            eprintln!("volray: error: {e}");
             ExitCode::from(2)
         }
     }

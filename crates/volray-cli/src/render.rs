@@ -32,6 +32,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if let Some(h) = args.height {
         loaded.scene.height = h;
     }
+    volray::io::memory::check_image_size(loaded.scene.width, loaded.scene.height)?;
     let progress = Progress::new(!args.quiet);
     let render_start = Instant::now();
     let (image, stats) = render(

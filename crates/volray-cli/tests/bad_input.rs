@@ -228,3 +228,33 @@ fn a_failed_render_keeps_the_previous_output() {
     assert_eq!(run.status.code(), Some(2));
     assert_eq!(std::fs::read(&out).unwrap(), b"previous");
 }
+
+#[test]
+fn image_too_big_for_memory() {
+    let dir = scratch("huge-image");
+    std::fs::write(dir.join("v.raw"), [7u8; 64]).unwrap();
+    std::fs::write(dir.join("scene.toml"), GOOD_SCENE).unwrap();
+    let out = dir.join("out.png");
+    let run = volray(&[
+        "render",
+        dir.join("scene.toml").to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--width",
+        "4000000",
+        "--height",
+        "4000000",
+    ]);
+    assert_eq!(run.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("more than this machine has"));
+    assert!(!out.exists());
+}
+
+#[test]
+fn io_errors_print_their_cause_once() {
+    let dir = scratch("cause-once");
+    let run = volray(&["info", dir.join("absent.nii").to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2));
+    assert_eq!(stderr.matches("No such file").count(), 1, "{stderr}");
+}

@@ -40,6 +40,21 @@ pub fn checked_volume_bytes(path: &Path, dims: [u64; 3], voxel_type: VoxelType) 
         .map_err(|_| Error::data(path, format!("dims {} do not fit in memory", desc())))
 }
 
+/// Refuses an image whose pixel buffers (linear float RGB plus the 8-bit copy written out,
+/// about 16 bytes a pixel) would not fit in the machine's memory.
+pub fn check_image_size(width: u32, height: u32) -> Result<()> {
+    let bytes = u64::from(width) * u64::from(height) * 16;
+    let limit = physical_memory().unwrap_or(1 << 40);
+    if bytes > limit {
+        return Err(Error::Invalid(format!(
+            "an image of {width}x{height} needs {} of memory, more than this machine has ({})",
+            gib(bytes),
+            gib(limit)
+        )));
+    }
+    Ok(())
+}
+
 fn gib(bytes: u64) -> String {
     format!("{:.1} GiB", bytes as f64 / (1u64 << 30) as f64)
 }

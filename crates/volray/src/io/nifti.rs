@@ -16,6 +16,10 @@ use std::path::Path;
 /// Reads a NIfTI-1 volume: voxels and spacing.
 pub fn read_nifti(path: &Path) -> Result<(VoxelData, Option<Vec3>)> {
     let nifti_err = |e: nifti::NiftiError| match e {
+        nifti::NiftiError::Io(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => Error::data(
+            path,
+            "not a NIfTI-1 file, or truncated: the file ended early",
+        ),
         nifti::NiftiError::Io(e) => Error::io(path, e),
         other => Error::data(path, format!("not a readable NIfTI-1 file: {other}")),
     };

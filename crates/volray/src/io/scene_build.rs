@@ -88,6 +88,8 @@ impl Builder<'_> {
         if image.width == 0 || image.height == 0 {
             return Err(self.err("image.width", "width and height must be at least 1"));
         }
+        super::memory::check_image_size(image.width, image.height)
+            .map_err(|e| self.err("image.width", e.to_string()))?;
         let aspect = image.width as f32 / image.height as f32;
         let camera = self.camera(&file.camera, aspect)?;
         let lights = file
