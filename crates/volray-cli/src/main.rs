@@ -2,6 +2,7 @@
 //! code: 0 on success, 2 on any user error (one line on stderr, no backtrace).
 
 mod args;
+mod bench;
 mod info;
 mod progress;
 mod render;
@@ -15,6 +16,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         args::Command::Render(a) => render::run(a),
         args::Command::Info(a) => info::run(a),
+        args::Command::Bench(a) => bench::run(a),
+        args::Command::Generate(a) => bench::generate(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

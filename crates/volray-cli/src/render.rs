@@ -39,6 +39,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         &loaded.scene,
         RenderOptions {
             threads: args.threads.unwrap_or(0),
+            ..RenderOptions::default()
         },
         &|d, t| progress.update(d, t),
     )?;

@@ -81,7 +81,7 @@ impl fmt::Display for Report<'_> {
 }
 
 /// The `model name` of the first CPU in /proc/cpuinfo, or "unknown".
-fn cpu_model() -> String {
+pub fn cpu_model() -> String {
     std::fs::read_to_string("/proc/cpuinfo")
         .ok()
         .and_then(|t| {

@@ -13,9 +13,25 @@ fn check(example: &str) {
     let dir = scratch(&format!("golden-{example}"));
     let out = dir.join("out.pfm");
     let scene = repo().join("examples").join(format!("{example}.toml"));
-    let run = volray(&["render", scene.to_str().unwrap(), "-o", out.to_str().unwrap(), "--width", "48", "--height", "48", "-q"]);
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let golden = repo().join("crates/volray-cli/tests/golden").join(format!("{example}-48.pfm"));
+    let run = volray(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--width",
+        "48",
+        "--height",
+        "48",
+        "-q",
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let golden = repo()
+        .join("crates/volray-cli/tests/golden")
+        .join(format!("{example}-48.pfm"));
     if std::env::var_os("VOLRAY_BLESS").is_some() {
         std::fs::copy(&out, &golden).unwrap();
         return;
@@ -23,10 +39,18 @@ fn check(example: &str) {
     let (_, _, got) = read_pfm(&out);
     let (_, _, want) = read_pfm(&golden);
     assert_eq!(got.len(), want.len());
-    let diffs: Vec<f32> = got.iter().zip(&want).flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs())).collect();
+    let diffs: Vec<f32> = got
+        .iter()
+        .zip(&want)
+        .flat_map(|(a, b)| (0..3).map(move |c| (a[c] - b[c]).abs()))
+        .collect();
     let max = diffs.iter().cloned().fold(0.0f32, f32::max);
     let mean = diffs.iter().sum::<f32>() / diffs.len() as f32;
-    assert!(max <= MAX_DIFF && mean <= MEAN_DIFF, "{example}: max diff {max}, mean {mean} against {}", golden.display());
+    assert!(
+        max <= MAX_DIFF && mean <= MEAN_DIFF,
+        "{example}: max diff {max}, mean {mean} against {}",
+        golden.display()
+    );
 }
 
 #[test]

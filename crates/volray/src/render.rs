@@ -8,7 +8,7 @@ use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::error::{Error, Result};
 use crate::image::Image;
-use crate::integrator::{RayStats, trace};
+use crate::integrator::{Accel, RayStats, trace};
 use crate::math::Interval;
 use crate::scene::Scene;
 use rayon::prelude::*;
@@ -22,6 +22,8 @@ const TILE: u32 = 16;
 pub struct RenderOptions {
     /// Worker threads; 0 means one per logical CPU.
     pub threads: usize,
+    /// Optimizations (all on by default; [`Accel::REFERENCE`] for the plain path).
+    pub accel: Accel,
 }
 
 /// What a render produced besides the image.
@@ -57,7 +59,7 @@ pub fn render(
         tiles
             .par_iter()
             .map(|&tile| {
-                let out = render_tile(scene, &camera, tile);
+                let out = render_tile(scene, &camera, options.accel, tile);
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, tiles.len());
                 out
             })
@@ -103,7 +105,7 @@ fn tiles(width: u32, height: u32) -> Vec<Tile> {
 }
 
 /// The pixels of one tile, row by row, and its counters. One ray through each pixel centre.
-fn render_tile(scene: &Scene, camera: &Camera, tile: Tile) -> (Vec<Rgb>, RayStats) {
+fn render_tile(scene: &Scene, camera: &Camera, accel: Accel, tile: Tile) -> (Vec<Rgb>, RayStats) {
     let mut stats = RayStats::default();
     let mut pixels = Vec::with_capacity((tile.w * tile.h) as usize);
     let (w, h) = (scene.width as f32, scene.height as f32);
@@ -112,7 +114,7 @@ fn render_tile(scene: &Scene, camera: &Camera, tile: Tile) -> (Vec<Rgb>, RayStat
             let u = 2.0 * (x as f32 + 0.5) / w - 1.0;
             let v = 1.0 - 2.0 * (y as f32 + 0.5) / h;
             let ray = camera.ray(u, v);
-            pixels.push(trace(scene, &ray, Interval::POSITIVE, 0, &mut stats));
+            pixels.push(trace(scene, &ray, Interval::POSITIVE, 0, accel, &mut stats));
         }
     }
     (pixels, stats)

@@ -52,7 +52,15 @@ fn scene(volumes: Vec<Volume>, objects: Vec<Object>) -> Scene {
 }
 
 fn centre_pixel(s: &Scene) -> Rgb {
-    let (image, _) = render(s, RenderOptions { threads: 1 }, &|_, _| {}).unwrap();
+    let (image, _) = render(
+        s,
+        RenderOptions {
+            threads: 1,
+            ..RenderOptions::default()
+        },
+        &|_, _| {},
+    )
+    .unwrap();
     image.get(2, 2)
 }
 
@@ -123,7 +131,10 @@ fn early_termination_stops_at_the_threshold() {
     let v = constant_volume(unit_slab(0.0, 1.0), Rgb::ONE, 50.0);
     let (_, stats) = render(
         &scene(vec![v.clone()], vec![]),
-        RenderOptions { threads: 1 },
+        RenderOptions {
+            threads: 1,
+            ..RenderOptions::default()
+        },
         &|_, _| {},
     )
     .unwrap();

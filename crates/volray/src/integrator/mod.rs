@@ -6,9 +6,39 @@ mod sample_shading;
 mod surface;
 mod trace;
 
-pub use march::{Composite, march};
+pub use march::{Composite, MarchInput, march};
 pub use sample_shading::shade_sample;
 pub use trace::trace;
+
+/// Which optimizations the integrator uses. Every one of them is tested against the reference
+/// path (all off): same image within float rounding.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Accel {
+    /// Skip runs of macrocells whose value range maps to zero opacity.
+    pub empty_space_skipping: bool,
+    /// Incremental lattice coordinates and the cell sampler (value and gradient from one cell
+    /// lookup, 32 voxel fetches for the gradient instead of 48).
+    pub fast_sampling: bool,
+}
+
+impl Accel {
+    /// Every optimization off: the plain algorithm, the reference for tests and benchmarks.
+    pub const REFERENCE: Accel = Accel {
+        empty_space_skipping: false,
+        fast_sampling: false,
+    };
+    /// Every optimization on (the default).
+    pub const ALL: Accel = Accel {
+        empty_space_skipping: true,
+        fast_sampling: true,
+    };
+}
+
+impl Default for Accel {
+    fn default() -> Self {
+        Accel::ALL
+    }
+}
 
 /// Counters gathered while tracing; summed per tile, so totals are deterministic.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

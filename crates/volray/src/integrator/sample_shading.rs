@@ -34,11 +34,19 @@ pub fn shade_sample(
             let r = 2.0 * n_dot_l * n - ls.wi;
             let r_dot_v = r.dot(to_viewer);
             if r_dot_v > 0.0 {
-                specular += ls.color * r_dot_v.powf(k.shininess);
+                specular += ls.color * shininess_power(r_dot_v, k.shininess);
             }
         }
     }
     c * (k.ambient + k.diffuse * diffuse) + k.specular * specular
+}
+
+/// `x^exponent` for `x` in `(0, 1]`: repeated multiplication for whole exponents up to 256
+/// (the usual case, several times cheaper than `powf`), `powf` otherwise.
+#[must_use]
+#[inline]
+pub fn shininess_power(x: f32, exponent: f32) -> f32 {
+    if exponent.fract() == 0.0 && (0.0..=256.0).contains(&exponent) { x.powi(exponent as i32) } else { x.powf(exponent) }
 }
 
 #[cfg(test)]

@@ -2,7 +2,7 @@
 //! surface (or the background) seen through them.
 
 use super::surface::{reflect, shade_local};
-use super::{Composite, RayStats, march};
+use super::{Accel, Composite, MarchInput, RayStats, march};
 use crate::color::Rgb;
 use crate::math::{Interval, Ray, spawn_ray};
 use crate::scene::Scene;
@@ -13,12 +13,26 @@ use crate::scene::Scene;
 /// marched front to back; unless the ray terminated, the exit colour (the shaded surface, or the
 /// background) is added with weight `1 - opacity`. A surface inside or cutting through a volume
 /// box ends that volume's march at the surface.
-pub fn trace(scene: &Scene, ray: &Ray, range: Interval, depth: u32, stats: &mut RayStats) -> Rgb {
+pub fn trace(
+    scene: &Scene,
+    ray: &Ray,
+    range: Interval,
+    depth: u32,
+    accel: Accel,
+    stats: &mut RayStats,
+) -> Rgb {
     stats.rays += 1;
     let surface = scene.intersect_surfaces(ray, range);
     let t_end = surface.map_or(range.max, |(hit, _)| hit.t);
     let mut acc = Composite::default();
-    if composite_volumes(scene, ray, Interval::new(range.min, t_end), &mut acc, stats) {
+    if composite_volumes(
+        scene,
+        ray,
+        Interval::new(range.min, t_end),
+        accel,
+        &mut acc,
+        stats,
+    ) {
         return acc.color;
     }
     let exit_color = match surface {
@@ -32,6 +46,7 @@ pub fn trace(scene: &Scene, ray: &Ray, range: Interval, depth: u32, stats: &mut 
                     &spawn_ray(hit.point, hit.normal, dir),
                     Interval::POSITIVE,
                     depth + 1,
+                    accel,
                     stats,
                 );
                 local * (1.0 - material.reflect) + mirror * material.reflect
@@ -51,6 +66,7 @@ fn composite_volumes(
     scene: &Scene,
     ray: &Ray,
     range: Interval,
+    accel: Accel,
     acc: &mut Composite,
     stats: &mut RayStats,
 ) -> bool {
@@ -66,7 +82,14 @@ fn composite_volumes(
             return false;
         };
         after = segment.min;
-        if march(volume, ray, segment, &scene.lights, acc, stats) {
+        let input = MarchInput {
+            volume,
+            ray,
+            segment,
+            lights: &scene.lights,
+            accel,
+        };
+        if march(&input, acc, stats) {
             return true;
         }
     }

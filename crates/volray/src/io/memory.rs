@@ -14,6 +14,15 @@ pub fn physical_memory() -> Option<u64> {
     kib.checked_mul(1024)
 }
 
+/// The peak resident memory of this process so far (`VmHWM` of `/proc/self/status`).
+#[must_use]
+pub fn peak_resident_bytes() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = text.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    kib.checked_mul(1024)
+}
+
 /// Bytes of a `dims` array of `voxel_type`, refusing a voxel count that overflows or a size
 /// larger than the machine's memory. `path` names the file in the error.
 pub fn checked_volume_bytes(path: &Path, dims: [u64; 3], voxel_type: VoxelType) -> Result<usize> {

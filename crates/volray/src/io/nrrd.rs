@@ -331,6 +331,36 @@ fn ascii(path: &Path, h: &NrrdHeader, data: &[u8]) -> Result<VoxelData> {
     )?))
 }
 
+/// Writes `data` as an attached raw little-endian NRRD file (atomically), with `spacing`.
+pub fn write_nrrd(path: &Path, data: &VoxelData, spacing: Vec3) -> Result<()> {
+    use crate::with_grid;
+    use std::io::Write;
+    let [nx, ny, nz] = data.dims();
+    let type_name = match data.voxel_type() {
+        VoxelType::U8 => "uint8",
+        VoxelType::I8 => "int8",
+        VoxelType::U16 => "uint16",
+        VoxelType::I16 => "int16",
+        VoxelType::U32 => "uint32",
+        VoxelType::I32 => "int32",
+        VoxelType::F32 => "float",
+        VoxelType::F64 => "double",
+    };
+    super::write_atomically(path, |w| {
+        write!(
+            w,
+            "NRRD0004\ntype: {type_name}\ndimension: 3\nsizes: {nx} {ny} {nz}\nspacings: {} {} {}\nendian: little\nencoding: raw\n\n",
+            spacing.x, spacing.y, spacing.z
+        )?;
+        with_grid!(data, g => {
+            for v in g.data() {
+                w.write_all(&v.to_le_bytes())?;
+            }
+        });
+        Ok(())
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -378,6 +408,21 @@ mod tests {
         t.extend([0u8; 10]);
         let e = read_nrrd(&write("short.nrrd", &t)).unwrap_err().to_string();
         assert!(e.contains("truncated"), "{e}");
+    }
+
+    #[test]
+    fn write_then_read_round_trips() {
+        for data in [
+            VoxelData::U8(Grid::new([2, 3, 2], (0u8..12).collect()).unwrap()),
+            VoxelData::I16(Grid::new([2, 2, 2], vec![-300i16, 2, 3, 4, 5, 6, 7, 30000]).unwrap()),
+            VoxelData::F64(Grid::new([2, 2, 2], vec![0.5f64, -1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 1e300]).unwrap()),
+        ] {
+            let p = write("rt.nrrd", b"");
+            write_nrrd(&p, &data, Vec3::new(1.0, 2.0, 0.5)).unwrap();
+            let (back, spacing) = read_nrrd(&p).unwrap();
+            assert_eq!(back, data);
+            assert_eq!(spacing, Some(Vec3::new(1.0, 2.0, 0.5)));
+        }
     }
 
     #[test]

@@ -2,19 +2,28 @@
 //! reconstruction ([`sampler`]), transfer functions ([`TransferFunction`]) and the volume object
 //! that ties them together ([`Volume`]) are separate types.
 
+mod cell_sampler;
 mod grid;
+mod intervals;
 mod lattice;
+mod macrocell;
 mod presets;
+pub mod procedural;
 mod sampled;
 pub mod sampler;
 mod shading;
 mod stats;
 mod transfer;
+mod transfer_table;
 
+pub use cell_sampler::{Cell, CellSampler};
 pub use grid::{Grid, Voxel, VoxelData, VoxelType};
+pub use intervals::{MacrocellIter, MacrocellSpan};
 pub use lattice::Lattice;
+pub use macrocell::{MACROCELL_CELLS, MacrocellGrid};
 pub use presets::{PRESET_NAMES, preset};
 pub use sampled::{ClipPlane, StepSize, Volume};
 pub use shading::{PhongParams, VolumeShading};
 pub use stats::VolumeStats;
 pub use transfer::{ControlPoint, RescaledTransfer, TransferFunction};
+pub use transfer_table::{TABLE_SIZE, TransferTable};

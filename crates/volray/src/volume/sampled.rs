@@ -1,6 +1,9 @@
 //! A sampled volume: lattice data in a box, its transfer function and how it is marched.
 
-use super::{Lattice, PhongParams, RescaledTransfer, TransferFunction, VolumeShading, VoxelData};
+use super::{
+    Lattice, MACROCELL_CELLS, MacrocellGrid, PhongParams, RescaledTransfer, TransferFunction, TransferTable,
+    VolumeShading, VoxelData,
+};
 use crate::math::{Aabb, Interval, Ray, Vec3};
 
 /// A half-space cut away from a volume: samples with `normal . p > d` are skipped.
@@ -45,6 +48,10 @@ pub struct Volume {
     pub termination: f32,
     /// Cut-away half-spaces.
     pub clip: Vec<ClipPlane>,
+    /// `rescaled` as a dense table, for the fast path.
+    pub table: TransferTable,
+    /// Value ranges of blocks of cells and which of them the transfer function can see.
+    pub macrocells: MacrocellGrid,
 }
 
 impl Volume {
@@ -63,6 +70,9 @@ impl Volume {
             StepSize::World(w) => w,
         };
         let rescaled = transfer.rescale(density_scale * world_step);
+        let table = TransferTable::new(&rescaled);
+        let mut macrocells = MacrocellGrid::build(&data, MACROCELL_CELLS);
+        macrocells.update_active(&rescaled, &table);
         Volume {
             lattice,
             data,
@@ -74,7 +84,24 @@ impl Volume {
             phong: PhongParams::default(),
             termination: 0.999,
             clip: Vec::new(),
+            table,
+            macrocells,
         }
+    }
+
+    /// Replaces the transfer function: rescales it and rebuilds only the cheap part of the
+    /// macrocell grid (the activity mask), not the value ranges.
+    pub fn set_transfer(&mut self, transfer: TransferFunction) {
+        self.rescaled = transfer.rescale(self.density_scale * self.world_step);
+        self.transfer = transfer;
+        self.table = TransferTable::new(&self.rescaled);
+        self.macrocells.update_active(&self.rescaled, &self.table);
+    }
+
+    /// Rebuilds the macrocell grid with `cells` lattice cells per macrocell edge.
+    pub fn set_macrocell_size(&mut self, cells: usize) {
+        self.macrocells = MacrocellGrid::build(&self.data, cells);
+        self.macrocells.update_active(&self.rescaled, &self.table);
     }
 
     /// The world box.

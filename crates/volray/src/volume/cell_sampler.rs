@@ -1,0 +1,209 @@
+//! The fast reconstruction path: the same trilinear value and blended lattice gradient as
+//! [`sampler`](super::sampler), with strides and reciprocals computed once per ray segment, the
+//! cell located once per sample and shared by the value and the gradient, and the gradient's
+//! 32 distinct voxels fetched once instead of 48 times. Tested equal to the reference.
+
+use super::{Grid, Voxel};
+use crate::math::Vec3;
+
+/// A sampler bound to one grid.
+#[derive(Clone, Copy, Debug)]
+pub struct CellSampler<'a, T> {
+    data: &'a [T],
+    n: [usize; 3],
+    max: Vec3,
+    stride_y: usize,
+    stride_z: usize,
+    inv_cellsize: Vec3,
+}
+
+/// The cell holding a sample: base lattice index and offsets inside the cell.
+#[derive(Clone, Copy, Debug)]
+pub struct Cell {
+    base: [usize; 3],
+    offset: usize,
+    frac: Vec3,
+}
+
+impl<'a, T: Voxel> CellSampler<'a, T> {
+    /// A sampler for `grid` whose cells are `cellsize` world units.
+    #[must_use]
+    pub fn new(grid: &'a Grid<T>, cellsize: Vec3) -> Self {
+        let n = grid.dims();
+        CellSampler {
+            data: grid.data(),
+            n,
+            max: Vec3::new(n[0] as f32 - 1.0, n[1] as f32 - 1.0, n[2] as f32 - 1.0),
+            stride_y: n[0],
+            stride_z: n[0] * n[1],
+            inv_cellsize: cellsize.recip(),
+        }
+    }
+
+    /// The cell at lattice coordinates `l`, clamped to the lattice like the reference sampler.
+    #[must_use]
+    #[inline(always)]
+    pub fn cell(&self, l: Vec3) -> Cell {
+        // glam's clamp maps NaN to the lower bound, so `l` is finite and in [0, n - 1] here.
+        let l = l.clamp(Vec3::ZERO, self.max);
+        // SAFETY: each coordinate is finite and in [0, n - 1], so it fits a usize.
+        let index = |x: f32| unsafe { x.to_int_unchecked::<usize>() };
+        let base = [
+            index(l.x).min(self.n[0] - 2),
+            index(l.y).min(self.n[1] - 2),
+            index(l.z).min(self.n[2] - 2),
+        ];
+        let frac = l - Vec3::new(base[0] as f32, base[1] as f32, base[2] as f32);
+        Cell {
+            base,
+            offset: base[0] + base[1] * self.stride_y + base[2] * self.stride_z,
+            frac,
+        }
+    }
+
+    /// The voxel at a linear offset. Every offset used below is a cell corner (base index at most
+    /// `n - 2` per axis, plus 0 or 1) or a gradient neighbour clamped to `[0, n - 1]`, so it is
+    /// below `data.len()`; skipping the bounds checks halves the instructions of a sample.
+    #[inline(always)]
+    fn at(&self, offset: usize) -> f32 {
+        debug_assert!(offset < self.data.len());
+        // SAFETY: see above; `cell` establishes the index bounds for every caller.
+        unsafe { self.data.get_unchecked(offset).to_f32() }
+    }
+
+    /// The 8 corner values `[z][y][x]` of a cell.
+    #[inline(always)]
+    fn corners(&self, c: &Cell) -> [f32; 8] {
+        let (o, sy, sz) = (c.offset, self.stride_y, self.stride_z);
+        [
+            self.at(o),
+            self.at(o + 1),
+            self.at(o + sy),
+            self.at(o + sy + 1),
+            self.at(o + sz),
+            self.at(o + sz + 1),
+            self.at(o + sz + sy),
+            self.at(o + sz + sy + 1),
+        ]
+    }
+
+    /// The trilinear value in the cell.
+    #[must_use]
+    #[inline(always)]
+    pub fn value(&self, c: &Cell) -> f32 {
+        blend8(self.corners(c), c.frac)
+    }
+
+    /// The blended lattice gradient in the cell (value per world unit), as
+    /// [`sampler::gradient`](super::sampler::gradient) computes it.
+    #[must_use]
+    #[inline]
+    pub fn gradient(&self, c: &Cell) -> Vec3 {
+        let v = self.corners(c);
+        let (o, sy, sz) = (c.offset, self.stride_y, self.stride_z);
+        let [x0, y0, z0] = c.base;
+        // Neighbours one step outside the cell along each axis, clamped at the lattice faces;
+        // the divisor is the index distance, so faces get one-sided differences.
+        let (xm, xp) = (x0.saturating_sub(1), (x0 + 2).min(self.n[0] - 1));
+        let (ym, yp) = (y0.saturating_sub(1), (y0 + 2).min(self.n[1] - 1));
+        let (zm, zp) = (z0.saturating_sub(1), (z0 + 2).min(self.n[2] - 1));
+        let (dxm, dxp) = (x0 - xm, xp - x0);
+        let (dym, dyp) = (y0 - ym, yp - y0);
+        let (dzm, dzp) = (z0 - zm, zp - z0);
+        let inv_h = self.inv_cellsize;
+        let mut g = [Vec3::ZERO; 8];
+        for dz in 0..2 {
+            for dy in 0..2 {
+                // x: corner x0 differences (x0 + 1) - xm, corner x0 + 1 differences xp - x0.
+                let row = o + dy * sy + dz * sz;
+                let i = dz * 4 + dy * 2;
+                let below = self.at(row - dxm);
+                let above = self.at(row + dxp);
+                g[i].x = (v[i + 1] - below) * inv_h.x / (1 + dxm) as f32;
+                g[i + 1].x = (above - v[i]) * inv_h.x / dxp as f32;
+            }
+        }
+        for dz in 0..2 {
+            for dx in 0..2 {
+                let col = o + dx + dz * sz;
+                let i = dz * 4 + dx;
+                let below = self.at(col - dym * sy);
+                let above = self.at(col + dyp * sy);
+                g[i].y = (v[i + 2] - below) * inv_h.y / (1 + dym) as f32;
+                g[i + 2].y = (above - v[i]) * inv_h.y / dyp as f32;
+            }
+        }
+        for dy in 0..2 {
+            for dx in 0..2 {
+                let pillar = o + dx + dy * sy;
+                let i = dy * 2 + dx;
+                let below = self.at(pillar - dzm * sz);
+                let above = self.at(pillar + dzp * sz);
+                g[i].z = (v[i + 4] - below) * inv_h.z / (1 + dzm) as f32;
+                g[i + 4].z = (above - v[i]) * inv_h.z / dzp as f32;
+            }
+        }
+        blend8(g, c.frac)
+    }
+}
+
+/// Trilinear blend of corners ordered `[z][y][x]`, in the same order of operations as the
+/// reference sampler so both give the same bits for the same inputs.
+#[inline(always)]
+fn blend8<V>(c: [V; 8], f: Vec3) -> V
+where
+    V: Copy + std::ops::Mul<f32, Output = V> + std::ops::Add<Output = V>,
+{
+    let lerp = |a: V, b: V, t: f32| a * (1.0 - t) + b * t;
+    let y0 = lerp(lerp(c[0], c[1], f.x), lerp(c[2], c[3], f.x), f.y);
+    let y1 = lerp(lerp(c[4], c[5], f.x), lerp(c[6], c[7], f.x), f.y);
+    lerp(y0, y1, f.z)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::volume::sampler;
+
+    #[test]
+    fn equals_the_reference_sampler_everywhere() {
+        // Small axes (2 and 3 points) exercise the one-sided faces from both sides at once.
+        for dims in [[2, 2, 2], [3, 2, 5], [6, 7, 4], [9, 3, 2]] {
+            let count: usize = dims.iter().product();
+            let data: Vec<f32> = (0..count)
+                .map(|i| ((i * 37 % 11) as f32 * 0.7).sin() * 10.0)
+                .collect();
+            let grid = Grid::new(dims, data).unwrap();
+            let cellsize = Vec3::new(0.5, 2.0, 0.3);
+            let fast = CellSampler::new(&grid, cellsize);
+            let max = Vec3::new(
+                dims[0] as f32 - 1.0,
+                dims[1] as f32 - 1.0,
+                dims[2] as f32 - 1.0,
+            );
+            for i in 0..400 {
+                let f = i as f32;
+                // Points inside, on faces and corners, and slightly outside.
+                let l = Vec3::new(
+                    (f * 0.137).fract(),
+                    (f * 0.291).fract(),
+                    (f * 0.533).fract(),
+                ) * (max + 0.2)
+                    - 0.1;
+                let l = if i % 50 == 0 { max } else { l };
+                let cell = fast.cell(l);
+                let (v_ref, v_fast) = (sampler::trilinear(&grid, l), fast.value(&cell));
+                assert!(
+                    (v_ref - v_fast).abs() <= 1e-5 * v_ref.abs().max(1.0),
+                    "{dims:?} {l}: {v_ref} {v_fast}"
+                );
+                let (g_ref, g_fast) = (sampler::gradient(&grid, l, cellsize), fast.gradient(&cell));
+                assert!(
+                    (g_ref - g_fast).abs().max_element()
+                        <= 1e-4 * g_ref.abs().max_element().max(1.0),
+                    "{dims:?} {l}: {g_ref} {g_fast}"
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,203 @@
+//! The interval iterator: a 3D DDA (Amanatides and Woo 1987) over the macrocells a ray segment
+//! crosses, yielding one t range per macrocell. The ray marcher uses it to skip inactive
+//! macrocells; shadow rays and trackers will walk the same iterator.
+
+use super::{Lattice, MacrocellGrid};
+use crate::math::{Interval, Ray};
+
+/// The part of a ray segment inside one macrocell.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MacrocellSpan {
+    /// Ray parameters inside the macrocell, `[min, max)`.
+    pub t: Interval,
+    /// Linear index of the macrocell in its [`MacrocellGrid`].
+    pub index: usize,
+}
+
+/// Iterates the macrocells along `segment` of a ray, front to back.
+///
+/// Invariants (tested): the first span starts at `segment.min`, each span starts where the one
+/// before ended, the last ends at `segment.max`, and every point of a span lies in its macrocell
+/// up to float rounding (which the macrocell ranges' one-voxel padding absorbs).
+#[derive(Clone, Debug)]
+pub struct MacrocellIter<'a> {
+    grid: &'a MacrocellGrid,
+    cell: [i64; 3],
+    step: [i64; 3],
+    t_next: [f32; 3],
+    t_delta: [f32; 3],
+    t: f32,
+    t_end: f32,
+}
+
+impl<'a> MacrocellIter<'a> {
+    /// The iterator over `segment` (already clipped to the volume box) of `ray`.
+    #[must_use]
+    pub fn new(grid: &'a MacrocellGrid, lattice: &Lattice, ray: &Ray, segment: Interval) -> Self {
+        let size = lattice.cellsize() * grid.cells() as f32;
+        let origin = lattice.bounds().min;
+        let dims = grid.dims();
+        let start = (ray.at(segment.min) - origin) / size;
+        let mut it = MacrocellIter {
+            grid,
+            cell: [0; 3],
+            step: [0; 3],
+            t_next: [f32::INFINITY; 3],
+            t_delta: [f32::INFINITY; 3],
+            t: segment.min,
+            t_end: if segment.is_empty() {
+                segment.min
+            } else {
+                segment.max
+            },
+        };
+        for axis in 0..3 {
+            let cell = (start[axis].floor() as i64).clamp(0, dims[axis] as i64 - 1);
+            it.cell[axis] = cell;
+            let d = ray.dir[axis];
+            if d == 0.0 {
+                continue;
+            }
+            let (step, boundary) = if d > 0.0 { (1, cell + 1) } else { (-1, cell) };
+            it.step[axis] = step;
+            let boundary_world = origin[axis] + boundary as f32 * size[axis];
+            it.t_next[axis] = (boundary_world - ray.origin[axis]) / d;
+            it.t_delta[axis] = size[axis] / d.abs();
+        }
+        it
+    }
+}
+
+impl Iterator for MacrocellIter<'_> {
+    type Item = MacrocellSpan;
+
+    #[inline]
+    fn next(&mut self) -> Option<MacrocellSpan> {
+        if self.t >= self.t_end {
+            return None;
+        }
+        let axis = if self.t_next[0] < self.t_next[1] {
+            if self.t_next[0] < self.t_next[2] {
+                0
+            } else {
+                2
+            }
+        } else if self.t_next[1] < self.t_next[2] {
+            1
+        } else {
+            2
+        };
+        let t1 = self.t_next[axis].min(self.t_end).max(self.t);
+        let index = self.grid.index(
+            self.cell[0] as usize,
+            self.cell[1] as usize,
+            self.cell[2] as usize,
+        );
+        let span = MacrocellSpan {
+            t: Interval::new(self.t, t1),
+            index,
+        };
+        self.t = t1;
+        self.cell[axis] += self.step[axis];
+        self.t_next[axis] += self.t_delta[axis];
+        let dims = self.grid.dims();
+        if self.cell[axis] < 0 || self.cell[axis] >= dims[axis] as i64 {
+            // Left the grid: a rounding step short of t_end. The rest belongs to this cell's
+            // neighbourhood, which the padding of the ranges covers; end the walk there.
+            if self.t < self.t_end {
+                self.cell[axis] -= self.step[axis];
+                self.t_next[axis] = f32::INFINITY;
+            }
+        }
+        Some(span)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{Aabb, Vec3};
+    use crate::volume::{Grid, VoxelData, sampler};
+
+    fn field() -> (Lattice, VoxelData) {
+        let n = 21;
+        let mut data = Vec::new();
+        for z in 0..n {
+            for y in 0..n {
+                for x in 0..n {
+                    data.push(((x * 7 + y * 13 + z * 29) % 17) as f32 + (x as f32 * 0.3).sin());
+                }
+            }
+        }
+        let bounds = Aabb::new(Vec3::new(-1.0, -2.0, 0.5), Vec3::new(1.0, 1.0, 1.5));
+        (
+            Lattice::new(bounds, [n, n, n]).unwrap(),
+            VoxelData::F32(Grid::new([n, n, n], data).unwrap()),
+        )
+    }
+
+    /// A deterministic spread of rays through and inside the box.
+    fn rays() -> Vec<Ray> {
+        let mut out = Vec::new();
+        for i in 0..60 {
+            let a = i as f32 * 0.61;
+            let origin = Vec3::new(
+                3.0 * a.cos(),
+                3.0 * (1.3 * a).sin() - 0.5,
+                1.0 + 2.0 * (0.7 * a).cos(),
+            );
+            let target = Vec3::new(
+                0.4 * (2.1 * a).sin(),
+                -0.5 + 0.8 * a.cos(),
+                1.0 + 0.3 * (a * 3.0).sin(),
+            );
+            out.push(Ray::new(origin, target - origin));
+        }
+        out.push(Ray::new(Vec3::new(0.0, -0.5, 1.0), Vec3::X)); // from inside, along an axis
+        out.push(Ray::new(Vec3::new(-5.0, -0.5, 1.0), Vec3::X));
+        out
+    }
+
+    #[test]
+    fn spans_tile_the_segment_and_bound_their_samples() {
+        let (lattice, data) = field();
+        let VoxelData::F32(grid) = &data else {
+            unreachable!()
+        };
+        for cells in [2, 4, 8, 16] {
+            let m = MacrocellGrid::build(&data, cells);
+            for ray in rays() {
+                let segment = lattice.bounds().clip(&ray, Interval::POSITIVE);
+                if segment.is_empty() {
+                    continue;
+                }
+                let spans: Vec<_> = MacrocellIter::new(&m, &lattice, &ray, segment).collect();
+                assert!(!spans.is_empty());
+                assert_eq!(spans[0].t.min, segment.min);
+                assert_eq!(spans.last().unwrap().t.max, segment.max);
+                for pair in spans.windows(2) {
+                    assert_eq!(pair[0].t.max, pair[1].t.min);
+                }
+                for s in &spans {
+                    let (lo, hi) = m.range(s.index);
+                    for f in [0.0, 0.25, 0.5, 0.75, 0.999] {
+                        let t = s.t.min + f * (s.t.max - s.t.min);
+                        let v = sampler::trilinear(grid, lattice.lattice_from_world(ray.at(t)));
+                        assert!(lo <= v && v <= hi, "cells {cells}: {v} outside {lo}..{hi}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn empty_segment_yields_nothing() {
+        let (lattice, data) = field();
+        let m = MacrocellGrid::build(&data, 8);
+        let ray = Ray::new(Vec3::new(0.0, -0.5, 1.0), Vec3::X);
+        assert_eq!(
+            MacrocellIter::new(&m, &lattice, &ray, Interval::EMPTY).count(),
+            0
+        );
+    }
+}

@@ -1,0 +1,151 @@
+//! The macrocell grid: value ranges of blocks of lattice cells, and which blocks the transfer
+//! function can see. The data part (ranges) is built once per volume; the transfer-function part
+//! (the `active` mask) is cheap and rebuilt when the transfer function changes.
+
+use super::{Grid, RescaledTransfer, TransferTable, Voxel, VoxelData};
+use crate::with_grid;
+
+/// Lattice cells per macrocell edge, chosen by measurement (see docs/performance.md).
+pub const MACROCELL_CELLS: usize = 8;
+
+/// Min/max of the voxel values each macrocell's samples can reconstruct, plus an activity mask.
+///
+/// Macrocell `(i, j, k)` covers lattice cells `[i * B, (i + 1) * B)` per axis. A trilinear sample
+/// in those cells is a convex combination of voxels `i * B ..= (i + 1) * B`, so the range of those
+/// voxels bounds it. The range is padded by one more voxel on every side so that a sample whose
+/// position rounds across a macrocell face is still covered, and widened by a relative 1e-5 for
+/// the rounding of the interpolation itself: skipping stays exact.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MacrocellGrid {
+    cells: usize,
+    dims: [usize; 3],
+    ranges: Vec<(f32, f32)>,
+    active: Vec<bool>,
+}
+
+impl MacrocellGrid {
+    /// The grid of `data` with `cells` lattice cells per macrocell edge, all macrocells active.
+    #[must_use]
+    pub fn build(data: &VoxelData, cells: usize) -> Self {
+        let cells = cells.max(1);
+        let n = data.dims();
+        let dims = n.map(|n| (n - 1).div_ceil(cells).max(1));
+        let ranges = with_grid!(data, g => ranges(g, cells, dims));
+        let active = vec![true; ranges.len()];
+        MacrocellGrid {
+            cells,
+            dims,
+            ranges,
+            active,
+        }
+    }
+
+    /// Lattice cells per macrocell edge.
+    #[must_use]
+    pub fn cells(&self) -> usize {
+        self.cells
+    }
+
+    /// Macrocells per axis.
+    #[must_use]
+    pub fn dims(&self) -> [usize; 3] {
+        self.dims
+    }
+
+    /// Linear index of macrocell `(i, j, k)`.
+    #[must_use]
+    #[inline]
+    pub fn index(&self, i: usize, j: usize, k: usize) -> usize {
+        i + self.dims[0] * (j + self.dims[1] * k)
+    }
+
+    /// The (padded, widened) value range of a macrocell.
+    #[must_use]
+    pub fn range(&self, index: usize) -> (f32, f32) {
+        self.ranges[index]
+    }
+
+    /// True when a sample in the macrocell can have non-zero opacity.
+    #[must_use]
+    #[inline]
+    pub fn is_active(&self, index: usize) -> bool {
+        self.active[index]
+    }
+
+    /// Fraction of macrocells that are active.
+    #[must_use]
+    pub fn active_fraction(&self) -> f32 {
+        self.active.iter().filter(|a| **a).count() as f32 / self.active.len() as f32
+    }
+
+    /// Recomputes the activity mask for a transfer function (the cheap part of a rebuild). A
+    /// macrocell is active when either the exact function or its table (the fast path's lookup)
+    /// can give a non-zero opacity in its range, so skipping is exact for both sample paths.
+    pub fn update_active(&mut self, exact: &RescaledTransfer, table: &TransferTable) {
+        for (active, &(lo, hi)) in self.active.iter_mut().zip(&self.ranges) {
+            *active = exact.max_alpha(lo, hi) > 0.0 || table.max_alpha(lo, hi) > 0.0;
+        }
+    }
+}
+
+fn ranges<T: Voxel>(grid: &Grid<T>, cells: usize, dims: [usize; 3]) -> Vec<(f32, f32)> {
+    let n = grid.dims();
+    let span = |m: usize, axis: usize| {
+        let lo = (m * cells).saturating_sub(1);
+        let hi = ((m + 1) * cells + 1).min(n[axis] - 1);
+        lo..=hi
+    };
+    let mut out = Vec::with_capacity(dims.iter().product());
+    for k in 0..dims[2] {
+        for j in 0..dims[1] {
+            for i in 0..dims[0] {
+                let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+                for z in span(k, 2) {
+                    for y in span(j, 1) {
+                        for x in span(i, 0) {
+                            let v = grid.at(x, y, z);
+                            lo = lo.min(v);
+                            hi = hi.max(v);
+                        }
+                    }
+                }
+                let pad = 1e-5 * lo.abs().max(hi.abs()).max(1.0);
+                out.push((lo - pad, hi + pad));
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::color::Rgb;
+    use crate::volume::{ControlPoint, TransferFunction, TransferTable};
+
+    #[test]
+    fn ranges_cover_their_voxels_and_the_mask_follows_the_transfer_function() {
+        // 17 voxels per axis = 16 cells = 2 macrocells of 8; value = x.
+        let n = 17;
+        let data: Vec<f32> = (0..n * n * n).map(|i| (i % n) as f32).collect();
+        let v = VoxelData::F32(Grid::new([n, n, n], data).unwrap());
+        let mut m = MacrocellGrid::build(&v, 8);
+        assert_eq!(m.dims(), [2, 2, 2]);
+        let (lo, hi) = m.range(m.index(0, 0, 0));
+        assert!(lo <= 0.0 && hi >= 9.0 && hi < 9.01, "{lo} {hi}");
+        let (lo, hi) = m.range(m.index(1, 1, 1));
+        assert!(lo <= 7.0 && lo > 6.99 && hi >= 16.0, "{lo} {hi}");
+        // Opaque only above 12: the x = 0 macrocells (values up to 9) are inactive.
+        let p = |value, attenuation| ControlPoint {
+            value,
+            color: Rgb::ONE,
+            attenuation,
+        };
+        let tf = TransferFunction::new(vec![p(0.0, 0.0), p(12.0, 0.0), p(13.0, 1.0)]).unwrap();
+        let exact = tf.rescale(0.5);
+        m.update_active(&exact, &TransferTable::new(&exact));
+        assert!(!m.is_active(m.index(0, 1, 0)));
+        assert!(m.is_active(m.index(1, 0, 1)));
+        assert_eq!(m.active_fraction(), 0.5);
+    }
+}
