@@ -19,7 +19,9 @@ const WORKLOADS: [&str; 4] = ["mlobb", "mlobb-unshaded", "cthead", "heptane"];
 
 pub fn generate(args: GenerateArgs) -> Result<()> {
     match args.what {
-        Generator::MarschnerLobb => write_nrrd(&args.output, &marschner_lobb_u8(args.size), Vec3::ONE)?,
+        Generator::MarschnerLobb => {
+            write_nrrd(&args.output, &marschner_lobb_u8(args.size), Vec3::ONE)?
+        }
     }
     Ok(())
 }
@@ -44,20 +46,46 @@ pub fn run(args: BenchArgs) -> Result<()> {
     if args.scaling {
         return scaling(&args);
     }
-    let names: Vec<String> = if args.workloads.is_empty() { WORKLOADS.iter().map(|s| s.to_string()).collect() } else { args.workloads.clone() };
+    let names: Vec<String> = if args.workloads.is_empty() {
+        WORKLOADS.iter().map(|s| s.to_string()).collect()
+    } else {
+        args.workloads.clone()
+    };
     for n in &names {
         if !WORKLOADS.contains(&n.as_str()) {
             bail!("unknown workload `{n}` (known: {})", WORKLOADS.join(", "));
         }
     }
-    println!("volray bench: {} threads, {} frames after a warm-up, reference path {} frame(s)", threads_used(args.threads), args.frames, args.reference_frames);
+    println!(
+        "volray bench: {} threads, {} frames after a warm-up, reference path {} frame(s)",
+        threads_used(args.threads),
+        args.frames,
+        args.reference_frames
+    );
     println!("cpu: {}", crate::report::cpu_model());
-    println!("{:<15} {:>9} {:>9} {:>13} {:>10} {:>9} {:>9} {:>8} {:>9} {:>9}", "workload", "median ms", "min ms", "samples/frame", "Msamples/s", "Mrays/s", "ref ms", "speedup", "data MiB", "peak MiB");
+    println!(
+        "{:<15} {:>9} {:>9} {:>13} {:>10} {:>9} {:>9} {:>8} {:>9} {:>9}",
+        "workload",
+        "median ms",
+        "min ms",
+        "samples/frame",
+        "Msamples/s",
+        "Mrays/s",
+        "ref ms",
+        "speedup",
+        "data MiB",
+        "peak MiB"
+    );
     let mut rows = Vec::new();
     for name in &names {
-        let Some(mut scene) = load_workload(&args.bench_dir, name)? else { continue };
+        let Some(mut scene) = load_workload(&args.bench_dir, name)? else {
+            continue;
+        };
         if let Some(cells) = args.macrocell {
-            scene.volumes.iter_mut().for_each(|v| v.set_macrocell_size(cells));
+            scene
+                .volumes
+                .iter_mut()
+                .for_each(|v| v.set_macrocell_size(cells));
         }
         let row = measure(name, &scene, &args)?;
         print_row(&row);
@@ -67,7 +95,9 @@ pub fn run(args: BenchArgs) -> Result<()> {
         }
     }
     if let Some(path) = &args.json {
-        volray::io::write_atomically(path, |w| std::io::Write::write_all(w, json(&rows).as_bytes()))?;
+        volray::io::write_atomically(path, |w| {
+            std::io::Write::write_all(w, json(&rows).as_bytes())
+        })?;
     }
     Ok(())
 }
@@ -83,18 +113,27 @@ fn load_workload(dir: &Path, name: &str) -> Result<Option<Scene>> {
     if name.starts_with("mlobb") {
         let data = dir.join("data/mlobb_256.nrrd");
         if !data.exists() {
-            std::fs::create_dir_all(dir.join("data")).with_context(|| format!("creating {}", dir.join("data").display()))?;
+            std::fs::create_dir_all(dir.join("data"))
+                .with_context(|| format!("creating {}", dir.join("data").display()))?;
             eprintln!("generating {} (Marschner-Lobb, 256^3)", data.display());
             write_nrrd(&data, &marschner_lobb_u8(256), Vec3::ONE)?;
         }
     } else if !dir.join("../../shared/data").is_dir() {
-        println!("{name:<15} skipped: {} is missing", dir.join("../../shared/data").display());
+        println!(
+            "{name:<15} skipped: {} is missing",
+            dir.join("../../shared/data").display()
+        );
         return Ok(None);
     }
     Ok(Some(load_scene(&scene_path)?.scene))
 }
 
-fn time_frames(scene: &Scene, threads: usize, accel: Accel, frames: usize) -> Result<(Vec<f64>, RenderStats)> {
+fn time_frames(
+    scene: &Scene,
+    threads: usize,
+    accel: Accel,
+    frames: usize,
+) -> Result<(Vec<f64>, RenderStats)> {
     let options = RenderOptions { threads, accel };
     let mut times = Vec::with_capacity(frames);
     let mut stats = RenderStats::default();
@@ -110,15 +149,27 @@ fn time_frames(scene: &Scene, threads: usize, accel: Accel, frames: usize) -> Re
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
 }
 
 fn measure(name: &str, scene: &Scene, args: &BenchArgs) -> Result<Row> {
     let threads = args.threads.unwrap_or(0);
     time_frames(scene, threads, Accel::ALL, 1)?;
     let (times, stats) = time_frames(scene, threads, Accel::ALL, args.frames)?;
-    let reference_ms = if args.reference_frames > 0 { median(time_frames(scene, threads, Accel::REFERENCE, args.reference_frames)?.0) } else { f64::NAN };
-    let data_bytes: usize = scene.volumes.iter().map(|v| v.data.dims().iter().product::<usize>() * v.data.voxel_type().size()).sum();
+    let reference_ms = if args.reference_frames > 0 {
+        median(time_frames(scene, threads, Accel::REFERENCE, args.reference_frames)?.0)
+    } else {
+        f64::NAN
+    };
+    let data_bytes: usize = scene
+        .volumes
+        .iter()
+        .map(|v| v.data.dims().iter().product::<usize>() * v.data.voxel_type().size())
+        .sum();
     Ok(Row {
         name: name.to_string(),
         frames: args.frames,
@@ -128,7 +179,8 @@ fn measure(name: &str, scene: &Scene, args: &BenchArgs) -> Result<Row> {
         stats,
         pixels: scene.width as u64 * scene.height as u64,
         data_mib: data_bytes as f64 / (1 << 20) as f64,
-        peak_mib: volray::io::memory::peak_resident_bytes().map_or(f64::NAN, |b| b as f64 / (1 << 20) as f64),
+        peak_mib: volray::io::memory::peak_resident_bytes()
+            .map_or(f64::NAN, |b| b as f64 / (1 << 20) as f64),
     })
 }
 
@@ -137,13 +189,29 @@ fn ablation(scene: &Scene, args: &BenchArgs) -> Result<()> {
     let threads = args.threads.unwrap_or(0);
     let all = median(time_frames(scene, threads, Accel::ALL, args.frames)?.0);
     let variants = [
-        ("  no empty-space skipping", Accel { empty_space_skipping: false, ..Accel::ALL }),
-        ("  no fast sampling", Accel { fast_sampling: false, ..Accel::ALL }),
+        (
+            "  no empty-space skipping",
+            Accel {
+                empty_space_skipping: false,
+                ..Accel::ALL
+            },
+        ),
+        (
+            "  no fast sampling",
+            Accel {
+                fast_sampling: false,
+                ..Accel::ALL
+            },
+        ),
     ];
     for (label, accel) in variants {
         let (times, stats) = time_frames(scene, threads, accel, args.frames)?;
         let ms = median(times);
-        println!("{label:<30} {ms:>9.1} ms ({:.2}x the time of all on, {} samples/frame)", ms / all, stats.rays.volume_samples);
+        println!(
+            "{label:<30} {ms:>9.1} ms ({:.2}x the time of all on, {} samples/frame)",
+            ms / all,
+            stats.rays.volume_samples
+        );
     }
     Ok(())
 }
@@ -169,10 +237,16 @@ fn json(rows: &[Row]) -> String {
     let mut s = String::from("[\n");
     for (i, r) in rows.iter().enumerate() {
         let secs = r.median_ms / 1e3;
-        let num = |x: f64| if x.is_finite() { format!("{x:.4}") } else { "null".into() };
+        let num = |x: f64| {
+            if x.is_finite() {
+                format!("{x:.4}")
+            } else {
+                "null".into()
+            }
+        };
         let _ = write!(
             s,
-            "  {{\"workload\": \"{}\", \"frames\": {}, \"median_ms\": {}, \"min_ms\": {}, \"volume_samples\": {}, \"rays\": {}, \"pixels\": {}, \"samples_per_s\": {}, \"rays_per_s\": {}, \"reference_ms\": {}, \"speedup\": {}, \"threads\": {}, \"data_mib\": {}, \"peak_mib\": {}}}{}\n",
+            "  {{\"workload\": \"{}\", \"frames\": {}, \"median_ms\": {}, \"min_ms\": {}, \"volume_samples\": {}, \"rays\": {}, \"pixels\": {}, \"samples_per_s\": {}, \"rays_per_s\": {}, \"reference_ms\": {}, \"speedup\": {}, \"threads\": {}, \"data_mib\": {}, \"peak_mib\": {}}}{}",
             r.name,
             r.frames,
             num(r.median_ms),
@@ -197,25 +271,47 @@ fn json(rows: &[Row]) -> String {
 /// Time per volume sample for the Marschner-Lobb volume at growing resolutions, same box,
 /// camera and transfer function, step half a voxel.
 fn scaling(args: &BenchArgs) -> Result<()> {
-    let Some(mut scene) = load_workload(&args.bench_dir, "mlobb")? else { return Ok(()) };
-    let template = scene.volumes.pop().context("the mlobb scene has no volume")?;
-    println!("volray bench --scaling: Marschner-Lobb, {} threads, median of {} frames", threads_used(args.threads), args.frames);
-    println!("{:>6} {:>10} {:>14} {:>11} {:>10}", "n", "median ms", "samples/frame", "ns/sample", "vs 64^3");
+    let Some(mut scene) = load_workload(&args.bench_dir, "mlobb")? else {
+        return Ok(());
+    };
+    let template = scene
+        .volumes
+        .pop()
+        .context("the mlobb scene has no volume")?;
+    println!(
+        "volray bench --scaling: Marschner-Lobb, {} threads, median of {} frames",
+        threads_used(args.threads),
+        args.frames
+    );
+    println!(
+        "{:>6} {:>10} {:>14} {:>11} {:>10}",
+        "n", "median ms", "samples/frame", "ns/sample", "vs 64^3"
+    );
     let mut base = None;
     for n in [64usize, 128, 256, 512] {
-        let lattice = Lattice::new(Aabb::new(Vec3::ZERO, Vec3::splat(255.0)), [n, n, n]).context("lattice")?;
-        let mut v = Volume::new(lattice, marschner_lobb_u8(n), template.transfer.clone(), StepSize::Cells(0.5), template.density_scale);
+        let lattice = Lattice::new(Aabb::new(Vec3::ZERO, Vec3::splat(255.0)), [n, n, n])
+            .context("lattice")?;
+        let mut v = Volume::new(
+            lattice,
+            marschner_lobb_u8(n),
+            template.transfer.clone(),
+            StepSize::Cells(0.5),
+            template.density_scale,
+        );
         v.shading = template.shading;
         v.phong = template.phong;
         scene.volumes = vec![v];
         time_frames(&scene, args.threads.unwrap_or(0), Accel::ALL, 1)?;
-        let (times, stats) = time_frames(&scene, args.threads.unwrap_or(0), Accel::ALL, args.frames)?;
+        let (times, stats) =
+            time_frames(&scene, args.threads.unwrap_or(0), Accel::ALL, args.frames)?;
         let ms = median(times);
         // Per sample per thread: wall time times threads over samples.
         let ns = ms * 1e6 * stats.threads as f64 / stats.rays.volume_samples.max(1) as f64;
         let rel = ns / *base.get_or_insert(ns);
-        println!("{n:>6} {ms:>10.1} {:>14} {ns:>11.2} {rel:>9.2}x", stats.rays.volume_samples);
+        println!(
+            "{n:>6} {ms:>10.1} {:>14} {ns:>11.2} {rel:>9.2}x",
+            stats.rays.volume_samples
+        );
     }
     Ok(())
 }
-

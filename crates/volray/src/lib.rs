@@ -36,6 +36,9 @@
 //! # Ok::<(), volray::Error>(())
 //! ```
 #![warn(missing_docs)]
+// The packet (SIMD-friendly) code loops over lanes indexing several parallel arrays at once;
+// the index form states that intent more plainly than zipped iterators.
+#![allow(clippy::needless_range_loop)]
 
 pub mod camera;
 pub mod color;

@@ -7,7 +7,7 @@ mod surface;
 mod trace;
 
 pub use march::{Composite, MarchInput, march};
-pub use sample_shading::shade_sample;
+pub use sample_shading::{shade_packet, shade_sample};
 pub use trace::trace;
 
 /// Which optimizations the integrator uses. Every one of them is tested against the reference

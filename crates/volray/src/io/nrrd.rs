@@ -415,7 +415,13 @@ mod tests {
         for data in [
             VoxelData::U8(Grid::new([2, 3, 2], (0u8..12).collect()).unwrap()),
             VoxelData::I16(Grid::new([2, 2, 2], vec![-300i16, 2, 3, 4, 5, 6, 7, 30000]).unwrap()),
-            VoxelData::F64(Grid::new([2, 2, 2], vec![0.5f64, -1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 1e300]).unwrap()),
+            VoxelData::F64(
+                Grid::new(
+                    [2, 2, 2],
+                    vec![0.5f64, -1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 1e300],
+                )
+                .unwrap(),
+            ),
         ] {
             let p = write("rt.nrrd", b"");
             write_nrrd(&p, &data, Vec3::new(1.0, 2.0, 0.5)).unwrap();

@@ -17,6 +17,31 @@ pub struct CellSampler<'a, T> {
     inv_cellsize: Vec3,
 }
 
+/// Samples reconstructed together by [`CellSampler::values`]: 8 lanes, so the arithmetic maps
+/// onto one AVX2 register per quantity.
+pub const LANES: usize = 8;
+
+/// The cells of a packet of samples, in structure-of-arrays form.
+#[derive(Clone, Copy, Debug)]
+pub struct CellPacket {
+    base: [[usize; 3]; LANES],
+    offset: [usize; LANES],
+    frac: [[f32; LANES]; 3],
+}
+
+impl CellPacket {
+    /// The cell of one lane, for the per-sample gradient.
+    #[must_use]
+    #[inline(always)]
+    pub fn lane(&self, i: usize) -> Cell {
+        Cell {
+            base: self.base[i],
+            offset: self.offset[i],
+            frac: Vec3::new(self.frac[0][i], self.frac[1][i], self.frac[2][i]),
+        }
+    }
+}
+
 /// The cell holding a sample: base lattice index and offsets inside the cell.
 #[derive(Clone, Copy, Debug)]
 pub struct Cell {
@@ -64,6 +89,86 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     /// The voxel at a linear offset. Every offset used below is a cell corner (base index at most
     /// `n - 2` per axis, plus 0 or 1) or a gradient neighbour clamped to `[0, n - 1]`, so it is
     /// below `data.len()`; skipping the bounds checks halves the instructions of a sample.
+    /// Trilinear values of a packet of samples at lattice coordinates `(lx, ly, lz)` (lane by
+    /// lane the same operations as [`CellSampler::cell`] and [`CellSampler::value`]), and their
+    /// cells. Written as loops over lanes so the compiler turns them into vector instructions.
+    #[must_use]
+    #[inline(always)]
+    pub fn values(&self, l: [[f32; LANES]; 3]) -> ([f32; LANES], CellPacket) {
+        let mut packet = CellPacket {
+            base: [[0; 3]; LANES],
+            offset: [0; LANES],
+            frac: [[0.0; LANES]; 3],
+        };
+        // Index arithmetic in i32 lanes (what vector units convert and multiply natively);
+        // `packets_fit_i32` guarantees every offset fits.
+        let mut base = [[0i32; LANES]; 3];
+        for axis in 0..3 {
+            let max = self.max[axis];
+            let top = self.n[axis] as i32 - 2;
+            for i in 0..LANES {
+                let x = l[axis][i];
+                // The same clamp as glam's (NaN to 0), then the same truncation as `cell`.
+                let x = (if x > 0.0 { x } else { 0.0 }).min(max);
+                // SAFETY: x is finite and in [0, n - 1], and n fits an i32.
+                let b = unsafe { x.to_int_unchecked::<i32>() }.min(top);
+                base[axis][i] = b;
+                packet.frac[axis][i] = x - b as f32;
+            }
+        }
+        let (sy, sz) = (self.stride_y as i32, self.stride_z as i32);
+        let mut offset = [0i32; LANES];
+        for i in 0..LANES {
+            offset[i] = base[0][i] + base[1][i] * sy + base[2][i] * sz;
+        }
+        for i in 0..LANES {
+            packet.base[i] = [
+                base[0][i] as usize,
+                base[1][i] as usize,
+                base[2][i] as usize,
+            ];
+            packet.offset[i] = offset[i] as usize;
+        }
+        let c = self.corners_of(&packet);
+        let mut out = [0.0f32; LANES];
+        let lerp = |a: f32, b: f32, t: f32| a * (1.0 - t) + b * t;
+        for i in 0..LANES {
+            let (fx, fy, fz) = (packet.frac[0][i], packet.frac[1][i], packet.frac[2][i]);
+            let y0 = lerp(lerp(c[0][i], c[1][i], fx), lerp(c[2][i], c[3][i], fx), fy);
+            let y1 = lerp(lerp(c[4][i], c[5][i], fx), lerp(c[6][i], c[7][i], fx), fy);
+            out[i] = lerp(y0, y1, fz);
+        }
+        (out, packet)
+    }
+
+    /// True when [`CellSampler::values`] may be used: every voxel offset fits an i32.
+    #[must_use]
+    pub fn packets_fit_i32(&self) -> bool {
+        self.data.len() < i32::MAX as usize
+    }
+
+    /// The corner values of a packet's cells: each x-row's two neighbours `v[o]`, `v[o + 1]`
+    /// come from one unaligned two-voxel load (half the loads of fetching them one by one).
+    #[inline(always)]
+    fn corners_of(&self, packet: &CellPacket) -> [[f32; LANES]; 8] {
+        let (sy, sz) = (self.stride_y, self.stride_z);
+        let rows = [0, sy, sz, sz + sy];
+        let mut c = [[0.0f32; LANES]; 8];
+        for (r, &row) in rows.iter().enumerate() {
+            for i in 0..LANES {
+                let o = packet.offset[i] + row;
+                debug_assert!(o + 1 < self.data.len());
+                // SAFETY: `o` is a cell corner with x below n - 1, so `o + 1` is in the slice too;
+                // `[T; 2]` has no alignment requirement beyond T's, met by read_unaligned.
+                let pair =
+                    unsafe { std::ptr::read_unaligned(self.data.as_ptr().add(o).cast::<[T; 2]>()) };
+                c[2 * r][i] = pair[0].to_f32();
+                c[2 * r + 1][i] = pair[1].to_f32();
+            }
+        }
+        c
+    }
+
     #[inline(always)]
     fn at(&self, offset: usize) -> f32 {
         debug_assert!(offset < self.data.len());
@@ -94,10 +199,25 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         blend8(self.corners(c), c.frac)
     }
 
+    /// The gradients of a packet, lane by lane as [`CellSampler::gradient`], in
+    /// structure-of-arrays form (x, y, z components).
+    #[must_use]
+    #[inline(always)]
+    pub fn gradients(&self, packet: &CellPacket) -> [[f32; LANES]; 3] {
+        let mut out = [[0.0f32; LANES]; 3];
+        for i in 0..LANES {
+            let g = self.gradient(&packet.lane(i));
+            out[0][i] = g.x;
+            out[1][i] = g.y;
+            out[2][i] = g.z;
+        }
+        out
+    }
+
     /// The blended lattice gradient in the cell (value per world unit), as
     /// [`sampler::gradient`](super::sampler::gradient) computes it.
     #[must_use]
-    #[inline]
+    #[inline(always)]
     pub fn gradient(&self, c: &Cell) -> Vec3 {
         let v = self.corners(c);
         let (o, sy, sz) = (c.offset, self.stride_y, self.stride_z);
@@ -164,6 +284,27 @@ where
 mod tests {
     use super::*;
     use crate::volume::sampler;
+
+    #[test]
+    fn packets_equal_single_samples() {
+        let dims = [7, 5, 6];
+        let count: usize = dims.iter().product();
+        let data: Vec<u16> = (0..count).map(|i| (i * 7919 % 1000) as u16).collect();
+        let grid = Grid::new(dims, data).unwrap();
+        let fast = CellSampler::new(&grid, Vec3::ONE);
+        let mut l = [[0.0f32; LANES]; 3];
+        for i in 0..LANES {
+            l[0][i] = i as f32 * 0.9 - 0.5;
+            l[1][i] = (i as f32 * 0.57).fract() * 4.2;
+            l[2][i] = if i == 3 { f32::NAN } else { i as f32 * 0.77 };
+        }
+        let (values, packet) = fast.values(l);
+        for i in 0..LANES {
+            let cell = fast.cell(Vec3::new(l[0][i], l[1][i], l[2][i]));
+            assert_eq!(values[i], fast.value(&cell), "lane {i}");
+            assert_eq!(fast.gradient(&packet.lane(i)), fast.gradient(&cell));
+        }
+    }
 
     #[test]
     fn equals_the_reference_sampler_everywhere() {

@@ -132,7 +132,7 @@ mod tests {
         let mut m = MacrocellGrid::build(&v, 8);
         assert_eq!(m.dims(), [2, 2, 2]);
         let (lo, hi) = m.range(m.index(0, 0, 0));
-        assert!(lo <= 0.0 && hi >= 9.0 && hi < 9.01, "{lo} {hi}");
+        assert!(lo <= 0.0 && (9.0..9.01).contains(&hi), "{lo} {hi}");
         let (lo, hi) = m.range(m.index(1, 1, 1));
         assert!(lo <= 7.0 && lo > 6.99 && hi >= 16.0, "{lo} {hi}");
         // Opaque only above 12: the x = 0 macrocells (values up to 9) are inactive.

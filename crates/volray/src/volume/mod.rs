@@ -16,7 +16,7 @@ mod stats;
 mod transfer;
 mod transfer_table;
 
-pub use cell_sampler::{Cell, CellSampler};
+pub use cell_sampler::{Cell, CellPacket, CellSampler, LANES};
 pub use grid::{Grid, Voxel, VoxelData, VoxelType};
 pub use intervals::{MacrocellIter, MacrocellSpan};
 pub use lattice::Lattice;

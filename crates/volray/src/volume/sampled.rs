@@ -1,8 +1,8 @@
 //! A sampled volume: lattice data in a box, its transfer function and how it is marched.
 
 use super::{
-    Lattice, MACROCELL_CELLS, MacrocellGrid, PhongParams, RescaledTransfer, TransferFunction, TransferTable,
-    VolumeShading, VoxelData,
+    Lattice, MACROCELL_CELLS, MacrocellGrid, PhongParams, RescaledTransfer, TransferFunction,
+    TransferTable, VolumeShading, VoxelData,
 };
 use crate::math::{Aabb, Interval, Ray, Vec3};
 

@@ -110,7 +110,11 @@ impl TransferFunction {
     pub fn rescale(&self, scale: f32) -> RescaledTransfer {
         let values: Vec<f32> = self.points.iter().map(|p| p.value).collect();
         let (first, last) = (values[0], values[values.len() - 1]);
-        let bucket_scale = if last > first { BUCKETS as f32 / (last - first) } else { 0.0 };
+        let bucket_scale = if last > first {
+            BUCKETS as f32 / (last - first)
+        } else {
+            0.0
+        };
         let buckets = (0..BUCKETS)
             .map(|b| {
                 let start = first + b as f32 / bucket_scale;
@@ -119,13 +123,16 @@ impl TransferFunction {
             .collect();
         RescaledTransfer {
             colors: self.points.iter().map(|p| p.color).collect(),
-            alphas: self.points.iter().map(|p| 1.0 - (-p.attenuation * scale).exp()).collect(),
+            alphas: self
+                .points
+                .iter()
+                .map(|p| 1.0 - (-p.attenuation * scale).exp())
+                .collect(),
             values,
             buckets,
             bucket_scale,
         }
     }
-
 }
 
 /// The segment `[i, i + 1]` holding `value` and the offset in it, by binary search over `n`
@@ -217,7 +224,10 @@ impl RescaledTransfer {
             (i, (value - a) / (b - a))
         };
         let j = (i + 1).min(n - 1);
-        (self.colors[i].lerp(self.colors[j], f), self.alphas[i] + (self.alphas[j] - self.alphas[i]) * f)
+        (
+            self.colors[i].lerp(self.colors[j], f),
+            self.alphas[i] + (self.alphas[j] - self.alphas[i]) * f,
+        )
     }
 
     /// The largest per-step opacity for any value in `[lo, hi]`. Opacity is piecewise linear,
@@ -284,7 +294,11 @@ mod tests {
     #[test]
     fn fast_lookup_is_bit_identical() {
         let points: Vec<ControlPoint> = (0..40)
-            .map(|i| ControlPoint { value: (i * i) as f32 * 0.37 - 20.0, color: Rgb::new(i as f32 / 40.0, 0.5, 1.0), attenuation: (i % 7) as f32 })
+            .map(|i| ControlPoint {
+                value: (i * i) as f32 * 0.37 - 20.0,
+                color: Rgb::new(i as f32 / 40.0, 0.5, 1.0),
+                attenuation: (i % 7) as f32,
+            })
             .collect();
         for tf in [tf(), TransferFunction::new(points).unwrap()] {
             let r = tf.rescale(0.3);

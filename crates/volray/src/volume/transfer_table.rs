@@ -36,7 +36,12 @@ impl TransferTable {
                 Vec4::new(c.x, c.y, c.z, a)
             })
             .collect();
-        TransferTable { entries, first, scale, last_index: (TABLE_SIZE - 1) as f32 }
+        TransferTable {
+            entries,
+            first,
+            scale,
+            last_index: (TABLE_SIZE - 1) as f32,
+        }
     }
 
     /// Continuous table position of `value`, clamped to the table (NaN maps to 0).
@@ -52,11 +57,16 @@ impl TransferTable {
     #[inline(always)]
     pub fn lookup(&self, value: f32) -> (Rgb, f32) {
         let x = self.position(value);
-        // SAFETY: x is finite and in [0, TABLE_SIZE - 1].
-        let i = unsafe { x.to_int_unchecked::<usize>() }.min(TABLE_SIZE - 2);
+        // SAFETY: x is finite and in [0, TABLE_SIZE - 1]; i32 converts in vector lanes.
+        let i = unsafe { x.to_int_unchecked::<i32>() }.min(TABLE_SIZE as i32 - 2) as usize;
         let f = x - i as f32;
         // SAFETY: i + 1 <= TABLE_SIZE - 1 < entries.len().
-        let (a, b) = unsafe { (*self.entries.get_unchecked(i), *self.entries.get_unchecked(i + 1)) };
+        let (a, b) = unsafe {
+            (
+                *self.entries.get_unchecked(i),
+                *self.entries.get_unchecked(i + 1),
+            )
+        };
         let e = a + (b - a) * f;
         (Rgb::new(e.x, e.y, e.z), e.w)
     }
@@ -67,7 +77,10 @@ impl TransferTable {
     pub fn max_alpha(&self, lo: f32, hi: f32) -> f32 {
         let i0 = self.position(lo).floor() as usize;
         let i1 = (self.position(hi).ceil() as usize).min(TABLE_SIZE - 1);
-        self.entries[i0.min(i1)..=i1].iter().map(|e| e.w).fold(0.0, f32::max)
+        self.entries[i0.min(i1)..=i1]
+            .iter()
+            .map(|e| e.w)
+            .fold(0.0, f32::max)
     }
 }
 
@@ -78,14 +91,28 @@ mod tests {
 
     #[test]
     fn table_matches_the_exact_lookup_closely_and_zero_stays_zero() {
-        let p = |value, c: f32, attenuation| ControlPoint { value, color: Rgb::splat(c), attenuation };
-        let tf = TransferFunction::new(vec![p(0.0, 0.0, 0.0), p(100.0, 0.2, 0.0), p(120.0, 1.0, 8.0), p(140.0, 0.5, 0.0), p(255.0, 1.0, 1.0)]).unwrap();
+        let p = |value, c: f32, attenuation| ControlPoint {
+            value,
+            color: Rgb::splat(c),
+            attenuation,
+        };
+        let tf = TransferFunction::new(vec![
+            p(0.0, 0.0, 0.0),
+            p(100.0, 0.2, 0.0),
+            p(120.0, 1.0, 8.0),
+            p(140.0, 0.5, 0.0),
+            p(255.0, 1.0, 1.0),
+        ])
+        .unwrap();
         let exact = tf.rescale(0.5);
         let table = TransferTable::new(&exact);
         for k in 0..3000 {
             let v = k as f32 * 0.09 - 5.0;
             let ((c0, a0), (c1, a1)) = (exact.lookup(v), table.lookup(v));
-            assert!((a0 - a1).abs() < 2e-3 && (c0 - c1).abs().max_element() < 2e-3, "{v}: {a0} {a1}");
+            assert!(
+                (a0 - a1).abs() < 2e-3 && (c0 - c1).abs().max_element() < 2e-3,
+                "{v}: {a0} {a1}"
+            );
         }
         assert_eq!(table.max_alpha(0.0, 99.0), 0.0);
         assert_eq!(table.lookup(50.0).1, 0.0);
