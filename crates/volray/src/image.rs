@@ -51,6 +51,11 @@ impl Image {
         &self.pixels
     }
 
+    /// All pixels, mutable, row by row from the top.
+    pub fn pixels_mut(&mut self) -> &mut [Rgb] {
+        &mut self.pixels
+    }
+
     fn index(&self, x: u32, y: u32) -> usize {
         y as usize * self.width as usize + x as usize
     }

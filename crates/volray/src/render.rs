@@ -1,7 +1,9 @@
 //! Layer 4: the parallel tile loop. The only module that spawns threads.
 //!
-//! The image is cut into square tiles rendered in parallel (rayon work stealing); each tile's
-//! pixels and counters are gathered in tile order, so the output bytes and the statistics do not
+//! The image is cut into bands of [`TILE`] rows rendered in parallel (rayon work stealing), each
+//! band as a row of square tiles, so neighbouring rays run together and share cached voxels.
+//! Each band writes straight into its own rows of the image (no second image-sized buffer),
+//! and the counters are summed in band order, so the output bytes and the statistics do not
 //! depend on the number of threads or on scheduling.
 
 use crate::camera::Camera;
@@ -36,7 +38,7 @@ pub struct RenderStats {
 }
 
 /// Renders `scene` at its width and height. `progress(done, total)` is called from worker
-/// threads after each finished tile.
+/// threads after each finished band of rows.
 pub fn render(
     scene: &Scene,
     options: RenderOptions,
@@ -53,69 +55,56 @@ pub fn render(
         .num_threads(options.threads)
         .build()
         .map_err(|e| Error::Invalid(format!("cannot start render threads: {e}")))?;
-    let tiles = tiles(width, height);
+    let mut image = Image::new(width, height);
+    let band_len = (TILE * width) as usize;
+    let bands = height.div_ceil(TILE) as usize;
     let done = AtomicUsize::new(0);
-    let rendered: Vec<(Vec<Rgb>, RayStats)> = pool.install(|| {
-        tiles
-            .par_iter()
-            .map(|&tile| {
-                let out = render_tile(scene, &camera, options.accel, tile);
-                progress(done.fetch_add(1, Ordering::Relaxed) + 1, tiles.len());
-                out
+    let band_stats: Vec<RayStats> = pool.install(|| {
+        image
+            .pixels_mut()
+            .par_chunks_mut(band_len)
+            .enumerate()
+            .map(|(band, pixels)| {
+                let stats = render_band(scene, &camera, options.accel, band as u32 * TILE, pixels);
+                progress(done.fetch_add(1, Ordering::Relaxed) + 1, bands);
+                stats
             })
             .collect()
     });
-    let mut image = Image::new(width, height);
     let mut stats = RenderStats {
         threads: pool.current_num_threads(),
         ..RenderStats::default()
     };
-    for (tile, (pixels, tile_stats)) in tiles.iter().zip(rendered) {
-        stats.rays += tile_stats;
-        for (i, c) in pixels.into_iter().enumerate() {
-            let (x, y) = (tile.x0 + i as u32 % tile.w, tile.y0 + i as u32 / tile.w);
-            image.set(x, y, c);
-        }
+    for s in band_stats {
+        stats.rays += s;
     }
     Ok((image, stats))
 }
 
-/// A rectangle of pixels.
-#[derive(Clone, Copy, Debug)]
-struct Tile {
-    x0: u32,
+/// Renders the rows `y0..` of one band into `pixels` (row-major, full width), tile by tile
+/// from left to right. One ray through each pixel centre.
+fn render_band(
+    scene: &Scene,
+    camera: &Camera,
+    accel: Accel,
     y0: u32,
-    w: u32,
-    h: u32,
-}
-
-fn tiles(width: u32, height: u32) -> Vec<Tile> {
-    let mut out = Vec::new();
-    for y0 in (0..height).step_by(TILE as usize) {
-        for x0 in (0..width).step_by(TILE as usize) {
-            out.push(Tile {
-                x0,
-                y0,
-                w: TILE.min(width - x0),
-                h: TILE.min(height - y0),
-            });
-        }
-    }
-    out
-}
-
-/// The pixels of one tile, row by row, and its counters. One ray through each pixel centre.
-fn render_tile(scene: &Scene, camera: &Camera, accel: Accel, tile: Tile) -> (Vec<Rgb>, RayStats) {
+    pixels: &mut [Rgb],
+) -> RayStats {
     let mut stats = RayStats::default();
-    let mut pixels = Vec::with_capacity((tile.w * tile.h) as usize);
-    let (w, h) = (scene.width as f32, scene.height as f32);
-    for y in tile.y0..tile.y0 + tile.h {
-        for x in tile.x0..tile.x0 + tile.w {
-            let u = 2.0 * (x as f32 + 0.5) / w - 1.0;
-            let v = 1.0 - 2.0 * (y as f32 + 0.5) / h;
-            let ray = camera.ray(u, v);
-            pixels.push(trace(scene, &ray, Interval::POSITIVE, 0, accel, &mut stats));
+    let (width, height) = (scene.width, scene.height);
+    let rows = pixels.len() as u32 / width;
+    let (w, h) = (width as f32, height as f32);
+    for x0 in (0..width).step_by(TILE as usize) {
+        for dy in 0..rows {
+            let y = y0 + dy;
+            for x in x0..(x0 + TILE).min(width) {
+                let u = 2.0 * (x as f32 + 0.5) / w - 1.0;
+                let v = 1.0 - 2.0 * (y as f32 + 0.5) / h;
+                let ray = camera.ray(u, v);
+                pixels[(dy * width + x) as usize] =
+                    trace(scene, &ray, Interval::POSITIVE, 0, accel, &mut stats);
+            }
         }
     }
-    (pixels, stats)
+    stats
 }

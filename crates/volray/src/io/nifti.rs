@@ -1,16 +1,18 @@
 //! NIfTI-1 `.nii` and `.nii.gz` files, through the `nifti` crate.
 //!
-//! The header is read and checked first (dims, type, memory), then the voxels. Data with a
+//! The header is read (by the crate) and checked first (dims, type, memory), then the voxels
+//! are streamed from `vox_offset`. Data with a
 //! scaling (`scl_slope` not 0 or 1, or `scl_inter` not 0) is converted to f32 with the scaling
 //! applied; unscaled data keeps its native type. Spacing comes from `pixdim[1..4]`; the
 //! orientation (qform/sform) is not used: voxel (0,0,0) is at the box's `min` corner.
 
 use super::memory::checked_volume_bytes;
-use super::raw::{Endian, decode};
+use super::raw::{Endian, read_voxels};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::volume::{Grid, VoxelData, VoxelType};
-use nifti::{NiftiHeader, NiftiObject, NiftiType, ReaderOptions};
+use nifti::{NiftiHeader, NiftiType};
+use std::io::Read;
 use std::path::Path;
 
 /// Reads a NIfTI-1 volume: voxels and spacing.
@@ -26,25 +28,30 @@ pub fn read_nifti(path: &Path) -> Result<(VoxelData, Option<Vec3>)> {
     let header = NiftiHeader::from_file(path).map_err(nifti_err)?;
     let (dims, voxel_type) = check_header(path, &header)?;
     checked_volume_bytes(path, dims.map(|n| n as u64), voxel_type)?;
-    let object = ReaderOptions::new().read_file(path).map_err(nifti_err)?;
-    let header = object.header();
     let endian = match header.endianness {
         nifti::Endianness::Little => Endian::Little,
         nifti::Endianness::Big => Endian::Big,
     };
-    let raw = object.volume().raw_data();
-    let count: usize = dims.iter().product();
-    let needed = count * voxel_type.size();
-    if raw.len() < needed {
+    // The voxels are streamed from `vox_offset` on (through gunzip for .gz), instead of the
+    // crate's whole-file read plus a copy: memory peaks near the voxels' size.
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let file = std::io::BufReader::new(file);
+    let mut reader: Box<dyn Read> = if path.to_string_lossy().to_ascii_lowercase().ends_with(".gz")
+    {
+        Box::new(flate2::read::GzDecoder::new(file))
+    } else {
+        Box::new(file)
+    };
+    let offset = header.vox_offset.max(0.0) as u64;
+    let skipped = std::io::copy(&mut (&mut reader).take(offset), &mut std::io::sink())
+        .map_err(|e| Error::io(path, e))?;
+    if skipped < offset {
         return Err(Error::data(
             path,
-            format!(
-                "truncated: {} bytes of voxels, the header's dims need {needed}",
-                raw.len()
-            ),
+            "truncated: the file ends before vox_offset",
         ));
     }
-    let data = decode(&raw[..needed], dims, voxel_type, endian)?;
+    let data = read_voxels(path, &mut reader, dims, voxel_type, endian)?;
     let spacing = Vec3::new(header.pixdim[1], header.pixdim[2], header.pixdim[3]);
     let spacing = (spacing.is_finite() && spacing.min_element() > 0.0).then_some(spacing);
     let (slope, inter) = (header.scl_slope, header.scl_inter);

@@ -8,11 +8,11 @@
 //! pairs are accepted and ignored.
 
 use super::memory::checked_volume_bytes;
-use super::raw::{Endian, decode};
+use super::raw::{Endian, read_voxels};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::volume::{Grid, VoxelData, VoxelType};
-use std::io::Read;
+use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 
 /// A parsed NRRD header.
@@ -47,60 +47,91 @@ pub enum Encoding {
     Ascii,
 }
 
-/// Reads a `.nrrd` or `.nhdr` file: voxels and spacing.
+/// Reads a `.nrrd` or `.nhdr` file: voxels and spacing. The data is streamed (raw and gzip)
+/// into the voxel array, so memory peaks near the voxels' size, not a multiple of it.
 pub fn read_nrrd(path: &Path) -> Result<(VoxelData, Option<Vec3>)> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    let (header_text, data_start) = split_header(path, &bytes)?;
-    let header = parse_header(path, header_text)?;
-    let bytes_needed =
-        checked_volume_bytes(path, header.dims.map(|n| n as u64), header.voxel_type)?;
-    let (data_path, payload) = match &header.data_file {
-        Some(file) => {
-            let data = std::fs::read(file).map_err(|e| Error::io(file, e))?;
-            (file.clone(), data)
-        }
-        None => (path.to_path_buf(), bytes[data_start..].to_vec()),
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut reader = BufReader::new(file);
+    let header_text = read_header(path, &mut reader)?;
+    let header = parse_header(path, &header_text)?;
+    checked_volume_bytes(path, header.dims.map(|n| n as u64), header.voxel_type)?;
+    let (data_path, mut data): (PathBuf, Box<dyn BufRead>) = match &header.data_file {
+        Some(file) => (
+            file.clone(),
+            Box::new(BufReader::new(
+                std::fs::File::open(file).map_err(|e| Error::io(file, e))?,
+            )),
+        ),
+        None => (path.to_path_buf(), Box::new(reader)),
     };
-    let payload = skip(&data_path, &payload, header.line_skip, header.byte_skip)?;
-    let data = match header.encoding {
-        Encoding::Raw => binary(&data_path, &header, payload.to_vec(), bytes_needed)?,
-        Encoding::Gzip => binary(
+    skip(&data_path, &mut data, header.line_skip, header.byte_skip)?;
+    let endian = header.endian.unwrap_or(Endian::Little);
+    let voxels = match header.encoding {
+        Encoding::Raw => read_voxels(
             &data_path,
-            &header,
-            gunzip(&data_path, payload, bytes_needed)?,
-            bytes_needed,
+            &mut data,
+            header.dims,
+            header.voxel_type,
+            endian,
         )?,
-        Encoding::Ascii => ascii(&data_path, &header, payload)?,
+        Encoding::Gzip => {
+            let mut gz = flate2::bufread::GzDecoder::new(data);
+            read_voxels(&data_path, &mut gz, header.dims, header.voxel_type, endian).map_err(
+                |e| match e {
+                    Error::Io { source, .. } => {
+                        Error::data(&data_path, format!("gzip data is corrupt: {source}"))
+                    }
+                    other => other,
+                },
+            )?
+        }
+        Encoding::Ascii => {
+            let mut text = String::new();
+            data.read_to_string(&mut text)
+                .map_err(|_| Error::data(&data_path, "ascii data is not text"))?;
+            ascii(&data_path, &header, &text)?
+        }
     };
-    Ok((data, header.spacing))
+    Ok((voxels, header.spacing))
 }
 
-/// The header text (without the blank line ending it) and where the data starts.
-fn split_header<'a>(path: &Path, bytes: &'a [u8]) -> Result<(&'a str, usize)> {
-    if !bytes.starts_with(b"NRRD000") {
-        return Err(Error::Parse {
+/// Longest header accepted: a binary file mistaken for NRRD fails fast instead of being read
+/// line by line to its end.
+const MAX_HEADER: usize = 1 << 20;
+
+/// The header lines up to (not including) the blank line that ends it, or to the end of the file
+/// for a detached header. Leaves `reader` at the first data byte.
+fn read_header(path: &Path, reader: &mut impl BufRead) -> Result<String> {
+    let mut text = String::new();
+    let mut line = Vec::new();
+    loop {
+        line.clear();
+        let n = reader
+            .read_until(b'\n', &mut line)
+            .map_err(|e| Error::io(path, e))?;
+        if text.is_empty() && !line.starts_with(b"NRRD000") {
+            return Err(Error::Parse {
+                path: path.into(),
+                line: 1,
+                message: "not a NRRD file (no NRRD000x magic)".into(),
+            });
+        }
+        if n == 0 || line == b"\n" || line == b"\r\n" {
+            return Ok(text);
+        }
+        let s = std::str::from_utf8(&line).map_err(|_| Error::Parse {
             path: path.into(),
-            line: 1,
-            message: "not a NRRD file (no NRRD000x magic)".into(),
-        });
+            line: text.lines().count() + 1,
+            message: "header is not text".into(),
+        })?;
+        text.push_str(s);
+        if text.len() > MAX_HEADER {
+            return Err(Error::data(
+                path,
+                "header longer than 1 MiB: not a NRRD file",
+            ));
+        }
     }
-    let end = bytes
-        .windows(2)
-        .position(|w| w == b"\n\n")
-        .map(|i| (i, i + 2));
-    let end = end.or_else(|| {
-        bytes
-            .windows(4)
-            .position(|w| w == b"\r\n\r\n")
-            .map(|i| (i, i + 4))
-    });
-    let (header_end, data_start) = end.unwrap_or((bytes.len(), bytes.len()));
-    let text = std::str::from_utf8(&bytes[..header_end]).map_err(|_| Error::Parse {
-        path: path.into(),
-        line: 1,
-        message: "header is not text".into(),
-    })?;
-    Ok((text, data_start))
 }
 
 fn parse_header(path: &Path, text: &str) -> Result<NrrdHeader> {
@@ -263,52 +294,26 @@ fn parse_spacing(
     Ok(Some(Vec3::from_array(lengths)).filter(|s| s.is_finite() && s.min_element() > 0.0))
 }
 
-fn skip<'a>(path: &Path, data: &'a [u8], lines: usize, bytes: usize) -> Result<&'a [u8]> {
-    let mut rest = data;
+fn skip(path: &Path, data: &mut dyn BufRead, lines: usize, bytes: usize) -> Result<()> {
+    let mut sink = Vec::new();
     for _ in 0..lines {
-        let nl = rest
-            .iter()
-            .position(|&b| b == b'\n')
-            .ok_or_else(|| Error::data(path, "line skip runs past the end of the data"))?;
-        rest = &rest[nl + 1..];
+        sink.clear();
+        let n = data
+            .read_until(b'\n', &mut sink)
+            .map_err(|e| Error::io(path, e))?;
+        if n == 0 {
+            return Err(Error::data(path, "line skip runs past the end of the data"));
+        }
     }
-    rest.get(bytes..)
-        .ok_or_else(|| Error::data(path, "byte skip runs past the end of the data"))
-}
-
-/// Decompresses at most `expected + 1` bytes, so a corrupt or hostile stream cannot grow past
-/// the size the header promised.
-fn gunzip(path: &Path, data: &[u8], expected: usize) -> Result<Vec<u8>> {
-    let mut out = Vec::with_capacity(expected);
-    flate2::read::GzDecoder::new(data)
-        .take(expected as u64 + 1)
-        .read_to_end(&mut out)
-        .map_err(|e| Error::data(path, format!("gzip data is corrupt: {e}")))?;
-    Ok(out)
-}
-
-fn binary(path: &Path, h: &NrrdHeader, data: Vec<u8>, needed: usize) -> Result<VoxelData> {
-    if data.len() < needed {
-        return Err(Error::data(
-            path,
-            format!(
-                "truncated: {} bytes of data, sizes and type need {needed}",
-                data.len()
-            ),
-        ));
+    let skipped = std::io::copy(&mut data.take(bytes as u64), &mut std::io::sink())
+        .map_err(|e| Error::io(path, e))?;
+    if skipped < bytes as u64 {
+        return Err(Error::data(path, "byte skip runs past the end of the data"));
     }
-    // Trailing bytes (a final newline, padding) are allowed by the format; use the first `needed`.
-    decode(
-        &data[..needed],
-        h.dims,
-        h.voxel_type,
-        h.endian.unwrap_or(Endian::Little),
-    )
+    Ok(())
 }
 
-fn ascii(path: &Path, h: &NrrdHeader, data: &[u8]) -> Result<VoxelData> {
-    let text =
-        std::str::from_utf8(data).map_err(|_| Error::data(path, "ascii data is not text"))?;
+fn ascii(path: &Path, h: &NrrdHeader, text: &str) -> Result<VoxelData> {
     let count = h.dims.iter().product::<usize>();
     let values: Vec<f64> = text
         .split_whitespace()

@@ -15,6 +15,71 @@ pub enum Endian {
     Big,
 }
 
+/// Bytes decoded per step by [`read_voxels`]: small enough that the staging buffer is noise next
+/// to the volume, large enough that reads stay efficient.
+const CHUNK: usize = 1 << 20;
+
+/// Reads exactly `dims` voxels of `voxel_type` from `reader` and decodes them, without holding
+/// the whole byte stream in memory: u8 data is read straight into the voxel array, other types
+/// through a 1 MiB staging buffer, so peak memory stays near the size of the voxels. A stream
+/// that ends early is reported as truncated. `path` names the source in errors.
+pub fn read_voxels(
+    path: &Path,
+    reader: &mut impl Read,
+    dims: [usize; 3],
+    voxel_type: VoxelType,
+    endian: Endian,
+) -> Result<VoxelData> {
+    let count = dims.iter().product::<usize>();
+    let truncated = |e: std::io::Error| {
+        if e.kind() == std::io::ErrorKind::UnexpectedEof {
+            Error::data(
+                path,
+                format!(
+                    "truncated: the data ends before {count} voxels of {}",
+                    voxel_type.name()
+                ),
+            )
+        } else {
+            Error::io(path, e)
+        }
+    };
+    if voxel_type == VoxelType::U8 {
+        let mut data = vec![0u8; count];
+        reader.read_exact(&mut data).map_err(truncated)?;
+        return Ok(VoxelData::U8(Grid::new(dims, data)?));
+    }
+    macro_rules! typed {
+        ($variant:ident, $t:ty) => {{
+            const N: usize = std::mem::size_of::<$t>();
+            let mut values: Vec<$t> = Vec::with_capacity(count);
+            let mut buf = vec![0u8; (CHUNK / N) * N];
+            while values.len() < count {
+                let n = ((count - values.len()) * N).min(buf.len());
+                reader.read_exact(&mut buf[..n]).map_err(truncated)?;
+                values.extend(buf[..n].chunks_exact(N).map(|c| {
+                    let a: [u8; N] = c.try_into().expect("chunks_exact yields N bytes");
+                    match endian {
+                        Endian::Little => <$t>::from_le_bytes(a),
+                        Endian::Big => <$t>::from_be_bytes(a),
+                    }
+                }));
+            }
+            VoxelData::$variant(Grid::new(dims, values)?)
+        }};
+    }
+    Ok(match voxel_type {
+        VoxelType::U8 => unreachable!("read above"),
+        VoxelType::I8 => typed!(I8, i8),
+        VoxelType::U16 => typed!(U16, u16),
+        VoxelType::I16 => typed!(I16, i16),
+        VoxelType::U32 => typed!(U32, u32),
+        VoxelType::I32 => typed!(I32, i32),
+        VoxelType::F32 => typed!(F32, f32),
+        VoxelType::F64 => typed!(F64, f64),
+    })
+}
+
 /// Decodes `bytes` (exactly the voxel count times the type size) into typed voxels.
 pub fn decode(
     bytes: &[u8],
@@ -82,11 +147,15 @@ pub fn read_raw(
             ),
         ));
     }
-    let mut buf = vec![0u8; bytes];
     file.seek(SeekFrom::Start(offset))
-        .and_then(|_| file.read_exact(&mut buf))
         .map_err(|e| Error::io(path, e))?;
-    decode(&buf, dims, voxel_type, endian)
+    read_voxels(
+        path,
+        &mut std::io::BufReader::new(file),
+        dims,
+        voxel_type,
+        endian,
+    )
 }
 
 #[cfg(test)]
@@ -118,6 +187,38 @@ mod tests {
                 .at(0, 0, 0),
             -5.0
         );
+    }
+
+    #[test]
+    fn streaming_decode_equals_decode_across_chunk_boundaries() {
+        // More than one staging chunk of u16, odd count.
+        let count = CHUNK / 2 + 12_345;
+        let values: Vec<u16> = (0..count)
+            .map(|i| (i * 2654435761usize >> 7) as u16)
+            .collect();
+        let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_be_bytes()).collect();
+        let dims = [count, 1, 1];
+        let streamed = read_voxels(
+            Path::new("s"),
+            &mut &bytes[..],
+            dims,
+            VoxelType::U16,
+            Endian::Big,
+        )
+        .unwrap();
+        assert_eq!(
+            streamed,
+            decode(&bytes, dims, VoxelType::U16, Endian::Big).unwrap()
+        );
+        let e = read_voxels(
+            Path::new("s"),
+            &mut &bytes[..bytes.len() - 1],
+            dims,
+            VoxelType::U16,
+            Endian::Big,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("truncated"), "{e}");
     }
 
     #[test]

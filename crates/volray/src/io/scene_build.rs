@@ -403,7 +403,7 @@ impl Builder<'_> {
             .enumerate()
             .filter(|(_, f)| **f)
         {
-            loaded.data = loaded.data.flipped(axis);
+            loaded.data.flip(axis);
         }
         let dims = loaded.data.dims();
         if dims.iter().any(|&n| n < 2) {

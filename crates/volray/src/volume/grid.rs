@@ -115,23 +115,25 @@ impl<T: Voxel> Grid<T> {
         &self.data
     }
 
-    /// The grid mirrored along `axis` (0 = x, 1 = y, 2 = z): index `i` becomes `n - 1 - i`.
-    #[must_use]
-    pub fn flipped(&self, axis: usize) -> Self {
+    /// Mirrors the grid along `axis` (0 = x, 1 = y, 2 = z) in place: index `i` becomes
+    /// `n - 1 - i`. In place, so flipping a large volume needs no second copy.
+    pub fn flip(&mut self, axis: usize) {
         let [nx, ny, nz] = self.dims;
-        let mut data = Vec::with_capacity(self.data.len());
+        let n = self.dims[axis];
         for z in 0..nz {
             for y in 0..ny {
                 for x in 0..nx {
-                    let mut src = [x, y, z];
-                    src[axis] = self.dims[axis] - 1 - src[axis];
-                    data.push(self.data[src[0] + nx * (src[1] + ny * src[2])]);
+                    let mut other = [x, y, z];
+                    other[axis] = n - 1 - other[axis];
+                    let (i, j) = (
+                        x + nx * (y + ny * z),
+                        other[0] + nx * (other[1] + ny * other[2]),
+                    );
+                    if i < j {
+                        self.data.swap(i, j);
+                    }
                 }
             }
-        }
-        Grid {
-            dims: self.dims,
-            data,
         }
     }
 
@@ -204,19 +206,9 @@ impl VoxelData {
         }
     }
 
-    /// The data mirrored along `axis` (0 = x, 1 = y, 2 = z).
-    #[must_use]
-    pub fn flipped(&self, axis: usize) -> Self {
-        match self {
-            VoxelData::U8(g) => VoxelData::U8(g.flipped(axis)),
-            VoxelData::I8(g) => VoxelData::I8(g.flipped(axis)),
-            VoxelData::U16(g) => VoxelData::U16(g.flipped(axis)),
-            VoxelData::I16(g) => VoxelData::I16(g.flipped(axis)),
-            VoxelData::U32(g) => VoxelData::U32(g.flipped(axis)),
-            VoxelData::I32(g) => VoxelData::I32(g.flipped(axis)),
-            VoxelData::F32(g) => VoxelData::F32(g.flipped(axis)),
-            VoxelData::F64(g) => VoxelData::F64(g.flipped(axis)),
-        }
+    /// Mirrors the data along `axis` (0 = x, 1 = y, 2 = z) in place.
+    pub fn flip(&mut self, axis: usize) {
+        with_grid!(self, g => g.flip(axis))
     }
 
     /// The value at a lattice index, as f32.
@@ -243,10 +235,16 @@ mod tests {
     #[test]
     fn flip_mirrors_one_axis() {
         let g = Grid::new([2, 3, 2], (0u8..12).collect()).unwrap();
-        let f = g.flipped(1);
-        for (x, y, z) in [(0, 0, 0), (1, 2, 1), (0, 1, 1)] {
-            assert_eq!(f.at(x, y, z), g.at(x, 2 - y, z));
+        for axis in 0..3 {
+            let mut f = g.clone();
+            f.flip(axis);
+            for (x, y, z) in [(0, 0, 0), (1, 2, 1), (0, 1, 1), (1, 1, 0)] {
+                let mut src = [x, y, z];
+                src[axis] = g.dims()[axis] - 1 - src[axis];
+                assert_eq!(f.at(x, y, z), g.at(src[0], src[1], src[2]));
+            }
+            f.flip(axis);
+            assert_eq!(f, g);
         }
-        assert_eq!(f.flipped(1), g);
     }
 }
