@@ -194,7 +194,7 @@ mod tests {
         // More than one staging chunk of u16, odd count.
         let count = CHUNK / 2 + 12_345;
         let values: Vec<u16> = (0..count)
-            .map(|i| (i * 2654435761usize >> 7) as u16)
+            .map(|i| ((i * 2654435761usize) >> 7) as u16)
             .collect();
         let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_be_bytes()).collect();
         let dims = [count, 1, 1];
