@@ -213,27 +213,6 @@ fn ablation(scene: &Scene, args: &BenchArgs) -> Result<()> {
             stats.rays.volume_samples
         );
     }
-    // Time against pixel count, with the 256^3 volume.
-    let Some(mut scene) = load_workload(&args.bench_dir, "mlobb")? else {
-        return Ok(());
-    };
-    println!(
-        "{:>10} {:>10} {:>12} {:>11}",
-        "image", "median ms", "ns/pixel", "vs 128^2"
-    );
-    let mut base = None;
-    for side in [128u32, 256, 512, 1024] {
-        scene.width = side;
-        scene.height = side;
-        time_frames(&scene, args.threads.unwrap_or(0), Accel::ALL, 1)?;
-        let ms = median(time_frames(&scene, args.threads.unwrap_or(0), Accel::ALL, args.frames)?.0);
-        let ns = ms * 1e6 / (side as f64 * side as f64);
-        let rel = ns / *base.get_or_insert(ns);
-        println!(
-            "{:>10} {ms:>10.1} {ns:>12.1} {rel:>10.2}x",
-            format!("{side}^2")
-        );
-    }
     Ok(())
 }
 
