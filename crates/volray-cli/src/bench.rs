@@ -213,6 +213,14 @@ fn ablation(scene: &Scene, args: &BenchArgs) -> Result<()> {
             stats.rays.volume_samples
         );
     }
+    if threads != 1 {
+        let one = median(time_frames(scene, 1, Accel::ALL, args.frames)?.0);
+        println!(
+            "{:<30} {one:>9.1} ms (all threads are {:.2}x faster)",
+            "  1 thread",
+            one / all
+        );
+    }
     Ok(())
 }
 
