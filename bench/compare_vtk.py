@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Workload 1 (Marschner-Lobb, 512x512) rendered by VTK and by volray in one run.
 
-Not part of CI. Needs `pip install vtk==9.7.2 numpy` and, for offscreen rendering through EGL
-on a machine without a display, Debian's `libegl1 libegl-mesa0 libgl1-mesa-dri`. Run from the
-repository root after `cargo build --release`:
+Not part of CI. `bench/compare_vtk.sh` installs VTK 9.7.2 and numpy into a virtual environment
+under target/ and runs this script; offscreen rendering through EGL on a machine without a
+display also needs Debian's `libegl1 libegl-mesa0 libgl1-mesa-dri`. By hand, after
+`cargo build --release`, from the repository root:
 
     python3 bench/compare_vtk.py [--frames 7] [--threads 2]
 
