@@ -151,7 +151,7 @@ fn shipped_examples() {
 #[test]
 fn full_ct_head() {
     if !repo().join("../shared/data").is_dir() {
-        eprintln!("SKIPPED: ../shared/data is missing (CI has it; a fresh clone does not)");
+        skip_notice("SKIPPED: ../shared/data is missing (CI has it; a fresh clone does not)");
         return;
     }
     let scene = load_scene(&repo().join("examples/cthead.toml"))
@@ -175,4 +175,11 @@ fn changing_the_transfer_function_rebuilds_the_skip_mask() {
         "bone only should leave fewer active macrocells: {before} -> {after}"
     );
     assert_fast_paths_match("head with ct-bone", &scene);
+}
+
+/// Prints a notice that bypasses the test harness's output capture (which only hooks the print
+/// macros), so a skipped check is visible in a plain `cargo test` run.
+fn skip_notice(message: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "{message}");
 }

@@ -11,10 +11,10 @@ fn shared_data() -> Option<PathBuf> {
     if p.is_dir() {
         Some(p)
     } else {
-        eprintln!(
+        skip_notice(&format!(
             "SKIPPED: {} is missing (CI has it; a fresh clone does not)",
             p.display()
-        );
+        ));
         None
     }
 }
@@ -110,4 +110,11 @@ fn shipped_files_match_their_sources() {
         .unwrap();
         assert_eq!(h.data, nrrd.data);
     }
+}
+
+/// Prints a notice that bypasses the test harness's output capture (which only hooks the print
+/// macros), so a skipped check is visible in a plain `cargo test` run.
+fn skip_notice(message: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "{message}");
 }

@@ -18,10 +18,10 @@ pub fn shared_data() -> Option<PathBuf> {
     if p.is_dir() {
         Some(p)
     } else {
-        eprintln!(
+        skip_notice(&format!(
             "SKIPPED: {} is missing (CI has it; a fresh clone does not)",
             p.display()
-        );
+        ));
         None
     }
 }
@@ -60,4 +60,11 @@ pub fn read_pfm(path: &Path) -> (u32, u32, Vec<[f32; 3]>) {
     let image = volray::io::image_out::read_pfm(path).unwrap();
     let pixels = image.pixels().iter().map(|c| [c.x, c.y, c.z]).collect();
     (image.width(), image.height(), pixels)
+}
+
+/// Prints a notice that bypasses the test harness's output capture (which only hooks the print
+/// macros), so a skipped check is visible in a plain `cargo test` run.
+fn skip_notice(message: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "{message}");
 }
