@@ -143,7 +143,9 @@ fn march_fast<T: Voxel>(
     let volume = input.volume;
     let sampler = CellSampler::new(grid, volume.lattice.cellsize());
     let run = |t0: f32, t1: f32, acc: &mut Composite, stats: &mut RayStats| {
-        if input.accel.fast_sampling {
+        // Packets index voxels with i32 lanes; larger lattices (over 2^31 voxels) take the
+        // reference sampler.
+        if input.accel.fast_sampling && sampler.packets_fit_i32() {
             fast_run(input, &sampler, t0, t1, acc, stats)
         } else {
             reference_run(input, grid, t0, t1, acc, stats)
@@ -183,9 +185,6 @@ fn fast_run<T: Voxel>(
     acc: &mut Composite,
     stats: &mut RayStats,
 ) -> bool {
-    if !sampler.packets_fit_i32() {
-        return fast_run_scalar(input, sampler, t0, t1, acc, stats);
-    }
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
         // SAFETY: the CPU supports the features the function is compiled for.
@@ -208,9 +207,10 @@ unsafe fn fast_run_avx2<T: Voxel>(
 }
 
 /// The fast sample loop, [`LANES`] samples at a time: positions `l_origin + k * dl`, cells,
-/// trilinear values and table lookups for the whole packet (vector code, no branches), then
-/// compositing lane by lane in ray order, with the gradient only for visible samples and
-/// early termination at the same sample as the scalar loop.
+/// trilinear values and table lookups for the whole packet as vector code; a packet with no
+/// visible sample costs nothing more. Otherwise the packet is shaded at once (when the volume
+/// is lit) and composited by [`composite_packet`], which stops at the same sample as the
+/// scalar loop.
 #[inline(always)]
 fn fast_run_packets<T: Voxel>(
     input: &MarchInput,
@@ -280,56 +280,6 @@ fn fast_run_packets<T: Voxel>(
             return false;
         }
         k += LANES as i64;
-    }
-}
-
-/// The scalar fast loop, for lattices too large for i32 packet offsets (over 2^31 voxels).
-fn fast_run_scalar<T: Voxel>(
-    input: &MarchInput,
-    sampler: &CellSampler<T>,
-    t0: f32,
-    t1: f32,
-    acc: &mut Composite,
-    stats: &mut RayStats,
-) -> bool {
-    let MarchInput {
-        volume,
-        ray,
-        lights,
-        ..
-    } = *input;
-    let step = volume.world_step;
-    let lattice = &volume.lattice;
-    let l_origin = lattice.lattice_from_world(ray.origin);
-    let dl = ray.dir * step / lattice.cellsize();
-    let mut k = first_sample(t0, step);
-    loop {
-        let t = k as f32 * step;
-        if t >= t1 {
-            return false;
-        }
-        let cell = sampler.cell(l_origin + dl * k as f32);
-        k += 1;
-        stats.volume_samples += 1;
-        let (color, alpha) = volume.table.lookup(sampler.value(&cell));
-        if alpha == 0.0 {
-            continue;
-        }
-        let shaded = match volume.shading {
-            VolumeShading::Emission => color,
-            VolumeShading::Lambert | VolumeShading::Phong => shade_sample(
-                volume,
-                color,
-                sampler.gradient(&cell),
-                ray.at(t),
-                ray.dir,
-                lights,
-            ),
-        };
-        acc.add(shaded, alpha);
-        if acc.opacity > volume.termination {
-            return true;
-        }
     }
 }
 

@@ -87,32 +87,24 @@ pub fn decode(
     voxel_type: VoxelType,
     endian: Endian,
 ) -> Result<VoxelData> {
-    macro_rules! typed {
-        ($variant:ident, $t:ty) => {{
-            const N: usize = std::mem::size_of::<$t>();
-            let values: Vec<$t> = bytes
-                .chunks_exact(N)
-                .map(|c| {
-                    let a: [u8; N] = c.try_into().expect("chunks_exact yields N bytes");
-                    match endian {
-                        Endian::Little => <$t>::from_le_bytes(a),
-                        Endian::Big => <$t>::from_be_bytes(a),
-                    }
-                })
-                .collect();
-            VoxelData::$variant(Grid::new(dims, values)?)
-        }};
+    let needed = dims.iter().product::<usize>() * voxel_type.size();
+    if bytes.len() != needed {
+        return Err(Error::Invalid(format!(
+            "{} bytes given, {}x{}x{} {} needs {needed}",
+            bytes.len(),
+            dims[0],
+            dims[1],
+            dims[2],
+            voxel_type.name()
+        )));
     }
-    Ok(match voxel_type {
-        VoxelType::U8 => VoxelData::U8(Grid::new(dims, bytes.to_vec())?),
-        VoxelType::I8 => typed!(I8, i8),
-        VoxelType::U16 => typed!(U16, u16),
-        VoxelType::I16 => typed!(I16, i16),
-        VoxelType::U32 => typed!(U32, u32),
-        VoxelType::I32 => typed!(I32, i32),
-        VoxelType::F32 => typed!(F32, f32),
-        VoxelType::F64 => typed!(F64, f64),
-    })
+    read_voxels(
+        Path::new("(memory)"),
+        &mut &bytes[..],
+        dims,
+        voxel_type,
+        endian,
+    )
 }
 
 /// Reads a raw file of `dims` voxels of `voxel_type` starting `offset` bytes into the file.
