@@ -298,8 +298,9 @@ fn composite_packet(
     acc: &mut Composite,
     stats: &mut RayStats,
 ) -> bool {
-    for a in alpha[count..].iter_mut() {
-        *a = 0.0;
+    // Lanes past the run's end are transparent (a select per lane, not a memset).
+    for (i, a) in alpha.iter_mut().enumerate() {
+        *a = if i < count { *a } else { 0.0 };
     }
     let mut trans = [1.0f32; LANES];
     let mut t = 1.0f32;
