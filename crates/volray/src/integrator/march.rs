@@ -1,15 +1,15 @@
-//! The emission-absorption ray marcher for one volume along one ray segment: the plain
-//! reference path, and the fast path (empty-space skipping through the macrocell iterator, and
-//! the cell sampler). Both take exactly the same samples (`t = k * world_step`); the fast path
-//! only leaves out samples whose opacity is zero, so the images agree up to float rounding.
+//! The emission-absorption ray marcher for one volume along one ray segment, and its plain
+//! reference path. The fast path (empty-space skipping, packets of samples) is in
+//! [`march_fast`](super::march_fast). Both take the same samples (`t = k * world_step`):
+//! skipping leaves out only samples of zero opacity (exact), and fast sampling stays within
+//! 1/255 of the reference (its transfer function is a table).
 
-use super::{Accel, RayStats, shade_packet, shade_sample};
+use super::march_fast::march_fast;
+use super::{Accel, RayStats, shade_sample};
 use crate::color::Rgb;
 use crate::light::Light;
 use crate::math::{Interval, Ray};
-use crate::volume::{
-    CellSampler, Grid, LANES, MacrocellIter, Volume, VolumeShading, Voxel, sampler,
-};
+use crate::volume::{Grid, Volume, VolumeShading, Voxel, sampler};
 use crate::with_grid;
 
 /// Front-to-back compositing state of one ray: premultiplied colour and opacity.
@@ -64,7 +64,7 @@ pub fn march(input: &MarchInput, acc: &mut Composite, stats: &mut RayStats) -> b
 
 /// Index of the first grid sample at or after `t`.
 #[inline]
-fn first_sample(t: f32, step: f32) -> i64 {
+pub(super) fn first_sample(t: f32, step: f32) -> i64 {
     (t / step).ceil() as i64
 }
 
@@ -87,7 +87,7 @@ fn march_reference<T: Voxel>(
 }
 
 /// Reference samples `k * world_step` in `[t0, t1)`.
-fn reference_run<T: Voxel>(
+pub(super) fn reference_run<T: Voxel>(
     input: &MarchInput,
     grid: &Grid<T>,
     t0: f32,
@@ -130,205 +130,4 @@ fn reference_run<T: Voxel>(
             return true;
         }
     }
-}
-
-/// The optimized path: skips runs of inactive macrocells (empty-space skipping) and/or samples
-/// with the cell sampler and the table lookup (fast sampling), as `input.accel` says.
-fn march_fast<T: Voxel>(
-    input: &MarchInput,
-    grid: &Grid<T>,
-    acc: &mut Composite,
-    stats: &mut RayStats,
-) -> bool {
-    let volume = input.volume;
-    let sampler = CellSampler::new(grid, volume.lattice.cellsize());
-    let run = |t0: f32, t1: f32, acc: &mut Composite, stats: &mut RayStats| {
-        // Packets index voxels with i32 lanes; larger lattices (over 2^31 voxels) take the
-        // reference sampler.
-        if input.accel.fast_sampling && sampler.packets_fit_i32() {
-            fast_run(input, &sampler, t0, t1, acc, stats)
-        } else {
-            reference_run(input, grid, t0, t1, acc, stats)
-        }
-    };
-    if !input.accel.empty_space_skipping {
-        return run(input.segment.min, input.segment.max, acc, stats);
-    }
-    // Merge consecutive active macrocells into one run, so the sample loop restarts only where
-    // empty space was actually skipped.
-    let mut open: Option<Interval> = None;
-    for span in MacrocellIter::new(
-        &volume.macrocells,
-        &volume.lattice,
-        input.ray,
-        input.segment,
-    ) {
-        if volume.macrocells.is_active(span.index) {
-            open = Some(open.map_or(span.t, |o| Interval::new(o.min, span.t.max)));
-        } else if let Some(o) = open.take()
-            && run(o.min, o.max, acc, stats)
-        {
-            return true;
-        }
-    }
-    open.is_some_and(|o| run(o.min, o.max, acc, stats))
-}
-
-/// Fast samples `k * world_step` in `[t0, t1)`, dispatched once to the widest instruction set
-/// the CPU has (AVX2 + FMA where available, checked at run time; portable code otherwise).
-#[inline]
-fn fast_run<T: Voxel>(
-    input: &MarchInput,
-    sampler: &CellSampler<T>,
-    t0: f32,
-    t1: f32,
-    acc: &mut Composite,
-    stats: &mut RayStats,
-) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-        // SAFETY: the CPU supports the features the function is compiled for.
-        return unsafe { fast_run_avx2(input, sampler, t0, t1, acc, stats) };
-    }
-    fast_run_packets(input, sampler, t0, t1, acc, stats)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn fast_run_avx2<T: Voxel>(
-    input: &MarchInput,
-    sampler: &CellSampler<T>,
-    t0: f32,
-    t1: f32,
-    acc: &mut Composite,
-    stats: &mut RayStats,
-) -> bool {
-    fast_run_packets(input, sampler, t0, t1, acc, stats)
-}
-
-/// The fast sample loop, [`LANES`] samples at a time: positions `l_origin + k * dl`, cells,
-/// trilinear values and table lookups for the whole packet as vector code; a packet with no
-/// visible sample costs nothing more. Otherwise the packet is shaded at once (when the volume
-/// is lit) and composited by [`composite_packet`], which stops at the same sample as the
-/// scalar loop.
-#[inline(always)]
-fn fast_run_packets<T: Voxel>(
-    input: &MarchInput,
-    sampler: &CellSampler<T>,
-    t0: f32,
-    t1: f32,
-    acc: &mut Composite,
-    stats: &mut RayStats,
-) -> bool {
-    let MarchInput {
-        volume,
-        ray,
-        lights,
-        ..
-    } = *input;
-    let step = volume.world_step;
-    let lattice = &volume.lattice;
-    let l_origin = lattice.lattice_from_world(ray.origin);
-    let dl = ray.dir * step / lattice.cellsize();
-    let mut k = first_sample(t0, step);
-    loop {
-        // Lanes whose t is still before t1; t grows with k, so they are a prefix.
-        let mut count = 0;
-        let mut l = [[0.0f32; LANES]; 3];
-        for i in 0..LANES {
-            let kf = (k + i as i64) as f32;
-            count += usize::from(kf * step < t1);
-            for axis in 0..3 {
-                l[axis][i] = l_origin[axis] + dl[axis] * kf;
-            }
-        }
-        if count == 0 {
-            return false;
-        }
-        let (values, cells) = sampler.values(l);
-        let mut color = [[0.0f32; LANES]; 3];
-        let mut alpha = [0.0f32; LANES];
-        for i in 0..LANES {
-            let (c, a) = volume.table.lookup(values[i]);
-            (color[0][i], color[1][i], color[2][i], alpha[i]) = (c.x, c.y, c.z, a);
-        }
-        if !alpha[..count].iter().any(|&a| a != 0.0) {
-            stats.volume_samples += count as u64;
-            if count < LANES {
-                return false;
-            }
-            k += LANES as i64;
-            continue;
-        }
-        if volume.shading != VolumeShading::Emission {
-            // Shade the whole packet at once (vector code); transparent lanes are ignored below.
-            let g = sampler.gradients(&cells);
-            let mut p = [[0.0f32; LANES]; 3];
-            for i in 0..LANES {
-                let t = (k + i as i64) as f32 * step;
-                for axis in 0..3 {
-                    p[axis][i] = ray.origin[axis] + t * ray.dir[axis];
-                }
-            }
-            color = shade_packet(volume, color, g, p, ray.dir, lights);
-        }
-        if composite_packet(volume, &color, &mut alpha, count, acc, stats) {
-            return true;
-        }
-        stats.volume_samples += count as u64;
-        if count < LANES {
-            return false;
-        }
-        k += LANES as i64;
-    }
-}
-
-/// Composites the first `count` lanes of a packet front to back, without a branch per sample:
-/// with `T_i = prod_{j < i} (1 - alpha_j)`, lane `i` adds `c_i * alpha_i * T_i * (1 - opacity)`
-/// and the opacity becomes `1 - (1 - opacity) * T_count`, the closed form of the "under"
-/// recurrence. When the packet would pass the termination opacity, the lanes are composited one
-/// by one instead, so the ray stops at exactly the sample the scalar loop stops at. Returns true
-/// when the ray terminated (then `stats` already counts the samples up to that one).
-#[inline(always)]
-fn composite_packet(
-    volume: &Volume,
-    color: &[[f32; LANES]; 3],
-    alpha: &mut [f32; LANES],
-    count: usize,
-    acc: &mut Composite,
-    stats: &mut RayStats,
-) -> bool {
-    // Lanes past the run's end are transparent (a select per lane, not a memset).
-    for (i, a) in alpha.iter_mut().enumerate() {
-        *a = if i < count { *a } else { 0.0 };
-    }
-    let mut trans = [1.0f32; LANES];
-    let mut t = 1.0f32;
-    for i in 0..LANES {
-        trans[i] = t;
-        t *= 1.0 - alpha[i];
-    }
-    let remaining = 1.0 - acc.opacity;
-    if 1.0 - remaining * t > volume.termination {
-        for i in 0..count {
-            if alpha[i] == 0.0 {
-                continue;
-            }
-            acc.add(Rgb::new(color[0][i], color[1][i], color[2][i]), alpha[i]);
-            if acc.opacity > volume.termination {
-                stats.volume_samples += i as u64 + 1;
-                return true;
-            }
-        }
-        return false;
-    }
-    let mut sum = [0.0f32; 3];
-    for (axis, s) in sum.iter_mut().enumerate() {
-        for i in 0..LANES {
-            *s += color[axis][i] * (alpha[i] * trans[i]);
-        }
-    }
-    acc.color += remaining * Rgb::from_array(sum);
-    acc.opacity = 1.0 - remaining * t;
-    false
 }

@@ -2,6 +2,7 @@
 //! they cross front to back, and continue behind them (the see-through volume material).
 
 mod march;
+mod march_fast;
 mod sample_shading;
 mod surface;
 mod trace;
