@@ -1,10 +1,9 @@
 //! Scene file -> runtime [`Scene`]: parse (serde, located by line), then build with typed
 //! values, defaults and checks; every error names the file and the key (`volume[0].dims`).
 
-use super::colormap::read_colormap;
-use super::raw::Endian;
 use super::scene_file::*;
-use super::volume_file::{RawLayout, load_volume};
+
+mod volume;
 use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::error::{Error, Result};
@@ -13,10 +12,6 @@ use crate::light::Light;
 use crate::material::{Material, SurfaceModel};
 use crate::math::{Aabb, Vec3};
 use crate::scene::{Object, Scene};
-use crate::volume::{
-    ClipPlane, Lattice, PhongParams, StepSize, TransferFunction, Volume, VolumeShading, VoxelType,
-    preset,
-};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -389,185 +384,5 @@ impl Builder<'_> {
             }
         };
         Ok(Object { shape, material })
-    }
-
-    fn volume(&self, i: usize, v: &VolumeDesc) -> Result<Volume> {
-        let key = |k: &str| format!("volume[{i}].{k}");
-        let data_path = self.resolve(&v.data);
-        let layout = self.raw_layout(i, v)?;
-        let mut loaded = load_volume(&data_path, layout)?;
-        for (axis, _) in v
-            .flip
-            .unwrap_or_default()
-            .iter()
-            .enumerate()
-            .filter(|(_, f)| **f)
-        {
-            loaded.data.flip(axis);
-        }
-        let dims = loaded.data.dims();
-        if dims.iter().any(|&n| n < 2) {
-            return Err(self.err(
-                key("dims"),
-                format!(
-                    "{}x{}x{}: every axis needs at least 2 voxels",
-                    dims[0], dims[1], dims[2]
-                ),
-            ));
-        }
-        let spacing = match v.spacing {
-            Some(s) => {
-                let s = self.vec3(&key("spacing"), s)?;
-                if s.min_element() <= 0.0 {
-                    return Err(self.err(key("spacing"), "must be positive on every axis"));
-                }
-                s
-            }
-            None => loaded.spacing.unwrap_or(Vec3::ONE),
-        };
-        let bounds = self.placement(i, v, dims, spacing)?;
-        let lattice = Lattice::new(bounds, dims)
-            .ok_or_else(|| self.err(key("max"), "the volume box is flat"))?;
-        let range = loaded.data.value_range().unwrap_or((0.0, 1.0));
-        let transfer = self.transfer(i, &v.colormap, range)?;
-        if v.cell_step.is_some() && v.world_step.is_some() {
-            return Err(self.err(key("world_step"), "give cell_step or world_step, not both"));
-        }
-        let step = match v.world_step {
-            Some(w) => StepSize::World(self.positive(&key("world_step"), Some(w), 1.0)?),
-            None => {
-                StepSize::Cells(self.positive(&key("cell_step"), v.cell_step, DEFAULT_CELL_STEP)?)
-            }
-        };
-        let density_scale = self.non_negative(&key("density_scale"), v.density_scale, 1.0)?;
-        let mut volume = Volume::new(lattice, loaded.data, transfer, step, density_scale);
-        volume.shading = match v.shading.unwrap_or(ShadingDesc::Phong) {
-            ShadingDesc::Emission => VolumeShading::Emission,
-            ShadingDesc::Lambert => VolumeShading::Lambert,
-            ShadingDesc::Phong => VolumeShading::Phong,
-        };
-        let d = PhongParams::default();
-        volume.phong = PhongParams {
-            ambient: self.non_negative(&key("ambient"), v.ambient, d.ambient)?,
-            diffuse: self.non_negative(&key("diffuse"), v.diffuse, d.diffuse)?,
-            specular: self.non_negative(&key("specular"), v.specular, d.specular)?,
-            shininess: self.positive(&key("shininess"), v.shininess, d.shininess)?,
-        };
-        let termination = self.positive(&key("termination"), v.termination, 0.999)?;
-        if termination > 1.0 {
-            return Err(self.err(
-                key("termination"),
-                format!("must be in (0, 1], got {termination}"),
-            ));
-        }
-        volume.termination = termination;
-        volume.clip = v
-            .clip
-            .iter()
-            .flatten()
-            .enumerate()
-            .map(|(j, c)| self.clip_plane(&format!("volume[{i}].clip[{j}]"), *c))
-            .collect::<Result<_>>()?;
-        Ok(volume)
-    }
-
-    fn raw_layout(&self, i: usize, v: &VolumeDesc) -> Result<Option<RawLayout>> {
-        let key = |k: &str| format!("volume[{i}].{k}");
-        let given =
-            v.dims.is_some() || v.voxel_type.is_some() || v.endian.is_some() || v.offset.is_some();
-        if !given {
-            return Ok(None);
-        }
-        let dims = v
-            .dims
-            .ok_or_else(|| self.err(key("dims"), "a raw file needs dims = [nx, ny, nz]"))?;
-        let voxel_type = v.voxel_type.ok_or_else(|| {
-            self.err(
-                key("type"),
-                "a raw file needs type (u8, i8, u16, i16, u32, i32, f32, f64)",
-            )
-        })?;
-        let voxel_type = match voxel_type {
-            VoxelTypeDesc::U8 => VoxelType::U8,
-            VoxelTypeDesc::I8 => VoxelType::I8,
-            VoxelTypeDesc::U16 => VoxelType::U16,
-            VoxelTypeDesc::I16 => VoxelType::I16,
-            VoxelTypeDesc::U32 => VoxelType::U32,
-            VoxelTypeDesc::I32 => VoxelType::I32,
-            VoxelTypeDesc::F32 => VoxelType::F32,
-            VoxelTypeDesc::F64 => VoxelType::F64,
-        };
-        let endian = match v.endian.unwrap_or(EndianDesc::Little) {
-            EndianDesc::Little => Endian::Little,
-            EndianDesc::Big => Endian::Big,
-        };
-        Ok(Some(RawLayout {
-            dims,
-            voxel_type,
-            endian,
-            offset: v.offset.unwrap_or(0),
-        }))
-    }
-
-    /// The world box: `min`/`max` as given, or centred on `center` with the physical aspect
-    /// `(dims - 1) * spacing`, scaled so the longest side is `size` (default 1) or by `scale`.
-    fn placement(&self, i: usize, v: &VolumeDesc, dims: [usize; 3], spacing: Vec3) -> Result<Aabb> {
-        let key = |k: &str| format!("volume[{i}].{k}");
-        let centred = v.center.is_some() || v.size.is_some() || v.scale.is_some();
-        match (v.min, v.max) {
-            (Some(min), Some(max)) => {
-                self.unused(&key("center"), centred, "a volume placed by min and max")?;
-                let (min, max) = (self.vec3(&key("min"), min)?, self.vec3(&key("max"), max)?);
-                if !min.cmplt(max).all() {
-                    return Err(self.err(key("max"), "must be larger than min on every axis"));
-                }
-                Ok(Aabb::new(min, max))
-            }
-            (Some(_), None) => Err(self.err(key("max"), "min needs max")),
-            (None, Some(_)) => Err(self.err(key("min"), "max needs min")),
-            (None, None) => {
-                if v.size.is_some() && v.scale.is_some() {
-                    return Err(self.err(key("scale"), "give size or scale, not both"));
-                }
-                let center = self.vec3(&key("center"), v.center.unwrap_or([0.0; 3]))?;
-                let physical = Vec3::new(
-                    dims[0] as f32 - 1.0,
-                    dims[1] as f32 - 1.0,
-                    dims[2] as f32 - 1.0,
-                ) * spacing;
-                let extent = match v.scale {
-                    Some(s) => physical * self.positive(&key("scale"), Some(s), 1.0)?,
-                    None => {
-                        physical
-                            * (self.positive(&key("size"), v.size, 1.0)? / physical.max_element())
-                    }
-                };
-                Ok(Aabb::new(center - 0.5 * extent, center + 0.5 * extent))
-            }
-        }
-    }
-
-    /// A preset name (no `/` or `.` in it) or a colormap file relative to the scene.
-    fn transfer(&self, i: usize, colormap: &str, range: (f32, f32)) -> Result<TransferFunction> {
-        if colormap.contains(['/', '.', '\\']) {
-            return read_colormap(&self.resolve(colormap));
-        }
-        preset(colormap, range).ok_or_else(|| {
-            self.err(
-                format!("volume[{i}].colormap"),
-                format!(
-                    "`{colormap}` is neither a preset ({}) nor a file name",
-                    crate::volume::PRESET_NAMES.join(", ")
-                ),
-            )
-        })
-    }
-
-    fn clip_plane(&self, key: &str, c: [f32; 4]) -> Result<ClipPlane> {
-        let normal = self.vec3(key, [c[0], c[1], c[2]])?;
-        if normal == Vec3::ZERO || !c[3].is_finite() {
-            return Err(self.err(key, "expected [nx, ny, nz, d] with a non-zero normal"));
-        }
-        Ok(ClipPlane { normal, d: c[3] })
     }
 }
