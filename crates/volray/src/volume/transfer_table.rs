@@ -57,9 +57,11 @@ impl TransferTable {
     #[inline(always)]
     pub fn lookup(&self, value: f32) -> (Rgb, f32) {
         let x = self.position(value);
-        // SAFETY: x is finite and in [0, TABLE_SIZE - 1]; i32 converts in vector lanes.
-        let i = unsafe { x.to_int_unchecked::<i32>() }.min(TABLE_SIZE as i32 - 2) as usize;
-        let f = x - i as f32;
+        // SAFETY: x is finite and in [0, TABLE_SIZE - 1]; i32 converts in vector lanes, and the
+        // fraction is taken from the i32 too (a usize-to-f32 conversion costs a branch).
+        let index = unsafe { x.to_int_unchecked::<i32>() }.min(TABLE_SIZE as i32 - 2);
+        let f = x - index as f32;
+        let i = index as usize;
         // SAFETY: i + 1 <= TABLE_SIZE - 1 < entries.len().
         let (a, b) = unsafe {
             (
