@@ -67,7 +67,7 @@ fn fast_run<T: Voxel>(
         // SAFETY: the CPU supports the features the function is compiled for.
         return unsafe { fast_run_avx2(input, sampler, t0, t1, acc, stats) };
     }
-    fast_run_packets(input, sampler, t0, t1, acc, stats)
+    fast_run_packets::<T, false>(input, sampler, t0, t1, acc, stats)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -80,16 +80,16 @@ unsafe fn fast_run_avx2<T: Voxel>(
     acc: &mut Composite,
     stats: &mut RayStats,
 ) -> bool {
-    fast_run_packets(input, sampler, t0, t1, acc, stats)
+    fast_run_packets::<T, true>(input, sampler, t0, t1, acc, stats)
 }
 
-/// The fast sample loop, [`LANES`] samples at a time: positions `l_origin + k * dl`, cells,
+/// The fast sample loop, [`LANES`] samples at a time (`AVX`: use the explicit AVX blend): positions `l_origin + k * dl`, cells,
 /// trilinear values and table lookups for the whole packet as vector code; a packet with no
 /// visible sample costs nothing more. Otherwise the packet is shaded at once (when the volume
 /// is lit) and composited by [`composite_packet`], which stops at the same sample as the
 /// scalar loop.
 #[inline(always)]
-fn fast_run_packets<T: Voxel>(
+fn fast_run_packets<T: Voxel, const AVX: bool>(
     input: &MarchInput,
     sampler: &CellSampler<T>,
     t0: f32,
@@ -122,6 +122,15 @@ fn fast_run_packets<T: Voxel>(
         if count == 0 {
             return false;
         }
+        #[cfg(target_arch = "x86_64")]
+        let (values, cells) = if AVX {
+            // SAFETY: `AVX` is true only in the instantiation called from `fast_run_avx2`,
+            // which runs on CPUs with AVX2 (and so AVX).
+            unsafe { sampler.values_avx(l) }
+        } else {
+            sampler.values(l)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
         let (values, cells) = sampler.values(l);
         let mut color = [[0.0f32; LANES]; 3];
         let mut alpha = [0.0f32; LANES];

@@ -86,15 +86,34 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         }
     }
 
-    /// The voxel at a linear offset. Every offset used below is a cell corner (base index at most
-    /// `n - 2` per axis, plus 0 or 1) or a gradient neighbour clamped to `[0, n - 1]`, so it is
-    /// below `data.len()`; skipping the bounds checks halves the instructions of a sample.
     /// Trilinear values of a packet of samples at lattice coordinates `(lx, ly, lz)` (lane by
     /// lane the same operations as [`CellSampler::cell`] and [`CellSampler::value`]), and their
     /// cells. Written as loops over lanes so the compiler turns them into vector instructions.
     #[must_use]
     #[inline(always)]
     pub fn values(&self, l: [[f32; LANES]; 3]) -> ([f32; LANES], CellPacket) {
+        self.values_with(l, blend_lanes)
+    }
+
+    /// [`CellSampler::values`] with the blend in explicit AVX code; the same results.
+    ///
+    /// # Safety
+    /// The CPU must support AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    #[must_use]
+    #[inline]
+    pub unsafe fn values_avx(&self, l: [[f32; LANES]; 3]) -> ([f32; LANES], CellPacket) {
+        // SAFETY: this function itself requires AVX.
+        self.values_with(l, |c, f| unsafe { blend_lanes_avx(c, f) })
+    }
+
+    #[inline(always)]
+    fn values_with(
+        &self,
+        l: [[f32; LANES]; 3],
+        blend: impl Fn(&[[f32; LANES]; 8], &[[f32; LANES]; 3]) -> [f32; LANES],
+    ) -> ([f32; LANES], CellPacket) {
         let mut packet = CellPacket {
             base: [[0; 3]; LANES],
             offset: [0; LANES],
@@ -130,14 +149,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
             packet.offset[i] = offset[i] as usize;
         }
         let c = self.corners_of(&packet);
-        let mut out = [0.0f32; LANES];
-        let lerp = |a: f32, b: f32, t: f32| a * (1.0 - t) + b * t;
-        for i in 0..LANES {
-            let (fx, fy, fz) = (packet.frac[0][i], packet.frac[1][i], packet.frac[2][i]);
-            let y0 = lerp(lerp(c[0][i], c[1][i], fx), lerp(c[2][i], c[3][i], fx), fy);
-            let y1 = lerp(lerp(c[4][i], c[5][i], fx), lerp(c[6][i], c[7][i], fx), fy);
-            out[i] = lerp(y0, y1, fz);
-        }
+        let out = blend(&c, &packet.frac);
         (out, packet)
     }
 
@@ -169,6 +181,9 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         c
     }
 
+    /// The voxel at a linear offset. Every offset used here is a cell corner (base index at most
+    /// `n - 2` per axis, plus 0 or 1) or a gradient neighbour clamped to `[0, n - 1]`, so it is
+    /// below `data.len()`; skipping the bounds checks halves the instructions of a sample.
     #[inline(always)]
     fn at(&self, offset: usize) -> f32 {
         debug_assert!(offset < self.data.len());
@@ -267,6 +282,57 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     }
 }
 
+/// Trilinear blend of 8 lanes of corners `c[corner][lane]` (corners ordered `[z][y][x]`) with
+/// offsets `frac[axis][lane]`, as a loop over lanes. Same formula and order of operations as the
+/// scalar blend.
+#[inline(always)]
+fn blend_lanes(c: &[[f32; LANES]; 8], frac: &[[f32; LANES]; 3]) -> [f32; LANES] {
+    let mut out = [0.0f32; LANES];
+    let lerp = |a: f32, b: f32, t: f32| a * (1.0 - t) + b * t;
+    for i in 0..LANES {
+        let (fx, fy, fz) = (frac[0][i], frac[1][i], frac[2][i]);
+        let y0 = lerp(lerp(c[0][i], c[1][i], fx), lerp(c[2][i], c[3][i], fx), fy);
+        let y1 = lerp(lerp(c[4][i], c[5][i], fx), lerp(c[6][i], c[7][i], fx), fy);
+        out[i] = lerp(y0, y1, fz);
+    }
+    out
+}
+
+/// [`blend_lanes`] in explicit 8-wide AVX arithmetic (same formula, no fused operations, so the
+/// same bits): left to itself the compiler blends lane by lane with horizontal adds.
+///
+/// # Safety
+/// The CPU must support AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline]
+unsafe fn blend_lanes_avx(c: &[[f32; LANES]; 8], frac: &[[f32; LANES]; 3]) -> [f32; LANES] {
+    use std::arch::x86_64::*;
+    const { assert!(LANES == 8) };
+    // SAFETY: every load and store covers exactly one [f32; 8] array.
+    unsafe {
+        let load = |a: &[f32; LANES]| _mm256_loadu_ps(a.as_ptr());
+        let one = _mm256_set1_ps(1.0);
+        let lerp = |a: __m256, b: __m256, t: __m256| {
+            _mm256_add_ps(_mm256_mul_ps(a, _mm256_sub_ps(one, t)), _mm256_mul_ps(b, t))
+        };
+        let (fx, fy, fz) = (load(&frac[0]), load(&frac[1]), load(&frac[2]));
+        let y0 = lerp(
+            lerp(load(&c[0]), load(&c[1]), fx),
+            lerp(load(&c[2]), load(&c[3]), fx),
+            fy,
+        );
+        let y1 = lerp(
+            lerp(load(&c[4]), load(&c[5]), fx),
+            lerp(load(&c[6]), load(&c[7]), fx),
+            fy,
+        );
+        let mut out = [0.0f32; LANES];
+        _mm256_storeu_ps(out.as_mut_ptr(), lerp(y0, y1, fz));
+        out
+    }
+}
+
 /// Trilinear blend of corners ordered `[z][y][x]`, in the same order of operations as the
 /// reference sampler so both give the same bits for the same inputs.
 #[inline(always)]
@@ -299,6 +365,12 @@ mod tests {
             l[2][i] = if i == 3 { f32::NAN } else { i as f32 * 0.77 };
         }
         let (values, packet) = fast.values(l);
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: AVX is present.
+            let (avx, _) = unsafe { fast.values_avx(l) };
+            assert_eq!(avx, values);
+        }
         for i in 0..LANES {
             let cell = fast.cell(Vec3::new(l[0][i], l[1][i], l[2][i]));
             assert_eq!(values[i], fast.value(&cell), "lane {i}");
