@@ -132,12 +132,15 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
         };
         #[cfg(not(target_arch = "x86_64"))]
         let (values, cells) = sampler.values(l);
-        let mut color = [[0.0f32; LANES]; 3];
-        let mut alpha = [0.0f32; LANES];
-        for i in 0..LANES {
-            let (c, a) = volume.table.lookup(values[i]);
-            (color[0][i], color[1][i], color[2][i], alpha[i]) = (c.x, c.y, c.z, a);
-        }
+        #[cfg(target_arch = "x86_64")]
+        let (mut color, mut alpha) = if AVX {
+            // SAFETY: as for `values_avx` above.
+            unsafe { volume.table.lookup_lanes_avx2(&values) }
+        } else {
+            volume.table.lookup_lanes(&values)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let (mut color, mut alpha) = volume.table.lookup_lanes(&values);
         if !alpha[..count].iter().any(|&a| a != 0.0) {
             stats.volume_samples += count as u64;
             if count < LANES {

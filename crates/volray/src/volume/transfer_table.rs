@@ -73,6 +73,73 @@ impl TransferTable {
         (Rgb::new(e.x, e.y, e.z), e.w)
     }
 
+    /// [`TransferTable::lookup`] for 8 values at once, as `(colour[channel][lane], alpha[lane])`.
+    #[must_use]
+    #[inline(always)]
+    pub fn lookup_lanes(&self, values: &[f32; 8]) -> ([[f32; 8]; 3], [f32; 8]) {
+        let mut color = [[0.0f32; 8]; 3];
+        let mut alpha = [0.0f32; 8];
+        for i in 0..8 {
+            let (c, a) = self.lookup(values[i]);
+            (color[0][i], color[1][i], color[2][i], alpha[i]) = (c.x, c.y, c.z, a);
+        }
+        (color, alpha)
+    }
+
+    /// [`TransferTable::lookup_lanes`] in explicit AVX2 code: positions and indices 8-wide, one
+    /// 4-channel load and lerp per lane, and a transpose into channel rows. Same formula, no
+    /// fused operations, so the same bits.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[must_use]
+    #[inline]
+    pub unsafe fn lookup_lanes_avx2(&self, values: &[f32; 8]) -> ([[f32; 8]; 3], [f32; 8]) {
+        use std::arch::x86_64::*;
+        // SAFETY: loads and stores cover exactly [f32; 8] / [i32; 8] arrays or one Vec4 entry;
+        // every index is clamped to [0, TABLE_SIZE - 2], so `index + 1` is an entry too.
+        unsafe {
+            let v = _mm256_loadu_ps(values.as_ptr());
+            let x = _mm256_mul_ps(
+                _mm256_sub_ps(v, _mm256_set1_ps(self.first)),
+                _mm256_set1_ps(self.scale),
+            );
+            // max(x, 0) returns its second operand for NaN, like `position`.
+            let x = _mm256_min_ps(
+                _mm256_max_ps(x, _mm256_setzero_ps()),
+                _mm256_set1_ps(self.last_index),
+            );
+            let index = _mm256_min_epi32(
+                _mm256_cvttps_epi32(x),
+                _mm256_set1_epi32(TABLE_SIZE as i32 - 2),
+            );
+            let f = _mm256_sub_ps(x, _mm256_cvtepi32_ps(index));
+            let mut idx = [0i32; 8];
+            let mut fr = [0.0f32; 8];
+            _mm256_storeu_si256(idx.as_mut_ptr().cast(), index);
+            _mm256_storeu_ps(fr.as_mut_ptr(), f);
+            let base = self.entries.as_ptr().cast::<f32>();
+            let entry = |lane: usize| {
+                let e = base.add(4 * idx[lane] as usize);
+                let (a, b) = (_mm_loadu_ps(e), _mm_loadu_ps(e.add(4)));
+                _mm_add_ps(a, _mm_mul_ps(_mm_sub_ps(b, a), _mm_set1_ps(fr[lane])))
+            };
+            let pair = |lo: usize| _mm256_set_m128(entry(lo + 4), entry(lo));
+            let (t0, t1, t2, t3) = (pair(0), pair(1), pair(2), pair(3));
+            let (u0, u1) = (_mm256_unpacklo_ps(t0, t1), _mm256_unpackhi_ps(t0, t1));
+            let (u2, u3) = (_mm256_unpacklo_ps(t2, t3), _mm256_unpackhi_ps(t2, t3));
+            let mut color = [[0.0f32; 8]; 3];
+            let mut alpha = [0.0f32; 8];
+            _mm256_storeu_ps(color[0].as_mut_ptr(), _mm256_shuffle_ps::<0x44>(u0, u2));
+            _mm256_storeu_ps(color[1].as_mut_ptr(), _mm256_shuffle_ps::<0xEE>(u0, u2));
+            _mm256_storeu_ps(color[2].as_mut_ptr(), _mm256_shuffle_ps::<0x44>(u1, u3));
+            _mm256_storeu_ps(alpha.as_mut_ptr(), _mm256_shuffle_ps::<0xEE>(u1, u3));
+            (color, alpha)
+        }
+    }
+
     /// The largest opacity [`TransferTable::lookup`] can return for a value in `[lo, hi]`: the
     /// maximum over the entries of the table cells the range touches.
     #[must_use]
@@ -121,5 +188,20 @@ mod tests {
         assert!(table.max_alpha(0.0, 101.0) > 0.0);
         assert_eq!(table.lookup(f32::NAN), table.lookup(-1.0));
         assert_eq!(table.lookup(1e9), exact.lookup(1e9));
+        let values = [-3.0, 0.0, 55.5, 119.9, 120.0, f32::NAN, 254.99, 1e6];
+        let lanes = table.lookup_lanes(&values);
+        for (i, &v) in values.iter().enumerate() {
+            let (c, a) = table.lookup(v);
+            assert_eq!(
+                (lanes.0[0][i], lanes.0[1][i], lanes.0[2][i], lanes.1[i]),
+                (c.x, c.y, c.z, a),
+                "lane {i}"
+            );
+        }
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: AVX2 is present.
+            assert_eq!(unsafe { table.lookup_lanes_avx2(&values) }, lanes);
+        }
     }
 }
