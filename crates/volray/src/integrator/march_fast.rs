@@ -151,6 +151,14 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
         }
         if volume.shading != VolumeShading::Emission {
             // Shade the whole packet at once (vector code); transparent lanes are ignored below.
+            #[cfg(target_arch = "x86_64")]
+            let g = if AVX {
+                // SAFETY: as for `values_avx` above.
+                unsafe { sampler.gradients_avx(&cells) }
+            } else {
+                sampler.gradients(&cells)
+            };
+            #[cfg(not(target_arch = "x86_64"))]
             let g = sampler.gradients(&cells);
             let mut p = [[0.0f32; LANES]; 3];
             for i in 0..LANES {

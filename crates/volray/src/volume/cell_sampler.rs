@@ -27,6 +27,8 @@ pub struct CellPacket {
     base: [[usize; 3]; LANES],
     offset: [usize; LANES],
     frac: [[f32; LANES]; 3],
+    /// Corner values `[corner][lane]`, corners ordered `[z][y][x]`, kept for the gradients.
+    corners: [[f32; LANES]; 8],
 }
 
 impl CellPacket {
@@ -118,6 +120,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
             base: [[0; 3]; LANES],
             offset: [0; LANES],
             frac: [[0.0; LANES]; 3],
+            corners: [[0.0; LANES]; 8],
         };
         // Index arithmetic in i32 lanes (what vector units convert and multiply natively);
         // `packets_fit_i32` guarantees every offset fits.
@@ -148,7 +151,8 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
             ];
             packet.offset[i] = offset[i] as usize;
         }
-        let c = self.corners_of(&packet);
+        packet.corners = self.corners_of(&packet);
+        let c = packet.corners;
         let out = blend(&c, &packet.frac);
         (out, packet)
     }
@@ -225,6 +229,72 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
             out[0][i] = g.x;
             out[1][i] = g.y;
             out[2][i] = g.z;
+        }
+        out
+    }
+
+    /// [`CellSampler::gradients`] with the arithmetic in explicit AVX code: the 24 neighbours
+    /// outside each cell are loaded lane by lane (the corners come from the packet), then the
+    /// differences and the blend run 8-wide. The same formula as the scalar gradient (weights
+    /// `1/h` or `1/(2h)`, exact halving), so the same bits.
+    ///
+    /// # Safety
+    /// The CPU must support AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    #[must_use]
+    #[inline]
+    pub unsafe fn gradients_avx(&self, packet: &CellPacket) -> [[f32; LANES]; 3] {
+        use std::arch::x86_64::*;
+        let c = &packet.corners;
+        let (sy, sz) = (self.stride_y, self.stride_z);
+        let strides = [1, sy, sz];
+        // Per axis: the 4 lines of the cell along it, as (corner at the low end, line offset).
+        let lines = [
+            [(0, 0), (2, sy), (4, sz), (6, sy + sz)],
+            [(0, 0), (1, 1), (4, sz), (5, 1 + sz)],
+            [(0, 0), (1, 1), (2, sy), (3, 1 + sy)],
+        ];
+        let bit = [1, 2, 4];
+        let mut out = [[0.0f32; LANES]; 3];
+        for axis in 0..3 {
+            let mut below = [[0.0f32; LANES]; 4];
+            let mut above = [[0.0f32; LANES]; 4];
+            let mut w_below = [0.0f32; LANES];
+            let mut w_above = [0.0f32; LANES];
+            let s = strides[axis];
+            let inv_h = self.inv_cellsize[axis];
+            for i in 0..LANES {
+                let b = packet.base[i][axis];
+                // One step outside the cell, clamped at the lattice faces (one-sided there).
+                let (dm, dp) = (usize::from(b > 0), if b + 2 < self.n[axis] { 2 } else { 1 });
+                w_below[i] = if dm == 1 { 0.5 * inv_h } else { inv_h };
+                w_above[i] = if dp == 2 { 0.5 * inv_h } else { inv_h };
+                for (line, &(_, off)) in lines[axis].iter().enumerate() {
+                    let o = packet.offset[i] + off;
+                    below[line][i] = self.at(o - dm * s);
+                    above[line][i] = self.at(o + dp * s);
+                }
+            }
+            // SAFETY: loads and stores of whole [f32; 8] arrays.
+            unsafe {
+                let load = |a: &[f32; LANES]| _mm256_loadu_ps(a.as_ptr());
+                let (wm, wp) = (load(&w_below), load(&w_above));
+                let mut g = [[0.0f32; LANES]; 8];
+                for (line, &(k0, _)) in lines[axis].iter().enumerate() {
+                    let k1 = k0 + bit[axis];
+                    let (c0, c1) = (load(&c[k0]), load(&c[k1]));
+                    _mm256_storeu_ps(
+                        g[k0].as_mut_ptr(),
+                        _mm256_mul_ps(_mm256_sub_ps(c1, load(&below[line])), wm),
+                    );
+                    _mm256_storeu_ps(
+                        g[k1].as_mut_ptr(),
+                        _mm256_mul_ps(_mm256_sub_ps(load(&above[line]), c0), wp),
+                    );
+                }
+                out[axis] = blend_lanes_avx(&g, &packet.frac);
+            }
         }
         out
     }
@@ -368,8 +438,18 @@ mod tests {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx") {
             // SAFETY: AVX is present.
-            let (avx, _) = unsafe { fast.values_avx(l) };
+            let (avx, avx_packet) = unsafe { fast.values_avx(l) };
             assert_eq!(avx, values);
+            // SAFETY: AVX is present.
+            let g_avx = unsafe { fast.gradients_avx(&avx_packet) };
+            for i in 0..LANES {
+                let g = fast.gradient(&packet.lane(i));
+                assert_eq!(
+                    (g_avx[0][i], g_avx[1][i], g_avx[2][i]),
+                    (g.x, g.y, g.z),
+                    "lane {i}"
+                );
+            }
         }
         for i in 0..LANES {
             let cell = fast.cell(Vec3::new(l[0][i], l[1][i], l[2][i]));
