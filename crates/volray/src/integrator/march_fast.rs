@@ -4,7 +4,9 @@
 //! `tests/fast_path.rs`.
 
 use super::march::{Composite, MarchInput, first_sample, reference_run};
-use super::{RayStats, shade_packet};
+#[cfg(target_arch = "x86_64")]
+use super::shade_packet_avx;
+use super::{RayStats, packet_shading_has_avx_form, shade_packet};
 use crate::color::Rgb;
 use crate::math::Interval;
 use crate::volume::{CellSampler, Grid, LANES, MacrocellIter, Volume, VolumeShading, Voxel};
@@ -108,6 +110,7 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
     let l_origin = lattice.lattice_from_world(ray.origin);
     let dl = ray.dir * step / lattice.cellsize();
     let mut k = first_sample(t0, step);
+    let avx_shading = packet_shading_has_avx_form(volume);
     loop {
         // Lanes whose t is still before t1; t grows with k, so they are a prefix.
         let mut count = 0;
@@ -167,7 +170,17 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
                     p[axis][i] = ray.origin[axis] + t * ray.dir[axis];
                 }
             }
-            color = shade_packet(volume, color, g, p, ray.dir, lights);
+            #[cfg(target_arch = "x86_64")]
+            if AVX && avx_shading {
+                // SAFETY: as for `values_avx` above.
+                color = unsafe { shade_packet_avx(volume, color, g, p, ray.dir, lights) };
+            } else {
+                color = shade_packet(volume, color, g, p, ray.dir, lights);
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            {
+                color = shade_packet(volume, color, g, p, ray.dir, lights);
+            }
         }
         if composite_packet(volume, &color, &mut alpha, count, acc, stats) {
             return true;

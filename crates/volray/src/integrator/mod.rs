@@ -8,7 +8,9 @@ mod surface;
 mod trace;
 
 pub use march::{Composite, MarchInput, march};
-pub use sample_shading::{shade_packet, shade_sample};
+#[cfg(target_arch = "x86_64")]
+pub use sample_shading::shade_packet_avx;
+pub use sample_shading::{packet_shading_has_avx_form, shade_packet, shade_sample};
 pub use trace::trace;
 
 /// Which optimizations the integrator uses. Every one of them is tested against the reference

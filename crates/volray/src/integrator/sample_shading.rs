@@ -142,6 +142,138 @@ pub fn shade_packet<const L: usize>(
     out
 }
 
+/// [`shade_packet`] for 8 lanes in explicit AVX code, for whole Phong exponents up to 256 (the
+/// caller falls back to [`shade_packet`] otherwise). The same operations in the same order, no
+/// fused multiply-adds, so the same bits.
+///
+/// # Safety
+/// The CPU must support AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[must_use]
+#[inline]
+pub unsafe fn shade_packet_avx(
+    volume: &Volume,
+    c: [[f32; 8]; 3],
+    g: [[f32; 8]; 3],
+    p: [[f32; 8]; 3],
+    ray_dir: Vec3,
+    lights: &[Light],
+) -> [[f32; 8]; 3] {
+    use std::arch::x86_64::*;
+    let k = &volume.phong;
+    let v = -ray_dir;
+    let phong = volume.shading == VolumeShading::Phong && k.specular > 0.0;
+    let exponent = k.shininess as u32;
+    // SAFETY: loads and stores of whole [f32; 8] arrays; AVX is required by the caller.
+    unsafe {
+        let load = |a: &[f32; 8]| _mm256_loadu_ps(a.as_ptr());
+        let splat = _mm256_set1_ps;
+        let zero = _mm256_setzero_ps();
+        let dot = |a: [__m256; 3], b: [__m256; 3]| {
+            _mm256_add_ps(
+                _mm256_add_ps(_mm256_mul_ps(a[0], b[0]), _mm256_mul_ps(a[1], b[1])),
+                _mm256_mul_ps(a[2], b[2]),
+            )
+        };
+        let vv = [splat(v.x), splat(v.y), splat(v.z)];
+        let gv = [load(&g[0]), load(&g[1]), load(&g[2])];
+        let len2 = dot(gv, gv);
+        let has = _mm256_cmp_ps::<_CMP_GT_OQ>(len2, zero);
+        let inv = _mm256_and_ps(has, _mm256_div_ps(splat(1.0), _mm256_sqrt_ps(len2)));
+        let mut n = [0; 3].map(|_| zero);
+        for a in 0..3 {
+            n[a] = _mm256_blendv_ps(vv[a], _mm256_mul_ps(gv[a], inv), has);
+        }
+        let back = _mm256_cmp_ps::<_CMP_LT_OQ>(dot(n, vv), zero);
+        for a in 0..3 {
+            n[a] = _mm256_blendv_ps(n[a], _mm256_sub_ps(zero, n[a]), back);
+        }
+        let mut diffuse = [zero; 3];
+        let mut specular = [zero; 3];
+        for light in lights {
+            let (wi, color) = match *light {
+                Light::Point { position, color } => {
+                    let d = [
+                        _mm256_sub_ps(splat(position.x), load(&p[0])),
+                        _mm256_sub_ps(splat(position.y), load(&p[1])),
+                        _mm256_sub_ps(splat(position.z), load(&p[2])),
+                    ];
+                    let len2 = dot(d, d);
+                    let ok = _mm256_cmp_ps::<_CMP_GT_OQ>(len2, zero);
+                    let inv = _mm256_and_ps(ok, _mm256_div_ps(splat(1.0), _mm256_sqrt_ps(len2)));
+                    (
+                        [
+                            _mm256_mul_ps(d[0], inv),
+                            _mm256_mul_ps(d[1], inv),
+                            _mm256_mul_ps(d[2], inv),
+                        ],
+                        color,
+                    )
+                }
+                Light::Directional { direction, color } => (
+                    [
+                        splat(-direction.x),
+                        splat(-direction.y),
+                        splat(-direction.z),
+                    ],
+                    color,
+                ),
+            };
+            let n_dot_l = _mm256_max_ps(dot(n, wi), zero);
+            let col = [splat(color.x), splat(color.y), splat(color.z)];
+            for a in 0..3 {
+                diffuse[a] = _mm256_add_ps(diffuse[a], _mm256_mul_ps(col[a], n_dot_l));
+            }
+            if phong {
+                let two_ndl = _mm256_mul_ps(splat(2.0), n_dot_l);
+                let r = [
+                    _mm256_sub_ps(_mm256_mul_ps(two_ndl, n[0]), wi[0]),
+                    _mm256_sub_ps(_mm256_mul_ps(two_ndl, n[1]), wi[1]),
+                    _mm256_sub_ps(_mm256_mul_ps(two_ndl, n[2]), wi[2]),
+                ];
+                let rv = dot(r, vv);
+                let lit = _mm256_and_ps(
+                    _mm256_cmp_ps::<_CMP_GT_OQ>(n_dot_l, zero),
+                    _mm256_cmp_ps::<_CMP_GT_OQ>(rv, zero),
+                );
+                let base0 = _mm256_and_ps(lit, rv);
+                let (mut result, mut base, mut e) = (splat(1.0), base0, exponent);
+                while e > 0 {
+                    if e & 1 == 1 {
+                        result = _mm256_mul_ps(result, base);
+                    }
+                    base = _mm256_mul_ps(base, base);
+                    e >>= 1;
+                }
+                for a in 0..3 {
+                    specular[a] = _mm256_add_ps(specular[a], _mm256_mul_ps(col[a], result));
+                }
+            }
+        }
+        let mut out = [[0.0f32; 8]; 3];
+        for a in 0..3 {
+            let lit = _mm256_add_ps(
+                splat(k.ambient),
+                _mm256_mul_ps(splat(k.diffuse), diffuse[a]),
+            );
+            let o = _mm256_add_ps(
+                _mm256_mul_ps(load(&c[a]), lit),
+                _mm256_mul_ps(splat(k.specular), specular[a]),
+            );
+            _mm256_storeu_ps(out[a].as_mut_ptr(), o);
+        }
+        out
+    }
+}
+
+/// True when [`shade_packet_avx`] computes what [`shade_packet`] does (a whole Phong exponent).
+#[must_use]
+pub fn packet_shading_has_avx_form(volume: &Volume) -> bool {
+    let e = volume.phong.shininess;
+    e.fract() == 0.0 && (0.0..=256.0).contains(&e)
+}
+
 /// `x^exponent` per lane; repeated squaring (the same steps for every lane) for whole exponents
 /// up to 256, `powf` otherwise. `0^e` is 0 for `e > 0`.
 #[inline(always)]
@@ -282,6 +414,15 @@ mod tests {
                 }
             }
             let out = shade_packet(&v, c, g, p, dir, &lights);
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx") && packet_shading_has_avx_form(&v) {
+                // SAFETY: AVX is present.
+                let avx = unsafe { shade_packet_avx(&v, c, g, p, dir, &lights) };
+                assert_eq!(
+                    avx, out,
+                    "{shading:?}: AVX and portable packet shading differ"
+                );
+            }
             for i in 0..8 {
                 let single = shade_sample(
                     &v,
