@@ -88,27 +88,46 @@ impl MacrocellGrid {
     }
 }
 
+/// The padded, widened value range of every macrocell, in two separable passes per layer of
+/// macrocells: first the range of each voxel row's x-span, then the ranges of those row
+/// results over each macrocell's y- and z-span. One layer's row results (the slices its z-span
+/// covers) are kept at a time, so the extra memory is a few hundred KiB, and each voxel is read
+/// about `(B + 3) / B` times instead of `((B + 3) / B)^3`.
 fn ranges<T: Voxel>(grid: &Grid<T>, cells: usize, dims: [usize; 3]) -> Vec<(f32, f32)> {
     let n = grid.dims();
+    let (nx, ny) = (n[0], n[1]);
+    let data = grid.data();
     let span = |m: usize, axis: usize| {
         let lo = (m * cells).saturating_sub(1);
         let hi = ((m + 1) * cells + 1).min(n[axis] - 1);
         lo..=hi
     };
+    // f32::min/max skip NaN, so NaN voxels do not widen (or poison) a range.
+    let fold = |acc: (f32, f32), v: f32| (acc.0.min(v), acc.1.max(v));
+    let empty = (f32::INFINITY, f32::NEG_INFINITY);
     let mut out = Vec::with_capacity(dims.iter().product());
+    let mut rows: Vec<(f32, f32)> = Vec::new();
     for k in 0..dims[2] {
+        let zs = span(k, 2);
+        rows.clear();
+        for z in zs.clone() {
+            for y in 0..ny {
+                let row = &data[(z * ny + y) * nx..][..nx];
+                for i in 0..dims[0] {
+                    rows.push(row[span(i, 0)].iter().map(|v| v.to_f32()).fold(empty, fold));
+                }
+            }
+        }
         for j in 0..dims[1] {
             for i in 0..dims[0] {
-                let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-                for z in span(k, 2) {
+                let mut range = empty;
+                for zi in 0..zs.clone().count() {
                     for y in span(j, 1) {
-                        for x in span(i, 0) {
-                            let v = grid.at(x, y, z);
-                            lo = lo.min(v);
-                            hi = hi.max(v);
-                        }
+                        let (lo, hi) = rows[(zi * ny + y) * dims[0] + i];
+                        range = (range.0.min(lo), range.1.max(hi));
                     }
                 }
+                let (lo, hi) = range;
                 let pad = 1e-5 * lo.abs().max(hi.abs()).max(1.0);
                 out.push((lo - pad, hi + pad));
             }
@@ -122,6 +141,48 @@ mod tests {
     use super::*;
     use crate::color::Rgb;
     use crate::volume::{ControlPoint, TransferFunction, TransferTable};
+
+    /// The plain triple loop the separable passes replace.
+    fn brute_force(grid: &Grid<f32>, cells: usize, dims: [usize; 3]) -> Vec<(f32, f32)> {
+        let n = grid.dims();
+        let span = |m: usize, axis: usize| {
+            (m * cells).saturating_sub(1)..=((m + 1) * cells + 1).min(n[axis] - 1)
+        };
+        let mut out = Vec::new();
+        for k in 0..dims[2] {
+            for j in 0..dims[1] {
+                for i in 0..dims[0] {
+                    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+                    for z in span(k, 2) {
+                        for y in span(j, 1) {
+                            for x in span(i, 0) {
+                                lo = lo.min(grid.at(x, y, z));
+                                hi = hi.max(grid.at(x, y, z));
+                            }
+                        }
+                    }
+                    let pad = 1e-5 * lo.abs().max(hi.abs()).max(1.0);
+                    out.push((lo - pad, hi + pad));
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn separable_ranges_equal_the_brute_force_ones() {
+        let dims = [13, 9, 22];
+        let count: usize = dims.iter().product();
+        let data: Vec<f32> = (0..count)
+            .map(|i| ((i * 7919) % 1013) as f32 - 500.0)
+            .collect();
+        let grid = Grid::new(dims, data).unwrap();
+        for cells in [1, 2, 4, 8] {
+            let m = MacrocellGrid::build(&VoxelData::F32(grid.clone()), cells);
+            let expected = brute_force(&grid, cells, m.dims());
+            assert_eq!(m.ranges, expected, "cells {cells}");
+        }
+    }
 
     #[test]
     fn ranges_cover_their_voxels_and_the_mask_follows_the_transfer_function() {
