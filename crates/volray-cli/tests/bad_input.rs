@@ -30,12 +30,7 @@ fn assert_refused(name: &str, scene_text: &str, setup: impl Fn(&Path), expect: &
     let scene = dir.join("scene.toml");
     std::fs::write(&scene, scene_text).unwrap();
     let out = dir.join("out.png");
-    let run = volray(&[
-        "render",
-        scene.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-    ]);
+    let run = render_to(&scene, &out, &[]);
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert_eq!(run.status.code(), Some(2), "{name}: {stderr}");
     for e in expect {
@@ -61,13 +56,7 @@ fn the_good_scene_renders() {
     std::fs::write(dir.join("v.raw"), [7u8; 64]).unwrap();
     std::fs::write(dir.join("scene.toml"), GOOD_SCENE).unwrap();
     let out = dir.join("out.png");
-    let run = volray(&[
-        "render",
-        dir.join("scene.toml").to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "-q",
-    ]);
+    let run = render_to(&dir.join("scene.toml"), &out, &["-q"]);
     assert!(
         run.status.success(),
         "{}",
@@ -80,12 +69,7 @@ fn the_good_scene_renders() {
 fn missing_scene_file() {
     let dir = scratch("missing-scene");
     let out = dir.join("out.png");
-    let run = volray(&[
-        "render",
-        dir.join("nope.toml").to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-    ]);
+    let run = render_to(&dir.join("nope.toml"), &out, &[]);
     assert_eq!(run.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&run.stderr).contains("nope.toml"));
     assert!(!out.exists());
@@ -202,12 +186,7 @@ fn unknown_output_format() {
     std::fs::write(dir.join("v.raw"), [7u8; 64]).unwrap();
     std::fs::write(dir.join("scene.toml"), GOOD_SCENE).unwrap();
     let out = dir.join("out.jpg");
-    let run = volray(&[
-        "render",
-        dir.join("scene.toml").to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-    ]);
+    let run = render_to(&dir.join("scene.toml"), &out, &[]);
     assert_eq!(run.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&run.stderr).contains(".png or .pfm"));
     assert!(!out.exists());
@@ -219,12 +198,7 @@ fn a_failed_render_keeps_the_previous_output() {
     std::fs::write(dir.join("scene.toml"), GOOD_SCENE).unwrap();
     let out = dir.join("out.png");
     std::fs::write(&out, b"previous").unwrap();
-    let run = volray(&[
-        "render",
-        dir.join("scene.toml").to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-    ]);
+    let run = render_to(&dir.join("scene.toml"), &out, &[]);
     assert_eq!(run.status.code(), Some(2));
     assert_eq!(std::fs::read(&out).unwrap(), b"previous");
 }
@@ -235,16 +209,11 @@ fn image_too_big_for_memory() {
     std::fs::write(dir.join("v.raw"), [7u8; 64]).unwrap();
     std::fs::write(dir.join("scene.toml"), GOOD_SCENE).unwrap();
     let out = dir.join("out.png");
-    let run = volray(&[
-        "render",
-        dir.join("scene.toml").to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--width",
-        "4000000",
-        "--height",
-        "4000000",
-    ]);
+    let run = render_to(
+        &dir.join("scene.toml"),
+        &out,
+        &["--width", "4000000", "--height", "4000000"],
+    );
     assert_eq!(run.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&run.stderr).contains("more than this machine has"));
     assert!(!out.exists());

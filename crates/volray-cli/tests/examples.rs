@@ -3,32 +3,15 @@
 mod common;
 use common::*;
 
-/// Renders `name` small and returns the PFM pixels.
-fn render_example(name: &str) -> Vec<[f32; 3]> {
-    let dir = scratch(&format!("example-{name}"));
-    let out = dir.join("out.pfm");
-    let scene = repo().join("examples").join(format!("{name}.toml"));
-    let run = volray(&[
-        "render",
-        scene.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--width",
-        "64",
-        "--height",
-        "64",
-    ]);
-    assert!(
-        run.status.success(),
-        "{name}: {}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+/// Renders `name` at 64x64 and returns the PFM pixels; the report must be printed.
+fn render_example_64(name: &str) -> Vec<[f32; 3]> {
+    let (run, pixels) = render_example(name, 64, &[]);
     let report = String::from_utf8_lossy(&run.stdout);
     assert!(
         report.contains("volume samples"),
         "{name}: no report: {report}"
     );
-    read_pfm(&out).2
+    pixels
 }
 
 /// Luminance spread of an image: a blank (single-colour) image has none.
@@ -43,7 +26,7 @@ fn spread(pixels: &[[f32; 3]]) -> f32 {
 #[test]
 fn shipped_examples_render_with_content() {
     for name in ["head", "hydrogen", "spheres-in-volume"] {
-        let pixels = render_example(name);
+        let pixels = render_example_64(name);
         assert!(spread(&pixels) > 0.2, "{name} looks blank");
     }
 }
@@ -53,13 +36,13 @@ fn full_ct_head_example_renders() {
     if shared_data().is_none() {
         return;
     }
-    assert!(spread(&render_example("cthead")) > 0.2);
+    assert!(spread(&render_example_64("cthead")) > 0.2);
 }
 
 #[test]
 fn volume_shows_in_front_of_the_background() {
     // The head example's centre pixel is the head, brighter than the floor/background colour.
-    let pixels = render_example("head");
+    let pixels = render_example_64("head");
     let centre = pixels[32 * 64 + 28];
     let corner = pixels[0];
     assert!(centre != corner);

@@ -10,33 +10,21 @@ const MAX_DIFF: f32 = 2.0 / 255.0;
 const MEAN_DIFF: f32 = 0.25 / 255.0;
 
 fn check(example: &str) {
-    let dir = scratch(&format!("golden-{example}"));
-    let out = dir.join("out.pfm");
-    let scene = repo().join("examples").join(format!("{example}.toml"));
-    let run = volray(&[
-        "render",
-        scene.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-        "--width",
-        "48",
-        "--height",
-        "48",
-        "-q",
-    ]);
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    let (_, got) = render_example(example, 48, &["-q"]);
     let golden = repo()
         .join("crates/volray-cli/tests/golden")
         .join(format!("{example}-48.pfm"));
     if std::env::var_os("VOLRAY_BLESS").is_some() {
+        let out = scratch(&format!("example-{example}-48")).join("out.pfm");
+        let scene = repo().join("examples").join(format!("{example}.toml"));
+        assert!(
+            render_to(&scene, &out, &["--width", "48", "--height", "48", "-q"])
+                .status
+                .success()
+        );
         std::fs::copy(&out, &golden).unwrap();
         return;
     }
-    let (_, _, got) = read_pfm(&out);
     let (_, _, want) = read_pfm(&golden);
     assert_eq!(got.len(), want.len());
     let diffs: Vec<f32> = got

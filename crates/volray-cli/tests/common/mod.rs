@@ -42,6 +42,37 @@ pub fn volray(args: &[&str]) -> Output {
         .expect("volray runs")
 }
 
+/// Runs `volray render SCENE -o OUT` with `extra` arguments.
+pub fn render_to(scene: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    volray(&args)
+}
+
+/// Renders `examples/NAME.toml` at `size` x `size` into a PFM in a scratch folder; returns the
+/// run (asserted successful) and the pixels.
+pub fn render_example(name: &str, size: u32, extra: &[&str]) -> (Output, Vec<[f32; 3]>) {
+    let dir = scratch(&format!("example-{name}-{size}"));
+    let out = dir.join("out.pfm");
+    let scene = repo().join("examples").join(format!("{name}.toml"));
+    let size = size.to_string();
+    let mut args = vec!["--width", size.as_str(), "--height", size.as_str()];
+    args.extend_from_slice(extra);
+    let run = render_to(&scene, &out, &args);
+    assert!(
+        run.status.success(),
+        "{name}: {}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let pixels = read_pfm(&out).2;
+    (run, pixels)
+}
+
 /// Writes a raw little-endian f32 volume of `dims` with values `f(x, y, z)`.
 pub fn write_f32_volume(path: &Path, dims: [usize; 3], f: impl Fn(usize, usize, usize) -> f32) {
     let mut bytes = Vec::new();
