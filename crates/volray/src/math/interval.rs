@@ -62,15 +62,6 @@ impl Interval {
             max: self.max.min(other.max),
         }
     }
-
-    /// The same interval with its upper end lowered to `max` if that is smaller.
-    #[must_use]
-    pub fn with_max(&self, max: f32) -> Interval {
-        Interval {
-            min: self.min,
-            max: self.max.min(max),
-        }
-    }
 }
 
 #[cfg(test)]

@@ -108,29 +108,14 @@ impl TransferFunction {
     /// `scale = density_scale * world_step`.
     #[must_use]
     pub fn rescale(&self, scale: f32) -> RescaledTransfer {
-        let values: Vec<f32> = self.points.iter().map(|p| p.value).collect();
-        let (first, last) = (values[0], values[values.len() - 1]);
-        let bucket_scale = if last > first {
-            BUCKETS as f32 / (last - first)
-        } else {
-            0.0
-        };
-        let buckets = (0..BUCKETS)
-            .map(|b| {
-                let start = first + b as f32 / bucket_scale;
-                values.iter().rposition(|&v| v <= start).unwrap_or(0) as u32
-            })
-            .collect();
         RescaledTransfer {
+            values: self.points.iter().map(|p| p.value).collect(),
             colors: self.points.iter().map(|p| p.color).collect(),
             alphas: self
                 .points
                 .iter()
                 .map(|p| 1.0 - (-p.attenuation * scale).exp())
                 .collect(),
-            values,
-            buckets,
-            bucket_scale,
         }
     }
 }
@@ -169,15 +154,7 @@ pub struct RescaledTransfer {
     values: Vec<f32>,
     colors: Vec<Rgb>,
     alphas: Vec<f32>,
-    /// `buckets[b]`: the last control point at or below the start of bucket `b` of
-    /// [`BUCKETS`] equal buckets over `[values[0], values[n - 1]]`, the start of the short
-    /// forward scan of [`RescaledTransfer::lookup_fast`].
-    buckets: Vec<u32>,
-    bucket_scale: f32,
 }
-
-/// Buckets of the segment index used by the fast lookup.
-const BUCKETS: usize = 1024;
 
 impl RescaledTransfer {
     /// Colour and per-step opacity at `value`.
@@ -199,35 +176,6 @@ impl RescaledTransfer {
     #[must_use]
     pub fn value_range(&self) -> (f32, f32) {
         (self.values[0], self.values[self.values.len() - 1])
-    }
-
-    /// The same as [`RescaledTransfer::lookup`], bit for bit, without the binary search: a
-    /// bucket table gives a segment at or before the right one and a forward scan (usually of
-    /// zero or one step) finds it. Binary search mispredicts a branch per level, which made it
-    /// the largest cost of an unshaded sample.
-    #[must_use]
-    #[inline]
-    pub fn lookup_fast(&self, value: f32) -> (Rgb, f32) {
-        let n = self.values.len();
-        let first = self.values[0];
-        let (i, f) = if n == 1 || value <= first {
-            (0, 0.0)
-        } else if value >= self.values[n - 1] {
-            (n - 1, 0.0)
-        } else {
-            let b = (((value - first) * self.bucket_scale) as usize).min(BUCKETS - 1);
-            let mut i = self.buckets[b] as usize;
-            while self.values[i + 1] <= value {
-                i += 1;
-            }
-            let (a, b) = (self.values[i], self.values[i + 1]);
-            (i, (value - a) / (b - a))
-        };
-        let j = (i + 1).min(n - 1);
-        (
-            self.colors[i].lerp(self.colors[j], f),
-            self.alphas[i] + (self.alphas[j] - self.alphas[i]) * f,
-        )
     }
 
     /// The largest per-step opacity for any value in `[lo, hi]`. Opacity is piecewise linear,
@@ -289,27 +237,6 @@ mod tests {
         let (_, a) = r.lookup(10.0);
         assert!((a - (1.0 - (-0.4f32).exp())).abs() < 1e-6);
         assert_eq!(r.lookup(-1.0).1, 0.0);
-    }
-
-    #[test]
-    fn fast_lookup_is_bit_identical() {
-        let points: Vec<ControlPoint> = (0..40)
-            .map(|i| ControlPoint {
-                value: (i * i) as f32 * 0.37 - 20.0,
-                color: Rgb::new(i as f32 / 40.0, 0.5, 1.0),
-                attenuation: (i % 7) as f32,
-            })
-            .collect();
-        for tf in [tf(), TransferFunction::new(points).unwrap()] {
-            let r = tf.rescale(0.3);
-            for k in -200..2000 {
-                let v = k as f32 * 0.317 - 25.0;
-                assert_eq!(r.lookup(v), r.lookup_fast(v), "at {v}");
-            }
-            for p in tf.points() {
-                assert_eq!(r.lookup(p.value), r.lookup_fast(p.value));
-            }
-        }
     }
 
     #[test]
