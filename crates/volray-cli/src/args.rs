@@ -51,6 +51,10 @@ pub struct BenchArgs {
     /// Instead of the workloads: time per sample for the Marschner-Lobb volume at 64^3 to 512^3.
     #[arg(long)]
     pub scaling: bool,
+    /// Instead of the workloads: self-shadowing of the CT head with the light grid against
+    /// exact shadow rays (and unshadowed Phong), in one run.
+    #[arg(long)]
+    pub shadows: bool,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]

@@ -46,6 +46,9 @@ pub fn run(args: BenchArgs) -> Result<()> {
     if args.scaling {
         return scaling(&args);
     }
+    if args.shadows {
+        return crate::bench_shadows::shadows(&args);
+    }
     let names: Vec<String> = if args.workloads.is_empty() {
         WORKLOADS.iter().map(|s| s.to_string()).collect()
     } else {
@@ -102,13 +105,13 @@ pub fn run(args: BenchArgs) -> Result<()> {
     Ok(())
 }
 
-fn threads_used(threads: Option<usize>) -> usize {
+pub(crate) fn threads_used(threads: Option<usize>) -> usize {
     threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }
 
 /// The scene of a workload, generating the Marschner-Lobb data on first use; `None` (with a
 /// message) when its data lives in ../shared/data and that is missing.
-fn load_workload(dir: &Path, name: &str) -> Result<Option<Scene>> {
+pub(crate) fn load_workload(dir: &Path, name: &str) -> Result<Option<Scene>> {
     let scene_path = dir.join(format!("{name}.toml"));
     if name.starts_with("mlobb") {
         let data = dir.join("data/mlobb_256.nrrd");
@@ -128,7 +131,7 @@ fn load_workload(dir: &Path, name: &str) -> Result<Option<Scene>> {
     Ok(Some(load_scene(&scene_path)?.scene))
 }
 
-fn time_frames(
+pub(crate) fn time_frames(
     scene: &Scene,
     threads: usize,
     accel: Accel,
@@ -146,7 +149,7 @@ fn time_frames(
     Ok((times, stats))
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
+pub(crate) fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
     if n % 2 == 1 {

@@ -3,6 +3,7 @@
 
 mod args;
 mod bench;
+mod bench_shadows;
 mod info;
 mod progress;
 mod render;

@@ -10,7 +10,9 @@ use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::error::{Error, Result};
 use crate::image::Image;
-use crate::integrator::{Accel, RayStats, trace};
+use crate::integrator::{
+    Accel, LightGrid, LightGridCache, RayStats, TraceContext, fill_slice, trace,
+};
 use crate::math::Interval;
 use crate::scene::Scene;
 use rayon::prelude::*;
@@ -38,10 +40,22 @@ pub struct RenderStats {
 }
 
 /// Renders `scene` at its width and height. `progress(done, total)` is called from worker
-/// threads after each finished band of rows.
+/// threads after each finished band of rows. Light grids are built for this render only; use
+/// [`render_cached`] to keep them between renders.
 pub fn render(
     scene: &Scene,
     options: RenderOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<(Image, RenderStats)> {
+    render_cached(scene, options, &mut LightGridCache::new(), progress)
+}
+
+/// [`render`] with light grids kept in `cache`: a grid is rebuilt only when its light, the
+/// transfer functions, the volumes or the surfaces changed since it was built.
+pub fn render_cached(
+    scene: &Scene,
+    options: RenderOptions,
+    cache: &mut LightGridCache,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<(Image, RenderStats)> {
     let (width, height) = (scene.width, scene.height);
@@ -55,6 +69,12 @@ pub fn render(
         .num_threads(options.threads)
         .build()
         .map_err(|e| Error::Invalid(format!("cannot start render threads: {e}")))?;
+    let grid_stats = pool.install(|| build_light_grids(scene, options.accel, cache));
+    let ctx = TraceContext {
+        scene,
+        accel: options.accel,
+        light_grids: cache,
+    };
     let mut image = Image::new(width, height);
     let band_len = (TILE * width) as usize;
     let bands = height.div_ceil(TILE) as usize;
@@ -65,7 +85,7 @@ pub fn render(
             .par_chunks_mut(band_len)
             .enumerate()
             .map(|(band, pixels)| {
-                let stats = render_band(scene, &camera, options.accel, band as u32 * TILE, pixels);
+                let stats = render_band(&ctx, &camera, band as u32 * TILE, pixels);
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, bands);
                 stats
             })
@@ -75,6 +95,7 @@ pub fn render(
         threads: pool.current_num_threads(),
         ..RenderStats::default()
     };
+    stats.rays += grid_stats;
     for s in band_stats {
         stats.rays += s;
     }
@@ -83,13 +104,8 @@ pub fn render(
 
 /// Renders the rows `y0..` of one band into `pixels` (row-major, full width), tile by tile
 /// from left to right. One ray through each pixel centre.
-fn render_band(
-    scene: &Scene,
-    camera: &Camera,
-    accel: Accel,
-    y0: u32,
-    pixels: &mut [Rgb],
-) -> RayStats {
+fn render_band(ctx: &TraceContext, camera: &Camera, y0: u32, pixels: &mut [Rgb]) -> RayStats {
+    let scene = ctx.scene;
     let mut stats = RayStats::default();
     let (width, height) = (scene.width, scene.height);
     let rows = pixels.len() as u32 / width;
@@ -102,9 +118,31 @@ fn render_band(
                 let v = 1.0 - 2.0 * (y as f32 + 0.5) / h;
                 let ray = camera.ray(u, v);
                 pixels[(dy * width + x) as usize] =
-                    trace(scene, &ray, Interval::POSITIVE, 0, accel, &mut stats);
+                    trace(ctx, &ray, Interval::POSITIVE, 0, &mut stats);
             }
         }
     }
     stats
+}
+
+/// Builds the light grids `cache` lacks (or holds for other inputs), one z-slice per task.
+/// Each point is computed on its own, so the grids do not depend on the thread count; the
+/// statistics are summed in slice order.
+fn build_light_grids(scene: &Scene, accel: Accel, cache: &mut LightGridCache) -> RayStats {
+    let mut total = RayStats::default();
+    for job in cache.stale(scene, accel) {
+        let mut grid = LightGrid::new(scene.volumes[job.volume].bounds(), job.dims);
+        let slice_stats: Vec<RayStats> = grid
+            .slices_mut()
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .enumerate()
+            .map(|(k, slice)| fill_slice(scene, job, k, slice, accel))
+            .collect();
+        for s in slice_stats {
+            total += s;
+        }
+        cache.insert(job, grid);
+    }
+    total
 }

@@ -81,14 +81,4 @@ impl Scene {
         }
         nearest.map(|(hit, m)| (hit, &self.materials[m]))
     }
-
-    /// True when an opaque surface blocks the ray before distance `max_t`. Volumes do not cast
-    /// shadows here (attenuated volume shadows are a later feature).
-    #[must_use]
-    pub fn occluded(&self, ray: &Ray, max_t: f32) -> bool {
-        let range = Interval::new(0.0, max_t);
-        self.objects
-            .iter()
-            .any(|o| o.shape.intersect(ray, range).is_some())
-    }
 }

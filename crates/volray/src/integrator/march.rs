@@ -5,11 +5,11 @@
 //! 1/255 of the reference (its transfer function is a table).
 
 use super::march_fast::march_fast;
-use super::{Accel, RayStats, shade_sample};
+use super::{RayStats, TraceContext, light_visibility, shade_sample_lit};
 use crate::color::Rgb;
-use crate::light::Light;
-use crate::math::{Interval, Ray};
-use crate::volume::{Grid, Volume, VolumeShading, Voxel, sampler};
+use crate::light::LightSample;
+use crate::math::{Interval, Ray, Vec3};
+use crate::volume::{Grid, ShadowMethod, Volume, VolumeShading, Voxel, sampler};
 use crate::with_grid;
 
 /// Front-to-back compositing state of one ray: premultiplied colour and opacity.
@@ -36,14 +36,61 @@ impl Composite {
 pub struct MarchInput<'a> {
     /// The volume.
     pub volume: &'a Volume,
+    /// Its index in the scene (to find its light grids).
+    pub volume_index: usize,
     /// The ray (unit direction).
     pub ray: &'a Ray,
     /// The part of the ray to march, clipped to the box and the clip planes.
     pub segment: Interval,
-    /// Lights for shading.
-    pub lights: &'a [Light],
-    /// Which optimizations to use.
-    pub accel: Accel,
+    /// The scene, optimizations and light grids.
+    pub ctx: &'a TraceContext<'a>,
+}
+
+impl MarchInput<'_> {
+    /// The light from light `index` reaching the sample at `p` for self-shadowed shading: an
+    /// exact shadow ray, or the light grid's interpolated value.
+    pub(super) fn visibility(&self, index: usize, p: Vec3, stats: &mut RayStats) -> Rgb {
+        let scene = self.ctx.scene;
+        match self.volume.shadows {
+            ShadowMethod::Grid { .. } => {
+                if let Some(grid) = self.ctx.light_grids.get(self.volume_index, index) {
+                    return grid.lookup(p);
+                }
+                // No grid was built (a scene rendered without preparing its grids): fall back to
+                // the exact query rather than drop the shadow.
+            }
+            ShadowMethod::Exact => {}
+        }
+        let start = 0.5 * self.volume.world_step;
+        light_visibility(scene, &scene.lights[index], p, start, self.ctx.accel, stats)
+    }
+
+    /// The shaded colour of a visible sample (lit models only): Phong/Lambert as
+    /// [`shade_sample_lit`], with self-shadowing when the model asks for it.
+    pub(super) fn shade(&self, color: Rgb, gradient: Vec3, p: Vec3, stats: &mut RayStats) -> Rgb {
+        let lights = &self.ctx.scene.lights;
+        if self.volume.shading == VolumeShading::PhongShadowed {
+            shade_sample_lit(
+                self.volume,
+                color,
+                gradient,
+                p,
+                self.ray.dir,
+                lights,
+                &mut |index, _: &LightSample| self.visibility(index, p, stats),
+            )
+        } else {
+            shade_sample_lit(
+                self.volume,
+                color,
+                gradient,
+                p,
+                self.ray.dir,
+                lights,
+                &mut |_, _| Rgb::ONE,
+            )
+        }
+    }
 }
 
 /// Marches `input.segment`, compositing into `acc`. Returns true when the opacity passed the
@@ -54,7 +101,8 @@ pub struct MarchInput<'a> {
 /// never twice.
 pub fn march(input: &MarchInput, acc: &mut Composite, stats: &mut RayStats) -> bool {
     with_grid!(&input.volume.data, grid => {
-        if input.accel.fast_sampling || input.accel.empty_space_skipping {
+        let accel = input.ctx.accel;
+        if accel.fast_sampling || accel.empty_space_skipping {
             march_fast(input, grid, acc, stats)
         } else {
             march_reference(input, grid, acc, stats)
@@ -95,12 +143,7 @@ pub(super) fn reference_run<T: Voxel>(
     acc: &mut Composite,
     stats: &mut RayStats,
 ) -> bool {
-    let MarchInput {
-        volume,
-        ray,
-        lights,
-        ..
-    } = *input;
+    let MarchInput { volume, ray, .. } = *input;
     let step = volume.world_step;
     let cellsize = volume.lattice.cellsize();
     let mut k = first_sample(t0, step);
@@ -118,12 +161,11 @@ pub(super) fn reference_run<T: Voxel>(
         if alpha == 0.0 {
             continue;
         }
-        let shaded = match volume.shading {
-            VolumeShading::Emission => color,
-            VolumeShading::Lambert | VolumeShading::Phong => {
-                let g = sampler::gradient(grid, l, cellsize);
-                shade_sample(volume, color, g, p, ray.dir, lights)
-            }
+        let shaded = if volume.shading.is_lit() {
+            let g = sampler::gradient(grid, l, cellsize);
+            input.shade(color, g, p, stats)
+        } else {
+            color
         };
         acc.add(shaded, alpha);
         if acc.opacity > volume.termination {

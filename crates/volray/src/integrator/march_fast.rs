@@ -9,7 +9,9 @@ use super::shade_packet_avx;
 use super::{RayStats, packet_shading_has_avx_form, shade_packet};
 use crate::color::Rgb;
 use crate::math::Interval;
-use crate::volume::{CellSampler, Grid, LANES, MacrocellIter, Volume, VolumeShading, Voxel};
+use crate::volume::{
+    CellPacket, CellSampler, Grid, LANES, MacrocellIter, Volume, VolumeShading, Voxel,
+};
 
 /// The optimized path: skips runs of inactive macrocells (empty-space skipping) and/or samples
 /// with the cell sampler and the table lookup (fast sampling), as `input.accel` says.
@@ -24,13 +26,13 @@ pub(super) fn march_fast<T: Voxel>(
     let run = |t0: f32, t1: f32, acc: &mut Composite, stats: &mut RayStats| {
         // Packets index voxels with i32 lanes; larger lattices (over 2^31 voxels) take the
         // reference sampler.
-        if input.accel.fast_sampling && sampler.packets_fit_i32() {
+        if input.ctx.accel.fast_sampling && sampler.packets_fit_i32() {
             fast_run(input, &sampler, t0, t1, acc, stats)
         } else {
             reference_run(input, grid, t0, t1, acc, stats)
         }
     };
-    if !input.accel.empty_space_skipping {
+    if !input.ctx.accel.empty_space_skipping {
         return run(input.segment.min, input.segment.max, acc, stats);
     }
     // Merge consecutive active macrocells into one run, so the sample loop restarts only where
@@ -99,12 +101,8 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
     acc: &mut Composite,
     stats: &mut RayStats,
 ) -> bool {
-    let MarchInput {
-        volume,
-        ray,
-        lights,
-        ..
-    } = *input;
+    let MarchInput { volume, ray, .. } = *input;
+    let lights = &input.ctx.scene.lights;
     let step = volume.world_step;
     let lattice = &volume.lattice;
     let l_origin = lattice.lattice_from_world(ray.origin);
@@ -152,7 +150,10 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
             k += LANES as i64;
             continue;
         }
-        if volume.shading != VolumeShading::Emission {
+        if volume.shading == VolumeShading::PhongShadowed {
+            // Self-shadowed samples: a shadow query per visible lane, then the scalar shading.
+            shade_lanes_shadowed(input, sampler, &cells, k, &mut color, &alpha, count, stats);
+        } else if volume.shading.is_lit() {
             // Shade the whole packet at once (vector code); transparent lanes are ignored below.
             #[cfg(target_arch = "x86_64")]
             let g = if AVX {
@@ -241,4 +242,31 @@ fn composite_packet(
     acc.color += remaining * Rgb::from_array(sum);
     acc.opacity = 1.0 - remaining * t;
     false
+}
+
+/// Shades the visible lanes of a packet one by one with self-shadowing (the shadow queries
+/// dominate the cost, so there is no vector form).
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn shade_lanes_shadowed<T: Voxel>(
+    input: &MarchInput,
+    sampler: &CellSampler<T>,
+    cells: &CellPacket,
+    k: i64,
+    color: &mut [[f32; LANES]; 3],
+    alpha: &[f32; LANES],
+    count: usize,
+    stats: &mut RayStats,
+) {
+    let step = input.volume.world_step;
+    for i in 0..count {
+        if alpha[i] == 0.0 {
+            continue;
+        }
+        let p = input.ray.at((k + i as i64) as f32 * step);
+        let g = sampler.gradient(&cells.lane(i));
+        let c = Rgb::new(color[0][i], color[1][i], color[2][i]);
+        let shaded = input.shade(c, g, p, stats);
+        (color[0][i], color[1][i], color[2][i]) = (shaded.x, shaded.y, shaded.z);
+    }
 }

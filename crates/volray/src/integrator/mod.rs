@@ -1,17 +1,37 @@
 //! Layer 4: what a ray sees. A Whitted-style surface tracer whose rays composite every volume
 //! they cross front to back, and continue behind them (the see-through volume material).
 
+mod light_grid;
 mod march;
 mod march_fast;
 mod sample_shading;
 mod surface;
 mod trace;
+mod transmittance;
 
+pub use light_grid::{GridJob, LightGrid, LightGridCache, fill_slice, light_visibility};
 pub use march::{Composite, MarchInput, march};
 #[cfg(target_arch = "x86_64")]
 pub use sample_shading::shade_packet_avx;
-pub use sample_shading::{packet_shading_has_avx_form, shade_packet, shade_sample};
+pub use sample_shading::{
+    packet_shading_has_avx_form, shade_packet, shade_sample, shade_sample_lit,
+};
 pub use trace::trace;
+pub use transmittance::{transmittance, volume_transmittance};
+
+use crate::scene::Scene;
+
+/// What every ray of a render shares: the scene, the optimizations in use and the light grids
+/// built for it.
+#[derive(Clone, Copy, Debug)]
+pub struct TraceContext<'a> {
+    /// The scene.
+    pub scene: &'a Scene,
+    /// Optimizations.
+    pub accel: Accel,
+    /// Light grids of the volumes that use grid shadows (built before the render).
+    pub light_grids: &'a LightGridCache,
+}
 
 /// Which optimizations the integrator uses. Every one of them is tested against the reference
 /// path (all off): same image within float rounding.
@@ -50,11 +70,14 @@ pub struct RayStats {
     pub rays: u64,
     /// Volume samples taken (every reconstruction, including transparent ones).
     pub volume_samples: u64,
+    /// Volume samples taken by shadow rays (transmittance towards lights).
+    pub shadow_samples: u64,
 }
 
 impl std::ops::AddAssign for RayStats {
     fn add_assign(&mut self, other: RayStats) {
         self.rays += other.rays;
         self.volume_samples += other.volume_samples;
+        self.shadow_samples += other.shadow_samples;
     }
 }

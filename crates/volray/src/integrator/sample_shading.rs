@@ -1,9 +1,9 @@
 //! Lighting of one volume sample from its gradient.
 
 use crate::color::Rgb;
-use crate::light::Light;
+use crate::light::{Light, LightSample};
 use crate::math::Vec3;
-use crate::volume::{Volume, VolumeShading};
+use crate::volume::Volume;
 
 /// The lit colour of a sample of transfer-function colour `c` and data gradient `gradient` at
 /// `p`, seen along `ray_dir`. Two-sided: the normal is the normalized gradient turned towards the
@@ -17,20 +17,40 @@ pub fn shade_sample(
     ray_dir: Vec3,
     lights: &[Light],
 ) -> Rgb {
+    shade_sample_lit(volume, c, gradient, p, ray_dir, lights, &mut |_, _| {
+        Rgb::ONE
+    })
+}
+
+/// [`shade_sample`] with each light's colour scaled by `visibility(light_index, sample)`, the
+/// light that reaches `p` (shadows); the ambient term is not shadowed.
+#[must_use]
+pub fn shade_sample_lit(
+    volume: &Volume,
+    c: Rgb,
+    gradient: Vec3,
+    p: Vec3,
+    ray_dir: Vec3,
+    lights: &[Light],
+    visibility: &mut dyn FnMut(usize, &LightSample) -> Rgb,
+) -> Rgb {
     let to_viewer = -ray_dir;
     let n = gradient.try_normalize().unwrap_or(to_viewer);
     let n = if n.dot(to_viewer) < 0.0 { -n } else { n };
     let k = &volume.phong;
     let mut diffuse = Rgb::ZERO;
     let mut specular = Rgb::ZERO;
-    for light in lights {
-        let Some(ls) = light.sample(p) else { continue };
+    for (index, light) in lights.iter().enumerate() {
+        let Some(mut ls) = light.sample(p) else {
+            continue;
+        };
         let n_dot_l = n.dot(ls.wi);
         if n_dot_l <= 0.0 {
             continue;
         }
+        ls.color *= visibility(index, &ls);
         diffuse += ls.color * n_dot_l;
-        if volume.shading == VolumeShading::Phong && k.specular > 0.0 {
+        if volume.shading.has_specular() && k.specular > 0.0 {
             let r = 2.0 * n_dot_l * n - ls.wi;
             let r_dot_v = r.dot(to_viewer);
             if r_dot_v > 0.0 {
@@ -73,7 +93,7 @@ pub fn shade_packet<const L: usize>(
     }
     let mut diffuse = [[0.0f32; L]; 3];
     let mut specular = [[0.0f32; L]; 3];
-    let phong = volume.shading == VolumeShading::Phong && k.specular > 0.0;
+    let phong = volume.shading.has_specular() && k.specular > 0.0;
     for light in lights {
         let mut wi = [[0.0f32; L]; 3];
         let color = match *light {
@@ -163,7 +183,7 @@ pub unsafe fn shade_packet_avx(
     use std::arch::x86_64::*;
     let k = &volume.phong;
     let v = -ray_dir;
-    let phong = volume.shading == VolumeShading::Phong && k.specular > 0.0;
+    let phong = volume.shading.has_specular() && k.specular > 0.0;
     let exponent = k.shininess as u32;
     // SAFETY: loads and stores of whole [f32; 8] arrays; AVX is required by the caller.
     unsafe {
@@ -314,6 +334,7 @@ pub fn shininess_power(x: f32, exponent: f32) -> f32 {
 mod tests {
     use super::*;
     use crate::math::Aabb;
+    use crate::volume::VolumeShading;
     use crate::volume::{
         ControlPoint, Grid, Lattice, PhongParams, StepSize, TransferFunction, VoxelData,
     };

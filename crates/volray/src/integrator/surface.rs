@@ -1,15 +1,23 @@
-//! Shading of an opaque surface hit: ambient, diffuse and Phong terms with hard shadows.
+//! Shading of an opaque surface hit: ambient, diffuse and Phong terms, with shadows that
+//! surfaces block and volumes attenuate.
 
+use super::{RayStats, TraceContext, transmittance};
 use crate::color::Rgb;
 use crate::geometry::Hit;
 use crate::material::{Material, SurfaceModel};
-use crate::math::{Vec3, spawn_ray};
-use crate::scene::Scene;
+use crate::math::{Interval, Vec3, spawn_ray};
 
 /// The local (non-mirror) colour of a surface hit seen along `ray_dir`. Surfaces are two-sided:
 /// the shading normal faces the viewer.
 #[must_use]
-pub fn shade_local(scene: &Scene, hit: &Hit, material: &Material, ray_dir: Vec3) -> Rgb {
+pub fn shade_local(
+    ctx: &TraceContext,
+    hit: &Hit,
+    material: &Material,
+    ray_dir: Vec3,
+    stats: &mut RayStats,
+) -> Rgb {
+    let scene = ctx.scene;
     let to_viewer = -ray_dir;
     let n = if hit.normal.dot(to_viewer) < 0.0 {
         -hit.normal
@@ -27,13 +35,19 @@ pub fn shade_local(scene: &Scene, hit: &Hit, material: &Material, ray_dir: Vec3)
         }
         let shadow_ray = spawn_ray(hit.point, hit.normal, ls.wi);
         // The shadow ray starts a little off the surface; measure the remaining distance from there.
-        if scene.occluded(
+        let remaining = (ls.distance - (shadow_ray.origin - hit.point).length()).max(0.0);
+        let visible = transmittance(
+            scene,
             &shadow_ray,
-            (ls.distance - (shadow_ray.origin - hit.point).length()).max(0.0),
-        ) {
+            Interval::new(0.0, remaining),
+            ctx.accel,
+            stats,
+        );
+        if visible == Rgb::ZERO {
             continue;
         }
-        color += ls.color * material.diffuse * n_dot_l;
+        let light_color = ls.color * visible;
+        color += light_color * material.diffuse * n_dot_l;
         if let SurfaceModel::Phong {
             specular,
             shininess,
@@ -42,7 +56,7 @@ pub fn shade_local(scene: &Scene, hit: &Hit, material: &Material, ray_dir: Vec3)
             let r = 2.0 * n_dot_l * n - ls.wi;
             let r_dot_v = r.dot(to_viewer);
             if r_dot_v > 0.0 {
-                color += ls.color * specular * r_dot_v.powf(shininess);
+                color += light_color * specular * r_dot_v.powf(shininess);
             }
         }
     }

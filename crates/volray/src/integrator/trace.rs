@@ -2,10 +2,9 @@
 //! surface (or the background) seen through them.
 
 use super::surface::{reflect, shade_local};
-use super::{Accel, Composite, MarchInput, RayStats, march};
+use super::{Composite, MarchInput, RayStats, TraceContext, march};
 use crate::color::Rgb;
 use crate::math::{Interval, Ray, spawn_ray};
-use crate::scene::Scene;
 
 /// The colour seen along `ray` within `range`; `depth` counts mirror bounces so far.
 ///
@@ -14,39 +13,31 @@ use crate::scene::Scene;
 /// background) is added with weight `1 - opacity`. A surface inside or cutting through a volume
 /// box ends that volume's march at the surface.
 pub fn trace(
-    scene: &Scene,
+    ctx: &TraceContext,
     ray: &Ray,
     range: Interval,
     depth: u32,
-    accel: Accel,
     stats: &mut RayStats,
 ) -> Rgb {
+    let scene = ctx.scene;
     stats.rays += 1;
     let surface = scene.intersect_surfaces(ray, range);
     let t_end = surface.map_or(range.max, |(hit, _)| hit.t);
     let mut acc = Composite::default();
-    if composite_volumes(
-        scene,
-        ray,
-        Interval::new(range.min, t_end),
-        accel,
-        &mut acc,
-        stats,
-    ) {
+    if composite_volumes(ctx, ray, Interval::new(range.min, t_end), &mut acc, stats) {
         return acc.color;
     }
     let exit_color = match surface {
         None => scene.background,
         Some((hit, material)) => {
-            let local = shade_local(scene, &hit, material, ray.dir);
+            let local = shade_local(ctx, &hit, material, ray.dir, stats);
             if material.reflect > 0.0 && depth < scene.max_depth {
                 let dir = reflect(ray.dir, hit.normal);
                 let mirror = trace(
-                    scene,
+                    ctx,
                     &spawn_ray(hit.point, hit.normal, dir),
                     Interval::POSITIVE,
                     depth + 1,
-                    accel,
                     stats,
                 );
                 local * (1.0 - material.reflect) + mirror * material.reflect
@@ -63,31 +54,32 @@ pub fn trace(
 /// true when the ray terminated. Picks the next volume by a linear scan: no allocation per ray,
 /// and scenes hold few volumes.
 fn composite_volumes(
-    scene: &Scene,
+    ctx: &TraceContext,
     ray: &Ray,
     range: Interval,
-    accel: Accel,
     acc: &mut Composite,
     stats: &mut RayStats,
 ) -> bool {
     let mut after = f32::NEG_INFINITY;
     loop {
-        let next = scene
+        let next = ctx
+            .scene
             .volumes
             .iter()
-            .map(|v| (v, v.ray_interval(ray, range)))
+            .enumerate()
+            .map(|(i, v)| ((i, v), v.ray_interval(ray, range)))
             .filter(|(_, seg)| !seg.is_empty() && seg.min > after)
             .min_by(|a, b| a.1.min.total_cmp(&b.1.min));
-        let Some((volume, segment)) = next else {
+        let Some(((volume_index, volume), segment)) = next else {
             return false;
         };
         after = segment.min;
         let input = MarchInput {
             volume,
+            volume_index,
             ray,
             segment,
-            lights: &scene.lights,
-            accel,
+            ctx,
         };
         if march(&input, acc, stats) {
             return true;

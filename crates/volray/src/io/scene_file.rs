@@ -134,11 +134,19 @@ pub enum EndianDesc {
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "kebab-case")]
 pub enum ShadingDesc {
     Emission,
     Lambert,
     Phong,
+    PhongShadowed,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum ShadowsDesc {
+    Exact,
+    Grid,
 }
 
 #[derive(Debug, Deserialize)]
@@ -168,4 +176,7 @@ pub struct VolumeDesc {
     pub specular: Option<f32>,
     pub shininess: Option<f32>,
     pub clip: Option<Vec<[f32; 4]>>,
+    pub absorption: Option<Vec3Desc>,
+    pub shadows: Option<ShadowsDesc>,
+    pub shadow_grid: Option<[usize; 3]>,
 }

@@ -1,9 +1,10 @@
 //! A sampled volume: lattice data in a box, its transfer function and how it is marched.
 
 use super::{
-    Lattice, MACROCELL_CELLS, MacrocellGrid, PhongParams, RescaledTransfer, TransferFunction,
-    TransferTable, VolumeShading, VoxelData,
+    Lattice, MACROCELL_CELLS, MacrocellGrid, PhongParams, RescaledTransfer, ShadowMethod,
+    TransferFunction, TransferTable, VolumeShading, VoxelData,
 };
+use crate::color::Rgb;
 use crate::math::{Aabb, Interval, Ray, Vec3};
 
 /// A half-space cut away from a volume: samples with `normal . p > d` are skipped.
@@ -48,6 +49,11 @@ pub struct Volume {
     pub termination: f32,
     /// Cut-away half-spaces.
     pub clip: Vec<ClipPlane>,
+    /// Per-channel multiplier of the attenuation for light passing through (shadow rays and
+    /// light grids): `[1, 1, 1]` is grey absorption, `[0.2, 0.6, 1]` lets red through.
+    pub absorption: Rgb,
+    /// How `PhongShadowed` samples find their light.
+    pub shadows: ShadowMethod,
     /// `rescaled` as a dense table, for the fast path.
     pub table: TransferTable,
     /// Value ranges of blocks of cells and which of them the transfer function can see.
@@ -73,6 +79,9 @@ impl Volume {
         let table = TransferTable::new(&rescaled);
         let mut macrocells = MacrocellGrid::build(&data, MACROCELL_CELLS);
         macrocells.update_active(&rescaled, &table);
+        let shadows = ShadowMethod::Grid {
+            dims: default_light_grid(lattice.dims()),
+        };
         Volume {
             lattice,
             data,
@@ -84,6 +93,8 @@ impl Volume {
             phong: PhongParams::default(),
             termination: 0.999,
             clip: Vec::new(),
+            absorption: Rgb::ONE,
+            shadows,
             table,
             macrocells,
         }
@@ -136,4 +147,14 @@ impl Volume {
         }
         out
     }
+}
+
+/// The default light-grid resolution: one point every `s` voxels per axis, with `s` two voxels
+/// or a 64th of the longest axis, whichever is more (the light varies more smoothly than the
+/// data, and the grid's cost is its number of points).
+#[must_use]
+pub fn default_light_grid(dims: [usize; 3]) -> [usize; 3] {
+    let longest = dims.iter().copied().max().unwrap_or(2).saturating_sub(1);
+    let s = (longest as f32 / 64.0).max(2.0);
+    dims.map(|n| (((n.saturating_sub(1)) as f32 / s).ceil() as usize + 1).max(2))
 }

@@ -9,6 +9,37 @@ pub enum VolumeShading {
     Lambert,
     /// Lambert plus `specular * sum(max(0, r . v)^shininess * light)`.
     Phong,
+    /// Phong with self-shadowing: each light's colour is scaled by the light that reaches the
+    /// sample through this volume, the other volumes and the surfaces (see [`ShadowMethod`]).
+    PhongShadowed,
+}
+
+impl VolumeShading {
+    /// True when samples are lit by the lights (they need gradients).
+    #[must_use]
+    pub fn is_lit(self) -> bool {
+        !matches!(self, VolumeShading::Emission)
+    }
+
+    /// True when the model has a specular term.
+    #[must_use]
+    pub fn has_specular(self) -> bool {
+        matches!(self, VolumeShading::Phong | VolumeShading::PhongShadowed)
+    }
+}
+
+/// How [`VolumeShading::PhongShadowed`] finds the light reaching a sample.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ShadowMethod {
+    /// One shadow ray per sample and light, marched like a primary ray: the reference.
+    Exact,
+    /// A precomputed grid per light of the transmittance from its points to the light (a
+    /// "shadow volume"), interpolated trilinearly; rebuilt when the light, the transfer function
+    /// or the scene changes.
+    Grid {
+        /// Grid points per axis (at least 2), spanning the volume box.
+        dims: [usize; 3],
+    },
 }
 
 /// Phong coefficients of a volume (scalars, as in VTK's volume property).

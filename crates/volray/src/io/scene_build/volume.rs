@@ -8,8 +8,8 @@ use crate::io::scene_file::*;
 use crate::io::volume_file::{RawLayout, load_volume};
 use crate::math::{Aabb, Vec3};
 use crate::volume::{
-    ClipPlane, Lattice, PhongParams, StepSize, TransferFunction, Volume, VolumeShading, VoxelType,
-    preset,
+    ClipPlane, Lattice, PhongParams, ShadowMethod, StepSize, TransferFunction, Volume,
+    VolumeShading, VoxelType, preset,
 };
 
 impl Builder<'_> {
@@ -67,7 +67,26 @@ impl Builder<'_> {
             ShadingDesc::Emission => VolumeShading::Emission,
             ShadingDesc::Lambert => VolumeShading::Lambert,
             ShadingDesc::Phong => VolumeShading::Phong,
+            ShadingDesc::PhongShadowed => VolumeShading::PhongShadowed,
         };
+        if let Some(a) = v.absorption {
+            let a = self.vec3(&key("absorption"), a)?;
+            if a.min_element() < 0.0 {
+                return Err(self.err(key("absorption"), "must not be negative"));
+            }
+            volume.absorption = a;
+        }
+        if (v.shadows.is_some() || v.shadow_grid.is_some())
+            && volume.shading != VolumeShading::PhongShadowed
+        {
+            let k = if v.shadows.is_some() {
+                "shadows"
+            } else {
+                "shadow_grid"
+            };
+            return Err(self.err(key(k), "only used with shading = \"phong-shadowed\""));
+        }
+        volume.shadows = self.shadow_method(i, v, volume.shadows)?;
         let d = PhongParams::default();
         volume.phong = PhongParams {
             ambient: self.non_negative(&key("ambient"), v.ambient, d.ambient)?,
@@ -91,6 +110,31 @@ impl Builder<'_> {
             .map(|(j, c)| self.clip_plane(&format!("volume[{i}].clip[{j}]"), *c))
             .collect::<Result<_>>()?;
         Ok(volume)
+    }
+
+    /// `shadows` and `shadow_grid`: exact shadow rays or a light grid (default: half the
+    /// lattice resolution per axis).
+    fn shadow_method(
+        &self,
+        i: usize,
+        v: &VolumeDesc,
+        default: ShadowMethod,
+    ) -> Result<ShadowMethod> {
+        let key = |k: &str| format!("volume[{i}].{k}");
+        let method = match (v.shadows, v.shadow_grid) {
+            (Some(ShadowsDesc::Exact), Some(_)) => {
+                return Err(self.err(key("shadow_grid"), "only used with shadows = \"grid\""));
+            }
+            (Some(ShadowsDesc::Exact), None) => ShadowMethod::Exact,
+            (_, Some(dims)) => {
+                if dims.iter().any(|&n| !(2..=1024).contains(&n)) {
+                    return Err(self.err(key("shadow_grid"), "each axis needs 2 to 1024 points"));
+                }
+                ShadowMethod::Grid { dims }
+            }
+            (_, None) => default,
+        };
+        Ok(method)
     }
 
     fn raw_layout(&self, i: usize, v: &VolumeDesc) -> Result<Option<RawLayout>> {

@@ -1,0 +1,75 @@
+//! `volray bench --shadows`: what self-shadowing costs, with the light grid (built every frame,
+//! as a changed light would need) and with exact per-sample shadow rays, on the CT head.
+
+use crate::args::BenchArgs;
+use crate::bench::{load_workload, median, threads_used, time_frames};
+use anyhow::{Context, Result};
+use volray::integrator::Accel;
+use volray::volume::{ShadowMethod, VolumeShading};
+
+pub fn shadows(args: &BenchArgs) -> Result<()> {
+    let Some(mut scene) = load_workload(&args.bench_dir, "cthead")? else {
+        return Ok(());
+    };
+    let threads = args.threads.unwrap_or(0);
+    println!(
+        "volray bench --shadows: cthead {}x{}, {} threads, median of {} frames",
+        scene.width,
+        scene.height,
+        threads_used(args.threads),
+        args.frames
+    );
+    let volume = scene.volumes.first_mut().context("cthead has no volume")?;
+    let grid_dims = match volume.shadows {
+        ShadowMethod::Grid { dims } => dims,
+        ShadowMethod::Exact => [128, 128, 57],
+    };
+    let variants = [
+        (
+            "phong (no self-shadowing)",
+            VolumeShading::Phong,
+            volume.shadows,
+        ),
+        (
+            "phong-shadowed, light grid",
+            VolumeShading::PhongShadowed,
+            ShadowMethod::Grid { dims: grid_dims },
+        ),
+        (
+            "phong-shadowed, exact rays",
+            VolumeShading::PhongShadowed,
+            ShadowMethod::Exact,
+        ),
+    ];
+    println!(
+        "{:<28} {:>10} {:>16} {:>10}",
+        "variant", "median ms", "shadow samples", "vs grid"
+    );
+    let mut grid_ms = f64::NAN;
+    for (label, shading, method) in variants {
+        scene.volumes[0].shading = shading;
+        scene.volumes[0].shadows = method;
+        // The exact variant is slow: fewer frames, no warm-up.
+        let frames = if method == ShadowMethod::Exact {
+            args.frames.min(3)
+        } else {
+            time_frames(&scene, threads, Accel::ALL, 1)?;
+            args.frames
+        };
+        let (times, stats) = time_frames(&scene, threads, Accel::ALL, frames)?;
+        let ms = median(times);
+        if matches!(method, ShadowMethod::Grid { .. }) && shading == VolumeShading::PhongShadowed {
+            grid_ms = ms;
+        }
+        println!(
+            "{label:<28} {ms:>10.1} {:>16} {:>9.2}x",
+            stats.rays.shadow_samples,
+            ms / grid_ms
+        );
+    }
+    println!(
+        "light grid: {}x{}x{} points",
+        grid_dims[0], grid_dims[1], grid_dims[2]
+    );
+    Ok(())
+}

@@ -1,0 +1,154 @@
+//! Attenuated shadow rays: the fraction of light that passes along a ray through the scene's
+//! volumes (opaque surfaces block it all). The same sampling rule as primary rays (samples at
+//! `t = k * world_step` on the ray, the same per-step opacities), the same macrocell interval
+//! iterator to skip empty space, and the same early out: a ray stops once less than
+//! `1 - termination` of the light is left, and then counts as fully blocked.
+
+use super::{Accel, RayStats};
+use crate::color::Rgb;
+use crate::math::{Interval, Ray};
+use crate::scene::Scene;
+use crate::volume::{CellSampler, Grid, MacrocellIter, Volume, Voxel, sampler};
+use crate::with_grid;
+
+/// Per-channel transmittance along `ray` over `range`: zero when an opaque surface lies in the
+/// range, otherwise the product of every volume's transmittance over its part of the range.
+#[must_use]
+pub fn transmittance(
+    scene: &Scene,
+    ray: &Ray,
+    range: Interval,
+    accel: Accel,
+    stats: &mut RayStats,
+) -> Rgb {
+    if scene
+        .objects
+        .iter()
+        .any(|o| o.shape.intersect(ray, range).is_some())
+    {
+        return Rgb::ZERO;
+    }
+    let mut total = Rgb::ONE;
+    for volume in &scene.volumes {
+        let segment = volume.ray_interval(ray, range);
+        if segment.is_empty() {
+            continue;
+        }
+        total *= volume_transmittance(volume, ray, segment, accel, stats);
+        if total.max_element() == 0.0 {
+            break;
+        }
+    }
+    total
+}
+
+/// Transmittance of one volume along `segment` (already clipped to its box and clip planes).
+///
+/// The product of `1 - alpha` over the samples is the grey transmittance `P`; per-channel
+/// absorption `a_c` scales the attenuation, so channel `c` passes `P^a_c` (since
+/// `1 - alpha = exp(-mu * dt)`, `exp(-a_c * mu * dt) = (1 - alpha)^a_c`). Computing the power
+/// once at the end keeps the loop a single multiply per sample.
+#[must_use]
+pub fn volume_transmittance(
+    volume: &Volume,
+    ray: &Ray,
+    segment: Interval,
+    accel: Accel,
+    stats: &mut RayStats,
+) -> Rgb {
+    // The march may stop once every channel is below `1 - termination`: P^a_min is the largest.
+    let a_min = volume.absorption.min_element();
+    let cutoff = if a_min > 0.0 {
+        (1.0 - volume.termination).powf(1.0 / a_min)
+    } else {
+        0.0
+    };
+    let p = with_grid!(&volume.data, grid => grey_transmittance(volume, grid, ray, segment, cutoff, accel, stats));
+    if p <= cutoff {
+        return Rgb::ZERO;
+    }
+    if volume.absorption == Rgb::ONE {
+        Rgb::splat(p)
+    } else {
+        Rgb::new(
+            p.powf(volume.absorption.x),
+            p.powf(volume.absorption.y),
+            p.powf(volume.absorption.z),
+        )
+    }
+}
+
+/// `prod (1 - alpha_k)` over the samples in `segment`, stopping at or below `cutoff`.
+fn grey_transmittance<T: Voxel>(
+    volume: &Volume,
+    grid: &Grid<T>,
+    ray: &Ray,
+    segment: Interval,
+    cutoff: f32,
+    accel: Accel,
+    stats: &mut RayStats,
+) -> f32 {
+    let mut p = 1.0f32;
+    if !accel.empty_space_skipping {
+        run(volume, grid, ray, segment, cutoff, accel, &mut p, stats);
+        return p;
+    }
+    let mut open: Option<Interval> = None;
+    for span in MacrocellIter::new(&volume.macrocells, &volume.lattice, ray, segment) {
+        if volume.macrocells.is_active(span.index) {
+            open = Some(open.map_or(span.t, |o| Interval::new(o.min, span.t.max)));
+        } else if let Some(o) = open.take()
+            && run(volume, grid, ray, o, cutoff, accel, &mut p, stats)
+        {
+            return p;
+        }
+    }
+    if let Some(o) = open {
+        run(volume, grid, ray, o, cutoff, accel, &mut p, stats);
+    }
+    p
+}
+
+/// Multiplies `p` by `1 - alpha` of the samples `k * world_step` in `[t.min, t.max)`; true when
+/// `p` fell to `cutoff`. The fast form uses incremental lattice coordinates, the cell sampler
+/// and the table; the reference form the plain sampler and the exact transfer function.
+#[allow(clippy::too_many_arguments)]
+fn run<T: Voxel>(
+    volume: &Volume,
+    grid: &Grid<T>,
+    ray: &Ray,
+    t: Interval,
+    cutoff: f32,
+    accel: Accel,
+    p: &mut f32,
+    stats: &mut RayStats,
+) -> bool {
+    let step = volume.world_step;
+    let mut k = (t.min / step).ceil() as i64;
+    if accel.fast_sampling {
+        let cells = CellSampler::new(grid, volume.lattice.cellsize());
+        let l_origin = volume.lattice.lattice_from_world(ray.origin);
+        let dl = ray.dir * step / volume.lattice.cellsize();
+        while (k as f32) * step < t.max {
+            let l = l_origin + dl * k as f32;
+            let value = cells.value(&cells.cell(l));
+            stats.shadow_samples += 1;
+            *p *= 1.0 - volume.table.lookup(value).1;
+            if *p <= cutoff {
+                return true;
+            }
+            k += 1;
+        }
+    } else {
+        while (k as f32) * step < t.max {
+            let l = volume.lattice.lattice_from_world(ray.at(k as f32 * step));
+            stats.shadow_samples += 1;
+            *p *= 1.0 - volume.rescaled.lookup(sampler::trilinear(grid, l)).1;
+            if *p <= cutoff {
+                return true;
+            }
+            k += 1;
+        }
+    }
+    false
+}

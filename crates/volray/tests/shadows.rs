@@ -1,0 +1,251 @@
+//! Attenuated shadows and self-shadowing (issue 4): Beer-Lambert along shadow rays, coloured
+//! absorption, floor shadows in a render, the light grid against exact shadow rays, and the
+//! light-grid cache.
+
+use std::path::{Path, PathBuf};
+use volray::camera::Camera;
+use volray::color::Rgb;
+use volray::geometry::Shape;
+use volray::image::Image;
+use volray::integrator::{Accel, LightGridCache, RayStats, transmittance};
+use volray::io::load_scene;
+use volray::light::Light;
+use volray::material::Material;
+use volray::math::{Aabb, Interval, Ray, Vec3};
+use volray::render::{RenderOptions, RenderStats, render, render_cached};
+use volray::scene::{Object, Scene};
+use volray::volume::{
+    ControlPoint, Grid, Lattice, ShadowMethod, StepSize, TransferFunction, Volume, VolumeShading,
+    VoxelData,
+};
+
+const STEP: f32 = 1.0 / 1024.0;
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// A constant box of colour `c` and attenuation `mu`, emission only.
+fn constant_volume(bounds: Aabb, c: Rgb, mu: f32) -> Volume {
+    let lattice = Lattice::new(bounds, [4, 4, 4]).unwrap();
+    let data = VoxelData::F32(Grid::new([4, 4, 4], vec![1.0; 64]).unwrap());
+    let tf = TransferFunction::new(vec![ControlPoint {
+        value: 1.0,
+        color: c,
+        attenuation: mu,
+    }])
+    .unwrap();
+    let mut v = Volume::new(lattice, data, tf, StepSize::World(STEP), 1.0);
+    v.shading = VolumeShading::Emission;
+    v
+}
+
+fn slab(z0: f32, z1: f32) -> Aabb {
+    Aabb::new(Vec3::new(-1.0, -1.0, z0), Vec3::new(1.0, 1.0, z1))
+}
+
+/// A 4x4 orthographic view straight down -z from z = 10, no ambient light.
+fn scene(volumes: Vec<Volume>, objects: Vec<Object>, lights: Vec<Light>) -> Scene {
+    let camera =
+        Camera::orthographic(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, Vec3::Y, 0.5, 1.0).unwrap();
+    let s = Scene {
+        camera,
+        width: 4,
+        height: 4,
+        background: Rgb::ZERO,
+        ambient: Rgb::ZERO,
+        lights,
+        materials: vec![Material::lambert(Rgb::new(0.5, 0.6, 0.7))],
+        objects,
+        volumes,
+        max_depth: 0,
+    };
+    s.validate().unwrap();
+    s
+}
+
+#[test]
+fn shadow_ray_through_a_constant_slab_is_beer_lambert() {
+    for (mu, length) in [(0.5f32, 1.0f32), (2.0, 0.75), (4.0, 0.5)] {
+        for absorption in [Rgb::ONE, Rgb::new(1.0, 0.5, 2.0)] {
+            let mut v = constant_volume(slab(1.0, 1.0 + length), Rgb::ONE, mu);
+            v.absorption = absorption;
+            let s = scene(vec![v], vec![], vec![]);
+            // From below the slab straight up through it, and at 30 degrees off the axis.
+            for dir in [Vec3::Z, Vec3::new(0.5, 0.0, 0.75f32.sqrt())] {
+                let ray = Ray::new(Vec3::new(-0.2, 0.1, 0.0), dir);
+                let path = length / dir.z;
+                for accel in [Accel::REFERENCE, Accel::ALL] {
+                    let got = transmittance(
+                        &s,
+                        &ray,
+                        Interval::POSITIVE,
+                        accel,
+                        &mut RayStats::default(),
+                    );
+                    let want = (-absorption * mu * path).exp();
+                    assert!(
+                        (got - want).abs().max_element() < 1e-3,
+                        "mu {mu}, L {path}, absorption {absorption}, {accel:?}: {got} vs {want}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn an_opaque_surface_blocks_all_light() {
+    let v = constant_volume(slab(1.0, 2.0), Rgb::ONE, 0.1);
+    let plane = Object {
+        shape: Shape::Plane {
+            point: Vec3::new(0.0, 0.0, 3.0),
+            normal: Vec3::Z,
+        },
+        material: 0,
+    };
+    let s = scene(vec![v], vec![plane], vec![]);
+    let ray = Ray::new(Vec3::ZERO, Vec3::Z);
+    let mut stats = RayStats::default();
+    assert_eq!(
+        transmittance(&s, &ray, Interval::POSITIVE, Accel::ALL, &mut stats),
+        Rgb::ZERO
+    );
+    // Short of the plane, only the slab attenuates.
+    let t = transmittance(&s, &ray, Interval::new(0.0, 2.5), Accel::ALL, &mut stats);
+    assert!((t - Rgb::splat((-0.1f32).exp())).abs().max_element() < 1e-3);
+}
+
+#[test]
+fn a_slab_casts_a_tinted_shadow_on_the_floor() {
+    // A black absorbing slab over a lambert floor at z = 0, lit straight down by a directional
+    // light: the floor receives E * T with T = exp(-a * mu * L) per channel, and the camera sees
+    // it through the slab once more with the grey T_view = exp(-mu * L) of the compositing.
+    let (mu, length) = (1.5f32, 0.5f32);
+    let mut v = constant_volume(slab(1.0, 1.0 + length), Rgb::ZERO, mu);
+    v.absorption = Rgb::new(0.25, 1.0, 2.0);
+    let floor = Object {
+        shape: Shape::Plane {
+            point: Vec3::ZERO,
+            normal: Vec3::Z,
+        },
+        material: 0,
+    };
+    let light = Light::Directional {
+        direction: -Vec3::Z,
+        color: Rgb::ONE,
+    };
+    let s = scene(vec![v], vec![floor], vec![light]);
+    let (image, _) = render(&s, RenderOptions::default(), &|_, _| {}).unwrap();
+    let shadow = (-v_absorption() * mu * length).exp();
+    let view = (-mu * length).exp();
+    let want = Rgb::new(0.5, 0.6, 0.7) * shadow * view;
+    let got = image.get(2, 2);
+    assert!((got - want).abs().max_element() < 1e-3, "{got} vs {want}");
+}
+
+fn v_absorption() -> Rgb {
+    Rgb::new(0.25, 1.0, 2.0)
+}
+
+fn render_with(scene: &Scene, accel: Accel) -> (Image, RenderStats) {
+    render(scene, RenderOptions { threads: 2, accel }, &|_, _| {}).unwrap()
+}
+
+fn mean_abs_diff(a: &Image, b: &Image) -> f32 {
+    let sum: f32 = a
+        .pixels()
+        .iter()
+        .zip(b.pixels())
+        .map(|(p, q)| (*p - *q).abs().element_sum())
+        .sum();
+    sum / (3 * a.pixels().len()) as f32
+}
+
+/// Documented in docs/scene-format.md (`shadows`): the light grid at its default resolution
+/// stays within this mean absolute difference (linear RGB) of exact shadow rays.
+const GRID_TOLERANCE: f32 = 2.0 / 255.0;
+
+/// Renders `scene` self-shadowed with exact shadow rays and with the light grid; checks the
+/// two agree within the tolerance while shadows change the picture by much more. (The grid's
+/// cost does not grow with the image; the speed-up at full size is measured by
+/// `volray bench --shadows`.)
+fn check_grid_against_exact(name: &str, mut scene: Scene) {
+    scene.width = 96;
+    scene.height = 96;
+    scene.volumes[0].shading = VolumeShading::Phong;
+    let (unshadowed, _) = render_with(&scene, Accel::ALL);
+    scene.volumes[0].shading = VolumeShading::PhongShadowed;
+    let (grid, grid_stats) = render_with(&scene, Accel::ALL);
+    scene.volumes[0].shadows = ShadowMethod::Exact;
+    let (exact, exact_stats) = render_with(&scene, Accel::ALL);
+    let grid_error = mean_abs_diff(&grid, &exact);
+    let shadow_effect = mean_abs_diff(&unshadowed, &exact);
+    let (g, e) = (
+        grid_stats.rays.shadow_samples,
+        exact_stats.rays.shadow_samples,
+    );
+    eprintln!(
+        "{name}: grid vs exact {:.2}/255, shadows change {:.2}/255; shadow samples at 96x96: grid {g}, exact {e}",
+        grid_error * 255.0,
+        shadow_effect * 255.0
+    );
+    assert!(
+        grid_error < GRID_TOLERANCE,
+        "{name}: grid error {grid_error}"
+    );
+    assert!(
+        shadow_effect > 4.0 * grid_error,
+        "{name}: self-shadowing changes too little ({shadow_effect}) to judge the grid"
+    );
+}
+
+#[test]
+fn light_grid_matches_exact_shadow_rays_on_the_shipped_head() {
+    let scene = load_scene(&repo().join("examples/head.toml"))
+        .unwrap()
+        .scene;
+    check_grid_against_exact("headsq", scene);
+}
+
+#[test]
+fn light_grid_matches_exact_shadow_rays_on_the_ct_head() {
+    if !repo().join("../shared/data").is_dir() {
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
+            "SKIPPED: ../shared/data is missing (CI has it; a fresh clone does not)"
+        );
+        return;
+    }
+    let scene = load_scene(&repo().join("examples/cthead.toml"))
+        .unwrap()
+        .scene;
+    check_grid_against_exact("cthead", scene);
+}
+
+#[test]
+fn light_grids_are_rebuilt_only_when_their_inputs_change() {
+    let mut scene = load_scene(&repo().join("examples/head.toml"))
+        .unwrap()
+        .scene;
+    scene.width = 16;
+    scene.height = 16;
+    let options = RenderOptions::default();
+    let mut cache = LightGridCache::new();
+    let (first, _) = render_cached(&scene, options, &mut cache, &|_, _| {}).unwrap();
+    assert_eq!(cache.builds(), 1);
+    let (again, _) = render_cached(&scene, options, &mut cache, &|_, _| {}).unwrap();
+    assert_eq!(cache.builds(), 1, "an unchanged scene reuses its grid");
+    assert_eq!(first.pixels(), again.pixels());
+    // Moving the light rebuilds it.
+    if let Light::Point { position, .. } = &mut scene.lights[0] {
+        *position += Vec3::new(0.0, 0.0, 1.0);
+    }
+    render_cached(&scene, options, &mut cache, &|_, _| {}).unwrap();
+    assert_eq!(cache.builds(), 2);
+    // So does a new transfer function.
+    scene.volumes[0].set_transfer(volray::volume::preset("ct-bone", (0.0, 4000.0)).unwrap());
+    render_cached(&scene, options, &mut cache, &|_, _| {}).unwrap();
+    assert_eq!(cache.builds(), 3);
+}
