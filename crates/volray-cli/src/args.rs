@@ -96,6 +96,13 @@ pub struct RenderArgs {
     /// No progress bar and no report.
     #[arg(short, long)]
     pub quiet: bool,
+    /// Samples per pixel of a path-traced scene (overrides the scene's `[path] spp`).
+    #[arg(long)]
+    pub spp: Option<u32>,
+    /// Path-traced scenes: write the image after every pass (1, 2, 4, ... samples per pixel)
+    /// so it can be watched while it converges.
+    #[arg(long)]
+    pub progressive: bool,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]

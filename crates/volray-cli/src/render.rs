@@ -8,7 +8,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 use volray::io::image_out::{ImageFormat, write_image};
 use volray::io::load_scene;
-use volray::render::{RenderOptions, render};
+use volray::integrator::LightGridCache;
+use volray::render::{RenderOptions, render_progressive};
 
 pub fn run(args: RenderArgs) -> Result<()> {
     let output = args
@@ -23,6 +24,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if args.threads == Some(0) {
         bail!("--threads must be at least 1");
     }
+    if args.spp == Some(0) {
+        bail!("--spp must be at least 1");
+    }
     let setup_start = Instant::now();
     let mut loaded = load_scene(&args.scene)?;
     let setup_time = setup_start.elapsed();
@@ -32,16 +36,27 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if let Some(h) = args.height {
         loaded.scene.height = h;
     }
+    if let Some(spp) = args.spp {
+        loaded.scene.path.spp = spp;
+    }
     volray::io::memory::check_image_size(loaded.scene.width, loaded.scene.height)?;
     let progress = Progress::new(!args.quiet);
     let render_start = Instant::now();
-    let (image, stats) = render(
+    let srgb = loaded.srgb;
+    let (image, stats) = render_progressive(
         &loaded.scene,
         RenderOptions {
             threads: args.threads.unwrap_or(0),
             ..RenderOptions::default()
         },
+        &mut LightGridCache::new(),
         &|d, t| progress.update(d, t),
+        &mut |partial, _spp| {
+            if args.progressive {
+                write_image(&output, partial, srgb)?;
+            }
+            Ok(())
+        },
     )?;
     let render_time = render_start.elapsed();
     progress.finish();

@@ -71,12 +71,34 @@ impl fmt::Display for Report<'_> {
             "  rays            {rays} ({:.2} M/s)",
             rays as f64 / secs / 1e6
         )?;
+        if self.loaded.scene.is_path_traced() {
+            let r = &self.stats.rays;
+            let spp = self.loaded.scene.path.spp;
+            let per_pixel = s.width as f64 * s.height as f64;
+            writeln!(
+                f,
+                "  path tracing    {spp} spp ({:.2} M paths/s); collisions: {} real, {} null or ratio",
+                spp as f64 * per_pixel / secs / 1e6,
+                r.real_collisions,
+                r.null_collisions
+            )?;
+            return Ok(());
+        }
         let samples = self.stats.rays.volume_samples;
         writeln!(
             f,
             "  volume samples  {samples} ({:.2} M/s)",
             samples as f64 / secs / 1e6
-        )
+        )?;
+        if self.stats.rays.shadow_samples > 0 {
+            writeln!(
+                f,
+                "  shadow samples  {} ({:.2} M/s)",
+                self.stats.rays.shadow_samples,
+                self.stats.rays.shadow_samples as f64 / secs / 1e6
+            )?;
+        }
+        Ok(())
     }
 }
 

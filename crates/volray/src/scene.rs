@@ -2,12 +2,13 @@
 
 use crate::camera::Camera;
 use crate::color::Rgb;
+use crate::environment::Environment;
 use crate::error::{Error, Result};
 use crate::geometry::{Hit, Shape};
 use crate::light::Light;
 use crate::material::Material;
 use crate::math::{Interval, Ray};
-use crate::volume::Volume;
+use crate::volume::{Volume, VolumeShading};
 
 /// An opaque surface: a shape and the index of its material in [`Scene::materials`].
 #[derive(Clone, Copy, Debug)]
@@ -39,8 +40,45 @@ pub struct Scene {
     pub objects: Vec<Object>,
     /// Sampled volumes; their boxes do not overlap.
     pub volumes: Vec<Volume>,
-    /// Maximum number of mirror bounces.
+    /// Maximum number of mirror bounces (ray casting).
     pub max_depth: u32,
+    /// Light from far away, seen by path-traced rays that leave the scene.
+    pub environment: Environment,
+    /// Settings of the path tracer (used when a volume has `Scatter` shading).
+    pub path: PathSettings,
+}
+
+/// Which tracking majorant the path tracer uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MajorantKind {
+    /// Per macrocell, from its value range (the default: fewer null collisions).
+    Local,
+    /// One per volume, the largest local one (for comparison).
+    Global,
+}
+
+/// Settings of the path tracer.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathSettings {
+    /// Samples (paths) per pixel.
+    pub spp: u32,
+    /// Largest number of scattering events and surface bounces on a path.
+    pub max_depth: u32,
+    /// Seed of the per-pixel random numbers.
+    pub seed: u64,
+    /// Majorant used by delta and ratio tracking.
+    pub majorant: MajorantKind,
+}
+
+impl Default for PathSettings {
+    fn default() -> Self {
+        PathSettings {
+            spp: 16,
+            max_depth: 64,
+            seed: 0,
+            majorant: MajorantKind::Local,
+        }
+    }
 }
 
 impl Scene {
@@ -56,6 +94,19 @@ impl Scene {
                 )));
             }
         }
+        let scattering = self.is_path_traced();
+        for (i, v) in self.volumes.iter().enumerate() {
+            if scattering && v.shading != VolumeShading::Scatter {
+                return Err(Error::Invalid(format!(
+                    "volume {i} is ray cast ({:?} shading) in a scene whose other volumes scatter; \
+                     a scene is either path traced (every volume `scatter`) or ray cast",
+                    v.shading
+                )));
+            }
+        }
+        if scattering && self.path.spp == 0 {
+            return Err(Error::Invalid("the path tracer needs spp >= 1".into()));
+        }
         for (i, a) in self.volumes.iter().enumerate() {
             for (j, b) in self.volumes.iter().enumerate().skip(i + 1) {
                 if a.bounds().overlaps(&b.bounds()) {
@@ -66,6 +117,14 @@ impl Scene {
             }
         }
         Ok(())
+    }
+
+    /// True when the scene is rendered by the path tracer: some volume scatters.
+    #[must_use]
+    pub fn is_path_traced(&self) -> bool {
+        self.volumes
+            .iter()
+            .any(|v| v.shading == VolumeShading::Scatter)
     }
 
     /// The nearest surface hit in `range` and the material there.

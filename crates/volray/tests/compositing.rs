@@ -46,6 +46,8 @@ fn scene(volumes: Vec<Volume>, objects: Vec<Object>) -> Scene {
         objects,
         volumes,
         max_depth: 0,
+        environment: volray::environment::Environment::Constant(Rgb::ZERO),
+        path: volray::scene::PathSettings::default(),
     };
     s.validate().unwrap();
     s

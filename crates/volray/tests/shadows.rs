@@ -59,6 +59,8 @@ fn scene(volumes: Vec<Volume>, objects: Vec<Object>, lights: Vec<Light>) -> Scen
         objects,
         volumes,
         max_depth: 0,
+        environment: volray::environment::Environment::Constant(Rgb::ZERO),
+        path: volray::scene::PathSettings::default(),
     };
     s.validate().unwrap();
     s

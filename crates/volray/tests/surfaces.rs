@@ -34,6 +34,8 @@ fn floor_scene(lights: Vec<Light>, objects: Vec<Object>, materials: Vec<Material
         objects: all,
         volumes: vec![],
         max_depth: 3,
+        environment: volray::environment::Environment::Constant(Rgb::ZERO),
+        path: volray::scene::PathSettings::default(),
     }
 }
 

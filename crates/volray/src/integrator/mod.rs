@@ -4,19 +4,23 @@
 mod light_grid;
 mod march;
 mod march_fast;
+mod path;
 mod sample_shading;
 mod surface;
 mod trace;
+mod tracking;
 mod transmittance;
 
 pub use light_grid::{GridJob, LightGrid, LightGridCache, fill_slice, light_visibility};
 pub use march::{Composite, MarchInput, march};
+pub use path::path_radiance;
 #[cfg(target_arch = "x86_64")]
 pub use sample_shading::shade_packet_avx;
 pub use sample_shading::{
     packet_shading_has_avx_form, shade_packet, shade_sample, shade_sample_lit,
 };
 pub use trace::trace;
+pub use tracking::{Collision, delta_track, medium_at, ratio_track};
 pub use transmittance::{transmittance, volume_transmittance};
 
 use crate::scene::Scene;
@@ -72,6 +76,10 @@ pub struct RayStats {
     pub volume_samples: u64,
     /// Volume samples taken by shadow rays (transmittance towards lights).
     pub shadow_samples: u64,
+    /// Real collisions found by delta tracking (path tracer).
+    pub real_collisions: u64,
+    /// Tentative collisions that were null (delta tracking) or weighted (ratio tracking).
+    pub null_collisions: u64,
 }
 
 impl std::ops::AddAssign for RayStats {
@@ -79,5 +87,7 @@ impl std::ops::AddAssign for RayStats {
         self.rays += other.rays;
         self.volume_samples += other.volume_samples;
         self.shadow_samples += other.shadow_samples;
+        self.real_collisions += other.real_collisions;
+        self.null_collisions += other.null_collisions;
     }
 }

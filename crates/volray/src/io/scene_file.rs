@@ -24,6 +24,50 @@ pub struct SceneFile {
     pub object: Vec<ObjectDesc>,
     #[serde(default)]
     pub volume: Vec<VolumeDesc>,
+    pub environment: Option<EnvironmentDesc>,
+    pub path: Option<PathDesc>,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum EnvironmentKind {
+    Constant,
+    Sky,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvironmentDesc {
+    pub kind: EnvironmentKind,
+    pub color: Option<Vec3Desc>,
+    pub zenith: Option<Vec3Desc>,
+    pub horizon: Option<Vec3Desc>,
+    pub ground: Option<Vec3Desc>,
+    pub up: Option<Vec3Desc>,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum MajorantDesc {
+    Local,
+    Global,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PathDesc {
+    pub spp: Option<u32>,
+    pub max_depth: Option<u32>,
+    pub seed: Option<u64>,
+    pub majorant: Option<MajorantDesc>,
+}
+
+/// `albedo = 0.8` or `albedo = "color"`.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub enum AlbedoDesc {
+    Value(f32),
+    Name(String),
 }
 
 #[derive(Debug, Deserialize)]
@@ -140,6 +184,7 @@ pub enum ShadingDesc {
     Lambert,
     Phong,
     PhongShadowed,
+    Scatter,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
@@ -179,4 +224,7 @@ pub struct VolumeDesc {
     pub absorption: Option<Vec3Desc>,
     pub shadows: Option<ShadowsDesc>,
     pub shadow_grid: Option<[usize; 3]>,
+    pub albedo: Option<AlbedoDesc>,
+    pub g: Option<f32>,
+    pub emission: Option<f32>,
 }

@@ -2,7 +2,7 @@
 //! function can see. The data part (ranges) is built once per volume; the transfer-function part
 //! (the `active` mask) is cheap and rebuilt when the transfer function changes.
 
-use super::{Grid, RescaledTransfer, TransferTable, Voxel, VoxelData};
+use super::{Grid, RescaledTransfer, TransferFunction, TransferTable, Voxel, VoxelData};
 use crate::with_grid;
 
 /// Lattice cells per macrocell edge, chosen by measurement (see docs/performance.md).
@@ -21,6 +21,7 @@ pub struct MacrocellGrid {
     dims: [usize; 3],
     ranges: Vec<(f32, f32)>,
     active: Vec<bool>,
+    majorants: Vec<f32>,
 }
 
 impl MacrocellGrid {
@@ -32,11 +33,13 @@ impl MacrocellGrid {
         let dims = n.map(|n| (n - 1).div_ceil(cells).max(1));
         let ranges = with_grid!(data, g => ranges(g, cells, dims));
         let active = vec![true; ranges.len()];
+        let majorants = vec![f32::INFINITY; ranges.len()];
         MacrocellGrid {
             cells,
             dims,
             ranges,
             active,
+            majorants,
         }
     }
 
@@ -70,6 +73,29 @@ impl MacrocellGrid {
     #[inline]
     pub fn is_active(&self, index: usize) -> bool {
         self.active[index]
+    }
+
+    /// The largest `sigma_t` a sample in the macrocell can have (the local majorant of the
+    /// trackers); infinite until [`MacrocellGrid::update_majorants`] ran.
+    #[must_use]
+    #[inline]
+    pub fn majorant(&self, index: usize) -> f32 {
+        self.majorants[index]
+    }
+
+    /// The largest local majorant: the one global majorant of the whole volume.
+    #[must_use]
+    pub fn global_majorant(&self) -> f32 {
+        self.majorants.iter().copied().fold(0.0, f32::max)
+    }
+
+    /// Recomputes the local majorants `density_scale * max attenuation` over each macrocell's
+    /// value range (cheap, like the activity mask). The ranges bound every trilinear sample in
+    /// the macrocell, so the majorants bound `sigma_t` there.
+    pub fn update_majorants(&mut self, transfer: &TransferFunction, density_scale: f32) {
+        for (m, &(lo, hi)) in self.majorants.iter_mut().zip(&self.ranges) {
+            *m = density_scale * transfer.max_attenuation(lo, hi);
+        }
     }
 
     /// Fraction of macrocells that are active.

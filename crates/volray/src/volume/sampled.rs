@@ -1,8 +1,8 @@
 //! A sampled volume: lattice data in a box, its transfer function and how it is marched.
 
 use super::{
-    Lattice, MACROCELL_CELLS, MacrocellGrid, PhongParams, RescaledTransfer, ShadowMethod,
-    TransferFunction, TransferTable, VolumeShading, VoxelData,
+    Lattice, MACROCELL_CELLS, MacrocellGrid, PhongParams, RescaledTransfer, ScatterParams,
+    ShadowMethod, TransferFunction, TransferTable, VolumeShading, VoxelData,
 };
 use crate::color::Rgb;
 use crate::math::{Aabb, Interval, Ray, Vec3};
@@ -54,6 +54,8 @@ pub struct Volume {
     pub absorption: Rgb,
     /// How `PhongShadowed` samples find their light.
     pub shadows: ShadowMethod,
+    /// The medium's scattering properties, for `Scatter` shading.
+    pub scatter: ScatterParams,
     /// `rescaled` as a dense table, for the fast path.
     pub table: TransferTable,
     /// Value ranges of blocks of cells and which of them the transfer function can see.
@@ -79,6 +81,7 @@ impl Volume {
         let table = TransferTable::new(&rescaled);
         let mut macrocells = MacrocellGrid::build(&data, MACROCELL_CELLS);
         macrocells.update_active(&rescaled, &table);
+        macrocells.update_majorants(&transfer, density_scale);
         let shadows = ShadowMethod::Grid {
             dims: default_light_grid(lattice.dims()),
         };
@@ -95,6 +98,7 @@ impl Volume {
             clip: Vec::new(),
             absorption: Rgb::ONE,
             shadows,
+            scatter: ScatterParams::default(),
             table,
             macrocells,
         }
@@ -107,12 +111,16 @@ impl Volume {
         self.transfer = transfer;
         self.table = TransferTable::new(&self.rescaled);
         self.macrocells.update_active(&self.rescaled, &self.table);
+        self.macrocells
+            .update_majorants(&self.transfer, self.density_scale);
     }
 
     /// Rebuilds the macrocell grid with `cells` lattice cells per macrocell edge.
     pub fn set_macrocell_size(&mut self, cells: usize) {
         self.macrocells = MacrocellGrid::build(&self.data, cells);
         self.macrocells.update_active(&self.rescaled, &self.table);
+        self.macrocells
+            .update_majorants(&self.transfer, self.density_scale);
     }
 
     /// The world box.

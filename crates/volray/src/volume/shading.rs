@@ -12,13 +12,16 @@ pub enum VolumeShading {
     /// Phong with self-shadowing: each light's colour is scaled by the light that reaches the
     /// sample through this volume, the other volumes and the surfaces (see [`ShadowMethod`]).
     PhongShadowed,
+    /// A participating medium, path traced: `sigma_t` from the transfer function's attenuation,
+    /// scattering by [`ScatterParams`]. A scene with such a volume is rendered by the path tracer.
+    Scatter,
 }
 
 impl VolumeShading {
     /// True when samples are lit by the lights (they need gradients).
     #[must_use]
     pub fn is_lit(self) -> bool {
-        !matches!(self, VolumeShading::Emission)
+        !matches!(self, VolumeShading::Emission | VolumeShading::Scatter)
     }
 
     /// True when the model has a specular term.
@@ -62,6 +65,37 @@ impl Default for PhongParams {
             diffuse: 0.7,
             specular: 0.3,
             shininess: 20.0,
+        }
+    }
+}
+
+/// Where a scattering medium's albedo comes from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Albedo {
+    /// The same single-scattering albedo `sigma_s / sigma_t` everywhere, in [0, 1].
+    Constant(f32),
+    /// The transfer function's colour at the sample, per channel.
+    FromColor,
+}
+
+/// A participating medium (pbrt-v4 chapter 11): extinction `sigma_t = density_scale *
+/// attenuation(value)`, scattering `sigma_s = albedo * sigma_t`, Henyey-Greenstein phase.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScatterParams {
+    /// Single-scattering albedo.
+    pub albedo: Albedo,
+    /// Henyey-Greenstein asymmetry `g` in (-1, 1).
+    pub g: f32,
+    /// Emitted radiance per unit `sigma_a`, times the transfer-function colour (0: none).
+    pub emission: f32,
+}
+
+impl Default for ScatterParams {
+    fn default() -> Self {
+        ScatterParams {
+            albedo: Albedo::Constant(0.9),
+            g: 0.0,
+            emission: 0.0,
         }
     }
 }

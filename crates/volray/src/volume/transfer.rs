@@ -104,6 +104,19 @@ impl TransferFunction {
         )
     }
 
+    /// The largest attenuation for any value in `[lo, hi]`: attenuation is piecewise linear, so
+    /// it is at an end or at a control point inside. Scaled by `density_scale` this is the
+    /// local majorant of `sigma_t` that delta and ratio tracking need.
+    #[must_use]
+    pub fn max_attenuation(&self, lo: f32, hi: f32) -> f32 {
+        let ends = self.lookup(lo).1.max(self.lookup(hi).1);
+        self.points
+            .iter()
+            .filter(|p| lo < p.value && p.value < hi)
+            .map(|p| p.attenuation)
+            .fold(ends, f32::max)
+    }
+
     /// The per-step form for a march with opacity `alpha = 1 - exp(-attenuation * scale)`, where
     /// `scale = density_scale * world_step`.
     #[must_use]

@@ -3,6 +3,7 @@
 
 use super::scene_file::*;
 
+mod path;
 mod volume;
 use crate::camera::Camera;
 use crate::color::Rgb;
@@ -118,6 +119,8 @@ impl Builder<'_> {
             objects,
             volumes,
             max_depth: file.max_depth.unwrap_or(DEFAULT_MAX_DEPTH),
+            environment: self.environment(file.environment.as_ref(), image.background)?,
+            path: self.path_settings(file.path.as_ref())?,
         };
         scene
             .validate()

@@ -8,8 +8,8 @@ use crate::io::scene_file::*;
 use crate::io::volume_file::{RawLayout, load_volume};
 use crate::math::{Aabb, Vec3};
 use crate::volume::{
-    ClipPlane, Lattice, PhongParams, ShadowMethod, StepSize, TransferFunction, Volume,
-    VolumeShading, VoxelType, preset,
+    Albedo, ClipPlane, Lattice, PhongParams, ScatterParams, ShadowMethod, StepSize,
+    TransferFunction, Volume, VolumeShading, VoxelType, preset,
 };
 
 impl Builder<'_> {
@@ -68,7 +68,9 @@ impl Builder<'_> {
             ShadingDesc::Lambert => VolumeShading::Lambert,
             ShadingDesc::Phong => VolumeShading::Phong,
             ShadingDesc::PhongShadowed => VolumeShading::PhongShadowed,
+            ShadingDesc::Scatter => VolumeShading::Scatter,
         };
+        volume.scatter = self.scatter_params(i, v, volume.shading)?;
         if let Some(a) = v.absorption {
             let a = self.vec3(&key("absorption"), a)?;
             if a.min_element() < 0.0 {
@@ -135,6 +137,52 @@ impl Builder<'_> {
             (_, None) => default,
         };
         Ok(method)
+    }
+
+    /// `albedo`, `g` and `emission` of a scattering medium.
+    fn scatter_params(
+        &self,
+        i: usize,
+        v: &VolumeDesc,
+        shading: VolumeShading,
+    ) -> Result<ScatterParams> {
+        let key = |k: &str| format!("volume[{i}].{k}");
+        let given = [
+            ("albedo", v.albedo.is_some()),
+            ("g", v.g.is_some()),
+            ("emission", v.emission.is_some()),
+        ];
+        if shading != VolumeShading::Scatter {
+            for (k, present) in given {
+                if present {
+                    return Err(self.err(key(k), "only used with shading = \"scatter\""));
+                }
+            }
+        }
+        let d = ScatterParams::default();
+        let albedo = match &v.albedo {
+            None => d.albedo,
+            Some(AlbedoDesc::Value(a)) if (0.0..=1.0).contains(a) => Albedo::Constant(*a),
+            Some(AlbedoDesc::Value(a)) => {
+                return Err(self.err(key("albedo"), format!("must be in [0, 1], got {a}")));
+            }
+            Some(AlbedoDesc::Name(n)) if n == "color" => Albedo::FromColor,
+            Some(AlbedoDesc::Name(n)) => {
+                return Err(self.err(
+                    key("albedo"),
+                    format!("expected a number in [0, 1] or \"color\", got \"{n}\""),
+                ));
+            }
+        };
+        let g = v.g.unwrap_or(d.g);
+        if !(g > -1.0 && g < 1.0) {
+            return Err(self.err(key("g"), format!("must be in (-1, 1), got {g}")));
+        }
+        Ok(ScatterParams {
+            albedo,
+            g,
+            emission: self.non_negative(&key("emission"), v.emission, d.emission)?,
+        })
     }
 
     fn raw_layout(&self, i: usize, v: &VolumeDesc) -> Result<Option<RawLayout>> {

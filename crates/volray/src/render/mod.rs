@@ -18,6 +18,9 @@ use crate::scene::Scene;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+mod path;
+pub use path::pass_sizes;
+
 /// Side of a square tile in pixels.
 const TILE: u32 = 16;
 
@@ -58,6 +61,20 @@ pub fn render_cached(
     cache: &mut LightGridCache,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<(Image, RenderStats)> {
+    render_progressive(scene, options, cache, progress, &mut |_, _| Ok(()))
+}
+
+/// [`render_cached`] that also shows intermediate images: a path-traced scene is rendered in
+/// passes of 1, 1, 2, 4, ... samples per pixel up to `spp`, and after each pass but the last
+/// `on_pass(image so far, samples per pixel so far)` is called (to write a preview, say). The
+/// final image is the same whether or not anyone looks. A ray-cast scene takes one pass.
+pub fn render_progressive(
+    scene: &Scene,
+    options: RenderOptions,
+    cache: &mut LightGridCache,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    on_pass: &mut dyn FnMut(&Image, u32) -> Result<()>,
+) -> Result<(Image, RenderStats)> {
     let (width, height) = (scene.width, scene.height);
     if width == 0 || height == 0 {
         return Err(Error::Invalid(format!(
@@ -69,12 +86,21 @@ pub fn render_cached(
         .num_threads(options.threads)
         .build()
         .map_err(|e| Error::Invalid(format!("cannot start render threads: {e}")))?;
+    scene.validate()?;
     let grid_stats = pool.install(|| build_light_grids(scene, options.accel, cache));
     let ctx = TraceContext {
         scene,
         accel: options.accel,
         light_grids: cache,
     };
+    if scene.is_path_traced() {
+        let (image, rays) = path::render_paths(&pool, &ctx, &camera, progress, on_pass)?;
+        let stats = RenderStats {
+            rays,
+            threads: pool.current_num_threads(),
+        };
+        return Ok((image, stats));
+    }
     let mut image = Image::new(width, height);
     let band_len = (TILE * width) as usize;
     let bands = height.div_ceil(TILE) as usize;

@@ -1,0 +1,199 @@
+//! The volumetric path tracer for scenes whose volumes scatter: delta tracking for free paths,
+//! next-event estimation towards point and directional lights with ratio-tracked
+//! transmittance, Henyey-Greenstein scattering, Lambertian (and mirror) surfaces, the
+//! environment seen by escaping paths, and Russian roulette.
+//!
+//! Light units follow the ray caster: a light's `color` is the irradiance it gives a surface
+//! facing it, with no distance falloff. Surfaces reflect `diffuse / pi` (energy conserving), so
+//! a white floor under a unit light has radiance `1 / pi`; the environment is a radiance.
+
+use super::surface::reflect;
+use super::tracking::{Collision, delta_track, ratio_track};
+use super::{RayStats, TraceContext};
+use crate::color::Rgb;
+use crate::geometry::Hit;
+use crate::material::Material;
+use crate::math::{Interval, Ray, Rng, Vec3, spawn_ray};
+use crate::scene::Scene;
+use crate::volume::{Albedo, HenyeyGreenstein, Volume};
+use std::f32::consts::PI;
+
+/// Events after which Russian roulette starts.
+const ROULETTE_DEPTH: u32 = 3;
+
+/// One path's estimate of the radiance arriving along `ray`.
+pub fn path_radiance(ctx: &TraceContext, ray: &Ray, rng: &mut Rng, stats: &mut RayStats) -> Rgb {
+    let scene = ctx.scene;
+    let max_depth = scene.path.max_depth;
+    let mut ray = *ray;
+    let mut throughput = Rgb::ONE;
+    let mut radiance = Rgb::ZERO;
+    let mut depth = 0;
+    loop {
+        stats.rays += 1;
+        let surface = scene.intersect_surfaces(&ray, Interval::POSITIVE);
+        let t_end = surface.map_or(f32::INFINITY, |(hit, _)| hit.t);
+        if let Some((volume, c)) = medium_collision(scene, &ray, t_end, rng, stats) {
+            let p = ray.at(c.t);
+            let albedo = match volume.scatter.albedo {
+                Albedo::Constant(a) => Rgb::splat(a),
+                Albedo::FromColor => c.color.min(Rgb::ONE),
+            };
+            // Collision estimator of emission: sigma_a / sigma_t of the collisions emit.
+            if volume.scatter.emission > 0.0 {
+                radiance += throughput * (Rgb::ONE - albedo) * c.color * volume.scatter.emission;
+            }
+            if depth >= max_depth {
+                break;
+            }
+            let phase = HenyeyGreenstein {
+                g: volume.scatter.g,
+            };
+            for light in &scene.lights {
+                let Some(ls) = light.sample(p) else { continue };
+                let tr = transmittance_tracked(scene, &Ray::new(p, ls.wi), ls.distance, rng, stats);
+                radiance += throughput * albedo * ls.color * tr * phase.eval(ray.dir.dot(ls.wi));
+            }
+            throughput *= albedo;
+            ray = Ray::new(p, phase.sample(ray.dir, rng.uniform(), rng.uniform()));
+        } else if let Some((hit, material)) = surface {
+            if depth >= max_depth {
+                break;
+            }
+            let Some(next) = bounce(
+                scene,
+                &hit,
+                material,
+                &ray,
+                &mut throughput,
+                &mut radiance,
+                rng,
+                stats,
+            ) else {
+                break;
+            };
+            ray = next;
+        } else {
+            radiance += throughput * scene.environment.radiance(ray.dir);
+            break;
+        }
+        depth += 1;
+        if depth > ROULETTE_DEPTH {
+            let survive = throughput.max_element().min(1.0);
+            if survive <= 0.0 || rng.uniform() >= survive {
+                break;
+            }
+            throughput /= survive;
+        }
+    }
+    radiance
+}
+
+/// The nearest real collision in a scattering volume before `t_end`: volumes in entry order
+/// (boxes do not overlap, so that is front to back), delta tracking through each.
+fn medium_collision<'s>(
+    scene: &'s Scene,
+    ray: &Ray,
+    t_end: f32,
+    rng: &mut Rng,
+    stats: &mut RayStats,
+) -> Option<(&'s Volume, Collision)> {
+    let range = Interval::new(0.0, t_end);
+    let mut after = f32::NEG_INFINITY;
+    loop {
+        let (volume, segment) = scene
+            .volumes
+            .iter()
+            .map(|v| (v, v.ray_interval(ray, range)))
+            .filter(|(_, seg)| !seg.is_empty() && seg.min > after)
+            .min_by(|a, b| a.1.min.total_cmp(&b.1.min))?;
+        after = segment.min;
+        if let Some(c) = delta_track(volume, ray, segment, scene.path.majorant, rng, stats) {
+            return Some((volume, c));
+        }
+    }
+}
+
+/// Transmittance along `ray` up to `distance`: zero behind an opaque surface, otherwise the
+/// product of the ratio-tracking estimates of the volumes crossed.
+fn transmittance_tracked(
+    scene: &Scene,
+    ray: &Ray,
+    distance: f32,
+    rng: &mut Rng,
+    stats: &mut RayStats,
+) -> f32 {
+    let range = Interval::new(0.0, distance);
+    if scene
+        .objects
+        .iter()
+        .any(|o| o.shape.intersect(ray, range).is_some())
+    {
+        return 0.0;
+    }
+    let mut tr = 1.0;
+    for volume in &scene.volumes {
+        let segment = volume.ray_interval(ray, range);
+        if !segment.is_empty() {
+            tr *= ratio_track(volume, ray, segment, scene.path.majorant, rng, stats);
+            if tr == 0.0 {
+                break;
+            }
+        }
+    }
+    tr
+}
+
+/// A surface bounce: a mirror with probability `reflect`, else Lambertian with next-event
+/// estimation and a cosine-distributed new direction. Updates the throughput and adds direct
+/// light; `None` ends the path (a black surface).
+#[allow(clippy::too_many_arguments)]
+fn bounce(
+    scene: &Scene,
+    hit: &Hit,
+    material: &Material,
+    ray: &Ray,
+    throughput: &mut Rgb,
+    radiance: &mut Rgb,
+    rng: &mut Rng,
+    stats: &mut RayStats,
+) -> Option<Ray> {
+    // Two-sided: the normal on the side the ray came from.
+    let n = if hit.normal.dot(ray.dir) < 0.0 {
+        hit.normal
+    } else {
+        -hit.normal
+    };
+    if material.reflect > 0.0 && rng.uniform() < material.reflect {
+        return Some(spawn_ray(hit.point, hit.normal, reflect(ray.dir, n)));
+    }
+    let brdf = material.diffuse / PI;
+    for light in &scene.lights {
+        let Some(ls) = light.sample(hit.point) else {
+            continue;
+        };
+        let cos = n.dot(ls.wi);
+        if cos <= 0.0 {
+            continue;
+        }
+        let shadow = spawn_ray(hit.point, hit.normal, ls.wi);
+        let remaining = (ls.distance - (shadow.origin - hit.point).length()).max(0.0);
+        let tr = transmittance_tracked(scene, &shadow, remaining, rng, stats);
+        *radiance += *throughput * brdf * ls.color * (cos * tr);
+    }
+    if material.diffuse.max_element() <= 0.0 {
+        return None;
+    }
+    // Cosine-weighted sampling: pdf cos / pi, so the weight brdf * cos / pdf is `diffuse`.
+    *throughput *= material.diffuse;
+    Some(spawn_ray(hit.point, hit.normal, cosine_direction(n, rng)))
+}
+
+/// A direction about unit `n` with density `cos / pi` (Malley's method).
+fn cosine_direction(n: Vec3, rng: &mut Rng) -> Vec3 {
+    let (u1, u2) = (rng.uniform(), rng.uniform());
+    let r = u1.sqrt();
+    let phi = 2.0 * PI * u2;
+    let (t, b) = n.any_orthonormal_pair();
+    (t * (r * phi.cos()) + b * (r * phi.sin()) + n * (1.0 - u1).max(0.0).sqrt()).normalize()
+}

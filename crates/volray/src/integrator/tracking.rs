@@ -1,0 +1,143 @@
+//! Free-flight sampling and transmittance in heterogeneous media by null-collision tracking
+//! (pbrt-v4 section 14.2; Novak et al. 2018, "Monte Carlo Methods for Volumetric Light
+//! Transport Simulation"): delta tracking samples the first real collision, ratio tracking
+//! estimates transmittance. Both walk the macrocell interval iterator the ray marcher uses and
+//! take a local majorant per macrocell from its value range (or one global majorant, for
+//! comparison). Both are unbiased whenever the majorant bounds `sigma_t`, which the padded
+//! macrocell ranges guarantee.
+
+use super::RayStats;
+use crate::color::Rgb;
+use crate::math::{Interval, Ray, Rng, Vec3};
+use crate::scene::MajorantKind;
+use crate::volume::{MacrocellIter, Volume, sampler};
+use crate::with_grid;
+
+/// Extinction `sigma_t` and transfer-function colour of a medium at world point `p`: the
+/// trilinear value through the exact transfer function, times `density_scale`.
+#[must_use]
+pub fn medium_at(volume: &Volume, p: Vec3) -> (f32, Rgb) {
+    let l = volume.lattice.lattice_from_world(p);
+    let value = with_grid!(&volume.data, g => sampler::trilinear(g, l));
+    let (color, attenuation) = volume.transfer.lookup(value);
+    (attenuation * volume.density_scale, color)
+}
+
+/// A real collision found by [`delta_track`].
+#[derive(Clone, Copy, Debug)]
+pub struct Collision {
+    /// Distance along the ray.
+    pub t: f32,
+    /// `sigma_t` there.
+    pub sigma_t: f32,
+    /// Transfer-function colour there.
+    pub color: Rgb,
+}
+
+/// Calls `f(span, majorant)` for consecutive pieces of `segment`, front to back, until it
+/// returns false: one piece per macrocell with its local majorant, or the whole segment with
+/// the volume's global majorant.
+fn for_each_span(
+    volume: &Volume,
+    ray: &Ray,
+    segment: Interval,
+    kind: MajorantKind,
+    mut f: impl FnMut(Interval, f32) -> bool,
+) {
+    let m = &volume.macrocells;
+    match kind {
+        MajorantKind::Global => {
+            f(segment, m.global_majorant());
+        }
+        MajorantKind::Local => {
+            for span in MacrocellIter::new(m, &volume.lattice, ray, segment) {
+                if !f(span.t, m.majorant(span.index)) {
+                    return;
+                }
+            }
+        }
+    }
+}
+
+/// An exponential step of rate `majorant`: `-ln(1 - u) / majorant`.
+#[inline]
+fn free_step(majorant: f32, rng: &mut Rng) -> f32 {
+    -(1.0 - rng.uniform()).ln() / majorant
+}
+
+/// Delta (Woodcock) tracking along `segment`: tentative collisions at rate `majorant`, each
+/// real with probability `sigma_t / majorant`. Returns the first real collision, or `None`
+/// when the ray leaves the segment (with probability equal to the segment's transmittance).
+/// Exponential distances are memoryless, so restarting at each span boundary with the next
+/// span's majorant is exact.
+pub fn delta_track(
+    volume: &Volume,
+    ray: &Ray,
+    segment: Interval,
+    kind: MajorantKind,
+    rng: &mut Rng,
+    stats: &mut RayStats,
+) -> Option<Collision> {
+    let mut found = None;
+    for_each_span(volume, ray, segment, kind, |span, majorant| {
+        if majorant <= 0.0 {
+            return true;
+        }
+        let mut t = span.min;
+        loop {
+            t += free_step(majorant, rng);
+            if t >= span.max {
+                return true;
+            }
+            let (sigma_t, color) = medium_at(volume, ray.at(t));
+            if rng.uniform() * majorant < sigma_t {
+                stats.real_collisions += 1;
+                found = Some(Collision { t, sigma_t, color });
+                return false;
+            }
+            stats.null_collisions += 1;
+        }
+    });
+    found
+}
+
+/// Below this weight, ratio tracking plays Russian roulette (survivors carry the threshold).
+const ROULETTE_BELOW: f32 = 0.1;
+
+/// Ratio tracking along `segment`: at each tentative collision the transmittance estimate is
+/// multiplied by `1 - sigma_t / majorant`. Unbiased; once the estimate is small, Russian
+/// roulette ends most walks early without bias.
+pub fn ratio_track(
+    volume: &Volume,
+    ray: &Ray,
+    segment: Interval,
+    kind: MajorantKind,
+    rng: &mut Rng,
+    stats: &mut RayStats,
+) -> f32 {
+    let mut transmittance = 1.0f32;
+    for_each_span(volume, ray, segment, kind, |span, majorant| {
+        if majorant <= 0.0 {
+            return true;
+        }
+        let mut t = span.min;
+        loop {
+            t += free_step(majorant, rng);
+            if t >= span.max {
+                return true;
+            }
+            let (sigma_t, _) = medium_at(volume, ray.at(t));
+            stats.null_collisions += 1;
+            transmittance *= (1.0 - sigma_t / majorant).max(0.0);
+            if transmittance < ROULETTE_BELOW {
+                // Survive with probability T / threshold, carrying the threshold: E = T.
+                if transmittance <= 0.0 || rng.uniform() * ROULETTE_BELOW >= transmittance {
+                    transmittance = 0.0;
+                    return false;
+                }
+                transmittance = ROULETTE_BELOW;
+            }
+        }
+    });
+    transmittance
+}

@@ -1,0 +1,116 @@
+//! Progressive rendering of path-traced scenes: passes of samples per pixel, accumulated in
+//! sample order per pixel, so the image does not depend on the thread count.
+
+use super::TILE;
+use crate::camera::Camera;
+use crate::color::Rgb;
+use crate::error::Result;
+use crate::image::Image;
+use crate::integrator::{RayStats, TraceContext, path_radiance};
+use crate::math::Rng;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// The samples per pixel of each pass for `spp` in all: 1, 1, 2, 4, ... (doubling the total
+/// each time), the last pass cut to fit.
+#[must_use]
+pub fn pass_sizes(spp: u32) -> Vec<u32> {
+    let mut sizes = Vec::new();
+    let mut done = 0;
+    while done < spp {
+        let n = done.max(1).min(spp - done);
+        sizes.push(n);
+        done += n;
+    }
+    sizes
+}
+
+/// Renders every pass into a running sum, calling `on_pass` with the mean after each pass but
+/// the last; returns the mean of all samples.
+pub(super) fn render_paths(
+    pool: &rayon::ThreadPool,
+    ctx: &TraceContext,
+    camera: &Camera,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    on_pass: &mut dyn FnMut(&Image, u32) -> Result<()>,
+) -> Result<(Image, RayStats)> {
+    let scene = ctx.scene;
+    let (width, height) = (scene.width, scene.height);
+    let mut sum = Image::new(width, height);
+    let band_len = (TILE * width) as usize;
+    let bands = height.div_ceil(TILE) as usize;
+    let sizes = pass_sizes(scene.path.spp);
+    let total = bands * sizes.len();
+    let done = AtomicUsize::new(0);
+    let mut stats = RayStats::default();
+    let mut first = 0u32;
+    for (pass, &count) in sizes.iter().enumerate() {
+        let band_stats: Vec<RayStats> = pool.install(|| {
+            sum.pixels_mut()
+                .par_chunks_mut(band_len)
+                .enumerate()
+                .map(|(band, pixels)| {
+                    let samples = first..first + count;
+                    let s = path_band(ctx, camera, band as u32 * TILE, samples, pixels);
+                    progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+                    s
+                })
+                .collect()
+        });
+        for s in band_stats {
+            stats += s;
+        }
+        first += count;
+        if pass + 1 < sizes.len() {
+            on_pass(&mean(&sum, first), first)?;
+        }
+    }
+    Ok((mean(&sum, first), stats))
+}
+
+/// `sum / samples`, pixel by pixel.
+fn mean(sum: &Image, samples: u32) -> Image {
+    let mut out = Image::new(sum.width(), sum.height());
+    let scale = 1.0 / samples as f32;
+    for (o, s) in out.pixels_mut().iter_mut().zip(sum.pixels()) {
+        *o = *s * scale;
+    }
+    out
+}
+
+/// Adds samples `samples` of every pixel of the band starting at row `y0` to `pixels`. Each
+/// sample has its own random numbers, seeded by the scene seed, the pixel and the sample index,
+/// with the position jittered inside the pixel.
+fn path_band(
+    ctx: &TraceContext,
+    camera: &Camera,
+    y0: u32,
+    samples: std::ops::Range<u32>,
+    pixels: &mut [Rgb],
+) -> RayStats {
+    let scene = ctx.scene;
+    let mut stats = RayStats::default();
+    let (width, height) = (scene.width, scene.height);
+    let rows = pixels.len() as u32 / width;
+    let (w, h) = (width as f32, height as f32);
+    for dy in 0..rows {
+        let y = y0 + dy;
+        for x in 0..width {
+            let pixel = y as u64 * width as u64 + x as u64;
+            let mut acc = Rgb::ZERO;
+            for s in samples.clone() {
+                let mut rng = Rng::for_sample(scene.path.seed, pixel, s as u64);
+                let u = 2.0 * (x as f32 + rng.uniform()) / w - 1.0;
+                let v = 1.0 - 2.0 * (y as f32 + rng.uniform()) / h;
+                let ray = camera.ray(u, v);
+                let l = path_radiance(ctx, &ray, &mut rng, &mut stats);
+                // A NaN or infinite sample would poison the pixel for good; drop it.
+                if l.is_finite() {
+                    acc += l;
+                }
+            }
+            pixels[(dy * width + x) as usize] += acc;
+        }
+    }
+    stats
+}

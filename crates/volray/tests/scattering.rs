@@ -1,0 +1,261 @@
+//! The path tracer for scattering volumes (issue 4): delta and ratio tracking against the
+//! closed-form transmittance of a heterogeneous medium, the furnace test, local against global
+//! majorants, and determinism across thread counts.
+
+use volray::camera::Camera;
+use volray::color::Rgb;
+use volray::environment::Environment;
+use volray::image::Image;
+use volray::integrator::{RayStats, delta_track, ratio_track};
+use volray::light::Light;
+use volray::math::{Aabb, Ray, Rng, Vec3};
+use volray::render::{RenderOptions, RenderStats, render};
+use volray::scene::{MajorantKind, PathSettings, Scene};
+use volray::volume::{
+    Albedo, ControlPoint, Grid, Lattice, ScatterParams, StepSize, TransferFunction, Volume,
+    VolumeShading, VoxelData,
+};
+
+const N: usize = 33;
+/// Attenuation at value 0 and at value 1 (the ramp's two ends).
+const A0: f32 = 0.5;
+const A1: f32 = 3.5;
+
+/// The unit cube with value = x on a 33^3 lattice and attenuation linear in the value, so
+/// `sigma_t(p) = A0 + (A1 - A0) * p.x` exactly (trilinear interpolation of a linear field is
+/// exact).
+fn ramp(scatter: ScatterParams) -> Volume {
+    let mut data = Vec::with_capacity(N * N * N);
+    for _z in 0..N {
+        for _y in 0..N {
+            for x in 0..N {
+                data.push(x as f32 / (N - 1) as f32);
+            }
+        }
+    }
+    let lattice = Lattice::new(Aabb::new(Vec3::ZERO, Vec3::ONE), [N, N, N]).unwrap();
+    let point = |value, attenuation| ControlPoint {
+        value,
+        color: Rgb::new(0.9, 0.7, 0.5),
+        attenuation,
+    };
+    let tf = TransferFunction::new(vec![point(0.0, A0), point(1.0, A1)]).unwrap();
+    let mut v = Volume::new(
+        lattice,
+        VoxelData::F32(Grid::new([N, N, N], data).unwrap()),
+        tf,
+        StepSize::Cells(0.5),
+        1.0,
+    );
+    v.shading = VolumeShading::Scatter;
+    v.scatter = scatter;
+    v
+}
+
+/// Optical depth of the ramp between two points inside the cube: length times the mean of the
+/// linear `sigma_t` at the ends.
+fn optical_depth(a: Vec3, b: Vec3) -> f32 {
+    let sigma = |p: Vec3| A0 + (A1 - A0) * p.x;
+    (b - a).length() * 0.5 * (sigma(a) + sigma(b))
+}
+
+#[test]
+fn delta_and_ratio_tracking_are_unbiased() {
+    let v = ramp(ScatterParams::default());
+    let cases = [
+        (Vec3::new(0.0, 0.5, 0.5), Vec3::new(1.0, 0.5, 0.5)),
+        (Vec3::new(0.9, 0.1, 0.2), Vec3::new(0.05, 0.8, 0.95)),
+        (Vec3::new(0.3, 0.0, 0.6), Vec3::new(0.6, 1.0, 0.4)),
+    ];
+    let n = 40_000;
+    for (a, b) in cases {
+        let ray = Ray::new(a, b - a);
+        let segment = volray::math::Interval::new(0.0, (b - a).length());
+        let want = (-optical_depth(a, b)).exp();
+        let mut nulls = Vec::new();
+        for kind in [MajorantKind::Local, MajorantKind::Global] {
+            let mut rng = Rng::new(11, 3);
+            let mut stats = RayStats::default();
+            // Delta tracking: the fraction of walks that leave without a real collision.
+            let escaped = (0..n)
+                .filter(|_| delta_track(&v, &ray, segment, kind, &mut rng, &mut stats).is_none())
+                .count();
+            let p = escaped as f64 / n as f64;
+            let se = (p * (1.0 - p) / n as f64).sqrt();
+            assert!(
+                (p - want as f64).abs() < 3.0 * se,
+                "{kind:?} delta tracking: {p} vs {want} (se {se})"
+            );
+            // Ratio tracking: the mean of the weights.
+            let estimates: Vec<f64> = (0..n)
+                .map(|_| ratio_track(&v, &ray, segment, kind, &mut rng, &mut stats) as f64)
+                .collect();
+            let mean = estimates.iter().sum::<f64>() / n as f64;
+            let var = estimates.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+            let se = (var / n as f64).sqrt();
+            assert!(
+                (mean - want as f64).abs() < 3.0 * se && se < 0.01,
+                "{kind:?} ratio tracking: {mean} vs {want} (se {se})"
+            );
+            nulls.push(stats.null_collisions);
+        }
+        eprintln!(
+            "tracking {a} -> {b}: T = {want:.4}; tentative collisions local {} vs global {}",
+            nulls[0], nulls[1]
+        );
+        assert!(
+            nulls[0] < nulls[1],
+            "local majorants should need fewer: {nulls:?}"
+        );
+    }
+}
+
+/// A path-traced scene: the ramp medium in front of an 8x8 orthographic camera.
+fn scene(
+    volume: Volume,
+    environment: Environment,
+    lights: Vec<Light>,
+    path: PathSettings,
+) -> Scene {
+    let camera = Camera::orthographic(
+        Vec3::new(0.5, -3.0, 0.5),
+        Vec3::new(0.5, 0.5, 0.5),
+        Vec3::Z,
+        1.2,
+        1.0,
+    )
+    .unwrap();
+    let s = Scene {
+        camera,
+        width: 8,
+        height: 8,
+        background: Rgb::ZERO,
+        ambient: Rgb::ZERO,
+        lights,
+        materials: vec![],
+        objects: vec![],
+        volumes: vec![volume],
+        max_depth: 0,
+        environment,
+        path,
+    };
+    s.validate().unwrap();
+    s
+}
+
+fn render_threads(s: &Scene, threads: usize) -> (Image, RenderStats) {
+    render(
+        s,
+        RenderOptions {
+            threads,
+            ..RenderOptions::default()
+        },
+        &|_, _| {},
+    )
+    .unwrap()
+}
+
+#[test]
+fn furnace_white_medium_in_a_white_environment_gives_one() {
+    for g in [-0.5, 0.0, 0.8] {
+        let mut v = ramp(ScatterParams {
+            albedo: Albedo::Constant(1.0),
+            g,
+            emission: 0.0,
+        });
+        // Dense enough that most paths scatter many times.
+        v.density_scale = 4.0;
+        v.set_transfer(v.transfer.clone());
+        let path = PathSettings {
+            spp: 8,
+            max_depth: 100_000,
+            ..PathSettings::default()
+        };
+        let s = scene(v, Environment::Constant(Rgb::ONE), vec![], path);
+        let (image, stats) = render_threads(&s, 2);
+        assert!(
+            stats.rays.real_collisions > 2 * 64 * 8,
+            "g {g}: too few scattering events ({}) to test anything",
+            stats.rays.real_collisions
+        );
+        for p in image.pixels() {
+            assert!((*p - Rgb::ONE).abs().max_element() < 1e-3, "g {g}: {p}");
+        }
+    }
+}
+
+/// Per-pixel differences of two renders: their mean and its standard error.
+fn mean_difference(a: &Image, b: &Image) -> (f64, f64) {
+    let d: Vec<f64> = a
+        .pixels()
+        .iter()
+        .zip(b.pixels())
+        .map(|(p, q)| (p.element_sum() - q.element_sum()) as f64)
+        .collect();
+    let n = d.len() as f64;
+    let mean = d.iter().sum::<f64>() / n;
+    let var = d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, (var / n).sqrt())
+}
+
+fn lit_scene(majorant: MajorantKind, seed: u64) -> Scene {
+    let v = ramp(ScatterParams {
+        albedo: Albedo::FromColor,
+        g: 0.4,
+        emission: 0.0,
+    });
+    let sky = Environment::Sky {
+        zenith: Rgb::new(0.2, 0.3, 0.8),
+        horizon: Rgb::splat(0.6),
+        ground: Rgb::splat(0.1),
+        up: Vec3::Z,
+    };
+    let sun = Light::Directional {
+        direction: Vec3::new(-0.3, 0.5, -1.0).normalize(),
+        color: Rgb::splat(3.0),
+    };
+    scene(
+        v,
+        sky,
+        vec![sun],
+        PathSettings {
+            spp: 256,
+            max_depth: 32,
+            seed,
+            majorant,
+        },
+    )
+}
+
+#[test]
+fn local_majorants_give_the_same_image_with_fewer_null_collisions() {
+    let (local, local_stats) = render_threads(&lit_scene(MajorantKind::Local, 1), 2);
+    let (global, global_stats) = render_threads(&lit_scene(MajorantKind::Global, 2), 2);
+    let brightest = local
+        .pixels()
+        .iter()
+        .map(|p| p.max_element())
+        .fold(0.0, f32::max);
+    assert!(
+        brightest > 0.1,
+        "the lit medium renders nearly black: {brightest}"
+    );
+    let (mean, se) = mean_difference(&local, &global);
+    eprintln!(
+        "majorants: local {} / global {} null collisions; mean difference {mean:.5} (se {se:.5})",
+        local_stats.rays.null_collisions, global_stats.rays.null_collisions
+    );
+    assert!(
+        mean.abs() < 3.0 * se + 1e-6,
+        "local vs global: {mean} (se {se})"
+    );
+    assert!(local_stats.rays.null_collisions < global_stats.rays.null_collisions);
+}
+
+#[test]
+fn path_traced_images_do_not_depend_on_the_thread_count() {
+    let s = lit_scene(MajorantKind::Local, 5);
+    let (one, _) = render_threads(&s, 1);
+    let (two, _) = render_threads(&s, 2);
+    assert_eq!(one.pixels(), two.pixels());
+}
