@@ -6,9 +6,9 @@ use crate::report::Report;
 use anyhow::{Result, bail};
 use std::path::PathBuf;
 use std::time::Instant;
+use volray::integrator::LightGridCache;
 use volray::io::image_out::{ImageFormat, write_image};
 use volray::io::load_scene;
-use volray::integrator::LightGridCache;
 use volray::render::{RenderOptions, render_progressive};
 
 pub fn run(args: RenderArgs) -> Result<()> {

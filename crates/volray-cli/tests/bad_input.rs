@@ -227,3 +227,102 @@ fn io_errors_print_their_cause_once() {
     assert_eq!(run.status.code(), Some(2));
     assert_eq!(stderr.matches("No such file").count(), 1, "{stderr}");
 }
+
+#[test]
+fn issue_4_light_and_scattering_keys_are_checked() {
+    let with = |extra: &str| {
+        GOOD_SCENE.replace(
+            "colormap = \"grey\"",
+            &format!("colormap = \"grey\"\n{extra}"),
+        )
+    };
+    assert_refused(
+        "shadows-without-shadowed",
+        &with("shadows = \"exact\""),
+        |_| {},
+        &["volume[0].shadows", "phong-shadowed"],
+    );
+    assert_refused(
+        "bad-shadow-grid",
+        &with("shading = \"phong-shadowed\"\nshadow_grid = [1, 8, 8]"),
+        |_| {},
+        &["volume[0].shadow_grid"],
+    );
+    assert_refused(
+        "negative-absorption",
+        &with("absorption = [1.0, -0.5, 1.0]"),
+        |_| {},
+        &["volume[0].absorption"],
+    );
+    assert_refused(
+        "bad-g",
+        &with("shading = \"scatter\"\ng = 1.0"),
+        |_| {},
+        &["volume[0].g", "(-1, 1)"],
+    );
+    assert_refused(
+        "bad-albedo",
+        &with("shading = \"scatter\"\nalbedo = \"colour\""),
+        |_| {},
+        &["volume[0].albedo", "colour"],
+    );
+    assert_refused(
+        "albedo-without-scatter",
+        &with("albedo = 0.5"),
+        |_| {},
+        &["volume[0].albedo", "scatter"],
+    );
+    assert_refused(
+        "zero-spp",
+        &format!("{}\n[path]\nspp = 0\n", with("shading = \"scatter\"")),
+        |_| {},
+        &["path.spp"],
+    );
+    assert_refused(
+        "mixed-integrators",
+        &format!(
+            "{}\n[[volume]]\ndata = \"v.raw\"\ndims = [4, 4, 4]\ntype = \"u8\"\ncolormap = \"grey\"\ncenter = [3.0, 0.0, 0.0]\n",
+            with("shading = \"scatter\"")
+        ),
+        |_| {},
+        &["path traced"],
+    );
+}
+
+#[test]
+fn truncated_or_foreign_nanovdb_files_are_refused() {
+    let scene = GOOD_SCENE.replace(
+        "data = \"v.raw\"\ndims = [4, 4, 4]\ntype = \"u8\"\n",
+        "data = \"c.nvdb\"\n",
+    );
+    let cloud = repo().join("examples/data/teapot_cloud.nvdb");
+    let bytes = std::fs::read(&cloud).unwrap();
+    assert_refused(
+        "nvdb-truncated",
+        &scene,
+        |dir| std::fs::write(dir.join("c.nvdb"), &bytes[..bytes.len() / 2]).unwrap(),
+        &["c.nvdb", "truncated"],
+    );
+    // A damaged zlib stream (bytes flipped in the middle of the compressed grid).
+    let mut damaged = bytes.clone();
+    let mid = damaged.len() / 2;
+    damaged[mid..mid + 64].iter_mut().for_each(|b| *b ^= 0x5a);
+    assert_refused(
+        "nvdb-damaged",
+        &scene,
+        |dir| std::fs::write(dir.join("c.nvdb"), &damaged).unwrap(),
+        &["c.nvdb", "ZIP"],
+    );
+    assert_refused(
+        "nvdb-header-only",
+        &scene,
+        |dir| std::fs::write(dir.join("c.nvdb"), &bytes[..100]).unwrap(),
+        &["c.nvdb", "truncated"],
+    );
+    assert_refused(
+        "nvdb-not-vdb",
+        &scene,
+        |dir| std::fs::write(dir.join("c.nvdb"), [7u8; 64]).unwrap(),
+        &["c.nvdb", "NanoVDB"],
+    );
+}

@@ -1,12 +1,19 @@
-//! The same scene gives the same bytes with 1 or 2 threads.
+//! The same scene gives the same bytes with 1 or 2 threads: ray casting with surfaces, the
+//! self-shadowed head (light grid) and the path-traced cloud.
 
 mod common;
 use common::*;
 
 #[test]
 fn one_and_two_threads_give_identical_bytes() {
-    let dir = scratch("determinism");
-    let scene = repo().join("examples/spheres-in-volume.toml");
+    for example in ["spheres-in-volume", "head", "cloud"] {
+        check(example);
+    }
+}
+
+fn check(example: &str) {
+    let dir = scratch(&format!("determinism-{example}"));
+    let scene = repo().join(format!("examples/{example}.toml"));
     let scene = scene.to_str().unwrap();
     let mut outputs = Vec::new();
     for threads in ["1", "2"] {
@@ -23,6 +30,8 @@ fn one_and_two_threads_give_identical_bytes() {
                 "96",
                 "--height",
                 "64",
+                "--spp",
+                "2",
                 "-q",
             ]);
             assert!(
@@ -35,10 +44,10 @@ fn one_and_two_threads_give_identical_bytes() {
     }
     assert_eq!(
         outputs[0], outputs[2],
-        "PNG differs between 1 and 2 threads"
+        "{example}: PNG differs between 1 and 2 threads"
     );
     assert_eq!(
         outputs[1], outputs[3],
-        "PFM differs between 1 and 2 threads"
+        "{example}: PFM differs between 1 and 2 threads"
     );
 }

@@ -5,10 +5,11 @@ use common::*;
 
 /// Renders `name` at 64x64 and returns the PFM pixels; the report must be printed.
 fn render_example_64(name: &str) -> Vec<[f32; 3]> {
-    let (run, pixels) = render_example(name, 64, &[]);
+    // Path-traced examples at 4 samples per pixel (the option is ignored by ray casting).
+    let (run, pixels) = render_example(name, 64, &["--spp", "4"]);
     let report = String::from_utf8_lossy(&run.stdout);
     assert!(
-        report.contains("volume samples"),
+        report.contains("volume samples") || report.contains("path tracing"),
         "{name}: no report: {report}"
     );
     pixels
@@ -25,7 +26,7 @@ fn spread(pixels: &[[f32; 3]]) -> f32 {
 
 #[test]
 fn shipped_examples_render_with_content() {
-    for name in ["head", "hydrogen", "spheres-in-volume"] {
+    for name in ["head", "hydrogen", "spheres-in-volume", "cloud"] {
         let pixels = render_example_64(name);
         assert!(spread(&pixels) > 0.2, "{name} looks blank");
     }

@@ -4,7 +4,8 @@
 use std::path::{Path, PathBuf};
 use volray::io::raw::Endian;
 use volray::io::{RawLayout, load_volume};
-use volray::volume::VoxelType;
+use volray::math::Vec3;
+use volray::volume::{VoxelData, VoxelType};
 
 fn shared_data() -> Option<PathBuf> {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
@@ -117,4 +118,52 @@ fn shipped_files_match_their_sources() {
 fn skip_notice(message: &str) {
     use std::io::Write;
     let _ = writeln!(std::io::stderr(), "{message}");
+}
+
+#[test]
+fn nanovdb_teapot_cloud_none_and_zip_give_the_same_grid() {
+    let Some(dir) = shared_data() else { return };
+    let none =
+        volray::io::nanovdb::read_nanovdb(&dir.join("teapot_cloud_codec-none.nvdb")).unwrap();
+    let zip =
+        volray::io::nanovdb::read_nanovdb(&dir.join("teapot_cloud-RENDER-0.85.nvdb")).unwrap();
+    // The README: index bbox (-136,-60,-90)..(130,73,87), voxel size 0.0076714745, values
+    // 3.5e-7..50 with a background of 0, 1,963,736 active voxels, ~83% of them 50.
+    assert_eq!(none.data.dims(), [267, 134, 178]);
+    assert_eq!(none.name, "density");
+    assert!(
+        (none.voxel_size - Vec3::splat(0.007_671_474_5))
+            .abs()
+            .max_element()
+            < 1e-9
+    );
+    assert!(
+        (none.origin.x - (-136.0 * 0.007_671_474_5)).abs() < 1e-3,
+        "{}",
+        none.origin
+    );
+    let VoxelData::F32(a) = &none.data else {
+        panic!("float grid")
+    };
+    let VoxelData::F32(b) = &zip.data else {
+        panic!("float grid")
+    };
+    assert!(
+        a.data() == b.data(),
+        "codec NONE and ZIP files differ after densifying"
+    );
+    let (lo, hi) = none.data.value_range().unwrap();
+    assert_eq!(lo, 0.0);
+    assert_eq!(hi, 50.0);
+    let nonzero = a.data().iter().filter(|v| **v > 0.0).count();
+    let fifty = a.data().iter().filter(|v| **v == 50.0).count();
+    eprintln!("teapot cloud: {nonzero} non-zero voxels, {fifty} at 50");
+    assert!(
+        (1_900_000..=1_963_736).contains(&nonzero),
+        "{nonzero} non-zero voxels"
+    );
+    assert!(
+        (fifty as f64 / 1_963_736.0 - 0.83).abs() < 0.02,
+        "{fifty} voxels at 50"
+    );
 }

@@ -49,6 +49,23 @@ pub fn checked_volume_bytes(path: &Path, dims: [u64; 3], voxel_type: VoxelType) 
         .map_err(|_| Error::data(path, format!("dims {} do not fit in memory", desc())))
 }
 
+/// Refuses an allocation of `bytes` read from the header of the file at `path` that is larger
+/// than the machine's memory.
+pub fn check_allocation(path: &Path, bytes: u64) -> Result<()> {
+    let limit = physical_memory().unwrap_or(1 << 40);
+    if bytes > limit {
+        return Err(Error::data(
+            path,
+            format!(
+                "the header asks for {} of memory, more than this machine has ({})",
+                gib(bytes),
+                gib(limit)
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Refuses an image whose pixel buffers (linear float RGB plus the 8-bit copy written out,
 /// about 16 bytes a pixel) would not fit in the machine's memory.
 pub fn check_image_size(width: u32, height: u32) -> Result<()> {

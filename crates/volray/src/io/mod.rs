@@ -6,6 +6,7 @@ mod atomic;
 pub mod colormap;
 pub mod image_out;
 pub mod memory;
+pub mod nanovdb;
 pub mod nifti;
 pub mod nrrd;
 pub mod raw;

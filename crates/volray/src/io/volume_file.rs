@@ -1,5 +1,6 @@
 //! Picking the reader for a volume file.
 
+use super::nanovdb::read_nanovdb;
 use super::nifti::read_nifti;
 use super::nrrd::read_nrrd;
 use super::raw::{Endian, read_raw};
@@ -37,6 +38,8 @@ pub enum VolumeFormat {
     Nrrd,
     /// `.nii`, `.nii.gz`
     Nifti,
+    /// `.nvdb` (NanoVDB, codec NONE or ZIP), densified
+    NanoVdb,
     /// anything else: headerless voxels described by a [`RawLayout`]
     Raw,
 }
@@ -53,6 +56,8 @@ impl VolumeFormat {
             VolumeFormat::Nrrd
         } else if name.ends_with(".nii") || name.ends_with(".nii.gz") {
             VolumeFormat::Nifti
+        } else if name.ends_with(".nvdb") {
+            VolumeFormat::NanoVdb
         } else {
             VolumeFormat::Raw
         }
@@ -69,7 +74,7 @@ pub fn load_volume(path: &Path, raw: Option<RawLayout>) -> Result<LoadedVolume> 
         (VolumeFormat::Raw, None) => {
             return Err(Error::data(
                 path,
-                "a raw file (not .nrrd, .nhdr, .nii, .nii.gz) needs `dims` and `type`",
+                "a raw file (not .nrrd, .nhdr, .nii, .nii.gz, .nvdb) needs `dims` and `type`",
             ));
         }
         (_, Some(_)) => {
@@ -80,6 +85,10 @@ pub fn load_volume(path: &Path, raw: Option<RawLayout>) -> Result<LoadedVolume> 
         }
         (VolumeFormat::Nrrd, None) => read_nrrd(path)?,
         (VolumeFormat::Nifti, None) => read_nifti(path)?,
+        (VolumeFormat::NanoVdb, None) => {
+            let vdb = read_nanovdb(path)?;
+            (vdb.data, Some(vdb.voxel_size))
+        }
     };
     Ok(LoadedVolume { data, spacing })
 }

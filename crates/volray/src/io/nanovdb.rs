@@ -1,0 +1,352 @@
+//! NanoVDB files (`.nvdb`): the sparse grids of OpenVDB in NanoVDB's flat, pointer-free layout,
+//! written from the format's published layout (NanoVDB.h / PNanoVDB.h, version 32.x). Reads
+//! the first float grid of a file with codec NONE or ZIP (zlib) and densifies it over its
+//! index bounding box: every voxel gets the value a NanoVDB lookup returns there (leaf values,
+//! tile values of internal nodes and the root, the background elsewhere).
+//!
+//! Layout used (little-endian, byte offsets):
+//! - file header (16): magic `NanoVDB0`, version u32, grid count u16, codec u16;
+//! - per grid, metadata (176): grid size u64 at 0, file size u64 at 8, voxel count u64 at 24,
+//!   grid type u32 at 32, grid class u32 at 36, name size u32 at 136, codec u16 at 168; then
+//!   the name, then the grid buffer (ZIP: a u64 compressed size, then a zlib stream);
+//! - grid buffer: GridData (672; the affine map's double matrix at 384 and translation at 528,
+//!   grid type u32 at 636), TreeData at 672 (node offsets u64[4] from the tree: leaf, lower,
+//!   upper, root; node counts u32[3]);
+//! - root: index bbox i32[6], table size u32 at 24, background f32 at 28, tiles from 64, each
+//!   32 bytes (key u64, child offset i64 from the root, state u32, value f32);
+//! - internal nodes (upper 32^3, lower 16^3 children): bbox i32[6], flags u64, value mask,
+//!   child mask, 32 bytes of statistics, then one 8-byte entry per child (a tile value or a
+//!   child offset from the node);
+//! - leaves (8^3): origin i32[3] at 0, 96 bytes of header, then 512 f32 values, x slowest.
+
+use super::memory::checked_volume_bytes;
+use crate::error::{Error, Result};
+use crate::math::Vec3;
+use crate::volume::{Grid, VoxelData, VoxelType};
+use std::io::Read;
+use std::path::Path;
+
+const MAGIC: &[u8; 8] = b"NanoVDB0";
+const FILE_HEADER: usize = 16;
+const META: usize = 176;
+const GRID_DATA: usize = 672;
+const ROOT_TILES: usize = 64;
+const ROOT_TILE: usize = 32;
+const LEAF_VALUES: usize = 96;
+const LEAF_SIZE: usize = LEAF_VALUES + 512 * 4;
+/// NanoVDB's grid type code for 32-bit floats.
+const GRID_TYPE_FLOAT: u32 = 1;
+
+/// A dense float grid read from a NanoVDB file.
+#[derive(Clone, Debug)]
+pub struct DenseVdb {
+    /// The voxels over the index bounding box, x fastest.
+    pub data: VoxelData,
+    /// World size of a voxel per axis.
+    pub voxel_size: Vec3,
+    /// World position of the first voxel (the bounding box's minimum corner voxel).
+    pub origin: Vec3,
+    /// The grid's name.
+    pub name: String,
+}
+
+/// Reads the first grid of the NanoVDB file at `path`, densified.
+pub fn read_nanovdb(path: &Path) -> Result<DenseVdb> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let err = |m: String| Error::data(path, m);
+    let file = Bytes {
+        data: &bytes,
+        what: "file",
+    };
+    if bytes.len() < FILE_HEADER || &bytes[..8] != MAGIC {
+        return Err(err("not a NanoVDB file (no `NanoVDB0` magic)".into()));
+    }
+    let grid_count = file.u16(12).map_err(err)?;
+    let codec = file.u16(14).map_err(err)?;
+    if grid_count == 0 {
+        return Err(err("the file holds no grid".into()));
+    }
+    let meta = FILE_HEADER;
+    let grid_size = file.u64(meta).map_err(err)? as usize;
+    let name_size = file.u32(meta + 136).map_err(err)? as usize;
+    let grid_type = file.u32(meta + 32).map_err(err)?;
+    if grid_type != GRID_TYPE_FLOAT {
+        return Err(err(format!(
+            "grid type {grid_type} is not supported (only float grids, type {GRID_TYPE_FLOAT})"
+        )));
+    }
+    let name_at = meta + META;
+    let name_bytes = file.slice(name_at, name_size).map_err(err)?;
+    let name = String::from_utf8_lossy(name_bytes)
+        .trim_end_matches('\0')
+        .to_string();
+    let buffer_at = name_at + name_size;
+    let decompressed;
+    let grid: &[u8] = match codec {
+        0 => file.slice(buffer_at, grid_size).map_err(err)?,
+        1 => {
+            let compressed = file.u64(buffer_at).map_err(err)? as usize;
+            let stream = file.slice(buffer_at + 8, compressed).map_err(err)?;
+            // The grid size comes from the file: check it against memory before allocating.
+            super::memory::check_allocation(path, grid_size as u64)?;
+            let mut out = Vec::with_capacity(grid_size);
+            flate2::read::ZlibDecoder::new(stream)
+                .take(grid_size as u64 + 1)
+                .read_to_end(&mut out)
+                .map_err(|e| err(format!("the ZIP grid buffer does not inflate: {e}")))?;
+            if out.len() != grid_size {
+                return Err(err(format!(
+                    "the ZIP grid buffer inflates to {} bytes, the header says {grid_size}",
+                    out.len()
+                )));
+            }
+            decompressed = out;
+            &decompressed
+        }
+        2 => return Err(err("codec BLOSC is not supported (use NONE or ZIP)".into())),
+        c => return Err(err(format!("unknown codec {c}"))),
+    };
+    densify(
+        path,
+        Bytes {
+            data: grid,
+            what: "grid buffer",
+        },
+        name,
+    )
+}
+
+/// Bounds-checked little-endian reads; errors say where the data ran out.
+#[derive(Clone, Copy)]
+struct Bytes<'a> {
+    data: &'a [u8],
+    what: &'static str,
+}
+
+impl<'a> Bytes<'a> {
+    fn slice(&self, at: usize, len: usize) -> std::result::Result<&'a [u8], String> {
+        at.checked_add(len)
+            .and_then(|end| self.data.get(at..end))
+            .ok_or_else(|| {
+                format!(
+                    "truncated: {len} bytes at offset {at} lie past the end of the {} ({} bytes)",
+                    self.what,
+                    self.data.len()
+                )
+            })
+    }
+    fn array<const N: usize>(&self, at: usize) -> std::result::Result<[u8; N], String> {
+        Ok(self.slice(at, N)?.try_into().expect("slice of length N"))
+    }
+    fn u16(&self, at: usize) -> std::result::Result<u16, String> {
+        Ok(u16::from_le_bytes(self.array(at)?))
+    }
+    fn u32(&self, at: usize) -> std::result::Result<u32, String> {
+        Ok(u32::from_le_bytes(self.array(at)?))
+    }
+    fn i32(&self, at: usize) -> std::result::Result<i32, String> {
+        Ok(i32::from_le_bytes(self.array(at)?))
+    }
+    fn u64(&self, at: usize) -> std::result::Result<u64, String> {
+        Ok(u64::from_le_bytes(self.array(at)?))
+    }
+    fn i64(&self, at: usize) -> std::result::Result<i64, String> {
+        Ok(i64::from_le_bytes(self.array(at)?))
+    }
+    fn f32(&self, at: usize) -> std::result::Result<f32, String> {
+        Ok(f32::from_le_bytes(self.array(at)?))
+    }
+    fn f64(&self, at: usize) -> std::result::Result<f64, String> {
+        Ok(f64::from_le_bytes(self.array(at)?))
+    }
+}
+
+/// The dense target: the index box and the voxels over it.
+struct Dense {
+    min: [i64; 3],
+    dims: [usize; 3],
+    values: Vec<f32>,
+}
+
+impl Dense {
+    /// Sets every voxel of the cube `[origin, origin + side)` that lies in the box to `value`.
+    fn fill_cube(&mut self, origin: [i64; 3], side: i64, value: f32) {
+        let lo = [0, 1, 2].map(|a| (origin[a] - self.min[a]).max(0));
+        let hi = [0, 1, 2].map(|a| (origin[a] + side - self.min[a]).min(self.dims[a] as i64));
+        if (0..3).any(|a| lo[a] >= hi[a]) {
+            return;
+        }
+        for z in lo[2]..hi[2] {
+            for y in lo[1]..hi[1] {
+                let row = (z as usize * self.dims[1] + y as usize) * self.dims[0];
+                self.values[row + lo[0] as usize..row + hi[0] as usize].fill(value);
+            }
+        }
+    }
+
+    fn set(&mut self, ijk: [i64; 3], value: f32) {
+        let l = [0, 1, 2].map(|a| ijk[a] - self.min[a]);
+        if (0..3).all(|a| l[a] >= 0 && l[a] < self.dims[a] as i64) {
+            let i = (l[2] as usize * self.dims[1] + l[1] as usize) * self.dims[0] + l[0] as usize;
+            self.values[i] = value;
+        }
+    }
+}
+
+fn densify(path: &Path, g: Bytes, name: String) -> Result<DenseVdb> {
+    let err = |m: String| Error::data(path, m);
+    if g.slice(0, 8).map_err(err)? != MAGIC {
+        return Err(err("the grid buffer has no `NanoVDB0` magic".into()));
+    }
+    if g.u32(636).map_err(err)? != GRID_TYPE_FLOAT {
+        return Err(err("the grid is not a float grid".into()));
+    }
+    // The index-to-world map must be a scale and a translation (no rotation or shear).
+    let mut scale = [0.0f64; 3];
+    for r in 0..3 {
+        for c in 0..3 {
+            let m = g.f64(384 + 8 * (3 * r + c)).map_err(err)?;
+            if r == c {
+                scale[r] = m;
+            } else if m != 0.0 {
+                return Err(err("rotated or sheared grids are not supported".into()));
+            }
+        }
+    }
+    if scale.iter().any(|s| s.is_nan() || *s <= 0.0 || s.is_infinite()) {
+        return Err(err(format!("voxel size {scale:?} is not positive")));
+    }
+    let translation = [0, 1, 2]
+        .map(|a| g.f64(528 + 8 * a))
+        .into_iter()
+        .collect::<std::result::Result<Vec<_>, _>>()
+        .map_err(err)?;
+    let tree = GRID_DATA;
+    let offset = |i: usize| -> std::result::Result<usize, String> {
+        Ok(tree + g.u64(tree + 8 * i)? as usize)
+    };
+    let (leaves, lowers, uppers, root) = (
+        offset(0).map_err(err)?,
+        offset(1).map_err(err)?,
+        offset(2).map_err(err)?,
+        offset(3).map_err(err)?,
+    );
+    let counts = [0, 1, 2]
+        .map(|i| g.u32(tree + 32 + 4 * i))
+        .into_iter()
+        .collect::<std::result::Result<Vec<_>, _>>()
+        .map_err(err)?;
+    let bbox = [0, 1, 2, 3, 4, 5]
+        .map(|i| g.i32(root + 4 * i))
+        .into_iter()
+        .collect::<std::result::Result<Vec<_>, _>>()
+        .map_err(err)?;
+    let min = [bbox[0] as i64, bbox[1] as i64, bbox[2] as i64];
+    let max = [bbox[3] as i64, bbox[4] as i64, bbox[5] as i64];
+    if (0..3).any(|a| max[a] < min[a]) {
+        return Err(err("the grid is empty (no active voxels)".into()));
+    }
+    let dims_u64 = [0, 1, 2].map(|a| (max[a] - min[a] + 1) as u64);
+    checked_volume_bytes(path, dims_u64, VoxelType::F32)?;
+    let dims = dims_u64.map(|n| n as usize);
+    let background = g.f32(root + 28).map_err(err)?;
+    let mut dense = Dense {
+        min,
+        dims,
+        values: vec![background; dims.iter().product()],
+    };
+    // Root tiles without a child: constant 4096^3 regions.
+    let table_size = g.u32(root + 24).map_err(err)? as usize;
+    for t in 0..table_size {
+        let tile = root + ROOT_TILES + t * ROOT_TILE;
+        let child = g.i64(tile + 8).map_err(err)?;
+        if child == 0 {
+            let key = g.u64(tile).map_err(err)?;
+            let value = g.f32(tile + 20).map_err(err)?;
+            dense.fill_cube(root_key_origin(key), 4096, value);
+        }
+    }
+    // Tiles of the upper (32^3 children of 128^3) and lower (16^3 children of 8^3) nodes.
+    internal_tiles(&g, &mut dense, uppers, counts[2] as usize, 5, 7).map_err(err)?;
+    internal_tiles(&g, &mut dense, lowers, counts[1] as usize, 4, 3).map_err(err)?;
+    for n in 0..counts[0] as usize {
+        let leaf = leaves + n * LEAF_SIZE;
+        // The stored minimum is of the active voxels; rounded down to 8 it is the origin.
+        let mut origin = [0i64; 3];
+        for (a, o) in origin.iter_mut().enumerate() {
+            *o = i64::from(g.i32(leaf + 4 * a).map_err(err)?).div_euclid(8) * 8;
+        }
+        let values = g.slice(leaf + LEAF_VALUES, 512 * 4).map_err(err)?;
+        for (i, v) in values.chunks_exact(4).enumerate() {
+            let ijk = [
+                origin[0] + (i >> 6) as i64,
+                origin[1] + ((i >> 3) & 7) as i64,
+                origin[2] + (i & 7) as i64,
+            ];
+            dense.set(ijk, f32::from_le_bytes(v.try_into().expect("4 bytes")));
+        }
+    }
+    let voxel_size = Vec3::new(scale[0] as f32, scale[1] as f32, scale[2] as f32);
+    let origin = Vec3::new(
+        (translation[0] + scale[0] * min[0] as f64) as f32,
+        (translation[1] + scale[1] * min[1] as f64) as f32,
+        (translation[2] + scale[2] * min[2] as f64) as f32,
+    );
+    Ok(DenseVdb {
+        data: VoxelData::F32(Grid::new(dims, dense.values)?),
+        voxel_size,
+        origin,
+        name,
+    })
+}
+
+/// Writes the non-child entries of `count` internal nodes of `log2dim` (children of
+/// `2^child_log2` voxels) at `first`, each node `2 * mask + table` bytes after its header.
+fn internal_tiles(
+    g: &Bytes,
+    dense: &mut Dense,
+    first: usize,
+    count: usize,
+    log2dim: u32,
+    child_log2: u32,
+) -> std::result::Result<(), String> {
+    let entries = 1usize << (3 * log2dim);
+    let mask_bytes = entries / 8;
+    let node_size = 32 + 2 * mask_bytes + 32 + 8 * entries;
+    let side = 1i64 << child_log2;
+    for n in 0..count {
+        let node = first + n * node_size;
+        let origin = [g.i32(node)?, g.i32(node + 4)?, g.i32(node + 8)?].map(i64::from);
+        // The bbox minimum is of the active voxels; the node's own origin is it rounded down
+        // to the node size.
+        let node_side = side << log2dim;
+        let origin = origin.map(|c| c.div_euclid(node_side) * node_side);
+        let child_mask = g.slice(node + 32 + mask_bytes, mask_bytes)?;
+        let table = node + 32 + 2 * mask_bytes + 32;
+        let dim = 1usize << log2dim;
+        for i in 0..entries {
+            if child_mask[i / 8] & (1 << (i % 8)) != 0 {
+                continue;
+            }
+            let value = g.f32(table + 8 * i)?;
+            let at = [
+                origin[0] + (i / (dim * dim)) as i64 * side,
+                origin[1] + ((i / dim) % dim) as i64 * side,
+                origin[2] + (i % dim) as i64 * side,
+            ];
+            dense.fill_cube(at, side, value);
+        }
+    }
+    Ok(())
+}
+
+/// The origin of a root tile from its 64-bit key: per axis the coordinate's 32 bits shifted
+/// right by 12 (as unsigned), in 21-bit fields with z lowest. Shifting back and reading the
+/// 32 bits as signed restores the (4096-aligned) origin.
+fn root_key_origin(key: u64) -> [i64; 3] {
+    let axis = |shift: u32| {
+        let bits = ((key >> shift) & 0x1f_ffff) as u32;
+        i64::from((bits << 12) as i32)
+    };
+    [axis(42), axis(21), axis(0)]
+}
