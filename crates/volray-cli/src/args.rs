@@ -55,6 +55,14 @@ pub struct BenchArgs {
     /// exact shadow rays (and unshadowed Phong), in one run.
     #[arg(long)]
     pub shadows: bool,
+    /// Instead of the workloads: nanoseconds per sample of the hypertexture noise (5-octave
+    /// turbulence and fractal sums, and the eroded-cube expression), single-threaded.
+    #[arg(long)]
+    pub noise: bool,
+    /// Instead of the workloads: the path-traced cloud (bench/cloud.toml) with local and with
+    /// global majorants: time, paths per second and collisions.
+    #[arg(long)]
+    pub scatter: bool,
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]

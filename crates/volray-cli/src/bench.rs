@@ -49,6 +49,13 @@ pub fn run(args: BenchArgs) -> Result<()> {
     if args.shadows {
         return crate::bench_shadows::shadows(&args);
     }
+    if args.scatter {
+        return crate::bench_scatter::scatter(&args);
+    }
+    if args.noise {
+        crate::bench_noise::noise();
+        return Ok(());
+    }
     let names: Vec<String> = if args.workloads.is_empty() {
         WORKLOADS.iter().map(|s| s.to_string()).collect()
     } else {

@@ -3,6 +3,8 @@
 
 mod args;
 mod bench;
+mod bench_noise;
+mod bench_scatter;
 mod bench_shadows;
 mod info;
 mod progress;

@@ -26,7 +26,14 @@ fn spread(pixels: &[[f32; 3]]) -> f32 {
 
 #[test]
 fn shipped_examples_render_with_content() {
-    for name in ["head", "hydrogen", "spheres-in-volume", "cloud"] {
+    for name in [
+        "head",
+        "hydrogen",
+        "spheres-in-volume",
+        "cloud",
+        "eroded-cube",
+        "fireball",
+    ] {
         let pixels = render_example_64(name);
         assert!(spread(&pixels) > 0.2, "{name} looks blank");
     }
@@ -47,4 +54,28 @@ fn volume_shows_in_front_of_the_background() {
     let centre = pixels[32 * 64 + 28];
     let corner = pixels[0];
     assert!(centre != corner);
+}
+
+#[test]
+fn documentation_scenes_render_with_content() {
+    // The building-block pictures of docs/hypertextures.md come from these scenes.
+    let dir = repo().join("docs/scenes");
+    let mut count = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let out = scratch(&format!("doc-{}", count)).join("out.pfm");
+            let run = render_to(&path, &out, &["--width", "48", "--height", "48", "-q"]);
+            assert!(
+                run.status.success(),
+                "{}: {}",
+                path.display(),
+                String::from_utf8_lossy(&run.stderr)
+            );
+            let (_, _, pixels) = read_pfm(&out);
+            assert!(spread(&pixels) > 0.2, "{} looks blank", path.display());
+            count += 1;
+        }
+    }
+    assert_eq!(count, 4, "docs/scenes should hold the four building blocks");
 }

@@ -140,7 +140,13 @@ fn marschner_lobb_shaded_and_unshaded() {
 
 #[test]
 fn shipped_examples() {
-    for name in ["head", "hydrogen", "spheres-in-volume"] {
+    for name in [
+        "head",
+        "hydrogen",
+        "spheres-in-volume",
+        "eroded-cube",
+        "fireball",
+    ] {
         let scene = load_scene(&repo().join("examples").join(format!("{name}.toml")))
             .unwrap()
             .scene;

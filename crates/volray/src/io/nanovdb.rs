@@ -213,7 +213,10 @@ fn densify(path: &Path, g: Bytes, name: String) -> Result<DenseVdb> {
             }
         }
     }
-    if scale.iter().any(|s| s.is_nan() || *s <= 0.0 || s.is_infinite()) {
+    if scale
+        .iter()
+        .any(|s| s.is_nan() || *s <= 0.0 || s.is_infinite())
+    {
         return Err(err(format!("voxel size {scale:?} is not positive")));
     }
     let translation = [0, 1, 2]

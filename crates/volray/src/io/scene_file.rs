@@ -197,7 +197,10 @@ pub enum ShadowsDesc {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VolumeDesc {
-    pub data: String,
+    pub data: Option<String>,
+    pub density: Option<String>,
+    pub resolution: Option<[usize; 3]>,
+    pub seed: Option<u64>,
     pub dims: Option<[usize; 3]>,
     #[serde(rename = "type")]
     pub voxel_type: Option<VoxelTypeDesc>,

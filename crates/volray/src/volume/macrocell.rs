@@ -22,6 +22,7 @@ pub struct MacrocellGrid {
     ranges: Vec<(f32, f32)>,
     active: Vec<bool>,
     majorants: Vec<f32>,
+    global_majorant: f32,
 }
 
 impl MacrocellGrid {
@@ -40,6 +41,7 @@ impl MacrocellGrid {
             ranges,
             active,
             majorants,
+            global_majorant: f32::INFINITY,
         }
     }
 
@@ -86,7 +88,7 @@ impl MacrocellGrid {
     /// The largest local majorant: the one global majorant of the whole volume.
     #[must_use]
     pub fn global_majorant(&self) -> f32 {
-        self.majorants.iter().copied().fold(0.0, f32::max)
+        self.global_majorant
     }
 
     /// Recomputes the local majorants `density_scale * max attenuation` over each macrocell's
@@ -96,6 +98,7 @@ impl MacrocellGrid {
         for (m, &(lo, hi)) in self.majorants.iter_mut().zip(&self.ranges) {
             *m = density_scale * transfer.max_attenuation(lo, hi);
         }
+        self.global_majorant = self.majorants.iter().copied().fold(0.0, f32::max);
     }
 
     /// Fraction of macrocells that are active.

@@ -4,6 +4,7 @@
 
 mod cell_sampler;
 mod grid;
+pub mod hypertexture;
 mod intervals;
 mod lattice;
 mod macrocell;

@@ -105,7 +105,9 @@ impl Builder<'_> {
         let mut data_files = Vec::new();
         let mut volumes = Vec::new();
         for (i, v) in file.volume.iter().enumerate() {
-            data_files.push(self.resolve(&v.data));
+            if let Some(data) = &v.data {
+                data_files.push(self.resolve(data));
+            }
             volumes.push(self.volume(i, v)?);
         }
         let scene = Scene {

@@ -3,54 +3,43 @@
 use super::{Builder, DEFAULT_CELL_STEP};
 use crate::error::Result;
 use crate::io::colormap::read_colormap;
+use crate::io::memory::checked_volume_bytes;
 use crate::io::raw::Endian;
 use crate::io::scene_file::*;
 use crate::io::volume_file::{RawLayout, load_volume};
 use crate::math::{Aabb, Vec3};
 use crate::volume::{
     Albedo, ClipPlane, Lattice, PhongParams, ScatterParams, ShadowMethod, StepSize,
-    TransferFunction, Volume, VolumeShading, VoxelType, preset,
+    TransferFunction, Volume, VolumeShading, VoxelData, VoxelType, hypertexture::Hypertexture,
+    preset,
 };
+
+/// Default baking resolution of a procedural volume, per axis.
+pub const DEFAULT_RESOLUTION: usize = 128;
 
 impl Builder<'_> {
     pub(super) fn volume(&self, i: usize, v: &VolumeDesc) -> Result<Volume> {
         let key = |k: &str| format!("volume[{i}].{k}");
-        let data_path = self.resolve(&v.data);
-        let layout = self.raw_layout(i, v)?;
-        let mut loaded = load_volume(&data_path, layout)?;
-        for (axis, _) in v
-            .flip
-            .unwrap_or_default()
-            .iter()
-            .enumerate()
-            .filter(|(_, f)| **f)
-        {
-            loaded.data.flip(axis);
-        }
-        let dims = loaded.data.dims();
-        if dims.iter().any(|&n| n < 2) {
-            return Err(self.err(
-                key("dims"),
-                format!(
-                    "{}x{}x{}: every axis needs at least 2 voxels",
-                    dims[0], dims[1], dims[2]
-                ),
-            ));
-        }
-        let spacing = match v.spacing {
-            Some(s) => {
-                let s = self.vec3(&key("spacing"), s)?;
-                if s.min_element() <= 0.0 {
-                    return Err(self.err(key("spacing"), "must be positive on every axis"));
-                }
-                s
+        let (data, bounds) = match (&v.data, &v.density) {
+            (Some(file), None) => self.sampled_data(i, v, file)?,
+            (None, Some(expression)) => self.procedural_data(i, v, expression)?,
+            (Some(_), Some(_)) => {
+                return Err(self.err(
+                    key("density"),
+                    "give data (a file) or density (an expression), not both",
+                ));
             }
-            None => loaded.spacing.unwrap_or(Vec3::ONE),
+            (None, None) => {
+                return Err(self.err(
+                    key("data"),
+                    "a volume needs data (a file) or density (an expression)",
+                ));
+            }
         };
-        let bounds = self.placement(i, v, dims, spacing)?;
+        let dims = data.dims();
         let lattice = Lattice::new(bounds, dims)
             .ok_or_else(|| self.err(key("max"), "the volume box is flat"))?;
-        let range = loaded.data.value_range().unwrap_or((0.0, 1.0));
+        let range = data.value_range().unwrap_or((0.0, 1.0));
         let transfer = self.transfer(i, &v.colormap, range)?;
         if v.cell_step.is_some() && v.world_step.is_some() {
             return Err(self.err(key("world_step"), "give cell_step or world_step, not both"));
@@ -62,7 +51,7 @@ impl Builder<'_> {
             }
         };
         let density_scale = self.non_negative(&key("density_scale"), v.density_scale, 1.0)?;
-        let mut volume = Volume::new(lattice, loaded.data, transfer, step, density_scale);
+        let mut volume = Volume::new(lattice, data, transfer, step, density_scale);
         volume.shading = match v.shading.unwrap_or(ShadingDesc::Phong) {
             ShadingDesc::Emission => VolumeShading::Emission,
             ShadingDesc::Lambert => VolumeShading::Lambert,
@@ -112,6 +101,81 @@ impl Builder<'_> {
             .map(|(j, c)| self.clip_plane(&format!("volume[{i}].clip[{j}]"), *c))
             .collect::<Result<_>>()?;
         Ok(volume)
+    }
+
+    /// The voxels of a file and the world box.
+    fn sampled_data(&self, i: usize, v: &VolumeDesc, file: &str) -> Result<(VoxelData, Aabb)> {
+        let key = |k: &str| format!("volume[{i}].{k}");
+        for (k, given) in [
+            ("resolution", v.resolution.is_some()),
+            ("seed", v.seed.is_some()),
+        ] {
+            self.unused(&key(k), given, "a volume read from a file")?;
+        }
+        let data_path = self.resolve(file);
+        let layout = self.raw_layout(i, v)?;
+        let mut loaded = load_volume(&data_path, layout)?;
+        for (axis, _) in v
+            .flip
+            .unwrap_or_default()
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| **f)
+        {
+            loaded.data.flip(axis);
+        }
+        let dims = loaded.data.dims();
+        if dims.iter().any(|&n| n < 2) {
+            return Err(self.err(
+                key("dims"),
+                format!(
+                    "{}x{}x{}: every axis needs at least 2 voxels",
+                    dims[0], dims[1], dims[2]
+                ),
+            ));
+        }
+        let spacing = match v.spacing {
+            Some(s) => {
+                let s = self.vec3(&key("spacing"), s)?;
+                if s.min_element() <= 0.0 {
+                    return Err(self.err(key("spacing"), "must be positive on every axis"));
+                }
+                s
+            }
+            None => loaded.spacing.unwrap_or(Vec3::ONE),
+        };
+        let bounds = self.placement(i, v, dims, spacing)?;
+        Ok((loaded.data, bounds))
+    }
+
+    /// A hypertexture baked at `resolution` over its box.
+    fn procedural_data(
+        &self,
+        i: usize,
+        v: &VolumeDesc,
+        expression: &str,
+    ) -> Result<(VoxelData, Aabb)> {
+        let key = |k: &str| format!("volume[{i}].{k}");
+        for (k, given) in [
+            ("dims", v.dims.is_some()),
+            ("type", v.voxel_type.is_some()),
+            ("endian", v.endian.is_some()),
+            ("offset", v.offset.is_some()),
+            ("spacing", v.spacing.is_some()),
+            ("flip", v.flip.is_some()),
+        ] {
+            self.unused(&key(k), given, "a procedural volume (density = ...)")?;
+        }
+        let dims = v.resolution.unwrap_or([DEFAULT_RESOLUTION; 3]);
+        if dims.iter().any(|&n| !(2..=2048).contains(&n)) {
+            return Err(self.err(key("resolution"), "each axis needs 2 to 2048 points"));
+        }
+        checked_volume_bytes(self.path, dims.map(|n| n as u64), VoxelType::F32)
+            .map_err(|e| self.err(key("resolution"), e.to_string()))?;
+        let bounds = self.placement(i, v, [2, 2, 2], Vec3::ONE)?;
+        let texture = Hypertexture::new(expression, bounds, v.seed.unwrap_or(0))
+            .map_err(|e| self.err(key("density"), e.to_string()))?;
+        Ok((texture.bake(bounds, dims)?, bounds))
     }
 
     /// `shadows` and `shadow_grid`: exact shadow rays or a light grid (default: half the

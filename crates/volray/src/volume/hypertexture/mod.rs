@@ -1,0 +1,117 @@
+//! Hypertextures (Perlin and Hoffert 1989): procedural densities from an expression of noise,
+//! fractal sums and shapes, baked into a float grid so they go through the same machinery as
+//! sampled data (macrocells, empty-space skipping, shadows, tracking).
+
+mod expr;
+mod noise;
+
+pub use expr::{Expr, ExprError, Func, MAX_OCTAVES};
+pub use noise::Noise;
+
+use super::{Grid, VoxelData};
+use crate::math::{Aabb, Vec3};
+
+/// A density expression bound to a box and a noise seed.
+#[derive(Clone, Debug)]
+pub struct Hypertexture {
+    expr: Expr,
+    noise: Noise,
+    center: Vec3,
+    inv_half: f32,
+}
+
+impl Hypertexture {
+    /// The hypertexture of `expression` over `bounds`, with noise `seed`.
+    pub fn new(expression: &str, bounds: Aabb, seed: u64) -> Result<Self, ExprError> {
+        let extent = bounds.max - bounds.min;
+        Ok(Hypertexture {
+            expr: Expr::parse(expression)?,
+            noise: Noise::new(seed),
+            center: 0.5 * (bounds.min + bounds.max),
+            inv_half: 2.0 / extent.max_element(),
+        })
+    }
+
+    /// Box coordinates of world point `p`: the centre at 0, the longest side spanning [-1, 1]
+    /// (the other axes in proportion, so shapes keep their aspect).
+    #[must_use]
+    pub fn local(&self, p: Vec3) -> Vec3 {
+        (p - self.center) * self.inv_half
+    }
+
+    /// The density at world point `p`, evaluated directly.
+    #[must_use]
+    pub fn density(&self, p: Vec3) -> f32 {
+        self.expr.eval(self.local(p), &self.noise)
+    }
+
+    /// The densities at the points of a lattice of `dims` spanning `bounds` (corners
+    /// included), as float voxels.
+    pub fn bake(&self, bounds: Aabb, dims: [usize; 3]) -> crate::Result<VoxelData> {
+        let cell = (bounds.max - bounds.min)
+            / Vec3::new(
+                dims[0].saturating_sub(1).max(1) as f32,
+                dims[1].saturating_sub(1).max(1) as f32,
+                dims[2].saturating_sub(1).max(1) as f32,
+            );
+        let mut values = Vec::with_capacity(dims.iter().product());
+        for k in 0..dims[2] {
+            for j in 0..dims[1] {
+                for i in 0..dims[0] {
+                    let p = bounds.min + Vec3::new(i as f32, j as f32, k as f32) * cell;
+                    values.push(self.density(p));
+                }
+            }
+        }
+        Ok(VoxelData::F32(Grid::new(dims, values)?))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Rng;
+    use crate::volume::{Lattice, sampler};
+
+    #[test]
+    fn baked_grid_matches_direct_evaluation() {
+        // The eroded cube of docs/hypertextures.md, baked at 96^3 and 192^3: the trilinear
+        // reconstruction stays within a tolerance of the direct evaluation, and the error
+        // falls as the grid is refined (measured: mean 0.0051 -> 0.0021, max 0.12 -> 0.048 on
+        // densities of 0..1; less than the 4x of smooth data, as the smoothstep edge is sharp).
+        let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
+        let text = "smoothstep(-0.05, 0.05, box(0.7) - 0.3 * turbulence(1.5, 3)) * (0.6 + 0.4 * fbm(6, 5))";
+        let h = Hypertexture::new(text, bounds, 1).unwrap();
+        let mut errors = Vec::new();
+        for n in [96usize, 192] {
+            let data = h.bake(bounds, [n, n, n]).unwrap();
+            let lattice = Lattice::new(bounds, [n, n, n]).unwrap();
+            let VoxelData::F32(grid) = &data else {
+                unreachable!()
+            };
+            let mut rng = Rng::new(5, 6);
+            let (mut sum, mut max) = (0.0f64, 0.0f32);
+            let count = 20_000;
+            for _ in 0..count {
+                let p = Vec3::new(rng.uniform(), rng.uniform(), rng.uniform()) * 1.9 - 0.95;
+                let baked = sampler::trilinear(grid, lattice.lattice_from_world(p));
+                let e = (baked - h.density(p)).abs();
+                sum += e as f64;
+                max = max.max(e);
+            }
+            errors.push((sum / count as f64, max));
+        }
+        eprintln!(
+            "baked vs direct (mean, max): 96^3 {:?}, 192^3 {:?}",
+            errors[0], errors[1]
+        );
+        let (mean96, _) = errors[0];
+        let (mean192, max192) = errors[1];
+        assert!(mean96 < 0.01, "mean error at 96^3: {mean96}");
+        assert!(
+            mean192 < 0.004 && max192 < 0.2,
+            "192^3: mean {mean192}, max {max192}"
+        );
+        assert!(mean192 < 0.5 * mean96, "refining does not help: {errors:?}");
+    }
+}
