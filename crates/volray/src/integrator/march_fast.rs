@@ -123,16 +123,31 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
         if count == 0 {
             return false;
         }
+        let mut cells = sampler.cells(l);
+        // Cells the table cannot see hold only transparent samples: when no lane's cell is
+        // occupied, the packet is skipped before any voxel is read (exact, see `occupancy`).
+        if input.ctx.accel.empty_space_skipping
+            && !cells.offsets()[..count]
+                .iter()
+                .any(|&o| volume.occupancy.is_occupied(o))
+        {
+            stats.volume_samples += count as u64;
+            if count < LANES {
+                return false;
+            }
+            k += LANES as i64;
+            continue;
+        }
         #[cfg(target_arch = "x86_64")]
-        let (values, cells) = if AVX {
+        let values = if AVX {
             // SAFETY: `AVX` is true only in the instantiation called from `fast_run_avx2`,
             // which runs on CPUs with AVX2 (and so AVX).
-            unsafe { sampler.values_avx(l) }
+            unsafe { sampler.values_of_avx(&mut cells) }
         } else {
-            sampler.values(l)
+            sampler.values_of(&mut cells)
         };
         #[cfg(not(target_arch = "x86_64"))]
-        let (values, cells) = sampler.values(l);
+        let values = sampler.values_of(&mut cells);
         #[cfg(target_arch = "x86_64")]
         let (mut color, mut alpha) = if AVX {
             // SAFETY: as for `values_avx` above.

@@ -32,6 +32,13 @@ pub struct CellPacket {
 }
 
 impl CellPacket {
+    /// The voxel offset of each lane's cell (its lowest corner).
+    #[must_use]
+    #[inline(always)]
+    pub fn offsets(&self) -> &[usize; LANES] {
+        &self.offset
+    }
+
     /// The cell of one lane, for the per-sample gradient.
     #[must_use]
     #[inline(always)]
@@ -94,7 +101,8 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     #[must_use]
     #[inline(always)]
     pub fn values(&self, l: [[f32; LANES]; 3]) -> ([f32; LANES], CellPacket) {
-        self.values_with(l, blend_lanes)
+        let mut packet = self.cells(l);
+        (self.values_of(&mut packet), packet)
     }
 
     /// [`CellSampler::values`] with the blend in explicit AVX code; the same results.
@@ -106,16 +114,41 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     #[must_use]
     #[inline]
     pub unsafe fn values_avx(&self, l: [[f32; LANES]; 3]) -> ([f32; LANES], CellPacket) {
+        let mut packet = self.cells(l);
         // SAFETY: this function itself requires AVX.
-        self.values_with(l, |c, f| unsafe { blend_lanes_avx(c, f) })
+        let values = unsafe { self.values_of_avx(&mut packet) };
+        (values, packet)
     }
 
+    /// The trilinear values of a packet whose cells [`CellSampler::cells`] found: fetches the
+    /// corners into the packet (for the gradients) and blends them.
+    #[must_use]
     #[inline(always)]
-    fn values_with(
-        &self,
-        l: [[f32; LANES]; 3],
-        blend: impl Fn(&[[f32; LANES]; 8], &[[f32; LANES]; 3]) -> [f32; LANES],
-    ) -> ([f32; LANES], CellPacket) {
+    pub fn values_of(&self, packet: &mut CellPacket) -> [f32; LANES] {
+        packet.corners = self.corners_of(packet);
+        blend_lanes(&packet.corners, &packet.frac)
+    }
+
+    /// [`CellSampler::values_of`] with the blend in explicit AVX code; the same results.
+    ///
+    /// # Safety
+    /// The CPU must support AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    #[must_use]
+    #[inline]
+    pub unsafe fn values_of_avx(&self, packet: &mut CellPacket) -> [f32; LANES] {
+        packet.corners = self.corners_of(packet);
+        // SAFETY: this function itself requires AVX.
+        unsafe { blend_lanes_avx(&packet.corners, &packet.frac) }
+    }
+
+    /// The cells of a packet of samples at lattice coordinates `l` (x, y, z lanes): base
+    /// indices, voxel offsets and fractions, lane by lane the same operations as
+    /// [`CellSampler::cell`]. No voxel is read yet, so a caller can skip empty cells first.
+    #[must_use]
+    #[inline(always)]
+    pub fn cells(&self, l: [[f32; LANES]; 3]) -> CellPacket {
         let mut packet = CellPacket {
             base: [[0; 3]; LANES],
             offset: [0; LANES],
@@ -151,10 +184,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
             ];
             packet.offset[i] = offset[i] as usize;
         }
-        packet.corners = self.corners_of(&packet);
-        let c = packet.corners;
-        let out = blend(&c, &packet.frac);
-        (out, packet)
+        packet
     }
 
     /// True when [`CellSampler::values`] may be used: every voxel offset fits an i32.

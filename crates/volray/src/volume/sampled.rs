@@ -1,8 +1,8 @@
 //! A sampled volume: lattice data in a box, its transfer function and how it is marched.
 
 use super::{
-    Lattice, MACROCELL_CELLS, MacrocellGrid, PhongParams, RescaledTransfer, ScatterParams,
-    ShadowMethod, TransferFunction, TransferTable, VolumeShading, VoxelData,
+    CellOccupancy, Lattice, MACROCELL_CELLS, MacrocellGrid, PhongParams, RescaledTransfer,
+    ScatterParams, ShadowMethod, TransferFunction, TransferTable, VolumeShading, VoxelData,
 };
 use crate::color::Rgb;
 use crate::math::{Aabb, Interval, Ray, Vec3};
@@ -60,6 +60,8 @@ pub struct Volume {
     pub table: TransferTable,
     /// Value ranges of blocks of cells and which of them the transfer function can see.
     pub macrocells: MacrocellGrid,
+    /// Which single cells the table can see (the fast path's finest skipping).
+    pub occupancy: CellOccupancy,
 }
 
 impl Volume {
@@ -82,6 +84,7 @@ impl Volume {
         let mut macrocells = MacrocellGrid::build(&data, MACROCELL_CELLS);
         macrocells.update_active(&rescaled, &table);
         macrocells.update_majorants(&transfer, density_scale);
+        let occupancy = CellOccupancy::build(&data, &table);
         let shadows = ShadowMethod::Grid {
             dims: default_light_grid(lattice.dims()),
         };
@@ -101,11 +104,12 @@ impl Volume {
             scatter: ScatterParams::default(),
             table,
             macrocells,
+            occupancy,
         }
     }
 
-    /// Replaces the transfer function: rescales it and rebuilds only the cheap part of the
-    /// macrocell grid (the activity mask), not the value ranges.
+    /// Replaces the transfer function: rescales it and rebuilds only what depends on it (the
+    /// macrocells' activity mask and majorants, the cell occupancy), not the value ranges.
     pub fn set_transfer(&mut self, transfer: TransferFunction) {
         self.rescaled = transfer.rescale(self.density_scale * self.world_step);
         self.transfer = transfer;
@@ -113,6 +117,7 @@ impl Volume {
         self.macrocells.update_active(&self.rescaled, &self.table);
         self.macrocells
             .update_majorants(&self.transfer, self.density_scale);
+        self.occupancy = CellOccupancy::build(&self.data, &self.table);
     }
 
     /// Rebuilds the macrocell grid with `cells` lattice cells per macrocell edge.

@@ -21,6 +21,9 @@ pub struct TransferTable {
     first: f32,
     scale: f32,
     last_index: f32,
+    /// `visible_before[i]`: how many of the entries before `i` have a non-zero opacity, so
+    /// "is a value range transparent?" costs two lookups.
+    visible_before: Vec<u32>,
 }
 
 impl TransferTable {
@@ -35,12 +38,20 @@ impl TransferTable {
                 let (c, a) = transfer.lookup(first + i as f32 / scale);
                 Vec4::new(c.x, c.y, c.z, a)
             })
-            .collect();
+            .collect::<Vec<Vec4>>();
+        let mut visible_before = Vec::with_capacity(TABLE_SIZE + 1);
+        let mut count = 0u32;
+        visible_before.push(0);
+        for e in &entries {
+            count += u32::from(e.w != 0.0);
+            visible_before.push(count);
+        }
         TransferTable {
             entries,
             first,
             scale,
             last_index: (TABLE_SIZE - 1) as f32,
+            visible_before,
         }
     }
 
@@ -144,18 +155,63 @@ impl TransferTable {
     /// maximum over the entries of the table cells the range touches.
     #[must_use]
     pub fn max_alpha(&self, lo: f32, hi: f32) -> f32 {
-        let i0 = self.position(lo).floor() as usize;
-        let i1 = (self.position(hi).ceil() as usize).min(TABLE_SIZE - 1);
-        self.entries[i0.min(i1)..=i1]
+        let (i0, i1) = self.entries_touched(lo, hi);
+        self.entries[i0..=i1]
             .iter()
             .map(|e| e.w)
             .fold(0.0, f32::max)
+    }
+
+    /// True when [`TransferTable::lookup`] gives zero opacity for every value in `[lo, hi]`:
+    /// the same entries as [`TransferTable::max_alpha`], counted in constant time.
+    #[must_use]
+    #[inline]
+    pub fn is_transparent(&self, lo: f32, hi: f32) -> bool {
+        let (i0, i1) = self.entries_touched(lo, hi);
+        self.visible_before[i1 + 1] == self.visible_before[i0]
+    }
+
+    /// The first and last table entries a lookup of a value in `[lo, hi]` can read.
+    #[inline]
+    fn entries_touched(&self, lo: f32, hi: f32) -> (usize, usize) {
+        let i0 = self.position(lo).floor() as usize;
+        let i1 = (self.position(hi).ceil() as usize).min(TABLE_SIZE - 1);
+        (i0.min(i1), i1)
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn transparency_query_agrees_with_max_alpha() {
+        let p = |value, attenuation| ControlPoint {
+            value,
+            color: Rgb::ONE,
+            attenuation,
+        };
+        let tf = TransferFunction::new(vec![
+            p(0.0, 0.0),
+            p(40.0, 0.0),
+            p(50.0, 2.0),
+            p(60.0, 0.0),
+            p(90.0, 0.0),
+            p(100.0, 1.0),
+        ])
+        .unwrap()
+        .rescale(0.5);
+        let table = TransferTable::new(&tf);
+        let mut checked = [0, 0];
+        for i in 0..2000 {
+            let lo = (i as f32 * 0.618).fract() * 120.0 - 10.0;
+            let hi = lo + (i as f32 * 0.377).fract() * 30.0;
+            let transparent = table.is_transparent(lo, hi);
+            assert_eq!(transparent, table.max_alpha(lo, hi) == 0.0, "[{lo}, {hi}]");
+            checked[usize::from(transparent)] += 1;
+        }
+        assert!(checked[0] > 100 && checked[1] > 100, "{checked:?}");
+    }
     use crate::volume::{ControlPoint, TransferFunction};
 
     #[test]

@@ -1,0 +1,144 @@
+//! Cell occupancy: one bit per lattice cell, set when a trilinear sample in the cell can have a
+//! non-zero opacity under the transfer-function table. The fast path tests the bits of a packet's
+//! cells before fetching any voxel, and skips the packet when none is set: empty-space skipping
+//! at the finest grain, inside the active macrocells. Exact: a sample is a convex combination of
+//! its cell's 8 corners, so their range (widened for rounding as the macrocells are) bounds it.
+//! Depends on the data and the transfer function; rebuilt with the activity mask.
+
+use super::{Grid, TransferTable, Voxel, VoxelData};
+use crate::with_grid;
+
+/// The occupancy bits, indexed like voxels (the cell whose lowest corner is voxel `o` has bit
+/// `o`; the bits of the last row, column and slice, which start no cell, stay clear).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CellOccupancy {
+    bits: Vec<u64>,
+}
+
+impl CellOccupancy {
+    /// The occupancy of `data`'s cells under `table`.
+    #[must_use]
+    pub fn build(data: &VoxelData, table: &TransferTable) -> Self {
+        with_grid!(data, g => build(g, table))
+    }
+
+    /// True when the cell starting at voxel offset `offset` may hold a visible sample.
+    #[must_use]
+    #[inline(always)]
+    pub fn is_occupied(&self, offset: usize) -> bool {
+        // Offsets are cell corners, below the voxel count the bits cover.
+        self.bits[offset >> 6] & (1u64 << (offset & 63)) != 0
+    }
+
+    /// Fraction of cells (of all voxels' bits) that are occupied.
+    #[must_use]
+    pub fn occupied_fraction(&self, voxels: usize) -> f32 {
+        let set: u32 = self.bits.iter().map(|w| w.count_ones()).sum();
+        set as f32 / voxels.max(1) as f32
+    }
+}
+
+fn build<T: Voxel>(grid: &Grid<T>, table: &TransferTable) -> CellOccupancy {
+    let [nx, ny, nz] = grid.dims();
+    let data = grid.data();
+    let mut bits = vec![0u64; data.len().div_ceil(64)];
+    // Per pair of rows (y, y + 1) of one slice: the min and max over x, x + 1 of both rows.
+    let mut lo_z = vec![0.0f32; nx];
+    let mut hi_z = vec![0.0f32; nx];
+    let pair_range = |row0: &[T], row1: &[T], lo: &mut [f32], hi: &mut [f32]| {
+        for x in 0..nx - 1 {
+            let (a, b) = (row0[x].to_f32(), row0[x + 1].to_f32());
+            let (c, d) = (row1[x].to_f32(), row1[x + 1].to_f32());
+            lo[x] = a.min(b).min(c.min(d));
+            hi[x] = a.max(b).max(c.max(d));
+        }
+    };
+    let mut lo_next = vec![0.0f32; nx];
+    let mut hi_next = vec![0.0f32; nx];
+    for z in 0..nz - 1 {
+        for y in 0..ny - 1 {
+            let row = |yy: usize, zz: usize| &data[(zz * ny + yy) * nx..][..nx];
+            pair_range(row(y, z), row(y + 1, z), &mut lo_z, &mut hi_z);
+            pair_range(row(y, z + 1), row(y + 1, z + 1), &mut lo_next, &mut hi_next);
+            let base = (z * ny + y) * nx;
+            for x in 0..nx - 1 {
+                let lo = lo_z[x].min(lo_next[x]);
+                let hi = hi_z[x].max(hi_next[x]);
+                // The same widening as the macrocell ranges, for the interpolation's rounding.
+                let pad = 1e-5 * lo.abs().max(hi.abs()).max(1.0);
+                if !table.is_transparent(lo - pad, hi + pad) {
+                    let o = base + x;
+                    bits[o >> 6] |= 1u64 << (o & 63);
+                }
+            }
+        }
+    }
+    CellOccupancy { bits }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::color::Rgb;
+    use crate::math::Vec3;
+    use crate::volume::{CellSampler, ControlPoint, TransferFunction};
+
+    #[test]
+    fn unoccupied_cells_only_hold_transparent_samples() {
+        let dims = [11, 9, 7];
+        let count: usize = dims.iter().product();
+        // A smooth field (so cell ranges are narrow): 20 per x step, 3 per y step, 1 per z step.
+        let data: Vec<u8> = (0..count)
+            .map(|i| {
+                let (x, y, z) = (
+                    i % dims[0],
+                    (i / dims[0]) % dims[1],
+                    i / (dims[0] * dims[1]),
+                );
+                (x * 20 + y * 3 + z) as u8
+            })
+            .collect();
+        let grid = Grid::new(dims, data).unwrap();
+        let p = |value, attenuation| ControlPoint {
+            value,
+            color: Rgb::ONE,
+            attenuation,
+        };
+        // Visible only in a narrow band of values.
+        let tf = TransferFunction::new(vec![
+            p(0.0, 0.0),
+            p(120.0, 0.0),
+            p(125.0, 5.0),
+            p(130.0, 0.0),
+            p(255.0, 0.0),
+        ])
+        .unwrap()
+        .rescale(0.5);
+        let table = TransferTable::new(&tf);
+        let occupancy = CellOccupancy::build(&VoxelData::U8(grid.clone()), &table);
+        let sampler = CellSampler::new(&grid, Vec3::ONE);
+        let (mut empty, mut full) = (0, 0);
+        for i in 0..20_000 {
+            let f = i as f32;
+            let l = Vec3::new(
+                (f * 0.137).fract() * 10.0,
+                (f * 0.291).fract() * 8.0,
+                (f * 0.533).fract() * 6.0,
+            );
+            let cell = sampler.cell(l);
+            let offset = cell_offset(l, dims);
+            if occupancy.is_occupied(offset) {
+                full += 1;
+            } else {
+                empty += 1;
+                assert_eq!(table.lookup(sampler.value(&cell)).1, 0.0, "{l}");
+            }
+        }
+        assert!(empty > 1000 && full > 1000, "{empty} {full}");
+    }
+
+    fn cell_offset(l: Vec3, dims: [usize; 3]) -> usize {
+        let b = [0, 1, 2].map(|a| (l[a] as usize).min(dims[a] - 2));
+        b[0] + dims[0] * (b[1] + dims[1] * b[2])
+    }
+}
