@@ -124,8 +124,9 @@ fn a_slab_casts_a_tinted_shadow_on_the_floor() {
     // light: the floor receives E * T with T = exp(-a * mu * L) per channel, and the camera sees
     // it through the slab once more with the grey T_view = exp(-mu * L) of the compositing.
     let (mu, length) = (1.5f32, 0.5f32);
+    let absorption = Rgb::new(0.25, 1.0, 2.0);
     let mut v = constant_volume(slab(1.0, 1.0 + length), Rgb::ZERO, mu);
-    v.absorption = Rgb::new(0.25, 1.0, 2.0);
+    v.absorption = absorption;
     let floor = Object {
         shape: Shape::Plane {
             point: Vec3::ZERO,
@@ -139,15 +140,11 @@ fn a_slab_casts_a_tinted_shadow_on_the_floor() {
     };
     let s = scene(vec![v], vec![floor], vec![light]);
     let (image, _) = render(&s, RenderOptions::default(), &|_, _| {}).unwrap();
-    let shadow = (-v_absorption() * mu * length).exp();
+    let shadow = (-absorption * mu * length).exp();
     let view = (-mu * length).exp();
     let want = Rgb::new(0.5, 0.6, 0.7) * shadow * view;
     let got = image.get(2, 2);
     assert!((got - want).abs().max_element() < 1e-3, "{got} vs {want}");
-}
-
-fn v_absorption() -> Rgb {
-    Rgb::new(0.25, 1.0, 2.0)
 }
 
 fn render_with(scene: &Scene, accel: Accel) -> (Image, RenderStats) {

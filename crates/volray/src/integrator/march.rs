@@ -68,28 +68,22 @@ impl MarchInput<'_> {
     /// The shaded colour of a visible sample (lit models only): Phong/Lambert as
     /// [`shade_sample_lit`], with self-shadowing when the model asks for it.
     pub(super) fn shade(&self, color: Rgb, gradient: Vec3, p: Vec3, stats: &mut RayStats) -> Rgb {
-        let lights = &self.ctx.scene.lights;
-        if self.volume.shading == VolumeShading::PhongShadowed {
-            shade_sample_lit(
-                self.volume,
-                color,
-                gradient,
-                p,
-                self.ray.dir,
-                lights,
-                &mut |index, _: &LightSample| self.visibility(index, p, stats),
-            )
-        } else {
-            shade_sample_lit(
-                self.volume,
-                color,
-                gradient,
-                p,
-                self.ray.dir,
-                lights,
-                &mut |_, _| Rgb::ONE,
-            )
-        }
+        let shadowed = self.volume.shading == VolumeShading::PhongShadowed;
+        shade_sample_lit(
+            self.volume,
+            color,
+            gradient,
+            p,
+            self.ray.dir,
+            &self.ctx.scene.lights,
+            &mut |index, _: &LightSample| {
+                if shadowed {
+                    self.visibility(index, p, stats)
+                } else {
+                    Rgb::ONE
+                }
+            },
+        )
     }
 }
 
