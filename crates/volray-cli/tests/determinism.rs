@@ -64,10 +64,17 @@ fn progressive_passes_end_in_the_same_image() {
         let mut args = vec!["--width", "24", "--height", "16", "--spp", "5", "-q"];
         args.extend_from_slice(extra);
         let run = render_to(&scene, &out, &args);
-        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
         outputs.push(std::fs::read(&out).unwrap());
     }
-    assert_eq!(outputs[0], outputs[1], "progressive output ends in a different image");
+    assert_eq!(
+        outputs[0], outputs[1],
+        "progressive output ends in a different image"
+    );
     // No temporary file is left beside the output.
     let left: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()

@@ -55,21 +55,25 @@ fn build<T: Voxel>(grid: &Grid<T>, table: &TransferTable) -> CellOccupancy {
     };
     let mut lo_next = vec![0.0f32; nx];
     let mut hi_next = vec![0.0f32; nx];
+    let mut transparent = vec![false; nx - 1];
     for z in 0..nz - 1 {
         for y in 0..ny - 1 {
             let row = |yy: usize, zz: usize| &data[(zz * ny + yy) * nx..][..nx];
             pair_range(row(y, z), row(y + 1, z), &mut lo_z, &mut hi_z);
             pair_range(row(y, z + 1), row(y + 1, z + 1), &mut lo_next, &mut hi_next);
-            let base = (z * ny + y) * nx;
             for x in 0..nx - 1 {
                 let lo = lo_z[x].min(lo_next[x]);
                 let hi = hi_z[x].max(hi_next[x]);
                 // The same widening as the macrocell ranges, for the interpolation's rounding.
                 let pad = 1e-5 * lo.abs().max(hi.abs()).max(1.0);
-                if !table.is_transparent(lo - pad, hi + pad) {
-                    let o = base + x;
-                    bits[o >> 6] |= 1u64 << (o & 63);
-                }
+                lo_z[x] = lo - pad;
+                hi_z[x] = hi + pad;
+            }
+            table.transparent_ranges(&lo_z[..nx - 1], &hi_z[..nx - 1], &mut transparent);
+            let base = (z * ny + y) * nx;
+            for (x, &t) in transparent.iter().enumerate() {
+                let o = base + x;
+                bits[o >> 6] |= u64::from(!t) << (o & 63);
             }
         }
     }

@@ -171,11 +171,40 @@ impl TransferTable {
         self.visible_before[i1 + 1] == self.visible_before[i0]
     }
 
+    /// [`TransferTable::is_transparent`] for many ranges `[lo[i], hi[i]]` at once, into
+    /// `out[i]`: the same arithmetic written over arrays, so the positions vectorize.
+    pub fn transparent_ranges(&self, lo: &[f32], hi: &[f32], out: &mut [bool]) {
+        const CHUNK: usize = 64;
+        let n = out.len().min(lo.len()).min(hi.len());
+        let mut i0 = [0u32; CHUNK];
+        let mut i1 = [0u32; CHUNK];
+        for start in (0..n).step_by(CHUNK) {
+            let len = CHUNK.min(n - start);
+            for j in 0..len {
+                let x0 = self.position(lo[start + j]);
+                let x1 = self.position(hi[start + j]);
+                let f1 = x1 as u32;
+                let c1 = (f1 + u32::from((f1 as f32) < x1)).min(TABLE_SIZE as u32 - 1);
+                i0[j] = (x0 as u32).min(c1);
+                i1[j] = c1;
+            }
+            for j in 0..len {
+                out[start + j] =
+                    self.visible_before[i1[j] as usize + 1] == self.visible_before[i0[j] as usize];
+            }
+        }
+    }
+
     /// The first and last table entries a lookup of a value in `[lo, hi]` can read.
     #[inline]
     fn entries_touched(&self, lo: f32, hi: f32) -> (usize, usize) {
-        let i0 = self.position(lo).floor() as usize;
-        let i1 = (self.position(hi).ceil() as usize).min(TABLE_SIZE - 1);
+        // Positions are finite and in [0, TABLE_SIZE - 1]: truncation is the floor, and the
+        // ceiling is one more unless the position is whole (no libm calls: the occupancy
+        // build asks this for every cell).
+        let (x0, x1) = (self.position(lo), self.position(hi));
+        let i0 = x0 as usize;
+        let f1 = x1 as usize;
+        let i1 = (f1 + usize::from((f1 as f32) < x1)).min(TABLE_SIZE - 1);
         (i0.min(i1), i1)
     }
 }
@@ -208,6 +237,9 @@ mod tests {
             let hi = lo + (i as f32 * 0.377).fract() * 30.0;
             let transparent = table.is_transparent(lo, hi);
             assert_eq!(transparent, table.max_alpha(lo, hi) == 0.0, "[{lo}, {hi}]");
+            let mut row = [false];
+            table.transparent_ranges(&[lo], &[hi], &mut row);
+            assert_eq!(row[0], transparent);
             checked[usize::from(transparent)] += 1;
         }
         assert!(checked[0] > 100 && checked[1] > 100, "{checked:?}");
