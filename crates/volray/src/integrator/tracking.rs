@@ -10,15 +10,20 @@ use super::RayStats;
 use crate::color::Rgb;
 use crate::math::{Interval, Ray, Rng, Vec3};
 use crate::scene::MajorantKind;
-use crate::volume::{MacrocellIter, Volume, sampler};
+use crate::volume::{CellSampler, MacrocellIter, Volume};
 use crate::with_grid;
 
 /// Extinction `sigma_t` and transfer-function colour of a medium at world point `p`: the
-/// trilinear value through the exact transfer function, times `density_scale`.
+/// trilinear value (the cell sampler's, equal to the reference sampler's up to rounding)
+/// through the exact transfer function, times `density_scale`.
 #[must_use]
 pub fn medium_at(volume: &Volume, p: Vec3) -> (f32, Rgb) {
     let l = volume.lattice.lattice_from_world(p);
-    let value = with_grid!(&volume.data, g => sampler::trilinear(g, l));
+    let cellsize = volume.lattice.cellsize();
+    let value = with_grid!(&volume.data, g => {
+        let cells = CellSampler::new(g, cellsize);
+        cells.value(&cells.cell(l))
+    });
     let (color, attenuation) = volume.transfer.lookup(value);
     (attenuation * volume.density_scale, color)
 }
