@@ -33,6 +33,7 @@ fn shipped_examples_render_with_content() {
         "cloud",
         "eroded-cube",
         "fireball",
+        "cloud-puff",
     ] {
         let pixels = render_example_64(name);
         assert!(spread(&pixels) > 0.2, "{name} looks blank");
