@@ -105,12 +105,13 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         (self.values_of(&mut packet), packet)
     }
 
-    /// [`CellSampler::values`] with the blend in explicit AVX code; the same results.
+    /// [`CellSampler::values`] with the blend in explicit AVX code (and the `u8` corner fetch
+    /// in AVX2); the same results.
     ///
     /// # Safety
-    /// The CPU must support AVX.
+    /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
+    #[target_feature(enable = "avx2")]
     #[must_use]
     #[inline]
     pub unsafe fn values_avx(&self, l: [[f32; LANES]; 3]) -> ([f32; LANES], CellPacket) {
@@ -129,16 +130,22 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         blend_lanes(&packet.corners, &packet.frac)
     }
 
-    /// [`CellSampler::values_of`] with the blend in explicit AVX code; the same results.
+    /// [`CellSampler::values_of`] with the blend in explicit AVX code and, for `u8` voxels, the
+    /// corners fetched by [`corners_u8_avx2`]; the same results.
     ///
     /// # Safety
-    /// The CPU must support AVX.
+    /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
+    #[target_feature(enable = "avx2")]
     #[must_use]
     #[inline]
     pub unsafe fn values_of_avx(&self, packet: &mut CellPacket) -> [f32; LANES] {
-        packet.corners = self.corners_of(packet);
+        packet.corners = match T::as_u8(self.data) {
+            // SAFETY: this function requires AVX2; the offsets are cell corners, as for
+            // `corners_of`, so every pair is in bounds.
+            Some(bytes) => unsafe { corners_u8_avx2(bytes, &packet.offset, self.rows()) },
+            None => self.corners_of(packet),
+        };
         // SAFETY: this function itself requires AVX.
         unsafe { blend_lanes_avx(&packet.corners, &packet.frac) }
     }
@@ -197,8 +204,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     /// come from one unaligned two-voxel load (half the loads of fetching them one by one).
     #[inline(always)]
     fn corners_of(&self, packet: &CellPacket) -> [[f32; LANES]; 8] {
-        let (sy, sz) = (self.stride_y, self.stride_z);
-        let rows = [0, sy, sz, sz + sy];
+        let rows = self.rows();
         let mut c = [[0.0f32; LANES]; 8];
         for (r, &row) in rows.iter().enumerate() {
             for i in 0..LANES {
@@ -213,6 +219,14 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
             }
         }
         c
+    }
+
+    /// Offsets of a cell's four x-rows of corners from its lowest corner: `(y, z)`, `(y + 1, z)`,
+    /// `(y, z + 1)`, `(y + 1, z + 1)`.
+    #[inline(always)]
+    fn rows(&self) -> [usize; 4] {
+        let (sy, sz) = (self.stride_y, self.stride_z);
+        [0, sy, sz, sz + sy]
     }
 
     /// The voxel at a linear offset. Every offset used here is a cell corner (base index at most
@@ -433,6 +447,55 @@ unsafe fn blend_lanes_avx(c: &[[f32; LANES]; 8], frac: &[[f32; LANES]; 3]) -> [f
     }
 }
 
+/// [`CellSampler::corners_of`] for `u8` voxels in AVX2: per row, the eight lanes' two-voxel
+/// pairs go into one 128-bit register (eight 16-bit inserts instead of sixteen byte inserts),
+/// one byte shuffle splits the first and second voxel of each pair, and two widening
+/// conversions give the two corner rows as floats. Exact (bytes convert exactly), so the same
+/// values as the portable fetch.
+///
+/// # Safety
+/// The CPU must support AVX2, and every `offsets[i] + rows[r] + 1` must be inside `data`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn corners_u8_avx2(
+    data: &[u8],
+    offsets: &[usize; LANES],
+    rows: [usize; 4],
+) -> [[f32; LANES]; 8] {
+    use std::arch::x86_64::*;
+    let mut c = [[0.0f32; LANES]; 8];
+    // SAFETY: the caller guarantees the pairs are in bounds and the CPU has AVX2; the stores
+    // cover exactly one [f32; 8] row each.
+    unsafe {
+        let base = data.as_ptr();
+        let split = _mm_setr_epi8(0, 2, 4, 6, 8, 10, 12, 14, 1, 3, 5, 7, 9, 11, 13, 15);
+        for (r, &row) in rows.iter().enumerate() {
+            let pair = |i: usize| {
+                debug_assert!(offsets[i] + row + 1 < data.len());
+                base.add(offsets[i] + row).cast::<i16>().read_unaligned()
+            };
+            let v = _mm_setr_epi16(
+                pair(0),
+                pair(1),
+                pair(2),
+                pair(3),
+                pair(4),
+                pair(5),
+                pair(6),
+                pair(7),
+            );
+            // Low 8 bytes: the first voxel of each pair (x), high 8: the second (x + 1).
+            let s = _mm_shuffle_epi8(v, split);
+            let x0 = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(s));
+            let x1 = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_srli_si128::<8>(s)));
+            _mm256_storeu_ps(c[2 * r].as_mut_ptr(), x0);
+            _mm256_storeu_ps(c[2 * r + 1].as_mut_ptr(), x1);
+        }
+    }
+    c
+}
+
 /// Trilinear blend of corners ordered `[z][y][x]`, in the same order of operations as the
 /// reference sampler so both give the same bits for the same inputs.
 #[inline(always)]
@@ -455,8 +518,14 @@ mod tests {
     fn packets_equal_single_samples() {
         let dims = [7, 5, 6];
         let count: usize = dims.iter().product();
-        let data: Vec<u16> = (0..count).map(|i| (i * 7919 % 1000) as u16).collect();
-        let grid = Grid::new(dims, data).unwrap();
+        let wide: Vec<u16> = (0..count).map(|i| (i * 7919 % 1000) as u16).collect();
+        packets_equal_single_samples_for(Grid::new(dims, wide).unwrap());
+        // u8 voxels take their own AVX2 corner fetch.
+        let bytes: Vec<u8> = (0..count).map(|i| (i * 7919 % 251) as u8).collect();
+        packets_equal_single_samples_for(Grid::new(dims, bytes).unwrap());
+    }
+
+    fn packets_equal_single_samples_for<T: Voxel>(grid: Grid<T>) {
         let fast = CellSampler::new(&grid, Vec3::ONE);
         let mut l = [[0.0f32; LANES]; 3];
         for i in 0..LANES {
@@ -466,8 +535,8 @@ mod tests {
         }
         let (values, packet) = fast.values(l);
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx") {
-            // SAFETY: AVX is present.
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: AVX2 is present.
             let (avx, avx_packet) = unsafe { fast.values_avx(l) };
             assert_eq!(avx, values);
             // SAFETY: AVX is present.

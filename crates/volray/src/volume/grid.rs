@@ -73,12 +73,32 @@ impl VoxelType {
 pub trait Voxel: Copy + Send + Sync + 'static {
     /// The value as f32 (exact for 8/16-bit integers, rounded for wider types).
     fn to_f32(self) -> f32;
+
+    /// The voxels as bytes when `Self` is `u8` (the fast path has a byte-specific corner
+    /// fetch), `None` otherwise.
+    #[inline(always)]
+    fn as_u8(data: &[Self]) -> Option<&[u8]> {
+        let _ = data;
+        None
+    }
 }
 
 macro_rules! impl_voxel {
     ($($t:ty),*) => { $(impl Voxel for $t { #[inline] fn to_f32(self) -> f32 { self as f32 } })* };
 }
-impl_voxel!(u8, i8, u16, i16, u32, i32, f32, f64);
+impl_voxel!(i8, u16, i16, u32, i32, f32, f64);
+
+impl Voxel for u8 {
+    #[inline]
+    fn to_f32(self) -> f32 {
+        self as f32
+    }
+
+    #[inline(always)]
+    fn as_u8(data: &[u8]) -> Option<&[u8]> {
+        Some(data)
+    }
+}
 
 /// A dense 3D array, x varying fastest (`index = x + nx * (y + ny * z)`).
 #[derive(Clone, Debug, PartialEq)]
