@@ -278,35 +278,26 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     }
 
     /// [`CellSampler::gradients`] with the arithmetic in explicit AVX code: the 24 neighbours
-    /// outside each cell are loaded lane by lane (the corners come from the packet), then the
-    /// differences and the blend run 8-wide. The same formula as the scalar gradient (weights
-    /// `1/h` or `1/(2h)`, exact halving), so the same bits.
+    /// outside each cell are loaded lane by lane (the corners come from the packet; `u8`
+    /// neighbours by [`neighbours_u8_avx2`]), then the differences and the blend run 8-wide.
+    /// The same formula as the scalar gradient (weights `1/h` or `1/(2h)`, exact halving), so
+    /// the same bits.
     ///
     /// # Safety
-    /// The CPU must support AVX.
+    /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
+    #[target_feature(enable = "avx2")]
     #[must_use]
     #[inline]
     pub unsafe fn gradients_avx(&self, packet: &CellPacket) -> [[f32; LANES]; 3] {
         use std::arch::x86_64::*;
         let c = &packet.corners;
-        let (sy, sz) = (self.stride_y, self.stride_z);
-        let strides = [1, sy, sz];
-        // Per axis: the 4 lines of the cell along it, as (corner at the low end, line offset).
-        let lines = [
-            [(0, 0), (2, sy), (4, sz), (6, sy + sz)],
-            [(0, 0), (1, 1), (4, sz), (5, 1 + sz)],
-            [(0, 0), (1, 1), (2, sy), (3, 1 + sy)],
-        ];
         let bit = [1, 2, 4];
         let mut out = [[0.0f32; LANES]; 3];
         for axis in 0..3 {
-            let mut below = [[0.0f32; LANES]; 4];
-            let mut above = [[0.0f32; LANES]; 4];
             let mut w_below = [0.0f32; LANES];
             let mut w_above = [0.0f32; LANES];
-            let s = strides[axis];
+            let mut steps = [(0usize, 0usize); LANES];
             let inv_h = self.inv_cellsize[axis];
             for i in 0..LANES {
                 let b = packet.base[i][axis];
@@ -314,18 +305,20 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
                 let (dm, dp) = (usize::from(b > 0), if b + 2 < self.n[axis] { 2 } else { 1 });
                 w_below[i] = if dm == 1 { 0.5 * inv_h } else { inv_h };
                 w_above[i] = if dp == 2 { 0.5 * inv_h } else { inv_h };
-                for (line, &(_, off)) in lines[axis].iter().enumerate() {
-                    let o = packet.offset[i] + off;
-                    below[line][i] = self.at(o - dm * s);
-                    above[line][i] = self.at(o + dp * s);
-                }
+                steps[i] = (dm, dp);
             }
+            let (below, above) = match T::as_u8(self.data) {
+                // SAFETY: this function requires AVX2; the neighbours are inside the lattice
+                // (clamped at the faces), as for the generic fetch.
+                Some(bytes) => unsafe { self.neighbours_u8_avx2(bytes, packet, axis, &steps) },
+                None => self.neighbours(packet, axis, &steps),
+            };
             // SAFETY: loads and stores of whole [f32; 8] arrays.
             unsafe {
                 let load = |a: &[f32; LANES]| _mm256_loadu_ps(a.as_ptr());
                 let (wm, wp) = (load(&w_below), load(&w_above));
                 let mut g = [[0.0f32; LANES]; 8];
-                for (line, &(k0, _)) in lines[axis].iter().enumerate() {
+                for (line, &k0) in LINE_CORNERS[axis].iter().enumerate() {
                     let k1 = k0 + bit[axis];
                     let (c0, c1) = (load(&c[k0]), load(&c[k1]));
                     _mm256_storeu_ps(
@@ -341,6 +334,123 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
             }
         }
         out
+    }
+
+    /// Offsets from a cell's lowest corner of the 4 lines of the cell along `axis`, in the
+    /// order of [`LINE_CORNERS`].
+    #[inline(always)]
+    fn line_offsets(&self, axis: usize) -> [usize; 4] {
+        let (sy, sz) = (self.stride_y, self.stride_z);
+        [[0, sy, sz, sy + sz], [0, 1, sz, 1 + sz], [0, 1, sy, 1 + sy]][axis]
+    }
+
+    /// The voxels one step below and above the cell along `axis` on each of its 4 lines, lane
+    /// by lane (`steps[i]`: how far below and above, 1 or 0 and 2 or 1 at the faces).
+    #[inline(always)]
+    fn neighbours(
+        &self,
+        packet: &CellPacket,
+        axis: usize,
+        steps: &[(usize, usize); LANES],
+    ) -> ([[f32; LANES]; 4], [[f32; LANES]; 4]) {
+        let s = [1, self.stride_y, self.stride_z][axis];
+        let mut below = [[0.0f32; LANES]; 4];
+        let mut above = [[0.0f32; LANES]; 4];
+        for i in 0..LANES {
+            let (dm, dp) = steps[i];
+            for (line, &off) in self.line_offsets(axis).iter().enumerate() {
+                let o = packet.offset[i] + off;
+                below[line][i] = self.at(o - dm * s);
+                above[line][i] = self.at(o + dp * s);
+            }
+        }
+        (below, above)
+    }
+
+    /// [`CellSampler::neighbours`] for `u8` voxels in AVX2. Along y and z the cell's lines come
+    /// in x-adjacent pairs, so each lane's two neighbours are one 16-bit load and eight lanes
+    /// fill one register (then a byte shuffle splits the pair, as in [`corners_u8_avx2`]);
+    /// along x the bytes are inserted one by one. Bytes convert exactly: the same values.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2, and the packet's cells and steps must lie in the lattice.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn neighbours_u8_avx2(
+        &self,
+        bytes: &[u8],
+        packet: &CellPacket,
+        axis: usize,
+        steps: &[(usize, usize); LANES],
+    ) -> ([[f32; LANES]; 4], [[f32; LANES]; 4]) {
+        use std::arch::x86_64::*;
+        let s = [1, self.stride_y, self.stride_z][axis];
+        let offsets = self.line_offsets(axis);
+        let mut below = [[0.0f32; LANES]; 4];
+        let mut above = [[0.0f32; LANES]; 4];
+        let base = bytes.as_ptr();
+        // SAFETY: every address is a lattice voxel (cells and face-clamped steps are inside);
+        // the stores cover whole [f32; 8] rows.
+        unsafe {
+            let to_f32 = |v: __m128i| _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(v));
+            if axis == 0 {
+                for (line, &off) in offsets.iter().enumerate() {
+                    let at = |i: usize, d: isize| {
+                        let o = (packet.offset[i] + off) as isize + d;
+                        *base.offset(o) as i8
+                    };
+                    let lane = |i: usize| steps[i];
+                    let v = _mm_setr_epi8(
+                        at(0, -(lane(0).0 as isize)),
+                        at(1, -(lane(1).0 as isize)),
+                        at(2, -(lane(2).0 as isize)),
+                        at(3, -(lane(3).0 as isize)),
+                        at(4, -(lane(4).0 as isize)),
+                        at(5, -(lane(5).0 as isize)),
+                        at(6, -(lane(6).0 as isize)),
+                        at(7, -(lane(7).0 as isize)),
+                        at(0, lane(0).1 as isize),
+                        at(1, lane(1).1 as isize),
+                        at(2, lane(2).1 as isize),
+                        at(3, lane(3).1 as isize),
+                        at(4, lane(4).1 as isize),
+                        at(5, lane(5).1 as isize),
+                        at(6, lane(6).1 as isize),
+                        at(7, lane(7).1 as isize),
+                    );
+                    _mm256_storeu_ps(below[line].as_mut_ptr(), to_f32(v));
+                    _mm256_storeu_ps(above[line].as_mut_ptr(), to_f32(_mm_srli_si128::<8>(v)));
+                }
+            } else {
+                let split = _mm_setr_epi8(0, 2, 4, 6, 8, 10, 12, 14, 1, 3, 5, 7, 9, 11, 13, 15);
+                // Lines (0, 1) and (2, 3) are x-adjacent pairs along y and along z.
+                for pair in 0..2 {
+                    let off = offsets[2 * pair];
+                    for (dir, out) in [(-1isize, &mut below), (1, &mut above)] {
+                        let at = |i: usize| {
+                            let (dm, dp) = steps[i];
+                            let d = if dir < 0 {
+                                -((dm * s) as isize)
+                            } else {
+                                (dp * s) as isize
+                            };
+                            let o = (packet.offset[i] + off) as isize + d;
+                            base.offset(o).cast::<i16>().read_unaligned()
+                        };
+                        let v =
+                            _mm_setr_epi16(at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7));
+                        let v = _mm_shuffle_epi8(v, split);
+                        _mm256_storeu_ps(out[2 * pair].as_mut_ptr(), to_f32(v));
+                        _mm256_storeu_ps(
+                            out[2 * pair + 1].as_mut_ptr(),
+                            to_f32(_mm_srli_si128::<8>(v)),
+                        );
+                    }
+                }
+            }
+        }
+        (below, above)
     }
 
     /// The blended lattice gradient in the cell (value per world unit), as
@@ -446,6 +556,10 @@ unsafe fn blend_lanes_avx(c: &[[f32; LANES]; 8], frac: &[[f32; LANES]; 3]) -> [f
         out
     }
 }
+
+/// The corner (index `[z][y][x]` in 0..8) at the low end of each of a cell's 4 lines along
+/// x, y and z, in the order of `CellSampler::line_offsets`.
+const LINE_CORNERS: [[usize; 4]; 3] = [[0, 2, 4, 6], [0, 1, 4, 5], [0, 1, 2, 3]];
 
 /// [`CellSampler::corners_of`] for `u8` voxels in AVX2: per row, the eight lanes' two-voxel
 /// pairs go into one 128-bit register (eight 16-bit inserts instead of sixteen byte inserts),
