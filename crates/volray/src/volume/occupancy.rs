@@ -39,6 +39,9 @@ impl CellOccupancy {
 }
 
 fn build<T: Voxel>(grid: &Grid<T>, table: &TransferTable) -> CellOccupancy {
+    if let Some(bytes) = T::as_u8(grid.data()) {
+        return build_u8(bytes, grid.dims(), table);
+    }
     let [nx, ny, nz] = grid.dims();
     let data = grid.data();
     let mut bits = vec![0u64; data.len().div_ceil(64)];
@@ -74,6 +77,41 @@ fn build<T: Voxel>(grid: &Grid<T>, table: &TransferTable) -> CellOccupancy {
             for (x, &t) in transparent.iter().enumerate() {
                 let o = base + x;
                 bits[o >> 6] |= u64::from(!t) << (o & 63);
+            }
+        }
+    }
+    CellOccupancy { bits }
+}
+
+/// [`build`] for `u8` voxels, all in integers: the table entries each byte value can reach are
+/// looked up once (256 values), with the widening of the largest byte (1e-5 * 255, at least
+/// the float path's), and each cell is a min and max of 8 bytes and two lookups.
+fn build_u8(data: &[u8], [nx, ny, nz]: [usize; 3], table: &TransferTable) -> CellOccupancy {
+    let pad = 1e-5 * 255.0;
+    let first: [u32; 256] = std::array::from_fn(|v| table.first_entry(v as f32 - pad));
+    let last: [u32; 256] = std::array::from_fn(|v| table.last_entry(v as f32 + pad));
+    let mut bits = vec![0u64; data.len().div_ceil(64)];
+    let mut lo = vec![0u8; nx];
+    let mut hi = vec![0u8; nx];
+    for z in 0..nz - 1 {
+        for y in 0..ny - 1 {
+            let row = |yy: usize, zz: usize| &data[(zz * ny + yy) * nx..][..nx];
+            let rows = [row(y, z), row(y + 1, z), row(y, z + 1), row(y + 1, z + 1)];
+            for x in 0..nx - 1 {
+                let (mut l, mut h) = (u8::MAX, u8::MIN);
+                for r in &rows {
+                    l = l.min(r[x]).min(r[x + 1]);
+                    h = h.max(r[x]).max(r[x + 1]);
+                }
+                lo[x] = l;
+                hi[x] = h;
+            }
+            let base = (z * ny + y) * nx;
+            for x in 0..nx - 1 {
+                let (i0, i1) = (first[lo[x] as usize], last[hi[x] as usize]);
+                let occupied = !table.entries_transparent(i0.min(i1), i1);
+                let o = base + x;
+                bits[o >> 6] |= u64::from(occupied) << (o & 63);
             }
         }
     }
@@ -139,6 +177,41 @@ mod tests {
             }
         }
         assert!(empty > 1000 && full > 1000, "{empty} {full}");
+    }
+
+    #[test]
+    fn byte_build_covers_the_float_build() {
+        // The integer build of u8 data marks at least the cells the float build marks (its
+        // widening is never smaller), and on this data exactly those.
+        let dims = [19, 7, 5];
+        let count: usize = dims.iter().product();
+        let bytes: Vec<u8> = (0..count)
+            .map(|i| ((i * 37) % 200 + (i % 19) * 2) as u8)
+            .collect();
+        let p = |value, attenuation| ControlPoint {
+            value,
+            color: Rgb::ONE,
+            attenuation,
+        };
+        let tf = TransferFunction::new(vec![
+            p(0.0, 0.0),
+            p(60.0, 0.0),
+            p(61.0, 3.0),
+            p(62.0, 0.0),
+            p(255.0, 0.0),
+        ])
+        .unwrap()
+        .rescale(0.5);
+        let table = TransferTable::new(&tf);
+        let grid = Grid::new(dims, bytes.clone()).unwrap();
+        let as_float = Grid::new(dims, bytes.iter().map(|&b| b as f32).collect()).unwrap();
+        let fast = CellOccupancy::build(&VoxelData::U8(grid), &table);
+        let float = CellOccupancy::build(&VoxelData::F32(as_float), &table);
+        for o in 0..count {
+            assert!(!float.is_occupied(o) || fast.is_occupied(o), "cell {o}");
+        }
+        assert_eq!(fast, float);
+        assert!(fast.occupied_fraction(count) > 0.05 && fast.occupied_fraction(count) < 0.95);
     }
 
     fn cell_offset(l: Vec3, dims: [usize; 3]) -> usize {

@@ -195,6 +195,26 @@ impl TransferTable {
         }
     }
 
+    /// The first table entry a lookup of a value at or above `lo` can read.
+    #[inline]
+    pub(crate) fn first_entry(&self, lo: f32) -> u32 {
+        self.position(lo) as u32
+    }
+
+    /// The last table entry a lookup of a value at or below `hi` can read.
+    #[inline]
+    pub(crate) fn last_entry(&self, hi: f32) -> u32 {
+        let x = self.position(hi);
+        let f = x as u32;
+        (f + u32::from((f as f32) < x)).min(TABLE_SIZE as u32 - 1)
+    }
+
+    /// True when no entry in `first..=last` has a non-zero opacity (`first <= last`).
+    #[inline(always)]
+    pub(crate) fn entries_transparent(&self, first: u32, last: u32) -> bool {
+        self.visible_before[last as usize + 1] == self.visible_before[first as usize]
+    }
+
     /// The first and last table entries a lookup of a value in `[lo, hi]` can read.
     #[inline]
     fn entries_touched(&self, lo: f32, hi: f32) -> (usize, usize) {
