@@ -3,7 +3,7 @@
 //! cell located once per sample and shared by the value and the gradient, and the gradient's
 //! 32 distinct voxels fetched once instead of 48 times. Tested equal to the reference.
 
-use super::{Grid, Voxel};
+use super::{Grid, Narrow, Voxel};
 use crate::math::Vec3;
 
 /// A sampler bound to one grid.
@@ -140,11 +140,17 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     #[must_use]
     #[inline]
     pub unsafe fn values_of_avx(&self, packet: &mut CellPacket) -> [f32; LANES] {
-        packet.corners = match T::as_u8(self.data) {
-            // SAFETY: this function requires AVX2; the offsets are cell corners, as for
-            // `corners_of`, so every pair is in bounds.
-            Some(bytes) => unsafe { corners_u8_avx2(bytes, &packet.offset, self.rows()) },
-            None => self.corners_of(packet),
+        // SAFETY (each arm): this function requires AVX2; the offsets are cell corners, as for
+        // `corners_of`, so every pair is in bounds.
+        packet.corners = match T::narrow(self.data) {
+            Narrow::U8(v) => unsafe { corners_u8_avx2(v, &packet.offset, self.rows()) },
+            Narrow::U16(v) => unsafe {
+                corners_16_avx2::<false>(v.as_ptr().cast(), v.len(), &packet.offset, self.rows())
+            },
+            Narrow::I16(v) => unsafe {
+                corners_16_avx2::<true>(v.as_ptr().cast(), v.len(), &packet.offset, self.rows())
+            },
+            Narrow::Other => self.corners_of(packet),
         };
         // SAFETY: this function itself requires AVX.
         unsafe { blend_lanes_avx(&packet.corners, &packet.frac) }
@@ -307,11 +313,17 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
                 w_above[i] = if dp == 2 { 0.5 * inv_h } else { inv_h };
                 steps[i] = (dm, dp);
             }
-            let (below, above) = match T::as_u8(self.data) {
-                // SAFETY: this function requires AVX2; the neighbours are inside the lattice
-                // (clamped at the faces), as for the generic fetch.
-                Some(bytes) => unsafe { self.neighbours_u8_avx2(bytes, packet, axis, &steps) },
-                None => self.neighbours(packet, axis, &steps),
+            // SAFETY (each arm): this function requires AVX2; the neighbours are inside the
+            // lattice (clamped at the faces), as for the generic fetch.
+            let (below, above) = match T::narrow(self.data) {
+                Narrow::U8(v) => unsafe { self.neighbours_u8_avx2(v, packet, axis, &steps) },
+                Narrow::U16(v) => unsafe {
+                    self.neighbours_16_avx2::<false>(v.as_ptr().cast(), packet, axis, &steps)
+                },
+                Narrow::I16(v) => unsafe {
+                    self.neighbours_16_avx2::<true>(v.as_ptr().cast(), packet, axis, &steps)
+                },
+                Narrow::Other => self.neighbours(packet, axis, &steps),
             };
             // SAFETY: loads and stores of whole [f32; 8] arrays.
             unsafe {
@@ -453,6 +465,103 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         (below, above)
     }
 
+    /// [`CellSampler::neighbours`] for 16-bit voxels in AVX2 (`SIGNED`: `i16`, else `u16`;
+    /// `base` points at the voxels' bits). Along y and z each lane's x-adjacent pair is one
+    /// 32-bit load and the halves are split by a mask (or sign-extending shifts); along x the
+    /// values are widened one by one. Exact conversions: the same values.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2, and the packet's cells and steps must lie in the lattice.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn neighbours_16_avx2<const SIGNED: bool>(
+        &self,
+        base: *const u16,
+        packet: &CellPacket,
+        axis: usize,
+        steps: &[(usize, usize); LANES],
+    ) -> ([[f32; LANES]; 4], [[f32; LANES]; 4]) {
+        use std::arch::x86_64::*;
+        let s = [1, self.stride_y, self.stride_z][axis];
+        let offsets = self.line_offsets(axis);
+        let mut below = [[0.0f32; LANES]; 4];
+        let mut above = [[0.0f32; LANES]; 4];
+        // SAFETY: every address is a lattice voxel (cells and face-clamped steps are inside);
+        // the stores cover whole [f32; 8] rows.
+        unsafe {
+            let widen = |bits: u16| {
+                if SIGNED {
+                    bits as i16 as i32
+                } else {
+                    bits as i32
+                }
+            };
+            if axis == 0 {
+                for (line, &off) in offsets.iter().enumerate() {
+                    let at = |i: usize, d: isize| {
+                        let o = (packet.offset[i] + off) as isize + d;
+                        widen(*base.offset(o))
+                    };
+                    let m = |i: usize| -(steps[i].0 as isize);
+                    let p = |i: usize| steps[i].1 as isize;
+                    let lo = _mm256_setr_epi32(
+                        at(0, m(0)),
+                        at(1, m(1)),
+                        at(2, m(2)),
+                        at(3, m(3)),
+                        at(4, m(4)),
+                        at(5, m(5)),
+                        at(6, m(6)),
+                        at(7, m(7)),
+                    );
+                    let hi = _mm256_setr_epi32(
+                        at(0, p(0)),
+                        at(1, p(1)),
+                        at(2, p(2)),
+                        at(3, p(3)),
+                        at(4, p(4)),
+                        at(5, p(5)),
+                        at(6, p(6)),
+                        at(7, p(7)),
+                    );
+                    _mm256_storeu_ps(below[line].as_mut_ptr(), _mm256_cvtepi32_ps(lo));
+                    _mm256_storeu_ps(above[line].as_mut_ptr(), _mm256_cvtepi32_ps(hi));
+                }
+            } else {
+                for pair in 0..2 {
+                    let off = offsets[2 * pair];
+                    for (dir, out) in [(-1isize, &mut below), (1, &mut above)] {
+                        let at = |i: usize| {
+                            let (dm, dp) = steps[i];
+                            let d = if dir < 0 {
+                                -((dm * s) as isize)
+                            } else {
+                                (dp * s) as isize
+                            };
+                            let o = (packet.offset[i] + off) as isize + d;
+                            base.offset(o).cast::<i32>().read_unaligned()
+                        };
+                        let v = _mm256_setr_epi32(
+                            at(0),
+                            at(1),
+                            at(2),
+                            at(3),
+                            at(4),
+                            at(5),
+                            at(6),
+                            at(7),
+                        );
+                        let (x0, x1) = split_16::<SIGNED>(v);
+                        _mm256_storeu_ps(out[2 * pair].as_mut_ptr(), x0);
+                        _mm256_storeu_ps(out[2 * pair + 1].as_mut_ptr(), x1);
+                    }
+                }
+            }
+        }
+        (below, above)
+    }
+
     /// The blended lattice gradient in the cell (value per world unit), as
     /// [`sampler::gradient`](super::sampler::gradient) computes it.
     #[must_use]
@@ -557,6 +666,76 @@ unsafe fn blend_lanes_avx(c: &[[f32; LANES]; 8], frac: &[[f32; LANES]; 3]) -> [f
     }
 }
 
+/// The two 16-bit halves of each 32-bit lane of `v` as floats: the low half (the voxel at the
+/// lower address) and the high half, zero- or sign-extended.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn split_16<const SIGNED: bool>(
+    v: std::arch::x86_64::__m256i,
+) -> (std::arch::x86_64::__m256, std::arch::x86_64::__m256) {
+    use std::arch::x86_64::*;
+    let (lo, hi) = if SIGNED {
+        (
+            _mm256_srai_epi32::<16>(_mm256_slli_epi32::<16>(v)),
+            _mm256_srai_epi32::<16>(v),
+        )
+    } else {
+        (
+            _mm256_and_si256(v, _mm256_set1_epi32(0xffff)),
+            _mm256_srli_epi32::<16>(v),
+        )
+    };
+    (_mm256_cvtepi32_ps(lo), _mm256_cvtepi32_ps(hi))
+}
+
+/// [`CellSampler::corners_of`] for 16-bit voxels in AVX2 (`SIGNED`: `i16`, else `u16`; `base`
+/// points at the `len` voxels' bits): per row, each lane's two-voxel pair is one 32-bit load,
+/// eight lanes make one register, and [`split_16`] gives the two corner rows. Exact.
+///
+/// # Safety
+/// The CPU must support AVX2, and every `offsets[i] + rows[r] + 1` must be below `len`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn corners_16_avx2<const SIGNED: bool>(
+    base: *const u16,
+    len: usize,
+    offsets: &[usize; LANES],
+    rows: [usize; 4],
+) -> [[f32; LANES]; 8] {
+    use std::arch::x86_64::*;
+    let mut c = [[0.0f32; LANES]; 8];
+    // SAFETY: the caller guarantees the pairs are in bounds and the CPU has AVX2; the stores
+    // cover exactly one [f32; 8] row each.
+    unsafe {
+        for (r, &row) in rows.iter().enumerate() {
+            let pair = |i: usize| {
+                debug_assert!(offsets[i] + row + 1 < len);
+                base.add(offsets[i] + row).cast::<i32>().read_unaligned()
+            };
+            let v = _mm256_setr_epi32(
+                pair(0),
+                pair(1),
+                pair(2),
+                pair(3),
+                pair(4),
+                pair(5),
+                pair(6),
+                pair(7),
+            );
+            let (x0, x1) = split_16::<SIGNED>(v);
+            _mm256_storeu_ps(c[2 * r].as_mut_ptr(), x0);
+            _mm256_storeu_ps(c[2 * r + 1].as_mut_ptr(), x1);
+        }
+    }
+    let _ = len;
+    c
+}
+
 /// The corner (index `[z][y][x]` in 0..8) at the low end of each of a cell's 4 lines along
 /// x, y and z, in the order of `CellSampler::line_offsets`.
 const LINE_CORNERS: [[usize; 4]; 3] = [[0, 2, 4, 6], [0, 1, 4, 5], [0, 1, 2, 3]];
@@ -634,9 +813,17 @@ mod tests {
         let count: usize = dims.iter().product();
         let wide: Vec<u16> = (0..count).map(|i| (i * 7919 % 1000) as u16).collect();
         packets_equal_single_samples_for(Grid::new(dims, wide).unwrap());
-        // u8 voxels take their own AVX2 corner fetch.
+        // u8, u16 and i16 voxels take their own AVX2 fetches.
         let bytes: Vec<u8> = (0..count).map(|i| (i * 7919 % 251) as u8).collect();
         packets_equal_single_samples_for(Grid::new(dims, bytes).unwrap());
+        let signed: Vec<i16> = (0..count)
+            .map(|i| (i * 7919 % 60001) as i16 - 30000)
+            .collect();
+        packets_equal_single_samples_for(Grid::new(dims, signed).unwrap());
+        let big: Vec<u16> = (0..count).map(|i| (i * 7919 % 65521) as u16).collect();
+        packets_equal_single_samples_for(Grid::new(dims, big).unwrap());
+        let floats: Vec<f32> = (0..count).map(|i| (i as f32 * 0.37).sin()).collect();
+        packets_equal_single_samples_for(Grid::new(dims, floats).unwrap());
     }
 
     fn packets_equal_single_samples_for<T: Voxel>(grid: Grid<T>) {

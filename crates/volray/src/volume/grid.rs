@@ -74,31 +74,49 @@ pub trait Voxel: Copy + Send + Sync + 'static {
     /// The value as f32 (exact for 8/16-bit integers, rounded for wider types).
     fn to_f32(self) -> f32;
 
-    /// The voxels as bytes when `Self` is `u8` (the fast path has a byte-specific corner
-    /// fetch), `None` otherwise.
+    /// The voxels as one of the narrow integer types the fast path has explicit AVX2 fetches
+    /// for, or [`Narrow::Other`].
     #[inline(always)]
-    fn as_u8(data: &[Self]) -> Option<&[u8]> {
+    fn narrow(data: &[Self]) -> Narrow<'_> {
         let _ = data;
-        None
+        Narrow::Other
     }
+}
+
+/// Voxel slices by type, for the type-specific fast fetches.
+#[derive(Clone, Copy, Debug)]
+pub enum Narrow<'a> {
+    /// Bytes.
+    U8(&'a [u8]),
+    /// Unsigned 16-bit voxels.
+    U16(&'a [u16]),
+    /// Signed 16-bit voxels.
+    I16(&'a [i16]),
+    /// Any other type.
+    Other,
 }
 
 macro_rules! impl_voxel {
     ($($t:ty),*) => { $(impl Voxel for $t { #[inline] fn to_f32(self) -> f32 { self as f32 } })* };
 }
-impl_voxel!(i8, u16, i16, u32, i32, f32, f64);
+impl_voxel!(i8, u32, i32, f32, f64);
 
-impl Voxel for u8 {
-    #[inline]
-    fn to_f32(self) -> f32 {
-        self as f32
-    }
+macro_rules! impl_narrow_voxel {
+    ($($t:ty => $v:ident),*) => { $(
+        impl Voxel for $t {
+            #[inline]
+            fn to_f32(self) -> f32 {
+                self as f32
+            }
 
-    #[inline(always)]
-    fn as_u8(data: &[u8]) -> Option<&[u8]> {
-        Some(data)
-    }
+            #[inline(always)]
+            fn narrow(data: &[$t]) -> Narrow<'_> {
+                Narrow::$v(data)
+            }
+        }
+    )* };
 }
+impl_narrow_voxel!(u8 => U8, u16 => U16, i16 => I16);
 
 /// A dense 3D array, x varying fastest (`index = x + nx * (y + ny * z)`).
 #[derive(Clone, Debug, PartialEq)]

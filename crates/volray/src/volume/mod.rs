@@ -20,7 +20,7 @@ mod transfer;
 mod transfer_table;
 
 pub use cell_sampler::{Cell, CellPacket, CellSampler, LANES};
-pub use grid::{Grid, Voxel, VoxelData, VoxelType};
+pub use grid::{Grid, Narrow, Voxel, VoxelData, VoxelType};
 pub use intervals::{MacrocellIter, MacrocellSpan};
 pub use lattice::Lattice;
 pub use macrocell::{MACROCELL_CELLS, MacrocellGrid};

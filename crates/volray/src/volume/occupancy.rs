@@ -5,7 +5,7 @@
 //! its cell's 8 corners, so their range (widened for rounding as the macrocells are) bounds it.
 //! Depends on the data and the transfer function; rebuilt with the activity mask.
 
-use super::{Grid, TransferTable, Voxel, VoxelData};
+use super::{Grid, Narrow, TransferTable, Voxel, VoxelData};
 use crate::with_grid;
 
 /// The occupancy bits, indexed like voxels (the cell whose lowest corner is voxel `o` has bit
@@ -39,7 +39,7 @@ impl CellOccupancy {
 }
 
 fn build<T: Voxel>(grid: &Grid<T>, table: &TransferTable) -> CellOccupancy {
-    if let Some(bytes) = T::as_u8(grid.data()) {
+    if let Narrow::U8(bytes) = T::narrow(grid.data()) {
         return build_u8(bytes, grid.dims(), table);
     }
     let [nx, ny, nz] = grid.dims();
