@@ -1,35 +1,18 @@
 //! The see-through volume material in code-built scenes: clip planes, opaque surfaces inside a
 //! volume box, and two volumes composited in order, against closed forms.
 
+mod common;
+use common::{constant_volume, slab};
 use volray::camera::Camera;
 use volray::color::Rgb;
 use volray::geometry::Shape;
 use volray::material::Material;
-use volray::math::{Aabb, Vec3};
+use volray::math::Vec3;
 use volray::render::{RenderOptions, render};
 use volray::scene::{Object, Scene};
-use volray::volume::{
-    ClipPlane, ControlPoint, Grid, Lattice, StepSize, TransferFunction, Volume, VolumeShading,
-    VoxelData,
-};
+use volray::volume::{ClipPlane, Volume};
 
-const STEP: f32 = 1.0 / 1024.0;
 const BACKGROUND: Rgb = Rgb::new(0.1, 0.2, 0.9);
-
-/// An emission-only constant box of colour `c` and attenuation `mu` spanning `bounds`.
-fn constant_volume(bounds: Aabb, c: Rgb, mu: f32) -> Volume {
-    let lattice = Lattice::new(bounds, [4, 4, 4]).unwrap();
-    let data = VoxelData::F32(Grid::new([4, 4, 4], vec![1.0; 64]).unwrap());
-    let tf = TransferFunction::new(vec![ControlPoint {
-        value: 1.0,
-        color: c,
-        attenuation: mu,
-    }])
-    .unwrap();
-    let mut v = Volume::new(lattice, data, tf, StepSize::World(STEP), 1.0);
-    v.shading = VolumeShading::Emission;
-    v
-}
 
 /// A 4x4 orthographic view straight down -z from z = 10.
 fn scene(volumes: Vec<Volume>, objects: Vec<Object>) -> Scene {
@@ -70,14 +53,10 @@ fn close(a: Rgb, b: Rgb) -> bool {
     (a - b).abs().max_element() < 1e-3
 }
 
-fn unit_slab(z0: f32, z1: f32) -> Aabb {
-    Aabb::new(Vec3::new(-1.0, -1.0, z0), Vec3::new(1.0, 1.0, z1))
-}
-
 #[test]
 fn clip_plane_cuts_the_path() {
     let c = Rgb::new(1.0, 0.5, 0.25);
-    let mut v = constant_volume(unit_slab(0.0, 1.0), c, 2.0);
+    let mut v = constant_volume(slab(0.0, 1.0), c, 2.0);
     // Keep z <= 0.25: the path shrinks from 1 to 0.25.
     v.clip = vec![ClipPlane {
         normal: Vec3::Z,
@@ -87,7 +66,7 @@ fn clip_plane_cuts_the_path() {
     let got = centre_pixel(&scene(vec![v], vec![]));
     assert!(close(got, c * (1.0 - t) + BACKGROUND * t), "{got}");
     // A plane that keeps nothing leaves only the background.
-    let mut v = constant_volume(unit_slab(0.0, 1.0), c, 2.0);
+    let mut v = constant_volume(slab(0.0, 1.0), c, 2.0);
     v.clip = vec![ClipPlane {
         normal: -Vec3::Z,
         d: -2.0,
@@ -98,7 +77,7 @@ fn clip_plane_cuts_the_path() {
 #[test]
 fn opaque_surface_inside_the_box_ends_the_march() {
     let c = Rgb::new(0.9, 0.1, 0.1);
-    let v = constant_volume(unit_slab(0.0, 1.0), c, 1.5);
+    let v = constant_volume(slab(0.0, 1.0), c, 1.5);
     // A plane at z = 0.6 inside the box: 0.4 units of volume in front of it. Lit by ambient 1
     // only, it shows its diffuse colour.
     let floor = Object {
@@ -117,8 +96,8 @@ fn opaque_surface_inside_the_box_ends_the_march() {
 #[test]
 fn two_volumes_composite_front_to_back() {
     let (c1, c2) = (Rgb::new(1.0, 0.0, 0.0), Rgb::new(0.0, 1.0, 0.0));
-    let front = constant_volume(unit_slab(2.0, 3.0), c1, 1.0);
-    let back = constant_volume(unit_slab(0.0, 1.0), c2, 2.0);
+    let front = constant_volume(slab(2.0, 3.0), c1, 1.0);
+    let back = constant_volume(slab(0.0, 1.0), c2, 2.0);
     let (t1, t2) = ((-1.0f32).exp(), (-2.0f32).exp());
     let expected = c1 * (1.0 - t1) + t1 * (c2 * (1.0 - t2) + t2 * BACKGROUND);
     // Scene order must not matter: the ray sorts volumes by entry.
@@ -130,7 +109,7 @@ fn two_volumes_composite_front_to_back() {
 
 #[test]
 fn early_termination_stops_at_the_threshold() {
-    let v = constant_volume(unit_slab(0.0, 1.0), Rgb::ONE, 50.0);
+    let v = constant_volume(slab(0.0, 1.0), Rgb::ONE, 50.0);
     let (_, stats) = render(
         &scene(vec![v.clone()], vec![]),
         RenderOptions {
@@ -152,8 +131,8 @@ fn early_termination_stops_at_the_threshold() {
 
 #[test]
 fn overlapping_volumes_are_refused() {
-    let a = constant_volume(unit_slab(0.0, 1.0), Rgb::ONE, 1.0);
-    let b = constant_volume(unit_slab(0.5, 1.5), Rgb::ONE, 1.0);
+    let a = constant_volume(slab(0.0, 1.0), Rgb::ONE, 1.0);
+    let b = constant_volume(slab(0.5, 1.5), Rgb::ONE, 1.0);
     let mut s = scene(vec![a], vec![]);
     s.volumes.push(b);
     assert!(s.validate().unwrap_err().to_string().contains("overlap"));

@@ -2,6 +2,8 @@
 //! absorption, floor shadows in a render, the light grid against exact shadow rays, and the
 //! light-grid cache.
 
+mod common;
+use common::{constant_volume, slab};
 use std::path::{Path, PathBuf};
 use volray::camera::Camera;
 use volray::color::Rgb;
@@ -11,37 +13,13 @@ use volray::integrator::{Accel, LightGridCache, RayStats, transmittance};
 use volray::io::load_scene;
 use volray::light::Light;
 use volray::material::Material;
-use volray::math::{Aabb, Interval, Ray, Vec3};
+use volray::math::{Interval, Ray, Vec3};
 use volray::render::{RenderOptions, RenderStats, render, render_cached};
 use volray::scene::{Object, Scene};
-use volray::volume::{
-    ControlPoint, Grid, Lattice, ShadowMethod, StepSize, TransferFunction, Volume, VolumeShading,
-    VoxelData,
-};
-
-const STEP: f32 = 1.0 / 1024.0;
+use volray::volume::{ShadowMethod, Volume, VolumeShading};
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-/// A constant box of colour `c` and attenuation `mu`, emission only.
-fn constant_volume(bounds: Aabb, c: Rgb, mu: f32) -> Volume {
-    let lattice = Lattice::new(bounds, [4, 4, 4]).unwrap();
-    let data = VoxelData::F32(Grid::new([4, 4, 4], vec![1.0; 64]).unwrap());
-    let tf = TransferFunction::new(vec![ControlPoint {
-        value: 1.0,
-        color: c,
-        attenuation: mu,
-    }])
-    .unwrap();
-    let mut v = Volume::new(lattice, data, tf, StepSize::World(STEP), 1.0);
-    v.shading = VolumeShading::Emission;
-    v
-}
-
-fn slab(z0: f32, z1: f32) -> Aabb {
-    Aabb::new(Vec3::new(-1.0, -1.0, z0), Vec3::new(1.0, 1.0, z1))
 }
 
 /// A 4x4 orthographic view straight down -z from z = 10, no ambient light.

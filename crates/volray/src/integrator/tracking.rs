@@ -70,20 +70,26 @@ fn free_step(majorant: f32, rng: &mut Rng) -> f32 {
     -(1.0 - rng.uniform()).ln() / majorant
 }
 
-/// Delta (Woodcock) tracking along `segment`: tentative collisions at rate `majorant`, each
-/// real with probability `sigma_t / majorant`. Returns the first real collision, or `None`
-/// when the ray leaves the segment (with probability equal to the segment's transmittance).
-/// Exponential distances are memoryless, so restarting at each span boundary with the next
-/// span's majorant is exact.
-pub fn delta_track(
+/// A tentative collision: where, `sigma_t` and colour there, and the majorant it was drawn with.
+struct Tentative {
+    t: f32,
+    sigma_t: f32,
+    color: Rgb,
+    majorant: f32,
+}
+
+/// Walks the tentative collisions along `segment`, front to back: exponential steps of rate
+/// `majorant` within each span (memoryless, so restarting at each span boundary with the next
+/// span's majorant is exact), calling `f` at each until it returns false. Spans of majorant 0
+/// hold no medium and are crossed for free.
+fn for_each_tentative(
     volume: &Volume,
     ray: &Ray,
     segment: Interval,
     kind: MajorantKind,
     rng: &mut Rng,
-    stats: &mut RayStats,
-) -> Option<Collision> {
-    let mut found = None;
+    mut f: impl FnMut(Tentative, &mut Rng) -> bool,
+) {
     for_each_span(volume, ray, segment, kind, |span, majorant| {
         if majorant <= 0.0 {
             return true;
@@ -95,13 +101,43 @@ pub fn delta_track(
                 return true;
             }
             let (sigma_t, color) = medium_at(volume, ray.at(t));
-            if rng.uniform() * majorant < sigma_t {
-                stats.real_collisions += 1;
-                found = Some(Collision { t, sigma_t, color });
+            let tentative = Tentative {
+                t,
+                sigma_t,
+                color,
+                majorant,
+            };
+            if !f(tentative, rng) {
                 return false;
             }
-            stats.null_collisions += 1;
         }
+    });
+}
+
+/// Delta (Woodcock) tracking along `segment`: tentative collisions at rate `majorant`, each
+/// real with probability `sigma_t / majorant`. Returns the first real collision, or `None`
+/// when the ray leaves the segment (with probability equal to the segment's transmittance).
+pub fn delta_track(
+    volume: &Volume,
+    ray: &Ray,
+    segment: Interval,
+    kind: MajorantKind,
+    rng: &mut Rng,
+    stats: &mut RayStats,
+) -> Option<Collision> {
+    let mut found = None;
+    for_each_tentative(volume, ray, segment, kind, rng, |c, rng| {
+        if rng.uniform() * c.majorant < c.sigma_t {
+            stats.real_collisions += 1;
+            found = Some(Collision {
+                t: c.t,
+                sigma_t: c.sigma_t,
+                color: c.color,
+            });
+            return false;
+        }
+        stats.null_collisions += 1;
+        true
     });
     found
 }
@@ -121,28 +157,18 @@ pub fn ratio_track(
     stats: &mut RayStats,
 ) -> f32 {
     let mut transmittance = 1.0f32;
-    for_each_span(volume, ray, segment, kind, |span, majorant| {
-        if majorant <= 0.0 {
-            return true;
-        }
-        let mut t = span.min;
-        loop {
-            t += free_step(majorant, rng);
-            if t >= span.max {
-                return true;
+    for_each_tentative(volume, ray, segment, kind, rng, |c, rng| {
+        stats.null_collisions += 1;
+        transmittance *= (1.0 - c.sigma_t / c.majorant).max(0.0);
+        if transmittance < ROULETTE_BELOW {
+            // Survive with probability T / threshold, carrying the threshold: E = T.
+            if transmittance <= 0.0 || rng.uniform() * ROULETTE_BELOW >= transmittance {
+                transmittance = 0.0;
+                return false;
             }
-            let (sigma_t, _) = medium_at(volume, ray.at(t));
-            stats.null_collisions += 1;
-            transmittance *= (1.0 - sigma_t / majorant).max(0.0);
-            if transmittance < ROULETTE_BELOW {
-                // Survive with probability T / threshold, carrying the threshold: E = T.
-                if transmittance <= 0.0 || rng.uniform() * ROULETTE_BELOW >= transmittance {
-                    transmittance = 0.0;
-                    return false;
-                }
-                transmittance = ROULETTE_BELOW;
-            }
+            transmittance = ROULETTE_BELOW;
         }
+        true
     });
     transmittance
 }
