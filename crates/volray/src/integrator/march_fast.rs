@@ -126,12 +126,12 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
         let mut cells = sampler.cells(l);
         // Cells the table cannot see hold only transparent samples: when no lane's cell is
         // occupied, the packet is skipped before any voxel is read (exact, see `occupancy`).
+        // Like samples in skipped macrocells, these are not counted as taken.
         if input.ctx.accel.empty_space_skipping
             && !cells.offsets()[..count]
                 .iter()
                 .any(|&o| volume.occupancy.is_occupied(o))
         {
-            stats.volume_samples += count as u64;
             if count < LANES {
                 return false;
             }
