@@ -817,7 +817,7 @@ mod tests {
         let bytes: Vec<u8> = (0..count).map(|i| (i * 7919 % 251) as u8).collect();
         packets_equal_single_samples_for(Grid::new(dims, bytes).unwrap());
         let signed: Vec<i16> = (0..count)
-            .map(|i| (i * 7919 % 60001) as i16 - 30000)
+            .map(|i| ((i * 7919 % 60001) as i32 - 30000) as i16)
             .collect();
         packets_equal_single_samples_for(Grid::new(dims, signed).unwrap());
         let big: Vec<u16> = (0..count).map(|i| (i * 7919 % 65521) as u16).collect();
