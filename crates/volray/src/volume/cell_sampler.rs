@@ -24,7 +24,9 @@ pub const LANES: usize = 8;
 /// The cells of a packet of samples, in structure-of-arrays form.
 #[derive(Clone, Copy, Debug)]
 pub struct CellPacket {
-    base: [[usize; 3]; LANES],
+    /// Base lattice indices `[axis][lane]` (non-negative; kept as the i32 lanes they are
+    /// computed in, so storing them is three vector stores).
+    base: [[i32; LANES]; 3],
     offset: [usize; LANES],
     frac: [[f32; LANES]; 3],
     /// Corner values `[corner][lane]`, corners ordered `[z][y][x]`, kept for the gradients.
@@ -44,7 +46,7 @@ impl CellPacket {
     #[inline(always)]
     pub fn lane(&self, i: usize) -> Cell {
         Cell {
-            base: self.base[i],
+            base: [0, 1, 2].map(|a| self.base[a][i] as usize),
             offset: self.offset[i],
             frac: Vec3::new(self.frac[0][i], self.frac[1][i], self.frac[2][i]),
         }
@@ -163,7 +165,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     #[inline(always)]
     pub fn cells(&self, l: [[f32; LANES]; 3]) -> CellPacket {
         let mut packet = CellPacket {
-            base: [[0; 3]; LANES],
+            base: [[0; LANES]; 3],
             offset: [0; LANES],
             frac: [[0.0; LANES]; 3],
             corners: [[0.0; LANES]; 8],
@@ -189,12 +191,8 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         for i in 0..LANES {
             offset[i] = base[0][i] + base[1][i] * sy + base[2][i] * sz;
         }
+        packet.base = base;
         for i in 0..LANES {
-            packet.base[i] = [
-                base[0][i] as usize,
-                base[1][i] as usize,
-                base[2][i] as usize,
-            ];
             packet.offset[i] = offset[i] as usize;
         }
         packet
@@ -306,7 +304,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
             let mut steps = [(0usize, 0usize); LANES];
             let inv_h = self.inv_cellsize[axis];
             for i in 0..LANES {
-                let b = packet.base[i][axis];
+                let b = packet.base[axis][i] as usize;
                 // One step outside the cell, clamped at the lattice faces (one-sided there).
                 let (dm, dp) = (usize::from(b > 0), if b + 2 < self.n[axis] { 2 } else { 1 });
                 w_below[i] = if dm == 1 { 0.5 * inv_h } else { inv_h };
