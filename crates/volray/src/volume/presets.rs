@@ -16,8 +16,10 @@ pub const PRESET_NAMES: [&str; 4] = ["grey", "fire", "ct-bone", "ct-skin-bone"];
 #[must_use]
 pub fn preset(name: &str, value_range: (f32, f32)) -> Option<TransferFunction> {
     let (lo, hi) = value_range;
-    // A flat data set still gets a valid (strictly increasing) two-point ramp.
-    let hi = if hi > lo { hi } else { lo + 1.0 };
+    // A flat (or nearly flat) data set still gets a valid, strictly increasing ramp: the span
+    // is at least a thousandth of the values' size, so the control points stay distinct in f32.
+    let span = (hi - lo).max(lo.abs().max(hi.abs()) * 1e-3).max(1.0e-6);
+    let hi = lo + span;
     let at = |f: f32| lo + f * (hi - lo);
     let p = |value: f32, r: f32, g: f32, b: f32, attenuation: f32| ControlPoint {
         value,

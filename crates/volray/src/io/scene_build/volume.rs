@@ -330,12 +330,23 @@ impl Builder<'_> {
         if colormap.contains(['/', '.', '\\']) {
             return read_colormap(&self.resolve(colormap));
         }
-        preset(colormap, range).ok_or_else(|| {
-            self.err(
-                format!("volume[{i}].colormap"),
+        let key = format!("volume[{i}].colormap");
+        if !crate::volume::PRESET_NAMES.contains(&colormap) {
+            return Err(self.err(
+                key,
                 format!(
                     "`{colormap}` is neither a preset ({}) nor a file name",
                     crate::volume::PRESET_NAMES.join(", ")
+                ),
+            ));
+        }
+        preset(colormap, range).ok_or_else(|| {
+            self.err(
+                key,
+                format!(
+                    "the preset `{colormap}` cannot span the data's value range {} .. {} \
+                     (non-finite values?); give a colormap file",
+                    range.0, range.1
                 ),
             )
         })
