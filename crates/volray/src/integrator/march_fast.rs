@@ -8,10 +8,10 @@ use super::march::{Composite, MarchInput, first_sample, reference_run};
 use super::shade_packet_avx;
 use super::{RayStats, packet_shading_has_avx_form, shade_packet};
 use crate::color::Rgb;
+use crate::light::Light;
 use crate::math::Interval;
-use crate::volume::{
-    CellPacket, CellSampler, Grid, LANES, MacrocellIter, Volume, VolumeShading, Voxel,
-};
+use crate::math::Vec3;
+use crate::volume::{CellSampler, Grid, LANES, MacrocellIter, Volume, VolumeShading, Voxel};
 
 /// The optimized path: skips runs of inactive macrocells (empty-space skipping) and/or samples
 /// with the cell sampler and the table lookup (fast sampling), as `input.accel` says.
@@ -165,10 +165,7 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
             k += LANES as i64;
             continue;
         }
-        if volume.shading == VolumeShading::PhongShadowed {
-            // Self-shadowed samples: a shadow query per visible lane, then the scalar shading.
-            shade_lanes_shadowed(input, sampler, &cells, k, &mut color, &alpha, count, stats);
-        } else if volume.shading.is_lit() {
+        if volume.shading.is_lit() {
             // Shade the whole packet at once (vector code); transparent lanes are ignored below.
             #[cfg(target_arch = "x86_64")]
             let g = if AVX {
@@ -186,17 +183,19 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
                     p[axis][i] = ray.origin[axis] + t * ray.dir[axis];
                 }
             }
-            #[cfg(target_arch = "x86_64")]
-            if AVX && avx_shading {
-                // SAFETY: as for `values_avx` above.
-                color = unsafe { shade_packet_avx(volume, color, g, p, ray.dir, lights) };
+            let shade = |lights: &[Light]| {
+                #[cfg(target_arch = "x86_64")]
+                if AVX && avx_shading {
+                    // SAFETY: as for `values_avx` above.
+                    return unsafe { shade_packet_avx(volume, color, g, p, ray.dir, lights) };
+                }
+                shade_packet(volume, color, g, p, ray.dir, lights)
+            };
+            color = if volume.shading == VolumeShading::PhongShadowed {
+                shade_shadowed(input, &shade, &p, &alpha, count, stats)
             } else {
-                color = shade_packet(volume, color, g, p, ray.dir, lights);
-            }
-            #[cfg(not(target_arch = "x86_64"))]
-            {
-                color = shade_packet(volume, color, g, p, ray.dir, lights);
-            }
+                shade(lights)
+            };
         }
         if composite_packet(volume, &color, &mut alpha, count, acc, stats) {
             return true;
@@ -259,29 +258,36 @@ fn composite_packet(
     false
 }
 
-/// Shades the visible lanes of a packet one by one with self-shadowing (the shadow queries
-/// dominate the cost, so there is no vector form).
-#[allow(clippy::too_many_arguments)]
-#[inline(never)]
-fn shade_lanes_shadowed<T: Voxel>(
+/// Self-shadowed packet shading. The lit colour is linear in each light's colour, so with
+/// `A = c * ambient` (the packet shaded with no light) and `S_j` (shaded with light `j` alone),
+/// the shadowed colour is `A + sum_j V_j * (S_j - A)`, where `V_j` is the light reaching each
+/// visible lane (the light grid's value or an exact shadow ray): the vector shading stays, and
+/// only the visibility is per lane.
+#[inline(always)]
+fn shade_shadowed(
     input: &MarchInput,
-    sampler: &CellSampler<T>,
-    cells: &CellPacket,
-    k: i64,
-    color: &mut [[f32; LANES]; 3],
+    shade: &dyn Fn(&[Light]) -> [[f32; LANES]; 3],
+    p: &[[f32; LANES]; 3],
     alpha: &[f32; LANES],
     count: usize,
     stats: &mut RayStats,
-) {
-    let step = input.volume.world_step;
-    for i in 0..count {
-        if alpha[i] == 0.0 {
-            continue;
+) -> [[f32; LANES]; 3] {
+    let lights = &input.ctx.scene.lights;
+    let ambient = shade(&[]);
+    let mut out = ambient;
+    for (j, light) in lights.iter().enumerate() {
+        let lit = shade(std::slice::from_ref(light));
+        for i in 0..count {
+            // Transparent lanes do not count, and a lane the light does not reach (facing
+            // away, or at the light) needs no shadow query.
+            if alpha[i] == 0.0 || (0..3).all(|a| lit[a][i] == ambient[a][i]) {
+                continue;
+            }
+            let v = input.visibility(j, Vec3::new(p[0][i], p[1][i], p[2][i]), stats);
+            for a in 0..3 {
+                out[a][i] += v[a] * (lit[a][i] - ambient[a][i]);
+            }
         }
-        let p = input.ray.at((k + i as i64) as f32 * step);
-        let g = sampler.gradient(&cells.lane(i));
-        let c = Rgb::new(color[0][i], color[1][i], color[2][i]);
-        let shaded = input.shade(c, g, p, stats);
-        (color[0][i], color[1][i], color[2][i]) = (shaded.x, shaded.y, shaded.z);
     }
+    out
 }

@@ -8,7 +8,7 @@ use super::{Accel, RayStats};
 use crate::color::Rgb;
 use crate::math::{Interval, Ray};
 use crate::scene::Scene;
-use crate::volume::{CellSampler, Grid, MacrocellIter, Volume, Voxel, sampler};
+use crate::volume::{CellSampler, Grid, LANES, MacrocellIter, Volume, Voxel, sampler};
 use crate::with_grid;
 
 /// Per-channel transmittance along `ray` over `range`: zero when an opaque surface lies in the
@@ -127,6 +127,17 @@ fn run<T: Voxel>(
     let mut k = (t.min / step).ceil() as i64;
     if accel.fast_sampling {
         let cells = CellSampler::new(grid, volume.lattice.cellsize());
+        if cells.packets_fit_i32() {
+            let skip = accel.empty_space_skipping;
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU supports the features the function is compiled for.
+                return unsafe { packets_avx2(volume, &cells, ray, t, k, cutoff, skip, p, stats) };
+            }
+            return packets::<T, false>(volume, &cells, ray, t, k, cutoff, skip, p, stats);
+        }
         let l_origin = volume.lattice.lattice_from_world(ray.origin);
         let dl = ray.dir * step / volume.lattice.cellsize();
         while (k as f32) * step < t.max {
@@ -151,4 +162,91 @@ fn run<T: Voxel>(
         }
     }
     false
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn packets_avx2<T: Voxel>(
+    volume: &Volume,
+    cells: &CellSampler<T>,
+    ray: &Ray,
+    t: Interval,
+    k: i64,
+    cutoff: f32,
+    skip: bool,
+    p: &mut f32,
+    stats: &mut RayStats,
+) -> bool {
+    packets::<T, true>(volume, cells, ray, t, k, cutoff, skip, p, stats)
+}
+
+/// The fast shadow march in packets of [`LANES`] samples, like the primary rays' fast path:
+/// cells (skipped when none is occupied and `skip` is on), trilinear values and table
+/// opacities 8 at a time (`AVX`: the explicit kernels), the packet's `prod (1 - alpha)`
+/// multiplied into `p`. `p` only falls, so checking the cutoff after each packet stops at the
+/// same answer (zero) as checking after each sample.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn packets<T: Voxel, const AVX: bool>(
+    volume: &Volume,
+    cells: &CellSampler<T>,
+    ray: &Ray,
+    t: Interval,
+    mut k: i64,
+    cutoff: f32,
+    skip: bool,
+    p: &mut f32,
+    stats: &mut RayStats,
+) -> bool {
+    let step = volume.world_step;
+    let l_origin = volume.lattice.lattice_from_world(ray.origin);
+    let dl = ray.dir * step / volume.lattice.cellsize();
+    loop {
+        let mut count = 0;
+        let mut l = [[0.0f32; LANES]; 3];
+        for i in 0..LANES {
+            let kf = (k + i as i64) as f32;
+            count += usize::from(kf * step < t.max);
+            for axis in 0..3 {
+                l[axis][i] = l_origin[axis] + dl[axis] * kf;
+            }
+        }
+        if count == 0 {
+            return false;
+        }
+        let mut packet = cells.cells(l);
+        let visible = !skip
+            || packet.offsets()[..count]
+                .iter()
+                .any(|&o| volume.occupancy.is_occupied(o));
+        if visible {
+            #[cfg(target_arch = "x86_64")]
+            let alpha = if AVX {
+                // SAFETY: `AVX` is true only in the instantiation `packets_avx2` calls, which
+                // runs on CPUs with AVX2.
+                unsafe {
+                    let values = cells.values_of_avx(&mut packet);
+                    volume.table.lookup_lanes_avx2(&values).1
+                }
+            } else {
+                volume.table.lookup_lanes(&cells.values_of(&mut packet)).1
+            };
+            #[cfg(not(target_arch = "x86_64"))]
+            let alpha = volume.table.lookup_lanes(&cells.values_of(&mut packet)).1;
+            let mut pass = 1.0f32;
+            for (i, a) in alpha.iter().enumerate() {
+                pass *= if i < count { 1.0 - a } else { 1.0 };
+            }
+            stats.shadow_samples += count as u64;
+            *p *= pass;
+            if *p <= cutoff {
+                return true;
+            }
+        }
+        if count < LANES {
+            return false;
+        }
+        k += LANES as i64;
+    }
 }

@@ -39,8 +39,19 @@ impl CellOccupancy {
 }
 
 fn build<T: Voxel>(grid: &Grid<T>, table: &TransferTable) -> CellOccupancy {
-    if let Narrow::U8(bytes) = T::narrow(grid.data()) {
-        return build_u8(bytes, grid.dims(), table);
+    match T::narrow(grid.data()) {
+        Narrow::U8(v) => return build_integer(v, grid.dims(), table, |x| x as usize, 0.0),
+        Narrow::U16(v) => return build_integer(v, grid.dims(), table, |x| x as usize, 0.0),
+        Narrow::I16(v) => {
+            return build_integer(
+                v,
+                grid.dims(),
+                table,
+                |x| (x as i32 + 32768) as usize,
+                -32768.0,
+            );
+        }
+        Narrow::Other => {}
     }
     let [nx, ny, nz] = grid.dims();
     let data = grid.data();
@@ -83,22 +94,45 @@ fn build<T: Voxel>(grid: &Grid<T>, table: &TransferTable) -> CellOccupancy {
     CellOccupancy { bits }
 }
 
-/// [`build`] for `u8` voxels, all in integers: the table entries each byte value can reach are
-/// looked up once (256 values), with the widening of the largest byte (1e-5 * 255, at least
-/// the float path's), and each cell is a min and max of 8 bytes and two lookups.
-fn build_u8(data: &[u8], [nx, ny, nz]: [usize; 3], table: &TransferTable) -> CellOccupancy {
-    let pad = 1e-5 * 255.0;
-    let first: [u32; 256] = std::array::from_fn(|v| table.first_entry(v as f32 - pad));
-    let last: [u32; 256] = std::array::from_fn(|v| table.last_entry(v as f32 + pad));
+/// [`build`] for 8- and 16-bit integer voxels, all in integers: the table entries each value
+/// can reach are looked up once per possible value (`index(v)` maps a voxel to 0..2^bits,
+/// `first` is the value of index 0), with the widening of the largest magnitude of the type
+/// (at least the float path's), and each cell is a min and max of 8 voxels and two lookups.
+fn build_integer<V: Voxel + Ord>(
+    data: &[V],
+    [nx, ny, nz]: [usize; 3],
+    table: &TransferTable,
+    index: impl Fn(V) -> usize,
+    first: f32,
+) -> CellOccupancy {
+    let (lo_all, hi_all) = data.iter().fold((None::<V>, None::<V>), |(lo, hi), &v| {
+        (
+            Some(lo.map_or(v, |l| l.min(v))),
+            Some(hi.map_or(v, |h| h.max(v))),
+        )
+    });
+    let (Some(lo_all), Some(hi_all)) = (lo_all, hi_all) else {
+        return CellOccupancy { bits: Vec::new() };
+    };
+    // Tables over the values present only (a u16 CT uses a few thousand of 65536).
+    let (i_lo, i_hi) = (index(lo_all), index(hi_all));
+    let pad = 1e-5 * lo_all.to_f32().abs().max(hi_all.to_f32().abs()).max(1.0);
+    let value_of = |i: usize| first + i as f32;
+    let first_entry: Vec<u32> = (i_lo..=i_hi)
+        .map(|i| table.first_entry(value_of(i) - pad))
+        .collect();
+    let last_entry: Vec<u32> = (i_lo..=i_hi)
+        .map(|i| table.last_entry(value_of(i) + pad))
+        .collect();
     let mut bits = vec![0u64; data.len().div_ceil(64)];
-    let mut lo = vec![0u8; nx];
-    let mut hi = vec![0u8; nx];
+    let mut lo = vec![lo_all; nx];
+    let mut hi = vec![lo_all; nx];
     for z in 0..nz - 1 {
         for y in 0..ny - 1 {
             let row = |yy: usize, zz: usize| &data[(zz * ny + yy) * nx..][..nx];
             let rows = [row(y, z), row(y + 1, z), row(y, z + 1), row(y + 1, z + 1)];
             for x in 0..nx - 1 {
-                let (mut l, mut h) = (u8::MAX, u8::MIN);
+                let (mut l, mut h) = (hi_all, lo_all);
                 for r in &rows {
                     l = l.min(r[x]).min(r[x + 1]);
                     h = h.max(r[x]).max(r[x + 1]);
@@ -108,7 +142,8 @@ fn build_u8(data: &[u8], [nx, ny, nz]: [usize; 3], table: &TransferTable) -> Cel
             }
             let base = (z * ny + y) * nx;
             for x in 0..nx - 1 {
-                let (i0, i1) = (first[lo[x] as usize], last[hi[x] as usize]);
+                let i0 = first_entry[index(lo[x]) - i_lo];
+                let i1 = last_entry[index(hi[x]) - i_lo];
                 let occupied = !table.entries_transparent(i0.min(i1), i1);
                 let o = base + x;
                 bits[o >> 6] |= u64::from(occupied) << (o & 63);
@@ -211,6 +246,26 @@ mod tests {
             assert!(!float.is_occupied(o) || fast.is_occupied(o), "cell {o}");
         }
         assert_eq!(fast, float);
+        // 16-bit voxels (unsigned, and signed shifted down by 100) take the same integer build.
+        let wide = Grid::new(dims, bytes.iter().map(|&b| b as u16).collect()).unwrap();
+        assert_eq!(CellOccupancy::build(&VoxelData::U16(wide), &table), float);
+        let shifted = TransferFunction::new(vec![
+            p(-100.0, 0.0),
+            p(-40.0, 0.0),
+            p(-39.0, 3.0),
+            p(-38.0, 0.0),
+            p(155.0, 0.0),
+        ])
+        .unwrap()
+        .rescale(0.5);
+        let shifted_table = TransferTable::new(&shifted);
+        let signed = Grid::new(dims, bytes.iter().map(|&b| b as i16 - 100).collect()).unwrap();
+        let signed_float =
+            Grid::new(dims, bytes.iter().map(|&b| b as f32 - 100.0).collect()).unwrap();
+        assert_eq!(
+            CellOccupancy::build(&VoxelData::I16(signed), &shifted_table),
+            CellOccupancy::build(&VoxelData::F32(signed_float), &shifted_table)
+        );
         assert!(fast.occupied_fraction(count) > 0.05 && fast.occupied_fraction(count) < 0.95);
     }
 
