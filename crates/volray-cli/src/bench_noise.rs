@@ -3,7 +3,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 use volray::math::{Aabb, Rng, Vec3};
-use volray::volume::hypertexture::{Hypertexture, Noise};
+use volray::volume::hypertexture::{EXPR_LANES, Hypertexture, Noise};
 
 /// The eroded cube of examples/eroded-cube.toml.
 const ERODED_CUBE: &str = "smoothstep(0, 0.02, box(0.7)) * smoothstep(0.35, 0.39, 0.5 + fbm(1.6, 3)) * (0.55 + 0.45 * fbm(8, 5))";
@@ -32,17 +32,74 @@ pub fn noise() {
         ("eroded-cube expression (8 oct.)", &|p| cube.density(p)),
     ];
     for (label, f) in cases {
-        let mut best = f64::INFINITY;
-        for _ in 0..5 {
-            let start = Instant::now();
+        let ns = best_ns(points.len(), || {
             let mut sum = 0.0f32;
             for p in &points {
                 sum += f(black_box(*p));
             }
-            black_box(sum);
-            best = best.min(start.elapsed().as_secs_f64());
-        }
-        let ns = best * 1e9 / points.len() as f64;
+            sum
+        });
         println!("{label:<34} {ns:>10.1} {:>14.2}", 1e3 / ns);
     }
+    // The same, 8 points at a time (what baking uses), in AVX2 where the CPU has it.
+    let packets: Vec<[[f32; EXPR_LANES]; 3]> = points
+        .chunks(EXPR_LANES)
+        .map(|c| {
+            let mut p = [[0.0f32; EXPR_LANES]; 3];
+            for (i, q) in c.iter().enumerate() {
+                (p[0][i], p[1][i], p[2][i]) = (q.x, q.y, q.z);
+            }
+            p
+        })
+        .collect();
+    let lane_cases: [(&str, &dyn Fn(&[[f32; EXPR_LANES]; 3]) -> [f32; EXPR_LANES]); 3] = [
+        ("turbulence (5 octaves), 8 lanes", &|p| {
+            n.turbulence_lanes(p, 5)
+        }),
+        ("fbm (5 octaves), 8 lanes", &|p| n.fbm_lanes(p, 5)),
+        ("eroded-cube expression, 8 lanes", &|p| {
+            cube.density_lanes(p)
+        }),
+    ];
+    for (label, f) in lane_cases {
+        let ns = best_ns(points.len(), || lanes_sum(&packets, f));
+        println!("{label:<34} {ns:>10.1} {:>14.2}", 1e3 / ns);
+    }
+    // Baking, the path procedural volumes take: 8 lanes, AVX2 chosen at run time.
+    let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
+    let n = 64;
+    for (label, text) in [
+        ("bake: turbulence (5 octaves)", "turbulence(4, 5)"),
+        ("bake: eroded-cube expression", ERODED_CUBE),
+    ] {
+        let h = Hypertexture::new(text, bounds, 0).expect("the built-in expression parses");
+        let ns = best_ns(n * n * n, || {
+            let data = h.bake(bounds, [n, n, n]).expect("a small bake fits");
+            data.value_range().map_or(0.0, |r| r.1)
+        });
+        println!("{label:<34} {ns:>10.1} {:>14.2}", 1e3 / ns);
+    }
+}
+
+/// Nanoseconds per point of `run` over `count` points, best of 5 runs.
+fn best_ns(count: usize, mut run: impl FnMut() -> f32) -> f64 {
+    let mut best = f64::INFINITY;
+    for _ in 0..5 {
+        let start = Instant::now();
+        black_box(run());
+        best = best.min(start.elapsed().as_secs_f64());
+    }
+    best * 1e9 / count as f64
+}
+
+/// Sums `f` over the packets, in AVX2 code where available.
+fn lanes_sum(
+    packets: &[[[f32; EXPR_LANES]; 3]],
+    f: &dyn Fn(&[[f32; EXPR_LANES]; 3]) -> [f32; EXPR_LANES],
+) -> f32 {
+    let mut sum = 0.0f32;
+    for p in packets {
+        sum += f(black_box(p)).iter().sum::<f32>();
+    }
+    sum
 }

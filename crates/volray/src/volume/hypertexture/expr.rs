@@ -129,6 +129,75 @@ impl Expr {
     }
 }
 
+/// Lanes of the vector evaluation.
+pub const EXPR_LANES: usize = 8;
+
+type Lanes = [f32; EXPR_LANES];
+
+impl Expr {
+    /// [`Expr::eval`] for [`EXPR_LANES`] points at once (`p[axis][lane]`): each node computes
+    /// all lanes, so the tree is walked once per 8 points and the noise runs as vector code.
+    /// The same operations lane by lane, so the same bits.
+    #[must_use]
+    pub fn eval_lanes(&self, p: &[Lanes; 3], noise: &Noise) -> Lanes {
+        match self {
+            Expr::Num(v) => [*v; EXPR_LANES],
+            Expr::Coord(a) => p[*a],
+            Expr::Radius => std::array::from_fn(|i| Vec3::new(p[0][i], p[1][i], p[2][i]).length()),
+            Expr::Neg(a) => a.eval_lanes(p, noise).map(|v| -v),
+            Expr::Binary(op, a, b) => {
+                let (a, b) = (a.eval_lanes(p, noise), b.eval_lanes(p, noise));
+                std::array::from_fn(|i| match op {
+                    '+' => a[i] + b[i],
+                    '-' => a[i] - b[i],
+                    '*' => a[i] * b[i],
+                    _ => {
+                        if b[i] == 0.0 {
+                            0.0
+                        } else {
+                            a[i] / b[i]
+                        }
+                    }
+                })
+            }
+            Expr::Call(f, args) => call_lanes(*f, args, p, noise),
+        }
+    }
+}
+
+/// [`call`] over lanes. Noise and fractal sums run as lane code; the rest lane by lane through
+/// the scalar formulas (cheap next to the noise).
+fn call_lanes(f: Func, args: &[Expr], p: &[Lanes; 3], noise: &Noise) -> Lanes {
+    let scaled = |freq: &Lanes| {
+        let mut q = *p;
+        for axis in q.iter_mut() {
+            for (v, s) in axis.iter_mut().zip(freq) {
+                *v *= s;
+            }
+        }
+        q
+    };
+    let octaves = || match args[1] {
+        Expr::Num(n) => n as u32,
+        _ => 1,
+    };
+    match f {
+        Func::Noise => noise.at_lanes(&scaled(&args[0].eval_lanes(p, noise))),
+        Func::Fbm => noise.fbm_lanes(&scaled(&args[0].eval_lanes(p, noise)), octaves()),
+        Func::Turbulence => {
+            noise.turbulence_lanes(&scaled(&args[0].eval_lanes(p, noise)), octaves())
+        }
+        _ => {
+            let values: Vec<Lanes> = args.iter().map(|a| a.eval_lanes(p, noise)).collect();
+            std::array::from_fn(|i| {
+                let point = Vec3::new(p[0][i], p[1][i], p[2][i]);
+                let lane_args: Vec<Expr> = values.iter().map(|v| Expr::Num(v[i])).collect();
+                call(f, &lane_args, point, noise)
+            })
+        }
+    }
+}
+
 fn call(f: Func, args: &[Expr], p: Vec3, noise: &Noise) -> f32 {
     let arg = |i: usize| args[i].eval(p, noise);
     // Octave counts are checked constants (see `Parser::call`).
@@ -418,6 +487,38 @@ mod tests {
         assert_eq!(eval("noise(4)", p), n.at(p * 4.0));
         assert_eq!(eval("turbulence(2, 5)", p), n.turbulence(p * 2.0, 5));
         assert_eq!(eval("fbm(3, 4)", p), n.fbm(p * 3.0, 4));
+    }
+
+    #[test]
+    fn lanes_evaluate_like_single_points() {
+        let noise = Noise::new(2);
+        for text in [
+            "smoothstep(0, 0.02, box(0.7)) * smoothstep(0.35, 0.39, 0.5 + fbm(1.6, 3)) * (0.55 + 0.45 * fbm(8, 5))",
+            "clamp(2.5 * (sphere(0.7) - 0.45 * turbulence(2.2, 5)), 0, 1)",
+            "gain(0.8, bias(0.3, abs(noise(3 + x)))) + torus(0.5, 0.2) / (r - 0.5) + pow(x * x, y)",
+            "min(max(sphere(0.55), box(0.85, 0.22, 0.22)), -sphere(0.4, 0.35, -0.35, 0.35))",
+        ] {
+            let e = Expr::parse(text).unwrap();
+            for k in 0..50 {
+                let mut p = [[0.0f32; EXPR_LANES]; 3];
+                let mut points = [Vec3::ZERO; EXPR_LANES];
+                for i in 0..EXPR_LANES {
+                    let f = (k * EXPR_LANES + i) as f32;
+                    points[i] = Vec3::new((f * 0.37).sin(), (f * 0.71).cos(), (f * 0.13).sin());
+                    (p[0][i], p[1][i], p[2][i]) = (points[i].x, points[i].y, points[i].z);
+                }
+                let lanes = e.eval_lanes(&p, &noise);
+                for i in 0..EXPR_LANES {
+                    let single = e.eval(points[i], &noise);
+                    assert!(
+                        lanes[i] == single || (lanes[i].is_nan() && single.is_nan()),
+                        "{text} at {}: {} vs {single}",
+                        points[i],
+                        lanes[i]
+                    );
+                }
+            }
+        }
     }
 
     #[test]

@@ -5,7 +5,7 @@
 mod expr;
 mod noise;
 
-pub use expr::{Expr, ExprError, Func, MAX_OCTAVES};
+pub use expr::{EXPR_LANES, Expr, ExprError, Func, MAX_OCTAVES};
 pub use noise::Noise;
 
 use super::{Grid, VoxelData};
@@ -45,25 +45,64 @@ impl Hypertexture {
         self.expr.eval(self.local(p), &self.noise)
     }
 
+    /// The densities at [`EXPR_LANES`] world points at once (`p[axis][lane]`); the same bits
+    /// as [`Hypertexture::density`] per point.
+    #[must_use]
+    #[inline]
+    pub fn density_lanes(&self, p: &[[f32; EXPR_LANES]; 3]) -> [f32; EXPR_LANES] {
+        let mut local = *p;
+        for (axis, values) in local.iter_mut().enumerate() {
+            for v in values.iter_mut() {
+                *v = (*v - self.center[axis]) * self.inv_half;
+            }
+        }
+        self.expr.eval_lanes(&local, &self.noise)
+    }
+
     /// The densities at the points of a lattice of `dims` spanning `bounds` (corners
-    /// included), as float voxels.
+    /// included), as float voxels: rows of x evaluated 8 points at a time, with AVX2 where
+    /// the CPU has it (checked at run time; the same values either way).
     pub fn bake(&self, bounds: Aabb, dims: [usize; 3]) -> crate::Result<VoxelData> {
+        let mut values = vec![0.0f32; dims.iter().product()];
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports the feature the function is compiled for.
+            unsafe { self.bake_avx2(bounds, dims, &mut values) };
+            return Ok(VoxelData::F32(Grid::new(dims, values)?));
+        }
+        self.bake_into(bounds, dims, &mut values);
+        Ok(VoxelData::F32(Grid::new(dims, values)?))
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn bake_avx2(&self, bounds: Aabb, dims: [usize; 3], values: &mut [f32]) {
+        self.bake_into(bounds, dims, values);
+    }
+
+    #[inline(always)]
+    fn bake_into(&self, bounds: Aabb, dims: [usize; 3], values: &mut [f32]) {
         let cell = (bounds.max - bounds.min)
             / Vec3::new(
                 dims[0].saturating_sub(1).max(1) as f32,
                 dims[1].saturating_sub(1).max(1) as f32,
                 dims[2].saturating_sub(1).max(1) as f32,
             );
-        let mut values = Vec::with_capacity(dims.iter().product());
-        for k in 0..dims[2] {
-            for j in 0..dims[1] {
-                for i in 0..dims[0] {
-                    let p = bounds.min + Vec3::new(i as f32, j as f32, k as f32) * cell;
-                    values.push(self.density(p));
+        let nx = dims[0];
+        for (row_index, row) in values.chunks_mut(nx).enumerate() {
+            let (j, k) = (row_index % dims[1], row_index / dims[1]);
+            for (chunk_index, out) in row.chunks_mut(EXPR_LANES).enumerate() {
+                let mut p = [[0.0f32; EXPR_LANES]; 3];
+                for lane in 0..EXPR_LANES {
+                    // Lanes past the row's end repeat its last point (and are not stored).
+                    let i = (chunk_index * EXPR_LANES + lane).min(nx - 1);
+                    let q = bounds.min + Vec3::new(i as f32, j as f32, k as f32) * cell;
+                    (p[0][lane], p[1][lane], p[2][lane]) = (q.x, q.y, q.z);
                 }
+                let d = self.density_lanes(&p);
+                out.copy_from_slice(&d[..out.len()]);
             }
         }
-        Ok(VoxelData::F32(Grid::new(dims, values)?))
     }
 }
 
@@ -72,6 +111,26 @@ mod tests {
     use super::*;
     use crate::math::Rng;
     use crate::volume::{Lattice, sampler};
+
+    #[test]
+    fn bake_equals_pointwise_evaluation() {
+        let bounds = Aabb::new(Vec3::new(-1.0, -0.5, 0.0), Vec3::new(1.0, 0.5, 0.8));
+        let h = Hypertexture::new("turbulence(2, 4) * sphere(0.6) + fbm(5, 3)", bounds, 4).unwrap();
+        let dims = [13, 7, 5];
+        let VoxelData::F32(grid) = h.bake(bounds, dims).unwrap() else {
+            unreachable!()
+        };
+        let lattice = Lattice::new(bounds, dims).unwrap();
+        for k in 0..dims[2] {
+            for j in 0..dims[1] {
+                for i in 0..dims[0] {
+                    let p =
+                        bounds.min + Vec3::new(i as f32, j as f32, k as f32) * lattice.cellsize();
+                    assert_eq!(grid.at(i, j, k), h.density(p), "({i}, {j}, {k})");
+                }
+            }
+        }
+    }
 
     #[test]
     fn baked_grid_matches_direct_evaluation() {

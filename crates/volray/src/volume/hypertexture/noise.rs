@@ -72,6 +72,107 @@ impl Noise {
         lerp(w, x0, x1)
     }
 
+    /// [`Noise::at`] for `L` points at once (`p[axis][lane]`): the same operations lane by
+    /// lane, written as loops over lanes so the arithmetic becomes vector code (the table
+    /// lookups stay per lane). The same bits as `at`.
+    #[must_use]
+    #[inline(always)]
+    pub fn at_lanes<const L: usize>(&self, p: &[[f32; L]; 3]) -> [f32; L] {
+        let mut cell = [[0usize; L]; 3];
+        let mut f = [[0.0f32; L]; 3];
+        let mut w = [[0.0f32; L]; 3];
+        for a in 0..3 {
+            for i in 0..L {
+                let c = fast_floor(p[a][i]);
+                f[a][i] = p[a][i] - c as f32;
+                cell[a][i] = (c & 255) as usize;
+                w[a][i] = fade(f[a][i]);
+            }
+        }
+        let perm = &self.perm;
+        // The eight corner hashes per lane (the same chain as `at`).
+        let mut h = [[0u8; L]; 8];
+        for i in 0..L {
+            let (xi, yi, zi) = (cell[0][i], cell[1][i], cell[2][i]);
+            let a = perm[xi] as usize + yi;
+            let (aa, ab) = (perm[a] as usize + zi, perm[a + 1] as usize + zi);
+            let b = perm[xi + 1] as usize + yi;
+            let (ba, bb) = (perm[b] as usize + zi, perm[b + 1] as usize + zi);
+            h[0][i] = perm[aa];
+            h[1][i] = perm[ba];
+            h[2][i] = perm[ab];
+            h[3][i] = perm[bb];
+            h[4][i] = perm[aa + 1];
+            h[5][i] = perm[ba + 1];
+            h[6][i] = perm[ab + 1];
+            h[7][i] = perm[bb + 1];
+        }
+        let mut out = [0.0f32; L];
+        for i in 0..L {
+            let (x, y, z) = (f[0][i], f[1][i], f[2][i]);
+            let (u, v, ww) = (w[0][i], w[1][i], w[2][i]);
+            let x0 = lerp(
+                v,
+                lerp(u, grad(h[0][i], x, y, z), grad(h[1][i], x - 1.0, y, z)),
+                lerp(
+                    u,
+                    grad(h[2][i], x, y - 1.0, z),
+                    grad(h[3][i], x - 1.0, y - 1.0, z),
+                ),
+            );
+            let x1 = lerp(
+                v,
+                lerp(
+                    u,
+                    grad(h[4][i], x, y, z - 1.0),
+                    grad(h[5][i], x - 1.0, y, z - 1.0),
+                ),
+                lerp(
+                    u,
+                    grad(h[6][i], x, y - 1.0, z - 1.0),
+                    grad(h[7][i], x - 1.0, y - 1.0, z - 1.0),
+                ),
+            );
+            out[i] = lerp(ww, x0, x1);
+        }
+        out
+    }
+
+    /// [`Noise::fbm`] for `L` points at once; the same bits.
+    #[must_use]
+    #[inline(always)]
+    pub fn fbm_lanes<const L: usize>(&self, p: &[[f32; L]; 3], octaves: u32) -> [f32; L] {
+        self.octaves_lanes(p, octaves, false)
+    }
+
+    /// [`Noise::turbulence`] for `L` points at once; the same bits.
+    #[must_use]
+    #[inline(always)]
+    pub fn turbulence_lanes<const L: usize>(&self, p: &[[f32; L]; 3], octaves: u32) -> [f32; L] {
+        self.octaves_lanes(p, octaves, true)
+    }
+
+    #[inline(always)]
+    fn octaves_lanes<const L: usize>(
+        &self,
+        p: &[[f32; L]; 3],
+        octaves: u32,
+        absolute: bool,
+    ) -> [f32; L] {
+        let mut sum = [0.0f32; L];
+        let mut scale = 1.0f32;
+        for _ in 0..octaves {
+            let q = p.map(|axis| axis.map(|v| v * scale));
+            let n = self.at_lanes(&q);
+            for i in 0..L {
+                let v = if absolute { n[i].abs() } else { n[i] };
+                sum[i] += v / scale;
+            }
+            scale *= 2.0;
+        }
+        sum
+    }
+
     /// Fractal sum: `sum_i noise(2^i p) / 2^i` over `octaves` octaves.
     #[must_use]
     pub fn fbm(&self, p: Vec3, octaves: u32) -> f32 {
@@ -177,6 +278,28 @@ mod tests {
         let e = 1e-4;
         let q = Vec3::new(2.0, 0.3, -0.6);
         assert!((a.at(q - Vec3::X * e) - a.at(q + Vec3::X * e)).abs() < 1e-3);
+    }
+
+    #[test]
+    fn lanes_equal_single_points() {
+        let n = Noise::new(5);
+        let pts = points(8 * 500);
+        for chunk in pts.chunks(8) {
+            let mut p = [[0.0f32; 8]; 3];
+            for (i, q) in chunk.iter().enumerate() {
+                (p[0][i], p[1][i], p[2][i]) = (q.x, q.y, q.z);
+            }
+            let (a, f, t) = (
+                n.at_lanes(&p),
+                n.fbm_lanes(&p, 5),
+                n.turbulence_lanes(&p, 4),
+            );
+            for (i, q) in chunk.iter().enumerate() {
+                assert_eq!(a[i], n.at(*q));
+                assert_eq!(f[i], n.fbm(*q, 5));
+                assert_eq!(t[i], n.turbulence(*q, 4));
+            }
+        }
     }
 
     #[test]
