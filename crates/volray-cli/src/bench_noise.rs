@@ -5,6 +5,12 @@ use std::time::Instant;
 use volray::math::{Aabb, Rng, Vec3};
 use volray::volume::hypertexture::{EXPR_LANES, Hypertexture, Noise};
 
+/// Eight points, `[axis][lane]`.
+type Packet = [[f32; EXPR_LANES]; 3];
+
+/// A function of a packet of points.
+type PacketFn<'a> = &'a dyn Fn(&Packet) -> [f32; EXPR_LANES];
+
 /// The eroded cube of examples/eroded-cube.toml.
 const ERODED_CUBE: &str = "smoothstep(0, 0.02, box(0.7)) * smoothstep(0.35, 0.39, 0.5 + fbm(1.6, 3)) * (0.55 + 0.45 * fbm(8, 5))";
 
@@ -42,7 +48,7 @@ pub fn noise() {
         println!("{label:<34} {ns:>10.1} {:>14.2}", 1e3 / ns);
     }
     // The same, 8 points at a time (what baking uses), in AVX2 where the CPU has it.
-    let packets: Vec<[[f32; EXPR_LANES]; 3]> = points
+    let packets: Vec<Packet> = points
         .chunks(EXPR_LANES)
         .map(|c| {
             let mut p = [[0.0f32; EXPR_LANES]; 3];
@@ -52,7 +58,7 @@ pub fn noise() {
             p
         })
         .collect();
-    let lane_cases: [(&str, &dyn Fn(&[[f32; EXPR_LANES]; 3]) -> [f32; EXPR_LANES]); 3] = [
+    let lane_cases: [(&str, PacketFn); 3] = [
         ("turbulence (5 octaves), 8 lanes", &|p| {
             n.turbulence_lanes(p, 5)
         }),
@@ -93,10 +99,7 @@ fn best_ns(count: usize, mut run: impl FnMut() -> f32) -> f64 {
 }
 
 /// Sums `f` over the packets, in AVX2 code where available.
-fn lanes_sum(
-    packets: &[[[f32; EXPR_LANES]; 3]],
-    f: &dyn Fn(&[[f32; EXPR_LANES]; 3]) -> [f32; EXPR_LANES],
-) -> f32 {
+fn lanes_sum(packets: &[Packet], f: PacketFn) -> f32 {
     let mut sum = 0.0f32;
     for p in packets {
         sum += f(black_box(p)).iter().sum::<f32>();
