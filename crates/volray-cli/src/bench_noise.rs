@@ -47,7 +47,7 @@ pub fn noise() {
         });
         println!("{label:<34} {ns:>10.1} {:>14.2}", 1e3 / ns);
     }
-    // The same, 8 points at a time (what baking uses), in AVX2 where the CPU has it.
+    // The same, 8 points at a time (the form baking uses).
     let packets: Vec<Packet> = points
         .chunks(EXPR_LANES)
         .map(|c| {
@@ -98,7 +98,7 @@ fn best_ns(count: usize, mut run: impl FnMut() -> f32) -> f64 {
     best * 1e9 / count as f64
 }
 
-/// Sums `f` over the packets, in AVX2 code where available.
+/// Sums `f` over the packets (compiled for the baseline target, so SSE2 vectors).
 fn lanes_sum(packets: &[Packet], f: PacketFn) -> f32 {
     let mut sum = 0.0f32;
     for p in packets {
