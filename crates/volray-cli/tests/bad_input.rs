@@ -326,3 +326,39 @@ fn truncated_or_foreign_nanovdb_files_are_refused() {
         &["c.nvdb", "NanoVDB"],
     );
 }
+
+#[test]
+fn procedural_density_errors_name_key_and_column() {
+    let scene = GOOD_SCENE.replace(
+        "data = \"v.raw\"\ndims = [4, 4, 4]\ntype = \"u8\"\n",
+        "density = \"1 + nosie(2)\"\nresolution = [4, 4, 4]\n",
+    );
+    assert_refused(
+        "density-unknown-name",
+        &scene,
+        |_| {},
+        &["volume[0].density", "column 5", "nosie"],
+    );
+    // Nesting that would overflow the recursive parser is refused, not a crash.
+    let deep = format!("{}1{}", "(".repeat(100_000), ")".repeat(100_000));
+    let scene = GOOD_SCENE.replace(
+        "data = \"v.raw\"\ndims = [4, 4, 4]\ntype = \"u8\"\n",
+        &format!("density = \"{deep}\"\nresolution = [4, 4, 4]\n"),
+    );
+    assert_refused(
+        "density-too-deep",
+        &scene,
+        |_| {},
+        &["volume[0].density", "nested"],
+    );
+    let scene = GOOD_SCENE.replace(
+        "data = \"v.raw\"\ndims = [4, 4, 4]\ntype = \"u8\"\n",
+        "density = \"x\"\nresolution = [1, 4, 4]\n",
+    );
+    assert_refused(
+        "density-resolution",
+        &scene,
+        |_| {},
+        &["volume[0].resolution"],
+    );
+}

@@ -92,6 +92,8 @@ impl Expr {
         let mut p = Parser {
             chars: text.chars().collect(),
             pos: 0,
+            depth: 0,
+            nodes: 0,
         };
         let e = p.sum()?;
         p.skip_space();
@@ -271,7 +273,19 @@ fn bias(b: f32, t: f32) -> f32 {
 struct Parser {
     chars: Vec<char>,
     pos: usize,
+    /// Parentheses, calls and unary minuses open around the current position.
+    depth: usize,
+    /// Operators and operands read so far.
+    nodes: usize,
 }
+
+/// The most operators and operands an expression may have (its tree is walked recursively,
+/// so a chain like `x + x + ...` must stay far from the stack's limit).
+pub const MAX_NODES: usize = 1000;
+
+/// The deepest nesting an expression may have; deeper input is refused (rather than
+/// overflowing the stack of the recursive parser and evaluator).
+pub const MAX_NESTING: usize = 64;
 
 impl Parser {
     fn error(&self, message: String) -> ExprError {
@@ -296,6 +310,7 @@ impl Parser {
         let mut e = self.product()?;
         while let Some(op @ ('+' | '-')) = self.peek() {
             self.pos += 1;
+            self.count()?;
             e = Expr::Binary(op, Box::new(e), Box::new(self.product()?));
         }
         Ok(e)
@@ -305,6 +320,7 @@ impl Parser {
         let mut e = self.unary()?;
         while let Some(op @ ('*' | '/')) = self.peek() {
             self.pos += 1;
+            self.count()?;
             e = Expr::Binary(op, Box::new(e), Box::new(self.unary()?));
         }
         Ok(e)
@@ -313,24 +329,48 @@ impl Parser {
     fn unary(&mut self) -> Result<Expr, ExprError> {
         if self.peek() == Some('-') {
             self.pos += 1;
-            return Ok(match self.unary()? {
+            self.enter()?;
+            let e = match self.unary()? {
                 Expr::Num(v) => Expr::Num(-v),
                 e => Expr::Neg(Box::new(e)),
-            });
+            };
+            self.depth -= 1;
+            return Ok(e);
         }
         self.atom()
     }
 
+    /// One more operator or operand; refused past [`MAX_NODES`].
+    fn count(&mut self) -> Result<(), ExprError> {
+        self.nodes += 1;
+        if self.nodes > MAX_NODES {
+            return Err(self.error(format!("more than {MAX_NODES} operators and operands")));
+        }
+        Ok(())
+    }
+
+    /// One level deeper; refused past [`MAX_NESTING`].
+    fn enter(&mut self) -> Result<(), ExprError> {
+        self.depth += 1;
+        if self.depth > MAX_NESTING {
+            return Err(self.error(format!("nested more than {MAX_NESTING} deep")));
+        }
+        Ok(())
+    }
+
     fn atom(&mut self) -> Result<Expr, ExprError> {
+        self.count()?;
         match self.peek() {
             None => Err(self.error("the expression ends too early".into())),
             Some('(') => {
                 self.pos += 1;
+                self.enter()?;
                 let e = self.sum()?;
                 if self.peek() != Some(')') {
                     return Err(self.error("expected `)`".into()));
                 }
                 self.pos += 1;
+                self.depth -= 1;
                 Ok(e)
             }
             Some(c) if c.is_ascii_digit() || c == '.' => self.number(),
@@ -401,6 +441,7 @@ impl Parser {
             return Err(self.error(format!("`{name}` needs arguments in parentheses")));
         }
         self.pos += 1;
+        self.enter()?;
         let mut args = Vec::new();
         if self.peek() != Some(')') {
             loop {
@@ -413,6 +454,7 @@ impl Parser {
             }
         }
         self.pos += 1;
+        self.depth -= 1;
         if !arities.contains(&args.len()) {
             let want: Vec<String> = arities.iter().map(|a| a.to_string()).collect();
             return Err(ExprError {
@@ -539,5 +581,20 @@ mod tests {
         assert!(Expr::parse("fbm(2, x)").is_err());
         assert!(Expr::parse("turbulence(2, 40)").is_err());
         assert!(Expr::parse("box").is_err());
+        // Deep nesting is refused with a message, not a stack overflow.
+        let deep = format!("{}1{}", "(".repeat(100_000), ")".repeat(100_000));
+        assert!(Expr::parse(&deep).unwrap_err().message.contains("nested"));
+        assert!(Expr::parse(&"-".repeat(100_000)).is_err());
+        let calls = format!("{}1{}", "abs(".repeat(1000), ")".repeat(1000));
+        assert!(Expr::parse(&calls).is_err());
+        let chain = format!("{}1", "x + ".repeat(100_000));
+        assert!(
+            Expr::parse(&chain)
+                .unwrap_err()
+                .message
+                .contains("operators")
+        );
+        let ok = format!("{}1{}", "(".repeat(60), ")".repeat(60));
+        assert_eq!(Expr::parse(&ok).unwrap(), Expr::Num(1.0));
     }
 }
