@@ -362,3 +362,14 @@ fn procedural_density_errors_name_key_and_column() {
         &["volume[0].resolution"],
     );
 }
+
+#[test]
+fn too_many_mirror_bounces_are_refused() {
+    // Each mirror bounce recurses; a huge max_depth between two mirrors overflowed the stack.
+    assert_refused(
+        "max-depth",
+        &format!("max_depth = 1000000\n{GOOD_SCENE}"),
+        |_| {},
+        &["max_depth", "64"],
+    );
+}

@@ -48,6 +48,10 @@ pub struct Scene {
     pub path: PathSettings,
 }
 
+/// The most mirror bounces a ray-cast scene may ask for: each bounce is a recursive call of
+/// the tracer, so the depth must stay far from the render threads' stack size.
+pub const MAX_MIRROR_DEPTH: u32 = 64;
+
 /// Which tracking majorant the path tracer uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MajorantKind {
@@ -82,9 +86,16 @@ impl Default for PathSettings {
 }
 
 impl Scene {
-    /// Checks the invariants the integrator relies on: material indices in range and volume
-    /// boxes that do not overlap (touching faces are fine). Errors name the offending items.
+    /// Checks the invariants the integrator relies on: material indices in range, volume
+    /// boxes that do not overlap (touching faces are fine), one integrator for all volumes and
+    /// at most [`MAX_MIRROR_DEPTH`] mirror bounces. Errors name the offending items.
     pub fn validate(&self) -> Result<()> {
+        if self.max_depth > MAX_MIRROR_DEPTH {
+            return Err(Error::Invalid(format!(
+                "max_depth {} is more than the {MAX_MIRROR_DEPTH} mirror bounces supported",
+                self.max_depth
+            )));
+        }
         for (i, o) in self.objects.iter().enumerate() {
             if o.material >= self.materials.len() {
                 return Err(Error::Invalid(format!(

@@ -101,6 +101,17 @@ impl Builder<'_> {
             .enumerate()
             .map(|(i, o)| self.object(i, o, &file.material))
             .collect::<Result<_>>()?;
+        if let Some(d) = file.max_depth
+            && d > crate::scene::MAX_MIRROR_DEPTH
+        {
+            return Err(self.err(
+                "max_depth",
+                format!(
+                    "{d} mirror bounces: at most {} are supported",
+                    crate::scene::MAX_MIRROR_DEPTH
+                ),
+            ));
+        }
         let started = Instant::now();
         let mut data_files = Vec::new();
         let mut volumes = Vec::new();
