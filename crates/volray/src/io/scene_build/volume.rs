@@ -193,8 +193,8 @@ impl Builder<'_> {
             }
             (Some(ShadowsDesc::Exact), None) => ShadowMethod::Exact,
             (_, Some(dims)) => {
-                if dims.iter().any(|&n| !(2..=1024).contains(&n)) {
-                    return Err(self.err(key("shadow_grid"), "each axis needs 2 to 1024 points"));
+                if dims.iter().any(|&n| !(2..=512).contains(&n)) {
+                    return Err(self.err(key("shadow_grid"), "each axis needs 2 to 512 points"));
                 }
                 ShadowMethod::Grid { dims }
             }
