@@ -6,7 +6,7 @@ use super::{Grid, RescaledTransfer, TransferFunction, TransferTable, Voxel, Voxe
 use crate::with_grid;
 
 /// Lattice cells per macrocell edge, chosen by measurement (see docs/performance.md).
-pub const MACROCELL_CELLS: usize = 8;
+pub const MACROCELL_CELLS: usize = 16;
 
 /// Min/max of the voxel values each macrocell's samples can reconstruct, plus an activity mask.
 ///
