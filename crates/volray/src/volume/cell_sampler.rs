@@ -3,6 +3,8 @@
 //! cell located once per sample and shared by the value and the gradient, and the gradient's
 //! 32 distinct voxels fetched once instead of 48 times. Tested equal to the reference.
 
+#[cfg(target_arch = "x86_64")]
+use super::narrow_fetch;
 use super::{Grid, Narrow, Voxel};
 use crate::math::Vec3;
 
@@ -132,8 +134,8 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         blend_lanes(&packet.corners, &packet.frac)
     }
 
-    /// [`CellSampler::values_of`] with the blend in explicit AVX code and, for `u8` voxels, the
-    /// corners fetched by [`corners_u8_avx2`]; the same results.
+    /// [`CellSampler::values_of`] with the blend in explicit AVX code and, for u8, u16 and i16
+    /// voxels, the corners fetched 8 lanes at a time (`narrow_fetch`); the same results.
     ///
     /// # Safety
     /// The CPU must support AVX2.
@@ -142,16 +144,13 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     #[must_use]
     #[inline]
     pub unsafe fn values_of_avx(&self, packet: &mut CellPacket) -> [f32; LANES] {
+        let (o, rows) = (&packet.offset, self.rows());
         // SAFETY (each arm): this function requires AVX2; the offsets are cell corners, as for
         // `corners_of`, so every pair is in bounds.
         packet.corners = match T::narrow(self.data) {
-            Narrow::U8(v) => unsafe { corners_u8_avx2(v, &packet.offset, self.rows()) },
-            Narrow::U16(v) => unsafe {
-                corners_16_avx2::<false>(v.as_ptr().cast(), v.len(), &packet.offset, self.rows())
-            },
-            Narrow::I16(v) => unsafe {
-                corners_16_avx2::<true>(v.as_ptr().cast(), v.len(), &packet.offset, self.rows())
-            },
+            Narrow::U8(v) => unsafe { narrow_fetch::corners(v.as_ptr(), o, rows) },
+            Narrow::U16(v) => unsafe { narrow_fetch::corners(v.as_ptr(), o, rows) },
+            Narrow::I16(v) => unsafe { narrow_fetch::corners(v.as_ptr(), o, rows) },
             Narrow::Other => self.corners_of(packet),
         };
         // SAFETY: this function itself requires AVX.
@@ -282,8 +281,9 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     }
 
     /// [`CellSampler::gradients`] with the arithmetic in explicit AVX code: the 24 neighbours
-    /// outside each cell are loaded lane by lane (the corners come from the packet; `u8`
-    /// neighbours by [`neighbours_u8_avx2`]), then the differences and the blend run 8-wide.
+    /// outside each cell are loaded lane by lane (the corners come from the packet; u8, u16 and
+    /// i16 neighbours 8 lanes at a time by `narrow_fetch`), then the differences and the
+    /// blend run 8-wide.
     /// The same formula as the scalar gradient (weights `1/h` or `1/(2h)`, exact halving), so
     /// the same bits.
     ///
@@ -313,13 +313,17 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
             }
             // SAFETY (each arm): this function requires AVX2; the neighbours are inside the
             // lattice (clamped at the faces), as for the generic fetch.
+            let (o, lines) = (&packet.offset, self.line_offsets(axis));
+            let stride = [1, self.stride_y, self.stride_z][axis];
             let (below, above) = match T::narrow(self.data) {
-                Narrow::U8(v) => unsafe { self.neighbours_u8_avx2(v, packet, axis, &steps) },
+                Narrow::U8(v) => unsafe {
+                    narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, &steps)
+                },
                 Narrow::U16(v) => unsafe {
-                    self.neighbours_16_avx2::<false>(v.as_ptr().cast(), packet, axis, &steps)
+                    narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, &steps)
                 },
                 Narrow::I16(v) => unsafe {
-                    self.neighbours_16_avx2::<true>(v.as_ptr().cast(), packet, axis, &steps)
+                    narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, &steps)
                 },
                 Narrow::Other => self.neighbours(packet, axis, &steps),
             };
@@ -372,189 +376,6 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
                 let o = packet.offset[i] + off;
                 below[line][i] = self.at(o - dm * s);
                 above[line][i] = self.at(o + dp * s);
-            }
-        }
-        (below, above)
-    }
-
-    /// [`CellSampler::neighbours`] for `u8` voxels in AVX2. Along y and z the cell's lines come
-    /// in x-adjacent pairs, so each lane's two neighbours are one 16-bit load and eight lanes
-    /// fill one register (then a byte shuffle splits the pair, as in [`corners_u8_avx2`]);
-    /// along x the bytes are inserted one by one. Bytes convert exactly: the same values.
-    ///
-    /// # Safety
-    /// The CPU must support AVX2, and the packet's cells and steps must lie in the lattice.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    unsafe fn neighbours_u8_avx2(
-        &self,
-        bytes: &[u8],
-        packet: &CellPacket,
-        axis: usize,
-        steps: &[(usize, usize); LANES],
-    ) -> ([[f32; LANES]; 4], [[f32; LANES]; 4]) {
-        use std::arch::x86_64::*;
-        let s = [1, self.stride_y, self.stride_z][axis];
-        let offsets = self.line_offsets(axis);
-        let mut below = [[0.0f32; LANES]; 4];
-        let mut above = [[0.0f32; LANES]; 4];
-        let base = bytes.as_ptr();
-        // SAFETY: every address is a lattice voxel (cells and face-clamped steps are inside);
-        // the stores cover whole [f32; 8] rows.
-        unsafe {
-            let to_f32 = |v: __m128i| _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(v));
-            if axis == 0 {
-                for (line, &off) in offsets.iter().enumerate() {
-                    let at = |i: usize, d: isize| {
-                        let o = (packet.offset[i] + off) as isize + d;
-                        *base.offset(o) as i8
-                    };
-                    let lane = |i: usize| steps[i];
-                    let v = _mm_setr_epi8(
-                        at(0, -(lane(0).0 as isize)),
-                        at(1, -(lane(1).0 as isize)),
-                        at(2, -(lane(2).0 as isize)),
-                        at(3, -(lane(3).0 as isize)),
-                        at(4, -(lane(4).0 as isize)),
-                        at(5, -(lane(5).0 as isize)),
-                        at(6, -(lane(6).0 as isize)),
-                        at(7, -(lane(7).0 as isize)),
-                        at(0, lane(0).1 as isize),
-                        at(1, lane(1).1 as isize),
-                        at(2, lane(2).1 as isize),
-                        at(3, lane(3).1 as isize),
-                        at(4, lane(4).1 as isize),
-                        at(5, lane(5).1 as isize),
-                        at(6, lane(6).1 as isize),
-                        at(7, lane(7).1 as isize),
-                    );
-                    _mm256_storeu_ps(below[line].as_mut_ptr(), to_f32(v));
-                    _mm256_storeu_ps(above[line].as_mut_ptr(), to_f32(_mm_srli_si128::<8>(v)));
-                }
-            } else {
-                let split = _mm_setr_epi8(0, 2, 4, 6, 8, 10, 12, 14, 1, 3, 5, 7, 9, 11, 13, 15);
-                // Lines (0, 1) and (2, 3) are x-adjacent pairs along y and along z.
-                for pair in 0..2 {
-                    let off = offsets[2 * pair];
-                    for (dir, out) in [(-1isize, &mut below), (1, &mut above)] {
-                        let at = |i: usize| {
-                            let (dm, dp) = steps[i];
-                            let d = if dir < 0 {
-                                -((dm * s) as isize)
-                            } else {
-                                (dp * s) as isize
-                            };
-                            let o = (packet.offset[i] + off) as isize + d;
-                            base.offset(o).cast::<i16>().read_unaligned()
-                        };
-                        let v =
-                            _mm_setr_epi16(at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7));
-                        let v = _mm_shuffle_epi8(v, split);
-                        _mm256_storeu_ps(out[2 * pair].as_mut_ptr(), to_f32(v));
-                        _mm256_storeu_ps(
-                            out[2 * pair + 1].as_mut_ptr(),
-                            to_f32(_mm_srli_si128::<8>(v)),
-                        );
-                    }
-                }
-            }
-        }
-        (below, above)
-    }
-
-    /// [`CellSampler::neighbours`] for 16-bit voxels in AVX2 (`SIGNED`: `i16`, else `u16`;
-    /// `base` points at the voxels' bits). Along y and z each lane's x-adjacent pair is one
-    /// 32-bit load and the halves are split by a mask (or sign-extending shifts); along x the
-    /// values are widened one by one. Exact conversions: the same values.
-    ///
-    /// # Safety
-    /// The CPU must support AVX2, and the packet's cells and steps must lie in the lattice.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    unsafe fn neighbours_16_avx2<const SIGNED: bool>(
-        &self,
-        base: *const u16,
-        packet: &CellPacket,
-        axis: usize,
-        steps: &[(usize, usize); LANES],
-    ) -> ([[f32; LANES]; 4], [[f32; LANES]; 4]) {
-        use std::arch::x86_64::*;
-        let s = [1, self.stride_y, self.stride_z][axis];
-        let offsets = self.line_offsets(axis);
-        let mut below = [[0.0f32; LANES]; 4];
-        let mut above = [[0.0f32; LANES]; 4];
-        // SAFETY: every address is a lattice voxel (cells and face-clamped steps are inside);
-        // the stores cover whole [f32; 8] rows.
-        unsafe {
-            let widen = |bits: u16| {
-                if SIGNED {
-                    bits as i16 as i32
-                } else {
-                    bits as i32
-                }
-            };
-            if axis == 0 {
-                for (line, &off) in offsets.iter().enumerate() {
-                    let at = |i: usize, d: isize| {
-                        let o = (packet.offset[i] + off) as isize + d;
-                        widen(*base.offset(o))
-                    };
-                    let m = |i: usize| -(steps[i].0 as isize);
-                    let p = |i: usize| steps[i].1 as isize;
-                    let lo = _mm256_setr_epi32(
-                        at(0, m(0)),
-                        at(1, m(1)),
-                        at(2, m(2)),
-                        at(3, m(3)),
-                        at(4, m(4)),
-                        at(5, m(5)),
-                        at(6, m(6)),
-                        at(7, m(7)),
-                    );
-                    let hi = _mm256_setr_epi32(
-                        at(0, p(0)),
-                        at(1, p(1)),
-                        at(2, p(2)),
-                        at(3, p(3)),
-                        at(4, p(4)),
-                        at(5, p(5)),
-                        at(6, p(6)),
-                        at(7, p(7)),
-                    );
-                    _mm256_storeu_ps(below[line].as_mut_ptr(), _mm256_cvtepi32_ps(lo));
-                    _mm256_storeu_ps(above[line].as_mut_ptr(), _mm256_cvtepi32_ps(hi));
-                }
-            } else {
-                for pair in 0..2 {
-                    let off = offsets[2 * pair];
-                    for (dir, out) in [(-1isize, &mut below), (1, &mut above)] {
-                        let at = |i: usize| {
-                            let (dm, dp) = steps[i];
-                            let d = if dir < 0 {
-                                -((dm * s) as isize)
-                            } else {
-                                (dp * s) as isize
-                            };
-                            let o = (packet.offset[i] + off) as isize + d;
-                            base.offset(o).cast::<i32>().read_unaligned()
-                        };
-                        let v = _mm256_setr_epi32(
-                            at(0),
-                            at(1),
-                            at(2),
-                            at(3),
-                            at(4),
-                            at(5),
-                            at(6),
-                            at(7),
-                        );
-                        let (x0, x1) = split_16::<SIGNED>(v);
-                        _mm256_storeu_ps(out[2 * pair].as_mut_ptr(), x0);
-                        _mm256_storeu_ps(out[2 * pair + 1].as_mut_ptr(), x1);
-                    }
-                }
             }
         }
         (below, above)
@@ -664,128 +485,9 @@ unsafe fn blend_lanes_avx(c: &[[f32; LANES]; 8], frac: &[[f32; LANES]; 3]) -> [f
     }
 }
 
-/// The two 16-bit halves of each 32-bit lane of `v` as floats: the low half (the voxel at the
-/// lower address) and the high half, zero- or sign-extended.
-///
-/// # Safety
-/// The CPU must support AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-unsafe fn split_16<const SIGNED: bool>(
-    v: std::arch::x86_64::__m256i,
-) -> (std::arch::x86_64::__m256, std::arch::x86_64::__m256) {
-    use std::arch::x86_64::*;
-    let (lo, hi) = if SIGNED {
-        (
-            _mm256_srai_epi32::<16>(_mm256_slli_epi32::<16>(v)),
-            _mm256_srai_epi32::<16>(v),
-        )
-    } else {
-        (
-            _mm256_and_si256(v, _mm256_set1_epi32(0xffff)),
-            _mm256_srli_epi32::<16>(v),
-        )
-    };
-    (_mm256_cvtepi32_ps(lo), _mm256_cvtepi32_ps(hi))
-}
-
-/// [`CellSampler::corners_of`] for 16-bit voxels in AVX2 (`SIGNED`: `i16`, else `u16`; `base`
-/// points at the `len` voxels' bits): per row, each lane's two-voxel pair is one 32-bit load,
-/// eight lanes make one register, and [`split_16`] gives the two corner rows. Exact.
-///
-/// # Safety
-/// The CPU must support AVX2, and every `offsets[i] + rows[r] + 1` must be below `len`.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-unsafe fn corners_16_avx2<const SIGNED: bool>(
-    base: *const u16,
-    len: usize,
-    offsets: &[usize; LANES],
-    rows: [usize; 4],
-) -> [[f32; LANES]; 8] {
-    use std::arch::x86_64::*;
-    let mut c = [[0.0f32; LANES]; 8];
-    // SAFETY: the caller guarantees the pairs are in bounds and the CPU has AVX2; the stores
-    // cover exactly one [f32; 8] row each.
-    unsafe {
-        for (r, &row) in rows.iter().enumerate() {
-            let pair = |i: usize| {
-                debug_assert!(offsets[i] + row + 1 < len);
-                base.add(offsets[i] + row).cast::<i32>().read_unaligned()
-            };
-            let v = _mm256_setr_epi32(
-                pair(0),
-                pair(1),
-                pair(2),
-                pair(3),
-                pair(4),
-                pair(5),
-                pair(6),
-                pair(7),
-            );
-            let (x0, x1) = split_16::<SIGNED>(v);
-            _mm256_storeu_ps(c[2 * r].as_mut_ptr(), x0);
-            _mm256_storeu_ps(c[2 * r + 1].as_mut_ptr(), x1);
-        }
-    }
-    let _ = len;
-    c
-}
-
 /// The corner (index `[z][y][x]` in 0..8) at the low end of each of a cell's 4 lines along
 /// x, y and z, in the order of `CellSampler::line_offsets`.
 const LINE_CORNERS: [[usize; 4]; 3] = [[0, 2, 4, 6], [0, 1, 4, 5], [0, 1, 2, 3]];
-
-/// [`CellSampler::corners_of`] for `u8` voxels in AVX2: per row, the eight lanes' two-voxel
-/// pairs go into one 128-bit register (eight 16-bit inserts instead of sixteen byte inserts),
-/// one byte shuffle splits the first and second voxel of each pair, and two widening
-/// conversions give the two corner rows as floats. Exact (bytes convert exactly), so the same
-/// values as the portable fetch.
-///
-/// # Safety
-/// The CPU must support AVX2, and every `offsets[i] + rows[r] + 1` must be inside `data`.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline]
-unsafe fn corners_u8_avx2(
-    data: &[u8],
-    offsets: &[usize; LANES],
-    rows: [usize; 4],
-) -> [[f32; LANES]; 8] {
-    use std::arch::x86_64::*;
-    let mut c = [[0.0f32; LANES]; 8];
-    // SAFETY: the caller guarantees the pairs are in bounds and the CPU has AVX2; the stores
-    // cover exactly one [f32; 8] row each.
-    unsafe {
-        let base = data.as_ptr();
-        let split = _mm_setr_epi8(0, 2, 4, 6, 8, 10, 12, 14, 1, 3, 5, 7, 9, 11, 13, 15);
-        for (r, &row) in rows.iter().enumerate() {
-            let pair = |i: usize| {
-                debug_assert!(offsets[i] + row + 1 < data.len());
-                base.add(offsets[i] + row).cast::<i16>().read_unaligned()
-            };
-            let v = _mm_setr_epi16(
-                pair(0),
-                pair(1),
-                pair(2),
-                pair(3),
-                pair(4),
-                pair(5),
-                pair(6),
-                pair(7),
-            );
-            // Low 8 bytes: the first voxel of each pair (x), high 8: the second (x + 1).
-            let s = _mm_shuffle_epi8(v, split);
-            let x0 = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(s));
-            let x1 = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_srli_si128::<8>(s)));
-            _mm256_storeu_ps(c[2 * r].as_mut_ptr(), x0);
-            _mm256_storeu_ps(c[2 * r + 1].as_mut_ptr(), x1);
-        }
-    }
-    c
-}
 
 /// Trilinear blend of corners ordered `[z][y][x]`, in the same order of operations as the
 /// reference sampler so both give the same bits for the same inputs.

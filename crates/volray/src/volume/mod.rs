@@ -8,6 +8,7 @@ pub mod hypertexture;
 mod intervals;
 mod lattice;
 mod macrocell;
+mod narrow_fetch;
 mod occupancy;
 mod phase;
 mod presets;

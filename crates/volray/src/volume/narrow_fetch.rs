@@ -1,0 +1,174 @@
+//! AVX2 voxel fetches for the narrow integer types (u8, u16, i16), eight lanes at once: the
+//! cell sampler's corner rows and gradient neighbours without single-element inserts per
+//! voxel. A cell's x-adjacent voxels form a pair that one 16- or 32-bit load brings in, eight
+//! lanes fill one register, and a byte shuffle (or a mask and shifts) splits the pair into two
+//! float rows. Integers of these sizes convert to f32 exactly, so the values equal the
+//! portable fetch's bit for bit (tested in `cell_sampler`).
+
+#![cfg(target_arch = "x86_64")]
+
+use super::LANES;
+use std::arch::x86_64::*;
+
+/// A voxel type with AVX2 fetches of eight lanes. Implemented for `u8`, `u16` and `i16`.
+pub(super) trait NarrowFetch: Copy {
+    /// The pairs `(v[o], v[o + 1])` at the eight offsets `o = offset(lane)`, as two float
+    /// rows. (A closure rather than an array, so the address arithmetic inlines into the
+    /// loads.)
+    ///
+    /// # Safety
+    /// The CPU must support AVX2, and every `offset(i) + 1` must be inside the voxels `base`
+    /// points at.
+    unsafe fn pairs(base: *const Self, offset: impl Fn(usize) -> usize) -> (__m256, __m256);
+
+    /// The voxels `v[offset(lane)]` of the eight lanes, as floats.
+    ///
+    /// # Safety
+    /// As for [`NarrowFetch::pairs`], with `offset(i)` inside.
+    unsafe fn singles(base: *const Self, offset: impl Fn(usize) -> usize) -> __m256;
+}
+
+impl NarrowFetch for u8 {
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn pairs(base: *const u8, o: impl Fn(usize) -> usize) -> (__m256, __m256) {
+        // SAFETY: the caller guarantees the bounds and AVX2.
+        unsafe {
+            let at = |i: usize| base.add(o(i)).cast::<i16>().read_unaligned();
+            let v = _mm_setr_epi16(at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7));
+            // Low 8 bytes: the first voxel of each pair (x), high 8: the second (x + 1).
+            let split = _mm_setr_epi8(0, 2, 4, 6, 8, 10, 12, 14, 1, 3, 5, 7, 9, 11, 13, 15);
+            let s = _mm_shuffle_epi8(v, split);
+            (
+                _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(s)),
+                _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_srli_si128::<8>(s))),
+            )
+        }
+    }
+
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn singles(base: *const u8, o: impl Fn(usize) -> usize) -> __m256 {
+        // SAFETY: the caller guarantees the bounds and AVX2.
+        unsafe {
+            let at = |i: usize| *base.add(o(i)) as i32;
+            let v = _mm256_setr_epi32(at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7));
+            _mm256_cvtepi32_ps(v)
+        }
+    }
+}
+
+/// `u16` and `i16`: a pair is one 32-bit load; its halves come out by a mask and a logical
+/// shift (unsigned) or by sign-extending shifts (signed).
+macro_rules! impl_fetch_16 {
+    ($t:ty, $signed:expr) => {
+        impl NarrowFetch for $t {
+            #[target_feature(enable = "avx2")]
+            #[inline]
+            unsafe fn pairs(base: *const $t, o: impl Fn(usize) -> usize) -> (__m256, __m256) {
+                // SAFETY: the caller guarantees the bounds and AVX2.
+                unsafe {
+                    let at = |i: usize| base.add(o(i)).cast::<i32>().read_unaligned();
+                    let v =
+                        _mm256_setr_epi32(at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7));
+                    // The voxel at the lower address is the low half (little-endian).
+                    let (lo, hi) = if $signed {
+                        (
+                            _mm256_srai_epi32::<16>(_mm256_slli_epi32::<16>(v)),
+                            _mm256_srai_epi32::<16>(v),
+                        )
+                    } else {
+                        (
+                            _mm256_and_si256(v, _mm256_set1_epi32(0xffff)),
+                            _mm256_srli_epi32::<16>(v),
+                        )
+                    };
+                    (_mm256_cvtepi32_ps(lo), _mm256_cvtepi32_ps(hi))
+                }
+            }
+
+            #[target_feature(enable = "avx2")]
+            #[inline]
+            unsafe fn singles(base: *const $t, o: impl Fn(usize) -> usize) -> __m256 {
+                // SAFETY: the caller guarantees the bounds and AVX2.
+                unsafe {
+                    let at = |i: usize| *base.add(o(i)) as i32;
+                    let v =
+                        _mm256_setr_epi32(at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7));
+                    _mm256_cvtepi32_ps(v)
+                }
+            }
+        }
+    };
+}
+impl_fetch_16!(u16, false);
+impl_fetch_16!(i16, true);
+
+/// A packet's 8 corner rows `[corner][lane]` (ordered `[z][y][x]`): each of the cell's four
+/// x-rows (`rows`, offsets from the lowest corner) is one pair fetch.
+///
+/// # Safety
+/// The CPU must support AVX2, and every `offsets[i] + rows[r] + 1` must be inside the voxels.
+#[target_feature(enable = "avx2")]
+#[inline]
+pub(super) unsafe fn corners<F: NarrowFetch>(
+    base: *const F,
+    offsets: &[usize; LANES],
+    rows: [usize; 4],
+) -> [[f32; LANES]; 8] {
+    let mut c = [[0.0f32; LANES]; 8];
+    for (r, &row) in rows.iter().enumerate() {
+        // SAFETY: the caller guarantees the bounds and AVX2; the stores cover one row each.
+        unsafe {
+            let (x0, x1) = F::pairs(base, |i| offsets[i] + row);
+            _mm256_storeu_ps(c[2 * r].as_mut_ptr(), x0);
+            _mm256_storeu_ps(c[2 * r + 1].as_mut_ptr(), x1);
+        }
+    }
+    c
+}
+
+/// The voxels one step below and above a packet's cells along `axis` (voxel stride `stride`)
+/// on the cell's four lines (`lines`, offsets from the lowest corner), lane `i` stepping
+/// `steps[i] = (below, above)` strides. Along y and z the lines come in x-adjacent pairs,
+/// fetched as pairs; along x each neighbour is a single fetch.
+///
+/// # Safety
+/// The CPU must support AVX2, and every neighbour must be inside the voxels.
+#[target_feature(enable = "avx2")]
+#[inline]
+pub(super) unsafe fn neighbours<F: NarrowFetch>(
+    base: *const F,
+    offsets: &[usize; LANES],
+    lines: [usize; 4],
+    axis: usize,
+    stride: usize,
+    steps: &[(usize, usize); LANES],
+) -> ([[f32; LANES]; 4], [[f32; LANES]; 4]) {
+    let mut below = [[0.0f32; LANES]; 4];
+    let mut above = [[0.0f32; LANES]; 4];
+    // Lane i's neighbour below / above the line at `off`; `steps` keeps both inside.
+    let down = |off: usize| move |i: usize| offsets[i] + off - steps[i].0 * stride;
+    let up = |off: usize| move |i: usize| offsets[i] + off + steps[i].1 * stride;
+    // SAFETY: the caller guarantees the bounds and AVX2; the stores cover one row each.
+    unsafe {
+        if axis == 0 {
+            for (line, &off) in lines.iter().enumerate() {
+                _mm256_storeu_ps(below[line].as_mut_ptr(), F::singles(base, down(off)));
+                _mm256_storeu_ps(above[line].as_mut_ptr(), F::singles(base, up(off)));
+            }
+        } else {
+            // Lines (0, 1) and (2, 3) are x-adjacent pairs along y and along z.
+            for pair in 0..2 {
+                let off = lines[2 * pair];
+                let (b0, b1) = F::pairs(base, down(off));
+                let (a0, a1) = F::pairs(base, up(off));
+                _mm256_storeu_ps(below[2 * pair].as_mut_ptr(), b0);
+                _mm256_storeu_ps(below[2 * pair + 1].as_mut_ptr(), b1);
+                _mm256_storeu_ps(above[2 * pair].as_mut_ptr(), a0);
+                _mm256_storeu_ps(above[2 * pair + 1].as_mut_ptr(), a1);
+            }
+        }
+    }
+    (below, above)
+}
