@@ -14,16 +14,11 @@ fn one_and_two_threads_give_identical_bytes() {
 fn check(example: &str) {
     let dir = scratch(&format!("determinism-{example}"));
     let scene = repo().join(format!("examples/{example}.toml"));
-    let scene = scene.to_str().unwrap();
     let mut outputs = Vec::new();
     for threads in ["1", "2"] {
         for ext in ["png", "pfm"] {
             let out = dir.join(format!("t{threads}.{ext}"));
-            let run = volray(&[
-                "render",
-                scene,
-                "-o",
-                out.to_str().unwrap(),
+            let args = [
                 "--threads",
                 threads,
                 "--width",
@@ -33,7 +28,8 @@ fn check(example: &str) {
                 "--spp",
                 "2",
                 "-q",
-            ]);
+            ];
+            let run = render_to(&scene, &out, &args);
             assert!(
                 run.status.success(),
                 "{}",

@@ -2,11 +2,9 @@
 //! volume box, and two volumes composited in order, against closed forms.
 
 mod common;
-use common::{constant_volume, slab};
-use volray::camera::Camera;
+use common::{constant_volume, ortho_scene, slab};
 use volray::color::Rgb;
 use volray::geometry::Shape;
-use volray::material::Material;
 use volray::math::Vec3;
 use volray::render::{RenderOptions, render};
 use volray::scene::{Object, Scene};
@@ -14,26 +12,9 @@ use volray::volume::{ClipPlane, Volume};
 
 const BACKGROUND: Rgb = Rgb::new(0.1, 0.2, 0.9);
 
-/// A 4x4 orthographic view straight down -z from z = 10.
+/// A 4x4 orthographic view straight down -z from z = 10, lit by ambient light 1 only.
 fn scene(volumes: Vec<Volume>, objects: Vec<Object>) -> Scene {
-    let camera =
-        Camera::orthographic(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, Vec3::Y, 0.5, 1.0).unwrap();
-    let s = Scene {
-        camera,
-        width: 4,
-        height: 4,
-        background: BACKGROUND,
-        ambient: Rgb::ONE,
-        lights: vec![],
-        materials: vec![Material::lambert(Rgb::new(0.5, 0.6, 0.7))],
-        objects,
-        volumes,
-        max_depth: 0,
-        environment: volray::environment::Environment::Constant(Rgb::ZERO),
-        path: volray::scene::PathSettings::default(),
-    };
-    s.validate().unwrap();
-    s
+    ortho_scene(volumes, objects, vec![], BACKGROUND, Rgb::ONE)
 }
 
 fn centre_pixel(s: &Scene) -> Rgb {

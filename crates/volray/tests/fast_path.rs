@@ -1,7 +1,8 @@
 //! Every optimization against the reference path (issue 3): the same image within 1/255 per
 //! channel, and empty-space skipping exact up to float rounding.
 
-use std::path::{Path, PathBuf};
+mod common;
+use common::{repo, shared_data};
 use volray::image::Image;
 use volray::integrator::Accel;
 use volray::io::colormap::read_colormap;
@@ -11,10 +12,6 @@ use volray::render::{RenderOptions, render};
 use volray::scene::Scene;
 use volray::volume::procedural::marschner_lobb_u8;
 use volray::volume::{Lattice, StepSize, Volume};
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 fn render_with(scene: &Scene, accel: Accel) -> Image {
     render(scene, RenderOptions { threads: 2, accel }, &|_, _| {})
@@ -156,8 +153,7 @@ fn shipped_examples() {
 
 #[test]
 fn full_ct_head() {
-    if !repo().join("../shared/data").is_dir() {
-        skip_notice("SKIPPED: ../shared/data is missing (CI has it; a fresh clone does not)");
+    if shared_data().is_none() {
         return;
     }
     let scene = load_scene(&repo().join("examples/cthead.toml"))
@@ -181,11 +177,4 @@ fn changing_the_transfer_function_rebuilds_the_skip_mask() {
         "bone only should leave fewer active macrocells: {before} -> {after}"
     );
     assert_fast_paths_match("head with ct-bone", &scene);
-}
-
-/// Prints a notice that bypasses the test harness's output capture (which only hooks the print
-/// macros), so a skipped check is visible in a plain `cargo test` run.
-fn skip_notice(message: &str) {
-    use std::io::Write;
-    let _ = writeln!(std::io::stderr(), "{message}");
 }

@@ -1,24 +1,12 @@
 //! The readers on the real datasets in ../shared/data (skipped, with a message, when absent)
 //! and on the files shipped in examples/data.
 
-use std::path::{Path, PathBuf};
+mod common;
+use common::{repo, shared_data};
 use volray::io::raw::Endian;
 use volray::io::{RawLayout, load_volume};
 use volray::math::Vec3;
 use volray::volume::{VoxelData, VoxelType};
-
-fn shared_data() -> Option<PathBuf> {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
-    if p.is_dir() {
-        Some(p)
-    } else {
-        skip_notice(&format!(
-            "SKIPPED: {} is missing (CI has it; a fresh clone does not)",
-            p.display()
-        ));
-        None
-    }
-}
 
 fn raw(dims: [usize; 3], voxel_type: VoxelType, endian: Endian) -> Option<RawLayout> {
     Some(RawLayout {
@@ -92,7 +80,7 @@ fn raw_u8_and_f32() {
 
 #[test]
 fn shipped_files_match_their_sources() {
-    let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/data");
+    let examples = repo().join("examples/data");
     let nrrd = load_volume(&examples.join("hydrogen.nrrd"), None).unwrap();
     assert_eq!(nrrd.data.dims(), [64, 64, 64]);
     assert_eq!(nrrd.data.value_range(), Some((0.0, 1.0)));
@@ -111,13 +99,6 @@ fn shipped_files_match_their_sources() {
         .unwrap();
         assert_eq!(h.data, nrrd.data);
     }
-}
-
-/// Prints a notice that bypasses the test harness's output capture (which only hooks the print
-/// macros), so a skipped check is visible in a plain `cargo test` run.
-fn skip_notice(message: &str) {
-    use std::io::Write;
-    let _ = writeln!(std::io::stderr(), "{message}");
 }
 
 #[test]

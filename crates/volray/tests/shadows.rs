@@ -3,45 +3,21 @@
 //! light-grid cache.
 
 mod common;
-use common::{constant_volume, slab};
-use std::path::{Path, PathBuf};
-use volray::camera::Camera;
+use common::{constant_volume, ortho_scene, repo, shared_data, slab};
 use volray::color::Rgb;
 use volray::geometry::Shape;
 use volray::image::Image;
 use volray::integrator::{Accel, LightGridCache, RayStats, transmittance};
 use volray::io::load_scene;
 use volray::light::Light;
-use volray::material::Material;
 use volray::math::{Interval, Ray, Vec3};
 use volray::render::{RenderOptions, RenderStats, render, render_cached};
 use volray::scene::{Object, Scene};
 use volray::volume::{ShadowMethod, Volume, VolumeShading};
 
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
 /// A 4x4 orthographic view straight down -z from z = 10, no ambient light.
 fn scene(volumes: Vec<Volume>, objects: Vec<Object>, lights: Vec<Light>) -> Scene {
-    let camera =
-        Camera::orthographic(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, Vec3::Y, 0.5, 1.0).unwrap();
-    let s = Scene {
-        camera,
-        width: 4,
-        height: 4,
-        background: Rgb::ZERO,
-        ambient: Rgb::ZERO,
-        lights,
-        materials: vec![Material::lambert(Rgb::new(0.5, 0.6, 0.7))],
-        objects,
-        volumes,
-        max_depth: 0,
-        environment: volray::environment::Environment::Constant(Rgb::ZERO),
-        path: volray::scene::PathSettings::default(),
-    };
-    s.validate().unwrap();
-    s
+    ortho_scene(volumes, objects, lights, Rgb::ZERO, Rgb::ZERO)
 }
 
 #[test]
@@ -187,12 +163,7 @@ fn light_grid_matches_exact_shadow_rays_on_the_shipped_head() {
 
 #[test]
 fn light_grid_matches_exact_shadow_rays_on_the_ct_head() {
-    if !repo().join("../shared/data").is_dir() {
-        use std::io::Write;
-        let _ = writeln!(
-            std::io::stderr(),
-            "SKIPPED: ../shared/data is missing (CI has it; a fresh clone does not)"
-        );
+    if shared_data().is_none() {
         return;
     }
     let scene = load_scene(&repo().join("examples/cthead.toml"))

@@ -1,8 +1,14 @@
 //! Helpers shared by the library's integration tests.
 #![allow(dead_code)] // Each test file uses some of them.
 
+use std::path::{Path, PathBuf};
+use volray::camera::Camera;
 use volray::color::Rgb;
+use volray::environment::Environment;
+use volray::light::Light;
+use volray::material::Material;
 use volray::math::{Aabb, Vec3};
+use volray::scene::{Object, PathSettings, Scene};
 use volray::volume::{
     ControlPoint, Grid, Lattice, StepSize, TransferFunction, Volume, VolumeShading, VoxelData,
 };
@@ -28,4 +34,55 @@ pub fn constant_volume(bounds: Aabb, c: Rgb, mu: f32) -> Volume {
 /// The slab `[-1, 1]^2 x [z0, z1]`.
 pub fn slab(z0: f32, z1: f32) -> Aabb {
     Aabb::new(Vec3::new(-1.0, -1.0, z0), Vec3::new(1.0, 1.0, z1))
+}
+
+/// A 4x4 orthographic view straight down -z from z = 10 onto `volumes` and `objects` (one
+/// lambert material of diffuse `(0.5, 0.6, 0.7)`), validated.
+pub fn ortho_scene(
+    volumes: Vec<Volume>,
+    objects: Vec<Object>,
+    lights: Vec<Light>,
+    background: Rgb,
+    ambient: Rgb,
+) -> Scene {
+    let camera =
+        Camera::orthographic(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, Vec3::Y, 0.5, 1.0).unwrap();
+    let s = Scene {
+        camera,
+        width: 4,
+        height: 4,
+        background,
+        ambient,
+        lights,
+        materials: vec![Material::lambert(Rgb::new(0.5, 0.6, 0.7))],
+        objects,
+        volumes,
+        max_depth: 0,
+        environment: Environment::Constant(Rgb::ZERO),
+        path: PathSettings::default(),
+    };
+    s.validate().unwrap();
+    s
+}
+
+/// The repository root.
+pub fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// `../shared/data` beside the checkout, or `None` after printing that the test is skipped
+/// (CI has the folder; a fresh clone does not). The notice bypasses the test harness's output
+/// capture, which only hooks the print macros, so it shows in a plain `cargo test` run.
+pub fn shared_data() -> Option<PathBuf> {
+    let p = repo().join("../shared/data");
+    if p.is_dir() {
+        return Some(p);
+    }
+    use std::io::Write;
+    let _ = writeln!(
+        std::io::stderr(),
+        "SKIPPED: {} is missing (CI has it; a fresh clone does not)",
+        p.display()
+    );
+    None
 }
