@@ -53,41 +53,51 @@ fn build<T: Voxel>(grid: &Grid<T>, table: &TransferTable) -> CellOccupancy {
         }
         Narrow::Other => {}
     }
-    let [nx, ny, nz] = grid.dims();
-    let data = grid.data();
-    let mut bits = vec![0u64; data.len().div_ceil(64)];
-    // Per pair of rows (y, y + 1) of one slice: the min and max over x, x + 1 of both rows.
-    let mut lo_z = vec![0.0f32; nx];
-    let mut hi_z = vec![0.0f32; nx];
-    let pair_range = |row0: &[T], row1: &[T], lo: &mut [f32], hi: &mut [f32]| {
-        for x in 0..nx - 1 {
-            let (a, b) = (row0[x].to_f32(), row0[x + 1].to_f32());
-            let (c, d) = (row1[x].to_f32(), row1[x + 1].to_f32());
-            lo[x] = a.min(b).min(c.min(d));
-            hi[x] = a.max(b).max(c.max(d));
-        }
-    };
-    let mut lo_next = vec![0.0f32; nx];
-    let mut hi_next = vec![0.0f32; nx];
+    // Float path: each cell's range through the table, a row of cells at a time.
+    let nx = grid.dims()[0];
+    let mut lo = vec![0.0f32; nx - 1];
+    let mut hi = vec![0.0f32; nx - 1];
     let mut transparent = vec![false; nx - 1];
+    rows_of_cells(grid.data(), grid.dims(), |rows, occupied| {
+        for x in 0..nx - 1 {
+            let (mut l, mut h) = (f32::INFINITY, f32::NEG_INFINITY);
+            for r in &rows {
+                let (a, b) = (r[x].to_f32(), r[x + 1].to_f32());
+                l = l.min(a).min(b);
+                h = h.max(a).max(b);
+            }
+            // The same widening as the macrocell ranges, for the interpolation's rounding.
+            let pad = 1e-5 * l.abs().max(h.abs()).max(1.0);
+            (lo[x], hi[x]) = (l - pad, h + pad);
+        }
+        table.transparent_ranges(&lo, &hi, &mut transparent);
+        for (o, t) in occupied.iter_mut().zip(&transparent) {
+            *o = !t;
+        }
+    })
+}
+
+/// The occupancy bits of a lattice of `dims`, a row of cells at a time: `classify(rows,
+/// occupied)` gets the four voxel rows `(y, z)`, `(y + 1, z)`, `(y, z + 1)`, `(y + 1, z + 1)`
+/// that the cells of row `(y, z)` span and marks `occupied[x]` for each cell `x`.
+fn rows_of_cells<V: Copy>(
+    data: &[V],
+    [nx, ny, nz]: [usize; 3],
+    mut classify: impl FnMut([&[V]; 4], &mut [bool]),
+) -> CellOccupancy {
+    let mut bits = vec![0u64; data.len().div_ceil(64)];
+    let mut occupied = vec![false; nx - 1];
+    let row = |y: usize, z: usize| &data[(z * ny + y) * nx..][..nx];
     for z in 0..nz - 1 {
         for y in 0..ny - 1 {
-            let row = |yy: usize, zz: usize| &data[(zz * ny + yy) * nx..][..nx];
-            pair_range(row(y, z), row(y + 1, z), &mut lo_z, &mut hi_z);
-            pair_range(row(y, z + 1), row(y + 1, z + 1), &mut lo_next, &mut hi_next);
-            for x in 0..nx - 1 {
-                let lo = lo_z[x].min(lo_next[x]);
-                let hi = hi_z[x].max(hi_next[x]);
-                // The same widening as the macrocell ranges, for the interpolation's rounding.
-                let pad = 1e-5 * lo.abs().max(hi.abs()).max(1.0);
-                lo_z[x] = lo - pad;
-                hi_z[x] = hi + pad;
-            }
-            table.transparent_ranges(&lo_z[..nx - 1], &hi_z[..nx - 1], &mut transparent);
+            classify(
+                [row(y, z), row(y + 1, z), row(y, z + 1), row(y + 1, z + 1)],
+                &mut occupied,
+            );
             let base = (z * ny + y) * nx;
-            for (x, &t) in transparent.iter().enumerate() {
+            for (x, &set) in occupied.iter().enumerate() {
                 let o = base + x;
-                bits[o >> 6] |= u64::from(!t) << (o & 63);
+                bits[o >> 6] |= u64::from(set) << (o & 63);
             }
         }
     }
@@ -95,23 +105,17 @@ fn build<T: Voxel>(grid: &Grid<T>, table: &TransferTable) -> CellOccupancy {
 }
 
 /// [`build`] for 8- and 16-bit integer voxels, all in integers: the table entries each value
-/// can reach are looked up once per possible value (`index(v)` maps a voxel to 0..2^bits,
-/// `first` is the value of index 0), with the widening of the largest magnitude of the type
+/// can reach are looked up once per value present (`index(v)` maps a voxel to 0..2^bits,
+/// `first` is the value of index 0), with the widening of the largest magnitude in the data
 /// (at least the float path's), and each cell is a min and max of 8 voxels and two lookups.
 fn build_integer<V: Voxel + Ord>(
     data: &[V],
-    [nx, ny, nz]: [usize; 3],
+    dims: [usize; 3],
     table: &TransferTable,
     index: impl Fn(V) -> usize,
     first: f32,
 ) -> CellOccupancy {
-    let (lo_all, hi_all) = data.iter().fold((None::<V>, None::<V>), |(lo, hi), &v| {
-        (
-            Some(lo.map_or(v, |l| l.min(v))),
-            Some(hi.map_or(v, |h| h.max(v))),
-        )
-    });
-    let (Some(lo_all), Some(hi_all)) = (lo_all, hi_all) else {
+    let (Some(&lo_all), Some(&hi_all)) = (data.iter().min(), data.iter().max()) else {
         return CellOccupancy { bits: Vec::new() };
     };
     // Tables over the values present only (a u16 CT uses a few thousand of 65536).
@@ -124,33 +128,24 @@ fn build_integer<V: Voxel + Ord>(
     let last_entry: Vec<u32> = (i_lo..=i_hi)
         .map(|i| table.last_entry(value_of(i) + pad))
         .collect();
-    let mut bits = vec![0u64; data.len().div_ceil(64)];
-    let mut lo = vec![lo_all; nx];
-    let mut hi = vec![lo_all; nx];
-    for z in 0..nz - 1 {
-        for y in 0..ny - 1 {
-            let row = |yy: usize, zz: usize| &data[(zz * ny + yy) * nx..][..nx];
-            let rows = [row(y, z), row(y + 1, z), row(y, z + 1), row(y + 1, z + 1)];
-            for x in 0..nx - 1 {
-                let (mut l, mut h) = (hi_all, lo_all);
-                for r in &rows {
-                    l = l.min(r[x]).min(r[x + 1]);
-                    h = h.max(r[x]).max(r[x + 1]);
-                }
-                lo[x] = l;
-                hi[x] = h;
+    let mut lo = vec![lo_all; dims[0] - 1];
+    let mut hi = vec![lo_all; dims[0] - 1];
+    rows_of_cells(data, dims, |rows, occupied| {
+        // The ranges first, in a loop of its own so it vectorizes; then the lookups.
+        for x in 0..lo.len() {
+            let (mut l, mut h) = (hi_all, lo_all);
+            for r in &rows {
+                l = l.min(r[x]).min(r[x + 1]);
+                h = h.max(r[x]).max(r[x + 1]);
             }
-            let base = (z * ny + y) * nx;
-            for x in 0..nx - 1 {
-                let i0 = first_entry[index(lo[x]) - i_lo];
-                let i1 = last_entry[index(hi[x]) - i_lo];
-                let occupied = !table.entries_transparent(i0.min(i1), i1);
-                let o = base + x;
-                bits[o >> 6] |= u64::from(occupied) << (o & 63);
-            }
+            (lo[x], hi[x]) = (l, h);
         }
-    }
-    CellOccupancy { bits }
+        for (x, o) in occupied.iter_mut().enumerate() {
+            let i1 = last_entry[index(hi[x]) - i_lo];
+            let i0 = first_entry[index(lo[x]) - i_lo].min(i1);
+            *o = !table.entries_transparent(i0, i1);
+        }
+    })
 }
 
 #[cfg(test)]

@@ -168,40 +168,37 @@ impl TransferTable {
     #[inline]
     pub fn is_transparent(&self, lo: f32, hi: f32) -> bool {
         let (i0, i1) = self.entries_touched(lo, hi);
-        self.visible_before[i1 + 1] == self.visible_before[i0]
+        self.entries_transparent(i0 as u32, i1 as u32)
     }
 
     /// [`TransferTable::is_transparent`] for many ranges `[lo[i], hi[i]]` at once, into
-    /// `out[i]`: the same arithmetic written over arrays, so the positions vectorize.
+    /// `out[i]`: the entry bounds of a chunk first (positions vectorize), then the lookups.
     pub fn transparent_ranges(&self, lo: &[f32], hi: &[f32], out: &mut [bool]) {
         const CHUNK: usize = 64;
         let n = out.len().min(lo.len()).min(hi.len());
-        let mut i0 = [0u32; CHUNK];
-        let mut i1 = [0u32; CHUNK];
+        let mut bounds = [(0u32, 0u32); CHUNK];
         for start in (0..n).step_by(CHUNK) {
             let len = CHUNK.min(n - start);
-            for j in 0..len {
-                let x0 = self.position(lo[start + j]);
-                let x1 = self.position(hi[start + j]);
-                let f1 = x1 as u32;
-                let c1 = (f1 + u32::from((f1 as f32) < x1)).min(TABLE_SIZE as u32 - 1);
-                i0[j] = (x0 as u32).min(c1);
-                i1[j] = c1;
+            for (j, b) in bounds[..len].iter_mut().enumerate() {
+                let last = self.last_entry(hi[start + j]);
+                *b = (self.first_entry(lo[start + j]).min(last), last);
             }
-            for j in 0..len {
-                out[start + j] =
-                    self.visible_before[i1[j] as usize + 1] == self.visible_before[i0[j] as usize];
+            for (j, &(first, last)) in bounds[..len].iter().enumerate() {
+                out[start + j] = self.entries_transparent(first, last);
             }
         }
     }
 
-    /// The first table entry a lookup of a value at or above `lo` can read.
+    /// The first table entry a lookup of a value at or above `lo` can read. Positions are
+    /// finite and in [0, TABLE_SIZE - 1], so truncation is the floor (no libm call: the
+    /// occupancy build asks this for every cell).
     #[inline]
     pub(crate) fn first_entry(&self, lo: f32) -> u32 {
         self.position(lo) as u32
     }
 
-    /// The last table entry a lookup of a value at or below `hi` can read.
+    /// The last table entry a lookup of a value at or below `hi` can read: the ceiling of the
+    /// position, one more than its truncation unless it is whole.
     #[inline]
     pub(crate) fn last_entry(&self, hi: f32) -> u32 {
         let x = self.position(hi);
@@ -218,14 +215,8 @@ impl TransferTable {
     /// The first and last table entries a lookup of a value in `[lo, hi]` can read.
     #[inline]
     fn entries_touched(&self, lo: f32, hi: f32) -> (usize, usize) {
-        // Positions are finite and in [0, TABLE_SIZE - 1]: truncation is the floor, and the
-        // ceiling is one more unless the position is whole (no libm calls: the occupancy
-        // build asks this for every cell).
-        let (x0, x1) = (self.position(lo), self.position(hi));
-        let i0 = x0 as usize;
-        let f1 = x1 as usize;
-        let i1 = (f1 + usize::from((f1 as f32) < x1)).min(TABLE_SIZE - 1);
-        (i0.min(i1), i1)
+        let last = self.last_entry(hi);
+        (self.first_entry(lo).min(last) as usize, last as usize)
     }
 }
 
