@@ -9,9 +9,8 @@ use super::shade_packet_avx;
 use super::{RayStats, packet_shading_has_avx_form, shade_packet};
 use crate::color::Rgb;
 use crate::light::Light;
-use crate::math::Interval;
 use crate::math::Vec3;
-use crate::volume::{CellSampler, Grid, LANES, MacrocellIter, Volume, VolumeShading, Voxel};
+use crate::volume::{CellSampler, Grid, LANES, Volume, VolumeShading, Voxel, for_each_active_run};
 
 /// The optimized path: skips runs of inactive macrocells (empty-space skipping) and/or samples
 /// with the cell sampler and the table lookup (fast sampling), as `input.accel` says.
@@ -35,24 +34,13 @@ pub(super) fn march_fast<T: Voxel>(
     if !input.ctx.accel.empty_space_skipping {
         return run(input.segment.min, input.segment.max, acc, stats);
     }
-    // Merge consecutive active macrocells into one run, so the sample loop restarts only where
-    // empty space was actually skipped.
-    let mut open: Option<Interval> = None;
-    for span in MacrocellIter::new(
+    for_each_active_run(
         &volume.macrocells,
         &volume.lattice,
         input.ray,
         input.segment,
-    ) {
-        if volume.macrocells.is_active(span.index) {
-            open = Some(open.map_or(span.t, |o| Interval::new(o.min, span.t.max)));
-        } else if let Some(o) = open.take()
-            && run(o.min, o.max, acc, stats)
-        {
-            return true;
-        }
-    }
-    open.is_some_and(|o| run(o.min, o.max, acc, stats))
+        |o| run(o.min, o.max, acc, stats),
+    )
 }
 
 /// Fast samples `k * world_step` in `[t0, t1)`, dispatched once to the widest instruction set

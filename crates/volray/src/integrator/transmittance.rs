@@ -8,7 +8,7 @@ use super::{Accel, RayStats};
 use crate::color::Rgb;
 use crate::math::{Interval, Ray};
 use crate::scene::Scene;
-use crate::volume::{CellSampler, Grid, LANES, MacrocellIter, Volume, Voxel, sampler};
+use crate::volume::{CellSampler, Grid, LANES, Volume, Voxel, for_each_active_run, sampler};
 use crate::with_grid;
 
 /// Per-channel transmittance along `ray` over `range`: zero when an opaque surface lies in the
@@ -93,19 +93,9 @@ fn grey_transmittance<T: Voxel>(
         run(volume, grid, ray, segment, cutoff, accel, &mut p, stats);
         return p;
     }
-    let mut open: Option<Interval> = None;
-    for span in MacrocellIter::new(&volume.macrocells, &volume.lattice, ray, segment) {
-        if volume.macrocells.is_active(span.index) {
-            open = Some(open.map_or(span.t, |o| Interval::new(o.min, span.t.max)));
-        } else if let Some(o) = open.take()
-            && run(volume, grid, ray, o, cutoff, accel, &mut p, stats)
-        {
-            return p;
-        }
-    }
-    if let Some(o) = open {
-        run(volume, grid, ray, o, cutoff, accel, &mut p, stats);
-    }
+    for_each_active_run(&volume.macrocells, &volume.lattice, ray, segment, |o| {
+        run(volume, grid, ray, o, cutoff, accel, &mut p, stats)
+    });
     p
 }
 

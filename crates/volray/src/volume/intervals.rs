@@ -113,6 +113,29 @@ impl Iterator for MacrocellIter<'_> {
     }
 }
 
+/// Calls `f` on the runs of consecutive active macrocells along `segment`, front to back
+/// (merged, so a march restarts only where empty space was actually skipped), until `f`
+/// returns true; returns whether it did. Shared by the ray marcher and shadow rays.
+pub fn for_each_active_run(
+    grid: &MacrocellGrid,
+    lattice: &Lattice,
+    ray: &Ray,
+    segment: Interval,
+    mut f: impl FnMut(Interval) -> bool,
+) -> bool {
+    let mut open: Option<Interval> = None;
+    for span in MacrocellIter::new(grid, lattice, ray, segment) {
+        if grid.is_active(span.index) {
+            open = Some(open.map_or(span.t, |o| Interval::new(o.min, span.t.max)));
+        } else if let Some(o) = open.take()
+            && f(o)
+        {
+            return true;
+        }
+    }
+    open.is_some_and(f)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

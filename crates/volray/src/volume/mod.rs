@@ -22,7 +22,7 @@ mod transfer_table;
 
 pub use cell_sampler::{Cell, CellPacket, CellSampler, LANES};
 pub use grid::{Grid, Narrow, Voxel, VoxelData, VoxelType};
-pub use intervals::{MacrocellIter, MacrocellSpan};
+pub use intervals::{MacrocellIter, MacrocellSpan, for_each_active_run};
 pub use lattice::Lattice;
 pub use macrocell::{MACROCELL_CELLS, MacrocellGrid};
 pub use occupancy::CellOccupancy;
