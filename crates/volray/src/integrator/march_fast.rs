@@ -99,15 +99,7 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
     let avx_shading = packet_shading_has_avx_form(volume);
     loop {
         // Lanes whose t is still before t1; t grows with k, so they are a prefix.
-        let mut count = 0;
-        let mut l = [[0.0f32; LANES]; 3];
-        for i in 0..LANES {
-            let kf = (k + i as i64) as f32;
-            count += usize::from(kf * step < t1);
-            for axis in 0..3 {
-                l[axis][i] = l_origin[axis] + dl[axis] * kf;
-            }
-        }
+        let (count, l) = packet_positions(l_origin, dl, k, step, t1);
         if count == 0 {
             return false;
         }
@@ -116,9 +108,7 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
         // occupied, the packet is skipped before any voxel is read (exact, see `occupancy`).
         // Like samples in skipped macrocells, these are not counted as taken.
         if input.ctx.accel.empty_space_skipping
-            && !cells.offsets()[..count]
-                .iter()
-                .any(|&o| volume.occupancy.is_occupied(o))
+            && !volume.occupancy.any_occupied(&cells.offsets()[..count])
         {
             if count < LANES {
                 return false;
@@ -194,6 +184,28 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
         }
         k += LANES as i64;
     }
+}
+
+/// The lattice positions `l_origin + (k + i) * dl` of a packet's lanes and how many of them
+/// lie before `t_end` (`t = (k + i) * step` grows with `i`, so those are a prefix).
+#[inline(always)]
+pub(super) fn packet_positions(
+    l_origin: Vec3,
+    dl: Vec3,
+    k: i64,
+    step: f32,
+    t_end: f32,
+) -> (usize, [[f32; LANES]; 3]) {
+    let mut count = 0;
+    let mut l = [[0.0f32; LANES]; 3];
+    for i in 0..LANES {
+        let kf = (k + i as i64) as f32;
+        count += usize::from(kf * step < t_end);
+        for axis in 0..3 {
+            l[axis][i] = l_origin[axis] + dl[axis] * kf;
+        }
+    }
+    (count, l)
 }
 
 /// Composites the first `count` lanes of a packet front to back, without a branch per sample:

@@ -4,6 +4,8 @@
 //! iterator to skip empty space, and the same early out: a ray stops once less than
 //! `1 - termination` of the light is left, and then counts as fully blocked.
 
+use super::march::first_sample;
+use super::march_fast::packet_positions;
 use super::{Accel, RayStats};
 use crate::color::Rgb;
 use crate::math::{Interval, Ray};
@@ -114,7 +116,7 @@ fn run<T: Voxel>(
     stats: &mut RayStats,
 ) -> bool {
     let step = volume.world_step;
-    let mut k = (t.min / step).ceil() as i64;
+    let mut k = first_sample(t.min, step);
     if accel.fast_sampling {
         let cells = CellSampler::new(grid, volume.lattice.cellsize());
         if cells.packets_fit_i32() {
@@ -193,23 +195,12 @@ fn packets<T: Voxel, const AVX: bool>(
     let l_origin = volume.lattice.lattice_from_world(ray.origin);
     let dl = ray.dir * step / volume.lattice.cellsize();
     loop {
-        let mut count = 0;
-        let mut l = [[0.0f32; LANES]; 3];
-        for i in 0..LANES {
-            let kf = (k + i as i64) as f32;
-            count += usize::from(kf * step < t.max);
-            for axis in 0..3 {
-                l[axis][i] = l_origin[axis] + dl[axis] * kf;
-            }
-        }
+        let (count, l) = packet_positions(l_origin, dl, k, step, t.max);
         if count == 0 {
             return false;
         }
         let mut packet = cells.cells(l);
-        let visible = !skip
-            || packet.offsets()[..count]
-                .iter()
-                .any(|&o| volume.occupancy.is_occupied(o));
+        let visible = !skip || volume.occupancy.any_occupied(&packet.offsets()[..count]);
         if visible {
             #[cfg(target_arch = "x86_64")]
             let alpha = if AVX {

@@ -30,6 +30,13 @@ impl CellOccupancy {
         self.bits[offset >> 6] & (1u64 << (offset & 63)) != 0
     }
 
+    /// True when any of the cells starting at `offsets` may hold a visible sample.
+    #[must_use]
+    #[inline(always)]
+    pub fn any_occupied(&self, offsets: &[usize]) -> bool {
+        offsets.iter().any(|&o| self.is_occupied(o))
+    }
+
     /// Fraction of cells (of all voxels' bits) that are occupied.
     #[must_use]
     pub fn occupied_fraction(&self, voxels: usize) -> f32 {
