@@ -62,18 +62,6 @@ impl LightGrid {
         self.dims
     }
 
-    /// World position of grid point `(i, j, k)`.
-    #[must_use]
-    pub fn point(&self, i: usize, j: usize, k: usize) -> Vec3 {
-        grid_point(self.bounds, self.dims, [i, j, k])
-    }
-
-    /// The box the grid spans.
-    #[must_use]
-    pub fn bounds(&self) -> Aabb {
-        self.bounds
-    }
-
     /// The values as z-slices (each `dims[0] * dims[1]` points, x fastest), to fill in parallel.
     pub fn slices_mut(&mut self) -> std::slice::ChunksMut<'_, Rgb> {
         let n = self.dims[0] * self.dims[1];
@@ -128,7 +116,7 @@ pub struct GridJob {
     pub volume: usize,
     /// Light index.
     pub light: usize,
-    /// Grid points per axis.
+    /// Grid points per axis (at least 2).
     pub dims: [usize; 3],
     fingerprint: u64,
 }
@@ -159,14 +147,15 @@ impl LightGridCache {
         for (v, volume) in scene.volumes.iter().enumerate() {
             let row = &mut self.grids[v];
             row.resize_with(scene.lights.len(), || None);
-            let ShadowMethod::Grid { dims } = volume.shadows else {
-                row.iter_mut().for_each(|g| *g = None);
-                continue;
+            let dims = match volume.shadows {
+                ShadowMethod::Grid { dims } if volume.shading == VolumeShading::PhongShadowed => {
+                    dims.map(|n| n.max(2))
+                }
+                _ => {
+                    row.iter_mut().for_each(|g| *g = None);
+                    continue;
+                }
             };
-            if volume.shading != VolumeShading::PhongShadowed {
-                row.iter_mut().for_each(|g| *g = None);
-                continue;
-            }
             for (l, slot) in row.iter_mut().enumerate() {
                 let fingerprint = fingerprint(scene, v, l, dims, accel);
                 if slot.as_ref().is_none_or(|(f, _)| *f != fingerprint) {
@@ -234,7 +223,7 @@ pub fn fill_slice(
     let volume = &scene.volumes[job.volume];
     let light = &scene.lights[job.light];
     let start = 0.5 * volume.world_step;
-    let (bounds, dims) = (volume.bounds(), job.dims.map(|n| n.max(2)));
+    let (bounds, dims) = (volume.bounds(), job.dims);
     let cell = (bounds.max - bounds.min)
         / Vec3::new(
             (dims[0] - 1) as f32,

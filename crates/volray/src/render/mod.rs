@@ -19,7 +19,6 @@ use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 mod path;
-pub use path::pass_sizes;
 
 /// Side of a square tile in pixels.
 const TILE: u32 = 16;

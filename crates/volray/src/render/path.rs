@@ -14,7 +14,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// The samples per pixel of each pass for `spp` in all: 1, 1, 2, 4, ... (doubling the total
 /// each time), the last pass cut to fit.
 #[must_use]
-pub fn pass_sizes(spp: u32) -> Vec<u32> {
+fn pass_sizes(spp: u32) -> Vec<u32> {
     let mut sizes = Vec::new();
     let mut done = 0;
     while done < spp {
@@ -113,4 +113,19 @@ fn path_band(
         }
     }
     stats
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pass_sizes;
+
+    #[test]
+    fn passes_double_and_sum_to_spp() {
+        assert_eq!(pass_sizes(1), [1]);
+        assert_eq!(pass_sizes(5), [1, 1, 2, 1]);
+        assert_eq!(pass_sizes(64), [1, 1, 2, 4, 8, 16, 32]);
+        for spp in 1..100 {
+            assert_eq!(pass_sizes(spp).iter().sum::<u32>(), spp);
+        }
+    }
 }
