@@ -138,6 +138,29 @@ impl Scene {
             .any(|v| v.shading == VolumeShading::Scatter)
     }
 
+    /// The volumes `ray` crosses within `range`, nearest first, each with its index and its
+    /// segment (clipped to the box and clip planes). Volume boxes do not overlap, so the
+    /// segments are disjoint and entry order is front-to-back order. Each step is a linear scan:
+    /// no allocation per ray, and scenes hold few volumes.
+    pub fn volumes_along(
+        &self,
+        ray: Ray,
+        range: Interval,
+    ) -> impl Iterator<Item = (usize, &Volume, Interval)> {
+        let mut after = f32::NEG_INFINITY;
+        std::iter::from_fn(move || {
+            let (index, volume, segment) = self
+                .volumes
+                .iter()
+                .enumerate()
+                .map(|(i, v)| (i, v, v.ray_interval(&ray, range)))
+                .filter(|(_, _, seg)| !seg.is_empty() && seg.min > after)
+                .min_by(|a, b| a.2.min.total_cmp(&b.2.min))?;
+            after = segment.min;
+            Some((index, volume, segment))
+        })
+    }
+
     /// The nearest surface hit in `range` and the material there.
     #[must_use]
     pub fn intersect_surfaces(&self, ray: &Ray, range: Interval) -> Option<(Hit, &Material)> {

@@ -98,20 +98,11 @@ fn medium_collision<'s>(
     rng: &mut Rng,
     stats: &mut RayStats,
 ) -> Option<(&'s Volume, Collision)> {
-    let range = Interval::new(0.0, t_end);
-    let mut after = f32::NEG_INFINITY;
-    loop {
-        let (volume, segment) = scene
-            .volumes
-            .iter()
-            .map(|v| (v, v.ray_interval(ray, range)))
-            .filter(|(_, seg)| !seg.is_empty() && seg.min > after)
-            .min_by(|a, b| a.1.min.total_cmp(&b.1.min))?;
-        after = segment.min;
-        if let Some(c) = delta_track(volume, ray, segment, scene.path.majorant, rng, stats) {
-            return Some((volume, c));
-        }
-    }
+    scene
+        .volumes_along(*ray, Interval::new(0.0, t_end))
+        .find_map(|(_, volume, segment)| {
+            delta_track(volume, ray, segment, scene.path.majorant, rng, stats).map(|c| (volume, c))
+        })
 }
 
 /// Transmittance along `ray` up to `distance`: zero behind an opaque surface, otherwise the

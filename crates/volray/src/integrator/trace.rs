@@ -49,10 +49,9 @@ pub fn trace(
     acc.color + exit_color * (1.0 - acc.opacity)
 }
 
-/// Marches every volume the ray crosses within `range`, nearest first. Volume boxes do not
-/// overlap, so their segments are disjoint and ordering by entry is front-to-back order. Returns
-/// true when the ray terminated. Picks the next volume by a linear scan: no allocation per ray,
-/// and scenes hold few volumes.
+/// Marches every volume the ray crosses within `range`, front to back
+/// ([`Scene::volumes_along`](crate::scene::Scene::volumes_along)). Returns true when the ray
+/// terminated.
 fn composite_volumes(
     ctx: &TraceContext,
     ray: &Ray,
@@ -60,20 +59,7 @@ fn composite_volumes(
     acc: &mut Composite,
     stats: &mut RayStats,
 ) -> bool {
-    let mut after = f32::NEG_INFINITY;
-    loop {
-        let next = ctx
-            .scene
-            .volumes
-            .iter()
-            .enumerate()
-            .map(|(i, v)| ((i, v), v.ray_interval(ray, range)))
-            .filter(|(_, seg)| !seg.is_empty() && seg.min > after)
-            .min_by(|a, b| a.1.min.total_cmp(&b.1.min));
-        let Some(((volume_index, volume), segment)) = next else {
-            return false;
-        };
-        after = segment.min;
+    for (volume_index, volume, segment) in ctx.scene.volumes_along(*ray, range) {
         let input = MarchInput {
             volume,
             volume_index,
@@ -85,4 +71,5 @@ fn composite_volumes(
             return true;
         }
     }
+    false
 }

@@ -10,14 +10,14 @@
 //!   grid type u32 at 32, grid class u32 at 36, name size u32 at 136, codec u16 at 168; then
 //!   the name, then the grid buffer (ZIP: a u64 compressed size, then a zlib stream);
 //! - grid buffer: GridData (672; the affine map's double matrix at 384 and translation at 528,
-//!   grid type u32 at 636), TreeData at 672 (node offsets u64[4] from the tree: leaf, lower,
-//!   upper, root; node counts u32[3]);
-//! - root: index bbox i32[6], table size u32 at 24, background f32 at 28, tiles from 64, each
+//!   grid type u32 at 636), TreeData at 672 (node offsets `u64[4]` from the tree: leaf, lower,
+//!   upper, root; node counts `u32[3]`);
+//! - root: index bbox `i32[6]`, table size u32 at 24, background f32 at 28, tiles from 64, each
 //!   32 bytes (key u64, child offset i64 from the root, state u32, value f32);
-//! - internal nodes (upper 32^3, lower 16^3 children): bbox i32[6], flags u64, value mask,
+//! - internal nodes (upper 32^3, lower 16^3 children): bbox `i32[6]`, flags u64, value mask,
 //!   child mask, 32 bytes of statistics, then one 8-byte entry per child (a tile value or a
 //!   child offset from the node);
-//! - leaves (8^3): origin i32[3] at 0, 96 bytes of header, then 512 f32 values, x slowest.
+//! - leaves (8^3): origin `i32[3]` at 0, 96 bytes of header, then 512 f32 values, x slowest.
 
 use super::memory::checked_volume_bytes;
 use crate::error::{Error, Result};

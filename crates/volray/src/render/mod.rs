@@ -1,6 +1,7 @@
-//! Layer 4: the parallel tile loop. The only module that spawns threads.
+//! Layer 4: the parallel band loop (ray casting) and the progressive pass loop (path
+//! tracing). The only module that spawns threads.
 //!
-//! The image is cut into bands of [`TILE`] rows rendered in parallel (rayon work stealing), each
+//! The image is cut into bands of `TILE` (16) rows rendered in parallel (rayon work stealing), each
 //! band as a row of square tiles, so neighbouring rays run together and share cached voxels.
 //! Each band writes straight into its own rows of the image (no second image-sized buffer),
 //! and the counters are summed in band order, so the output bytes and the statistics do not
