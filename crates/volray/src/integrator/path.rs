@@ -7,7 +7,7 @@
 //! facing it, with no distance falloff. Surfaces reflect `diffuse / pi` (energy conserving), so
 //! a white floor under a unit light has radiance `1 / pi`; the environment is a radiance.
 
-use super::surface::reflect;
+use super::surface::{reflect, shadow_ray};
 use super::tracking::{Collision, delta_track, ratio_track};
 use super::{RayStats, TraceContext};
 use crate::color::Rgb;
@@ -167,8 +167,7 @@ fn bounce(
         if cos <= 0.0 {
             continue;
         }
-        let shadow = spawn_ray(hit.point, hit.normal, ls.wi);
-        let remaining = (ls.distance - (shadow.origin - hit.point).length()).max(0.0);
+        let (shadow, remaining) = shadow_ray(hit, &ls);
         let tr = transmittance_tracked(scene, &shadow, remaining, rng, stats);
         *radiance += *throughput * brdf * ls.color * (cos * tr);
     }

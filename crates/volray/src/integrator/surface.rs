@@ -4,8 +4,9 @@
 use super::{RayStats, TraceContext, transmittance};
 use crate::color::Rgb;
 use crate::geometry::Hit;
+use crate::light::LightSample;
 use crate::material::{Material, SurfaceModel};
-use crate::math::{Interval, Vec3, spawn_ray};
+use crate::math::{Interval, Ray, Vec3, spawn_ray};
 
 /// The local (non-mirror) colour of a surface hit seen along `ray_dir`. Surfaces are two-sided:
 /// the shading normal faces the viewer.
@@ -33,9 +34,7 @@ pub fn shade_local(
         if n_dot_l <= 0.0 {
             continue;
         }
-        let shadow_ray = spawn_ray(hit.point, hit.normal, ls.wi);
-        // The shadow ray starts a little off the surface; measure the remaining distance from there.
-        let remaining = (ls.distance - (shadow_ray.origin - hit.point).length()).max(0.0);
+        let (shadow_ray, remaining) = shadow_ray(hit, &ls);
         let visible = transmittance(
             scene,
             &shadow_ray,
@@ -61,6 +60,16 @@ pub fn shade_local(
         }
     }
     color
+}
+
+/// The shadow ray from a surface hit towards a light, and the distance left to the light.
+/// The ray starts a little off the surface (the offset rule), so the distance is measured
+/// from its origin.
+#[must_use]
+pub fn shadow_ray(hit: &Hit, ls: &LightSample) -> (Ray, f32) {
+    let ray = spawn_ray(hit.point, hit.normal, ls.wi);
+    let remaining = (ls.distance - (ray.origin - hit.point).length()).max(0.0);
+    (ray, remaining)
 }
 
 /// The mirror direction of `dir` about the surface normal `n`.

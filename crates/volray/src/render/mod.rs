@@ -1,8 +1,9 @@
 //! Layer 4: the parallel band loop (ray casting) and the progressive pass loop (path
 //! tracing). The only module that spawns threads.
 //!
-//! The image is cut into bands of `TILE` (16) rows rendered in parallel (rayon work stealing), each
-//! band as a row of square tiles, so neighbouring rays run together and share cached voxels.
+//! The image is cut into bands of `TILE` (16) rows rendered in parallel (rayon work
+//! stealing), each band as a row of square tiles, so neighbouring rays run together and share
+//! cached voxels.
 //! Each band writes straight into its own rows of the image (no second image-sized buffer),
 //! and the counters are summed in band order, so the output bytes and the statistics do not
 //! depend on the number of threads or on scheduling.
