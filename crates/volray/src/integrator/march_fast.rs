@@ -108,7 +108,7 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
         // occupied, the packet is skipped before any voxel is read (exact, see `occupancy`).
         // Like samples in skipped macrocells, these are not counted as taken.
         if input.ctx.accel.empty_space_skipping
-            && !volume.occupancy.any_occupied(&cells.offsets()[..count])
+            && !volume.occupancy.any_occupied(cells.offsets(), count)
         {
             if count < LANES {
                 return false;
@@ -196,16 +196,36 @@ pub(super) fn packet_positions(
     step: f32,
     t_end: f32,
 ) -> (usize, [[f32; LANES]; 3]) {
+    let kf = lane_indices(k);
     let mut count = 0;
     let mut l = [[0.0f32; LANES]; 3];
     for i in 0..LANES {
-        let kf = (k + i as i64) as f32;
-        count += usize::from(kf * step < t_end);
+        count += usize::from(kf[i] * step < t_end);
         for axis in 0..3 {
-            l[axis][i] = l_origin[axis] + dl[axis] * kf;
+            l[axis][i] = l_origin[axis] + dl[axis] * kf[i];
         }
     }
     (count, l)
+}
+
+/// The sample indices `(k + i) as f32` of a packet's lanes. That is a scalar i64 conversion
+/// per lane; below 2^24 in magnitude it equals `k as f32 + i as f32` exactly (both operands
+/// and the sum are integers a float holds), which is one conversion and a vector add.
+#[inline(always)]
+fn lane_indices(k: i64) -> [f32; LANES] {
+    const EXACT: i64 = 1 << 24;
+    let mut kf = [0.0f32; LANES];
+    if (-EXACT..=EXACT - LANES as i64).contains(&k) {
+        let k0 = k as f32;
+        for (i, x) in kf.iter_mut().enumerate() {
+            *x = k0 + i as f32;
+        }
+    } else {
+        for (i, x) in kf.iter_mut().enumerate() {
+            *x = (k + i as i64) as f32;
+        }
+    }
+    kf
 }
 
 /// Composites the first `count` lanes of a packet front to back, without a branch per sample:

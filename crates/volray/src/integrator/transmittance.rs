@@ -200,7 +200,7 @@ fn packets<T: Voxel, const AVX: bool>(
             return false;
         }
         let mut packet = cells.cells(l);
-        let visible = !skip || volume.occupancy.any_occupied(&packet.offsets()[..count]);
+        let visible = !skip || volume.occupancy.any_occupied(packet.offsets(), count);
         if visible {
             #[cfg(target_arch = "x86_64")]
             let alpha = if AVX {

@@ -17,6 +17,8 @@ pub struct CellSampler<'a, T> {
     stride_y: usize,
     stride_z: usize,
     inv_cellsize: Vec3,
+    /// [`CellSampler::line_offsets`], computed once.
+    lines: [[usize; 4]; 3],
 }
 
 /// Samples reconstructed together by [`CellSampler::values`]: 8 lanes, so the arithmetic maps
@@ -75,6 +77,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
             stride_y: n[0],
             stride_z: n[0] * n[1],
             inv_cellsize: cellsize.recip(),
+            lines: Self::line_offsets(n[0], n[0] * n[1]),
         }
     }
 
@@ -155,6 +158,31 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         };
         // SAFETY: this function itself requires AVX.
         unsafe { blend_lanes_avx(&packet.corners, &packet.frac) }
+    }
+
+    /// True when every lane's cell is at least one voxel inside the lattice on every axis
+    /// (base index in `[1, n - 3]`, two compares of each axis' i32 lanes): the gradient's
+    /// neighbours one step outside the cell then exist on every lane, so none needs the
+    /// one-sided differences of the faces. A lattice too small for an interior never passes.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 (inlined into AVX2 code such as `gradients_avx`).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn is_interior_avx(&self, packet: &CellPacket) -> bool {
+        use std::arch::x86_64::*;
+        // SAFETY: AVX2 is present; each load covers one [i32; 8] array.
+        unsafe {
+            let mut face = _mm256_setzero_si256();
+            for axis in 0..3 {
+                let b = _mm256_loadu_si256(packet.base[axis].as_ptr().cast());
+                let top = self.n[axis] as i32 - 2;
+                let below = _mm256_cmpgt_epi32(_mm256_set1_epi32(1), b);
+                let above = _mm256_cmpgt_epi32(b, _mm256_set1_epi32(top - 1));
+                face = _mm256_or_si256(face, _mm256_or_si256(below, above));
+            }
+            _mm256_testz_si256(face, face) == 1
+        }
     }
 
     /// The cells of a packet of samples at lattice coordinates `l` (x, y, z lanes): base
@@ -298,34 +326,45 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         let c = &packet.corners;
         let bit = [1, 2, 4];
         let mut out = [[0.0f32; LANES]; 3];
+        /// Central differences on every lane: one step below and two above the base index.
+        const INTERIOR: [(usize, usize); LANES] = [(1, 2); LANES];
+        // SAFETY: this function requires AVX2.
+        let interior = unsafe { self.is_interior_avx(packet) };
         for axis in 0..3 {
             let mut w_below = [0.0f32; LANES];
             let mut w_above = [0.0f32; LANES];
-            let mut steps = [(0usize, 0usize); LANES];
+            let mut face_steps = INTERIOR;
             let inv_h = self.inv_cellsize[axis];
-            for i in 0..LANES {
-                let b = packet.base[axis][i] as usize;
-                // One step outside the cell, clamped at the lattice faces (one-sided there).
-                let (dm, dp) = (usize::from(b > 0), if b + 2 < self.n[axis] { 2 } else { 1 });
-                w_below[i] = if dm == 1 { 0.5 * inv_h } else { inv_h };
-                w_above[i] = if dp == 2 { 0.5 * inv_h } else { inv_h };
-                steps[i] = (dm, dp);
-            }
+            let steps = if interior {
+                w_below = [0.5 * inv_h; LANES];
+                w_above = w_below;
+                &face_steps
+            } else {
+                for i in 0..LANES {
+                    let b = packet.base[axis][i] as usize;
+                    // One step outside the cell, clamped at the lattice faces (one-sided there).
+                    let (dm, dp) = (usize::from(b > 0), if b + 2 < self.n[axis] { 2 } else { 1 });
+                    w_below[i] = if dm == 1 { 0.5 * inv_h } else { inv_h };
+                    w_above[i] = if dp == 2 { 0.5 * inv_h } else { inv_h };
+                    face_steps[i] = (dm, dp);
+                }
+                &face_steps
+            };
             // SAFETY (each arm): this function requires AVX2; the neighbours are inside the
             // lattice (clamped at the faces), as for the generic fetch.
-            let (o, lines) = (&packet.offset, self.line_offsets(axis));
+            let (o, lines) = (&packet.offset, self.lines[axis]);
             let stride = [1, self.stride_y, self.stride_z][axis];
             let (below, above) = match T::narrow(self.data) {
                 Narrow::U8(v) => unsafe {
-                    narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, &steps)
+                    narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, steps)
                 },
                 Narrow::U16(v) => unsafe {
-                    narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, &steps)
+                    narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, steps)
                 },
                 Narrow::I16(v) => unsafe {
-                    narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, &steps)
+                    narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, steps)
                 },
-                Narrow::Other => self.neighbours(packet, axis, &steps),
+                Narrow::Other => self.neighbours(packet, axis, steps),
             };
             // SAFETY: loads and stores of whole [f32; 8] arrays.
             unsafe {
@@ -350,12 +389,10 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         out
     }
 
-    /// Offsets from a cell's lowest corner of the 4 lines of the cell along `axis`, in the
+    /// Offsets from a cell's lowest corner of the 4 lines of the cell along each axis, in the
     /// order of [`LINE_CORNERS`].
-    #[inline(always)]
-    fn line_offsets(&self, axis: usize) -> [usize; 4] {
-        let (sy, sz) = (self.stride_y, self.stride_z);
-        [[0, sy, sz, sy + sz], [0, 1, sz, 1 + sz], [0, 1, sy, 1 + sy]][axis]
+    fn line_offsets(sy: usize, sz: usize) -> [[usize; 4]; 3] {
+        [[0, sy, sz, sy + sz], [0, 1, sz, 1 + sz], [0, 1, sy, 1 + sy]]
     }
 
     /// The voxels one step below and above the cell along `axis` on each of its 4 lines, lane
@@ -372,7 +409,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         let mut above = [[0.0f32; LANES]; 4];
         for i in 0..LANES {
             let (dm, dp) = steps[i];
-            for (line, &off) in self.line_offsets(axis).iter().enumerate() {
+            for (line, &off) in self.lines[axis].iter().enumerate() {
                 let o = packet.offset[i] + off;
                 below[line][i] = self.at(o - dm * s);
                 above[line][i] = self.at(o + dp * s);
@@ -527,19 +564,36 @@ mod tests {
     }
 
     fn packets_equal_single_samples_for<T: Voxel>(grid: Grid<T>) {
-        let fast = CellSampler::new(&grid, Vec3::ONE);
-        let mut l = [[0.0f32; LANES]; 3];
+        // Lanes on and beyond the faces (and a NaN), then lanes all inside, which take the
+        // interior gradient path (`is_interior_avx`).
+        let mut faces = [[0.0f32; LANES]; 3];
+        let mut inside = [[0.0f32; LANES]; 3];
         for i in 0..LANES {
-            l[0][i] = i as f32 * 0.9 - 0.5;
-            l[1][i] = (i as f32 * 0.57).fract() * 4.2;
-            l[2][i] = if i == 3 { f32::NAN } else { i as f32 * 0.77 };
+            faces[0][i] = i as f32 * 0.9 - 0.5;
+            faces[1][i] = (i as f32 * 0.57).fract() * 4.2;
+            faces[2][i] = if i == 3 { f32::NAN } else { i as f32 * 0.77 };
+            inside[0][i] = 1.0 + (i as f32 * 0.37).fract() * 2.9;
+            inside[1][i] = 1.2 + (i as f32 * 0.61).fract() * 0.7;
+            inside[2][i] = 1.0 + (i as f32 * 0.83).fract() * 1.9;
         }
+        packet_equals_single_samples(&grid, faces, false);
+        packet_equals_single_samples(&grid, inside, true);
+    }
+
+    fn packet_equals_single_samples<T: Voxel>(
+        grid: &Grid<T>,
+        l: [[f32; LANES]; 3],
+        interior: bool,
+    ) {
+        let fast = CellSampler::new(grid, Vec3::ONE);
         let (values, packet) = fast.values(l);
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: AVX2 is present.
             let (avx, avx_packet) = unsafe { fast.values_avx(l) };
             assert_eq!(avx, values);
+            // SAFETY: AVX2 is present.
+            assert_eq!(unsafe { fast.is_interior_avx(&avx_packet) }, interior);
             // SAFETY: AVX is present.
             let g_avx = unsafe { fast.gradients_avx(&avx_packet) };
             for i in 0..LANES {

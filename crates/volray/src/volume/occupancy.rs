@@ -5,7 +5,7 @@
 //! its cell's 8 corners, so their range (widened for rounding as the macrocells are) bounds it.
 //! Depends on the data and the transfer function; rebuilt with the activity mask.
 
-use super::{Grid, Narrow, TransferTable, Voxel, VoxelData};
+use super::{Grid, LANES, Narrow, TransferTable, Voxel, VoxelData};
 use crate::with_grid;
 
 /// The occupancy bits, indexed like voxels (the cell whose lowest corner is voxel `o` has bit
@@ -30,11 +30,19 @@ impl CellOccupancy {
         self.bits[offset >> 6] & (1u64 << (offset & 63)) != 0
     }
 
-    /// True when any of the cells starting at `offsets` may hold a visible sample.
+    /// True when any of the first `count` cells starting at `offsets` may hold a visible
+    /// sample. Every lane's bit is read (the loads are independent and overlap) and the lanes
+    /// at or past `count` are masked out: no branch per lane, whose outcome the data decides.
     #[must_use]
     #[inline(always)]
-    pub fn any_occupied(&self, offsets: &[usize]) -> bool {
-        offsets.iter().any(|&o| self.is_occupied(o))
+    pub fn any_occupied(&self, offsets: &[usize; LANES], count: usize) -> bool {
+        let mut any = 0u64;
+        for (i, &o) in offsets.iter().enumerate() {
+            // Offsets are cell corners, below the voxel count the bits cover.
+            let bit = (self.bits[o >> 6] >> (o & 63)) & 1;
+            any |= bit & u64::from(i < count);
+        }
+        any != 0
     }
 
     /// Fraction of cells (of all voxels' bits) that are occupied.
