@@ -36,13 +36,13 @@ impl CellOccupancy {
     #[must_use]
     #[inline(always)]
     pub fn any_occupied(&self, offsets: &[usize; LANES], count: usize) -> bool {
-        let mut any = 0u64;
+        // Lane i's bit goes to bit i of `lanes`; one mask keeps the first `count` (<= 8).
+        let mut lanes = 0u32;
         for (i, &o) in offsets.iter().enumerate() {
             // Offsets are cell corners, below the voxel count the bits cover.
-            let bit = (self.bits[o >> 6] >> (o & 63)) & 1;
-            any |= bit & u64::from(i < count);
+            lanes |= (((self.bits[o >> 6] >> (o & 63)) & 1) as u32) << i;
         }
-        any != 0
+        lanes & ((1u32 << count.min(LANES)) - 1) != 0
     }
 
     /// Fraction of cells (of all voxels' bits) that are occupied.
