@@ -9,7 +9,7 @@ use super::shade_packet_avx;
 use super::{RayStats, packet_shading_has_avx_form, shade_packet};
 use crate::color::Rgb;
 use crate::light::Light;
-use crate::math::Vec3;
+use crate::math::{Ray, Vec3};
 use crate::volume::{CellSampler, Grid, LANES, Volume, VolumeShading, Voxel, for_each_active_run};
 
 /// The optimized path: skips runs of inactive macrocells (empty-space skipping) and/or samples
@@ -97,6 +97,15 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
     let dl = ray.dir * step / lattice.cellsize();
     let mut k = first_sample(t0, step);
     let avx_shading = packet_shading_has_avx_form(volume);
+    let along = if volume.shading.is_lit() {
+        RayLights::new(lights, ray, t0)
+    } else {
+        None
+    };
+    let lights: &[Light] = along.as_ref().map_or(lights, RayLights::as_slice);
+    // Sample positions are needed by point lights and shadow queries only.
+    let needs_positions = volume.shading == VolumeShading::PhongShadowed
+        || lights.iter().any(|l| matches!(l, Light::Point { .. }));
     loop {
         // Lanes whose t is still before t1; t grows with k, so they are a prefix.
         let (count, l) = packet_positions(l_origin, dl, k, step, t1);
@@ -155,10 +164,12 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
             #[cfg(not(target_arch = "x86_64"))]
             let g = sampler.gradients(&cells);
             let mut p = [[0.0f32; LANES]; 3];
-            for i in 0..LANES {
-                let t = (k + i as i64) as f32 * step;
-                for axis in 0..3 {
-                    p[axis][i] = ray.origin[axis] + t * ray.dir[axis];
+            if needs_positions {
+                for i in 0..LANES {
+                    let t = (k + i as i64) as f32 * step;
+                    for axis in 0..3 {
+                        p[axis][i] = ray.origin[axis] + t * ray.dir[axis];
+                    }
                 }
             }
             let shade = |lights: &[Light]| {
@@ -170,7 +181,7 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
                 shade_packet(volume, color, g, p, ray.dir, lights)
             };
             color = if volume.shading == VolumeShading::PhongShadowed {
-                shade_shadowed(input, &shade, &p, &alpha, count, stats)
+                shade_shadowed(input, lights, &shade, &p, &alpha, count, stats)
             } else {
                 shade(lights)
             };
@@ -285,6 +296,52 @@ fn composite_packet<const AVX: bool>(
     false
 }
 
+/// The scene's lights as the samples of one ray see them. A point light at the ray's origin
+/// (a headlight, for camera rays) lights every sample at `t > 0` from straight back along the
+/// ray: `normalize(o - (o + t d)) = -d`, which is what a directional light travelling along
+/// `d` gives, without a normalization per sample (and, when no point light is left and nothing
+/// is shadowed, without the sample positions). Order and count stay the scene's.
+struct RayLights {
+    lights: [Light; RayLights::MAX],
+    len: usize,
+}
+
+impl RayLights {
+    /// Scenes with more lights keep theirs as they are.
+    const MAX: usize = 8;
+
+    /// The rewritten lights for `ray`'s samples from `t0` on, or `None` when no light changes
+    /// (or there are too many to copy).
+    fn new(lights: &[Light], ray: &Ray, t0: f32) -> Option<Self> {
+        let at_origin =
+            |l: &Light| matches!(*l, Light::Point { position, .. } if position == ray.origin);
+        if t0 <= 0.0 || lights.len() > Self::MAX || !lights.iter().any(at_origin) {
+            return None;
+        }
+        let mut out = RayLights {
+            lights: [Light::Directional {
+                direction: ray.dir,
+                color: Rgb::ZERO,
+            }; Self::MAX],
+            len: lights.len(),
+        };
+        for (o, l) in out.lights.iter_mut().zip(lights) {
+            *o = match *l {
+                Light::Point { color, .. } if at_origin(l) => Light::Directional {
+                    direction: ray.dir,
+                    color,
+                },
+                other => other,
+            };
+        }
+        Some(out)
+    }
+
+    fn as_slice(&self) -> &[Light] {
+        &self.lights[..self.len]
+    }
+}
+
 /// Lane shifts of the transmittance scan: lane `i` multiplies in lane `i - d`.
 const SCAN_SHIFTS: [usize; 3] = [1, 2, 4];
 
@@ -391,16 +448,18 @@ unsafe fn weighted_sums_avx(
 /// the shadowed colour is `A + sum_j V_j * (S_j - A)`, where `V_j` is the light reaching each
 /// visible lane (the light grid's value or an exact shadow ray): the vector shading stays, and
 /// only the visibility is per lane.
+/// `lights` are the scene's lights in their order (as [`RayLights`] gives them), so light `j`
+/// is the scene's light `j` for the visibility query.
 #[inline(always)]
 fn shade_shadowed(
     input: &MarchInput,
+    lights: &[Light],
     shade: &dyn Fn(&[Light]) -> [[f32; LANES]; 3],
     p: &[[f32; LANES]; 3],
     alpha: &[f32; LANES],
     count: usize,
     stats: &mut RayStats,
 ) -> [[f32; LANES]; 3] {
-    let lights = &input.ctx.scene.lights;
     let ambient = shade(&[]);
     let mut out = ambient;
     for (j, light) in lights.iter().enumerate() {
@@ -437,6 +496,48 @@ mod tests {
             }));
         }
         packets
+    }
+
+    #[test]
+    fn a_light_at_the_ray_origin_lights_the_ray_from_behind() {
+        let ray = Ray::new(Vec3::new(1.0, 2.0, 3.0), Vec3::new(0.3, -0.4, 1.0));
+        let color = Rgb::new(0.9, 0.8, 0.7);
+        let head = Light::Point {
+            position: ray.origin,
+            color,
+        };
+        let other = Light::Point {
+            position: Vec3::new(5.0, 0.0, 0.0),
+            color,
+        };
+        let sun = Light::Directional {
+            direction: Vec3::NEG_Z,
+            color,
+        };
+        let along = RayLights::new(&[sun, head, other], &ray, 0.5).unwrap();
+        let lights = along.as_slice();
+        // Same order and count; only the light at the origin changes.
+        assert_eq!(lights.len(), 3);
+        assert_eq!((lights[0], lights[2]), (sun, other));
+        assert_eq!(
+            lights[1],
+            Light::Directional {
+                direction: ray.dir,
+                color
+            }
+        );
+        // What each sample sees is the same direction and colour.
+        for t in [0.5f32, 3.0, 40.0] {
+            let (a, b) = (
+                head.sample(ray.at(t)).unwrap(),
+                lights[1].sample(ray.at(t)).unwrap(),
+            );
+            assert!((a.wi - b.wi).length() < 1e-5, "t = {t}");
+            assert_eq!(a.color, b.color);
+        }
+        // Nothing to rewrite, or samples that may sit at the light itself: the lights as given.
+        assert!(RayLights::new(&[sun, other], &ray, 0.5).is_none());
+        assert!(RayLights::new(&[head], &ray, 0.0).is_none());
     }
 
     #[test]
