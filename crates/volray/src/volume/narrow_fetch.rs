@@ -128,6 +128,40 @@ pub(super) unsafe fn corners<F: NarrowFetch>(
     c
 }
 
+/// `u8` x-neighbours of interior cells: for each of the four x-rows one 32-bit load per lane
+/// of the run `v[o - 1 .. o + 3]`, whose first byte is the neighbour below and last byte the
+/// neighbour above (half the loads of fetching them one by one).
+///
+/// # Safety
+/// The CPU must support AVX2, and every `offsets[i] + rows[r] - 1 .. + 3` must be inside the
+/// voxels (cells at least one voxel inside the lattice along x).
+#[target_feature(enable = "avx2")]
+#[inline]
+pub(super) unsafe fn x_neighbours_u8(
+    base: *const u8,
+    offsets: &[usize; LANES],
+    rows: [usize; 4],
+) -> ([[f32; LANES]; 4], [[f32; LANES]; 4]) {
+    let mut below = [[0.0f32; LANES]; 4];
+    let mut above = [[0.0f32; LANES]; 4];
+    for (r, &row) in rows.iter().enumerate() {
+        // SAFETY: the caller guarantees the bounds and AVX2; the stores cover one row each.
+        unsafe {
+            let at = |i: usize| {
+                base.add(offsets[i] + row - 1)
+                    .cast::<i32>()
+                    .read_unaligned()
+            };
+            let v = _mm256_setr_epi32(at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7));
+            let first = _mm256_and_si256(v, _mm256_set1_epi32(0xff));
+            let last = _mm256_srli_epi32::<24>(v);
+            _mm256_storeu_ps(below[r].as_mut_ptr(), _mm256_cvtepi32_ps(first));
+            _mm256_storeu_ps(above[r].as_mut_ptr(), _mm256_cvtepi32_ps(last));
+        }
+    }
+    (below, above)
+}
+
 /// The voxels one step below and above a packet's cells along `axis` (voxel stride `stride`)
 /// on the cell's four lines (`lines`, offsets from the lowest corner), lane `i` stepping
 /// `steps[i] = (below, above)` strides. Along y and z the lines come in x-adjacent pairs,
