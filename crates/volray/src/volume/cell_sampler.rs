@@ -356,7 +356,13 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
             let stride = [1, self.stride_y, self.stride_z][axis];
             let (below, above) = match T::narrow(self.data) {
                 Narrow::U8(v) if interior && axis == 0 => unsafe {
-                    narrow_fetch::x_neighbours_u8(v.as_ptr(), o, lines)
+                    narrow_fetch::x_neighbours_interior(v.as_ptr(), o, lines)
+                },
+                Narrow::U16(v) if interior && axis == 0 => unsafe {
+                    narrow_fetch::x_neighbours_interior(v.as_ptr(), o, lines)
+                },
+                Narrow::I16(v) if interior && axis == 0 => unsafe {
+                    narrow_fetch::x_neighbours_interior(v.as_ptr(), o, lines)
                 },
                 Narrow::U8(v) => unsafe {
                     narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, steps)

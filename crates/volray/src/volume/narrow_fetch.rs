@@ -26,6 +26,14 @@ pub(super) trait NarrowFetch: Copy {
     /// # Safety
     /// As for [`NarrowFetch::pairs`], with `offset(i)` inside.
     unsafe fn singles(base: *const Self, offset: impl Fn(usize) -> usize) -> __m256;
+
+    /// The voxels `v[offset(lane) - 1]` and `v[offset(lane) + 2]` (an interior cell's
+    /// x-neighbours) of the eight lanes, as two float rows, from one load per lane of the run
+    /// `v[o - 1 .. o + 3]`.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2, and every run must be inside the voxels.
+    unsafe fn run_ends(base: *const Self, offset: impl Fn(usize) -> usize) -> (__m256, __m256);
 }
 
 impl NarrowFetch for u8 {
@@ -54,6 +62,22 @@ impl NarrowFetch for u8 {
             let at = |i: usize| *base.add(o(i)) as i32;
             let v = _mm256_setr_epi32(at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7));
             _mm256_cvtepi32_ps(v)
+        }
+    }
+
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn run_ends(base: *const u8, o: impl Fn(usize) -> usize) -> (__m256, __m256) {
+        // SAFETY: the caller guarantees the bounds and AVX2.
+        unsafe {
+            // Four bytes a lane: the first is the neighbour below, the last the one above.
+            let at = |i: usize| base.add(o(i) - 1).cast::<i32>().read_unaligned();
+            let v = _mm256_setr_epi32(at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7));
+            let first = _mm256_and_si256(v, _mm256_set1_epi32(0xff));
+            (
+                _mm256_cvtepi32_ps(first),
+                _mm256_cvtepi32_ps(_mm256_srli_epi32::<24>(v)),
+            )
         }
     }
 }
@@ -98,6 +122,38 @@ macro_rules! impl_fetch_16 {
                     _mm256_cvtepi32_ps(v)
                 }
             }
+
+            #[target_feature(enable = "avx2")]
+            #[inline]
+            unsafe fn run_ends(base: *const $t, o: impl Fn(usize) -> usize) -> (__m256, __m256) {
+                // SAFETY: the caller guarantees the bounds and AVX2.
+                unsafe {
+                    // Four voxels (64 bits) a lane; the low 32 bits hold v[o - 1] and v[o], the
+                    // high 32 bits v[o + 1] and v[o + 2] (little-endian).
+                    let at = |i: usize| base.add(o(i) - 1).cast::<i64>().read_unaligned();
+                    let lanes_0_3 = _mm256_setr_epi64x(at(0), at(1), at(2), at(3));
+                    let lanes_4_7 = _mm256_setr_epi64x(at(4), at(5), at(6), at(7));
+                    let split = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
+                    let a = _mm256_permutevar8x32_epi32(lanes_0_3, split);
+                    let b = _mm256_permutevar8x32_epi32(lanes_4_7, split);
+                    let low = _mm256_permute2x128_si256::<0x20>(a, b);
+                    let high = _mm256_permute2x128_si256::<0x31>(a, b);
+                    // The neighbour below is the low half of `low`, the one above the high
+                    // half of `high`.
+                    let (below, above) = if $signed {
+                        (
+                            _mm256_srai_epi32::<16>(_mm256_slli_epi32::<16>(low)),
+                            _mm256_srai_epi32::<16>(high),
+                        )
+                    } else {
+                        (
+                            _mm256_and_si256(low, _mm256_set1_epi32(0xffff)),
+                            _mm256_srli_epi32::<16>(high),
+                        )
+                    };
+                    (_mm256_cvtepi32_ps(below), _mm256_cvtepi32_ps(above))
+                }
+            }
         }
     };
 }
@@ -128,17 +184,16 @@ pub(super) unsafe fn corners<F: NarrowFetch>(
     c
 }
 
-/// `u8` x-neighbours of interior cells: for each of the four x-rows one 32-bit load per lane
-/// of the run `v[o - 1 .. o + 3]`, whose first byte is the neighbour below and last byte the
-/// neighbour above (half the loads of fetching them one by one).
+/// The x-neighbours of interior cells on their four x-rows (`rows`, offsets from the lowest
+/// corner): one run load per lane and row instead of two single loads.
 ///
 /// # Safety
 /// The CPU must support AVX2, and every `offsets[i] + rows[r] - 1 .. + 3` must be inside the
 /// voxels (cells at least one voxel inside the lattice along x).
 #[target_feature(enable = "avx2")]
 #[inline]
-pub(super) unsafe fn x_neighbours_u8(
-    base: *const u8,
+pub(super) unsafe fn x_neighbours_interior<F: NarrowFetch>(
+    base: *const F,
     offsets: &[usize; LANES],
     rows: [usize; 4],
 ) -> ([[f32; LANES]; 4], [[f32; LANES]; 4]) {
@@ -147,16 +202,9 @@ pub(super) unsafe fn x_neighbours_u8(
     for (r, &row) in rows.iter().enumerate() {
         // SAFETY: the caller guarantees the bounds and AVX2; the stores cover one row each.
         unsafe {
-            let at = |i: usize| {
-                base.add(offsets[i] + row - 1)
-                    .cast::<i32>()
-                    .read_unaligned()
-            };
-            let v = _mm256_setr_epi32(at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7));
-            let first = _mm256_and_si256(v, _mm256_set1_epi32(0xff));
-            let last = _mm256_srli_epi32::<24>(v);
-            _mm256_storeu_ps(below[r].as_mut_ptr(), _mm256_cvtepi32_ps(first));
-            _mm256_storeu_ps(above[r].as_mut_ptr(), _mm256_cvtepi32_ps(last));
+            let (b, a) = F::run_ends(base, |i| offsets[i] + row);
+            _mm256_storeu_ps(below[r].as_mut_ptr(), b);
+            _mm256_storeu_ps(above[r].as_mut_ptr(), a);
         }
     }
     (below, above)
