@@ -144,7 +144,7 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
         };
         #[cfg(not(target_arch = "x86_64"))]
         let (mut color, mut alpha) = volume.table.lookup_lanes(&values);
-        if !alpha[..count].iter().any(|&a| a != 0.0) {
+        if !mask_visible::<AVX>(&mut alpha, count) {
             stats.volume_samples += count as u64;
             if count < LANES {
                 return false;
@@ -219,6 +219,33 @@ pub(super) fn packet_positions(
     (count, l)
 }
 
+/// Makes the lanes at and past `count` (beyond the run's end) transparent and tells whether any
+/// lane is left visible. `AVX`: one vector select and compare (the CPU must have AVX2); the
+/// lane-by-lane form otherwise, with the same result.
+#[inline(always)]
+fn mask_visible<const AVX: bool>(alpha: &mut [f32; LANES], count: usize) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if AVX {
+        use std::arch::x86_64::*;
+        // SAFETY: `AVX` is true only when called from AVX2 code (`fast_run_avx2`); the load and
+        // store cover the whole array, so later vector loads of it are forwarded whole.
+        unsafe {
+            let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+            let keep = _mm256_cmpgt_epi32(_mm256_set1_epi32(count as i32), lane);
+            let a = _mm256_and_ps(_mm256_loadu_ps(alpha.as_ptr()), _mm256_castsi256_ps(keep));
+            _mm256_storeu_ps(alpha.as_mut_ptr(), a);
+            let zero = _mm256_cmp_ps::<_CMP_EQ_OQ>(a, _mm256_setzero_ps());
+            return _mm256_movemask_ps(zero) != 0xff;
+        }
+    }
+    let mut any = false;
+    for (i, a) in alpha.iter_mut().enumerate() {
+        *a = if i < count { *a } else { 0.0 };
+        any |= *a != 0.0;
+    }
+    any
+}
+
 /// The sample indices `(k + i) as f32` of a packet's lanes. That is a scalar i64 conversion
 /// per lane; below 2^24 in magnitude it equals `k as f32 + i as f32` exactly (both operands
 /// and the sum are integers a float holds), which is one conversion and a vector add.
@@ -246,6 +273,7 @@ fn lane_indices(k: i64) -> [f32; LANES] {
 /// by one instead, so the ray stops at exactly the sample the scalar loop stops at. Returns true
 /// when the ray terminated (then `stats` already counts the samples up to that one). `AVX`:
 /// the products and sums in explicit AVX code (the CPU must have AVX2), with the same bits.
+/// Lanes at or past `count` must be transparent ([`mask_visible`] makes them so).
 #[inline(always)]
 fn composite_packet<const AVX: bool>(
     volume: &Volume,
@@ -255,10 +283,6 @@ fn composite_packet<const AVX: bool>(
     acc: &mut Composite,
     stats: &mut RayStats,
 ) -> bool {
-    // Lanes past the run's end are transparent (a select per lane, not a memset).
-    for (i, a) in alpha.iter_mut().enumerate() {
-        *a = if i < count { *a } else { 0.0 };
-    }
     #[cfg(target_arch = "x86_64")]
     let (trans, t) = if AVX {
         // SAFETY: `AVX` is true only when called from AVX2 code (`fast_run_avx2`).
@@ -351,7 +375,10 @@ const SCAN_SHIFTS: [usize; 3] = [1, 2, 4];
 /// [`transmittance_scan_avx`].
 #[inline(always)]
 fn transmittance_scan(alpha: &[f32; LANES]) -> ([f32; LANES], f32) {
-    let mut x = alpha.map(|a| 1.0 - a);
+    let mut x = [0.0f32; LANES];
+    for i in 0..LANES {
+        x[i] = 1.0 - alpha[i];
+    }
     for d in SCAN_SHIFTS {
         let prev = x;
         for i in d..LANES {
@@ -408,11 +435,15 @@ fn weighted_sums(
     alpha: &[f32; LANES],
     trans: &[f32; LANES],
 ) -> [f32; 3] {
-    [0, 1, 2].map(|axis| {
-        let p: [f32; LANES] = std::array::from_fn(|i| color[axis][i] * (alpha[i] * trans[i]));
+    let sum = |c: &[f32; LANES]| {
+        let mut p = [0.0f32; LANES];
+        for i in 0..LANES {
+            p[i] = c[i] * (alpha[i] * trans[i]);
+        }
         let h = [p[0] + p[4], p[1] + p[5], p[2] + p[6], p[3] + p[7]];
         (h[0] + h[2]) + (h[1] + h[3])
-    })
+    };
+    [sum(&color[0]), sum(&color[1]), sum(&color[2])]
 }
 
 /// [`weighted_sums`] in AVX.
@@ -433,13 +464,15 @@ unsafe fn weighted_sums_avx(
             _mm256_loadu_ps(alpha.as_ptr()),
             _mm256_loadu_ps(trans.as_ptr()),
         );
-        [0, 1, 2].map(|axis| {
-            let p = _mm256_mul_ps(_mm256_loadu_ps(color[axis].as_ptr()), w);
+        // (Written out, not `[0, 1, 2].map`: array maps are not reliably inlined.)
+        let sum = |c: &[f32; LANES]| {
+            let p = _mm256_mul_ps(_mm256_loadu_ps(c.as_ptr()), w);
             // (p0 + p4, p1 + p5, p2 + p6, p3 + p7), then (h0 + h2, h1 + h3), then their sum.
             let h = _mm_add_ps(_mm256_castps256_ps128(p), _mm256_extractf128_ps::<1>(p));
             let q = _mm_add_ps(h, _mm_movehl_ps(h, h));
             _mm_cvtss_f32(_mm_add_ss(q, _mm_movehdup_ps(q)))
-        })
+        };
+        [sum(&color[0]), sum(&color[1]), sum(&color[2])]
     }
 }
 

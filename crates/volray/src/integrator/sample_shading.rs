@@ -201,7 +201,7 @@ pub unsafe fn shade_packet_avx(
         let len2 = dot(gv, gv);
         let has = _mm256_cmp_ps::<_CMP_GT_OQ>(len2, zero);
         let inv = _mm256_and_ps(has, _mm256_div_ps(splat(1.0), _mm256_sqrt_ps(len2)));
-        let mut n = [0; 3].map(|_| zero);
+        let mut n = [zero; 3];
         for a in 0..3 {
             n[a] = _mm256_blendv_ps(vv[a], _mm256_mul_ps(gv[a], inv), has);
         }
