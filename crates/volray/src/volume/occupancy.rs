@@ -36,7 +36,16 @@ impl CellOccupancy {
     #[must_use]
     #[inline(always)]
     pub fn any_occupied(&self, offsets: &[usize; LANES], count: usize) -> bool {
-        // Lane i's bit goes to bit i of `lanes`; one mask keeps the first `count` (<= 8).
+        if count >= LANES {
+            // A whole packet: the OR of each lane's word shifted to its bit, tested once.
+            let mut any = 0u64;
+            for &o in offsets {
+                // Offsets are cell corners, below the voxel count the bits cover.
+                any |= self.bits[o >> 6] >> (o & 63);
+            }
+            return any & 1 != 0;
+        }
+        // Lane i's bit goes to bit i of `lanes`; one mask keeps the first `count` (< 8).
         let mut lanes = 0u32;
         for (i, &o) in offsets.iter().enumerate() {
             // Offsets are cell corners, below the voxel count the bits cover.
