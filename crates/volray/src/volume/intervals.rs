@@ -76,17 +76,7 @@ impl Iterator for MacrocellIter<'_> {
         if self.t >= self.t_end {
             return None;
         }
-        let axis = if self.t_next[0] < self.t_next[1] {
-            if self.t_next[0] < self.t_next[2] {
-                0
-            } else {
-                2
-            }
-        } else if self.t_next[1] < self.t_next[2] {
-            1
-        } else {
-            2
-        };
+        let axis = next_axis(&self.t_next);
         let t1 = self.t_next[axis].min(self.t_end).max(self.t);
         let index = self.grid.index(
             self.cell[0] as usize,
@@ -123,17 +113,49 @@ pub fn for_each_active_run(
     segment: Interval,
     mut f: impl FnMut(Interval) -> bool,
 ) -> bool {
-    let mut open: Option<Interval> = None;
-    for span in MacrocellIter::new(grid, lattice, ray, segment) {
-        if grid.is_active(span.index) {
-            open = Some(open.map_or(span.t, |o| Interval::new(o.min, span.t.max)));
-        } else if let Some(o) = open.take()
-            && f(o)
+    // The walk of `MacrocellIter::next` with the same float steps (so the same run bounds), the
+    // linear index kept incrementally and no span built per macrocell: this loop runs for every
+    // macrocell every ray crosses.
+    let mut it = MacrocellIter::new(grid, lattice, ray, segment);
+    let dims = grid.dims().map(|d| d as i64);
+    let stride = [1, dims[0], dims[0] * dims[1]];
+    let mut index = it.cell[0] + it.cell[1] * stride[1] + it.cell[2] * stride[2];
+    let mut open: Option<f32> = None;
+    while it.t < it.t_end {
+        let axis = next_axis(&it.t_next);
+        let t1 = it.t_next[axis].min(it.t_end).max(it.t);
+        if grid.is_active(index as usize) {
+            open.get_or_insert(it.t);
+        } else if let Some(start) = open.take()
+            && f(Interval::new(start, it.t))
         {
             return true;
         }
+        it.t = t1;
+        it.t_next[axis] += it.t_delta[axis];
+        let cell = it.cell[axis] + it.step[axis];
+        if (0..dims[axis]).contains(&cell) {
+            it.cell[axis] = cell;
+            index += it.step[axis] * stride[axis];
+        } else if it.t < it.t_end {
+            // Left the grid a rounding step short of t_end, as in `next`: stay in this cell.
+            it.t_next[axis] = f32::INFINITY;
+        }
     }
-    open.is_some_and(f)
+    open.is_some_and(|start| f(Interval::new(start, it.t)))
+}
+
+/// The axis whose next macrocell boundary the ray reaches first (ties to the higher axis, as
+/// the comparisons fall).
+#[inline(always)]
+fn next_axis(t_next: &[f32; 3]) -> usize {
+    if t_next[0] < t_next[1] {
+        if t_next[0] < t_next[2] { 0 } else { 2 }
+    } else if t_next[1] < t_next[2] {
+        1
+    } else {
+        2
+    }
 }
 
 #[cfg(test)]
@@ -208,6 +230,51 @@ mod tests {
                         let v = sampler::trilinear(grid, lattice.lattice_from_world(ray.at(t)));
                         assert!(lo <= v && v <= hi, "cells {cells}: {v} outside {lo}..{hi}");
                     }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn active_runs_are_the_merged_active_spans() {
+        let (lattice, data) = field();
+        for cells in [2, 4, 8] {
+            let mut m = MacrocellGrid::build(&data, cells);
+            let [nx, ny, nz] = m.dims();
+            for i in 0..nx * ny * nz {
+                // A mask with runs of both kinds, and the grid's first and last cells off.
+                m.set_active(
+                    i,
+                    (i * 7 + i / 3) % 5 < 3 && i != 0 && i + 1 != nx * ny * nz,
+                );
+            }
+            for ray in rays() {
+                let segment = lattice.bounds().clip(&ray, Interval::POSITIVE);
+                // The runs as the span iterator gives them, merged by hand.
+                let mut expected: Vec<Interval> = Vec::new();
+                let mut open = false;
+                for s in MacrocellIter::new(&m, &lattice, &ray, segment) {
+                    match (m.is_active(s.index), open) {
+                        (true, true) => expected.last_mut().unwrap().max = s.t.max,
+                        (true, false) => expected.push(s.t),
+                        _ => {}
+                    }
+                    open = m.is_active(s.index);
+                }
+                let mut runs = Vec::new();
+                assert!(!for_each_active_run(&m, &lattice, &ray, segment, |r| {
+                    runs.push(r);
+                    false
+                }));
+                assert_eq!(runs, expected, "cells {cells}, {ray:?}");
+                // Stopping at the first run stops the walk.
+                if !expected.is_empty() {
+                    let mut calls = 0;
+                    assert!(for_each_active_run(&m, &lattice, &ray, segment, |_| {
+                        calls += 1;
+                        true
+                    }));
+                    assert_eq!(calls, 1);
                 }
             }
         }

@@ -77,6 +77,12 @@ impl MacrocellGrid {
         self.active[index]
     }
 
+    /// Sets one macrocell's activity (tests of the walkers over given masks).
+    #[cfg(test)]
+    pub(crate) fn set_active(&mut self, index: usize, active: bool) {
+        self.active[index] = active;
+    }
+
     /// The largest `sigma_t` a sample in the macrocell can have (the local majorant of the
     /// trackers); infinite until [`MacrocellGrid::update_majorants`] ran.
     #[must_use]
