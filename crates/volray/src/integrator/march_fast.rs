@@ -4,9 +4,9 @@
 //! `tests/fast_path.rs`.
 
 use super::march::{Composite, MarchInput, first_sample, reference_run};
-#[cfg(target_arch = "x86_64")]
-use super::shade_packet_avx;
 use super::{RayStats, packet_shading_has_avx_form, shade_packet};
+#[cfg(target_arch = "x86_64")]
+use super::{shade_packet_avx, shade_packet_avx_call};
 use crate::color::Rgb;
 use crate::light::Light;
 use crate::math::{Ray, Vec3};
@@ -172,18 +172,30 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
                     }
                 }
             }
-            let shade = |lights: &[Light]| {
-                #[cfg(target_arch = "x86_64")]
-                if AVX && avx_shading {
-                    // SAFETY: as for `values_avx` above.
-                    return unsafe { shade_packet_avx(volume, color, g, p, ray.dir, lights) };
-                }
-                shade_packet(volume, color, g, p, ray.dir, lights)
-            };
             color = if volume.shading == VolumeShading::PhongShadowed {
+                // Shaded once per light through a closure (an out-of-line AVX call).
+                let shade = |lights: &[Light]| {
+                    #[cfg(target_arch = "x86_64")]
+                    if AVX && avx_shading {
+                        // SAFETY: as for `values_avx` above.
+                        return unsafe {
+                            shade_packet_avx_call(volume, color, g, p, ray.dir, lights)
+                        };
+                    }
+                    shade_packet(volume, color, g, p, ray.dir, lights)
+                };
                 shade_shadowed(input, lights, &shade, &p, &alpha, count, stats)
             } else {
-                shade(lights)
+                #[cfg(target_arch = "x86_64")]
+                let lit = if AVX && avx_shading {
+                    // SAFETY: as for `values_avx` above; inlined into this AVX2 code.
+                    unsafe { shade_packet_avx(volume, color, g, p, ray.dir, lights) }
+                } else {
+                    shade_packet(volume, color, g, p, ray.dir, lights)
+                };
+                #[cfg(not(target_arch = "x86_64"))]
+                let lit = shade_packet(volume, color, g, p, ray.dir, lights);
+                lit
             };
         }
         if composite_packet::<AVX>(volume, &color, &mut alpha, count, acc, stats) {

@@ -14,11 +14,11 @@ mod transmittance;
 pub use light_grid::{GridJob, LightGrid, LightGridCache, fill_slice, light_visibility};
 pub use march::{Composite, MarchInput, march};
 pub use path::path_radiance;
-#[cfg(target_arch = "x86_64")]
-pub use sample_shading::shade_packet_avx;
 pub use sample_shading::{
     packet_shading_has_avx_form, shade_packet, shade_sample, shade_sample_lit,
 };
+#[cfg(target_arch = "x86_64")]
+pub use sample_shading::{shade_packet_avx, shade_packet_avx_call};
 pub use trace::trace;
 pub use tracking::{Collision, delta_track, medium_at, ratio_track};
 pub use transmittance::{transmittance, volume_transmittance};

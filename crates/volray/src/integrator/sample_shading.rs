@@ -167,11 +167,11 @@ pub fn shade_packet<const L: usize>(
 /// fused multiply-adds, so the same bits.
 ///
 /// # Safety
-/// The CPU must support AVX.
+/// The CPU must support AVX. (Not a `target_feature` function, so that it always inlines into
+/// the AVX2 marcher, with the packets in registers rather than copied to a call.)
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
 #[must_use]
-#[inline]
+#[inline(always)]
 pub unsafe fn shade_packet_avx(
     volume: &Volume,
     c: [[f32; 8]; 3],
@@ -285,6 +285,26 @@ pub unsafe fn shade_packet_avx(
         }
         out
     }
+}
+
+/// [`shade_packet_avx`] as a function of its own with the AVX target feature, for callers that
+/// are not AVX code themselves (closures).
+///
+/// # Safety
+/// The CPU must support AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[must_use]
+pub unsafe fn shade_packet_avx_call(
+    volume: &Volume,
+    c: [[f32; 8]; 3],
+    g: [[f32; 8]; 3],
+    p: [[f32; 8]; 3],
+    ray_dir: Vec3,
+    lights: &[Light],
+) -> [[f32; 8]; 3] {
+    // SAFETY: the caller guarantees AVX, which this function is compiled for.
+    unsafe { shade_packet_avx(volume, c, g, p, ray_dir, lights) }
 }
 
 /// True when [`shade_packet_avx`] computes what [`shade_packet`] does (a whole Phong exponent).
