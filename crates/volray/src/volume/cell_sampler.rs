@@ -323,77 +323,82 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     #[inline]
     pub unsafe fn gradients_avx(&self, packet: &CellPacket) -> [[f32; LANES]; 3] {
         use std::arch::x86_64::*;
-        let c = &packet.corners;
-        let bit = [1, 2, 4];
         let mut out = [[0.0f32; LANES]; 3];
-        /// Central differences on every lane: one step below and two above the base index.
-        const INTERIOR: [(usize, usize); LANES] = [(1, 2); LANES];
+        let o = &packet.offset;
         // SAFETY: this function requires AVX2.
-        let interior = unsafe { self.is_interior_avx(packet) };
+        if unsafe { self.is_interior_avx(packet) } {
+            // Central differences on every lane (one step below, two above the base): no face
+            // logic, the neighbours at fixed offsets, one weight for all lanes.
+            for axis in 0..3 {
+                let lines = self.lines[axis];
+                let stride = [1, self.stride_y, self.stride_z][axis];
+                // SAFETY (each arm): this function requires AVX2; interior cells have both
+                // neighbours inside the lattice on every line.
+                let (below, above) = match T::narrow(self.data) {
+                    Narrow::U8(v) if axis == 0 => unsafe {
+                        narrow_fetch::x_neighbours_interior(v.as_ptr(), o, lines)
+                    },
+                    Narrow::U16(v) if axis == 0 => unsafe {
+                        narrow_fetch::x_neighbours_interior(v.as_ptr(), o, lines)
+                    },
+                    Narrow::I16(v) if axis == 0 => unsafe {
+                        narrow_fetch::x_neighbours_interior(v.as_ptr(), o, lines)
+                    },
+                    Narrow::U8(v) => unsafe {
+                        narrow_fetch::pair_neighbours_interior(v.as_ptr(), o, lines, stride)
+                    },
+                    Narrow::U16(v) => unsafe {
+                        narrow_fetch::pair_neighbours_interior(v.as_ptr(), o, lines, stride)
+                    },
+                    Narrow::I16(v) => unsafe {
+                        narrow_fetch::pair_neighbours_interior(v.as_ptr(), o, lines, stride)
+                    },
+                    Narrow::Other => self.neighbours(packet, axis, &[(1, 2); LANES]),
+                };
+                // The same product `0.5 * inv_h` the faces' lanes take.
+                let w = _mm256_set1_ps(0.5 * self.inv_cellsize[axis]);
+                // SAFETY: AVX is present.
+                out[axis] = unsafe { axis_gradient_avx(packet, axis, &below, &above, w, w) };
+            }
+            return out;
+        }
         for axis in 0..3 {
             let mut w_below = [0.0f32; LANES];
             let mut w_above = [0.0f32; LANES];
-            let mut face_steps = INTERIOR;
+            let mut steps = [(0usize, 0usize); LANES];
             let inv_h = self.inv_cellsize[axis];
-            let steps = if interior {
-                w_below = [0.5 * inv_h; LANES];
-                w_above = w_below;
-                &face_steps
-            } else {
-                for i in 0..LANES {
-                    let b = packet.base[axis][i] as usize;
-                    // One step outside the cell, clamped at the lattice faces (one-sided there).
-                    let (dm, dp) = (usize::from(b > 0), if b + 2 < self.n[axis] { 2 } else { 1 });
-                    w_below[i] = if dm == 1 { 0.5 * inv_h } else { inv_h };
-                    w_above[i] = if dp == 2 { 0.5 * inv_h } else { inv_h };
-                    face_steps[i] = (dm, dp);
-                }
-                &face_steps
-            };
+            for i in 0..LANES {
+                let b = packet.base[axis][i] as usize;
+                // One step outside the cell, clamped at the lattice faces (one-sided there).
+                let (dm, dp) = (usize::from(b > 0), if b + 2 < self.n[axis] { 2 } else { 1 });
+                w_below[i] = if dm == 1 { 0.5 * inv_h } else { inv_h };
+                w_above[i] = if dp == 2 { 0.5 * inv_h } else { inv_h };
+                steps[i] = (dm, dp);
+            }
             // SAFETY (each arm): this function requires AVX2; the neighbours are inside the
             // lattice (clamped at the faces), as for the generic fetch.
-            let (o, lines) = (&packet.offset, self.lines[axis]);
+            let lines = self.lines[axis];
             let stride = [1, self.stride_y, self.stride_z][axis];
             let (below, above) = match T::narrow(self.data) {
-                Narrow::U8(v) if interior && axis == 0 => unsafe {
-                    narrow_fetch::x_neighbours_interior(v.as_ptr(), o, lines)
-                },
-                Narrow::U16(v) if interior && axis == 0 => unsafe {
-                    narrow_fetch::x_neighbours_interior(v.as_ptr(), o, lines)
-                },
-                Narrow::I16(v) if interior && axis == 0 => unsafe {
-                    narrow_fetch::x_neighbours_interior(v.as_ptr(), o, lines)
-                },
                 Narrow::U8(v) => unsafe {
-                    narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, steps)
+                    narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, &steps)
                 },
                 Narrow::U16(v) => unsafe {
-                    narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, steps)
+                    narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, &steps)
                 },
                 Narrow::I16(v) => unsafe {
-                    narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, steps)
+                    narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, &steps)
                 },
-                Narrow::Other => self.neighbours(packet, axis, steps),
+                Narrow::Other => self.neighbours(packet, axis, &steps),
             };
-            // SAFETY: loads and stores of whole [f32; 8] arrays.
-            unsafe {
-                let load = |a: &[f32; LANES]| _mm256_loadu_ps(a.as_ptr());
-                let (wm, wp) = (load(&w_below), load(&w_above));
-                let mut g = [[0.0f32; LANES]; 8];
-                for (line, &k0) in LINE_CORNERS[axis].iter().enumerate() {
-                    let k1 = k0 + bit[axis];
-                    let (c0, c1) = (load(&c[k0]), load(&c[k1]));
-                    _mm256_storeu_ps(
-                        g[k0].as_mut_ptr(),
-                        _mm256_mul_ps(_mm256_sub_ps(c1, load(&below[line])), wm),
-                    );
-                    _mm256_storeu_ps(
-                        g[k1].as_mut_ptr(),
-                        _mm256_mul_ps(_mm256_sub_ps(load(&above[line]), c0), wp),
-                    );
-                }
-                out[axis] = blend_lanes_avx(&g, &packet.frac);
-            }
+            // SAFETY: AVX is present; the loads cover whole [f32; 8] arrays.
+            out[axis] = unsafe {
+                let (wm, wp) = (
+                    _mm256_loadu_ps(w_below.as_ptr()),
+                    _mm256_loadu_ps(w_above.as_ptr()),
+                );
+                axis_gradient_avx(packet, axis, &below, &above, wm, wp)
+            };
         }
         out
     }
@@ -528,6 +533,44 @@ unsafe fn blend_lanes_avx(c: &[[f32; LANES]; 8], frac: &[[f32; LANES]; 3]) -> [f
         let mut out = [0.0f32; LANES];
         _mm256_storeu_ps(out.as_mut_ptr(), lerp(y0, y1, fz));
         out
+    }
+}
+
+/// One axis of the packet gradient: the corner differences along `axis` (`(c1 - below) * wm`
+/// at the low corner of each line, `(above - c0) * wp` at the high one) blended trilinearly.
+///
+/// # Safety
+/// The CPU must support AVX (inlined into AVX2 code).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn axis_gradient_avx(
+    packet: &CellPacket,
+    axis: usize,
+    below: &[[f32; LANES]; 4],
+    above: &[[f32; LANES]; 4],
+    wm: std::arch::x86_64::__m256,
+    wp: std::arch::x86_64::__m256,
+) -> [f32; LANES] {
+    use std::arch::x86_64::*;
+    let c = &packet.corners;
+    let bit = [1, 2, 4][axis];
+    // SAFETY: AVX is present; loads and stores of whole [f32; 8] arrays.
+    unsafe {
+        let load = |a: &[f32; LANES]| _mm256_loadu_ps(a.as_ptr());
+        let mut g = [[0.0f32; LANES]; 8];
+        for (line, &k0) in LINE_CORNERS[axis].iter().enumerate() {
+            let k1 = k0 + bit;
+            let (c0, c1) = (load(&c[k0]), load(&c[k1]));
+            _mm256_storeu_ps(
+                g[k0].as_mut_ptr(),
+                _mm256_mul_ps(_mm256_sub_ps(c1, load(&below[line])), wm),
+            );
+            _mm256_storeu_ps(
+                g[k1].as_mut_ptr(),
+                _mm256_mul_ps(_mm256_sub_ps(load(&above[line]), c0), wp),
+            );
+        }
+        blend_lanes_avx(&g, &packet.frac)
     }
 }
 

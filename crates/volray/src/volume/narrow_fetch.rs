@@ -210,6 +210,37 @@ pub(super) unsafe fn x_neighbours_interior<F: NarrowFetch>(
     (below, above)
 }
 
+/// The y- or z-neighbours of interior cells (`stride` the axis' voxel stride, `lines` the
+/// cell's four lines along it, in x-adjacent pairs): one step below and two above the base on
+/// every lane, each x-adjacent pair of lines one pair fetch.
+///
+/// # Safety
+/// The CPU must support AVX2, and the neighbours must be inside the voxels (interior cells).
+#[target_feature(enable = "avx2")]
+#[inline]
+pub(super) unsafe fn pair_neighbours_interior<F: NarrowFetch>(
+    base: *const F,
+    offsets: &[usize; LANES],
+    lines: [usize; 4],
+    stride: usize,
+) -> ([[f32; LANES]; 4], [[f32; LANES]; 4]) {
+    let mut below = [[0.0f32; LANES]; 4];
+    let mut above = [[0.0f32; LANES]; 4];
+    for pair in 0..2 {
+        let off = lines[2 * pair];
+        // SAFETY: the caller guarantees the bounds and AVX2; the stores cover one row each.
+        unsafe {
+            let (b0, b1) = F::pairs(base, |i| offsets[i] + off - stride);
+            let (a0, a1) = F::pairs(base, |i| offsets[i] + off + 2 * stride);
+            _mm256_storeu_ps(below[2 * pair].as_mut_ptr(), b0);
+            _mm256_storeu_ps(below[2 * pair + 1].as_mut_ptr(), b1);
+            _mm256_storeu_ps(above[2 * pair].as_mut_ptr(), a0);
+            _mm256_storeu_ps(above[2 * pair + 1].as_mut_ptr(), a1);
+        }
+    }
+    (below, above)
+}
+
 /// The voxels one step below and above a packet's cells along `axis` (voxel stride `stride`)
 /// on the cell's four lines (`lines`, offsets from the lowest corner), lane `i` stepping
 /// `steps[i] = (below, above)` strides. Along y and z the lines come in x-adjacent pairs,
