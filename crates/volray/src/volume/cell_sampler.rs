@@ -160,6 +160,47 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         unsafe { blend_lanes_avx(&packet.corners, &packet.frac) }
     }
 
+    /// One axis of [`CellSampler::gradients_avx`] for an interior packet.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 (inlined into AVX2 code), and the packet must be interior.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn interior_axis_avx<const AXIS: usize>(&self, packet: &CellPacket) -> [f32; LANES] {
+        use std::arch::x86_64::*;
+        let (o, lines) = (&packet.offset, self.lines[AXIS]);
+        let stride = [1, self.stride_y, self.stride_z][AXIS];
+        // SAFETY (each arm): the caller guarantees AVX2; interior cells have both neighbours
+        // inside the lattice on every line.
+        let (below, above) = match T::narrow(self.data) {
+            Narrow::U8(v) if AXIS == 0 => unsafe {
+                narrow_fetch::x_neighbours_interior(v.as_ptr(), o, lines)
+            },
+            Narrow::U16(v) if AXIS == 0 => unsafe {
+                narrow_fetch::x_neighbours_interior(v.as_ptr(), o, lines)
+            },
+            Narrow::I16(v) if AXIS == 0 => unsafe {
+                narrow_fetch::x_neighbours_interior(v.as_ptr(), o, lines)
+            },
+            Narrow::U8(v) => unsafe {
+                narrow_fetch::pair_neighbours_interior(v.as_ptr(), o, lines, stride)
+            },
+            Narrow::U16(v) => unsafe {
+                narrow_fetch::pair_neighbours_interior(v.as_ptr(), o, lines, stride)
+            },
+            Narrow::I16(v) => unsafe {
+                narrow_fetch::pair_neighbours_interior(v.as_ptr(), o, lines, stride)
+            },
+            Narrow::Other => self.neighbours(packet, AXIS, &[(1, 2); LANES]),
+        };
+        // SAFETY: the caller guarantees AVX. The same product `0.5 * inv_h` the faces' lanes
+        // take.
+        unsafe {
+            let w = _mm256_set1_ps(0.5 * self.inv_cellsize[AXIS]);
+            axis_gradient_avx(packet, AXIS, &below, &above, w, w)
+        }
+    }
+
     /// True when every lane's cell is at least one voxel inside the lattice on every axis
     /// (base index in `[1, n - 3]`, two compares of each axis' i32 lanes): the gradient's
     /// neighbours one step outside the cell then exist on every lane, so none needs the
@@ -328,39 +369,16 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         // SAFETY: this function requires AVX2.
         if unsafe { self.is_interior_avx(packet) } {
             // Central differences on every lane (one step below, two above the base): no face
-            // logic, the neighbours at fixed offsets, one weight for all lanes.
-            for axis in 0..3 {
-                let lines = self.lines[axis];
-                let stride = [1, self.stride_y, self.stride_z][axis];
-                // SAFETY (each arm): this function requires AVX2; interior cells have both
-                // neighbours inside the lattice on every line.
-                let (below, above) = match T::narrow(self.data) {
-                    Narrow::U8(v) if axis == 0 => unsafe {
-                        narrow_fetch::x_neighbours_interior(v.as_ptr(), o, lines)
-                    },
-                    Narrow::U16(v) if axis == 0 => unsafe {
-                        narrow_fetch::x_neighbours_interior(v.as_ptr(), o, lines)
-                    },
-                    Narrow::I16(v) if axis == 0 => unsafe {
-                        narrow_fetch::x_neighbours_interior(v.as_ptr(), o, lines)
-                    },
-                    Narrow::U8(v) => unsafe {
-                        narrow_fetch::pair_neighbours_interior(v.as_ptr(), o, lines, stride)
-                    },
-                    Narrow::U16(v) => unsafe {
-                        narrow_fetch::pair_neighbours_interior(v.as_ptr(), o, lines, stride)
-                    },
-                    Narrow::I16(v) => unsafe {
-                        narrow_fetch::pair_neighbours_interior(v.as_ptr(), o, lines, stride)
-                    },
-                    Narrow::Other => self.neighbours(packet, axis, &[(1, 2); LANES]),
-                };
-                // The same product `0.5 * inv_h` the faces' lanes take.
-                let w = _mm256_set1_ps(0.5 * self.inv_cellsize[axis]);
-                // SAFETY: AVX is present.
-                out[axis] = unsafe { axis_gradient_avx(packet, axis, &below, &above, w, w) };
-            }
-            return out;
+            // logic, the neighbours at fixed offsets, one weight for all lanes. One call per
+            // axis (a const parameter), so each axis' corner indices are constants.
+            // SAFETY: this function requires AVX2; the packet is interior.
+            return unsafe {
+                [
+                    self.interior_axis_avx::<0>(packet),
+                    self.interior_axis_avx::<1>(packet),
+                    self.interior_axis_avx::<2>(packet),
+                ]
+            };
         }
         for axis in 0..3 {
             let mut w_below = [0.0f32; LANES];
