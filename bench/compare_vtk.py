@@ -6,7 +6,7 @@ under target/ and runs this script; offscreen rendering through EGL on a machine
 display also needs Debian's `libegl1 libegl-mesa0 libgl1-mesa-dri`. By hand, after
 `cargo build --release`, from the repository root:
 
-    python3 bench/compare_vtk.py [--frames 7] [--threads 2]
+    python3 bench/compare_vtk.py [--frames 7] [--threads 2] [--rounds 1]
 
 It prints the median frame time (frames 2..N) of VTK's vtkFixedPointVolumeRayCastMapper, shaded
 and unshaded, of volray (`volray bench`, same run), their ratio, and the PSNR of volray's
@@ -14,6 +14,11 @@ unshaded image against VTK's GPU mapper (trilinear, per-sample gradients) and ag
 fixed-point mapper. Both renderers use the same conventions: voxel (x,y,z) at world (x,y,z),
 the camera of bench/mlobb.toml, opacity per unit length with unit distance 1 voxel, colours
 written to the image as they are (no sRGB curve), black background.
+
+With `--rounds R` the two renderers take turns R times (VTK, then volray, then VTK ...), each
+round's ratios are printed and so is their median: on a shared machine whose load changes
+within a minute, a ratio of timings taken side by side is steadier than one of timings taken
+a minute apart.
 """
 import argparse, json, math, os, statistics, subprocess, sys, tempfile, time
 
@@ -157,6 +162,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--frames", type=int, default=7)
     ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--rounds", type=int, default=1)
     ap.add_argument("--out", default=os.path.join(ROOT, "target", "compare_vtk"))
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
@@ -165,24 +171,31 @@ def main():
 
     data = marschner_lobb(N)
     image = make_image(data)
-    fp_shaded, fp_shaded_pix = render_vtk(image, fixed_point_mapper(), True, args.frames)
-    fp_unshaded, fp_unshaded_pix = render_vtk(image, fixed_point_mapper(), False, args.frames)
+    js = os.path.join(args.out, "volray_bench.json")
+    print(f"threads {args.threads}, median of frames 2..{args.frames}")
+    shaded_ratios, unshaded_ratios = [], []
+    for r in range(args.rounds):
+        fp_shaded, fp_shaded_pix = render_vtk(image, fixed_point_mapper(), True, args.frames)
+        fp_unshaded, fp_unshaded_pix = render_vtk(image, fixed_point_mapper(), False, args.frames)
+        subprocess.run([volray, "bench", "mlobb", "mlobb-unshaded", "--frames", str(args.frames - 1), "--reference-frames", "0", "--threads", str(args.threads), "--json", js, "--bench-dir", os.path.join(ROOT, "bench")], check=True, stdout=subprocess.DEVNULL)
+        rows = {row["workload"]: row for row in json.load(open(js))}
+        vs, vu = rows["mlobb"]["median_ms"] / 1e3, rows["mlobb-unshaded"]["median_ms"] / 1e3
+        shaded_ratios.append(vs / fp_shaded)
+        unshaded_ratios.append(vu / fp_unshaded)
+        print(f"round {r + 1}")
+        print(f"VTK fixed point shaded   {fp_shaded * 1e3:8.1f} ms   volray {vs * 1e3:8.1f} ms   volray/VTK {vs / fp_shaded:.3f}")
+        print(f"VTK fixed point unshaded {fp_unshaded * 1e3:8.1f} ms   volray {vu * 1e3:8.1f} ms   volray/VTK {vu / fp_unshaded:.3f}")
+    if args.rounds > 1:
+        print(f"median of {args.rounds} rounds: volray/VTK {statistics.median(shaded_ratios):.3f} shaded, {statistics.median(unshaded_ratios):.3f} unshaded")
     gpu_unshaded, gpu_pix = render_vtk(image, gpu_mapper(), False, 3)
     for name, pix in [("vtk_fixed_point_shaded", fp_shaded_pix), ("vtk_fixed_point_unshaded", fp_unshaded_pix), ("vtk_gpu_unshaded", gpu_pix)]:
         save_png(os.path.join(args.out, name + ".png"), pix)
 
-    js = os.path.join(args.out, "volray_bench.json")
-    subprocess.run([volray, "bench", "mlobb", "mlobb-unshaded", "--frames", str(args.frames - 1), "--reference-frames", "0", "--threads", str(args.threads), "--json", js, "--bench-dir", os.path.join(ROOT, "bench")], check=True)
-    rows = {r["workload"]: r for r in json.load(open(js))}
     pfm = os.path.join(args.out, "volray_unshaded.pfm")
     subprocess.run([volray, "render", os.path.join(ROOT, "bench", "mlobb-unshaded.toml"), "-o", pfm, "--quiet", "--threads", str(args.threads)], check=True)
     ours = np.clip(np.round(read_pfm(pfm) * 255), 0, 255).astype(np.uint8)
     save_png(os.path.join(args.out, "volray_unshaded.png"), ours)
 
-    vs, vu = rows["mlobb"]["median_ms"] / 1e3, rows["mlobb-unshaded"]["median_ms"] / 1e3
-    print(f"threads {args.threads}, median of frames 2..{args.frames}")
-    print(f"VTK fixed point shaded   {fp_shaded * 1e3:8.1f} ms   volray {vs * 1e3:8.1f} ms   volray/VTK {vs / fp_shaded:.3f}")
-    print(f"VTK fixed point unshaded {fp_unshaded * 1e3:8.1f} ms   volray {vu * 1e3:8.1f} ms   volray/VTK {vu / fp_unshaded:.3f}")
     print(f"VTK GPU mapper (Mesa llvmpipe) unshaded {gpu_unshaded * 1e3:.1f} ms")
     print(f"PSNR volray unshaded vs VTK GPU unshaded:         {psnr(ours, gpu_pix):.2f} dB")
     print(f"PSNR volray unshaded vs VTK fixed point unshaded: {psnr(ours, fp_unshaded_pix):.2f} dB")
