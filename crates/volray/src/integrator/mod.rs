@@ -4,7 +4,9 @@
 mod light_grid;
 mod march;
 mod march_fast;
+mod packet_composite;
 mod path;
+mod ray_lights;
 mod sample_shading;
 mod surface;
 mod trace;
