@@ -11,7 +11,9 @@ use super::{RayStats, packet_shading_has_avx_form, shade_packet};
 use super::{shade_packet_avx, shade_packet_avx_call};
 use crate::light::Light;
 use crate::math::Vec3;
-use crate::volume::{CellSampler, Grid, LANES, VolumeShading, Voxel, for_each_active_run};
+use crate::volume::{
+    CellPacket, CellSampler, Grid, LANES, VolumeShading, Voxel, for_each_active_run,
+};
 
 /// The optimized path: skips runs of inactive macrocells (empty-space skipping) and/or samples
 /// with the cell sampler and the table lookup (fast sampling), as `input.accel` says.
@@ -107,13 +109,15 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
     // Sample positions are needed by point lights and shadow queries only.
     let needs_positions = volume.shading == VolumeShading::PhongShadowed
         || lights.iter().any(|l| matches!(l, Light::Point { .. }));
+    // One packet for the whole run: each iteration replaces its cells and then its corners.
+    let mut cells = CellPacket::default();
     loop {
         // Lanes whose t is still before t1; t grows with k, so they are a prefix.
         let (count, l) = packet_positions(l_origin, dl, k, step, t1);
         if count == 0 {
             return false;
         }
-        let mut cells = sampler.cells(l);
+        sampler.cells_into(l, &mut cells);
         // Cells the table cannot see hold only transparent samples: when no lane's cell is
         // occupied, the packet is skipped before any voxel is read (exact, see `occupancy`).
         // Like samples in skipped macrocells, these are not counted as taken.

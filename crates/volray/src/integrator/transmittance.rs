@@ -10,7 +10,9 @@ use super::{Accel, RayStats};
 use crate::color::Rgb;
 use crate::math::{Interval, Ray};
 use crate::scene::Scene;
-use crate::volume::{CellSampler, Grid, LANES, Volume, Voxel, for_each_active_run, sampler};
+use crate::volume::{
+    CellPacket, CellSampler, Grid, LANES, Volume, Voxel, for_each_active_run, sampler,
+};
 use crate::with_grid;
 
 /// Per-channel transmittance along `ray` over `range`: zero when an opaque surface lies in the
@@ -194,12 +196,14 @@ fn packets<T: Voxel, const AVX: bool>(
     let step = volume.world_step;
     let l_origin = volume.lattice.lattice_from_world(ray.origin);
     let dl = ray.dir * step / volume.lattice.cellsize();
+    // One packet for the whole run: each iteration replaces its cells and then its corners.
+    let mut packet = CellPacket::default();
     loop {
         let (count, l) = packet_positions(l_origin, dl, k, step, t.max);
         if count == 0 {
             return false;
         }
-        let mut packet = cells.cells(l);
+        cells.cells_into(l, &mut packet);
         let visible = !skip || volume.occupancy.any_occupied(packet.offsets(), count);
         if visible {
             #[cfg(target_arch = "x86_64")]

@@ -26,7 +26,7 @@ pub struct CellSampler<'a, T> {
 pub const LANES: usize = 8;
 
 /// The cells of a packet of samples, in structure-of-arrays form.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct CellPacket {
     /// Base lattice indices `[axis][lane]` (non-negative; kept as the i32 lanes they are
     /// computed in, so storing them is three vector stores).
@@ -232,12 +232,16 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     #[must_use]
     #[inline(always)]
     pub fn cells(&self, l: [[f32; LANES]; 3]) -> CellPacket {
-        let mut packet = CellPacket {
-            base: [[0; LANES]; 3],
-            offset: [0; LANES],
-            frac: [[0.0; LANES]; 3],
-            corners: [[0.0; LANES]; 8],
-        };
+        let mut packet = CellPacket::default();
+        self.cells_into(l, &mut packet);
+        packet
+    }
+
+    /// [`CellSampler::cells`] into an existing packet: its cells are replaced, its corner
+    /// values are left for the next value fetch to overwrite (a loop over packets then keeps
+    /// one packet instead of clearing a new one each time).
+    #[inline(always)]
+    pub fn cells_into(&self, l: [[f32; LANES]; 3], packet: &mut CellPacket) {
         // Index arithmetic in i32 lanes (what vector units convert and multiply natively);
         // `packets_fit_i32` guarantees every offset fits.
         let mut base = [[0i32; LANES]; 3];
@@ -263,7 +267,6 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         for i in 0..LANES {
             packet.offset[i] = offset[i] as usize;
         }
-        packet
     }
 
     /// True when [`CellSampler::values`] may be used: every voxel offset fits an i32.
