@@ -137,8 +137,8 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         blend_lanes(&packet.corners, &packet.frac)
     }
 
-    /// [`CellSampler::values_of`] with the blend in explicit AVX code and, for u8, u16 and i16
-    /// voxels, the corners fetched 8 lanes at a time (`narrow_fetch`); the same results.
+    /// [`CellSampler::values_of`] with the blend in explicit AVX code and, for u8, u16, i16 and
+    /// f32 voxels, the corners fetched 8 lanes at a time (`narrow_fetch`); the same results.
     ///
     /// # Safety
     /// The CPU must support AVX2.
@@ -154,6 +154,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
             Narrow::U8(v) => unsafe { narrow_fetch::corners(v.as_ptr(), o, rows) },
             Narrow::U16(v) => unsafe { narrow_fetch::corners(v.as_ptr(), o, rows) },
             Narrow::I16(v) => unsafe { narrow_fetch::corners(v.as_ptr(), o, rows) },
+            Narrow::F32(v) => unsafe { narrow_fetch::corners(v.as_ptr(), o, rows) },
             Narrow::Other => self.corners_of(packet),
         };
         // SAFETY: this function itself requires AVX.
@@ -182,6 +183,9 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
             Narrow::I16(v) if AXIS == 0 => unsafe {
                 narrow_fetch::x_neighbours_interior(v.as_ptr(), o, lines)
             },
+            Narrow::F32(v) if AXIS == 0 => unsafe {
+                narrow_fetch::x_neighbours_interior(v.as_ptr(), o, lines)
+            },
             Narrow::U8(v) => unsafe {
                 narrow_fetch::pair_neighbours_interior(v.as_ptr(), o, lines, stride)
             },
@@ -189,6 +193,9 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
                 narrow_fetch::pair_neighbours_interior(v.as_ptr(), o, lines, stride)
             },
             Narrow::I16(v) => unsafe {
+                narrow_fetch::pair_neighbours_interior(v.as_ptr(), o, lines, stride)
+            },
+            Narrow::F32(v) => unsafe {
                 narrow_fetch::pair_neighbours_interior(v.as_ptr(), o, lines, stride)
             },
             Narrow::Other => self.neighbours(packet, AXIS, &[(1, 2); LANES]),
@@ -410,6 +417,9 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
                 Narrow::I16(v) => unsafe {
                     narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, &steps)
                 },
+                Narrow::F32(v) => unsafe {
+                    narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, &steps)
+                },
                 Narrow::Other => self.neighbours(packet, axis, &steps),
             };
             // SAFETY: AVX is present; the loads cover whole [f32; 8] arrays.
@@ -623,7 +633,7 @@ mod tests {
         let count: usize = dims.iter().product();
         let wide: Vec<u16> = (0..count).map(|i| (i * 7919 % 1000) as u16).collect();
         packets_equal_single_samples_for(Grid::new(dims, wide).unwrap());
-        // u8, u16 and i16 voxels take their own AVX2 fetches.
+        // u8, u16, i16 and f32 voxels take their own AVX2 fetches.
         let bytes: Vec<u8> = (0..count).map(|i| (i * 7919 % 251) as u8).collect();
         packets_equal_single_samples_for(Grid::new(dims, bytes).unwrap());
         let signed: Vec<i16> = (0..count)

@@ -74,8 +74,8 @@ pub trait Voxel: Copy + Send + Sync + 'static {
     /// The value as f32 (exact for 8/16-bit integers, rounded for wider types).
     fn to_f32(self) -> f32;
 
-    /// The voxels as one of the narrow integer types the fast path has explicit AVX2 fetches
-    /// for, or [`Narrow::Other`].
+    /// The voxels as one of the types the fast path has explicit AVX2 fetches for (the narrow
+    /// integers and f32), or [`Narrow::Other`].
     #[inline(always)]
     fn narrow(data: &[Self]) -> Narrow<'_> {
         let _ = data;
@@ -92,6 +92,8 @@ pub enum Narrow<'a> {
     U16(&'a [u16]),
     /// Signed 16-bit voxels.
     I16(&'a [i16]),
+    /// 32-bit floats.
+    F32(&'a [f32]),
     /// Any other type.
     Other,
 }
@@ -99,7 +101,7 @@ pub enum Narrow<'a> {
 macro_rules! impl_voxel {
     ($($t:ty),*) => { $(impl Voxel for $t { #[inline] fn to_f32(self) -> f32 { self as f32 } })* };
 }
-impl_voxel!(i8, u32, i32, f32, f64);
+impl_voxel!(i8, u32, i32, f64);
 
 macro_rules! impl_narrow_voxel {
     ($($t:ty => $v:ident),*) => { $(
@@ -116,7 +118,7 @@ macro_rules! impl_narrow_voxel {
         }
     )* };
 }
-impl_narrow_voxel!(u8 => U8, u16 => U16, i16 => I16);
+impl_narrow_voxel!(u8 => U8, u16 => U16, i16 => I16, f32 => F32);
 
 /// A dense 3D array, x varying fastest (`index = x + nx * (y + ny * z)`).
 #[derive(Clone, Debug, PartialEq)]

@@ -1,16 +1,17 @@
-//! AVX2 voxel fetches for the narrow integer types (u8, u16, i16), eight lanes at once: the
-//! cell sampler's corner rows and gradient neighbours without single-element inserts per
-//! voxel. A cell's x-adjacent voxels form a pair that one 16- or 32-bit load brings in, eight
-//! lanes fill one register, and a byte shuffle (or a mask and shifts) splits the pair into two
-//! float rows. Integers of these sizes convert to f32 exactly, so the values equal the
-//! portable fetch's bit for bit (tested in `cell_sampler`).
+//! AVX2 voxel fetches for the narrow integer types (u8, u16, i16) and f32, eight lanes at once:
+//! the cell sampler's corner rows and gradient neighbours without single-element inserts per
+//! voxel. A cell's x-adjacent voxels form a pair that one 16-, 32- or 64-bit load brings in,
+//! eight lanes fill one register (two for f32), and a byte shuffle, a mask and shifts, or a
+//! permute splits the pair into two float rows. Integers of these sizes convert to f32
+//! exactly, so the values equal the portable fetch's bit for bit (tested in `cell_sampler`).
 
 #![cfg(target_arch = "x86_64")]
 
 use super::LANES;
 use std::arch::x86_64::*;
 
-/// A voxel type with AVX2 fetches of eight lanes. Implemented for `u8`, `u16` and `i16`.
+/// A voxel type with AVX2 fetches of eight lanes. Implemented for `u8`, `u16`, `i16` and
+/// `f32`.
 pub(super) trait NarrowFetch: Copy {
     /// The pairs `(v[o], v[o + 1])` at the eight offsets `o = offset(lane)`, as two float
     /// rows. (A closure rather than an array, so the address arithmetic inlines into the
@@ -159,6 +160,52 @@ macro_rules! impl_fetch_16 {
 }
 impl_fetch_16!(u16, false);
 impl_fetch_16!(i16, true);
+
+/// `f32`: a pair is one 64-bit load; a permute splits four lanes' pairs into their first and
+/// second halves, and a lane swap joins the two groups of four. No conversion, so the values
+/// are the voxels themselves.
+impl NarrowFetch for f32 {
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn pairs(base: *const f32, o: impl Fn(usize) -> usize) -> (__m256, __m256) {
+        // SAFETY: the caller guarantees the bounds and AVX2.
+        unsafe {
+            let at = |i: usize| base.add(o(i)).cast::<i64>().read_unaligned();
+            let lanes_0_3 = _mm256_setr_epi64x(at(0), at(1), at(2), at(3));
+            let lanes_4_7 = _mm256_setr_epi64x(at(4), at(5), at(6), at(7));
+            let split = _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7);
+            let a = _mm256_permutevar8x32_epi32(lanes_0_3, split);
+            let b = _mm256_permutevar8x32_epi32(lanes_4_7, split);
+            (
+                _mm256_castsi256_ps(_mm256_permute2x128_si256::<0x20>(a, b)),
+                _mm256_castsi256_ps(_mm256_permute2x128_si256::<0x31>(a, b)),
+            )
+        }
+    }
+
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn singles(base: *const f32, o: impl Fn(usize) -> usize) -> __m256 {
+        // SAFETY: the caller guarantees the bounds and AVX2.
+        unsafe {
+            let at = |i: usize| *base.add(o(i));
+            _mm256_setr_ps(at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7))
+        }
+    }
+
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn run_ends(base: *const f32, o: impl Fn(usize) -> usize) -> (__m256, __m256) {
+        // SAFETY: the caller guarantees the bounds and AVX2. A run is 16 bytes; its two ends
+        // are fetched as singles.
+        unsafe {
+            (
+                Self::singles(base, |i| o(i) - 1),
+                Self::singles(base, |i| o(i) + 2),
+            )
+        }
+    }
+}
 
 /// A packet's 8 corner rows `[corner][lane]` (ordered `[z][y][x]`): each of the cell's four
 /// x-rows (`rows`, offsets from the lowest corner) is one pair fetch.

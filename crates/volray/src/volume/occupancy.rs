@@ -75,7 +75,7 @@ fn build<T: Voxel>(grid: &Grid<T>, table: &TransferTable) -> CellOccupancy {
                 -32768.0,
             );
         }
-        Narrow::Other => {}
+        Narrow::F32(_) | Narrow::Other => {}
     }
     // Float path: each cell's range through the table, a row of cells at a time.
     let nx = grid.dims()[0];
