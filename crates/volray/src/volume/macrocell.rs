@@ -174,8 +174,8 @@ fn ranges<T: Voxel>(grid: &Grid<T>, cells: usize, dims: [usize; 3]) -> Vec<(f32,
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::color::Rgb;
-    use crate::volume::{ControlPoint, TransferFunction, TransferTable};
+    use crate::volume::TransferTable;
+    use crate::volume::transfer::white_transfer;
 
     /// The plain triple loop the separable passes replace.
     fn brute_force(grid: &Grid<f32>, cells: usize, dims: [usize; 3]) -> Vec<(f32, f32)> {
@@ -232,12 +232,7 @@ mod tests {
         let (lo, hi) = m.range(m.index(1, 1, 1));
         assert!(lo <= 7.0 && lo > 6.99 && hi >= 16.0, "{lo} {hi}");
         // Opaque only above 12: the x = 0 macrocells (values up to 9) are inactive.
-        let p = |value, attenuation| ControlPoint {
-            value,
-            color: Rgb::ONE,
-            attenuation,
-        };
-        let tf = TransferFunction::new(vec![p(0.0, 0.0), p(12.0, 0.0), p(13.0, 1.0)]).unwrap();
+        let tf = white_transfer(&[(0.0, 0.0), (12.0, 0.0), (13.0, 1.0)]);
         let exact = tf.rescale(0.5);
         m.update_active(&exact, &TransferTable::new(&exact));
         assert!(!m.is_active(m.index(0, 1, 0)));

@@ -175,9 +175,9 @@ fn build_integer<V: Voxel + Ord>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::color::Rgb;
     use crate::math::Vec3;
-    use crate::volume::{CellSampler, ControlPoint, TransferFunction};
+    use crate::volume::CellSampler;
+    use crate::volume::transfer::white_transfer;
 
     #[test]
     fn unoccupied_cells_only_hold_transparent_samples() {
@@ -195,20 +195,14 @@ mod tests {
             })
             .collect();
         let grid = Grid::new(dims, data).unwrap();
-        let p = |value, attenuation| ControlPoint {
-            value,
-            color: Rgb::ONE,
-            attenuation,
-        };
         // Visible only in a narrow band of values.
-        let tf = TransferFunction::new(vec![
-            p(0.0, 0.0),
-            p(120.0, 0.0),
-            p(125.0, 5.0),
-            p(130.0, 0.0),
-            p(255.0, 0.0),
+        let tf = white_transfer(&[
+            (0.0, 0.0),
+            (120.0, 0.0),
+            (125.0, 5.0),
+            (130.0, 0.0),
+            (255.0, 0.0),
         ])
-        .unwrap()
         .rescale(0.5);
         let table = TransferTable::new(&tf);
         let occupancy = CellOccupancy::build(&VoxelData::U8(grid.clone()), &table);
@@ -242,19 +236,13 @@ mod tests {
         let bytes: Vec<u8> = (0..count)
             .map(|i| ((i * 37) % 200 + (i % 19) * 2) as u8)
             .collect();
-        let p = |value, attenuation| ControlPoint {
-            value,
-            color: Rgb::ONE,
-            attenuation,
-        };
-        let tf = TransferFunction::new(vec![
-            p(0.0, 0.0),
-            p(60.0, 0.0),
-            p(61.0, 3.0),
-            p(62.0, 0.0),
-            p(255.0, 0.0),
+        let tf = white_transfer(&[
+            (0.0, 0.0),
+            (60.0, 0.0),
+            (61.0, 3.0),
+            (62.0, 0.0),
+            (255.0, 0.0),
         ])
-        .unwrap()
         .rescale(0.5);
         let table = TransferTable::new(&tf);
         let grid = Grid::new(dims, bytes.clone()).unwrap();
@@ -268,14 +256,13 @@ mod tests {
         // 16-bit voxels (unsigned, and signed shifted down by 100) take the same integer build.
         let wide = Grid::new(dims, bytes.iter().map(|&b| b as u16).collect()).unwrap();
         assert_eq!(CellOccupancy::build(&VoxelData::U16(wide), &table), float);
-        let shifted = TransferFunction::new(vec![
-            p(-100.0, 0.0),
-            p(-40.0, 0.0),
-            p(-39.0, 3.0),
-            p(-38.0, 0.0),
-            p(155.0, 0.0),
+        let shifted = white_transfer(&[
+            (-100.0, 0.0),
+            (-40.0, 0.0),
+            (-39.0, 3.0),
+            (-38.0, 0.0),
+            (155.0, 0.0),
         ])
-        .unwrap()
         .rescale(0.5);
         let shifted_table = TransferTable::new(&shifted);
         let signed = Grid::new(dims, bytes.iter().map(|&b| b as i16 - 100).collect()).unwrap();

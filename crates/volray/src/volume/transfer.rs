@@ -13,6 +13,21 @@ pub struct ControlPoint {
     pub attenuation: f32,
 }
 
+/// A white transfer function through `(value, attenuation)` points (tests of skipping and
+/// occupancy, where only the opacity matters).
+#[cfg(test)]
+pub(crate) fn white_transfer(points: &[(f32, f32)]) -> TransferFunction {
+    let points = points
+        .iter()
+        .map(|&(value, attenuation)| ControlPoint {
+            value,
+            color: Rgb::ONE,
+            attenuation,
+        })
+        .collect();
+    TransferFunction::new(points).unwrap()
+}
+
 /// A piecewise-linear transfer function over strictly increasing control points, clamped to the
 /// first and last point outside their range.
 #[derive(Clone, Debug, PartialEq)]

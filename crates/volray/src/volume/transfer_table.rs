@@ -223,23 +223,18 @@ impl TransferTable {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::volume::transfer::white_transfer;
 
     #[test]
     fn transparency_query_agrees_with_max_alpha() {
-        let p = |value, attenuation| ControlPoint {
-            value,
-            color: Rgb::ONE,
-            attenuation,
-        };
-        let tf = TransferFunction::new(vec![
-            p(0.0, 0.0),
-            p(40.0, 0.0),
-            p(50.0, 2.0),
-            p(60.0, 0.0),
-            p(90.0, 0.0),
-            p(100.0, 1.0),
+        let tf = white_transfer(&[
+            (0.0, 0.0),
+            (40.0, 0.0),
+            (50.0, 2.0),
+            (60.0, 0.0),
+            (90.0, 0.0),
+            (100.0, 1.0),
         ])
-        .unwrap()
         .rescale(0.5);
         let table = TransferTable::new(&tf);
         let mut checked = [0, 0];
