@@ -20,9 +20,13 @@ pub struct MacrocellSpan {
 /// before ended, the last ends at `segment.max`, and every point of a span lies in its macrocell
 /// up to float rounding (which the macrocell ranges' one-voxel padding absorbs).
 #[derive(Clone, Debug)]
-pub struct MacrocellIter<'a> {
-    grid: &'a MacrocellGrid,
+pub struct MacrocellIter {
     cell: [i64; 3],
+    /// The linear index of `cell`, kept with it step by step.
+    index: i64,
+    /// Macrocells per axis, and the index stride of each axis.
+    dims: [i64; 3],
+    stride: [i64; 3],
     step: [i64; 3],
     t_next: [f32; 3],
     t_delta: [f32; 3],
@@ -30,17 +34,19 @@ pub struct MacrocellIter<'a> {
     t_end: f32,
 }
 
-impl<'a> MacrocellIter<'a> {
+impl MacrocellIter {
     /// The iterator over `segment` (already clipped to the volume box) of `ray`.
     #[must_use]
-    pub fn new(grid: &'a MacrocellGrid, lattice: &Lattice, ray: &Ray, segment: Interval) -> Self {
+    pub fn new(grid: &MacrocellGrid, lattice: &Lattice, ray: &Ray, segment: Interval) -> Self {
         let size = lattice.cellsize() * grid.cells() as f32;
         let origin = lattice.bounds().min;
         let dims = grid.dims();
         let start = (ray.at(segment.min) - origin) / size;
         let mut it = MacrocellIter {
-            grid,
             cell: [0; 3],
+            index: 0,
+            dims: dims.map(|d| d as i64),
+            stride: [1, dims[0] as i64, (dims[0] * dims[1]) as i64],
             step: [0; 3],
             t_next: [f32::INFINITY; 3],
             t_delta: [f32::INFINITY; 3],
@@ -64,11 +70,32 @@ impl<'a> MacrocellIter<'a> {
             it.t_next[axis] = (boundary_world - ray.origin[axis]) / d;
             it.t_delta[axis] = size[axis] / d.abs();
         }
+        it.index = (0..3).map(|a| it.cell[a] * it.stride[a]).sum();
         it
+    }
+
+    /// Moves on by one macrocell (the walk must not have ended: `t < t_end`); returns where the
+    /// macrocell left behind starts and its linear index (it ends at the new `t`).
+    #[inline(always)]
+    fn advance(&mut self) -> (f32, usize) {
+        let axis = next_axis(&self.t_next);
+        let (t0, index) = (self.t, self.index as usize);
+        self.t = self.t_next[axis].min(self.t_end).max(self.t);
+        self.t_next[axis] += self.t_delta[axis];
+        let cell = self.cell[axis] + self.step[axis];
+        if (0..self.dims[axis]).contains(&cell) {
+            self.cell[axis] = cell;
+            self.index += self.step[axis] * self.stride[axis];
+        } else if self.t < self.t_end {
+            // Left the grid: a rounding step short of t_end. The rest belongs to this cell's
+            // neighbourhood, which the padding of the ranges covers; end the walk there.
+            self.t_next[axis] = f32::INFINITY;
+        }
+        (t0, index)
     }
 }
 
-impl Iterator for MacrocellIter<'_> {
+impl Iterator for MacrocellIter {
     type Item = MacrocellSpan;
 
     #[inline]
@@ -76,30 +103,11 @@ impl Iterator for MacrocellIter<'_> {
         if self.t >= self.t_end {
             return None;
         }
-        let axis = next_axis(&self.t_next);
-        let t1 = self.t_next[axis].min(self.t_end).max(self.t);
-        let index = self.grid.index(
-            self.cell[0] as usize,
-            self.cell[1] as usize,
-            self.cell[2] as usize,
-        );
-        let span = MacrocellSpan {
-            t: Interval::new(self.t, t1),
+        let (t0, index) = self.advance();
+        Some(MacrocellSpan {
+            t: Interval::new(t0, self.t),
             index,
-        };
-        self.t = t1;
-        self.cell[axis] += self.step[axis];
-        self.t_next[axis] += self.t_delta[axis];
-        let dims = self.grid.dims();
-        if self.cell[axis] < 0 || self.cell[axis] >= dims[axis] as i64 {
-            // Left the grid: a rounding step short of t_end. The rest belongs to this cell's
-            // neighbourhood, which the padding of the ranges covers; end the walk there.
-            if self.t < self.t_end {
-                self.cell[axis] -= self.step[axis];
-                self.t_next[axis] = f32::INFINITY;
-            }
-        }
-        Some(span)
+        })
     }
 }
 
@@ -113,33 +121,18 @@ pub fn for_each_active_run(
     segment: Interval,
     mut f: impl FnMut(Interval) -> bool,
 ) -> bool {
-    // The walk of `MacrocellIter::next` with the same float steps (so the same run bounds), the
-    // linear index kept incrementally and no span built per macrocell: this loop runs for every
+    // The iterator's walk without building a span per macrocell: this loop runs for every
     // macrocell every ray crosses.
     let mut it = MacrocellIter::new(grid, lattice, ray, segment);
-    let dims = grid.dims().map(|d| d as i64);
-    let stride = [1, dims[0], dims[0] * dims[1]];
-    let mut index = it.cell[0] + it.cell[1] * stride[1] + it.cell[2] * stride[2];
     let mut open: Option<f32> = None;
     while it.t < it.t_end {
-        let axis = next_axis(&it.t_next);
-        let t1 = it.t_next[axis].min(it.t_end).max(it.t);
-        if grid.is_active(index as usize) {
-            open.get_or_insert(it.t);
+        let (t0, index) = it.advance();
+        if grid.is_active(index) {
+            open.get_or_insert(t0);
         } else if let Some(start) = open.take()
-            && f(Interval::new(start, it.t))
+            && f(Interval::new(start, t0))
         {
             return true;
-        }
-        it.t = t1;
-        it.t_next[axis] += it.t_delta[axis];
-        let cell = it.cell[axis] + it.step[axis];
-        if (0..dims[axis]).contains(&cell) {
-            it.cell[axis] = cell;
-            index += it.step[axis] * stride[axis];
-        } else if it.t < it.t_end {
-            // Left the grid a rounding step short of t_end, as in `next`: stay in this cell.
-            it.t_next[axis] = f32::INFINITY;
         }
     }
     open.is_some_and(|start| f(Interval::new(start, it.t)))
