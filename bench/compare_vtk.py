@@ -165,6 +165,8 @@ def main():
     ap.add_argument("--rounds", type=int, default=1)
     ap.add_argument("--out", default=os.path.join(ROOT, "target", "compare_vtk"))
     args = ap.parse_args()
+    if args.rounds < 1 or args.frames < 2:
+        ap.error("--rounds must be at least 1 and --frames at least 2")
     os.makedirs(args.out, exist_ok=True)
     vtk.vtkMultiThreader.SetGlobalMaximumNumberOfThreads(args.threads)
     volray = os.path.join(ROOT, "target", "release", "volray")
