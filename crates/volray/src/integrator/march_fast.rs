@@ -62,7 +62,11 @@ fn fast_run<T: Voxel>(
         // SAFETY: the CPU supports the features the function is compiled for.
         return unsafe { fast_run_avx2(input, sampler, t0, t1, acc, stats) };
     }
-    fast_run_packets::<T, false>(input, sampler, t0, t1, acc, stats)
+    if input.volume.shading.is_lit() {
+        fast_run_packets::<T, false, true>(input, sampler, t0, t1, acc, stats)
+    } else {
+        fast_run_packets::<T, false, false>(input, sampler, t0, t1, acc, stats)
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -75,7 +79,13 @@ unsafe fn fast_run_avx2<T: Voxel>(
     acc: &mut Composite,
     stats: &mut RayStats,
 ) -> bool {
-    fast_run_packets::<T, true>(input, sampler, t0, t1, acc, stats)
+    // Lit and unlit volumes get loops of their own: the unlit loop then carries none of the
+    // shading's values (fewer spills) and keeps no corners for gradients.
+    if input.volume.shading.is_lit() {
+        fast_run_packets::<T, true, true>(input, sampler, t0, t1, acc, stats)
+    } else {
+        fast_run_packets::<T, true, false>(input, sampler, t0, t1, acc, stats)
+    }
 }
 
 /// The fast sample loop, [`LANES`] samples at a time (`AVX`: use the explicit AVX blend): positions `l_origin + k * dl`, cells,
@@ -84,7 +94,7 @@ unsafe fn fast_run_avx2<T: Voxel>(
 /// is lit) and composited by [`composite_packet`], which stops at the same sample as the
 /// scalar loop.
 #[inline(always)]
-fn fast_run_packets<T: Voxel, const AVX: bool>(
+fn fast_run_packets<T: Voxel, const AVX: bool, const LIT: bool>(
     input: &MarchInput,
     sampler: &CellSampler<T>,
     t0: f32,
@@ -100,7 +110,8 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
     let dl = ray.dir * step / lattice.cellsize();
     let mut k = first_sample(t0, step);
     let avx_shading = packet_shading_has_avx_form(volume);
-    let along = if volume.shading.is_lit() {
+    debug_assert_eq!(LIT, volume.shading.is_lit());
+    let along = if LIT {
         RayLights::new(lights, ray, t0)
     } else {
         None
@@ -109,6 +120,10 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
     // Sample positions are needed by point lights and shadow queries only.
     let needs_positions = volume.shading == VolumeShading::PhongShadowed
         || lights.iter().any(|l| matches!(l, Light::Point { .. }));
+    // Cell occupancy is tested when skipping is on and the bits cover this grid (they are
+    // built for it, so they do; the check is what makes the unchecked test below sound).
+    let skip_cells =
+        input.ctx.accel.empty_space_skipping && volume.occupancy.covers(sampler.voxel_count());
     // One packet for the whole run: each iteration replaces its cells and then its corners.
     let mut cells = CellPacket::default();
     loop {
@@ -121,9 +136,9 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
         // Cells the table cannot see hold only transparent samples: when no lane's cell is
         // occupied, the packet is skipped before any voxel is read (exact, see `occupancy`).
         // Like samples in skipped macrocells, these are not counted as taken.
-        if input.ctx.accel.empty_space_skipping
-            && !volume.occupancy.any_occupied(cells.offsets(), count)
-        {
+        // SAFETY: the offsets are cells of `sampler`, below its voxel count, which the bits
+        // cover (`skip_cells`).
+        if skip_cells && !unsafe { volume.occupancy.any_occupied(cells.offsets(), count) } {
             if count < LANES {
                 return false;
             }
@@ -157,7 +172,7 @@ fn fast_run_packets<T: Voxel, const AVX: bool>(
             k += LANES as i64;
             continue;
         }
-        if volume.shading.is_lit() {
+        if LIT {
             // Shade the whole packet at once (vector code); transparent lanes are ignored below.
             #[cfg(target_arch = "x86_64")]
             let g = if AVX {

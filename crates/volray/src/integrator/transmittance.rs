@@ -196,6 +196,8 @@ fn packets<T: Voxel, const AVX: bool>(
     let step = volume.world_step;
     let l_origin = volume.lattice.lattice_from_world(ray.origin);
     let dl = ray.dir * step / volume.lattice.cellsize();
+    // The unchecked occupancy test below needs bits that cover the grid (they always do).
+    let skip = skip && volume.occupancy.covers(cells.voxel_count());
     // One packet for the whole run: each iteration replaces its cells and then its corners.
     let mut packet = CellPacket::default();
     loop {
@@ -204,7 +206,8 @@ fn packets<T: Voxel, const AVX: bool>(
             return false;
         }
         cells.cells_into(l, &mut packet);
-        let visible = !skip || volume.occupancy.any_occupied(packet.offsets(), count);
+        // SAFETY: the offsets are cells of `cells`, below its voxel count, which the bits cover.
+        let visible = !skip || unsafe { volume.occupancy.any_occupied(packet.offsets(), count) };
         if visible {
             #[cfg(target_arch = "x86_64")]
             let alpha = if AVX {

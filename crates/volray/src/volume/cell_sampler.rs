@@ -258,7 +258,10 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
             for i in 0..LANES {
                 let x = l[axis][i];
                 // The same clamp as glam's (NaN to 0), then the same truncation as `cell`.
-                let x = (if x > 0.0 { x } else { 0.0 }).min(max);
+                // (Not `f32::min`: after the first step x is not NaN, and min's NaN rule would
+                // cost a compare and a blend per axis.)
+                let x = if x > 0.0 { x } else { 0.0 };
+                let x = if x < max { x } else { max };
                 // SAFETY: x is finite and in [0, n - 1], and n fits an i32.
                 let b = unsafe { x.to_int_unchecked::<i32>() }.min(top);
                 base[axis][i] = b;
@@ -274,6 +277,13 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         for i in 0..LANES {
             packet.offset[i] = offset[i] as usize;
         }
+    }
+
+    /// The number of voxels of the grid: every cell offset of a packet is below it.
+    #[must_use]
+    #[inline]
+    pub fn voxel_count(&self) -> usize {
+        self.data.len()
     }
 
     /// True when [`CellSampler::values`] may be used: every voxel offset fits an i32.

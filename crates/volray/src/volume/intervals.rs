@@ -28,6 +28,8 @@ pub struct MacrocellIter {
     dims: [i64; 3],
     stride: [i64; 3],
     step: [i64; 3],
+    /// `step[axis] * stride[axis]`: how the linear index moves with a step along `axis`.
+    index_step: [i64; 3],
     t_next: [f32; 3],
     t_delta: [f32; 3],
     t: f32,
@@ -48,6 +50,7 @@ impl MacrocellIter {
             dims: dims.map(|d| d as i64),
             stride: [1, dims[0] as i64, (dims[0] * dims[1]) as i64],
             step: [0; 3],
+            index_step: [0; 3],
             t_next: [f32::INFINITY; 3],
             t_delta: [f32::INFINITY; 3],
             t: segment.min,
@@ -58,7 +61,9 @@ impl MacrocellIter {
             },
         };
         for axis in 0..3 {
-            let cell = (start[axis].floor() as i64).clamp(0, dims[axis] as i64 - 1);
+            // Truncation clamped at 0 equals the floor clamped at 0 (they differ only below
+            // 0, and NaN truncates to 0 as its floor does); `floor` would be a libm call.
+            let cell = (start[axis] as i64).clamp(0, dims[axis] as i64 - 1);
             it.cell[axis] = cell;
             let d = ray.dir[axis];
             if d == 0.0 {
@@ -66,6 +71,7 @@ impl MacrocellIter {
             }
             let (step, boundary) = if d > 0.0 { (1, cell + 1) } else { (-1, cell) };
             it.step[axis] = step;
+            it.index_step[axis] = step * it.stride[axis];
             let boundary_world = origin[axis] + boundary as f32 * size[axis];
             it.t_next[axis] = (boundary_world - ray.origin[axis]) / d;
             it.t_delta[axis] = size[axis] / d.abs();
@@ -80,12 +86,17 @@ impl MacrocellIter {
     fn advance(&mut self) -> (f32, usize) {
         let axis = next_axis(&self.t_next);
         let (t0, index) = (self.t, self.index as usize);
-        self.t = self.t_next[axis].min(self.t_end).max(self.t);
+        // min(t_next, t_end), then max with t: a NaN t_next gives t_end, as `f32::min` would,
+        // without min's and max's NaN handling for the other operands, which are numbers.
+        let t = self.t_next[axis];
+        let t = if t < self.t_end { t } else { self.t_end };
+        self.t = if t > self.t { t } else { self.t };
         self.t_next[axis] += self.t_delta[axis];
         let cell = self.cell[axis] + self.step[axis];
-        if (0..self.dims[axis]).contains(&cell) {
+        // One unsigned compare for 0 <= cell < dims (a negative cell wraps to a huge value).
+        if (cell as u64) < self.dims[axis] as u64 {
             self.cell[axis] = cell;
-            self.index += self.step[axis] * self.stride[axis];
+            self.index += self.index_step[axis];
         } else if self.t < self.t_end {
             // Left the grid: a rounding step short of t_end. The rest belongs to this cell's
             // neighbourhood, which the padding of the ranges covers; end the walk there.

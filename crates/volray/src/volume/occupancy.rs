@@ -30,26 +30,38 @@ impl CellOccupancy {
         self.bits[offset >> 6] & (1u64 << (offset & 63)) != 0
     }
 
+    /// True when the bits cover the voxel offsets below `voxels` (the bits were built for a
+    /// grid of at least that many voxels): the condition of [`CellOccupancy::any_occupied`].
+    #[must_use]
+    #[inline]
+    pub fn covers(&self, voxels: usize) -> bool {
+        voxels <= self.bits.len().saturating_mul(64)
+    }
+
     /// True when any of the first `count` cells starting at `offsets` may hold a visible
     /// sample. Every lane's bit is read (the loads are independent and overlap) and the lanes
     /// at or past `count` are masked out: no branch per lane, whose outcome the data decides.
+    ///
+    /// # Safety
+    /// Every offset must be below a voxel count the bits [cover](CellOccupancy::covers). (The
+    /// fast marcher checks that once per run instead of once per lane.)
     #[must_use]
     #[inline(always)]
-    pub fn any_occupied(&self, offsets: &[usize; LANES], count: usize) -> bool {
+    pub unsafe fn any_occupied(&self, offsets: &[usize; LANES], count: usize) -> bool {
+        // SAFETY: the caller guarantees `o < 64 * bits.len()`, so `o >> 6` indexes a word.
+        let word = |o: usize| unsafe { *self.bits.get_unchecked(o >> 6) };
         if count >= LANES {
             // A whole packet: the OR of each lane's word shifted to its bit, tested once.
             let mut any = 0u64;
             for &o in offsets {
-                // Offsets are cell corners, below the voxel count the bits cover.
-                any |= self.bits[o >> 6] >> (o & 63);
+                any |= word(o) >> (o & 63);
             }
             return any & 1 != 0;
         }
         // Lane i's bit goes to bit i of `lanes`; one mask keeps the first `count` (< 8).
         let mut lanes = 0u32;
         for (i, &o) in offsets.iter().enumerate() {
-            // Offsets are cell corners, below the voxel count the bits cover.
-            lanes |= (((self.bits[o >> 6] >> (o & 63)) & 1) as u32) << i;
+            lanes |= (((word(o) >> (o & 63)) & 1) as u32) << i;
         }
         lanes & ((1u32 << count.min(LANES)) - 1) != 0
     }
