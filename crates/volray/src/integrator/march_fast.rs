@@ -4,7 +4,7 @@
 //! `tests/fast_path.rs`.
 
 use super::march::{Composite, MarchInput, first_sample, reference_run};
-use super::packet_composite::{composite_packet, mask_visible};
+use super::packet_composite::{LaneSums, composite_packet, mask_visible};
 use super::ray_lights::RayLights;
 use super::{RayStats, packet_shading_has_avx_form, shade_packet};
 #[cfg(target_arch = "x86_64")]
@@ -58,7 +58,7 @@ fn fast_run<T: Voxel>(
     stats: &mut RayStats,
 ) -> bool {
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+    if super::has_avx2_kernels() {
         // SAFETY: the CPU supports the features the function is compiled for.
         return unsafe { fast_run_avx2(input, sampler, t0, t1, acc, stats) };
     }
@@ -70,7 +70,7 @@ fn fast_run<T: Voxel>(
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
+#[target_feature(enable = "avx2,fma,bmi2,popcnt")]
 unsafe fn fast_run_avx2<T: Voxel>(
     input: &MarchInput,
     sampler: &CellSampler<T>,
@@ -126,11 +126,18 @@ fn fast_run_packets<T: Voxel, const AVX: bool, const LIT: bool>(
         input.ctx.accel.empty_space_skipping && volume.occupancy.covers(sampler.voxel_count());
     // One packet for the whole run: each iteration replaces its cells and then its corners.
     let mut cells = CellPacket::default();
-    loop {
+    // Colour sums per lane, added into `acc` when the run ends (or before a packet is
+    // composited lane by lane at termination).
+    let mut sums_in_memory = LaneSums::default();
+    // Kept in memory (loaded and stored by visible packets only): held in registers through
+    // the loop, they made the compiler spill the packet's other values (+27 instructions per
+    // tested packet).
+    let sums = std::hint::black_box(&mut sums_in_memory);
+    let terminated = loop {
         // Lanes whose t is still before t1; t grows with k, so they are a prefix.
-        let (count, l) = packet_positions(l_origin, dl, k, step, t1);
+        let (count, l) = packet_positions::<AVX>(l_origin, dl, k, step, t1);
         if count == 0 {
-            return false;
+            break false;
         }
         sampler.cells_into(l, &mut cells);
         // Cells the table cannot see hold only transparent samples: when no lane's cell is
@@ -140,7 +147,7 @@ fn fast_run_packets<T: Voxel, const AVX: bool, const LIT: bool>(
         // cover (`skip_cells`).
         if skip_cells && !unsafe { volume.occupancy.any_occupied(cells.offsets(), count) } {
             if count < LANES {
-                return false;
+                break false;
             }
             k += LANES as i64;
             continue;
@@ -167,7 +174,7 @@ fn fast_run_packets<T: Voxel, const AVX: bool, const LIT: bool>(
         if !mask_visible::<AVX>(&mut alpha, count) {
             stats.volume_samples += count as u64;
             if count < LANES {
-                return false;
+                break false;
             }
             k += LANES as i64;
             continue;
@@ -218,27 +225,35 @@ fn fast_run_packets<T: Voxel, const AVX: bool, const LIT: bool>(
                 lit
             };
         }
-        if composite_packet::<AVX>(volume, &color, &alpha, count, acc, stats) {
-            return true;
+        if composite_packet::<AVX>(volume, &color, &alpha, count, acc, sums, stats) {
+            break true;
         }
         stats.volume_samples += count as u64;
         if count < LANES {
-            return false;
+            break false;
         }
         k += LANES as i64;
-    }
+    };
+    sums.flush(acc);
+    terminated
 }
 
 /// The lattice positions `l_origin + (k + i) * dl` of a packet's lanes and how many of them
-/// lie before `t_end` (`t = (k + i) * step` grows with `i`, so those are a prefix).
+/// lie before `t_end` (`t = (k + i) * step` grows with `i`, so those are a prefix). `AVX`: in
+/// explicit AVX code (the CPU must have AVX2 and POPCNT), with the same bits.
 #[inline(always)]
-pub(super) fn packet_positions(
+pub(super) fn packet_positions<const AVX: bool>(
     l_origin: Vec3,
     dl: Vec3,
     k: i64,
     step: f32,
     t_end: f32,
 ) -> (usize, [[f32; LANES]; 3]) {
+    #[cfg(target_arch = "x86_64")]
+    if AVX {
+        // SAFETY: `AVX` is true only when called from the AVX2 kernels.
+        return unsafe { packet_positions_avx(l_origin, dl, k, step, t_end) };
+    }
     let kf = lane_indices(k);
     let mut count = 0;
     let mut l = [[0.0f32; LANES]; 3];
@@ -251,14 +266,59 @@ pub(super) fn packet_positions(
     (count, l)
 }
 
+/// [`packet_positions`] in AVX: the lane indices as one broadcast and add, the count as a
+/// compare, a mask and a population count (the compiler had built the indices with a dozen
+/// lane inserts and blends).
+///
+/// # Safety
+/// The CPU must support AVX2 and POPCNT (inlined into the AVX2 kernels).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn packet_positions_avx(
+    l_origin: Vec3,
+    dl: Vec3,
+    k: i64,
+    step: f32,
+    t_end: f32,
+) -> (usize, [[f32; LANES]; 3]) {
+    use std::arch::x86_64::*;
+    // SAFETY: AVX2 and POPCNT are present; loads and stores cover whole [f32; 8] arrays.
+    unsafe {
+        let kf = if (-LANE_INDEX_EXACT..=LANE_INDEX_EXACT - LANES as i64).contains(&k) {
+            _mm256_add_ps(
+                _mm256_set1_ps(k as f32),
+                _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0),
+            )
+        } else {
+            _mm256_loadu_ps(lane_indices(k).as_ptr())
+        };
+        let before = _mm256_cmp_ps::<_CMP_LT_OQ>(
+            _mm256_mul_ps(kf, _mm256_set1_ps(step)),
+            _mm256_set1_ps(t_end),
+        );
+        let count = _mm256_movemask_ps(before).count_ones() as usize;
+        let mut l = [[0.0f32; LANES]; 3];
+        for (axis, row) in l.iter_mut().enumerate() {
+            let p = _mm256_add_ps(
+                _mm256_set1_ps(l_origin[axis]),
+                _mm256_mul_ps(_mm256_set1_ps(dl[axis]), kf),
+            );
+            _mm256_storeu_ps(row.as_mut_ptr(), p);
+        }
+        (count, l)
+    }
+}
+
+/// Below this magnitude a sample index and its lane offsets convert to f32 exactly.
+const LANE_INDEX_EXACT: i64 = 1 << 24;
+
 /// The sample indices `(k + i) as f32` of a packet's lanes. That is a scalar i64 conversion
 /// per lane; below 2^24 in magnitude it equals `k as f32 + i as f32` exactly (both operands
 /// and the sum are integers a float holds), which is one conversion and a vector add.
 #[inline(always)]
 fn lane_indices(k: i64) -> [f32; LANES] {
-    const EXACT: i64 = 1 << 24;
     let mut kf = [0.0f32; LANES];
-    if (-EXACT..=EXACT - LANES as i64).contains(&k) {
+    if (-LANE_INDEX_EXACT..=LANE_INDEX_EXACT - LANES as i64).contains(&k) {
         let k0 = k as f32;
         for (i, x) in kf.iter_mut().enumerate() {
             *x = k0 + i as f32;
@@ -305,4 +365,28 @@ fn shade_shadowed(
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn avx_packet_positions_equal_the_portable_ones_bit_for_bit() {
+        #[cfg(target_arch = "x86_64")]
+        if super::super::has_avx2_kernels() {
+            let (origin, dl) = (Vec3::new(-3.25, 17.5, 0.125), Vec3::new(0.31, -0.07, 0.45));
+            // Small and huge sample indices (past 2^24 the lanes convert one by one), and run
+            // ends inside, before and after the packet.
+            for k in [-40, 0, 7, 1000, (1 << 24) - 9, (1 << 24) - 3, 1 << 30] {
+                let step = 0.37;
+                let t0 = k as f32 * step;
+                for t_end in [t0 - 1.0, t0 + 0.1, t0 + 1.2, t0 + 2.9, t0 + 100.0] {
+                    let portable = packet_positions::<false>(origin, dl, k, step, t_end);
+                    let avx = packet_positions::<true>(origin, dl, k, step, t_end);
+                    assert_eq!(avx, portable, "k {k}, t_end {t_end}");
+                }
+            }
+        }
+    }
 }

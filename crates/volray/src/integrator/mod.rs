@@ -27,6 +27,19 @@ pub use transmittance::{transmittance, volume_transmittance};
 
 use crate::scene::Scene;
 
+/// True when the CPU runs the marchers' explicit kernels: AVX2 and FMA for the vector code,
+/// BMI2 and POPCNT for the scalar lane bookkeeping around it (every AVX2 CPU has them). The
+/// kernels are compiled with `#[target_feature(enable = "avx2,fma,bmi2,popcnt")]`, which this
+/// check must match.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+fn has_avx2_kernels() -> bool {
+    std::arch::is_x86_feature_detected!("avx2")
+        && std::arch::is_x86_feature_detected!("fma")
+        && std::arch::is_x86_feature_detected!("bmi2")
+        && std::arch::is_x86_feature_detected!("popcnt")
+}
+
 /// What every ray of a render shares: the scene, the optimizations in use and the light grids
 /// built for it.
 #[derive(Clone, Copy, Debug)]

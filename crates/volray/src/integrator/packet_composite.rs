@@ -34,11 +34,93 @@ pub(super) fn mask_visible<const AVX: bool>(alpha: &mut [f32; LANES], count: usi
     any
 }
 
+/// A run's colour contributions summed per lane (lane `i` holds the samples composited at lane
+/// `i` of its packets), so that a packet adds its colours with three vector multiply-adds and
+/// the lanes are summed once per run by [`LaneSums::flush`] instead of once per packet.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(super) struct LaneSums {
+    color: [[f32; LANES]; 3],
+}
+
+impl LaneSums {
+    /// Adds the lane sums into `acc.color` (each channel's lanes summed as the pairwise tree
+    /// `((l0 + l4) + (l2 + l6)) + ((l1 + l5) + (l3 + l7))`) and clears them.
+    #[inline(always)]
+    pub(super) fn flush(&mut self, acc: &mut Composite) {
+        let sum = |l: &[f32; LANES]| {
+            let h = [l[0] + l[4], l[1] + l[5], l[2] + l[6], l[3] + l[7]];
+            (h[0] + h[2]) + (h[1] + h[3])
+        };
+        let c = &self.color;
+        acc.color += Rgb::new(sum(&c[0]), sum(&c[1]), sum(&c[2]));
+        *self = LaneSums::default();
+    }
+
+    /// Adds lane `i`'s `c_i * ((alpha_i * T_i) * remaining)` to lane `i`'s sums. Mirrored bit for
+    /// bit by [`LaneSums::add_avx`].
+    #[inline(always)]
+    fn add(
+        &mut self,
+        color: &[[f32; LANES]; 3],
+        alpha: &[f32; LANES],
+        trans: &[f32; LANES],
+        remaining: f32,
+    ) {
+        for i in 0..LANES {
+            let w = (alpha[i] * trans[i]) * remaining;
+            for (sum, c) in self.color.iter_mut().zip(color) {
+                sum[i] += c[i] * w;
+            }
+        }
+    }
+
+    /// [`LaneSums::add`] in AVX (separate multiplies and adds, no fused operations: the same
+    /// bits).
+    ///
+    /// # Safety
+    /// The CPU must support AVX (inlined into AVX2 code).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn add_avx(
+        &mut self,
+        color: &[[f32; LANES]; 3],
+        alpha: &[f32; LANES],
+        trans: &[f32; LANES],
+        remaining: f32,
+    ) {
+        use std::arch::x86_64::*;
+        // SAFETY: AVX is present; loads and stores cover whole [f32; 8] arrays.
+        unsafe {
+            let w = _mm256_mul_ps(
+                _mm256_mul_ps(
+                    _mm256_loadu_ps(alpha.as_ptr()),
+                    _mm256_loadu_ps(trans.as_ptr()),
+                ),
+                _mm256_set1_ps(remaining),
+            );
+            // (Written out, not a loop or a map over the channels: array maps in the hot code
+            // are not reliably inlined.)
+            let add = |sum: &mut [f32; LANES], c: &[f32; LANES]| {
+                let p = _mm256_mul_ps(_mm256_loadu_ps(c.as_ptr()), w);
+                _mm256_storeu_ps(
+                    sum.as_mut_ptr(),
+                    _mm256_add_ps(_mm256_loadu_ps(sum.as_ptr()), p),
+                );
+            };
+            let [s0, s1, s2] = &mut self.color;
+            add(s0, &color[0]);
+            add(s1, &color[1]);
+            add(s2, &color[2]);
+        }
+    }
+}
+
 /// Composites the first `count` lanes of a packet front to back, without a branch per sample:
 /// with `T_i = prod_{j < i} (1 - alpha_j)`, lane `i` adds `c_i * alpha_i * T_i * (1 - opacity)`
-/// and the opacity becomes `1 - (1 - opacity) * T_count`, the closed form of the "under"
-/// recurrence. When the packet would pass the termination opacity, the lanes are composited one
-/// by one instead, so the ray stops at exactly the sample the scalar loop stops at. Returns true
+/// (into `sums`, which the caller flushes into `acc` when its run ends) and the opacity becomes
+/// `1 - (1 - opacity) * T_count`, the closed form of the "under" recurrence. When the packet
+/// would pass the termination opacity, `sums` is flushed and the lanes are composited one by
+/// one instead, so the ray stops at exactly the sample the scalar loop stops at. Returns true
 /// when the ray terminated (then `stats` already counts the samples up to that one). `AVX`:
 /// the products and sums in explicit AVX code (the CPU must have AVX2), with the same bits.
 /// Lanes at or past `count` must be transparent ([`mask_visible`] makes them so).
@@ -49,6 +131,7 @@ pub(super) fn composite_packet<const AVX: bool>(
     alpha: &[f32; LANES],
     count: usize,
     acc: &mut Composite,
+    sums: &mut LaneSums,
     stats: &mut RayStats,
 ) -> bool {
     #[cfg(target_arch = "x86_64")]
@@ -62,6 +145,7 @@ pub(super) fn composite_packet<const AVX: bool>(
     let (trans, t) = transmittance_scan(alpha);
     let remaining = 1.0 - acc.opacity;
     if 1.0 - remaining * t > volume.termination {
+        sums.flush(acc);
         for i in 0..count {
             if alpha[i] == 0.0 {
                 continue;
@@ -75,15 +159,14 @@ pub(super) fn composite_packet<const AVX: bool>(
         return false;
     }
     #[cfg(target_arch = "x86_64")]
-    let sum = if AVX {
+    if AVX {
         // SAFETY: as for the scan above.
-        unsafe { weighted_sums_avx(color, alpha, &trans) }
+        unsafe { sums.add_avx(color, alpha, &trans, remaining) };
     } else {
-        weighted_sums(color, alpha, &trans)
-    };
+        sums.add(color, alpha, &trans, remaining);
+    }
     #[cfg(not(target_arch = "x86_64"))]
-    let sum = weighted_sums(color, alpha, &trans);
-    acc.color += remaining * Rgb::from_array(sum);
+    sums.add(color, alpha, &trans, remaining);
     acc.opacity = 1.0 - remaining * t;
     false
 }
@@ -148,56 +231,6 @@ unsafe fn transmittance_scan_avx(alpha: &[f32; LANES]) -> ([f32; LANES], f32) {
     }
 }
 
-/// The packet's sums `sum_i c_i * (alpha_i * T_i)` per channel, each lane sum as a pairwise
-/// tree `((p0 + p4) + (p2 + p6)) + ((p1 + p5) + (p3 + p7))`, the order a vector unit reduces
-/// in; mirrored bit for bit by [`weighted_sums_avx`].
-#[inline(always)]
-fn weighted_sums(
-    color: &[[f32; LANES]; 3],
-    alpha: &[f32; LANES],
-    trans: &[f32; LANES],
-) -> [f32; 3] {
-    let sum = |c: &[f32; LANES]| {
-        let mut p = [0.0f32; LANES];
-        for i in 0..LANES {
-            p[i] = c[i] * (alpha[i] * trans[i]);
-        }
-        let h = [p[0] + p[4], p[1] + p[5], p[2] + p[6], p[3] + p[7]];
-        (h[0] + h[2]) + (h[1] + h[3])
-    };
-    [sum(&color[0]), sum(&color[1]), sum(&color[2])]
-}
-
-/// [`weighted_sums`] in AVX.
-///
-/// # Safety
-/// The CPU must support AVX (inlined into AVX2 code).
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-unsafe fn weighted_sums_avx(
-    color: &[[f32; LANES]; 3],
-    alpha: &[f32; LANES],
-    trans: &[f32; LANES],
-) -> [f32; 3] {
-    use std::arch::x86_64::*;
-    // SAFETY: AVX is present; loads cover whole [f32; 8] arrays.
-    unsafe {
-        let w = _mm256_mul_ps(
-            _mm256_loadu_ps(alpha.as_ptr()),
-            _mm256_loadu_ps(trans.as_ptr()),
-        );
-        // (Written out, not `[0, 1, 2].map`: array maps are not reliably inlined.)
-        let sum = |c: &[f32; LANES]| {
-            let p = _mm256_mul_ps(_mm256_loadu_ps(c.as_ptr()), w);
-            // (p0 + p4, p1 + p5, p2 + p6, p3 + p7), then (h0 + h2, h1 + h3), then their sum.
-            let h = _mm_add_ps(_mm256_castps256_ps128(p), _mm256_extractf128_ps::<1>(p));
-            let q = _mm_add_ps(h, _mm_movehl_ps(h, h));
-            _mm_cvtss_f32(_mm_add_ss(q, _mm_movehdup_ps(q)))
-        };
-        [sum(&color[0]), sum(&color[1]), sum(&color[2])]
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -230,20 +263,60 @@ mod tests {
         }
     }
 
+    /// Colours of packet `k`.
+    fn colors(k: usize) -> [[f32; LANES]; 3] {
+        std::array::from_fn(|a| {
+            std::array::from_fn(|i| ((k * 24 + a * 8 + i) as f32 * 0.377).fract())
+        })
+    }
+
+    #[test]
+    fn lane_sums_composite_like_the_scalar_under_operator() {
+        // Packets composited by the closed form (lane sums, flushed at the end) against the
+        // scalar "under" recurrence sample by sample.
+        let (mut acc, mut sums, mut scalar) = (
+            Composite::default(),
+            LaneSums::default(),
+            Composite::default(),
+        );
+        for (k, alpha) in alpha_packets().into_iter().skip(3).take(6).enumerate() {
+            let alpha = alpha.map(|a| a * 0.2);
+            let color = colors(k);
+            let (trans, t) = transmittance_scan(&alpha);
+            let remaining = 1.0 - acc.opacity;
+            sums.add(&color, &alpha, &trans, remaining);
+            acc.opacity = 1.0 - remaining * t;
+            for i in 0..LANES {
+                scalar.add(Rgb::new(color[0][i], color[1][i], color[2][i]), alpha[i]);
+            }
+        }
+        sums.flush(&mut acc);
+        assert_eq!(sums, LaneSums::default(), "flush clears the sums");
+        assert!(acc.opacity > 0.5, "{acc:?}");
+        assert!(
+            (acc.opacity - scalar.opacity).abs() <= 1e-5,
+            "{acc:?} {scalar:?}"
+        );
+        for (a, b) in acc.color.to_array().iter().zip(scalar.color.to_array()) {
+            assert!((a - b).abs() <= 1e-5, "{acc:?} {scalar:?}");
+        }
+    }
+
     #[test]
     fn avx_scan_and_sums_equal_the_portable_ones_bit_for_bit() {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
+            let (mut portable, mut avx) = (LaneSums::default(), LaneSums::default());
             for (k, alpha) in alpha_packets().into_iter().enumerate() {
-                let color: [[f32; LANES]; 3] = std::array::from_fn(|a| {
-                    std::array::from_fn(|i| ((k * 24 + a * 8 + i) as f32 * 0.377).fract())
-                });
+                let color = colors(k);
                 // SAFETY: AVX2 is present.
                 let (trans, total) = unsafe { transmittance_scan_avx(&alpha) };
                 assert_eq!((trans, total), transmittance_scan(&alpha), "{alpha:?}");
+                let remaining = 0.9 - 0.01 * k as f32;
+                portable.add(&color, &alpha, &trans, remaining);
                 // SAFETY: AVX2 is present.
-                let sums = unsafe { weighted_sums_avx(&color, &alpha, &trans) };
-                assert_eq!(sums, weighted_sums(&color, &alpha, &trans));
+                unsafe { avx.add_avx(&color, &alpha, &trans, remaining) };
+                assert_eq!(avx, portable, "packet {k}");
             }
         }
     }

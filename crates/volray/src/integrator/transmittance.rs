@@ -124,9 +124,7 @@ fn run<T: Voxel>(
         if cells.packets_fit_i32() {
             let skip = accel.empty_space_skipping;
             #[cfg(target_arch = "x86_64")]
-            if std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
+            if super::has_avx2_kernels() {
                 // SAFETY: the CPU supports the features the function is compiled for.
                 return unsafe { packets_avx2(volume, &cells, ray, t, k, cutoff, skip, p, stats) };
             }
@@ -159,7 +157,7 @@ fn run<T: Voxel>(
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
+#[target_feature(enable = "avx2,fma,bmi2,popcnt")]
 #[allow(clippy::too_many_arguments)]
 unsafe fn packets_avx2<T: Voxel>(
     volume: &Volume,
@@ -201,7 +199,7 @@ fn packets<T: Voxel, const AVX: bool>(
     // One packet for the whole run: each iteration replaces its cells and then its corners.
     let mut packet = CellPacket::default();
     loop {
-        let (count, l) = packet_positions(l_origin, dl, k, step, t.max);
+        let (count, l) = packet_positions::<AVX>(l_origin, dl, k, step, t.max);
         if count == 0 {
             return false;
         }
