@@ -148,7 +148,13 @@ impl Scene {
         range: Interval,
     ) -> impl Iterator<Item = (usize, &Volume, Interval)> {
         let mut after = f32::NEG_INFINITY;
+        // Each volume comes at most once (entries strictly increase), so once all have come
+        // there is nothing to scan for (a one-volume scene's ray is then clipped once).
+        let mut returned = 0;
         std::iter::from_fn(move || {
+            if returned == self.volumes.len() {
+                return None;
+            }
             let (index, volume, segment) = self
                 .volumes
                 .iter()
@@ -157,6 +163,7 @@ impl Scene {
                 .filter(|(_, _, seg)| !seg.is_empty() && seg.min > after)
                 .min_by(|a, b| a.2.min.total_cmp(&b.2.min))?;
             after = segment.min;
+            returned += 1;
             Some((index, volume, segment))
         })
     }

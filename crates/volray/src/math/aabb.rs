@@ -35,7 +35,7 @@ impl Aabb {
     /// The part of `range` in which the ray is inside the box (slab method), possibly empty.
     ///
     /// A ray starting inside the box gets `range.min` as its entry. A ray parallel to a face
-    /// (direction component exactly zero) is inside that slab for all `t` when its origin lies
+    /// (direction component zero, or subnormal) is inside that slab for all `t` when its origin lies
     /// in the closed slab and nowhere otherwise; handling it apart avoids the `0 * inf = NaN`
     /// of the plain slab formula for a ray lying in a face plane.
     #[must_use]
@@ -44,7 +44,10 @@ impl Aabb {
         for axis in 0..3 {
             let (o, d) = (ray.origin[axis], ray.dir[axis]);
             let (lo, hi) = (self.min[axis], self.max[axis]);
-            if d == 0.0 {
+            // A direction component below the smallest normal float is parallel to the slab:
+            // its reciprocal would overflow (and `0 * inf` make a NaN), while the slab's t
+            // range then is the whole line or nothing, which the parallel test gives.
+            if d.abs() < f32::MIN_POSITIVE {
                 if o < lo || o > hi {
                     return Interval::EMPTY;
                 }
@@ -52,8 +55,11 @@ impl Aabb {
             }
             let inv = 1.0 / d;
             let (t0, t1) = ((lo - o) * inv, (hi - o) * inv);
-            out.min = out.min.max(t0.min(t1));
-            out.max = out.max.min(t0.max(t1));
+            // Finite here (for finite rays), so plain compares replace `f32::min`/`max`,
+            // whose NaN rules cost a compare and a blend each.
+            let (near, far) = if t0 < t1 { (t0, t1) } else { (t1, t0) };
+            out.min = if near > out.min { near } else { out.min };
+            out.max = if far < out.max { far } else { out.max };
         }
         out
     }
@@ -109,6 +115,23 @@ mod tests {
         // Exactly in the face plane counts as inside (closed box).
         let on_face = Ray::new(Vec3::new(-1.0, 1.0, 0.25), Vec3::X);
         assert!(!unit_box().clip(&on_face, Interval::POSITIVE).is_empty());
+        // A subnormal direction component is parallel too: in the face plane it neither
+        // makes a NaN nor misses, and off the slab it misses.
+        let tiny = Vec3::new(1.0, 1e-40, 0.0);
+        let grazing = Ray {
+            origin: Vec3::new(-1.0, 1.0, 0.25),
+            dir: tiny,
+        };
+        let i = unit_box().clip(&grazing, Interval::POSITIVE);
+        assert!(
+            (i.min - 1.0).abs() < 1e-6 && (i.max - 2.0).abs() < 1e-6,
+            "{i:?}"
+        );
+        let off = Ray {
+            origin: Vec3::new(-1.0, 1.5, 0.25),
+            dir: tiny,
+        };
+        assert!(unit_box().clip(&off, Interval::POSITIVE).is_empty());
     }
 
     #[test]
