@@ -275,7 +275,9 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         }
         packet.base = base;
         for i in 0..LANES {
-            packet.offset[i] = offset[i] as usize;
+            // Non-negative, so widened as unsigned: a lane then becomes an address by a plain
+            // 32-bit extract, with no sign extension per lane where it is used.
+            packet.offset[i] = offset[i] as u32 as usize;
         }
     }
 

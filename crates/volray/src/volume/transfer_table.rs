@@ -127,13 +127,16 @@ impl TransferTable {
                 _mm256_set1_epi32(TABLE_SIZE as i32 - 2),
             );
             let f = _mm256_sub_ps(x, _mm256_cvtepi32_ps(index));
-            let mut idx = [0i32; 8];
+            // Byte offsets of the entries (16 bytes each), as unsigned 32-bit lanes: the index
+            // is in [0, TABLE_SIZE - 2], so the shift cannot overflow and each lane widens to
+            // an address by a plain 32-bit move (no sign extension, no 64-bit shifts).
+            let mut byte = [0u32; 8];
             let mut fr = [0.0f32; 8];
-            _mm256_storeu_si256(idx.as_mut_ptr().cast(), index);
+            _mm256_storeu_si256(byte.as_mut_ptr().cast(), _mm256_slli_epi32::<4>(index));
             _mm256_storeu_ps(fr.as_mut_ptr(), f);
-            let base = self.entries.as_ptr().cast::<f32>();
+            let base = self.entries.as_ptr().cast::<u8>();
             let entry = |lane: usize| {
-                let e = base.add(4 * idx[lane] as usize);
+                let e = base.add(byte[lane] as usize).cast::<f32>();
                 let (a, b) = (_mm_loadu_ps(e), _mm_loadu_ps(e.add(4)));
                 _mm_add_ps(a, _mm_mul_ps(_mm_sub_ps(b, a), _mm_set1_ps(fr[lane])))
             };
