@@ -104,7 +104,46 @@ impl MacrocellIter {
         }
         (t0, index)
     }
+
+    /// Leaps past the cube of macrocells within Chebyshev distance `r - 1` of the current one
+    /// (all active when its clearance is `r`): to where the ray leaves the cube, the `r`-th
+    /// boundary crossing along some axis, or to the end of the walk. The crossings on the
+    /// other axes before that point are made at once, so the walk goes on from the macrocell
+    /// the ray enters there (up to float rounding, which the ranges' padding absorbs, as for
+    /// the step by step walk).
+    #[inline]
+    fn leap(&mut self, r: u8) {
+        let inside = f32::from(r - 1);
+        let exit = |a: usize| self.t_next[a] + inside * self.t_delta[a];
+        let t_exit = exit(0).min(exit(1)).min(exit(2));
+        // (t_next and t_delta are numbers or +inf, never NaN, so neither is t_exit.)
+        if t_exit >= self.t_end {
+            self.t = self.t_end;
+            return;
+        }
+        for a in 0..3 {
+            if self.t_next[a] >= t_exit {
+                continue;
+            }
+            // Crossings at t_next + m t_delta (m = 0, 1, ...) before t_exit; at most r.
+            let n = (((t_exit - self.t_next[a]) / self.t_delta[a]) as i64 + 1).min(i64::from(r));
+            let cell = self.cell[a] + n * self.step[a];
+            if (cell as u64) >= self.dims[a] as u64 {
+                // Out of the grid a rounding step short of t_end, as in `advance`.
+                self.t = self.t_end;
+                return;
+            }
+            self.cell[a] = cell;
+            self.index += n * self.index_step[a];
+            self.t_next[a] += n as f32 * self.t_delta[a];
+        }
+        self.t = if t_exit > self.t { t_exit } else { self.t };
+    }
 }
+
+/// The clearance from which the run walker leaps ([`MacrocellGrid::clearance`]): a leap costs
+/// about as much as a few steps, so cubes of 5^3 macrocells and more are crossed in one.
+const LEAP_CLEARANCE: u8 = 3;
 
 impl Iterator for MacrocellIter {
     type Item = MacrocellSpan;
@@ -137,8 +176,16 @@ pub fn for_each_active_run(
     let mut it = MacrocellIter::new(grid, lattice, ray, segment);
     let mut open: Option<f32> = None;
     while it.t < it.t_end {
-        let (t0, index) = it.advance();
-        if grid.is_active(index) {
+        // The current macrocell's clearance (zero: inactive).
+        let r = grid.clearance(it.index as usize);
+        if r >= LEAP_CLEARANCE {
+            // Deep in active space: the run goes on at least to the far side of the cube.
+            open.get_or_insert(it.t);
+            it.leap(r);
+            continue;
+        }
+        let (t0, _) = it.advance();
+        if r > 0 {
             open.get_or_insert(t0);
         } else if let Some(start) = open.take()
             && f(Interval::new(start, t0))
@@ -239,46 +286,91 @@ mod tests {
         }
     }
 
+    /// Activity masks over `m`: runs of both kinds with the grid's first and last cells off;
+    /// a small inactive block in active space (deep clearances, so the walker leaps); all
+    /// active (the cap clearance).
+    fn masks(m: &MacrocellGrid) -> Vec<Vec<bool>> {
+        let [nx, ny, nz] = m.dims();
+        let n = nx * ny * nz;
+        let mixed = (0..n)
+            .map(|i| (i * 7 + i / 3) % 5 < 3 && i != 0 && i + 1 != n)
+            .collect();
+        let block = (0..n)
+            .map(|i| {
+                let (x, y, z) = (i % nx, (i / nx) % ny, i / (nx * ny));
+                !(x == nx / 3 && y <= ny / 2 && z >= nz / 2)
+            })
+            .collect();
+        vec![mixed, block, vec![true; n]]
+    }
+
+    #[test]
+    fn clearance_is_the_chebyshev_distance_to_inactive_space() {
+        let (_, data) = field();
+        let mut m = MacrocellGrid::build(&data, 2);
+        let [nx, ny, nz] = m.dims();
+        assert!((0..nx * ny * nz).all(|i| m.clearance(i) == u8::MAX));
+        let mask = &masks(&m)[1];
+        for (i, &a) in mask.iter().enumerate() {
+            m.set_active(i, a);
+        }
+        let at = |i: usize| [i % nx, (i / nx) % ny, i / (nx * ny)];
+        for i in 0..nx * ny * nz {
+            // Brute force: the distance to the nearest inactive macrocell.
+            let p = at(i);
+            let d = (0..nx * ny * nz)
+                .filter(|&j| !mask[j])
+                .map(|j| (0..3).map(|a| p[a].abs_diff(at(j)[a])).max().unwrap())
+                .min()
+                .unwrap();
+            assert_eq!(usize::from(m.clearance(i)), d, "macrocell {p:?}");
+        }
+    }
+
     #[test]
     fn active_runs_are_the_merged_active_spans() {
         let (lattice, data) = field();
         for cells in [2, 4, 8] {
             let mut m = MacrocellGrid::build(&data, cells);
-            let [nx, ny, nz] = m.dims();
-            for i in 0..nx * ny * nz {
-                // A mask with runs of both kinds, and the grid's first and last cells off.
-                m.set_active(
-                    i,
-                    (i * 7 + i / 3) % 5 < 3 && i != 0 && i + 1 != nx * ny * nz,
-                );
-            }
-            for ray in rays() {
-                let segment = lattice.bounds().clip(&ray, Interval::POSITIVE);
-                // The runs as the span iterator gives them, merged by hand.
-                let mut expected: Vec<Interval> = Vec::new();
-                let mut open = false;
-                for s in MacrocellIter::new(&m, &lattice, &ray, segment) {
-                    match (m.is_active(s.index), open) {
-                        (true, true) => expected.last_mut().unwrap().max = s.t.max,
-                        (true, false) => expected.push(s.t),
-                        _ => {}
-                    }
-                    open = m.is_active(s.index);
+            for mask in masks(&m) {
+                for (i, &a) in mask.iter().enumerate() {
+                    m.set_active(i, a);
                 }
-                let mut runs = Vec::new();
-                assert!(!for_each_active_run(&m, &lattice, &ray, segment, |r| {
-                    runs.push(r);
-                    false
-                }));
-                assert_eq!(runs, expected, "cells {cells}, {ray:?}");
-                // Stopping at the first run stops the walk.
-                if !expected.is_empty() {
-                    let mut calls = 0;
-                    assert!(for_each_active_run(&m, &lattice, &ray, segment, |_| {
-                        calls += 1;
-                        true
+                for ray in rays() {
+                    let segment = lattice.bounds().clip(&ray, Interval::POSITIVE);
+                    // The runs as the span iterator gives them, merged by hand.
+                    let mut expected: Vec<Interval> = Vec::new();
+                    let mut open = false;
+                    for s in MacrocellIter::new(&m, &lattice, &ray, segment) {
+                        match (m.is_active(s.index), open) {
+                            (true, true) => expected.last_mut().unwrap().max = s.t.max,
+                            (true, false) => expected.push(s.t),
+                            _ => {}
+                        }
+                        open = m.is_active(s.index);
+                    }
+                    let mut runs = Vec::new();
+                    assert!(!for_each_active_run(&m, &lattice, &ray, segment, |r| {
+                        runs.push(r);
+                        false
                     }));
-                    assert_eq!(calls, 1);
+                    // The same runs; where the walker leapt, its later boundary crossings are
+                    // computed at once rather than step by step, so equal up to float rounding.
+                    assert_eq!(runs.len(), expected.len(), "cells {cells}, {ray:?}");
+                    let tol = 1e-5 * (1.0 + segment.max.abs());
+                    for (r, e) in runs.iter().zip(&expected) {
+                        let close = (r.min - e.min).abs() <= tol && (r.max - e.max).abs() <= tol;
+                        assert!(close, "cells {cells}, {ray:?}: {r:?} against {e:?}");
+                    }
+                    // Stopping at the first run stops the walk.
+                    if !expected.is_empty() {
+                        let mut calls = 0;
+                        assert!(for_each_active_run(&m, &lattice, &ray, segment, |_| {
+                            calls += 1;
+                            true
+                        }));
+                        assert_eq!(calls, 1);
+                    }
                 }
             }
         }

@@ -21,6 +21,8 @@ pub struct MacrocellGrid {
     dims: [usize; 3],
     ranges: Vec<(f32, f32)>,
     active: Vec<bool>,
+    /// Per macrocell, how far the active ones around it reach: see [`MacrocellGrid::clearance`].
+    clearance: Vec<u8>,
     majorants: Vec<f32>,
     global_majorant: f32,
 }
@@ -35,14 +37,17 @@ impl MacrocellGrid {
         let ranges = with_grid!(data, g => ranges(g, cells, dims));
         let active = vec![true; ranges.len()];
         let majorants = vec![f32::INFINITY; ranges.len()];
-        MacrocellGrid {
+        let mut grid = MacrocellGrid {
             cells,
             dims,
             ranges,
             active,
+            clearance: Vec::new(),
             majorants,
             global_majorant: f32::INFINITY,
-        }
+        };
+        grid.update_clearance();
+        grid
     }
 
     /// Lattice cells per macrocell edge.
@@ -77,10 +82,77 @@ impl MacrocellGrid {
         self.active[index]
     }
 
+    /// The macrocell's clearance `r`: every macrocell within Chebyshev distance `r - 1` of it
+    /// (the cube of `2r - 1` macrocells around it, clipped to the grid) is active, and one at
+    /// distance `r` is not (or the cube reached the cap of 255). Zero for an inactive
+    /// macrocell. The run walker crosses such a cube in one step instead of macrocell by
+    /// macrocell (space leaping through active space: it only merges runs, so it skips nothing).
+    #[must_use]
+    #[inline]
+    pub fn clearance(&self, index: usize) -> u8 {
+        self.clearance[index]
+    }
+
     /// Sets one macrocell's activity (tests of the walkers over given masks).
     #[cfg(test)]
     pub(crate) fn set_active(&mut self, index: usize, active: bool) {
         self.active[index] = active;
+        self.update_clearance();
+    }
+
+    /// Recomputes the clearances from the activity mask by repeated erosion: a macrocell's
+    /// clearance is 1 + the number of 3x3x3 erosions of the active set it survives (cells
+    /// beyond the grid count as active, since no segment reaches them). Each erosion runs
+    /// separably along x, y and z; the grids are small (16^3 for a 256^3 volume).
+    fn update_clearance(&mut self) {
+        let [nx, ny, nz] = self.dims;
+        let mut alive = self.active.clone();
+        self.clearance = alive.iter().map(|&a| u8::from(a)).collect();
+        let idx = |i: usize, j: usize, k: usize| i + nx * (j + ny * k);
+        let mut next = alive.clone();
+        for level in 2..=u8::MAX {
+            // Erode along one axis: a cell stays alive when it and both neighbours are.
+            let erode = |from: &[bool], to: &mut [bool], axis: usize| {
+                for k in 0..nz {
+                    for j in 0..ny {
+                        for i in 0..nx {
+                            let c = [i, j, k];
+                            let n = [nx, ny, nz][axis];
+                            let at = |d: isize| {
+                                let mut q = c;
+                                let v = c[axis] as isize + d;
+                                if v < 0 || v >= n as isize {
+                                    return true;
+                                }
+                                q[axis] = v as usize;
+                                from[idx(q[0], q[1], q[2])]
+                            };
+                            to[idx(i, j, k)] = at(0) && at(-1) && at(1);
+                        }
+                    }
+                }
+            };
+            let before = alive.clone();
+            erode(&alive, &mut next, 0);
+            erode(&next, &mut alive, 1);
+            erode(&alive, &mut next, 2);
+            std::mem::swap(&mut alive, &mut next);
+            if alive == before {
+                // Nothing eroded (every cell alive is far from any inactive one, or none is
+                // left): the survivors keep surviving, so they take the cap at once.
+                for (c, &a) in self.clearance.iter_mut().zip(&alive) {
+                    if a {
+                        *c = u8::MAX;
+                    }
+                }
+                break;
+            }
+            for (c, &a) in self.clearance.iter_mut().zip(&alive) {
+                if a {
+                    *c = level;
+                }
+            }
+        }
     }
 
     /// The largest `sigma_t` a sample in the macrocell can have (the local majorant of the
@@ -120,6 +192,7 @@ impl MacrocellGrid {
         for (active, &(lo, hi)) in self.active.iter_mut().zip(&self.ranges) {
             *active = exact.max_alpha(lo, hi) > 0.0 || table.max_alpha(lo, hi) > 0.0;
         }
+        self.update_clearance();
     }
 }
 
