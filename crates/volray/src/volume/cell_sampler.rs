@@ -233,6 +233,30 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         }
     }
 
+    /// [`CellSampler::is_interior_avx`] axis by axis: whether every lane's base index along
+    /// each axis is in `[1, n - 3]`.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 (inlined into AVX2 code such as `gradients_avx`).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    unsafe fn interior_axes_avx(&self, packet: &CellPacket) -> [bool; 3] {
+        use std::arch::x86_64::*;
+        let mut out = [false; 3];
+        // SAFETY: AVX2 is present; each load covers one [i32; 8] array.
+        unsafe {
+            for (axis, inside) in out.iter_mut().enumerate() {
+                let b = _mm256_loadu_si256(packet.base[axis].as_ptr().cast());
+                let top = self.n[axis] as i32 - 2;
+                let below = _mm256_cmpgt_epi32(_mm256_set1_epi32(1), b);
+                let above = _mm256_cmpgt_epi32(b, _mm256_set1_epi32(top - 1));
+                let face = _mm256_or_si256(below, above);
+                *inside = _mm256_testz_si256(face, face) == 1;
+            }
+        }
+        out
+    }
+
     /// The cells of a packet of samples at lattice coordinates `l` (x, y, z lanes): base
     /// indices, voxel offsets and fractions, lane by lane the same operations as
     /// [`CellSampler::cell`]. No voxel is read yet, so a caller can skip empty cells first.
@@ -402,7 +426,21 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
                 ]
             };
         }
+        // A packet at a face is usually inside along the other two axes: those take the
+        // interior path (the same bits, tested), the face axis the per-lane steps below.
+        // SAFETY (both): this function requires AVX2; the interior axes were just checked.
+        let interior = unsafe { self.interior_axes_avx(packet) };
         for axis in 0..3 {
+            if interior[axis] {
+                out[axis] = unsafe {
+                    match axis {
+                        0 => self.interior_axis_avx::<0>(packet),
+                        1 => self.interior_axis_avx::<1>(packet),
+                        _ => self.interior_axis_avx::<2>(packet),
+                    }
+                };
+                continue;
+            }
             let mut w_below = [0.0f32; LANES];
             let mut w_above = [0.0f32; LANES];
             let mut steps = [(0usize, 0usize); LANES];
@@ -673,6 +711,13 @@ mod tests {
         }
         packet_equals_single_samples(&grid, faces, false);
         packet_equals_single_samples(&grid, inside, true);
+        // At a face along one axis only: the other two take the interior path on their own
+        // (`interior_axes_avx`).
+        for axis in 0..3 {
+            let mut one_face = inside;
+            one_face[axis] = faces[0];
+            packet_equals_single_samples(&grid, one_face, false);
+        }
     }
 
     fn packet_equals_single_samples<T: Voxel>(
