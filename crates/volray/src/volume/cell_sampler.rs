@@ -168,7 +168,6 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     unsafe fn interior_axis_avx<const AXIS: usize>(&self, packet: &CellPacket) -> [f32; LANES] {
-        use std::arch::x86_64::*;
         let (o, lines) = (&packet.offset, self.lines[AXIS]);
         let stride = [1, self.stride_y, self.stride_z][AXIS];
         // SAFETY (each arm): the caller guarantees AVX2; interior cells have both neighbours
@@ -200,11 +199,11 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
             },
             Narrow::Other => self.neighbours(packet, AXIS, &[(1, 2); LANES]),
         };
-        // SAFETY: the caller guarantees AVX. The same product `0.5 * inv_h` the faces' lanes
-        // take.
+        // SAFETY: the caller guarantees AVX. Central differences on every lane: the halving
+        // moves into the one scale after the blend (exact, as halving is).
         unsafe {
-            let w = _mm256_set1_ps(0.5 * self.inv_cellsize[AXIS]);
-            axis_gradient_avx(packet, AXIS, &below, &above, w, w)
+            let scale = 0.5 * self.inv_cellsize[AXIS];
+            axis_gradient_avx(packet, AXIS, &below, &above, None, scale)
         }
     }
 
@@ -449,8 +448,8 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
                 let b = packet.base[axis][i] as usize;
                 // One step outside the cell, clamped at the lattice faces (one-sided there).
                 let (dm, dp) = (usize::from(b > 0), if b + 2 < self.n[axis] { 2 } else { 1 });
-                w_below[i] = if dm == 1 { 0.5 * inv_h } else { inv_h };
-                w_above[i] = if dp == 2 { 0.5 * inv_h } else { inv_h };
+                w_below[i] = if dm == 1 { 0.5 } else { 1.0 };
+                w_above[i] = if dp == 2 { 0.5 } else { 1.0 };
                 steps[i] = (dm, dp);
             }
             // SAFETY (each arm): this function requires AVX2; the neighbours are inside the
@@ -478,7 +477,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
                     _mm256_loadu_ps(w_below.as_ptr()),
                     _mm256_loadu_ps(w_above.as_ptr()),
                 );
-                axis_gradient_avx(packet, axis, &below, &above, wm, wp)
+                axis_gradient_avx(packet, axis, &below, &above, Some((wm, wp)), inv_h)
             };
         }
         out
@@ -538,8 +537,8 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
                 let i = dz * 4 + dy * 2;
                 let below = self.at(row - dxm);
                 let above = self.at(row + dxp);
-                g[i].x = (v[i + 1] - below) * inv_h.x / (1 + dxm) as f32;
-                g[i + 1].x = (above - v[i]) * inv_h.x / dxp as f32;
+                g[i].x = (v[i + 1] - below) / (1 + dxm) as f32;
+                g[i + 1].x = (above - v[i]) / dxp as f32;
             }
         }
         for dz in 0..2 {
@@ -548,8 +547,8 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
                 let i = dz * 4 + dx;
                 let below = self.at(col - dym * sy);
                 let above = self.at(col + dyp * sy);
-                g[i].y = (v[i + 2] - below) * inv_h.y / (1 + dym) as f32;
-                g[i + 2].y = (above - v[i]) * inv_h.y / dyp as f32;
+                g[i].y = (v[i + 2] - below) / (1 + dym) as f32;
+                g[i + 2].y = (above - v[i]) / dyp as f32;
             }
         }
         for dy in 0..2 {
@@ -558,11 +557,13 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
                 let i = dy * 2 + dx;
                 let below = self.at(pillar - dzm * sz);
                 let above = self.at(pillar + dzp * sz);
-                g[i].z = (v[i + 4] - below) * inv_h.z / (1 + dzm) as f32;
-                g[i + 4].z = (above - v[i]) * inv_h.z / dzp as f32;
+                g[i].z = (v[i + 4] - below) / (1 + dzm) as f32;
+                g[i + 4].z = (above - v[i]) / dzp as f32;
             }
         }
-        blend8(g, c.frac)
+        // The cell size scales the blend, not each difference: one multiply per axis instead
+        // of eight, the same up to rounding (the divisions by 1 or 2 above are exact).
+        blend8(g, c.frac) * inv_h
     }
 }
 
@@ -618,7 +619,9 @@ unsafe fn blend_lanes_avx(c: &[[f32; LANES]; 8], frac: &[[f32; LANES]; 3]) -> [f
 }
 
 /// One axis of the packet gradient: the corner differences along `axis` (`(c1 - below) * wm`
-/// at the low corner of each line, `(above - c0) * wp` at the high one) blended trilinearly.
+/// at the low corner of each line, `(above - c0) * wp` at the high one, with `wm`, `wp` 1 or
+/// 1/2 per lane; both 1 when `halves` is `None`) blended trilinearly, then times `scale`. Like
+/// the scalar gradient: halving is exact, so it commutes with the blend.
 ///
 /// # Safety
 /// The CPU must support AVX (inlined into AVX2 code).
@@ -629,8 +632,8 @@ unsafe fn axis_gradient_avx(
     axis: usize,
     below: &[[f32; LANES]; 4],
     above: &[[f32; LANES]; 4],
-    wm: std::arch::x86_64::__m256,
-    wp: std::arch::x86_64::__m256,
+    halves: Option<(std::arch::x86_64::__m256, std::arch::x86_64::__m256)>,
+    scale: f32,
 ) -> [f32; LANES] {
     use std::arch::x86_64::*;
     let c = &packet.corners;
@@ -642,16 +645,23 @@ unsafe fn axis_gradient_avx(
         for (line, &k0) in LINE_CORNERS[axis].iter().enumerate() {
             let k1 = k0 + bit;
             let (c0, c1) = (load(&c[k0]), load(&c[k1]));
-            _mm256_storeu_ps(
-                g[k0].as_mut_ptr(),
-                _mm256_mul_ps(_mm256_sub_ps(c1, load(&below[line])), wm),
+            let (mut low, mut high) = (
+                _mm256_sub_ps(c1, load(&below[line])),
+                _mm256_sub_ps(load(&above[line]), c0),
             );
-            _mm256_storeu_ps(
-                g[k1].as_mut_ptr(),
-                _mm256_mul_ps(_mm256_sub_ps(load(&above[line]), c0), wp),
-            );
+            if let Some((wm, wp)) = halves {
+                (low, high) = (_mm256_mul_ps(low, wm), _mm256_mul_ps(high, wp));
+            }
+            _mm256_storeu_ps(g[k0].as_mut_ptr(), low);
+            _mm256_storeu_ps(g[k1].as_mut_ptr(), high);
         }
-        blend_lanes_avx(&g, &packet.frac)
+        let blended = _mm256_loadu_ps(blend_lanes_avx(&g, &packet.frac).as_ptr());
+        let mut out = [0.0f32; LANES];
+        _mm256_storeu_ps(
+            out.as_mut_ptr(),
+            _mm256_mul_ps(blended, _mm256_set1_ps(scale)),
+        );
+        out
     }
 }
 
