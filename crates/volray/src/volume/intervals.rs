@@ -2,6 +2,7 @@
 //! crosses, yielding one t range per macrocell. The ray marcher uses it to skip inactive
 //! macrocells; shadow rays and trackers will walk the same iterator.
 
+use super::macrocell::CLEARANCE_INACTIVE;
 use super::{Lattice, MacrocellGrid};
 use crate::math::{Interval, Ray};
 
@@ -141,8 +142,9 @@ impl MacrocellIter {
     }
 }
 
-/// The clearance from which the run walker leaps ([`MacrocellGrid::clearance`]): a leap costs
-/// about as much as a few steps, so cubes of 5^3 macrocells and more are crossed in one.
+/// The clearance from which the run walker leaps ([`MacrocellGrid::clearance`]), through
+/// active or inactive space: a leap costs about as much as a few steps, so cubes of 5^3
+/// macrocells and more are crossed in one.
 const LEAP_CLEARANCE: u8 = 3;
 
 impl Iterator for MacrocellIter {
@@ -176,16 +178,26 @@ pub fn for_each_active_run(
     let mut it = MacrocellIter::new(grid, lattice, ray, segment);
     let mut open: Option<f32> = None;
     while it.t < it.t_end {
-        // The current macrocell's clearance (zero: inactive).
-        let r = grid.clearance(it.index as usize);
+        // The current macrocell's activity and clearance, from one byte.
+        let code = grid.clearance_code(it.index as usize);
+        let active = code & CLEARANCE_INACTIVE == 0;
+        let r = code & !CLEARANCE_INACTIVE;
         if r >= LEAP_CLEARANCE {
-            // Deep in active space: the run goes on at least to the far side of the cube.
-            open.get_or_insert(it.t);
+            // Deep in active space the run goes on at least to the far side of the cube;
+            // deep in inactive space a run open so far ends here, and nothing starts until
+            // the far side.
+            if active {
+                open.get_or_insert(it.t);
+            } else if let Some(start) = open.take()
+                && f(Interval::new(start, it.t))
+            {
+                return true;
+            }
             it.leap(r);
             continue;
         }
         let (t0, _) = it.advance();
-        if r > 0 {
+        if active {
             open.get_or_insert(t0);
         } else if let Some(start) = open.take()
             && f(Interval::new(start, t0))
@@ -295,13 +307,15 @@ mod tests {
         let mixed = (0..n)
             .map(|i| (i * 7 + i / 3) % 5 < 3 && i != 0 && i + 1 != n)
             .collect();
-        let block = (0..n)
+        let block: Vec<bool> = (0..n)
             .map(|i| {
                 let (x, y, z) = (i % nx, (i / nx) % ny, i / (nx * ny));
                 !(x == nx / 3 && y <= ny / 2 && z >= nz / 2)
             })
             .collect();
-        vec![mixed, block, vec![true; n]]
+        // And its complement: deep inactive space around a small active block.
+        let hole = block.iter().map(|a| !a).collect();
+        vec![mixed, block, hole, vec![true; n], vec![false; n]]
     }
 
     #[test]
@@ -309,21 +323,24 @@ mod tests {
         let (_, data) = field();
         let mut m = MacrocellGrid::build(&data, 2);
         let [nx, ny, nz] = m.dims();
-        assert!((0..nx * ny * nz).all(|i| m.clearance(i) == u8::MAX));
-        let mask = &masks(&m)[1];
-        for (i, &a) in mask.iter().enumerate() {
-            m.set_active(i, a);
-        }
+        // All active: the cap.
+        assert!((0..nx * ny * nz).all(|i| m.clearance(i) == 127 && m.is_active(i)));
         let at = |i: usize| [i % nx, (i / nx) % ny, i / (nx * ny)];
-        for i in 0..nx * ny * nz {
-            // Brute force: the distance to the nearest inactive macrocell.
-            let p = at(i);
-            let d = (0..nx * ny * nz)
-                .filter(|&j| !mask[j])
-                .map(|j| (0..3).map(|a| p[a].abs_diff(at(j)[a])).max().unwrap())
-                .min()
-                .unwrap();
-            assert_eq!(usize::from(m.clearance(i)), d, "macrocell {p:?}");
+        for mask in &masks(&m)[1..3] {
+            for (i, &a) in mask.iter().enumerate() {
+                m.set_active(i, a);
+            }
+            for i in 0..nx * ny * nz {
+                // Brute force: the distance to the nearest macrocell of the other kind.
+                let p = at(i);
+                let d = (0..nx * ny * nz)
+                    .filter(|&j| mask[j] != mask[i])
+                    .map(|j| (0..3).map(|a| p[a].abs_diff(at(j)[a])).max().unwrap())
+                    .min()
+                    .unwrap();
+                assert_eq!(m.is_active(i), mask[i]);
+                assert_eq!(usize::from(m.clearance(i)), d, "macrocell {p:?}");
+            }
         }
     }
 

@@ -83,13 +83,21 @@ impl MacrocellGrid {
     }
 
     /// The macrocell's clearance `r`: every macrocell within Chebyshev distance `r - 1` of it
-    /// (the cube of `2r - 1` macrocells around it, clipped to the grid) is active, and one at
-    /// distance `r` is not (or the cube reached the cap of 255). Zero for an inactive
-    /// macrocell. The run walker crosses such a cube in one step instead of macrocell by
-    /// macrocell (space leaping through active space: it only merges runs, so it skips nothing).
+    /// (the cube of `2r - 1` macrocells around it, clipped to the grid) has its activity, and
+    /// one at distance `r` has not (or the cube reached the cap of 127). The run walker crosses
+    /// such a cube in one leap instead of macrocell by macrocell: through active space it only
+    /// merges a run, through inactive space it skips what it would have skipped anyway.
     #[must_use]
     #[inline]
     pub fn clearance(&self, index: usize) -> u8 {
+        self.clearance[index] & CLEARANCE_DISTANCE
+    }
+
+    /// Activity and clearance in one byte: bit 7 set for an inactive macrocell, the clearance
+    /// in the low 7 bits (the run walker reads both with one load).
+    #[must_use]
+    #[inline]
+    pub(crate) fn clearance_code(&self, index: usize) -> u8 {
         self.clearance[index]
     }
 
@@ -100,59 +108,18 @@ impl MacrocellGrid {
         self.update_clearance();
     }
 
-    /// Recomputes the clearances from the activity mask by repeated erosion: a macrocell's
-    /// clearance is 1 + the number of 3x3x3 erosions of the active set it survives (cells
-    /// beyond the grid count as active, since no segment reaches them). Each erosion runs
-    /// separably along x, y and z; the grids are small (16^3 for a 256^3 volume).
+    /// Recomputes the clearances from the activity mask ([`chebyshev_clearance`] of the
+    /// active and of the inactive macrocells).
     fn update_clearance(&mut self) {
-        let [nx, ny, nz] = self.dims;
-        let mut alive = self.active.clone();
-        self.clearance = alive.iter().map(|&a| u8::from(a)).collect();
-        let idx = |i: usize, j: usize, k: usize| i + nx * (j + ny * k);
-        let mut next = alive.clone();
-        for level in 2..=u8::MAX {
-            // Erode along one axis: a cell stays alive when it and both neighbours are.
-            let erode = |from: &[bool], to: &mut [bool], axis: usize| {
-                for k in 0..nz {
-                    for j in 0..ny {
-                        for i in 0..nx {
-                            let c = [i, j, k];
-                            let n = [nx, ny, nz][axis];
-                            let at = |d: isize| {
-                                let mut q = c;
-                                let v = c[axis] as isize + d;
-                                if v < 0 || v >= n as isize {
-                                    return true;
-                                }
-                                q[axis] = v as usize;
-                                from[idx(q[0], q[1], q[2])]
-                            };
-                            to[idx(i, j, k)] = at(0) && at(-1) && at(1);
-                        }
-                    }
-                }
-            };
-            let before = alive.clone();
-            erode(&alive, &mut next, 0);
-            erode(&next, &mut alive, 1);
-            erode(&alive, &mut next, 2);
-            std::mem::swap(&mut alive, &mut next);
-            if alive == before {
-                // Nothing eroded (every cell alive is far from any inactive one, or none is
-                // left): the survivors keep surviving, so they take the cap at once.
-                for (c, &a) in self.clearance.iter_mut().zip(&alive) {
-                    if a {
-                        *c = u8::MAX;
-                    }
-                }
-                break;
-            }
-            for (c, &a) in self.clearance.iter_mut().zip(&alive) {
-                if a {
-                    *c = level;
-                }
-            }
-        }
+        let inactive: Vec<bool> = self.active.iter().map(|a| !a).collect();
+        let to_inactive = chebyshev_clearance(&self.active, self.dims);
+        let to_active = chebyshev_clearance(&inactive, self.dims);
+        self.clearance = self
+            .active
+            .iter()
+            .zip(to_inactive.iter().zip(&to_active))
+            .map(|(&a, (&r, &e))| if a { r } else { CLEARANCE_INACTIVE | e })
+            .collect();
     }
 
     /// The largest `sigma_t` a sample in the macrocell can have (the local majorant of the
@@ -194,6 +161,68 @@ impl MacrocellGrid {
         }
         self.update_clearance();
     }
+}
+
+/// The bit of a clearance code that marks an inactive macrocell.
+pub(crate) const CLEARANCE_INACTIVE: u8 = 0x80;
+/// The bits of a clearance code that hold the clearance (at most 127).
+const CLEARANCE_DISTANCE: u8 = 0x7f;
+
+/// For each cell of `set` (a mask over a grid of `dims` cells), 1 + the number of 3x3x3
+/// erosions of the set it survives, capped at 127: the Chebyshev distance to the nearest cell
+/// outside the set (cells beyond the grid count as in the set, since no segment reaches them).
+/// Zero for cells outside the set. Each erosion runs separably along x, y and z; the grids are
+/// small (16^3 for a 256^3 volume), and the erosions stop as soon as one changes nothing.
+fn chebyshev_clearance(set: &[bool], dims: [usize; 3]) -> Vec<u8> {
+    let [nx, ny, nz] = dims;
+    let idx = |i: usize, j: usize, k: usize| i + nx * (j + ny * k);
+    let mut alive = set.to_vec();
+    let mut out: Vec<u8> = alive.iter().map(|&a| u8::from(a)).collect();
+    let mut next = alive.clone();
+    // Erode along one axis: a cell stays alive when it and both neighbours are.
+    let erode = |from: &[bool], to: &mut [bool], axis: usize| {
+        let n = dims[axis];
+        for k in 0..nz {
+            for j in 0..ny {
+                for i in 0..nx {
+                    let c = [i, j, k];
+                    let at = |d: isize| {
+                        let v = c[axis] as isize + d;
+                        if v < 0 || v >= n as isize {
+                            return true;
+                        }
+                        let mut q = c;
+                        q[axis] = v as usize;
+                        from[idx(q[0], q[1], q[2])]
+                    };
+                    to[idx(i, j, k)] = at(0) && at(-1) && at(1);
+                }
+            }
+        }
+    };
+    for level in 2..=CLEARANCE_DISTANCE {
+        let before = alive.clone();
+        erode(&alive, &mut next, 0);
+        erode(&next, &mut alive, 1);
+        erode(&alive, &mut next, 2);
+        std::mem::swap(&mut alive, &mut next);
+        if alive == before {
+            // Nothing eroded (every cell left is far from the set's outside, or none is
+            // left): the survivors keep surviving, so they take the cap at once.
+            for (c, &a) in out.iter_mut().zip(&alive) {
+                if a {
+                    *c = CLEARANCE_DISTANCE;
+                }
+            }
+            break;
+        }
+        for (c, &a) in out.iter_mut().zip(&alive) {
+            if a {
+                *c = level;
+            }
+        }
+    }
+    out
 }
 
 /// The padded, widened value range of every macrocell, in two separable passes per layer of
