@@ -62,9 +62,15 @@ impl MacrocellIter {
             },
         };
         for axis in 0..3 {
-            // Truncation clamped at 0 equals the floor clamped at 0 (they differ only below
-            // 0, and NaN truncates to 0 as its floor does); `floor` would be a libm call.
-            let cell = (start[axis] as i64).clamp(0, dims[axis] as i64 - 1);
+            // The floor of the start clamped to the grid: clamped first (NaN to 0), in floats,
+            // then truncated, which is the floor at and above 0. (`floor` would be a libm call,
+            // and a saturating `as i64` plus an integer clamp cost twice the instructions.)
+            let top = (dims[axis] - 1) as f32;
+            let s = start[axis];
+            let s = if s > 0.0 { s } else { 0.0 };
+            let s = if s < top { s } else { top };
+            // SAFETY: s is finite and in [0, dims - 1], which an i64 holds.
+            let cell = unsafe { s.to_int_unchecked::<i64>() };
             it.cell[axis] = cell;
             let d = ray.dir[axis];
             if d == 0.0 {
