@@ -88,11 +88,12 @@ unsafe fn fast_run_avx2<T: Voxel>(
     }
 }
 
-/// The fast sample loop, [`LANES`] samples at a time (`AVX`: use the explicit AVX blend): positions `l_origin + k * dl`, cells,
-/// trilinear values and table lookups for the whole packet as vector code; a packet with no
-/// visible sample costs nothing more. Otherwise the packet is shaded at once (when the volume
-/// is lit) and composited by [`composite_packet`], which stops at the same sample as the
-/// scalar loop.
+/// The fast sample loop, [`LANES`] samples at a time (`AVX`: use the explicit AVX kernels;
+/// `LIT`: the volume is lit, so packets get gradients and shading): positions
+/// `l_origin + k * dl`, cells, trilinear values and table lookups for the whole packet as
+/// vector code; a packet with no visible sample costs nothing more. Otherwise the packet is
+/// shaded at once (when the volume is lit) and composited by [`composite_packet`], which stops
+/// at the same sample as the scalar loop.
 #[inline(always)]
 fn fast_run_packets<T: Voxel, const AVX: bool, const LIT: bool>(
     input: &MarchInput,

@@ -35,8 +35,8 @@ pub(super) fn mask_visible<const AVX: bool>(alpha: &mut [f32; LANES], count: usi
 }
 
 /// A run's colour contributions summed per lane (lane `i` holds the samples composited at lane
-/// `i` of its packets), so that a packet adds its colours with three vector multiply-adds and
-/// the lanes are summed once per run by [`LaneSums::flush`] instead of once per packet.
+/// `i` of its packets), so that a packet adds its colours with three vector multiplies and
+/// adds, and the lanes are summed once per run by [`LaneSums::flush`], not once per packet.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub(super) struct LaneSums {
     color: [[f32; LANES]; 3],

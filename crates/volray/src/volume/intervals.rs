@@ -113,8 +113,8 @@ impl MacrocellIter {
     }
 
     /// Leaps past the cube of macrocells within Chebyshev distance `r - 1` of the current one
-    /// (all active when its clearance is `r`): to where the ray leaves the cube, the `r`-th
-    /// boundary crossing along some axis, or to the end of the walk. The crossings on the
+    /// (all of its activity when its clearance is `r`): to where the ray leaves the cube, the
+    /// `r`-th boundary crossing along some axis, or to the end of the walk. The crossings on the
     /// other axes before that point are made at once, so the walk goes on from the macrocell
     /// the ray enters there (up to float rounding, which the ranges' padding absorbs, as for
     /// the step by step walk).
