@@ -233,7 +233,9 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     }
 
     /// [`CellSampler::is_interior_avx`] axis by axis: whether every lane's base index along
-    /// each axis is in `[1, n - 3]`.
+    /// each axis is in `[1, n - 3]`. (A near-copy on purpose: both built from one per-axis
+    /// helper, or the whole test derived from this one, cost 0.5-1.4% more instructions on the
+    /// shaded workloads, measured; the compiler's inlining of this loop is that sensitive.)
     ///
     /// # Safety
     /// The CPU must support AVX2 (inlined into AVX2 code such as `gradients_avx`).

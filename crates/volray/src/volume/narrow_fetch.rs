@@ -83,6 +83,38 @@ impl NarrowFetch for u8 {
     }
 }
 
+/// The low 16 bits of each 32-bit lane, sign-extended (`SIGNED`) or zero-extended.
+///
+/// # Safety
+/// The CPU must support AVX2 (inlined into AVX2 code).
+#[inline(always)]
+unsafe fn low_half<const SIGNED: bool>(v: __m256i) -> __m256i {
+    // SAFETY: the caller guarantees AVX2.
+    unsafe {
+        if SIGNED {
+            _mm256_srai_epi32::<16>(_mm256_slli_epi32::<16>(v))
+        } else {
+            _mm256_and_si256(v, _mm256_set1_epi32(0xffff))
+        }
+    }
+}
+
+/// The high 16 bits of each 32-bit lane, sign-extended (`SIGNED`) or zero-extended.
+///
+/// # Safety
+/// The CPU must support AVX2 (inlined into AVX2 code).
+#[inline(always)]
+unsafe fn high_half<const SIGNED: bool>(v: __m256i) -> __m256i {
+    // SAFETY: the caller guarantees AVX2.
+    unsafe {
+        if SIGNED {
+            _mm256_srai_epi32::<16>(v)
+        } else {
+            _mm256_srli_epi32::<16>(v)
+        }
+    }
+}
+
 /// `u16` and `i16`: a pair is one 32-bit load; its halves come out by a mask and a logical
 /// shift (unsigned) or by sign-extending shifts (signed).
 macro_rules! impl_fetch_16 {
@@ -97,18 +129,10 @@ macro_rules! impl_fetch_16 {
                     let v =
                         _mm256_setr_epi32(at(0), at(1), at(2), at(3), at(4), at(5), at(6), at(7));
                     // The voxel at the lower address is the low half (little-endian).
-                    let (lo, hi) = if $signed {
-                        (
-                            _mm256_srai_epi32::<16>(_mm256_slli_epi32::<16>(v)),
-                            _mm256_srai_epi32::<16>(v),
-                        )
-                    } else {
-                        (
-                            _mm256_and_si256(v, _mm256_set1_epi32(0xffff)),
-                            _mm256_srli_epi32::<16>(v),
-                        )
-                    };
-                    (_mm256_cvtepi32_ps(lo), _mm256_cvtepi32_ps(hi))
+                    (
+                        _mm256_cvtepi32_ps(low_half::<{ $signed }>(v)),
+                        _mm256_cvtepi32_ps(high_half::<{ $signed }>(v)),
+                    )
                 }
             }
 
@@ -141,18 +165,10 @@ macro_rules! impl_fetch_16 {
                     let high = _mm256_permute2x128_si256::<0x31>(a, b);
                     // The neighbour below is the low half of `low`, the one above the high
                     // half of `high`.
-                    let (below, above) = if $signed {
-                        (
-                            _mm256_srai_epi32::<16>(_mm256_slli_epi32::<16>(low)),
-                            _mm256_srai_epi32::<16>(high),
-                        )
-                    } else {
-                        (
-                            _mm256_and_si256(low, _mm256_set1_epi32(0xffff)),
-                            _mm256_srli_epi32::<16>(high),
-                        )
-                    };
-                    (_mm256_cvtepi32_ps(below), _mm256_cvtepi32_ps(above))
+                    (
+                        _mm256_cvtepi32_ps(low_half::<{ $signed }>(low)),
+                        _mm256_cvtepi32_ps(high_half::<{ $signed }>(high)),
+                    )
                 }
             }
         }
