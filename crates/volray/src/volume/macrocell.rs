@@ -20,8 +20,8 @@ pub struct MacrocellGrid {
     cells: usize,
     dims: [usize; 3],
     ranges: Vec<(f32, f32)>,
-    active: Vec<bool>,
-    /// Per macrocell, how far the active ones around it reach: see [`MacrocellGrid::clearance`].
+    /// Per macrocell, its activity and clearance in one byte
+    /// ([`MacrocellGrid::clearance_code`]): the one record of the activity mask.
     clearance: Vec<u8>,
     majorants: Vec<f32>,
     global_majorant: f32,
@@ -41,12 +41,11 @@ impl MacrocellGrid {
             cells,
             dims,
             ranges,
-            active,
             clearance: Vec::new(),
             majorants,
             global_majorant: f32::INFINITY,
         };
-        grid.update_clearance();
+        grid.set_mask(&active);
         grid
     }
 
@@ -79,7 +78,7 @@ impl MacrocellGrid {
     #[must_use]
     #[inline]
     pub fn is_active(&self, index: usize) -> bool {
-        self.active[index]
+        self.clearance[index] & CLEARANCE_INACTIVE == 0
     }
 
     /// The macrocell's clearance `r`: every macrocell within Chebyshev distance `r - 1` of it
@@ -104,18 +103,20 @@ impl MacrocellGrid {
     /// Sets one macrocell's activity (tests of the walkers over given masks).
     #[cfg(test)]
     pub(crate) fn set_active(&mut self, index: usize, active: bool) {
-        self.active[index] = active;
-        self.update_clearance();
+        let mut mask: Vec<bool> = (0..self.clearance.len())
+            .map(|i| self.is_active(i))
+            .collect();
+        mask[index] = active;
+        self.set_mask(&mask);
     }
 
-    /// Recomputes the clearances from the activity mask ([`chebyshev_clearance`] of the
-    /// active and of the inactive macrocells).
-    fn update_clearance(&mut self) {
-        let inactive: Vec<bool> = self.active.iter().map(|a| !a).collect();
-        let to_inactive = chebyshev_clearance(&self.active, self.dims);
+    /// Sets the activity mask and recomputes the clearances from it ([`chebyshev_clearance`]
+    /// of the active and of the inactive macrocells).
+    fn set_mask(&mut self, active: &[bool]) {
+        let inactive: Vec<bool> = active.iter().map(|a| !a).collect();
+        let to_inactive = chebyshev_clearance(active, self.dims);
         let to_active = chebyshev_clearance(&inactive, self.dims);
-        self.clearance = self
-            .active
+        self.clearance = active
             .iter()
             .zip(to_inactive.iter().zip(&to_active))
             .map(|(&a, (&r, &e))| if a { r } else { CLEARANCE_INACTIVE | e })
@@ -149,17 +150,22 @@ impl MacrocellGrid {
     /// Fraction of macrocells that are active.
     #[must_use]
     pub fn active_fraction(&self) -> f32 {
-        self.active.iter().filter(|a| **a).count() as f32 / self.active.len() as f32
+        let active = (0..self.clearance.len())
+            .filter(|&i| self.is_active(i))
+            .count();
+        active as f32 / self.clearance.len() as f32
     }
 
     /// Recomputes the activity mask for a transfer function (the cheap part of a rebuild). A
     /// macrocell is active when either the exact function or its table (the fast path's lookup)
     /// can give a non-zero opacity in its range, so skipping is exact for both sample paths.
     pub fn update_active(&mut self, exact: &RescaledTransfer, table: &TransferTable) {
-        for (active, &(lo, hi)) in self.active.iter_mut().zip(&self.ranges) {
-            *active = exact.max_alpha(lo, hi) > 0.0 || table.max_alpha(lo, hi) > 0.0;
-        }
-        self.update_clearance();
+        let active: Vec<bool> = self
+            .ranges
+            .iter()
+            .map(|&(lo, hi)| exact.max_alpha(lo, hi) > 0.0 || table.max_alpha(lo, hi) > 0.0)
+            .collect();
+        self.set_mask(&active);
     }
 }
 
