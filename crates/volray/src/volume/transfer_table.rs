@@ -11,13 +11,16 @@ use super::RescaledTransfer;
 use crate::color::Rgb;
 use glam::Vec4;
 
-/// Entries of the table.
+/// Entries of the table (32 bytes each with their differences: 128 KiB per volume).
 pub const TABLE_SIZE: usize = 4096;
 
 /// Colour and per-step opacity at equally spaced values.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TransferTable {
-    entries: Vec<Vec4>,
+    /// Entry `i` and its difference to entry `i + 1` (zero for the last), side by side: a
+    /// lookup is `e + d * f`, the same float operations as `e + (next - e) * f`, from one
+    /// 32-byte pair.
+    entries: Vec<[Vec4; 2]>,
     first: f32,
     scale: f32,
     last_index: f32,
@@ -33,7 +36,7 @@ impl TransferTable {
         let (first, last) = transfer.value_range();
         let span = if last > first { last - first } else { 1.0 };
         let scale = (TABLE_SIZE - 1) as f32 / span;
-        let entries = (0..TABLE_SIZE)
+        let values = (0..TABLE_SIZE)
             .map(|i| {
                 let (c, a) = transfer.lookup(first + i as f32 / scale);
                 Vec4::new(c.x, c.y, c.z, a)
@@ -42,10 +45,16 @@ impl TransferTable {
         let mut visible_before = Vec::with_capacity(TABLE_SIZE + 1);
         let mut count = 0u32;
         visible_before.push(0);
-        for e in &entries {
+        for e in &values {
             count += u32::from(e.w != 0.0);
             visible_before.push(count);
         }
+        let entries = (0..TABLE_SIZE)
+            .map(|i| {
+                let next = values.get(i + 1).copied().unwrap_or(values[i]);
+                [values[i], next - values[i]]
+            })
+            .collect();
         TransferTable {
             entries,
             first,
@@ -73,14 +82,9 @@ impl TransferTable {
         let index = unsafe { x.to_int_unchecked::<i32>() }.min(TABLE_SIZE as i32 - 2);
         let f = x - index as f32;
         let i = index as usize;
-        // SAFETY: i + 1 <= TABLE_SIZE - 1 < entries.len().
-        let (a, b) = unsafe {
-            (
-                *self.entries.get_unchecked(i),
-                *self.entries.get_unchecked(i + 1),
-            )
-        };
-        let e = a + (b - a) * f;
+        // SAFETY: i <= TABLE_SIZE - 2 < entries.len().
+        let [a, d] = unsafe { *self.entries.get_unchecked(i) };
+        let e = a + d * f;
         (Rgb::new(e.x, e.y, e.z), e.w)
     }
 
@@ -97,9 +101,10 @@ impl TransferTable {
         (color, alpha)
     }
 
-    /// [`TransferTable::lookup_lanes`] in explicit AVX2 code: positions and indices 8-wide, one
-    /// 4-channel load and lerp per lane, and a transpose into channel rows. Same formula, no
-    /// fused operations, so the same bits.
+    /// [`TransferTable::lookup_lanes`] in explicit AVX2 code: positions and indices 8-wide,
+    /// lanes `i` and `i + 4` sharing a register (their entries and differences loaded into its
+    /// halves, `e + d * f` on both), and a transpose into channel rows. Same formula, no fused
+    /// operations, so the same bits.
     ///
     /// # Safety
     /// The CPU must support AVX2.
@@ -127,20 +132,29 @@ impl TransferTable {
                 _mm256_set1_epi32(TABLE_SIZE as i32 - 2),
             );
             let f = _mm256_sub_ps(x, _mm256_cvtepi32_ps(index));
-            // Byte offsets of the entries (16 bytes each), as unsigned 32-bit lanes: the index
-            // is in [0, TABLE_SIZE - 2], so the shift cannot overflow and each lane widens to
-            // an address by a plain 32-bit move (no sign extension, no 64-bit shifts).
+            // Byte offsets of the entry pairs (32 bytes each), as unsigned 32-bit lanes: the
+            // index is in [0, TABLE_SIZE - 2], so the shift cannot overflow and each lane
+            // widens to an address by a plain 32-bit move. They are read back from memory
+            // (volatile, so the compiler does not turn the reads into lane extracts, which
+            // compete with the shuffles below for one port).
             let mut byte = [0u32; 8];
-            let mut fr = [0.0f32; 8];
-            _mm256_storeu_si256(byte.as_mut_ptr().cast(), _mm256_slli_epi32::<4>(index));
-            _mm256_storeu_ps(fr.as_mut_ptr(), f);
+            _mm256_storeu_si256(byte.as_mut_ptr().cast(), _mm256_slli_epi32::<5>(index));
             let base = self.entries.as_ptr().cast::<u8>();
             let entry = |lane: usize| {
-                let e = base.add(byte[lane] as usize).cast::<f32>();
-                let (a, b) = (_mm_loadu_ps(e), _mm_loadu_ps(e.add(4)));
-                _mm_add_ps(a, _mm_mul_ps(_mm_sub_ps(b, a), _mm_set1_ps(fr[lane])))
+                base.add(std::ptr::read_volatile(&byte[lane]) as usize)
+                    .cast::<f32>()
             };
-            let pair = |lo: usize| _mm256_set_m128(entry(lo + 4), entry(lo));
+            // Lanes `lo` and `lo + 4` in the two halves of one register: both entries, both
+            // differences, and each lane's fraction in its half; then `e + d * f` on both.
+            let pair = |lo: usize| {
+                let (e0, e1) = (entry(lo), entry(lo + 4));
+                let e = _mm256_loadu2_m128(e1, e0);
+                let d = _mm256_loadu2_m128(e1.add(4), e0.add(4));
+                let lo = lo as i32;
+                let spread = _mm256_setr_epi32(lo, lo, lo, lo, lo + 4, lo + 4, lo + 4, lo + 4);
+                let fr = _mm256_permutevar8x32_ps(f, spread);
+                _mm256_add_ps(e, _mm256_mul_ps(d, fr))
+            };
             let (t0, t1, t2, t3) = (pair(0), pair(1), pair(2), pair(3));
             let (u0, u1) = (_mm256_unpacklo_ps(t0, t1), _mm256_unpackhi_ps(t0, t1));
             let (u2, u3) = (_mm256_unpacklo_ps(t2, t3), _mm256_unpackhi_ps(t2, t3));
@@ -161,7 +175,7 @@ impl TransferTable {
         let (i0, i1) = self.entries_touched(lo, hi);
         self.entries[i0..=i1]
             .iter()
-            .map(|e| e.w)
+            .map(|e| e[0].w)
             .fold(0.0, f32::max)
     }
 
