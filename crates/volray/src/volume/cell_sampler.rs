@@ -31,7 +31,7 @@ pub struct CellPacket {
     /// Base lattice indices `[axis][lane]` (non-negative; kept as the i32 lanes they are
     /// computed in, so storing them is three vector stores).
     base: [[i32; LANES]; 3],
-    offset: [usize; LANES],
+    offset: [u32; LANES],
     frac: [[f32; LANES]; 3],
     /// Corner values `[corner][lane]`, corners ordered `[z][y][x]`, kept for the gradients.
     corners: [[f32; LANES]; 8],
@@ -41,7 +41,7 @@ impl CellPacket {
     /// The voxel offset of each lane's cell (its lowest corner).
     #[must_use]
     #[inline(always)]
-    pub fn offsets(&self) -> &[usize; LANES] {
+    pub fn offsets(&self) -> &[u32; LANES] {
         &self.offset
     }
 
@@ -51,7 +51,7 @@ impl CellPacket {
     pub fn lane(&self, i: usize) -> Cell {
         Cell {
             base: [0, 1, 2].map(|a| self.base[a][i] as usize),
-            offset: self.offset[i],
+            offset: self.offset[i] as usize,
             frac: Vec3::new(self.frac[0][i], self.frac[1][i], self.frac[2][i]),
         }
     }
@@ -141,11 +141,11 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     /// f32 voxels, the corners fetched 8 lanes at a time (`narrow_fetch`); the same results.
     ///
     /// # Safety
-    /// The CPU must support AVX2.
+    /// The CPU must support AVX2. (Not a `target_feature` function, so that it always inlines
+    /// into the AVX2 marchers with the fetches it calls.)
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
     #[must_use]
-    #[inline]
+    #[inline(always)]
     pub unsafe fn values_of_avx(&self, packet: &mut CellPacket) -> [f32; LANES] {
         let (o, rows) = (&packet.offset, self.rows());
         // SAFETY (each arm): this function requires AVX2; the offsets are cell corners, as for
@@ -302,7 +302,72 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         for i in 0..LANES {
             // Non-negative, so widened as unsigned: a lane then becomes an address by a plain
             // 32-bit extract, with no sign extension per lane where it is used.
-            packet.offset[i] = offset[i] as u32 as usize;
+            packet.offset[i] = offset[i] as u32;
+        }
+    }
+
+    /// [`CellSampler::cells_into`] in explicit AVX2 code, first half: the base indices and
+    /// voxel offsets of the cells at lattice coordinates `l` go into `packet`; the clamped
+    /// coordinates come back for [`CellSampler::fractions_avx`], which completes the packet.
+    /// Split so that a packet the occupancy test rejects (which needs only the offsets) costs
+    /// no fractions. The same clamps and truncations as `cells_into`, so the same bits.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 (inlined into AVX2 code), and every offset must fit an i32
+    /// ([`CellSampler::packets_fit_i32`]).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    pub unsafe fn cell_offsets_avx(
+        &self,
+        l: [std::arch::x86_64::__m256; 3],
+        packet: &mut CellPacket,
+    ) -> [std::arch::x86_64::__m256; 3] {
+        use std::arch::x86_64::*;
+        // SAFETY: AVX2 is present; each store covers one [i32; 8] or [u32; 8] array.
+        unsafe {
+            let mut clamped = [_mm256_setzero_ps(); 3];
+            let mut base = [_mm256_setzero_si256(); 3];
+            for axis in 0..3 {
+                // max(x, 0) returns 0 for NaN (its second operand), like `cells_into`.
+                let x = _mm256_max_ps(l[axis], _mm256_setzero_ps());
+                let x = _mm256_min_ps(x, _mm256_set1_ps(self.max[axis]));
+                let top = _mm256_set1_epi32(self.n[axis] as i32 - 2);
+                base[axis] = _mm256_min_epi32(_mm256_cvttps_epi32(x), top);
+                clamped[axis] = x;
+                _mm256_storeu_si256(packet.base[axis].as_mut_ptr().cast(), base[axis]);
+            }
+            let sy = _mm256_set1_epi32(self.stride_y as i32);
+            let sz = _mm256_set1_epi32(self.stride_z as i32);
+            let offset = _mm256_add_epi32(
+                _mm256_add_epi32(base[0], _mm256_mullo_epi32(base[1], sy)),
+                _mm256_mullo_epi32(base[2], sz),
+            );
+            _mm256_storeu_si256(packet.offset.as_mut_ptr().cast(), offset);
+            clamped
+        }
+    }
+
+    /// [`CellSampler::cell_offsets_avx`], second half: the fractions `x - base` of the
+    /// clamped coordinates it returned.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 (inlined into AVX2 code), and `packet` must hold the cells of
+    /// `clamped` (from `cell_offsets_avx`).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    pub unsafe fn fractions_avx(
+        &self,
+        clamped: [std::arch::x86_64::__m256; 3],
+        packet: &mut CellPacket,
+    ) {
+        use std::arch::x86_64::*;
+        // SAFETY: AVX2 is present; each load and store covers one [i32; 8] or [f32; 8] array.
+        unsafe {
+            for axis in 0..3 {
+                let b = _mm256_loadu_si256(packet.base[axis].as_ptr().cast());
+                let f = _mm256_sub_ps(clamped[axis], _mm256_cvtepi32_ps(b));
+                _mm256_storeu_ps(packet.frac[axis].as_mut_ptr(), f);
+            }
         }
     }
 
@@ -327,7 +392,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         let mut c = [[0.0f32; LANES]; 8];
         for (r, &row) in rows.iter().enumerate() {
             for i in 0..LANES {
-                let o = packet.offset[i] + row;
+                let o = packet.offset[i] as usize + row;
                 debug_assert!(o + 1 < self.data.len());
                 // SAFETY: `o` is a cell corner with x below n - 1, so `o + 1` is in the slice too;
                 // `[T; 2]` has no alignment requirement beyond T's, met by read_unaligned.
@@ -506,7 +571,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         for i in 0..LANES {
             let (dm, dp) = steps[i];
             for (line, &off) in self.lines[axis].iter().enumerate() {
-                let o = packet.offset[i] + off;
+                let o = packet.offset[i] as usize + off;
                 below[line][i] = self.at(o - dm * s);
                 above[line][i] = self.at(o + dp * s);
             }
@@ -706,6 +771,55 @@ mod tests {
         packets_equal_single_samples_for(Grid::new(dims, big).unwrap());
         let floats: Vec<f32> = (0..count).map(|i| (i as f32 * 0.37).sin()).collect();
         packets_equal_single_samples_for(Grid::new(dims, floats).unwrap());
+    }
+
+    /// The AVX2 fetches read four bytes a lane for u8 pairs, placed by the row (from the pair
+    /// for the lowest corner, up to it for the others): at the lattice's first and last cells,
+    /// on the smallest lattices, they must still bring in exactly the portable fetch's voxels.
+    #[test]
+    fn wide_reads_at_the_lattice_ends_match_the_portable_fetch() {
+        for dims in [[2, 2, 2], [2, 3, 2], [3, 2, 4], [4, 4, 4], [5, 4, 3]] {
+            let count: usize = dims.iter().product();
+            let max = dims.map(|n| n as f32 - 1.0);
+            // Lanes at the first cell, the last cell (on and just inside the far corner), the
+            // other extreme corners, and inside the last interior cell (the interior paths'
+            // reads below and above the cell).
+            let corners = [
+                [0.0, 0.0, 0.0],
+                max,
+                max.map(|m| m - 0.25),
+                [max[0], 0.0, 0.0],
+                [0.0, max[1], 0.0],
+                [0.0, 0.0, max[2]],
+                [max[0], max[1], 0.0],
+                max.map(|m| (m - 1.5).max(0.0)),
+            ];
+            let mut l = [[0.0f32; LANES]; 3];
+            for (i, c) in corners.iter().enumerate() {
+                for axis in 0..3 {
+                    l[axis][i] = c[axis];
+                }
+            }
+            let interior_only = [
+                [max[0] - 1.5; LANES],
+                [max[1] - 1.5; LANES],
+                [max[2] - 1.5; LANES],
+            ];
+            let bytes: Vec<u8> = (0..count).map(|i| (i * 37 % 251 + 1) as u8).collect();
+            let grid = Grid::new(dims, bytes).unwrap();
+            packet_equals_single_samples(&grid, l, false);
+            let words: Vec<u16> = (0..count).map(|i| (i * 7919 % 65521) as u16).collect();
+            let grid16 = Grid::new(dims, words).unwrap();
+            packet_equals_single_samples(&grid16, l, false);
+            let floats: Vec<f32> = (0..count).map(|i| (i as f32 * 0.37).sin()).collect();
+            let grid32 = Grid::new(dims, floats).unwrap();
+            packet_equals_single_samples(&grid32, l, false);
+            if dims.iter().all(|&n| n >= 4) {
+                packet_equals_single_samples(&grid, interior_only, true);
+                packet_equals_single_samples(&grid16, interior_only, true);
+                packet_equals_single_samples(&grid32, interior_only, true);
+            }
+        }
     }
 
     fn packets_equal_single_samples_for<T: Voxel>(grid: Grid<T>) {

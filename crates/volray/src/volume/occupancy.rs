@@ -47,13 +47,14 @@ impl CellOccupancy {
     /// fast marcher checks that once per run instead of once per lane.)
     #[must_use]
     #[inline(always)]
-    pub unsafe fn any_occupied(&self, offsets: &[usize; LANES], count: usize) -> bool {
+    pub unsafe fn any_occupied(&self, offsets: &[u32; LANES], count: usize) -> bool {
         // SAFETY: the caller guarantees `o < 64 * bits.len()`, so `o >> 6` indexes a word.
         let word = |o: usize| unsafe { *self.bits.get_unchecked(o >> 6) };
         if count >= LANES {
             // A whole packet: the OR of each lane's word shifted to its bit, tested once.
             let mut any = 0u64;
             for &o in offsets {
+                let o = o as usize;
                 any |= word(o) >> (o & 63);
             }
             return any & 1 != 0;
@@ -61,6 +62,7 @@ impl CellOccupancy {
         // Lane i's bit goes to bit i of `lanes`; one mask keeps the first `count` (< 8).
         let mut lanes = 0u32;
         for (i, &o) in offsets.iter().enumerate() {
+            let o = o as usize;
             lanes |= (((word(o) >> (o & 63)) & 1) as u32) << i;
         }
         lanes & ((1u32 << count.min(LANES)) - 1) != 0
