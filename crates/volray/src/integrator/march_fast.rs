@@ -12,7 +12,7 @@ use super::{shade_packet_avx, shade_packet_avx_call};
 use crate::light::Light;
 use crate::math::Vec3;
 use crate::volume::{
-    CellPacket, CellSampler, Grid, LANES, VolumeShading, Voxel, for_each_active_run,
+    CellOccupancy, CellPacket, CellSampler, Grid, LANES, VolumeShading, Voxel, for_each_active_run,
 };
 
 /// The optimized path: skips runs of inactive macrocells (empty-space skipping) and/or samples
@@ -135,18 +135,20 @@ fn fast_run_packets<T: Voxel, const AVX: bool, const LIT: bool>(
     // tested packet).
     let sums = std::hint::black_box(&mut sums_in_memory);
     let terminated = loop {
-        // Lanes whose t is still before t1; t grows with k, so they are a prefix.
-        let (count, l) = packet_positions::<AVX>(l_origin, dl, k, step, t1);
+        // Lanes whose t is still before t1 (t grows with k, so they are a prefix), and their
+        // cells. Cells the table cannot see hold only transparent samples: when no lane's
+        // cell is occupied, the packet is skipped before any voxel is read (exact, see
+        // `occupancy`). Like samples in skipped macrocells, these are not counted as taken.
+        let occupancy = skip_cells.then_some(&volume.occupancy);
+        // SAFETY: the occupancy bits, when given, cover the sampler's voxels (`skip_cells`);
+        // `AVX` is true only in the instantiation `fast_run_avx2` calls; the offsets fit an
+        // i32 (`fast_run` is called only then).
+        let (count, visible) =
+            unsafe { locate::<T, AVX>(sampler, occupancy, l_origin, dl, k, step, t1, &mut cells) };
         if count == 0 {
             break false;
         }
-        sampler.cells_into(l, &mut cells);
-        // Cells the table cannot see hold only transparent samples: when no lane's cell is
-        // occupied, the packet is skipped before any voxel is read (exact, see `occupancy`).
-        // Like samples in skipped macrocells, these are not counted as taken.
-        // SAFETY: the offsets are cells of `sampler`, below its voxel count, which the bits
-        // cover (`skip_cells`).
-        if skip_cells && !unsafe { volume.occupancy.any_occupied(cells.offsets(), count) } {
+        if !visible {
             if count < LANES {
                 break false;
             }
@@ -239,6 +241,52 @@ fn fast_run_packets<T: Voxel, const AVX: bool, const LIT: bool>(
     terminated
 }
 
+/// One packet's lanes before `t_end` (their count) and cells, and whether any of those cells
+/// is occupied (always true without `occupancy`). The cells' fractions are filled only when
+/// it is. `AVX`: in explicit AVX2 code (positions kept in registers, the fractions computed
+/// after the test), with the same bits as the portable steps.
+///
+/// # Safety
+/// `occupancy`, when given, must cover the sampler's voxels; `AVX` only on CPUs with AVX2,
+/// BMI2 and POPCNT; the sampler's offsets must fit an i32.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(super) unsafe fn locate<T: Voxel, const AVX: bool>(
+    sampler: &CellSampler<T>,
+    occupancy: Option<&CellOccupancy>,
+    l_origin: Vec3,
+    dl: Vec3,
+    k: i64,
+    step: f32,
+    t_end: f32,
+    cells: &mut CellPacket,
+) -> (usize, bool) {
+    #[cfg(target_arch = "x86_64")]
+    if AVX {
+        // SAFETY: as the caller guarantees.
+        unsafe {
+            let (count, l) = packet_positions_avx_regs(l_origin, dl, k, step, t_end);
+            if count == 0 {
+                return (0, false);
+            }
+            let clamped = sampler.cell_offsets_avx(l, cells);
+            let visible = occupancy.is_none_or(|o| o.any_occupied(cells.offsets(), count));
+            if visible {
+                sampler.fractions_avx(clamped, cells);
+            }
+            return (count, visible);
+        }
+    }
+    let (count, l) = packet_positions::<false>(l_origin, dl, k, step, t_end);
+    if count == 0 {
+        return (0, false);
+    }
+    sampler.cells_into(l, cells);
+    // SAFETY: the offsets are cells of `sampler`, below its voxel count, which the bits cover.
+    let visible = occupancy.is_none_or(|o| unsafe { o.any_occupied(cells.offsets(), count) });
+    (count, visible)
+}
+
 /// The lattice positions `l_origin + (k + i) * dl` of a packet's lanes and how many of them
 /// lie before `t_end` (`t = (k + i) * step` grows with `i`, so those are a prefix). `AVX`: in
 /// explicit AVX code (the CPU must have AVX2 and POPCNT), with the same bits.
@@ -283,7 +331,32 @@ unsafe fn packet_positions_avx(
     t_end: f32,
 ) -> (usize, [[f32; LANES]; 3]) {
     use std::arch::x86_64::*;
-    // SAFETY: AVX2 and POPCNT are present; loads and stores cover whole [f32; 8] arrays.
+    // SAFETY: AVX2 and POPCNT are present; the stores cover whole [f32; 8] arrays.
+    unsafe {
+        let (count, p) = packet_positions_avx_regs(l_origin, dl, k, step, t_end);
+        let mut l = [[0.0f32; LANES]; 3];
+        for (row, p) in l.iter_mut().zip(p) {
+            _mm256_storeu_ps(row.as_mut_ptr(), p);
+        }
+        (count, l)
+    }
+}
+
+/// [`packet_positions_avx`] with the positions left in registers.
+///
+/// # Safety
+/// The CPU must support AVX2 and POPCNT (inlined into the AVX2 kernels).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn packet_positions_avx_regs(
+    l_origin: Vec3,
+    dl: Vec3,
+    k: i64,
+    step: f32,
+    t_end: f32,
+) -> (usize, [std::arch::x86_64::__m256; 3]) {
+    use std::arch::x86_64::*;
+    // SAFETY: AVX2 and POPCNT are present; the load covers a whole [f32; 8] array.
     unsafe {
         let kf = if (-LANE_INDEX_EXACT..=LANE_INDEX_EXACT - LANES as i64).contains(&k) {
             _mm256_add_ps(
@@ -298,15 +371,13 @@ unsafe fn packet_positions_avx(
             _mm256_set1_ps(t_end),
         );
         let count = _mm256_movemask_ps(before).count_ones() as usize;
-        let mut l = [[0.0f32; LANES]; 3];
-        for (axis, row) in l.iter_mut().enumerate() {
-            let p = _mm256_add_ps(
+        let p = |axis: usize| {
+            _mm256_add_ps(
                 _mm256_set1_ps(l_origin[axis]),
                 _mm256_mul_ps(_mm256_set1_ps(dl[axis]), kf),
-            );
-            _mm256_storeu_ps(row.as_mut_ptr(), p);
-        }
-        (count, l)
+            )
+        };
+        (count, [p(0), p(1), p(2)])
     }
 }
 

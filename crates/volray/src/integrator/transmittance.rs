@@ -5,7 +5,7 @@
 //! `1 - termination` of the light is left, and then counts as fully blocked.
 
 use super::march::first_sample;
-use super::march_fast::packet_positions;
+use super::march_fast::locate;
 use super::{Accel, RayStats};
 use crate::color::Rgb;
 use crate::math::{Interval, Ray};
@@ -198,14 +198,17 @@ fn packets<T: Voxel, const AVX: bool>(
     let skip = skip && volume.occupancy.covers(cells.voxel_count());
     // One packet for the whole run: each iteration replaces its cells and then its corners.
     let mut packet = CellPacket::default();
+    let occupancy = skip.then_some(&volume.occupancy);
     loop {
-        let (count, l) = packet_positions::<AVX>(l_origin, dl, k, step, t.max);
+        // SAFETY: the bits, when given, cover the voxels (`skip`); `AVX` is true only in the
+        // instantiation `packets_avx2` calls, on CPUs with AVX2, BMI2 and POPCNT; the offsets
+        // fit an i32 (the caller checks `packets_fit_i32`).
+        let (count, visible) = unsafe {
+            locate::<T, AVX>(cells, occupancy, l_origin, dl, k, step, t.max, &mut packet)
+        };
         if count == 0 {
             return false;
         }
-        cells.cells_into(l, &mut packet);
-        // SAFETY: the offsets are cells of `cells`, below its voxel count, which the bits cover.
-        let visible = !skip || unsafe { volume.occupancy.any_occupied(packet.offsets(), count) };
         if visible {
             #[cfg(target_arch = "x86_64")]
             let alpha = if AVX {
