@@ -61,6 +61,17 @@ pub fn shade_sample_lit(
     c * (k.ambient + k.diffuse * diffuse) + k.specular * specular
 }
 
+/// The colour of `light` when it shines along the view rays `ray_dir` (a directional light
+/// travelling the rays' way: a headlight, as [`RayLights`](super::ray_lights) turns it for the
+/// ray that starts at it), so that its direction towards each sample is the viewer's.
+#[inline(always)]
+fn light_along_view(light: &Light, ray_dir: Vec3) -> Option<Rgb> {
+    match *light {
+        Light::Directional { direction, color } if direction == ray_dir => Some(color),
+        _ => None,
+    }
+}
+
 /// [`shade_sample`] for a packet of samples in structure-of-arrays form: colours `c`, gradients
 /// `g` and positions `p` (x, y, z arrays). The same formulas lane by lane, written as loops over
 /// lanes so they become vector code; the Phong power uses repeated squaring for whole exponents.
@@ -78,6 +89,8 @@ pub fn shade_packet<const L: usize>(
     let v = -ray_dir;
     // Normal: normalized gradient facing the viewer; zero gradient faces the viewer.
     let mut n = [[0.0f32; L]; 3];
+    // |n . v| after the flip below: a light along the view direction needs nothing else.
+    let mut n_dot_v = [0.0f32; L];
     for i in 0..L {
         let len2 = g[0][i] * g[0][i] + g[1][i] * g[1][i] + g[2][i] * g[2][i];
         let inv = if len2 > 0.0 { 1.0 / len2.sqrt() } else { 0.0 };
@@ -86,15 +99,43 @@ pub fn shade_packet<const L: usize>(
         } else {
             (v.x, v.y, v.z)
         };
-        if nx * v.x + ny * v.y + nz * v.z < 0.0 {
+        let d = nx * v.x + ny * v.y + nz * v.z;
+        if d < 0.0 {
             (nx, ny, nz) = (-nx, -ny, -nz);
         }
         (n[0][i], n[1][i], n[2][i]) = (nx, ny, nz);
+        n_dot_v[i] = d.abs();
     }
+    let v_dot_v = v.dot(v);
     let mut diffuse = [[0.0f32; L]; 3];
     let mut specular = [[0.0f32; L]; 3];
     let phong = volume.shading.has_specular() && k.specular > 0.0;
     for light in lights {
+        if let Some(color) = light_along_view(light, ray_dir) {
+            // The light comes from the viewer (a headlight seen along its own rays): n . l is
+            // n . v, and the mirror direction's r . v is 2 (n . v)^2 - v . v.
+            for i in 0..L {
+                let n_dot_l = n_dot_v[i].max(0.0);
+                diffuse[0][i] += color.x * n_dot_l;
+                diffuse[1][i] += color.y * n_dot_l;
+                diffuse[2][i] += color.z * n_dot_l;
+            }
+            if phong {
+                let mut r_dot_v = [0.0f32; L];
+                for i in 0..L {
+                    let n_dot_l = n_dot_v[i].max(0.0);
+                    let rv = 2.0 * n_dot_l * n_dot_l - v_dot_v;
+                    r_dot_v[i] = if n_dot_l > 0.0 && rv > 0.0 { rv } else { 0.0 };
+                }
+                let s = power_lanes(r_dot_v, k.shininess);
+                for i in 0..L {
+                    specular[0][i] += color.x * s[i];
+                    specular[1][i] += color.y * s[i];
+                    specular[2][i] += color.z * s[i];
+                }
+            }
+            continue;
+        }
         let mut wi = [[0.0f32; L]; 3];
         let color = match *light {
             Light::Point { position, color } => {
@@ -205,13 +246,37 @@ pub unsafe fn shade_packet_avx(
         for a in 0..3 {
             n[a] = _mm256_blendv_ps(vv[a], _mm256_mul_ps(gv[a], inv), has);
         }
-        let back = _mm256_cmp_ps::<_CMP_LT_OQ>(dot(n, vv), zero);
+        let d = dot(n, vv);
+        let back = _mm256_cmp_ps::<_CMP_LT_OQ>(d, zero);
         for a in 0..3 {
             n[a] = _mm256_blendv_ps(n[a], _mm256_sub_ps(zero, n[a]), back);
         }
+        // |n . v| after the flip (clearing the sign bit), as in `shade_packet`.
+        let n_dot_v = _mm256_andnot_ps(splat(-0.0), d);
+        let v_dot_v = splat(v.dot(v));
         let mut diffuse = [zero; 3];
         let mut specular = [zero; 3];
         for light in lights {
+            if let Some(color) = light_along_view(light, ray_dir) {
+                let n_dot_l = _mm256_max_ps(n_dot_v, zero);
+                let col = [splat(color.x), splat(color.y), splat(color.z)];
+                for a in 0..3 {
+                    diffuse[a] = _mm256_add_ps(diffuse[a], _mm256_mul_ps(col[a], n_dot_l));
+                }
+                if phong {
+                    let two_ndl = _mm256_mul_ps(splat(2.0), n_dot_l);
+                    let rv = _mm256_sub_ps(_mm256_mul_ps(two_ndl, n_dot_l), v_dot_v);
+                    let lit = _mm256_and_ps(
+                        _mm256_cmp_ps::<_CMP_GT_OQ>(n_dot_l, zero),
+                        _mm256_cmp_ps::<_CMP_GT_OQ>(rv, zero),
+                    );
+                    let result = power_avx(_mm256_and_ps(lit, rv), exponent);
+                    for a in 0..3 {
+                        specular[a] = _mm256_add_ps(specular[a], _mm256_mul_ps(col[a], result));
+                    }
+                }
+                continue;
+            }
             let (wi, color) = match *light {
                 Light::Point { position, color } => {
                     let d = [
@@ -257,15 +322,7 @@ pub unsafe fn shade_packet_avx(
                     _mm256_cmp_ps::<_CMP_GT_OQ>(n_dot_l, zero),
                     _mm256_cmp_ps::<_CMP_GT_OQ>(rv, zero),
                 );
-                let base0 = _mm256_and_ps(lit, rv);
-                let (mut result, mut base, mut e) = (splat(1.0), base0, exponent);
-                while e > 0 {
-                    if e & 1 == 1 {
-                        result = _mm256_mul_ps(result, base);
-                    }
-                    base = _mm256_mul_ps(base, base);
-                    e >>= 1;
-                }
+                let result = power_avx(_mm256_and_ps(lit, rv), exponent);
                 for a in 0..3 {
                     specular[a] = _mm256_add_ps(specular[a], _mm256_mul_ps(col[a], result));
                 }
@@ -284,6 +341,29 @@ pub unsafe fn shade_packet_avx(
             _mm256_storeu_ps(out[a].as_mut_ptr(), o);
         }
         out
+    }
+}
+
+/// `base^exponent` lane by lane by repeated squaring, as [`power_lanes`] does for whole
+/// exponents (the same multiplications in the same order).
+///
+/// # Safety
+/// The CPU must support AVX (inlined into AVX code).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn power_avx(base: std::arch::x86_64::__m256, exponent: u32) -> std::arch::x86_64::__m256 {
+    use std::arch::x86_64::*;
+    // SAFETY: the caller guarantees AVX.
+    unsafe {
+        let (mut result, mut base, mut e) = (_mm256_set1_ps(1.0), base, exponent);
+        while e > 0 {
+            if e & 1 == 1 {
+                result = _mm256_mul_ps(result, base);
+            }
+            base = _mm256_mul_ps(base, base);
+            e >>= 1;
+        }
+        result
     }
 }
 
@@ -426,6 +506,9 @@ mod tests {
 
     #[test]
     fn packet_shading_matches_single_samples() {
+        let dir = Vec3::new(0.2, -0.4, -1.0).normalize();
+        // The last light travels along the view rays (a headlight as `RayLights` gives it),
+        // which the packet shading takes a shortcut for; the single samples do not.
         let lights = [
             Light::Directional {
                 direction: Vec3::new(-0.3, -1.0, -0.5).normalize(),
@@ -435,8 +518,12 @@ mod tests {
                 position: Vec3::new(2.0, 3.0, -1.0),
                 color: Rgb::splat(0.5),
             },
+            Light::Directional {
+                direction: dir,
+                color: Rgb::new(0.6, 0.7, 0.4),
+            },
         ];
-        let dir = Vec3::new(0.2, -0.4, -1.0).normalize();
+        assert!(light_along_view(&lights[2], dir).is_some());
         for shading in [VolumeShading::Lambert, VolumeShading::Phong] {
             let v = volume(shading);
             let mut c = [[0.0f32; 8]; 3];
