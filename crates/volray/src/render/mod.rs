@@ -3,7 +3,8 @@
 //!
 //! The image is cut into bands of `TILE` (16) rows rendered in parallel (rayon work
 //! stealing), each band as a row of square tiles, so neighbouring rays run together and share
-//! cached voxels.
+//! cached voxels. A tile whose rays all miss every volume box, in a scene without surfaces, is
+//! filled with the background without tracing (`tile_cull`).
 //! Each band writes straight into its own rows of the image (no second image-sized buffer),
 //! and the counters are summed in band order, so the output bytes and the statistics do not
 //! depend on the number of threads or on scheduling.
@@ -15,12 +16,14 @@ use crate::image::Image;
 use crate::integrator::{
     Accel, LightGrid, LightGridCache, RayStats, TraceContext, fill_slice, trace,
 };
-use crate::math::Interval;
+use crate::math::{Aabb, Interval};
 use crate::scene::Scene;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use tile_cull::{Tile, tile_misses};
 
 mod path;
+mod tile_cull;
 
 /// Side of a square tile in pixels.
 const TILE: u32 = 16;
@@ -137,10 +140,33 @@ fn render_band(ctx: &TraceContext, camera: &Camera, y0: u32, pixels: &mut [Rgb])
     let (width, height) = (scene.width, scene.height);
     let rows = pixels.len() as u32 / width;
     let (w, h) = (width as f32, height as f32);
+    // Tiles whose rays all miss every volume box are background (what `trace` returns for a
+    // ray that meets nothing), when there are no surfaces to hit instead. Part of empty-space
+    // skipping, so the reference path traces every ray.
+    let cull = ctx.accel.empty_space_skipping && scene.objects.is_empty();
+    let boxes: Vec<Aabb> = scene.volumes.iter().map(|v| v.bounds()).collect();
+    let miss = Rgb::ZERO + scene.background * 1.0;
     for x0 in (0..width).step_by(TILE as usize) {
+        let x1 = (x0 + TILE).min(width);
+        let tile = Tile {
+            x0,
+            x1,
+            y0,
+            y1: y0 + rows,
+            width,
+            height,
+        };
+        if cull && tile_misses(camera, tile, &boxes) {
+            for dy in 0..rows {
+                let row = (dy * width) as usize;
+                pixels[row + x0 as usize..row + x1 as usize].fill(miss);
+            }
+            stats.rays += u64::from((x1 - x0) * rows);
+            continue;
+        }
         for dy in 0..rows {
             let y = y0 + dy;
-            for x in x0..(x0 + TILE).min(width) {
+            for x in x0..x1 {
                 let u = 2.0 * (x as f32 + 0.5) / w - 1.0;
                 let v = 1.0 - 2.0 * (y as f32 + 0.5) / h;
                 let ray = camera.ray(u, v);
