@@ -72,6 +72,54 @@ fn light_along_view(light: &Light, ray_dir: Vec3) -> Option<Rgb> {
     }
 }
 
+/// [`shade_packet`] when its one light travels along the view rays (a headlight): the shading
+/// then depends on the normal only through `n . v`, which is `|g . v| / |g|` (`v . v` for a
+/// zero gradient, which faces the viewer), so no normal is formed; `r . v` is
+/// `2 (n . v)^2 - v . v`.
+#[inline(always)]
+fn shade_packet_from_viewer<const L: usize>(
+    volume: &Volume,
+    c: [[f32; L]; 3],
+    g: [[f32; L]; 3],
+    v: Vec3,
+    color: Rgb,
+) -> [[f32; L]; 3] {
+    let k = &volume.phong;
+    let v_dot_v = v.dot(v);
+    let mut n_dot_v = [0.0f32; L];
+    for i in 0..L {
+        let len2 = g[0][i] * g[0][i] + g[1][i] * g[1][i] + g[2][i] * g[2][i];
+        let g_dot_v = g[0][i] * v.x + g[1][i] * v.y + g[2][i] * v.z;
+        n_dot_v[i] = if len2 > 0.0 {
+            (g_dot_v * g_dot_v / len2).sqrt()
+        } else {
+            v_dot_v
+        };
+    }
+    let mut s = [0.0f32; L];
+    if volume.shading.has_specular() && k.specular > 0.0 {
+        let mut r_dot_v = [0.0f32; L];
+        for i in 0..L {
+            let rv = 2.0 * n_dot_v[i] * n_dot_v[i] - v_dot_v;
+            r_dot_v[i] = if n_dot_v[i] > 0.0 && rv > 0.0 {
+                rv
+            } else {
+                0.0
+            };
+        }
+        s = power_lanes(r_dot_v, k.shininess);
+    }
+    let color = [color.x, color.y, color.z];
+    let mut out = [[0.0f32; L]; 3];
+    for a in 0..3 {
+        for i in 0..L {
+            out[a][i] = c[a][i] * (k.ambient + k.diffuse * (color[a] * n_dot_v[i]))
+                + k.specular * (color[a] * s[i]);
+        }
+    }
+    out
+}
+
 /// [`shade_sample`] for a packet of samples in structure-of-arrays form: colours `c`, gradients
 /// `g` and positions `p` (x, y, z arrays). The same formulas lane by lane, written as loops over
 /// lanes so they become vector code; the Phong power uses repeated squaring for whole exponents.
@@ -87,6 +135,11 @@ pub fn shade_packet<const L: usize>(
 ) -> [[f32; L]; 3] {
     let k = &volume.phong;
     let v = -ray_dir;
+    if let [light] = lights
+        && let Some(color) = light_along_view(light, ray_dir)
+    {
+        return shade_packet_from_viewer(volume, c, g, v, color);
+    }
     // Normal: normalized gradient facing the viewer; zero gradient faces the viewer.
     let mut n = [[0.0f32; L]; 3];
     // |n . v| after the flip below: a light along the view direction needs nothing else.
@@ -226,6 +279,12 @@ pub unsafe fn shade_packet_avx(
     let v = -ray_dir;
     let phong = volume.shading.has_specular() && k.specular > 0.0;
     let exponent = k.shininess as u32;
+    if let [light] = lights
+        && let Some(color) = light_along_view(light, ray_dir)
+    {
+        // SAFETY: the caller guarantees AVX.
+        return unsafe { shade_packet_from_viewer_avx(volume, c, g, v, color) };
+    }
     // SAFETY: loads and stores of whole [f32; 8] arrays; AVX is required by the caller.
     unsafe {
         let load = |a: &[f32; 8]| _mm256_loadu_ps(a.as_ptr());
@@ -337,6 +396,71 @@ pub unsafe fn shade_packet_avx(
             let o = _mm256_add_ps(
                 _mm256_mul_ps(load(&c[a]), lit),
                 _mm256_mul_ps(splat(k.specular), specular[a]),
+            );
+            _mm256_storeu_ps(out[a].as_mut_ptr(), o);
+        }
+        out
+    }
+}
+
+/// [`shade_packet_from_viewer`] in explicit AVX code: the same operations in the same order.
+///
+/// # Safety
+/// The CPU must support AVX (inlined into AVX code); the Phong exponent must be whole and at
+/// most 256 (`packet_shading_has_avx_form`).
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+unsafe fn shade_packet_from_viewer_avx(
+    volume: &Volume,
+    c: [[f32; 8]; 3],
+    g: [[f32; 8]; 3],
+    v: Vec3,
+    color: Rgb,
+) -> [[f32; 8]; 3] {
+    use std::arch::x86_64::*;
+    let k = &volume.phong;
+    // SAFETY: loads and stores of whole [f32; 8] arrays; the caller guarantees AVX.
+    unsafe {
+        let load = |a: &[f32; 8]| _mm256_loadu_ps(a.as_ptr());
+        let splat = _mm256_set1_ps;
+        let zero = _mm256_setzero_ps();
+        let gv = [load(&g[0]), load(&g[1]), load(&g[2])];
+        let dot = |a: [__m256; 3], b: [__m256; 3]| {
+            _mm256_add_ps(
+                _mm256_add_ps(_mm256_mul_ps(a[0], b[0]), _mm256_mul_ps(a[1], b[1])),
+                _mm256_mul_ps(a[2], b[2]),
+            )
+        };
+        let v_dot_v = splat(v.dot(v));
+        let len2 = dot(gv, gv);
+        let g_dot_v = dot(gv, [splat(v.x), splat(v.y), splat(v.z)]);
+        // Lanes with a zero gradient divide by zero here; the blend replaces them.
+        let q = _mm256_div_ps(_mm256_mul_ps(g_dot_v, g_dot_v), len2);
+        let has = _mm256_cmp_ps::<_CMP_GT_OQ>(len2, zero);
+        let n_dot_v = _mm256_blendv_ps(v_dot_v, _mm256_sqrt_ps(q), has);
+        let mut s = zero;
+        if volume.shading.has_specular() && k.specular > 0.0 {
+            let rv = _mm256_sub_ps(
+                _mm256_mul_ps(_mm256_mul_ps(splat(2.0), n_dot_v), n_dot_v),
+                v_dot_v,
+            );
+            let lit = _mm256_and_ps(
+                _mm256_cmp_ps::<_CMP_GT_OQ>(n_dot_v, zero),
+                _mm256_cmp_ps::<_CMP_GT_OQ>(rv, zero),
+            );
+            s = power_avx(_mm256_and_ps(lit, rv), k.shininess as u32);
+        }
+        let color = [color.x, color.y, color.z];
+        let mut out = [[0.0f32; 8]; 3];
+        for a in 0..3 {
+            let col = splat(color[a]);
+            let lit = _mm256_add_ps(
+                splat(k.ambient),
+                _mm256_mul_ps(splat(k.diffuse), _mm256_mul_ps(col, n_dot_v)),
+            );
+            let o = _mm256_add_ps(
+                _mm256_mul_ps(load(&c[a]), lit),
+                _mm256_mul_ps(splat(k.specular), _mm256_mul_ps(col, s)),
             );
             _mm256_storeu_ps(out[a].as_mut_ptr(), o);
         }
@@ -524,7 +648,13 @@ mod tests {
             },
         ];
         assert!(light_along_view(&lights[2], dir).is_some());
-        for shading in [VolumeShading::Lambert, VolumeShading::Phong] {
+        // All three, and the headlight alone (which shades without forming normals).
+        for (shading, lights) in [
+            (VolumeShading::Lambert, &lights[..]),
+            (VolumeShading::Phong, &lights[..]),
+            (VolumeShading::Lambert, &lights[2..]),
+            (VolumeShading::Phong, &lights[2..]),
+        ] {
             let v = volume(shading);
             let mut c = [[0.0f32; 8]; 3];
             let mut g = [[0.0f32; 8]; 3];
@@ -541,11 +671,11 @@ mod tests {
                     p[a][i] = (f * 0.3 + a as f32).cos();
                 }
             }
-            let out = shade_packet(&v, c, g, p, dir, &lights);
+            let out = shade_packet(&v, c, g, p, dir, lights);
             #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("avx") && packet_shading_has_avx_form(&v) {
                 // SAFETY: AVX is present.
-                let avx = unsafe { shade_packet_avx(&v, c, g, p, dir, &lights) };
+                let avx = unsafe { shade_packet_avx(&v, c, g, p, dir, lights) };
                 assert_eq!(
                     avx, out,
                     "{shading:?}: AVX and portable packet shading differ"
@@ -558,7 +688,7 @@ mod tests {
                     Vec3::new(g[0][i], g[1][i], g[2][i]),
                     Vec3::new(p[0][i], p[1][i], p[2][i]),
                     dir,
-                    &lights,
+                    lights,
                 );
                 let packet = Rgb::new(out[0][i], out[1][i], out[2][i]);
                 assert!(
