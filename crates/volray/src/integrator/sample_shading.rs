@@ -164,74 +164,67 @@ pub fn shade_packet<const L: usize>(
     let mut specular = [[0.0f32; L]; 3];
     let phong = volume.shading.has_specular() && k.specular > 0.0;
     for light in lights {
-        if let Some(color) = light_along_view(light, ray_dir) {
+        // n . l per lane, and (Phong) the mirror direction's r . v.
+        let mut n_dot_l = [0.0f32; L];
+        let mut r_dot_v = [0.0f32; L];
+        let color = if let Some(color) = light_along_view(light, ray_dir) {
             // The light comes from the viewer (a headlight seen along its own rays): n . l is
-            // n . v, and the mirror direction's r . v is 2 (n . v)^2 - v . v.
+            // n . v, and r . v is 2 (n . v)^2 - v . v.
             for i in 0..L {
-                let n_dot_l = n_dot_v[i].max(0.0);
-                diffuse[0][i] += color.x * n_dot_l;
-                diffuse[1][i] += color.y * n_dot_l;
-                diffuse[2][i] += color.z * n_dot_l;
+                n_dot_l[i] = n_dot_v[i].max(0.0);
+                r_dot_v[i] = 2.0 * n_dot_l[i] * n_dot_l[i] - v_dot_v;
+            }
+            color
+        } else {
+            let mut wi = [[0.0f32; L]; 3];
+            let color = match *light {
+                Light::Point { position, color } => {
+                    for i in 0..L {
+                        let d = [
+                            position.x - p[0][i],
+                            position.y - p[1][i],
+                            position.z - p[2][i],
+                        ];
+                        let len2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                        // A sample at the light itself gets no light, as in `Light::sample`.
+                        let inv = if len2 > 0.0 { 1.0 / len2.sqrt() } else { 0.0 };
+                        for a in 0..3 {
+                            wi[a][i] = d[a] * inv;
+                        }
+                    }
+                    color
+                }
+                Light::Directional { direction, color } => {
+                    for i in 0..L {
+                        (wi[0][i], wi[1][i], wi[2][i]) = (-direction.x, -direction.y, -direction.z);
+                    }
+                    color
+                }
+            };
+            for i in 0..L {
+                n_dot_l[i] =
+                    (n[0][i] * wi[0][i] + n[1][i] * wi[1][i] + n[2][i] * wi[2][i]).max(0.0);
             }
             if phong {
-                let mut r_dot_v = [0.0f32; L];
                 for i in 0..L {
-                    let n_dot_l = n_dot_v[i].max(0.0);
-                    let rv = 2.0 * n_dot_l * n_dot_l - v_dot_v;
-                    r_dot_v[i] = if n_dot_l > 0.0 && rv > 0.0 { rv } else { 0.0 };
-                }
-                let s = power_lanes(r_dot_v, k.shininess);
-                for i in 0..L {
-                    specular[0][i] += color.x * s[i];
-                    specular[1][i] += color.y * s[i];
-                    specular[2][i] += color.z * s[i];
-                }
-            }
-            continue;
-        }
-        let mut wi = [[0.0f32; L]; 3];
-        let color = match *light {
-            Light::Point { position, color } => {
-                for i in 0..L {
-                    let d = [
-                        position.x - p[0][i],
-                        position.y - p[1][i],
-                        position.z - p[2][i],
+                    let r = [
+                        2.0 * n_dot_l[i] * n[0][i] - wi[0][i],
+                        2.0 * n_dot_l[i] * n[1][i] - wi[1][i],
+                        2.0 * n_dot_l[i] * n[2][i] - wi[2][i],
                     ];
-                    let len2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                    // A sample at the light itself gets no light, as in `Light::sample`.
-                    let inv = if len2 > 0.0 { 1.0 / len2.sqrt() } else { 0.0 };
-                    for a in 0..3 {
-                        wi[a][i] = d[a] * inv;
-                    }
+                    r_dot_v[i] = r[0] * v.x + r[1] * v.y + r[2] * v.z;
                 }
-                color
             }
-            Light::Directional { direction, color } => {
-                for i in 0..L {
-                    (wi[0][i], wi[1][i], wi[2][i]) = (-direction.x, -direction.y, -direction.z);
-                }
-                color
-            }
+            color
         };
-        let mut n_dot_l = [0.0f32; L];
-        for i in 0..L {
-            n_dot_l[i] = (n[0][i] * wi[0][i] + n[1][i] * wi[1][i] + n[2][i] * wi[2][i]).max(0.0);
-        }
         for i in 0..L {
             diffuse[0][i] += color.x * n_dot_l[i];
             diffuse[1][i] += color.y * n_dot_l[i];
             diffuse[2][i] += color.z * n_dot_l[i];
         }
         if phong {
-            let mut r_dot_v = [0.0f32; L];
             for i in 0..L {
-                let r = [
-                    2.0 * n_dot_l[i] * n[0][i] - wi[0][i],
-                    2.0 * n_dot_l[i] * n[1][i] - wi[1][i],
-                    2.0 * n_dot_l[i] * n[2][i] - wi[2][i],
-                ];
-                let rv = r[0] * v.x + r[1] * v.y + r[2] * v.z;
+                let rv = r_dot_v[i];
                 r_dot_v[i] = if n_dot_l[i] > 0.0 && rv > 0.0 {
                     rv
                 } else {
@@ -316,67 +309,63 @@ pub unsafe fn shade_packet_avx(
         let mut diffuse = [zero; 3];
         let mut specular = [zero; 3];
         for light in lights {
-            if let Some(color) = light_along_view(light, ray_dir) {
+            // n . l per lane, and the mirror direction's r . v, as in `shade_packet`.
+            let (color, n_dot_l, rv) = if let Some(color) = light_along_view(light, ray_dir) {
                 let n_dot_l = _mm256_max_ps(n_dot_v, zero);
-                let col = [splat(color.x), splat(color.y), splat(color.z)];
-                for a in 0..3 {
-                    diffuse[a] = _mm256_add_ps(diffuse[a], _mm256_mul_ps(col[a], n_dot_l));
-                }
-                if phong {
-                    let two_ndl = _mm256_mul_ps(splat(2.0), n_dot_l);
-                    let rv = _mm256_sub_ps(_mm256_mul_ps(two_ndl, n_dot_l), v_dot_v);
-                    let lit = _mm256_and_ps(
-                        _mm256_cmp_ps::<_CMP_GT_OQ>(n_dot_l, zero),
-                        _mm256_cmp_ps::<_CMP_GT_OQ>(rv, zero),
-                    );
-                    let result = power_avx(_mm256_and_ps(lit, rv), exponent);
-                    for a in 0..3 {
-                        specular[a] = _mm256_add_ps(specular[a], _mm256_mul_ps(col[a], result));
+                let two_ndl = _mm256_mul_ps(splat(2.0), n_dot_l);
+                (
+                    color,
+                    n_dot_l,
+                    _mm256_sub_ps(_mm256_mul_ps(two_ndl, n_dot_l), v_dot_v),
+                )
+            } else {
+                let (wi, color) = match *light {
+                    Light::Point { position, color } => {
+                        let d = [
+                            _mm256_sub_ps(splat(position.x), load(&p[0])),
+                            _mm256_sub_ps(splat(position.y), load(&p[1])),
+                            _mm256_sub_ps(splat(position.z), load(&p[2])),
+                        ];
+                        let len2 = dot(d, d);
+                        let ok = _mm256_cmp_ps::<_CMP_GT_OQ>(len2, zero);
+                        let inv =
+                            _mm256_and_ps(ok, _mm256_div_ps(splat(1.0), _mm256_sqrt_ps(len2)));
+                        (
+                            [
+                                _mm256_mul_ps(d[0], inv),
+                                _mm256_mul_ps(d[1], inv),
+                                _mm256_mul_ps(d[2], inv),
+                            ],
+                            color,
+                        )
                     }
-                }
-                continue;
-            }
-            let (wi, color) = match *light {
-                Light::Point { position, color } => {
-                    let d = [
-                        _mm256_sub_ps(splat(position.x), load(&p[0])),
-                        _mm256_sub_ps(splat(position.y), load(&p[1])),
-                        _mm256_sub_ps(splat(position.z), load(&p[2])),
-                    ];
-                    let len2 = dot(d, d);
-                    let ok = _mm256_cmp_ps::<_CMP_GT_OQ>(len2, zero);
-                    let inv = _mm256_and_ps(ok, _mm256_div_ps(splat(1.0), _mm256_sqrt_ps(len2)));
-                    (
+                    Light::Directional { direction, color } => (
                         [
-                            _mm256_mul_ps(d[0], inv),
-                            _mm256_mul_ps(d[1], inv),
-                            _mm256_mul_ps(d[2], inv),
+                            splat(-direction.x),
+                            splat(-direction.y),
+                            splat(-direction.z),
                         ],
                         color,
-                    )
+                    ),
+                };
+                let n_dot_l = _mm256_max_ps(dot(n, wi), zero);
+                if !phong {
+                    (color, n_dot_l, zero)
+                } else {
+                    let two_ndl = _mm256_mul_ps(splat(2.0), n_dot_l);
+                    let r = [
+                        _mm256_sub_ps(_mm256_mul_ps(two_ndl, n[0]), wi[0]),
+                        _mm256_sub_ps(_mm256_mul_ps(two_ndl, n[1]), wi[1]),
+                        _mm256_sub_ps(_mm256_mul_ps(two_ndl, n[2]), wi[2]),
+                    ];
+                    (color, n_dot_l, dot(r, vv))
                 }
-                Light::Directional { direction, color } => (
-                    [
-                        splat(-direction.x),
-                        splat(-direction.y),
-                        splat(-direction.z),
-                    ],
-                    color,
-                ),
             };
-            let n_dot_l = _mm256_max_ps(dot(n, wi), zero);
             let col = [splat(color.x), splat(color.y), splat(color.z)];
             for a in 0..3 {
                 diffuse[a] = _mm256_add_ps(diffuse[a], _mm256_mul_ps(col[a], n_dot_l));
             }
             if phong {
-                let two_ndl = _mm256_mul_ps(splat(2.0), n_dot_l);
-                let r = [
-                    _mm256_sub_ps(_mm256_mul_ps(two_ndl, n[0]), wi[0]),
-                    _mm256_sub_ps(_mm256_mul_ps(two_ndl, n[1]), wi[1]),
-                    _mm256_sub_ps(_mm256_mul_ps(two_ndl, n[2]), wi[2]),
-                ];
-                let rv = dot(r, vv);
                 let lit = _mm256_and_ps(
                     _mm256_cmp_ps::<_CMP_GT_OQ>(n_dot_l, zero),
                     _mm256_cmp_ps::<_CMP_GT_OQ>(rv, zero),
