@@ -442,6 +442,84 @@ fn shade_shadowed(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::integrator::{Accel, LightGridCache, TraceContext};
+    use crate::math::{Interval, Ray};
+    use crate::with_grid;
+
+    /// One segment marched run by run with the portable loop and with the AVX2 loop.
+    fn march_both<T: Voxel>(input: &MarchInput, grid: &Grid<T>) -> [(Composite, RayStats); 2] {
+        let volume = input.volume;
+        let sampler = CellSampler::new(grid, volume.lattice.cellsize());
+        let lit = volume.shading.is_lit();
+        let mut out = [(Composite::default(), RayStats::default()); 2];
+        for (avx, (acc, stats)) in out.iter_mut().enumerate() {
+            for_each_active_run(
+                &volume.macrocells,
+                &volume.lattice,
+                input.ray,
+                input.segment,
+                |o| match (avx == 1, lit) {
+                    // SAFETY: the caller checked the CPU for the AVX2 kernels.
+                    (true, _) => unsafe {
+                        fast_run_avx2(input, &sampler, o.min, o.max, acc, stats)
+                    },
+                    (false, true) => fast_run_packets::<T, false, true>(
+                        input, &sampler, o.min, o.max, acc, stats,
+                    ),
+                    (false, false) => fast_run_packets::<T, false, false>(
+                        input, &sampler, o.min, o.max, acc, stats,
+                    ),
+                },
+            );
+        }
+        out
+    }
+
+    /// The portable sample loop (what CPUs without AVX2 run, never reached by the renders on
+    /// this machine) and the AVX2 loop give the same bits, counts included, ray by ray, on
+    /// shipped scenes with u16, u8 and f32 voxels, lit and unlit.
+    #[test]
+    fn portable_and_avx2_marchers_agree_bit_for_bit() {
+        #[cfg(target_arch = "x86_64")]
+        if super::super::has_avx2_kernels() {
+            let examples = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+            let mut marched = 0;
+            for name in ["head", "hydrogen", "eroded-cube", "fireball"] {
+                let scene = crate::io::load_scene(&examples.join(format!("{name}.toml")))
+                    .unwrap()
+                    .scene;
+                let camera = scene.camera.with_aspect(1.0);
+                let cache = LightGridCache::new();
+                let ctx = TraceContext {
+                    scene: &scene,
+                    accel: Accel::ALL,
+                    light_grids: &cache,
+                };
+                for j in 0..24 {
+                    for i in 0..24 {
+                        let (u, v) = ((i as f32 + 0.5) / 12.0 - 1.0, 1.0 - (j as f32 + 0.5) / 12.0);
+                        let ray: Ray = camera.ray(u, v);
+                        for (volume_index, volume, segment) in
+                            scene.volumes_along(ray, Interval::POSITIVE)
+                        {
+                            let input = MarchInput {
+                                volume,
+                                volume_index,
+                                ray: &ray,
+                                segment,
+                                ctx: &ctx,
+                            };
+                            let [portable, avx] =
+                                with_grid!(&volume.data, grid => march_both(&input, grid));
+                            assert_eq!(portable, avx, "{name}: pixel ({i}, {j})");
+                            marched += usize::from(portable.1.volume_samples > 0);
+                        }
+                    }
+                }
+            }
+            assert!(marched > 500, "only {marched} segments took samples");
+        }
+    }
 
     #[test]
     fn avx_packet_positions_equal_the_portable_ones_bit_for_bit() {
