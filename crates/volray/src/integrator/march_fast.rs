@@ -265,7 +265,7 @@ pub(super) unsafe fn locate<T: Voxel, const AVX: bool>(
     if AVX {
         // SAFETY: as the caller guarantees.
         unsafe {
-            let (count, l) = packet_positions_avx_regs(l_origin, dl, k, step, t_end);
+            let (count, l) = packet_positions_avx(l_origin, dl, k, step, t_end);
             if count == 0 {
                 return (0, false);
             }
@@ -277,7 +277,7 @@ pub(super) unsafe fn locate<T: Voxel, const AVX: bool>(
             return (count, visible);
         }
     }
-    let (count, l) = packet_positions::<false>(l_origin, dl, k, step, t_end);
+    let (count, l) = packet_positions(l_origin, dl, k, step, t_end);
     if count == 0 {
         return (0, false);
     }
@@ -288,21 +288,15 @@ pub(super) unsafe fn locate<T: Voxel, const AVX: bool>(
 }
 
 /// The lattice positions `l_origin + (k + i) * dl` of a packet's lanes and how many of them
-/// lie before `t_end` (`t = (k + i) * step` grows with `i`, so those are a prefix). `AVX`: in
-/// explicit AVX code (the CPU must have AVX2 and POPCNT), with the same bits.
+/// lie before `t_end` (`t = (k + i) * step` grows with `i`, so those are a prefix).
 #[inline(always)]
-pub(super) fn packet_positions<const AVX: bool>(
+fn packet_positions(
     l_origin: Vec3,
     dl: Vec3,
     k: i64,
     step: f32,
     t_end: f32,
 ) -> (usize, [[f32; LANES]; 3]) {
-    #[cfg(target_arch = "x86_64")]
-    if AVX {
-        // SAFETY: `AVX` is true only when called from the AVX2 kernels.
-        return unsafe { packet_positions_avx(l_origin, dl, k, step, t_end) };
-    }
     let kf = lane_indices(k);
     let mut count = 0;
     let mut l = [[0.0f32; LANES]; 3];
@@ -315,9 +309,9 @@ pub(super) fn packet_positions<const AVX: bool>(
     (count, l)
 }
 
-/// [`packet_positions`] in AVX: the lane indices as one broadcast and add, the count as a
-/// compare, a mask and a population count (the compiler had built the indices with a dozen
-/// lane inserts and blends).
+/// [`packet_positions`] in AVX, the positions left in registers: the lane indices as one
+/// broadcast and add, the count as a compare, a mask and a population count (the compiler had
+/// built the indices with a dozen lane inserts and blends). The same bits.
 ///
 /// # Safety
 /// The CPU must support AVX2 and POPCNT (inlined into the AVX2 kernels).
@@ -329,36 +323,11 @@ unsafe fn packet_positions_avx(
     k: i64,
     step: f32,
     t_end: f32,
-) -> (usize, [[f32; LANES]; 3]) {
-    use std::arch::x86_64::*;
-    // SAFETY: AVX2 and POPCNT are present; the stores cover whole [f32; 8] arrays.
-    unsafe {
-        let (count, p) = packet_positions_avx_regs(l_origin, dl, k, step, t_end);
-        let mut l = [[0.0f32; LANES]; 3];
-        for (row, p) in l.iter_mut().zip(p) {
-            _mm256_storeu_ps(row.as_mut_ptr(), p);
-        }
-        (count, l)
-    }
-}
-
-/// [`packet_positions_avx`] with the positions left in registers.
-///
-/// # Safety
-/// The CPU must support AVX2 and POPCNT (inlined into the AVX2 kernels).
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-unsafe fn packet_positions_avx_regs(
-    l_origin: Vec3,
-    dl: Vec3,
-    k: i64,
-    step: f32,
-    t_end: f32,
 ) -> (usize, [std::arch::x86_64::__m256; 3]) {
     use std::arch::x86_64::*;
     // SAFETY: AVX2 and POPCNT are present; the load covers a whole [f32; 8] array.
     unsafe {
-        let kf = if (-LANE_INDEX_EXACT..=LANE_INDEX_EXACT - LANES as i64).contains(&k) {
+        let kf = if lane_indices_exact(k) {
             _mm256_add_ps(
                 _mm256_set1_ps(k as f32),
                 _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0),
@@ -384,13 +353,19 @@ unsafe fn packet_positions_avx_regs(
 /// Below this magnitude a sample index and its lane offsets convert to f32 exactly.
 const LANE_INDEX_EXACT: i64 = 1 << 24;
 
+/// True when the lane indices of the packet at `k` are `k as f32 + i` exactly.
+#[inline(always)]
+fn lane_indices_exact(k: i64) -> bool {
+    (-LANE_INDEX_EXACT..=LANE_INDEX_EXACT - LANES as i64).contains(&k)
+}
+
 /// The sample indices `(k + i) as f32` of a packet's lanes. That is a scalar i64 conversion
 /// per lane; below 2^24 in magnitude it equals `k as f32 + i as f32` exactly (both operands
 /// and the sum are integers a float holds), which is one conversion and a vector add.
 #[inline(always)]
 fn lane_indices(k: i64) -> [f32; LANES] {
     let mut kf = [0.0f32; LANES];
-    if (-LANE_INDEX_EXACT..=LANE_INDEX_EXACT - LANES as i64).contains(&k) {
+    if lane_indices_exact(k) {
         let k0 = k as f32;
         for (i, x) in kf.iter_mut().enumerate() {
             *x = k0 + i as f32;
@@ -532,9 +507,17 @@ mod tests {
                 let step = 0.37;
                 let t0 = k as f32 * step;
                 for t_end in [t0 - 1.0, t0 + 0.1, t0 + 1.2, t0 + 2.9, t0 + 100.0] {
-                    let portable = packet_positions::<false>(origin, dl, k, step, t_end);
-                    let avx = packet_positions::<true>(origin, dl, k, step, t_end);
-                    assert_eq!(avx, portable, "k {k}, t_end {t_end}");
+                    let portable = packet_positions(origin, dl, k, step, t_end);
+                    let mut l = [[0.0f32; LANES]; 3];
+                    // SAFETY: the CPU has the AVX2 kernels' features; each store covers a row.
+                    let count = unsafe {
+                        let (count, p) = packet_positions_avx(origin, dl, k, step, t_end);
+                        for (row, p) in l.iter_mut().zip(p) {
+                            std::arch::x86_64::_mm256_storeu_ps(row.as_mut_ptr(), p);
+                        }
+                        count
+                    };
+                    assert_eq!((count, l), portable, "k {k}, t_end {t_end}");
                 }
             }
         }
