@@ -125,6 +125,7 @@ fn fast_run_packets<T: Voxel, const AVX: bool, const LIT: bool>(
     // built for it, so they do; the check is what makes the unchecked test below sound).
     let skip_cells =
         input.ctx.accel.empty_space_skipping && volume.occupancy.covers(sampler.voxel_count());
+    let occupancy = skip_cells.then_some(&volume.occupancy);
     // One packet for the whole run: each iteration replaces its cells and then its corners.
     let mut cells = CellPacket::default();
     // Colour sums per lane, added into `acc` when the run ends (or before a packet is
@@ -139,7 +140,6 @@ fn fast_run_packets<T: Voxel, const AVX: bool, const LIT: bool>(
         // cells. Cells the table cannot see hold only transparent samples: when no lane's
         // cell is occupied, the packet is skipped before any voxel is read (exact, see
         // `occupancy`). Like samples in skipped macrocells, these are not counted as taken.
-        let occupancy = skip_cells.then_some(&volume.occupancy);
         // SAFETY: the occupancy bits, when given, cover the sampler's voxels (`skip_cells`);
         // `AVX` is true only in the instantiation `fast_run_avx2` calls; the offsets fit an
         // i32 (`fast_run` is called only then).

@@ -139,7 +139,6 @@ fn render_band(ctx: &TraceContext, camera: &Camera, y0: u32, pixels: &mut [Rgb])
     let mut stats = RayStats::default();
     let (width, height) = (scene.width, scene.height);
     let rows = pixels.len() as u32 / width;
-    let (w, h) = (width as f32, height as f32);
     // Tiles whose rays all miss every volume box are background (what `trace` returns for a
     // ray that meets nothing), when there are no surfaces to hit instead. Part of empty-space
     // skipping, so the reference path traces every ray.
@@ -167,9 +166,8 @@ fn render_band(ctx: &TraceContext, camera: &Camera, y0: u32, pixels: &mut [Rgb])
         for dy in 0..rows {
             let y = y0 + dy;
             for x in x0..x1 {
-                let u = 2.0 * (x as f32 + 0.5) / w - 1.0;
-                let v = 1.0 - 2.0 * (y as f32 + 0.5) / h;
-                let ray = camera.ray(u, v);
+                // The ray through the pixel centre, formed as the culling test forms its rays.
+                let ray = tile.ray(camera, x as f32 + 0.5, y as f32 + 0.5);
                 pixels[(dy * width + x) as usize] =
                     trace(ctx, &ray, Interval::POSITIVE, 0, &mut stats);
             }

@@ -18,9 +18,9 @@ pub(super) struct Tile {
 }
 
 impl Tile {
-    /// The ray through the image point `(px, py)` (pixel units, y down), as the render loop
-    /// forms it for pixel centres.
-    fn ray(&self, camera: &Camera, px: f32, py: f32) -> Ray {
+    /// The ray through the image point `(px, py)` (pixel units, y down): the render loop's
+    /// rays through pixel centres, and the culling test's corner rays.
+    pub fn ray(&self, camera: &Camera, px: f32, py: f32) -> Ray {
         let u = 2.0 * px / self.width as f32 - 1.0;
         let v = 1.0 - 2.0 * py / self.height as f32;
         camera.ray(u, v)
