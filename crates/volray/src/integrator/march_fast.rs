@@ -269,10 +269,10 @@ pub(super) unsafe fn locate<T: Voxel, const AVX: bool>(
             if count == 0 {
                 return (0, false);
             }
-            let clamped = sampler.cell_offsets_avx(l, cells);
+            let located = sampler.cell_offsets_avx(l, cells);
             let visible = occupancy.is_none_or(|o| o.any_occupied(cells.offsets(), count));
             if visible {
-                sampler.fractions_avx(clamped, cells);
+                sampler.fractions_avx(located, cells);
             }
             return (count, visible);
         }

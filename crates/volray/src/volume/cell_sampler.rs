@@ -300,15 +300,16 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         }
         packet.base = base;
         for i in 0..LANES {
-            // Non-negative, so widened as unsigned: a lane then becomes an address by a plain
-            // 32-bit extract, with no sign extension per lane where it is used.
+            // Non-negative, so kept as unsigned: a lane then becomes an address by a plain
+            // 32-bit load, with no sign extension where it is used.
             packet.offset[i] = offset[i] as u32;
         }
     }
 
     /// [`CellSampler::cells_into`] in explicit AVX2 code, first half: the base indices and
     /// voxel offsets of the cells at lattice coordinates `l` go into `packet`; the clamped
-    /// coordinates come back for [`CellSampler::fractions_avx`], which completes the packet.
+    /// coordinates and the base indices come back for [`CellSampler::fractions_avx`], which
+    /// completes the packet.
     /// Split so that a packet the occupancy test rejects (which needs only the offsets) costs
     /// no fractions. The same clamps and truncations as `cells_into`, so the same bits.
     ///
@@ -321,7 +322,10 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         &self,
         l: [std::arch::x86_64::__m256; 3],
         packet: &mut CellPacket,
-    ) -> [std::arch::x86_64::__m256; 3] {
+    ) -> (
+        [std::arch::x86_64::__m256; 3],
+        [std::arch::x86_64::__m256i; 3],
+    ) {
         use std::arch::x86_64::*;
         // SAFETY: AVX2 is present; each store covers one [i32; 8] or [u32; 8] array.
         unsafe {
@@ -343,29 +347,32 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
                 _mm256_mullo_epi32(base[2], sz),
             );
             _mm256_storeu_si256(packet.offset.as_mut_ptr().cast(), offset);
-            clamped
+            (clamped, base)
         }
     }
 
     /// [`CellSampler::cell_offsets_avx`], second half: the fractions `x - base` of the
-    /// clamped coordinates it returned.
+    /// clamped coordinates and base indices it returned.
     ///
     /// # Safety
-    /// The CPU must support AVX2 (inlined into AVX2 code), and `packet` must hold the cells of
-    /// `clamped` (from `cell_offsets_avx`).
+    /// The CPU must support AVX2 (inlined into AVX2 code), and `packet` must hold the cells
+    /// `cell_offsets_avx` returned `located` for.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     pub unsafe fn fractions_avx(
         &self,
-        clamped: [std::arch::x86_64::__m256; 3],
+        located: (
+            [std::arch::x86_64::__m256; 3],
+            [std::arch::x86_64::__m256i; 3],
+        ),
         packet: &mut CellPacket,
     ) {
         use std::arch::x86_64::*;
-        // SAFETY: AVX2 is present; each load and store covers one [i32; 8] or [f32; 8] array.
+        let (clamped, base) = located;
+        // SAFETY: AVX2 is present; each store covers one [f32; 8] array.
         unsafe {
             for axis in 0..3 {
-                let b = _mm256_loadu_si256(packet.base[axis].as_ptr().cast());
-                let f = _mm256_sub_ps(clamped[axis], _mm256_cvtepi32_ps(b));
+                let f = _mm256_sub_ps(clamped[axis], _mm256_cvtepi32_ps(base[axis]));
                 _mm256_storeu_ps(packet.frac[axis].as_mut_ptr(), f);
             }
         }
