@@ -50,7 +50,7 @@ pub fn shade_sample_lit(
         }
         ls.color *= visibility(index, &ls);
         diffuse += ls.color * n_dot_l;
-        if volume.shading.has_specular() && k.specular > 0.0 {
+        if has_specular_term(volume) {
             let r = 2.0 * n_dot_l * n - ls.wi;
             let r_dot_v = r.dot(to_viewer);
             if r_dot_v > 0.0 {
@@ -59,6 +59,12 @@ pub fn shade_sample_lit(
         }
     }
     c * (k.ambient + k.diffuse * diffuse) + k.specular * specular
+}
+
+/// True when the volume's shading adds a specular term (a Phong model with a non-zero weight).
+#[inline(always)]
+fn has_specular_term(volume: &Volume) -> bool {
+    volume.shading.has_specular() && volume.phong.specular > 0.0
 }
 
 /// The colour of `light` when it shines along the view rays `ray_dir` (a directional light
@@ -97,7 +103,7 @@ fn shade_packet_from_viewer<const L: usize>(
         };
     }
     let mut s = [0.0f32; L];
-    if volume.shading.has_specular() && k.specular > 0.0 {
+    if has_specular_term(volume) {
         let mut r_dot_v = [0.0f32; L];
         for i in 0..L {
             let rv = 2.0 * n_dot_v[i] * n_dot_v[i] - v_dot_v;
@@ -162,7 +168,7 @@ pub fn shade_packet<const L: usize>(
     let v_dot_v = v.dot(v);
     let mut diffuse = [[0.0f32; L]; 3];
     let mut specular = [[0.0f32; L]; 3];
-    let phong = volume.shading.has_specular() && k.specular > 0.0;
+    let phong = has_specular_term(volume);
     for light in lights {
         // n . l per lane, and (Phong) the mirror direction's r . v.
         let mut n_dot_l = [0.0f32; L];
@@ -270,7 +276,7 @@ pub unsafe fn shade_packet_avx(
     use std::arch::x86_64::*;
     let k = &volume.phong;
     let v = -ray_dir;
-    let phong = volume.shading.has_specular() && k.specular > 0.0;
+    let phong = has_specular_term(volume);
     let exponent = k.shininess as u32;
     if let [light] = lights
         && let Some(color) = light_along_view(light, ray_dir)
@@ -428,7 +434,7 @@ unsafe fn shade_packet_from_viewer_avx(
         let has = _mm256_cmp_ps::<_CMP_GT_OQ>(len2, zero);
         let n_dot_v = _mm256_blendv_ps(v_dot_v, _mm256_sqrt_ps(q), has);
         let mut s = zero;
-        if volume.shading.has_specular() && k.specular > 0.0 {
+        if has_specular_term(volume) {
             let rv = _mm256_sub_ps(
                 _mm256_mul_ps(_mm256_mul_ps(splat(2.0), n_dot_v), n_dot_v),
                 v_dot_v,
