@@ -315,7 +315,7 @@ fn scaling(args: &BenchArgs) -> Result<()> {
             template.transfer.clone(),
             StepSize::Cells(0.5),
             template.density_scale,
-        );
+        )?;
         v.shading = template.shading;
         v.phong = template.phong;
         scene.volumes = vec![v];

@@ -86,8 +86,8 @@ impl Default for PathSettings {
 }
 
 impl Scene {
-    /// Checks the invariants the integrator relies on: material indices in range, volume
-    /// boxes that do not overlap (touching faces are fine), one integrator for all volumes and
+    /// Checks the invariants the integrator relies on: every volume's own ([`Volume::validate`]),
+    /// material indices in range, volume boxes that do not overlap (touching faces are fine), one integrator for all volumes and
     /// at most [`MAX_MIRROR_DEPTH`] mirror bounces. Errors name the offending items.
     pub fn validate(&self) -> Result<()> {
         if self.max_depth > MAX_MIRROR_DEPTH {
@@ -104,6 +104,10 @@ impl Scene {
                     self.materials.len()
                 )));
             }
+        }
+        for (i, v) in self.volumes.iter().enumerate() {
+            v.validate()
+                .map_err(|e| Error::Invalid(format!("volume {i}: {e}")))?;
         }
         let scattering = self.is_path_traced();
         for (i, v) in self.volumes.iter().enumerate() {

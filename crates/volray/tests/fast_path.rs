@@ -127,7 +127,8 @@ fn marschner_lobb_shaded_and_unshaded() {
             tf,
             StepSize::Cells(0.5),
             1.0,
-        );
+        )
+        .unwrap();
         v.shading = template.shading;
         v.phong = template.phong;
         scene.volumes.push(v);

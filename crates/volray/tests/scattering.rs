@@ -46,7 +46,8 @@ fn ramp(scatter: ScatterParams) -> Volume {
         tf,
         StepSize::Cells(0.5),
         1.0,
-    );
+    )
+    .unwrap();
     v.shading = VolumeShading::Scatter;
     v.scatter = scatter;
     v

@@ -567,7 +567,7 @@ mod tests {
             attenuation: 1.0,
         }])
         .unwrap();
-        let mut v = Volume::new(lattice, data, tf, StepSize::Cells(0.5), 1.0);
+        let mut v = Volume::new(lattice, data, tf, StepSize::Cells(0.5), 1.0).unwrap();
         v.shading = shading;
         v.phong = PhongParams {
             ambient: 0.1,

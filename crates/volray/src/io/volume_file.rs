@@ -68,7 +68,7 @@ impl VolumeFormat {
 pub fn load_volume(path: &Path, raw: Option<RawLayout>) -> Result<LoadedVolume> {
     let (data, spacing) = match (VolumeFormat::of(path), raw) {
         (VolumeFormat::Raw, Some(l)) => (
-            read_raw(path, l.dims, l.voxel_type, l.endian, l.offset)?,
+            read_raw(path, l.dims, l.voxel_type, l.endian, l.offset).map_err(in_file(path))?,
             None,
         ),
         (VolumeFormat::Raw, None) => {
@@ -83,12 +83,21 @@ pub fn load_volume(path: &Path, raw: Option<RawLayout>) -> Result<LoadedVolume> 
                 "`dims`, `type`, `endian` and `offset` apply to raw files only; this file has a header",
             ));
         }
-        (VolumeFormat::Nrrd, None) => read_nrrd(path)?,
-        (VolumeFormat::Nifti, None) => read_nifti(path)?,
+        (VolumeFormat::Nrrd, None) => read_nrrd(path).map_err(in_file(path))?,
+        (VolumeFormat::Nifti, None) => read_nifti(path).map_err(in_file(path))?,
         (VolumeFormat::NanoVdb, None) => {
-            let vdb = read_nanovdb(path)?;
+            let vdb = read_nanovdb(path).map_err(in_file(path))?;
             (vdb.data, Some(vdb.voxel_size))
         }
     };
     Ok(LoadedVolume { data, spacing })
+}
+
+/// Names `path` in an error that a reader's storage step returned without it (such as a grid
+/// too small to sample).
+fn in_file(path: &Path) -> impl Fn(Error) -> Error + '_ {
+    move |e| match e {
+        Error::Invalid(message) => Error::data(path, message),
+        other => other,
+    }
 }

@@ -128,8 +128,15 @@ pub struct Grid<T> {
 }
 
 impl<T: Voxel> Grid<T> {
-    /// A grid of `dims` over `data`; errors unless `data.len()` is the voxel count.
+    /// A grid of `dims` over `data`; errors unless every axis has at least 2 points (a
+    /// trilinear cell needs two on each axis) and `data.len()` is the voxel count.
     pub fn new(dims: [usize; 3], data: Vec<T>) -> Result<Self> {
+        if dims.iter().any(|&n| n < 2) {
+            return Err(Error::Invalid(format!(
+                "a grid of {}x{}x{} voxels: every axis needs at least 2 voxels",
+                dims[0], dims[1], dims[2]
+            )));
+        }
         let count = dims.iter().try_fold(1usize, |acc, &n| acc.checked_mul(n));
         if count != Some(data.len()) {
             return Err(Error::Invalid(format!(
@@ -286,5 +293,16 @@ mod tests {
             f.flip(axis);
             assert_eq!(f, g);
         }
+    }
+
+    #[test]
+    fn grids_need_two_points_on_every_axis() {
+        for dims in [[1, 2, 2], [2, 1, 2], [2, 2, 1], [1, 1, 1], [0, 4, 4]] {
+            let count = dims.iter().product();
+            let err = Grid::new(dims, vec![0u8; count]).unwrap_err().to_string();
+            assert!(err.contains("at least 2 voxels"), "{dims:?}: {err}");
+        }
+        assert!(Grid::new([2, 2, 2], vec![0u8; 7]).is_err());
+        assert!(Grid::new([2, 2, 2], vec![0u8; 8]).is_ok());
     }
 }

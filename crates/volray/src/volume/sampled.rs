@@ -5,6 +5,7 @@ use super::{
     ScatterParams, ShadowMethod, TransferFunction, TransferTable, VolumeShading, VoxelData,
 };
 use crate::color::Rgb;
+use crate::error::{Error, Result};
 use crate::math::{Aabb, Interval, Ray, Vec3};
 
 /// A half-space cut away from a volume: samples with `normal . p > d` are skipped.
@@ -66,19 +67,32 @@ pub struct Volume {
 
 impl Volume {
     /// The volume of `data` on `lattice` with `transfer`; the per-step opacities are computed
-    /// here (the "rescale" step). `step` must be positive.
-    #[must_use]
+    /// here (the "rescale" step). Errors when the data's dims are not the lattice's, when the
+    /// step is not a positive finite length, or when `density_scale` is negative or not finite.
     pub fn new(
         lattice: Lattice,
         data: VoxelData,
         transfer: TransferFunction,
         step: StepSize,
         density_scale: f32,
-    ) -> Self {
+    ) -> Result<Self> {
+        if data.dims() != lattice.dims() {
+            let (d, l) = (data.dims(), lattice.dims());
+            return Err(Error::Invalid(format!(
+                "the data is {}x{}x{} voxels but the lattice has {}x{}x{} points",
+                d[0], d[1], d[2], l[0], l[1], l[2]
+            )));
+        }
         let world_step = match step {
             StepSize::Cells(c) => c * lattice.cellsize().length() / 3f32.sqrt(),
             StepSize::World(w) => w,
         };
+        check_step(world_step)?;
+        if !(density_scale.is_finite() && density_scale >= 0.0) {
+            return Err(Error::Invalid(format!(
+                "density_scale must be a number >= 0, got {density_scale}"
+            )));
+        }
         let rescaled = transfer.rescale(density_scale * world_step);
         let table = TransferTable::new(&rescaled);
         let mut macrocells = MacrocellGrid::build(&data, MACROCELL_CELLS);
@@ -88,7 +102,7 @@ impl Volume {
         let shadows = ShadowMethod::Grid {
             dims: default_light_grid(lattice.dims()),
         };
-        Volume {
+        Ok(Volume {
             lattice,
             data,
             transfer,
@@ -105,7 +119,39 @@ impl Volume {
             table,
             macrocells,
             occupancy,
+        })
+    }
+
+    /// Checks the invariants the marchers rely on, for volumes whose public fields were
+    /// changed after [`Volume::new`]: a positive finite `world_step` (a zero step would never
+    /// advance a ray), a `termination` in `(0, 1]`, a finite non-negative `density_scale`, the
+    /// data's dims equal to the lattice's, and non-negative absorption.
+    pub fn validate(&self) -> Result<()> {
+        check_step(self.world_step)?;
+        if !(self.termination > 0.0 && self.termination <= 1.0) {
+            return Err(Error::Invalid(format!(
+                "termination must be in (0, 1], got {}",
+                self.termination
+            )));
         }
+        if !(self.density_scale.is_finite() && self.density_scale >= 0.0) {
+            return Err(Error::Invalid(format!(
+                "density_scale must be a number >= 0, got {}",
+                self.density_scale
+            )));
+        }
+        if self.data.dims() != self.lattice.dims() {
+            return Err(Error::Invalid(
+                "the data's dims differ from the lattice's".into(),
+            ));
+        }
+        if !(self.absorption.is_finite() && self.absorption.min_element() >= 0.0) {
+            return Err(Error::Invalid(format!(
+                "absorption must be finite and >= 0, got {}",
+                self.absorption
+            )));
+        }
+        Ok(())
     }
 
     /// Replaces the transfer function: rescales it and rebuilds only what depends on it (the
@@ -159,6 +205,17 @@ impl Volume {
             }
         }
         out
+    }
+}
+
+/// Errors unless `world_step` is a positive finite distance.
+fn check_step(world_step: f32) -> Result<()> {
+    if world_step.is_finite() && world_step > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::Invalid(format!(
+            "the step between samples must be a positive distance, got {world_step}"
+        )))
     }
 }
 

@@ -26,7 +26,7 @@ pub fn constant_volume(bounds: Aabb, c: Rgb, mu: f32) -> Volume {
         attenuation: mu,
     }])
     .unwrap();
-    let mut v = Volume::new(lattice, data, tf, StepSize::World(STEP), 1.0);
+    let mut v = Volume::new(lattice, data, tf, StepSize::World(STEP), 1.0).unwrap();
     v.shading = VolumeShading::Emission;
     v
 }

@@ -51,7 +51,13 @@ impl Builder<'_> {
             }
         };
         let density_scale = self.non_negative(&key("density_scale"), v.density_scale, 1.0)?;
-        let mut volume = Volume::new(lattice, data, transfer, step, density_scale);
+        let step_key = key(if v.world_step.is_some() {
+            "world_step"
+        } else {
+            "cell_step"
+        });
+        let mut volume = Volume::new(lattice, data, transfer, step, density_scale)
+            .map_err(|e| self.err(step_key, e.to_string()))?;
         volume.shading = match v.shading.unwrap_or(ShadingDesc::Phong) {
             ShadingDesc::Emission => VolumeShading::Emission,
             ShadingDesc::Lambert => VolumeShading::Lambert,
@@ -124,16 +130,8 @@ impl Builder<'_> {
         {
             loaded.data.flip(axis);
         }
+        // Grids have at least 2 points on every axis (`Grid::new` refuses fewer).
         let dims = loaded.data.dims();
-        if dims.iter().any(|&n| n < 2) {
-            return Err(self.err(
-                key("dims"),
-                format!(
-                    "{}x{}x{}: every axis needs at least 2 voxels",
-                    dims[0], dims[1], dims[2]
-                ),
-            ));
-        }
         let spacing = match v.spacing {
             Some(s) => {
                 let s = self.vec3(&key("spacing"), s)?;
