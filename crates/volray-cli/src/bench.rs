@@ -178,7 +178,7 @@ fn measure(name: &str, scene: &Scene, args: &BenchArgs) -> Result<Row> {
     let data_bytes: usize = scene
         .volumes
         .iter()
-        .map(|v| v.data.dims().iter().product::<usize>() * v.data.voxel_type().size())
+        .map(|v| v.data().dims().iter().product::<usize>() * v.data().voxel_type().size())
         .sum();
     Ok(Row {
         name: name.to_string(),
@@ -312,9 +312,9 @@ fn scaling(args: &BenchArgs) -> Result<()> {
         let mut v = Volume::new(
             lattice,
             marschner_lobb_u8(n),
-            template.transfer.clone(),
+            template.transfer().clone(),
             StepSize::Cells(0.5),
-            template.density_scale,
+            template.density_scale(),
         )?;
         v.shading = template.shading;
         v.phong = template.phong;

@@ -55,6 +55,7 @@ pub mod material;
 pub mod math;
 pub mod render;
 pub mod scene;
+mod simd;
 pub mod volume;
 
 pub use error::{Error, Result};

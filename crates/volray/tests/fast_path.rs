@@ -153,10 +153,9 @@ fn shipped_examples() {
 }
 
 #[test]
+#[ignore = "needs ../shared"]
 fn full_ct_head() {
-    if shared_data().is_none() {
-        return;
-    }
+    shared_data();
     let scene = load_scene(&repo().join("examples/cthead.toml"))
         .unwrap()
         .scene;
@@ -170,9 +169,9 @@ fn changing_the_transfer_function_rebuilds_the_skip_mask() {
         .scene;
     let mut scene = small(scene, 64, 64);
     let bone = volray::volume::preset("ct-bone", (0.0, 4000.0)).unwrap();
-    let before = scene.volumes[0].macrocells.active_fraction();
+    let before = scene.volumes[0].macrocells().active_fraction();
     scene.volumes[0].set_transfer(bone);
-    let after = scene.volumes[0].macrocells.active_fraction();
+    let after = scene.volumes[0].macrocells().active_fraction();
     assert!(
         after < before,
         "bone only should leave fewer active macrocells: {before} -> {after}"

@@ -1,5 +1,6 @@
 //! Scenes built in code that break an invariant of the renderer are refused with an error, not
-//! rendered forever or read out of bounds.
+//! rendered forever or read out of bounds. (A zero step cannot reach a scene at all: the step is
+//! set only by `Volume::new`, which refuses it.)
 
 mod common;
 
@@ -44,7 +45,7 @@ fn a_volume_with_a_zero_or_invalid_step_is_refused() {
 }
 
 #[test]
-fn a_scene_whose_volume_step_was_set_to_zero_is_refused_before_rendering() {
+fn a_scene_whose_volume_termination_was_set_out_of_range_is_refused_before_rendering() {
     let mut scene = ortho_scene(
         vec![constant_volume(slab(0.0, 1.0), Rgb::ONE, 1.0)],
         vec![],
@@ -52,21 +53,39 @@ fn a_scene_whose_volume_step_was_set_to_zero_is_refused_before_rendering() {
         Rgb::ZERO,
         Rgb::ZERO,
     );
-    scene.volumes[0].world_step = 0.0;
-    let err = scene.validate().unwrap_err().to_string();
-    assert!(err.contains("volume 0") && err.contains("step"), "{err}");
-    // The render checks the same, so it returns at once instead of marching forever.
-    let err = render(&scene, RenderOptions::default(), &|_, _| {}).unwrap_err();
-    assert!(err.to_string().contains("step"), "{err}");
-    scene.volumes[0].world_step = 1e-3;
-    scene.volumes[0].termination = 0.0;
+    for termination in [0.0, -1.0, 1.5, f32::NAN] {
+        scene.volumes[0].termination = termination;
+        let err = scene.validate().unwrap_err().to_string();
+        assert!(
+            err.contains("volume 0") && err.contains("termination"),
+            "{err}"
+        );
+        // The render checks the same before tracing a ray.
+        let err = render(&scene, RenderOptions::default(), &|_, _| {}).unwrap_err();
+        assert!(err.to_string().contains("termination"), "{err}");
+    }
+    scene.volumes[0].termination = 0.99;
+    scene.volumes[0].absorption = Rgb::new(1.0, -0.5, 1.0);
     assert!(
         scene
             .validate()
             .unwrap_err()
             .to_string()
-            .contains("termination")
+            .contains("absorption")
     );
+    scene.volumes[0].absorption = Rgb::ONE;
+    assert!(scene.validate().is_ok());
+}
+
+#[test]
+fn density_scale_setter_refuses_bad_values_and_keeps_the_volume() {
+    let mut v = constant_volume(slab(0.0, 1.0), Rgb::ONE, 1.0);
+    for bad in [-1.0, f32::NAN, f32::INFINITY] {
+        assert!(v.set_density_scale(bad).is_err());
+        assert_eq!(v.density_scale(), 1.0);
+    }
+    v.set_density_scale(2.0).unwrap();
+    assert_eq!(v.density_scale(), 2.0);
 }
 
 #[test]

@@ -165,8 +165,7 @@ fn furnace_white_medium_in_a_white_environment_gives_one() {
             emission: 0.0,
         });
         // Dense enough that most paths scatter many times.
-        v.density_scale = 4.0;
-        v.set_transfer(v.transfer.clone());
+        v.set_density_scale(4.0).unwrap();
         let path = PathSettings {
             spp: 8,
             max_depth: 100_000,

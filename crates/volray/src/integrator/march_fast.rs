@@ -11,6 +11,7 @@ use super::{RayStats, packet_shading_has_avx_form, shade_packet};
 use super::{shade_packet_avx, shade_packet_avx_call};
 use crate::light::Light;
 use crate::math::Vec3;
+use crate::simd::{Avx2, Isa, Portable};
 use crate::volume::{
     CellOccupancy, CellPacket, CellSampler, Grid, LANES, VolumeShading, Voxel, for_each_active_run,
 };
@@ -47,7 +48,7 @@ pub(super) fn march_fast<T: Voxel>(
 }
 
 /// Fast samples `k * world_step` in `[t0, t1)`, dispatched once to the widest instruction set
-/// the CPU has (AVX2 + FMA where available, checked at run time; portable code otherwise).
+/// the CPU has (AVX2 where available, checked at run time; portable code otherwise).
 #[inline]
 fn fast_run<T: Voxel>(
     input: &MarchInput,
@@ -58,20 +59,26 @@ fn fast_run<T: Voxel>(
     stats: &mut RayStats,
 ) -> bool {
     #[cfg(target_arch = "x86_64")]
-    if super::has_avx2_kernels() {
-        // SAFETY: the CPU supports the features the function is compiled for.
-        return unsafe { fast_run_avx2(input, sampler, t0, t1, acc, stats) };
+    if let Some(avx) = Avx2::detect() {
+        // SAFETY: the token proves the CPU has the features the function is compiled for.
+        return unsafe { fast_run_avx2(avx, input, sampler, t0, t1, acc, stats) };
     }
     if input.volume.shading.is_lit() {
-        fast_run_packets::<T, false, true>(input, sampler, t0, t1, acc, stats)
+        fast_run_packets::<T, Portable, true>(Portable, input, sampler, t0, t1, acc, stats)
     } else {
-        fast_run_packets::<T, false, false>(input, sampler, t0, t1, acc, stats)
+        fast_run_packets::<T, Portable, false>(Portable, input, sampler, t0, t1, acc, stats)
     }
 }
 
+/// The AVX2 instantiation of the sample loop.
+///
+/// # Safety
+/// Compiled with [`AVX2_FEATURES`](crate::simd::AVX2_FEATURES); `avx` proves the CPU has them, so a caller holding the
+/// token may call it.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma,bmi2,popcnt")]
+#[target_feature(enable = "avx2,bmi2,popcnt")]
 unsafe fn fast_run_avx2<T: Voxel>(
+    avx: Avx2,
     input: &MarchInput,
     sampler: &CellSampler<T>,
     t0: f32,
@@ -82,20 +89,21 @@ unsafe fn fast_run_avx2<T: Voxel>(
     // Lit and unlit volumes get loops of their own: the unlit loop then carries none of the
     // shading's values (fewer spills) and keeps no corners for gradients.
     if input.volume.shading.is_lit() {
-        fast_run_packets::<T, true, true>(input, sampler, t0, t1, acc, stats)
+        fast_run_packets::<T, Avx2, true>(avx, input, sampler, t0, t1, acc, stats)
     } else {
-        fast_run_packets::<T, true, false>(input, sampler, t0, t1, acc, stats)
+        fast_run_packets::<T, Avx2, false>(avx, input, sampler, t0, t1, acc, stats)
     }
 }
 
-/// The fast sample loop, [`LANES`] samples at a time (`AVX`: use the explicit AVX kernels;
-/// `LIT`: the volume is lit, so packets get gradients and shading): positions
+/// The fast sample loop, [`LANES`] samples at a time (`isa`: the portable lane loops or the
+/// explicit AVX2 kernels; `LIT`: the volume is lit, so packets get gradients and shading): positions
 /// `l_origin + k * dl`, cells, trilinear values and table lookups for the whole packet as
 /// vector code; a packet with no visible sample costs nothing more. Otherwise the packet is
 /// shaded at once (when the volume is lit) and composited by [`composite_packet`], which stops
 /// at the same sample as the scalar loop.
 #[inline(always)]
-fn fast_run_packets<T: Voxel, const AVX: bool, const LIT: bool>(
+fn fast_run_packets<T: Voxel, I: Isa, const LIT: bool>(
+    isa: I,
     input: &MarchInput,
     sampler: &CellSampler<T>,
     t0: f32,
@@ -141,10 +149,12 @@ fn fast_run_packets<T: Voxel, const AVX: bool, const LIT: bool>(
         // cell is occupied, the packet is skipped before any voxel is read (exact, see
         // `occupancy`). Like samples in skipped macrocells, these are not counted as taken.
         // SAFETY: the occupancy bits, when given, cover the sampler's voxels (`skip_cells`);
-        // `AVX` is true only in the instantiation `fast_run_avx2` calls; the offsets fit an
-        // i32 (`fast_run` is called only then).
-        let (count, visible) =
-            unsafe { locate::<T, AVX>(sampler, occupancy, l_origin, dl, k, step, t1, &mut cells) };
+        // the offsets fit an i32 (`fast_run` is called only then).
+        let (count, visible) = unsafe {
+            locate(
+                isa, sampler, occupancy, l_origin, dl, k, step, t1, &mut cells,
+            )
+        };
         if count == 0 {
             break false;
         }
@@ -155,26 +165,9 @@ fn fast_run_packets<T: Voxel, const AVX: bool, const LIT: bool>(
             k += LANES as i64;
             continue;
         }
-        #[cfg(target_arch = "x86_64")]
-        let values = if AVX {
-            // SAFETY: `AVX` is true only in the instantiation called from `fast_run_avx2`,
-            // which runs on CPUs with AVX2 (and so AVX).
-            unsafe { sampler.values_of_avx(&mut cells) }
-        } else {
-            sampler.values_of(&mut cells)
-        };
-        #[cfg(not(target_arch = "x86_64"))]
-        let values = sampler.values_of(&mut cells);
-        #[cfg(target_arch = "x86_64")]
-        let (mut color, mut alpha) = if AVX {
-            // SAFETY: as for `values_avx` above.
-            unsafe { volume.table.lookup_lanes_avx2(&values) }
-        } else {
-            volume.table.lookup_lanes(&values)
-        };
-        #[cfg(not(target_arch = "x86_64"))]
-        let (mut color, mut alpha) = volume.table.lookup_lanes(&values);
-        if !mask_visible::<AVX>(&mut alpha, count) {
+        let values = sampler.values_of(isa, &mut cells);
+        let (mut color, mut alpha) = volume.table.lookup_lanes(isa, &values);
+        if !mask_visible(isa, &mut alpha, count) {
             stats.volume_samples += count as u64;
             if count < LANES {
                 break false;
@@ -184,15 +177,7 @@ fn fast_run_packets<T: Voxel, const AVX: bool, const LIT: bool>(
         }
         if LIT {
             // Shade the whole packet at once (vector code); transparent lanes are ignored below.
-            #[cfg(target_arch = "x86_64")]
-            let g = if AVX {
-                // SAFETY: as for `values_avx` above.
-                unsafe { sampler.gradients_avx(&cells) }
-            } else {
-                sampler.gradients(&cells)
-            };
-            #[cfg(not(target_arch = "x86_64"))]
-            let g = sampler.gradients(&cells);
+            let g = sampler.gradients(isa, &cells);
             let mut p = [[0.0f32; LANES]; 3];
             if needs_positions {
                 for i in 0..LANES {
@@ -206,29 +191,28 @@ fn fast_run_packets<T: Voxel, const AVX: bool, const LIT: bool>(
                 // Shaded once per light through a closure (an out-of-line AVX call).
                 let shade = |lights: &[Light]| {
                     #[cfg(target_arch = "x86_64")]
-                    if AVX && avx_shading {
-                        // SAFETY: as for `values_avx` above.
+                    if let Some(avx) = isa.avx2()
+                        && avx_shading
+                    {
+                        // SAFETY: the token proves the CPU has the function's features.
                         return unsafe {
-                            shade_packet_avx_call(volume, color, g, p, ray.dir, lights)
+                            shade_packet_avx_call(avx, volume, color, g, p, ray.dir, lights)
                         };
                     }
                     shade_packet(volume, color, g, p, ray.dir, lights)
                 };
                 shade_shadowed(input, lights, &shade, &p, &alpha, count, stats)
             } else {
-                #[cfg(target_arch = "x86_64")]
-                let lit = if AVX && avx_shading {
-                    // SAFETY: as for `values_avx` above; inlined into this AVX2 code.
-                    unsafe { shade_packet_avx(volume, color, g, p, ray.dir, lights) }
-                } else {
-                    shade_packet(volume, color, g, p, ray.dir, lights)
-                };
-                #[cfg(not(target_arch = "x86_64"))]
-                let lit = shade_packet(volume, color, g, p, ray.dir, lights);
-                lit
+                match isa.avx2() {
+                    #[cfg(target_arch = "x86_64")]
+                    Some(avx) if avx_shading => {
+                        shade_packet_avx(avx, volume, color, g, p, ray.dir, lights)
+                    }
+                    _ => shade_packet(volume, color, g, p, ray.dir, lights),
+                }
             };
         }
-        if composite_packet::<AVX>(volume, &color, &alpha, count, acc, sums, stats) {
+        if composite_packet(isa, volume, &color, &alpha, count, acc, sums, stats) {
             break true;
         }
         stats.volume_samples += count as u64;
@@ -243,15 +227,16 @@ fn fast_run_packets<T: Voxel, const AVX: bool, const LIT: bool>(
 
 /// One packet's lanes before `t_end` (their count) and cells, and whether any of those cells
 /// is occupied (always true without `occupancy`). The cells' fractions are filled only when
-/// it is. `AVX`: in explicit AVX2 code (positions kept in registers, the fractions computed
-/// after the test), with the same bits as the portable steps.
+/// it is. With the AVX2 token, in explicit AVX2 code (positions kept in registers, the
+/// fractions computed after the test), with the same bits as the portable steps.
 ///
 /// # Safety
-/// `occupancy`, when given, must cover the sampler's voxels; `AVX` only on CPUs with AVX2,
-/// BMI2 and POPCNT; the sampler's offsets must fit an i32.
+/// `occupancy`, when given, must cover the sampler's voxels; the sampler's offsets must fit an
+/// i32.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub(super) unsafe fn locate<T: Voxel, const AVX: bool>(
+pub(super) unsafe fn locate<T: Voxel, I: Isa>(
+    isa: I,
     sampler: &CellSampler<T>,
     occupancy: Option<&CellOccupancy>,
     l_origin: Vec3,
@@ -262,17 +247,18 @@ pub(super) unsafe fn locate<T: Voxel, const AVX: bool>(
     cells: &mut CellPacket,
 ) -> (usize, bool) {
     #[cfg(target_arch = "x86_64")]
-    if AVX {
-        // SAFETY: as the caller guarantees.
+    if let Some(avx) = isa.avx2() {
+        let (count, l) = packet_positions_avx(avx, l_origin, dl, k, step, t_end);
+        if count == 0 {
+            return (0, false);
+        }
+        // SAFETY: the offsets fit an i32 and the bits cover the voxels, as the caller
+        // guarantees.
         unsafe {
-            let (count, l) = packet_positions_avx(l_origin, dl, k, step, t_end);
-            if count == 0 {
-                return (0, false);
-            }
-            let located = sampler.cell_offsets_avx(l, cells);
+            let located = sampler.cell_offsets_avx(avx, l, cells);
             let visible = occupancy.is_none_or(|o| o.any_occupied(cells.offsets(), count));
             if visible {
-                sampler.fractions_avx(located, cells);
+                sampler.fractions_avx(avx, located, cells);
             }
             return (count, visible);
         }
@@ -311,13 +297,12 @@ fn packet_positions(
 
 /// [`packet_positions`] in AVX, the positions left in registers: the lane indices as one
 /// broadcast and add, the count as a compare, a mask and a population count (the compiler had
-/// built the indices with a dozen lane inserts and blends). The same bits.
-///
-/// # Safety
-/// The CPU must support AVX2 and POPCNT (inlined into the AVX2 kernels).
+/// built the indices with a dozen lane inserts and blends). The same bits. Inlined into the
+/// AVX2 kernels.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-unsafe fn packet_positions_avx(
+fn packet_positions_avx(
+    _: Avx2,
     l_origin: Vec3,
     dl: Vec3,
     k: i64,
@@ -325,7 +310,7 @@ unsafe fn packet_positions_avx(
     t_end: f32,
 ) -> (usize, [std::arch::x86_64::__m256; 3]) {
     use std::arch::x86_64::*;
-    // SAFETY: AVX2 and POPCNT are present; the load covers a whole [f32; 8] array.
+    // SAFETY: the token proves AVX2 and POPCNT; the load covers a whole [f32; 8] array.
     unsafe {
         let kf = if lane_indices_exact(k) {
             _mm256_add_ps(
@@ -422,7 +407,11 @@ mod tests {
     use crate::with_grid;
 
     /// One segment marched run by run with the portable loop and with the AVX2 loop.
-    fn march_both<T: Voxel>(input: &MarchInput, grid: &Grid<T>) -> [(Composite, RayStats); 2] {
+    fn march_both<T: Voxel>(
+        token: Avx2,
+        input: &MarchInput,
+        grid: &Grid<T>,
+    ) -> [(Composite, RayStats); 2] {
         let volume = input.volume;
         let sampler = CellSampler::new(grid, volume.lattice.cellsize());
         let lit = volume.shading.is_lit();
@@ -434,15 +423,15 @@ mod tests {
                 input.ray,
                 input.segment,
                 |o| match (avx == 1, lit) {
-                    // SAFETY: the caller checked the CPU for the AVX2 kernels.
+                    // SAFETY: the token proves the CPU has the AVX2 kernels' features.
                     (true, _) => unsafe {
-                        fast_run_avx2(input, &sampler, o.min, o.max, acc, stats)
+                        fast_run_avx2(token, input, &sampler, o.min, o.max, acc, stats)
                     },
-                    (false, true) => fast_run_packets::<T, false, true>(
-                        input, &sampler, o.min, o.max, acc, stats,
+                    (false, true) => fast_run_packets::<T, Portable, true>(
+                        Portable, input, &sampler, o.min, o.max, acc, stats,
                     ),
-                    (false, false) => fast_run_packets::<T, false, false>(
-                        input, &sampler, o.min, o.max, acc, stats,
+                    (false, false) => fast_run_packets::<T, Portable, false>(
+                        Portable, input, &sampler, o.min, o.max, acc, stats,
                     ),
                 },
             );
@@ -456,7 +445,7 @@ mod tests {
     #[test]
     fn portable_and_avx2_marchers_agree_bit_for_bit() {
         #[cfg(target_arch = "x86_64")]
-        if super::super::has_avx2_kernels() {
+        if let Some(token) = Avx2::detect() {
             let examples = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
             let mut marched = 0;
             for name in ["head", "hydrogen", "eroded-cube", "fireball"] {
@@ -485,7 +474,7 @@ mod tests {
                                 ctx: &ctx,
                             };
                             let [portable, avx] =
-                                with_grid!(&volume.data, grid => march_both(&input, grid));
+                                with_grid!(&volume.data, grid => march_both(token, &input, grid));
                             assert_eq!(portable, avx, "{name}: pixel ({i}, {j})");
                             marched += usize::from(portable.1.volume_samples > 0);
                         }
@@ -499,7 +488,7 @@ mod tests {
     #[test]
     fn avx_packet_positions_equal_the_portable_ones_bit_for_bit() {
         #[cfg(target_arch = "x86_64")]
-        if super::super::has_avx2_kernels() {
+        if let Some(token) = Avx2::detect() {
             let (origin, dl) = (Vec3::new(-3.25, 17.5, 0.125), Vec3::new(0.31, -0.07, 0.45));
             // Small and huge sample indices (past 2^24 the lanes convert one by one), and run
             // ends inside, before and after the packet.
@@ -509,14 +498,13 @@ mod tests {
                 for t_end in [t0 - 1.0, t0 + 0.1, t0 + 1.2, t0 + 2.9, t0 + 100.0] {
                     let portable = packet_positions(origin, dl, k, step, t_end);
                     let mut l = [[0.0f32; LANES]; 3];
-                    // SAFETY: the CPU has the AVX2 kernels' features; each store covers a row.
-                    let count = unsafe {
-                        let (count, p) = packet_positions_avx(origin, dl, k, step, t_end);
+                    let (count, p) = packet_positions_avx(token, origin, dl, k, step, t_end);
+                    // SAFETY: the token proves AVX; each store covers a row.
+                    unsafe {
                         for (row, p) in l.iter_mut().zip(p) {
                             std::arch::x86_64::_mm256_storeu_ps(row.as_mut_ptr(), p);
                         }
-                        count
-                    };
+                    }
                     assert_eq!((count, l), portable, "k {k}, t_end {t_end}");
                 }
             }

@@ -20,25 +20,12 @@ pub use sample_shading::{
     packet_shading_has_avx_form, shade_packet, shade_sample, shade_sample_lit,
 };
 #[cfg(target_arch = "x86_64")]
-pub use sample_shading::{shade_packet_avx, shade_packet_avx_call};
+pub(crate) use sample_shading::{shade_packet_avx, shade_packet_avx_call};
 pub use trace::trace;
 pub use tracking::{Collision, delta_track, medium_at, ratio_track};
 pub use transmittance::{transmittance, volume_transmittance};
 
 use crate::scene::Scene;
-
-/// True when the CPU runs the marchers' explicit kernels: AVX2 and FMA for the vector code,
-/// BMI2 and POPCNT for the scalar lane bookkeeping around it (every AVX2 CPU has them). The
-/// kernels are compiled with `#[target_feature(enable = "avx2,fma,bmi2,popcnt")]`, which this
-/// check must match.
-#[cfg(target_arch = "x86_64")]
-#[inline]
-fn has_avx2_kernels() -> bool {
-    std::arch::is_x86_feature_detected!("avx2")
-        && std::arch::is_x86_feature_detected!("fma")
-        && std::arch::is_x86_feature_detected!("bmi2")
-        && std::arch::is_x86_feature_detected!("popcnt")
-}
 
 /// What every ray of a render shares: the scene, the optimizations in use and the light grids
 /// built for it.

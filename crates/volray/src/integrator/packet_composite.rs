@@ -5,18 +5,21 @@
 use super::RayStats;
 use super::march::Composite;
 use crate::color::Rgb;
+#[cfg(target_arch = "x86_64")]
+use crate::simd::Avx2;
+use crate::simd::Isa;
 use crate::volume::{LANES, Volume};
 
 /// Makes the lanes at and past `count` (beyond the run's end) transparent and tells whether any
-/// lane is left visible. `AVX`: one vector select and compare (the CPU must have AVX2); the
-/// lane-by-lane form otherwise, with the same result.
+/// lane is left visible. With the AVX2 token, one vector select and compare; the lane-by-lane
+/// form otherwise, with the same result.
 #[inline(always)]
-pub(super) fn mask_visible<const AVX: bool>(alpha: &mut [f32; LANES], count: usize) -> bool {
+pub(super) fn mask_visible<I: Isa>(isa: I, alpha: &mut [f32; LANES], count: usize) -> bool {
     #[cfg(target_arch = "x86_64")]
-    if AVX {
+    if let Some(_avx) = isa.avx2() {
         use std::arch::x86_64::*;
-        // SAFETY: `AVX` is true only when called from AVX2 code (`fast_run_avx2`); the load and
-        // store cover the whole array, so later vector loads of it are forwarded whole.
+        // SAFETY: the token proves AVX2; the load and store cover the whole array, so later
+        // vector loads of it are forwarded whole.
         unsafe {
             let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
             let keep = _mm256_cmpgt_epi32(_mm256_set1_epi32(count as i32), lane);
@@ -26,6 +29,7 @@ pub(super) fn mask_visible<const AVX: bool>(alpha: &mut [f32; LANES], count: usi
             return _mm256_movemask_ps(zero) != 0xff;
         }
     }
+    let _ = isa;
     let mut any = false;
     for (i, a) in alpha.iter_mut().enumerate() {
         *a = if i < count { *a } else { 0.0 };
@@ -75,21 +79,19 @@ impl LaneSums {
     }
 
     /// [`LaneSums::add`] in AVX (separate multiplies and adds, no fused operations: the same
-    /// bits).
-    ///
-    /// # Safety
-    /// The CPU must support AVX (inlined into AVX2 code).
+    /// bits). Inlined into AVX2 code.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    unsafe fn add_avx(
+    fn add_avx(
         &mut self,
+        _: Avx2,
         color: &[[f32; LANES]; 3],
         alpha: &[f32; LANES],
         trans: &[f32; LANES],
         remaining: f32,
     ) {
         use std::arch::x86_64::*;
-        // SAFETY: AVX is present; loads and stores cover whole [f32; 8] arrays.
+        // SAFETY: the token proves AVX; loads and stores cover whole [f32; 8] arrays.
         unsafe {
             let w = _mm256_mul_ps(
                 _mm256_mul_ps(
@@ -121,11 +123,13 @@ impl LaneSums {
 /// `1 - (1 - opacity) * T_count`, the closed form of the "under" recurrence. When the packet
 /// would pass the termination opacity, `sums` is flushed and the lanes are composited one by
 /// one instead, so the ray stops at exactly the sample the scalar loop stops at. Returns true
-/// when the ray terminated (then `stats` already counts the samples up to that one). `AVX`:
-/// the products and sums in explicit AVX code (the CPU must have AVX2), with the same bits.
+/// when the ray terminated (then `stats` already counts the samples up to that one). With the
+/// AVX2 token, the products and sums in explicit AVX code, with the same bits.
 /// Lanes at or past `count` must be transparent ([`mask_visible`] makes them so).
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub(super) fn composite_packet<const AVX: bool>(
+pub(super) fn composite_packet<I: Isa>(
+    isa: I,
     volume: &Volume,
     color: &[[f32; LANES]; 3],
     alpha: &[f32; LANES],
@@ -134,15 +138,11 @@ pub(super) fn composite_packet<const AVX: bool>(
     sums: &mut LaneSums,
     stats: &mut RayStats,
 ) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    let (trans, t) = if AVX {
-        // SAFETY: `AVX` is true only when called from AVX2 code (`fast_run_avx2`).
-        unsafe { transmittance_scan_avx(alpha) }
-    } else {
-        transmittance_scan(alpha)
+    let (trans, t) = match isa.avx2() {
+        #[cfg(target_arch = "x86_64")]
+        Some(avx) => transmittance_scan_avx(avx, alpha),
+        _ => transmittance_scan(alpha),
     };
-    #[cfg(not(target_arch = "x86_64"))]
-    let (trans, t) = transmittance_scan(alpha);
     let remaining = 1.0 - acc.opacity;
     if 1.0 - remaining * t > volume.termination {
         sums.flush(acc);
@@ -158,15 +158,11 @@ pub(super) fn composite_packet<const AVX: bool>(
         }
         return false;
     }
-    #[cfg(target_arch = "x86_64")]
-    if AVX {
-        // SAFETY: as for the scan above.
-        unsafe { sums.add_avx(color, alpha, &trans, remaining) };
-    } else {
-        sums.add(color, alpha, &trans, remaining);
+    match isa.avx2() {
+        #[cfg(target_arch = "x86_64")]
+        Some(avx) => sums.add_avx(avx, color, alpha, &trans, remaining),
+        _ => sums.add(color, alpha, &trans, remaining),
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    sums.add(color, alpha, &trans, remaining);
     acc.opacity = 1.0 - remaining * t;
     false
 }
@@ -196,15 +192,12 @@ fn transmittance_scan(alpha: &[f32; LANES]) -> ([f32; LANES], f32) {
 }
 
 /// [`transmittance_scan`] in AVX2: lane shifts by a permute, the lanes below the shift kept
-/// by a blend with 1.
-///
-/// # Safety
-/// The CPU must support AVX2 (inlined into AVX2 code).
+/// by a blend with 1. Inlined into AVX2 code.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-unsafe fn transmittance_scan_avx(alpha: &[f32; LANES]) -> ([f32; LANES], f32) {
+fn transmittance_scan_avx(_: Avx2, alpha: &[f32; LANES]) -> ([f32; LANES], f32) {
     use std::arch::x86_64::*;
-    // SAFETY: AVX2 is present; loads and stores cover whole [f32; 8] arrays.
+    // SAFETY: the token proves AVX2; loads and stores cover whole [f32; 8] arrays.
     unsafe {
         let one = _mm256_set1_ps(1.0);
         let shifted = |x: __m256, idx: __m256i, keep: i32| {
@@ -305,17 +298,15 @@ mod tests {
     #[test]
     fn avx_scan_and_sums_equal_the_portable_ones_bit_for_bit() {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if let Some(token) = Avx2::detect() {
             let (mut portable, mut avx) = (LaneSums::default(), LaneSums::default());
             for (k, alpha) in alpha_packets().into_iter().enumerate() {
                 let color = colors(k);
-                // SAFETY: AVX2 is present.
-                let (trans, total) = unsafe { transmittance_scan_avx(&alpha) };
+                let (trans, total) = transmittance_scan_avx(token, &alpha);
                 assert_eq!((trans, total), transmittance_scan(&alpha), "{alpha:?}");
                 let remaining = 0.9 - 0.01 * k as f32;
                 portable.add(&color, &alpha, &trans, remaining);
-                // SAFETY: AVX2 is present.
-                unsafe { avx.add_avx(&color, &alpha, &trans, remaining) };
+                avx.add_avx(token, &color, &alpha, &trans, remaining);
                 assert_eq!(avx, portable, "packet {k}");
             }
         }

@@ -3,6 +3,8 @@
 use crate::color::Rgb;
 use crate::light::{Light, LightSample};
 use crate::math::Vec3;
+#[cfg(target_arch = "x86_64")]
+use crate::simd::Avx2;
 use crate::volume::Volume;
 
 /// The lit colour of a sample of transfer-function colour `c` and data gradient `gradient` at
@@ -257,15 +259,13 @@ pub fn shade_packet<const L: usize>(
 
 /// [`shade_packet`] for 8 lanes in explicit AVX code, for whole Phong exponents up to 256 (the
 /// caller falls back to [`shade_packet`] otherwise). The same operations in the same order, no
-/// fused multiply-adds, so the same bits.
-///
-/// # Safety
-/// The CPU must support AVX. (Not a `target_feature` function, so that it always inlines into
-/// the AVX2 marcher, with the packets in registers rather than copied to a call.)
+/// fused multiply-adds, so the same bits. (Not a `target_feature` function, so that it always
+/// inlines into the AVX2 marcher, with the packets in registers rather than copied to a call.)
 #[cfg(target_arch = "x86_64")]
 #[must_use]
 #[inline(always)]
-pub unsafe fn shade_packet_avx(
+pub(crate) fn shade_packet_avx(
+    avx: Avx2,
     volume: &Volume,
     c: [[f32; 8]; 3],
     g: [[f32; 8]; 3],
@@ -281,10 +281,9 @@ pub unsafe fn shade_packet_avx(
     if let [light] = lights
         && let Some(color) = light_along_view(light, ray_dir)
     {
-        // SAFETY: the caller guarantees AVX.
-        return unsafe { shade_packet_from_viewer_avx(volume, c, g, v, color) };
+        return shade_packet_from_viewer_avx(avx, volume, c, g, v, color);
     }
-    // SAFETY: loads and stores of whole [f32; 8] arrays; AVX is required by the caller.
+    // SAFETY: loads and stores of whole [f32; 8] arrays; the token proves AVX.
     unsafe {
         let load = |a: &[f32; 8]| _mm256_loadu_ps(a.as_ptr());
         let splat = _mm256_set1_ps;
@@ -376,7 +375,7 @@ pub unsafe fn shade_packet_avx(
                     _mm256_cmp_ps::<_CMP_GT_OQ>(n_dot_l, zero),
                     _mm256_cmp_ps::<_CMP_GT_OQ>(rv, zero),
                 );
-                let result = power_avx(_mm256_and_ps(lit, rv), exponent);
+                let result = power_avx(avx, _mm256_and_ps(lit, rv), exponent);
                 for a in 0..3 {
                     specular[a] = _mm256_add_ps(specular[a], _mm256_mul_ps(col[a], result));
                 }
@@ -400,12 +399,12 @@ pub unsafe fn shade_packet_avx(
 
 /// [`shade_packet_from_viewer`] in explicit AVX code: the same operations in the same order.
 ///
-/// # Safety
-/// The CPU must support AVX (inlined into AVX code); the Phong exponent must be whole and at
-/// most 256 (`packet_shading_has_avx_form`).
+/// Inlined into AVX code; the Phong exponent must be whole and at most 256
+/// (`packet_shading_has_avx_form`), or the result is not [`shade_packet_from_viewer`]'s.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-unsafe fn shade_packet_from_viewer_avx(
+fn shade_packet_from_viewer_avx(
+    avx: Avx2,
     volume: &Volume,
     c: [[f32; 8]; 3],
     g: [[f32; 8]; 3],
@@ -414,7 +413,7 @@ unsafe fn shade_packet_from_viewer_avx(
 ) -> [[f32; 8]; 3] {
     use std::arch::x86_64::*;
     let k = &volume.phong;
-    // SAFETY: loads and stores of whole [f32; 8] arrays; the caller guarantees AVX.
+    // SAFETY: loads and stores of whole [f32; 8] arrays; the token proves AVX.
     unsafe {
         let load = |a: &[f32; 8]| _mm256_loadu_ps(a.as_ptr());
         let splat = _mm256_set1_ps;
@@ -443,7 +442,7 @@ unsafe fn shade_packet_from_viewer_avx(
                 _mm256_cmp_ps::<_CMP_GT_OQ>(n_dot_v, zero),
                 _mm256_cmp_ps::<_CMP_GT_OQ>(rv, zero),
             );
-            s = power_avx(_mm256_and_ps(lit, rv), k.shininess as u32);
+            s = power_avx(avx, _mm256_and_ps(lit, rv), k.shininess as u32);
         }
         let color = [color.x, color.y, color.z];
         let mut out = [[0.0f32; 8]; 3];
@@ -464,15 +463,12 @@ unsafe fn shade_packet_from_viewer_avx(
 }
 
 /// `base^exponent` lane by lane by repeated squaring, as [`power_lanes`] does for whole
-/// exponents (the same multiplications in the same order).
-///
-/// # Safety
-/// The CPU must support AVX (inlined into AVX code).
+/// exponents (the same multiplications in the same order). Inlined into AVX code.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-unsafe fn power_avx(base: std::arch::x86_64::__m256, exponent: u32) -> std::arch::x86_64::__m256 {
+fn power_avx(_: Avx2, base: std::arch::x86_64::__m256, exponent: u32) -> std::arch::x86_64::__m256 {
     use std::arch::x86_64::*;
-    // SAFETY: the caller guarantees AVX.
+    // SAFETY: the token proves AVX.
     unsafe {
         let (mut result, mut base, mut e) = (_mm256_set1_ps(1.0), base, exponent);
         while e > 0 {
@@ -487,14 +483,12 @@ unsafe fn power_avx(base: std::arch::x86_64::__m256, exponent: u32) -> std::arch
 }
 
 /// [`shade_packet_avx`] as a function of its own with the AVX target feature, for callers that
-/// are not AVX code themselves (closures).
-///
-/// # Safety
-/// The CPU must support AVX.
+/// are not AVX code themselves (closures). Callers hold the token, so calling it is sound.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
 #[must_use]
-pub unsafe fn shade_packet_avx_call(
+pub(crate) fn shade_packet_avx_call(
+    avx: Avx2,
     volume: &Volume,
     c: [[f32; 8]; 3],
     g: [[f32; 8]; 3],
@@ -502,8 +496,7 @@ pub unsafe fn shade_packet_avx_call(
     ray_dir: Vec3,
     lights: &[Light],
 ) -> [[f32; 8]; 3] {
-    // SAFETY: the caller guarantees AVX, which this function is compiled for.
-    unsafe { shade_packet_avx(volume, c, g, p, ray_dir, lights) }
+    shade_packet_avx(avx, volume, c, g, p, ray_dir, lights)
 }
 
 /// True when [`shade_packet_avx`] computes what [`shade_packet`] does (a whole Phong exponent).
@@ -668,9 +661,10 @@ mod tests {
             }
             let out = shade_packet(&v, c, g, p, dir, lights);
             #[cfg(target_arch = "x86_64")]
-            if std::arch::is_x86_feature_detected!("avx") && packet_shading_has_avx_form(&v) {
-                // SAFETY: AVX is present.
-                let avx = unsafe { shade_packet_avx(&v, c, g, p, dir, lights) };
+            if let Some(token) = crate::simd::Avx2::detect()
+                && packet_shading_has_avx_form(&v)
+            {
+                let avx = shade_packet_avx(token, &v, c, g, p, dir, lights);
                 assert_eq!(
                     avx, out,
                     "{shading:?}: AVX and portable packet shading differ"

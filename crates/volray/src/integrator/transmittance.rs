@@ -10,6 +10,7 @@ use super::{Accel, RayStats};
 use crate::color::Rgb;
 use crate::math::{Interval, Ray};
 use crate::scene::Scene;
+use crate::simd::{Avx2, Isa, Portable};
 use crate::volume::{
     CellPacket, CellSampler, Grid, LANES, Volume, Voxel, for_each_active_run, sampler,
 };
@@ -124,11 +125,14 @@ fn run<T: Voxel>(
         if cells.packets_fit_i32() {
             let skip = accel.empty_space_skipping;
             #[cfg(target_arch = "x86_64")]
-            if super::has_avx2_kernels() {
-                // SAFETY: the CPU supports the features the function is compiled for.
-                return unsafe { packets_avx2(volume, &cells, ray, t, k, cutoff, skip, p, stats) };
+            if let Some(avx) = Avx2::detect() {
+                // SAFETY: the token proves the CPU has the features the function is compiled
+                // for.
+                return unsafe {
+                    packets_avx2(avx, volume, &cells, ray, t, k, cutoff, skip, p, stats)
+                };
             }
-            return packets::<T, false>(volume, &cells, ray, t, k, cutoff, skip, p, stats);
+            return packets(Portable, volume, &cells, ray, t, k, cutoff, skip, p, stats);
         }
         let l_origin = volume.lattice.lattice_from_world(ray.origin);
         let dl = ray.dir * step / volume.lattice.cellsize();
@@ -156,10 +160,15 @@ fn run<T: Voxel>(
     false
 }
 
+/// The AVX2 instantiation of the shadow packets.
+///
+/// # Safety
+/// Compiled with [`AVX2_FEATURES`](crate::simd::AVX2_FEATURES); `avx` proves the CPU has them.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma,bmi2,popcnt")]
+#[target_feature(enable = "avx2,bmi2,popcnt")]
 #[allow(clippy::too_many_arguments)]
 unsafe fn packets_avx2<T: Voxel>(
+    avx: Avx2,
     volume: &Volume,
     cells: &CellSampler<T>,
     ray: &Ray,
@@ -170,17 +179,18 @@ unsafe fn packets_avx2<T: Voxel>(
     p: &mut f32,
     stats: &mut RayStats,
 ) -> bool {
-    packets::<T, true>(volume, cells, ray, t, k, cutoff, skip, p, stats)
+    packets(avx, volume, cells, ray, t, k, cutoff, skip, p, stats)
 }
 
 /// The fast shadow march in packets of [`LANES`] samples, like the primary rays' fast path:
 /// cells (skipped when none is occupied and `skip` is on), trilinear values and table
-/// opacities 8 at a time (`AVX`: the explicit kernels), the packet's `prod (1 - alpha)`
+/// opacities 8 at a time (`isa`: the portable loops or the AVX2 kernels), the packet's `prod (1 - alpha)`
 /// multiplied into `p`. `p` only falls, so checking the cutoff after each packet stops at the
 /// same answer (zero) as checking after each sample.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn packets<T: Voxel, const AVX: bool>(
+fn packets<T: Voxel, I: Isa>(
+    isa: I,
     volume: &Volume,
     cells: &CellSampler<T>,
     ray: &Ray,
@@ -200,29 +210,27 @@ fn packets<T: Voxel, const AVX: bool>(
     let mut packet = CellPacket::default();
     let occupancy = skip.then_some(&volume.occupancy);
     loop {
-        // SAFETY: the bits, when given, cover the voxels (`skip`); `AVX` is true only in the
-        // instantiation `packets_avx2` calls, on CPUs with AVX2, BMI2 and POPCNT; the offsets
-        // fit an i32 (the caller checks `packets_fit_i32`).
+        // SAFETY: the bits, when given, cover the voxels (`skip`); the offsets fit an i32 (the
+        // caller checks `packets_fit_i32`).
         let (count, visible) = unsafe {
-            locate::<T, AVX>(cells, occupancy, l_origin, dl, k, step, t.max, &mut packet)
+            locate(
+                isa,
+                cells,
+                occupancy,
+                l_origin,
+                dl,
+                k,
+                step,
+                t.max,
+                &mut packet,
+            )
         };
         if count == 0 {
             return false;
         }
         if visible {
-            #[cfg(target_arch = "x86_64")]
-            let alpha = if AVX {
-                // SAFETY: `AVX` is true only in the instantiation `packets_avx2` calls, which
-                // runs on CPUs with AVX2.
-                unsafe {
-                    let values = cells.values_of_avx(&mut packet);
-                    volume.table.lookup_lanes_avx2(&values).1
-                }
-            } else {
-                volume.table.lookup_lanes(&cells.values_of(&mut packet)).1
-            };
-            #[cfg(not(target_arch = "x86_64"))]
-            let alpha = volume.table.lookup_lanes(&cells.values_of(&mut packet)).1;
+            let values = cells.values_of(isa, &mut packet);
+            let alpha = volume.table.lookup_lanes(isa, &values).1;
             let mut pass = 1.0f32;
             for (i, a) in alpha.iter().enumerate() {
                 pass *= if i < count { 1.0 - a } else { 1.0 };

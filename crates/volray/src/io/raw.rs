@@ -183,13 +183,14 @@ mod tests {
 
     #[test]
     fn streaming_decode_equals_decode_across_chunk_boundaries() {
-        // More than one staging chunk of u16, odd count.
-        let count = CHUNK / 2 + 12_345;
+        // More than one staging chunk of u16, rows of odd length.
+        let row = CHUNK / 2 + 12_345;
+        let count = 4 * row;
         let values: Vec<u16> = (0..count)
             .map(|i| ((i * 2654435761usize) >> 7) as u16)
             .collect();
         let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_be_bytes()).collect();
-        let dims = [count, 1, 1];
+        let dims = [row, 2, 2];
         let streamed = read_voxels(
             Path::new("s"),
             &mut &bytes[..],

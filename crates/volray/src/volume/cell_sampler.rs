@@ -7,6 +7,9 @@
 use super::narrow_fetch;
 use super::{Grid, Narrow, Voxel};
 use crate::math::Vec3;
+#[cfg(target_arch = "x86_64")]
+use crate::simd::Avx2;
+use crate::simd::Isa;
 
 /// A sampler bound to one grid.
 #[derive(Clone, Copy, Debug)]
@@ -105,120 +108,110 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     /// Trilinear values of a packet of samples at lattice coordinates `(lx, ly, lz)` (lane by
     /// lane the same operations as [`CellSampler::cell`] and [`CellSampler::value`]), and their
     /// cells. Written as loops over lanes so the compiler turns them into vector instructions.
+    #[cfg(test)]
     #[must_use]
     #[inline(always)]
-    pub fn values(&self, l: [[f32; LANES]; 3]) -> ([f32; LANES], CellPacket) {
+    pub fn values<I: Isa>(&self, isa: I, l: [[f32; LANES]; 3]) -> ([f32; LANES], CellPacket) {
         let mut packet = self.cells(l);
-        (self.values_of(&mut packet), packet)
-    }
-
-    /// [`CellSampler::values`] with the blend in explicit AVX code (and the `u8` corner fetch
-    /// in AVX2); the same results.
-    ///
-    /// # Safety
-    /// The CPU must support AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    #[must_use]
-    #[inline]
-    pub unsafe fn values_avx(&self, l: [[f32; LANES]; 3]) -> ([f32; LANES], CellPacket) {
-        let mut packet = self.cells(l);
-        // SAFETY: this function itself requires AVX.
-        let values = unsafe { self.values_of_avx(&mut packet) };
-        (values, packet)
+        (self.values_of(isa, &mut packet), packet)
     }
 
     /// The trilinear values of a packet whose cells [`CellSampler::cells`] found: fetches the
-    /// corners into the packet (for the gradients) and blends them.
+    /// corners into the packet (for the gradients) and blends them; with the AVX2 token, by
+    /// [`CellSampler::values_of_avx`] (the same bits).
     #[must_use]
     #[inline(always)]
-    pub fn values_of(&self, packet: &mut CellPacket) -> [f32; LANES] {
+    pub fn values_of<I: Isa>(&self, isa: I, packet: &mut CellPacket) -> [f32; LANES] {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(avx) = isa.avx2() {
+            return self.values_of_avx(avx, packet);
+        }
+        let _ = isa;
         packet.corners = self.corners_of(packet);
         blend_lanes(&packet.corners, &packet.frac)
     }
 
     /// [`CellSampler::values_of`] with the blend in explicit AVX code and, for u8, u16, i16 and
     /// f32 voxels, the corners fetched 8 lanes at a time (`narrow_fetch`); the same results.
-    ///
-    /// # Safety
-    /// The CPU must support AVX2. (Not a `target_feature` function, so that it always inlines
-    /// into the AVX2 marchers with the fetches it calls.)
+    /// (Not a `target_feature` function, so that it always inlines into the AVX2 marchers with
+    /// the fetches it calls.)
     #[cfg(target_arch = "x86_64")]
     #[must_use]
     #[inline(always)]
-    pub unsafe fn values_of_avx(&self, packet: &mut CellPacket) -> [f32; LANES] {
+    fn values_of_avx(&self, avx: Avx2, packet: &mut CellPacket) -> [f32; LANES] {
         let (o, rows) = (&packet.offset, self.rows());
-        // SAFETY (each arm): this function requires AVX2; the offsets are cell corners, as for
-        // `corners_of`, so every pair is in bounds.
+        // SAFETY (each arm): the offsets are cell corners, as for `corners_of`, so every pair
+        // is in bounds.
         packet.corners = match T::narrow(self.data) {
-            Narrow::U8(v) => unsafe { narrow_fetch::corners(v.as_ptr(), o, rows) },
-            Narrow::U16(v) => unsafe { narrow_fetch::corners(v.as_ptr(), o, rows) },
-            Narrow::I16(v) => unsafe { narrow_fetch::corners(v.as_ptr(), o, rows) },
-            Narrow::F32(v) => unsafe { narrow_fetch::corners(v.as_ptr(), o, rows) },
+            Narrow::U8(v) => unsafe { narrow_fetch::corners(avx, v.as_ptr(), o, rows) },
+            Narrow::U16(v) => unsafe { narrow_fetch::corners(avx, v.as_ptr(), o, rows) },
+            Narrow::I16(v) => unsafe { narrow_fetch::corners(avx, v.as_ptr(), o, rows) },
+            Narrow::F32(v) => unsafe { narrow_fetch::corners(avx, v.as_ptr(), o, rows) },
             Narrow::Other => self.corners_of(packet),
         };
-        // SAFETY: this function itself requires AVX.
-        unsafe { blend_lanes_avx(&packet.corners, &packet.frac) }
+        // SAFETY: the token proves AVX, the function's feature.
+        unsafe { blend_lanes_avx(avx, &packet.corners, &packet.frac) }
     }
 
-    /// One axis of [`CellSampler::gradients_avx`] for an interior packet.
+    /// One axis of [`CellSampler::gradients_avx`] for an interior packet (inlined into AVX2
+    /// code).
     ///
     /// # Safety
-    /// The CPU must support AVX2 (inlined into AVX2 code), and the packet must be interior.
+    /// The packet must be interior.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    unsafe fn interior_axis_avx<const AXIS: usize>(&self, packet: &CellPacket) -> [f32; LANES] {
+    unsafe fn interior_axis_avx<const AXIS: usize>(
+        &self,
+        avx: Avx2,
+        packet: &CellPacket,
+    ) -> [f32; LANES] {
         let (o, lines) = (&packet.offset, self.lines[AXIS]);
         let stride = [1, self.stride_y, self.stride_z][AXIS];
-        // SAFETY (each arm): the caller guarantees AVX2; interior cells have both neighbours
-        // inside the lattice on every line.
+        // SAFETY (each arm): interior cells have both neighbours inside the lattice on every
+        // line.
         let (below, above) = match T::narrow(self.data) {
             Narrow::U8(v) if AXIS == 0 => unsafe {
-                narrow_fetch::x_neighbours_interior(v.as_ptr(), o, lines)
+                narrow_fetch::x_neighbours_interior(avx, v.as_ptr(), o, lines)
             },
             Narrow::U16(v) if AXIS == 0 => unsafe {
-                narrow_fetch::x_neighbours_interior(v.as_ptr(), o, lines)
+                narrow_fetch::x_neighbours_interior(avx, v.as_ptr(), o, lines)
             },
             Narrow::I16(v) if AXIS == 0 => unsafe {
-                narrow_fetch::x_neighbours_interior(v.as_ptr(), o, lines)
+                narrow_fetch::x_neighbours_interior(avx, v.as_ptr(), o, lines)
             },
             Narrow::F32(v) if AXIS == 0 => unsafe {
-                narrow_fetch::x_neighbours_interior(v.as_ptr(), o, lines)
+                narrow_fetch::x_neighbours_interior(avx, v.as_ptr(), o, lines)
             },
             Narrow::U8(v) => unsafe {
-                narrow_fetch::pair_neighbours_interior(v.as_ptr(), o, lines, stride)
+                narrow_fetch::pair_neighbours_interior(avx, v.as_ptr(), o, lines, stride)
             },
             Narrow::U16(v) => unsafe {
-                narrow_fetch::pair_neighbours_interior(v.as_ptr(), o, lines, stride)
+                narrow_fetch::pair_neighbours_interior(avx, v.as_ptr(), o, lines, stride)
             },
             Narrow::I16(v) => unsafe {
-                narrow_fetch::pair_neighbours_interior(v.as_ptr(), o, lines, stride)
+                narrow_fetch::pair_neighbours_interior(avx, v.as_ptr(), o, lines, stride)
             },
             Narrow::F32(v) => unsafe {
-                narrow_fetch::pair_neighbours_interior(v.as_ptr(), o, lines, stride)
+                narrow_fetch::pair_neighbours_interior(avx, v.as_ptr(), o, lines, stride)
             },
             Narrow::Other => self.neighbours(packet, AXIS, &[(1, 2); LANES]),
         };
-        // SAFETY: the caller guarantees AVX. Central differences on every lane: the halving
-        // moves into the one scale after the blend (exact, as halving is).
-        unsafe {
-            let scale = 0.5 * self.inv_cellsize[AXIS];
-            axis_gradient_avx(packet, AXIS, &below, &above, None, scale)
-        }
+        // Central differences on every lane: the halving moves into the one scale after the
+        // blend (exact, as halving is).
+        let scale = 0.5 * self.inv_cellsize[AXIS];
+        axis_gradient_avx(avx, packet, AXIS, &below, &above, None, scale)
     }
 
     /// True when every lane's cell is at least one voxel inside the lattice on every axis
     /// (base index in `[1, n - 3]`, two compares of each axis' i32 lanes): the gradient's
     /// neighbours one step outside the cell then exist on every lane, so none needs the
     /// one-sided differences of the faces. A lattice too small for an interior never passes.
-    ///
-    /// # Safety
-    /// The CPU must support AVX2 (inlined into AVX2 code such as `gradients_avx`).
+    /// Inlined into AVX2 code such as `gradients_avx`.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    unsafe fn is_interior_avx(&self, packet: &CellPacket) -> bool {
+    fn is_interior_avx(&self, _: Avx2, packet: &CellPacket) -> bool {
         use std::arch::x86_64::*;
-        // SAFETY: AVX2 is present; each load covers one [i32; 8] array.
+        // SAFETY: the token proves AVX2; each load covers one [i32; 8] array.
         unsafe {
             let mut face = _mm256_setzero_si256();
             for axis in 0..3 {
@@ -236,15 +229,13 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     /// each axis is in `[1, n - 3]`. (A near-copy on purpose: both built from one per-axis
     /// helper, or the whole test derived from this one, cost 0.5-1.4% more instructions on the
     /// shaded workloads, measured; the compiler's inlining of this loop is that sensitive.)
-    ///
-    /// # Safety
-    /// The CPU must support AVX2 (inlined into AVX2 code such as `gradients_avx`).
+    /// Inlined into AVX2 code such as `gradients_avx`.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    unsafe fn interior_axes_avx(&self, packet: &CellPacket) -> [bool; 3] {
+    fn interior_axes_avx(&self, _: Avx2, packet: &CellPacket) -> [bool; 3] {
         use std::arch::x86_64::*;
         let mut out = [false; 3];
-        // SAFETY: AVX2 is present; each load covers one [i32; 8] array.
+        // SAFETY: the token proves AVX2; each load covers one [i32; 8] array.
         unsafe {
             for (axis, inside) in out.iter_mut().enumerate() {
                 let b = _mm256_loadu_si256(packet.base[axis].as_ptr().cast());
@@ -261,6 +252,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     /// The cells of a packet of samples at lattice coordinates `l` (x, y, z lanes): base
     /// indices, voxel offsets and fractions, lane by lane the same operations as
     /// [`CellSampler::cell`]. No voxel is read yet, so a caller can skip empty cells first.
+    #[cfg(test)]
     #[must_use]
     #[inline(always)]
     pub fn cells(&self, l: [[f32; LANES]; 3]) -> CellPacket {
@@ -313,13 +305,15 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     /// Split so that a packet the occupancy test rejects (which needs only the offsets) costs
     /// no fractions. The same clamps and truncations as `cells_into`, so the same bits.
     ///
+    /// Inlined into AVX2 code.
+    ///
     /// # Safety
-    /// The CPU must support AVX2 (inlined into AVX2 code), and every offset must fit an i32
-    /// ([`CellSampler::packets_fit_i32`]).
+    /// Every offset must fit an i32 ([`CellSampler::packets_fit_i32`]).
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     pub unsafe fn cell_offsets_avx(
         &self,
+        _: Avx2,
         l: [std::arch::x86_64::__m256; 3],
         packet: &mut CellPacket,
     ) -> (
@@ -327,7 +321,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         [std::arch::x86_64::__m256i; 3],
     ) {
         use std::arch::x86_64::*;
-        // SAFETY: AVX2 is present; each store covers one [i32; 8] or [u32; 8] array.
+        // SAFETY: the token proves AVX2; each store covers one [i32; 8] or [u32; 8] array.
         unsafe {
             let mut clamped = [_mm256_setzero_ps(); 3];
             let mut base = [_mm256_setzero_si256(); 3];
@@ -352,15 +346,13 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     }
 
     /// [`CellSampler::cell_offsets_avx`], second half: the fractions `x - base` of the
-    /// clamped coordinates and base indices it returned.
-    ///
-    /// # Safety
-    /// The CPU must support AVX2 (inlined into AVX2 code), and `packet` must hold the cells
-    /// `cell_offsets_avx` returned `located` for.
+    /// clamped coordinates and base indices it returned (`packet` must hold the cells it
+    /// returned `located` for). Inlined into AVX2 code.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    pub unsafe fn fractions_avx(
+    pub fn fractions_avx(
         &self,
+        _: Avx2,
         located: (
             [std::arch::x86_64::__m256; 3],
             [std::arch::x86_64::__m256i; 3],
@@ -369,7 +361,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     ) {
         use std::arch::x86_64::*;
         let (clamped, base) = located;
-        // SAFETY: AVX2 is present; each store covers one [f32; 8] array.
+        // SAFETY: the token proves AVX2; each store covers one [f32; 8] array.
         unsafe {
             for axis in 0..3 {
                 let f = _mm256_sub_ps(clamped[axis], _mm256_cvtepi32_ps(base[axis]));
@@ -385,7 +377,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         self.data.len()
     }
 
-    /// True when [`CellSampler::values`] may be used: every voxel offset fits an i32.
+    /// True when packets may be used: every voxel offset fits an i32.
     #[must_use]
     pub fn packets_fit_i32(&self) -> bool {
         self.data.len() < i32::MAX as usize
@@ -454,10 +446,17 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     }
 
     /// The gradients of a packet, lane by lane as [`CellSampler::gradient`], in
-    /// structure-of-arrays form (x, y, z components).
+    /// structure-of-arrays form (x, y, z components); with the AVX2 token, by
+    /// [`CellSampler::gradients_avx`] (the same bits).
     #[must_use]
     #[inline(always)]
-    pub fn gradients(&self, packet: &CellPacket) -> [[f32; LANES]; 3] {
+    pub fn gradients<I: Isa>(&self, isa: I, packet: &CellPacket) -> [[f32; LANES]; 3] {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(avx) = isa.avx2() {
+            // SAFETY: the token proves AVX2, the function's feature.
+            return unsafe { self.gradients_avx(avx, packet) };
+        }
+        let _ = isa;
         let mut out = [[0.0f32; LANES]; 3];
         for i in 0..LANES {
             let g = self.gradient(&packet.lane(i));
@@ -474,42 +473,38 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     /// blend run 8-wide.
     /// The same formula as the scalar gradient (weights `1/h` or `1/(2h)`, exact halving), so
     /// the same bits.
-    ///
-    /// # Safety
-    /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     #[must_use]
     #[inline]
-    pub unsafe fn gradients_avx(&self, packet: &CellPacket) -> [[f32; LANES]; 3] {
+    fn gradients_avx(&self, avx: Avx2, packet: &CellPacket) -> [[f32; LANES]; 3] {
         use std::arch::x86_64::*;
         let mut out = [[0.0f32; LANES]; 3];
         let o = &packet.offset;
-        // SAFETY: this function requires AVX2.
-        if unsafe { self.is_interior_avx(packet) } {
+        if self.is_interior_avx(avx, packet) {
             // Central differences on every lane (one step below, two above the base): no face
             // logic, the neighbours at fixed offsets, one weight for all lanes. One call per
             // axis (a const parameter), so each axis' corner indices are constants.
-            // SAFETY: this function requires AVX2; the packet is interior.
+            // SAFETY: the packet is interior.
             return unsafe {
                 [
-                    self.interior_axis_avx::<0>(packet),
-                    self.interior_axis_avx::<1>(packet),
-                    self.interior_axis_avx::<2>(packet),
+                    self.interior_axis_avx::<0>(avx, packet),
+                    self.interior_axis_avx::<1>(avx, packet),
+                    self.interior_axis_avx::<2>(avx, packet),
                 ]
             };
         }
         // A packet at a face is usually inside along the other two axes: those take the
         // interior path (the same bits, tested), the face axis the per-lane steps below.
-        // SAFETY (both): this function requires AVX2; the interior axes were just checked.
-        let interior = unsafe { self.interior_axes_avx(packet) };
+        let interior = self.interior_axes_avx(avx, packet);
         for axis in 0..3 {
             if interior[axis] {
+                // SAFETY: the packet is interior along this axis, which is all it reads.
                 out[axis] = unsafe {
                     match axis {
-                        0 => self.interior_axis_avx::<0>(packet),
-                        1 => self.interior_axis_avx::<1>(packet),
-                        _ => self.interior_axis_avx::<2>(packet),
+                        0 => self.interior_axis_avx::<0>(avx, packet),
+                        1 => self.interior_axis_avx::<1>(avx, packet),
+                        _ => self.interior_axis_avx::<2>(avx, packet),
                     }
                 };
                 continue;
@@ -526,33 +521,33 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
                 w_above[i] = if dp == 2 { 0.5 } else { 1.0 };
                 steps[i] = (dm, dp);
             }
-            // SAFETY (each arm): this function requires AVX2; the neighbours are inside the
-            // lattice (clamped at the faces), as for the generic fetch.
+            // SAFETY (each arm): the neighbours are inside the lattice (clamped at the faces),
+            // as for the generic fetch.
             let lines = self.lines[axis];
             let stride = [1, self.stride_y, self.stride_z][axis];
             let (below, above) = match T::narrow(self.data) {
                 Narrow::U8(v) => unsafe {
-                    narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, &steps)
+                    narrow_fetch::neighbours(avx, v.as_ptr(), o, lines, axis, stride, &steps)
                 },
                 Narrow::U16(v) => unsafe {
-                    narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, &steps)
+                    narrow_fetch::neighbours(avx, v.as_ptr(), o, lines, axis, stride, &steps)
                 },
                 Narrow::I16(v) => unsafe {
-                    narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, &steps)
+                    narrow_fetch::neighbours(avx, v.as_ptr(), o, lines, axis, stride, &steps)
                 },
                 Narrow::F32(v) => unsafe {
-                    narrow_fetch::neighbours(v.as_ptr(), o, lines, axis, stride, &steps)
+                    narrow_fetch::neighbours(avx, v.as_ptr(), o, lines, axis, stride, &steps)
                 },
                 Narrow::Other => self.neighbours(packet, axis, &steps),
             };
-            // SAFETY: AVX is present; the loads cover whole [f32; 8] arrays.
-            out[axis] = unsafe {
-                let (wm, wp) = (
+            // SAFETY: the token proves AVX; the loads cover whole [f32; 8] arrays.
+            let (wm, wp) = unsafe {
+                (
                     _mm256_loadu_ps(w_below.as_ptr()),
                     _mm256_loadu_ps(w_above.as_ptr()),
-                );
-                axis_gradient_avx(packet, axis, &below, &above, Some((wm, wp)), inv_h)
+                )
             };
+            out[axis] = axis_gradient_avx(avx, packet, axis, &below, &above, Some((wm, wp)), inv_h);
         }
         out
     }
@@ -659,13 +654,10 @@ fn blend_lanes(c: &[[f32; LANES]; 8], frac: &[[f32; LANES]; 3]) -> [f32; LANES] 
 
 /// [`blend_lanes`] in explicit 8-wide AVX arithmetic (same formula, no fused operations, so the
 /// same bits): left to itself the compiler blends lane by lane with horizontal adds.
-///
-/// # Safety
-/// The CPU must support AVX.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
 #[inline]
-unsafe fn blend_lanes_avx(c: &[[f32; LANES]; 8], frac: &[[f32; LANES]; 3]) -> [f32; LANES] {
+fn blend_lanes_avx(_: Avx2, c: &[[f32; LANES]; 8], frac: &[[f32; LANES]; 3]) -> [f32; LANES] {
     use std::arch::x86_64::*;
     const { assert!(LANES == 8) };
     // SAFETY: every load and store covers exactly one [f32; 8] array.
@@ -695,13 +687,12 @@ unsafe fn blend_lanes_avx(c: &[[f32; LANES]; 8], frac: &[[f32; LANES]; 3]) -> [f
 /// One axis of the packet gradient: the corner differences along `axis` (`(c1 - below) * wm`
 /// at the low corner of each line, `(above - c0) * wp` at the high one, with `wm`, `wp` 1 or
 /// 1/2 per lane; both 1 when `halves` is `None`) blended trilinearly, then times `scale`. Like
-/// the scalar gradient: halving is exact, so it commutes with the blend.
-///
-/// # Safety
-/// The CPU must support AVX (inlined into AVX2 code).
+/// the scalar gradient: halving is exact, so it commutes with the blend. Inlined into AVX2
+/// code.
 #[cfg(target_arch = "x86_64")]
 #[inline(always)]
-unsafe fn axis_gradient_avx(
+fn axis_gradient_avx(
+    avx: Avx2,
     packet: &CellPacket,
     axis: usize,
     below: &[[f32; LANES]; 4],
@@ -712,7 +703,7 @@ unsafe fn axis_gradient_avx(
     use std::arch::x86_64::*;
     let c = &packet.corners;
     let bit = [1, 2, 4][axis];
-    // SAFETY: AVX is present; loads and stores of whole [f32; 8] arrays.
+    // SAFETY: the token proves AVX; loads and stores of whole [f32; 8] arrays.
     unsafe {
         let load = |a: &[f32; LANES]| _mm256_loadu_ps(a.as_ptr());
         let mut g = [[0.0f32; LANES]; 8];
@@ -729,7 +720,7 @@ unsafe fn axis_gradient_avx(
             _mm256_storeu_ps(g[k0].as_mut_ptr(), low);
             _mm256_storeu_ps(g[k1].as_mut_ptr(), high);
         }
-        let blended = _mm256_loadu_ps(blend_lanes_avx(&g, &packet.frac).as_ptr());
+        let blended = _mm256_loadu_ps(blend_lanes_avx(avx, &g, &packet.frac).as_ptr());
         let mut out = [0.0f32; LANES];
         _mm256_storeu_ps(
             out.as_mut_ptr(),
@@ -759,6 +750,9 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+    #[cfg(target_arch = "x86_64")]
+    use crate::simd::Avx2;
+    use crate::simd::Portable;
     use crate::volume::sampler;
 
     #[test]
@@ -859,16 +853,13 @@ mod tests {
         interior: bool,
     ) {
         let fast = CellSampler::new(grid, Vec3::ONE);
-        let (values, packet) = fast.values(l);
+        let (values, packet) = fast.values(Portable, l);
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: AVX2 is present.
-            let (avx, avx_packet) = unsafe { fast.values_avx(l) };
-            assert_eq!(avx, values);
-            // SAFETY: AVX2 is present.
-            assert_eq!(unsafe { fast.is_interior_avx(&avx_packet) }, interior);
-            // SAFETY: AVX is present.
-            let g_avx = unsafe { fast.gradients_avx(&avx_packet) };
+        if let Some(avx) = Avx2::detect() {
+            let (avx_values, avx_packet) = fast.values(avx, l);
+            assert_eq!(avx_values, values);
+            assert_eq!(fast.is_interior_avx(avx, &avx_packet), interior);
+            let g_avx = fast.gradients(avx, &avx_packet);
             for i in 0..LANES {
                 let g = fast.gradient(&packet.lane(i));
                 assert_eq!(

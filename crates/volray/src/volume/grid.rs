@@ -69,17 +69,25 @@ impl VoxelType {
     }
 }
 
-/// A voxel value type: plain numbers converted to f32 for reconstruction.
-pub trait Voxel: Copy + Send + Sync + 'static {
+/// A voxel value type: plain numbers converted to f32 for reconstruction. Sealed: the voxel
+/// types are the closed set [`VoxelType`] names, each with its own fast fetches.
+pub trait Voxel: sealed::Sealed + Copy + Send + Sync + 'static {
     /// The value as f32 (exact for 8/16-bit integers, rounded for wider types).
     fn to_f32(self) -> f32;
+}
 
-    /// The voxels as one of the types the fast path has explicit AVX2 fetches for (the narrow
-    /// integers and f32), or [`Narrow::Other`].
-    #[inline(always)]
-    fn narrow(data: &[Self]) -> Narrow<'_> {
-        let _ = data;
-        Narrow::Other
+pub(crate) mod sealed {
+    use super::Narrow;
+
+    /// The crate-private part of [`Voxel`](super::Voxel): only this crate implements it.
+    pub trait Sealed: Sized {
+        /// The voxels as one of the types the fast path has explicit AVX2 fetches for (the
+        /// narrow integers and f32), or [`Narrow::Other`].
+        #[inline(always)]
+        fn narrow(data: &[Self]) -> Narrow<'_> {
+            let _ = data;
+            Narrow::Other
+        }
     }
 }
 
@@ -99,18 +107,25 @@ pub enum Narrow<'a> {
 }
 
 macro_rules! impl_voxel {
-    ($($t:ty),*) => { $(impl Voxel for $t { #[inline] fn to_f32(self) -> f32 { self as f32 } })* };
-}
-impl_voxel!(i8, u32, i32, f64);
-
-macro_rules! impl_narrow_voxel {
-    ($($t:ty => $v:ident),*) => { $(
+    ($($t:ty),*) => { $(
         impl Voxel for $t {
             #[inline]
             fn to_f32(self) -> f32 {
                 self as f32
             }
+        }
+    )* };
+}
+impl_voxel!(u8, i8, u16, i16, u32, i32, f32, f64);
 
+macro_rules! impl_wide_sealed {
+    ($($t:ty),*) => { $(impl sealed::Sealed for $t {})* };
+}
+impl_wide_sealed!(i8, u32, i32, f64);
+
+macro_rules! impl_narrow_voxel {
+    ($($t:ty => $v:ident),*) => { $(
+        impl sealed::Sealed for $t {
             #[inline(always)]
             fn narrow(data: &[$t]) -> Narrow<'_> {
                 Narrow::$v(data)

@@ -20,12 +20,13 @@ mod stats;
 mod transfer;
 mod transfer_table;
 
-pub use cell_sampler::{Cell, CellPacket, CellSampler, LANES};
-pub use grid::{Grid, Narrow, Voxel, VoxelData, VoxelType};
+pub(crate) use cell_sampler::{CellPacket, CellSampler, LANES};
+pub(crate) use grid::Narrow;
+pub use grid::{Grid, Voxel, VoxelData, VoxelType};
 pub use intervals::{MacrocellIter, MacrocellSpan, for_each_active_run};
 pub use lattice::Lattice;
 pub use macrocell::{MACROCELL_CELLS, MacrocellGrid};
-pub use occupancy::CellOccupancy;
+pub(crate) use occupancy::CellOccupancy;
 pub use phase::HenyeyGreenstein;
 pub use presets::{PRESET_NAMES, preset};
 pub use sampled::{ClipPlane, StepSize, Volume, default_light_grid};

@@ -14,6 +14,7 @@
 #![cfg(target_arch = "x86_64")]
 
 use super::LANES;
+use crate::simd::Avx2;
 use std::arch::x86_64::*;
 
 /// The eight lanes' voxel offsets of a fetch: `offsets[i] + delta` (the packet's cell offsets
@@ -412,17 +413,19 @@ impl NarrowFetch for f32 {
 /// x-rows (`rows`, offsets from the lowest corner) is one pair fetch.
 ///
 /// # Safety
-/// The CPU must support AVX2, and the offsets must be cells of a lattice whose row offsets are
+/// The offsets must be cells of a lattice whose row offsets are
 /// `rows` (`[0, nx, nx ny, nx ny + nx]`, every axis at least 2 voxels).
 #[inline(always)]
 pub(super) unsafe fn corners<F: NarrowFetch>(
+    _: Avx2,
     base: *const F,
     offsets: &[u32; LANES],
     rows: [usize; 4],
 ) -> [[f32; LANES]; 8] {
     let mut c = [[0.0f32; LANES]; 8];
     for (r, &row) in rows.iter().enumerate() {
-        // SAFETY: the caller guarantees the bounds and AVX2; the stores cover one row each.
+        // SAFETY: the token proves AVX2 and the caller guarantees the bounds; the stores cover
+        // one row each.
         // The lowest corner's row is followed by the three other rows (at least three more
         // voxels), and the other rows start at least `nx >= 2` voxels in, so the wider reads
         // stay inside too.
@@ -444,10 +447,11 @@ pub(super) unsafe fn corners<F: NarrowFetch>(
 /// corner): one run load per lane and row instead of two single loads.
 ///
 /// # Safety
-/// The CPU must support AVX2, and every `offsets[i] + rows[r] - 1 .. + 3` must be inside the
+/// Every `offsets[i] + rows[r] - 1 .. + 3` must be inside the
 /// voxels (cells at least one voxel inside the lattice along x).
 #[inline(always)]
 pub(super) unsafe fn x_neighbours_interior<F: NarrowFetch>(
+    _: Avx2,
     base: *const F,
     offsets: &[u32; LANES],
     rows: [usize; 4],
@@ -455,7 +459,8 @@ pub(super) unsafe fn x_neighbours_interior<F: NarrowFetch>(
     let mut below = [[0.0f32; LANES]; 4];
     let mut above = [[0.0f32; LANES]; 4];
     for (r, &row) in rows.iter().enumerate() {
-        // SAFETY: the caller guarantees the bounds and AVX2; the stores cover one row each.
+        // SAFETY: the token proves AVX2 and the caller guarantees the bounds; the stores cover
+        // one row each.
         unsafe {
             let (b, a) = F::run_ends(base, Lanes::new(offsets, row as isize));
             _mm256_storeu_ps(below[r].as_mut_ptr(), b);
@@ -470,9 +475,10 @@ pub(super) unsafe fn x_neighbours_interior<F: NarrowFetch>(
 /// every lane, each x-adjacent pair of lines one pair fetch.
 ///
 /// # Safety
-/// The CPU must support AVX2, and the neighbours must be inside the voxels (interior cells).
+/// The neighbours must be inside the voxels (interior cells).
 #[inline(always)]
 pub(super) unsafe fn pair_neighbours_interior<F: NarrowFetch>(
+    _: Avx2,
     base: *const F,
     offsets: &[u32; LANES],
     lines: [usize; 4],
@@ -483,7 +489,8 @@ pub(super) unsafe fn pair_neighbours_interior<F: NarrowFetch>(
     let stride = stride as isize;
     for pair in 0..2 {
         let off = lines[2 * pair] as isize;
-        // SAFETY: the caller guarantees the bounds and AVX2; the stores cover one row each.
+        // SAFETY: the token proves AVX2 and the caller guarantees the bounds; the stores cover
+        // one row each.
         // The neighbour pair below is followed by the cell's own pair (`stride >= 2` voxels
         // on), the one above preceded by it, so the wider reads stay inside.
         unsafe {
@@ -504,9 +511,10 @@ pub(super) unsafe fn pair_neighbours_interior<F: NarrowFetch>(
 /// fetched as pairs; along x each neighbour is a single fetch.
 ///
 /// # Safety
-/// The CPU must support AVX2, and every neighbour must be inside the voxels.
+/// Every neighbour must be inside the voxels.
 #[inline(always)]
 pub(super) unsafe fn neighbours<F: NarrowFetch>(
+    _: Avx2,
     base: *const F,
     offsets: &[u32; LANES],
     lines: [usize; 4],
@@ -522,7 +530,8 @@ pub(super) unsafe fn neighbours<F: NarrowFetch>(
         std::array::from_fn(|i| (offsets[i] as usize - steps[i].0 * stride) as u32);
     let up: [u32; LANES] =
         std::array::from_fn(|i| (offsets[i] as usize + steps[i].1 * stride) as u32);
-    // SAFETY: the caller guarantees the bounds and AVX2; the stores cover one row each.
+    // SAFETY: the token proves AVX2 and the caller guarantees the bounds; the stores cover
+    // one row each.
     unsafe {
         if axis == 0 {
             for (line, &off) in lines.iter().enumerate() {

@@ -23,6 +23,7 @@ impl CellOccupancy {
     }
 
     /// True when the cell starting at voxel offset `offset` may hold a visible sample.
+    #[cfg(test)]
     #[must_use]
     #[inline(always)]
     pub fn is_occupied(&self, offset: usize) -> bool {
@@ -69,6 +70,7 @@ impl CellOccupancy {
     }
 
     /// Fraction of cells (of all voxels' bits) that are occupied.
+    #[cfg(test)]
     #[must_use]
     pub fn occupied_fraction(&self, voxels: usize) -> f32 {
         let set: u32 = self.bits.iter().map(|w| w.count_ones()).sum();

@@ -28,20 +28,26 @@ pub enum StepSize {
 }
 
 /// A box-bounded sampled volume ready to be marched.
+///
+/// The data, its placement and its classification (transfer function, step, density scale)
+/// are fixed by [`Volume::new`] and changed only through setters, because the derived tables
+/// (per-step opacities, the macrocell grid, the cell occupancy) must follow them; the
+/// material fields (shading, clip planes, shadows, scattering) are public and checked by
+/// [`Volume::validate`] when a scene is rendered.
 #[derive(Clone, Debug)]
 pub struct Volume {
     /// Where the lattice sits.
-    pub lattice: Lattice,
+    pub(crate) lattice: Lattice,
     /// The voxels.
-    pub data: VoxelData,
+    pub(crate) data: VoxelData,
     /// The transfer function in data units.
-    pub transfer: TransferFunction,
+    pub(crate) transfer: TransferFunction,
     /// The transfer function rescaled to per-step opacity for `world_step`.
-    pub rescaled: RescaledTransfer,
+    pub(crate) rescaled: RescaledTransfer,
     /// Distance between samples along a ray, in world units.
-    pub world_step: f32,
+    pub(crate) world_step: f32,
     /// Multiplies every attenuation.
-    pub density_scale: f32,
+    pub(crate) density_scale: f32,
     /// Sample shading.
     pub shading: VolumeShading,
     /// Phong/Lambert coefficients.
@@ -58,11 +64,11 @@ pub struct Volume {
     /// The medium's scattering properties, for `Scatter` shading.
     pub scatter: ScatterParams,
     /// `rescaled` as a dense table, for the fast path.
-    pub table: TransferTable,
+    pub(crate) table: TransferTable,
     /// Value ranges of blocks of cells and which of them the transfer function can see.
-    pub macrocells: MacrocellGrid,
+    pub(crate) macrocells: MacrocellGrid,
     /// Which single cells the table can see (the fast path's finest skipping).
-    pub occupancy: CellOccupancy,
+    pub(crate) occupancy: CellOccupancy,
 }
 
 impl Volume {
@@ -122,28 +128,15 @@ impl Volume {
         })
     }
 
-    /// Checks the invariants the marchers rely on, for volumes whose public fields were
-    /// changed after [`Volume::new`]: a positive finite `world_step` (a zero step would never
-    /// advance a ray), a `termination` in `(0, 1]`, a finite non-negative `density_scale`, the
-    /// data's dims equal to the lattice's, and non-negative absorption.
+    /// Checks the invariants of the public material fields that the marchers rely on: a
+    /// `termination` in `(0, 1]` and finite non-negative absorption. (The step, density scale
+    /// and dims are checked by [`Volume::new`] and the setters, the only ways to change them.)
     pub fn validate(&self) -> Result<()> {
-        check_step(self.world_step)?;
         if !(self.termination > 0.0 && self.termination <= 1.0) {
             return Err(Error::Invalid(format!(
                 "termination must be in (0, 1], got {}",
                 self.termination
             )));
-        }
-        if !(self.density_scale.is_finite() && self.density_scale >= 0.0) {
-            return Err(Error::Invalid(format!(
-                "density_scale must be a number >= 0, got {}",
-                self.density_scale
-            )));
-        }
-        if self.data.dims() != self.lattice.dims() {
-            return Err(Error::Invalid(
-                "the data's dims differ from the lattice's".into(),
-            ));
         }
         if !(self.absorption.is_finite() && self.absorption.min_element() >= 0.0) {
             return Err(Error::Invalid(format!(
@@ -151,6 +144,56 @@ impl Volume {
                 self.absorption
             )));
         }
+        Ok(())
+    }
+
+    /// Where the lattice sits.
+    #[must_use]
+    pub fn lattice(&self) -> &Lattice {
+        &self.lattice
+    }
+
+    /// The voxels.
+    #[must_use]
+    pub fn data(&self) -> &VoxelData {
+        &self.data
+    }
+
+    /// The transfer function in data units.
+    #[must_use]
+    pub fn transfer(&self) -> &TransferFunction {
+        &self.transfer
+    }
+
+    /// Distance between samples along a ray, in world units.
+    #[must_use]
+    pub fn world_step(&self) -> f32 {
+        self.world_step
+    }
+
+    /// The multiplier of every attenuation.
+    #[must_use]
+    pub fn density_scale(&self) -> f32 {
+        self.density_scale
+    }
+
+    /// The macrocell grid: value ranges of blocks of cells and which of them the transfer
+    /// function can see.
+    #[must_use]
+    pub fn macrocells(&self) -> &MacrocellGrid {
+        &self.macrocells
+    }
+
+    /// Sets the attenuation multiplier and rebuilds what depends on it; errors (leaving the
+    /// volume unchanged) unless it is finite and non-negative.
+    pub fn set_density_scale(&mut self, density_scale: f32) -> Result<()> {
+        if !(density_scale.is_finite() && density_scale >= 0.0) {
+            return Err(Error::Invalid(format!(
+                "density_scale must be a number >= 0, got {density_scale}"
+            )));
+        }
+        self.density_scale = density_scale;
+        self.set_transfer(self.transfer.clone());
         Ok(())
     }
 

@@ -9,6 +9,9 @@
 
 use super::RescaledTransfer;
 use crate::color::Rgb;
+#[cfg(target_arch = "x86_64")]
+use crate::simd::Avx2;
+use crate::simd::Isa;
 use glam::Vec4;
 
 /// Entries of the table (32 bytes each with their differences: 128 KiB per volume).
@@ -88,10 +91,21 @@ impl TransferTable {
         (Rgb::new(e.x, e.y, e.z), e.w)
     }
 
-    /// [`TransferTable::lookup`] for 8 values at once, as `(colour[channel][lane], alpha[lane])`.
+    /// [`TransferTable::lookup`] for 8 values at once, as `(colour[channel][lane], alpha[lane])`;
+    /// with the AVX2 token, by [`TransferTable::lookup_lanes_avx2`] (the same bits).
     #[must_use]
     #[inline(always)]
-    pub fn lookup_lanes(&self, values: &[f32; 8]) -> ([[f32; 8]; 3], [f32; 8]) {
+    pub(crate) fn lookup_lanes<I: Isa>(
+        &self,
+        isa: I,
+        values: &[f32; 8],
+    ) -> ([[f32; 8]; 3], [f32; 8]) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(avx) = isa.avx2() {
+            // SAFETY: the token proves AVX2, the function's feature.
+            return unsafe { self.lookup_lanes_avx2(avx, values) };
+        }
+        let _ = isa;
         let mut color = [[0.0f32; 8]; 3];
         let mut alpha = [0.0f32; 8];
         for i in 0..8 {
@@ -105,14 +119,11 @@ impl TransferTable {
     /// lanes `i` and `i + 4` sharing a register (their entries and differences loaded into its
     /// halves, `e + d * f` on both), and a transpose into channel rows. Same formula, no fused
     /// operations, so the same bits.
-    ///
-    /// # Safety
-    /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     #[must_use]
     #[inline]
-    pub unsafe fn lookup_lanes_avx2(&self, values: &[f32; 8]) -> ([[f32; 8]; 3], [f32; 8]) {
+    fn lookup_lanes_avx2(&self, _: Avx2, values: &[f32; 8]) -> ([[f32; 8]; 3], [f32; 8]) {
         use std::arch::x86_64::*;
         // SAFETY: loads and stores cover exactly [f32; 8] / [i32; 8] arrays or one Vec4 entry;
         // every index is clamped to [0, TABLE_SIZE - 2], so `index + 1` is an entry too.
@@ -240,6 +251,7 @@ impl TransferTable {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::simd::{Avx2, Portable};
     use crate::volume::transfer::white_transfer;
 
     #[test]
@@ -300,7 +312,7 @@ mod tests {
         assert_eq!(table.lookup(f32::NAN), table.lookup(-1.0));
         assert_eq!(table.lookup(1e9), exact.lookup(1e9));
         let values = [-3.0, 0.0, 55.5, 119.9, 120.0, f32::NAN, 254.99, 1e6];
-        let lanes = table.lookup_lanes(&values);
+        let lanes = table.lookup_lanes(Portable, &values);
         for (i, &v) in values.iter().enumerate() {
             let (c, a) = table.lookup(v);
             assert_eq!(
@@ -309,10 +321,8 @@ mod tests {
                 "lane {i}"
             );
         }
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: AVX2 is present.
-            assert_eq!(unsafe { table.lookup_lanes_avx2(&values) }, lanes);
+        if let Some(avx) = Avx2::detect() {
+            assert_eq!(table.lookup_lanes(avx, &values), lanes);
         }
     }
 }

@@ -70,19 +70,15 @@ pub fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-/// `../shared/data` beside the checkout, or `None` after printing that the test is skipped
-/// (CI has the folder; a fresh clone does not). The notice bypasses the test harness's output
-/// capture, which only hooks the print macros, so it shows in a plain `cargo test` run.
-pub fn shared_data() -> Option<PathBuf> {
+/// `../shared/data` beside the checkout. The tests that read it are `#[ignore = "needs
+/// ../shared"]`, so a plain `cargo test` lists them as ignored; run where the folder is (CI
+/// has it), they fail with this message if it is missing.
+pub fn shared_data() -> PathBuf {
     let p = repo().join("../shared/data");
-    if p.is_dir() {
-        return Some(p);
-    }
-    use std::io::Write;
-    let _ = writeln!(
-        std::io::stderr(),
-        "SKIPPED: {} is missing (CI has it; a fresh clone does not)",
+    assert!(
+        p.is_dir(),
+        "{} is missing: this test needs the project's shared datasets beside the checkout",
         p.display()
     );
-    None
+    p
 }

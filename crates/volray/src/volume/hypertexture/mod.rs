@@ -65,18 +65,19 @@ impl Hypertexture {
     pub fn bake(&self, bounds: Aabb, dims: [usize; 3]) -> crate::Result<VoxelData> {
         let mut values = vec![0.0f32; dims.iter().product()];
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports the feature the function is compiled for.
-            unsafe { self.bake_avx2(bounds, dims, &mut values) };
+        if let Some(avx) = crate::simd::Avx2::detect() {
+            // SAFETY: the token proves the CPU has the function's feature.
+            unsafe { self.bake_avx2(avx, bounds, dims, &mut values) };
             return Ok(VoxelData::F32(Grid::new(dims, values)?));
         }
         self.bake_into(bounds, dims, &mut values);
         Ok(VoxelData::F32(Grid::new(dims, values)?))
     }
 
+    /// [`Hypertexture::bake`]'s loop compiled for AVX2 (the same source, so the same values).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn bake_avx2(&self, bounds: Aabb, dims: [usize; 3], values: &mut [f32]) {
+    fn bake_avx2(&self, _: crate::simd::Avx2, bounds: Aabb, dims: [usize; 3], values: &mut [f32]) {
         self.bake_into(bounds, dims, values);
     }
 
