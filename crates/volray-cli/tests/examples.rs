@@ -41,10 +41,9 @@ fn shipped_examples_render_with_content() {
 }
 
 #[test]
+#[ignore = "needs ../shared"]
 fn full_ct_head_example_renders() {
-    if shared_data().is_none() {
-        return;
-    }
+    shared_data();
     assert!(spread(&render_example_64("cthead")) > 0.2);
 }
 

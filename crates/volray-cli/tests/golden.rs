@@ -10,7 +10,13 @@ const MAX_DIFF: f32 = 2.0 / 255.0;
 const MEAN_DIFF: f32 = 0.25 / 255.0;
 
 fn check(example: &str) {
-    let (_, got) = render_example(example, 48, &["-q"]);
+    check_with(example, &[]);
+}
+
+/// [`check`] with extra `render` arguments (the same for the blessed image).
+fn check_with(example: &str, extra: &[&str]) {
+    let args: Vec<&str> = ["-q"].iter().chain(extra).copied().collect();
+    let (_, got) = render_example(example, 48, &args);
     let golden = repo()
         .join("crates/volray-cli/tests/golden")
         .join(format!("{example}-48.pfm"));
@@ -18,9 +24,13 @@ fn check(example: &str) {
         let out = scratch(&format!("example-{example}-48")).join("out.pfm");
         let scene = repo().join("examples").join(format!("{example}.toml"));
         assert!(
-            render_to(&scene, &out, &["--width", "48", "--height", "48", "-q"])
-                .status
-                .success()
+            render_to(
+                &scene,
+                &out,
+                &[["--width", "48", "--height", "48"].as_slice(), &args].concat()
+            )
+            .status
+            .success()
         );
         std::fs::copy(&out, &golden).unwrap();
         return;
@@ -49,4 +59,12 @@ fn golden_head() {
 #[test]
 fn golden_spheres_in_volume() {
     check("spheres-in-volume");
+}
+
+/// The path tracer's image is a function of the scene and its seed alone (per-pixel, per-sample
+/// random streams), so a few samples per pixel make a golden image as well as a converged
+/// render would: the teapot cloud (NanoVDB), delta and ratio tracking under a sun and a sky.
+#[test]
+fn golden_cloud_path_traced() {
+    check_with("cloud", &["--spp", "8"]);
 }

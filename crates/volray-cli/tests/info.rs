@@ -21,8 +21,9 @@ fn info_on_the_shipped_nrrd() {
 }
 
 #[test]
+#[ignore = "needs ../shared"]
 fn info_on_the_big_endian_ct_head() {
-    let Some(data) = shared_data() else { return };
+    let data = shared_data();
     let f = data.join("cthead_256x256x113_uint16_be.raw");
     let run = volray(&[
         "info",

@@ -1,5 +1,5 @@
-//! The readers on the real datasets in ../shared/data (skipped, with a message, when absent)
-//! and on the files shipped in examples/data.
+//! The readers on the real datasets in ../shared/data (ignored tests: `cargo test -- --ignored`
+//! runs them where the folder is) and on the files shipped in examples/data.
 
 mod common;
 use common::{repo, shared_data};
@@ -18,8 +18,9 @@ fn raw(dims: [usize; 3], voxel_type: VoxelType, endian: Endian) -> Option<RawLay
 }
 
 #[test]
+#[ignore = "needs ../shared"]
 fn ct_head_big_endian_u16() {
-    let Some(d) = shared_data() else { return };
+    let d = shared_data();
     let v = load_volume(
         &d.join("cthead_256x256x113_uint16_be.raw"),
         raw([256, 256, 113], VoxelType::U16, Endian::Big),
@@ -37,8 +38,9 @@ fn ct_head_big_endian_u16() {
 }
 
 #[test]
+#[ignore = "needs ../shared"]
 fn nifti_gz_files() {
-    let Some(d) = shared_data() else { return };
+    let d = shared_data();
     let engine = load_volume(&d.join("engine.nii.gz"), None).unwrap();
     assert_eq!(engine.data.dims(), [256, 256, 128]);
     assert_eq!(engine.data.voxel_type(), VoxelType::U8);
@@ -54,8 +56,9 @@ fn nifti_gz_files() {
 }
 
 #[test]
+#[ignore = "needs ../shared"]
 fn raw_u8_and_f32() {
-    let Some(d) = shared_data() else { return };
+    let d = shared_data();
     let tooth = load_volume(
         &d.join("tooth_103x94x161_uint8.raw"),
         raw([103, 94, 161], VoxelType::U8, Endian::Little),
@@ -90,20 +93,24 @@ fn shipped_files_match_their_sources() {
     )
     .unwrap();
     assert_eq!(headsq.data.value_range(), Some((0.0, 3926.0)));
-    // The gzip NRRD holds exactly the raw float file of ../shared (when it is there).
-    if let Some(d) = shared_data() {
-        let h = load_volume(
-            &d.join("hydrogen_64x64x64_float32_le.raw"),
-            raw([64, 64, 64], VoxelType::F32, Endian::Little),
-        )
-        .unwrap();
-        assert_eq!(h.data, nrrd.data);
-    }
 }
 
 #[test]
+#[ignore = "needs ../shared"]
+fn the_shipped_gzip_nrrd_holds_the_shared_raw_floats() {
+    let nrrd = load_volume(&repo().join("examples/data/hydrogen.nrrd"), None).unwrap();
+    let h = load_volume(
+        &shared_data().join("hydrogen_64x64x64_float32_le.raw"),
+        raw([64, 64, 64], VoxelType::F32, Endian::Little),
+    )
+    .unwrap();
+    assert_eq!(h.data, nrrd.data);
+}
+
+#[test]
+#[ignore = "needs ../shared"]
 fn nanovdb_teapot_cloud_none_and_zip_give_the_same_grid() {
-    let Some(dir) = shared_data() else { return };
+    let dir = shared_data();
     let none =
         volray::io::nanovdb::read_nanovdb(&dir.join("teapot_cloud_codec-none.nvdb")).unwrap();
     let zip =

@@ -162,10 +162,9 @@ fn light_grid_matches_exact_shadow_rays_on_the_shipped_head() {
 }
 
 #[test]
+#[ignore = "needs ../shared"]
 fn light_grid_matches_exact_shadow_rays_on_the_ct_head() {
-    if shared_data().is_none() {
-        return;
-    }
+    shared_data();
     let scene = load_scene(&repo().join("examples/cthead.toml"))
         .unwrap()
         .scene;

@@ -12,18 +12,17 @@ pub fn repo() -> PathBuf {
         .unwrap()
 }
 
-/// `../shared/data` beside the checkout, if present. Tests that need it print why they skip.
-pub fn shared_data() -> Option<PathBuf> {
+/// `../shared/data` beside the checkout. The tests that read it are `#[ignore = "needs
+/// ../shared"]`; run where the folder is (CI has it), they fail with this message if it is
+/// missing.
+pub fn shared_data() -> PathBuf {
     let p = repo().join("../shared/data");
-    if p.is_dir() {
-        Some(p)
-    } else {
-        skip_notice(&format!(
-            "SKIPPED: {} is missing (CI has it; a fresh clone does not)",
-            p.display()
-        ));
-        None
-    }
+    assert!(
+        p.is_dir(),
+        "{} is missing: this test needs the project's shared datasets beside the checkout",
+        p.display()
+    );
+    p
 }
 
 /// A fresh empty folder for one test.
@@ -91,11 +90,4 @@ pub fn read_pfm(path: &Path) -> (u32, u32, Vec<[f32; 3]>) {
     let image = volray::io::image_out::read_pfm(path).unwrap();
     let pixels = image.pixels().iter().map(|c| [c.x, c.y, c.z]).collect();
     (image.width(), image.height(), pixels)
-}
-
-/// Prints a notice that bypasses the test harness's output capture (which only hooks the print
-/// macros), so a skipped check is visible in a plain `cargo test` run.
-fn skip_notice(message: &str) {
-    use std::io::Write;
-    let _ = writeln!(std::io::stderr(), "{message}");
 }

@@ -79,4 +79,37 @@ mod tests {
             Rng::for_sample(1, 2, 4).next_u32()
         );
     }
+
+    /// The published PCG32 test vector: `pcg32_srandom(42, 54)` in the reference
+    /// implementation's demo gives these first outputs.
+    #[test]
+    fn pcg32_matches_the_reference_implementation() {
+        let mut rng = Rng::new(42, 54);
+        let first: Vec<u32> = (0..6).map(|_| rng.next_u32()).collect();
+        assert_eq!(
+            first,
+            [
+                0xa15c02b7, 0x7b47f409, 0xba1d3330, 0x83d2f293, 0xbfa4784b, 0xcbed606e
+            ]
+        );
+    }
+
+    /// SplitMix64's first output for seed 0 (the state after one golden-ratio increment).
+    #[test]
+    fn splitmix_finalizer_matches_the_reference() {
+        assert_eq!(mix(0x9e37_79b9_7f4a_7c15), 0xe220_a839_7b1d_cdaf);
+    }
+
+    /// The per-sample streams are part of the image: a path-traced scene must give the same
+    /// bytes in every version, so the seeding is pinned too.
+    #[test]
+    fn per_sample_seeding_is_pinned() {
+        let mut rng = Rng::for_sample(7, 1234, 5);
+        let first: Vec<u32> = (0..3).map(|_| rng.next_u32()).collect();
+        assert_eq!(first, FOR_SAMPLE_7_1234_5);
+    }
+
+    /// `Rng::for_sample(7, 1234, 5)`'s first outputs, computed from the algorithm's definition
+    /// (PCG32 and SplitMix64 as published) outside this code.
+    const FOR_SAMPLE_7_1234_5: [u32; 3] = [0xb1a6879e, 0x79d29ca7, 0x21e21857];
 }
