@@ -1,9 +1,9 @@
 //! Layer 4: what a ray sees. A Whitted-style surface tracer whose rays composite every volume
 //! they cross front to back, and continue behind them (the see-through volume material).
 
+mod composite;
 mod light_grid;
 mod march;
-mod march_fast;
 mod packet_composite;
 mod path;
 mod ray_lights;
@@ -12,9 +12,11 @@ mod surface;
 mod trace;
 mod tracking;
 mod transmittance;
+mod walk;
 
+pub use composite::march;
 pub use light_grid::{GridJob, LightGrid, LightGridCache, fill_slice, light_visibility};
-pub use march::{Composite, MarchInput, march};
+pub use march::{Composite, MarchInput};
 pub use path::path_radiance;
 pub use sample_shading::{
     packet_shading_has_avx_form, shade_packet, shade_sample, shade_sample_lit,
@@ -26,6 +28,7 @@ pub use tracking::{Collision, delta_track, medium_at, ratio_track};
 pub use transmittance::{transmittance, volume_transmittance};
 
 use crate::scene::Scene;
+use crate::simd::Avx2;
 
 /// What every ray of a render shares: the scene, the optimizations in use and the light grids
 /// built for it.
@@ -37,6 +40,22 @@ pub struct TraceContext<'a> {
     pub accel: Accel,
     /// Light grids of the volumes that use grid shadows (built before the render).
     pub light_grids: &'a LightGridCache,
+    /// The AVX2 kernels, when the CPU has them (detected once per render).
+    pub(crate) avx: Option<Avx2>,
+}
+
+impl<'a> TraceContext<'a> {
+    /// The context of a render of `scene` with `accel` and `light_grids`, using the widest
+    /// kernels the CPU runs.
+    #[must_use]
+    pub fn new(scene: &'a Scene, accel: Accel, light_grids: &'a LightGridCache) -> Self {
+        TraceContext {
+            scene,
+            accel,
+            light_grids,
+            avx: Avx2::detect(),
+        }
+    }
 }
 
 /// Which optimizations the integrator uses. Every one of them is tested against the reference

@@ -4,16 +4,13 @@
 //! iterator to skip empty space, and the same early out: a ray stops once less than
 //! `1 - termination` of the light is left, and then counts as fully blocked.
 
-use super::march::first_sample;
-use super::march_fast::locate;
+use super::walk::{PacketRun, Sink, Walk};
 use super::{Accel, RayStats};
 use crate::color::Rgb;
-use crate::math::{Interval, Ray};
+use crate::math::{Interval, Ray, Vec3};
 use crate::scene::Scene;
-use crate::simd::{Avx2, Isa, Portable};
-use crate::volume::{
-    CellPacket, CellSampler, Grid, LANES, Volume, Voxel, for_each_active_run, sampler,
-};
+use crate::simd::{Avx2, Isa};
+use crate::volume::{CellPacket, CellSampler, Grid, LANES, Volume, Voxel};
 use crate::with_grid;
 
 /// Per-channel transmittance along `ray` over `range`: zero when an opaque surface lies in the
@@ -93,157 +90,148 @@ fn grey_transmittance<T: Voxel>(
     accel: Accel,
     stats: &mut RayStats,
 ) -> f32 {
-    let mut p = 1.0f32;
-    if !accel.empty_space_skipping {
-        run(volume, grid, ray, segment, cutoff, accel, &mut p, stats);
-        return p;
-    }
-    for_each_active_run(&volume.macrocells, &volume.lattice, ray, segment, |o| {
-        run(volume, grid, ray, o, cutoff, accel, &mut p, stats)
-    });
-    p
+    let walk = Walk {
+        volume,
+        ray,
+        segment,
+        accel,
+        avx: Avx2::detect(),
+    };
+    let mut sink = TransmittanceSink {
+        volume,
+        cutoff,
+        p: 1.0,
+        stats,
+    };
+    walk.run(grid, &mut sink);
+    sink.p
 }
 
-/// Multiplies `p` by `1 - alpha` of the samples `k * world_step` in `[t.min, t.max)`; true when
-/// `p` fell to `cutoff`. The fast form uses incremental lattice coordinates, the cell sampler
-/// and the table; the reference form the plain sampler and the exact transfer function.
-#[allow(clippy::too_many_arguments)]
-fn run<T: Voxel>(
-    volume: &Volume,
-    grid: &Grid<T>,
-    ray: &Ray,
-    t: Interval,
+/// The transmittance sink: multiplies `p` by `1 - alpha` of each sample (the exact transfer
+/// function for reference samples, the table for packets) and stops the walk once `p` falls to
+/// `cutoff`. `p` only falls, so checking the cutoff after each packet stops at the same answer
+/// (zero) as checking after each sample.
+struct TransmittanceSink<'a> {
+    volume: &'a Volume,
     cutoff: f32,
-    accel: Accel,
-    p: &mut f32,
-    stats: &mut RayStats,
-) -> bool {
-    let step = volume.world_step;
-    let mut k = first_sample(t.min, step);
-    if accel.fast_sampling {
-        let cells = CellSampler::new(grid, volume.lattice.cellsize());
-        if cells.packets_fit_i32() {
-            let skip = accel.empty_space_skipping;
-            #[cfg(target_arch = "x86_64")]
-            if let Some(avx) = Avx2::detect() {
-                // SAFETY: the token proves the CPU has the features the function is compiled
-                // for.
-                return unsafe {
-                    packets_avx2(avx, volume, &cells, ray, t, k, cutoff, skip, p, stats)
+    p: f32,
+    stats: &'a mut RayStats,
+}
+
+impl Sink for TransmittanceSink<'_> {
+    type Run<'r>
+        = TransmittanceRun<'r>
+    where
+        Self: 'r;
+
+    #[inline]
+    fn sample<T: Voxel>(&mut self, _: &Grid<T>, _: Vec3, _: Vec3, value: f32) -> bool {
+        self.stats.shadow_samples += 1;
+        self.p *= 1.0 - self.volume.rescaled.lookup(value).1;
+        self.p <= self.cutoff
+    }
+
+    #[inline(always)]
+    fn begin_run(&mut self, _: f32) -> TransmittanceRun<'_> {
+        TransmittanceRun {
+            volume: self.volume,
+            cutoff: self.cutoff,
+            p: self.p,
+            shadow_samples: self.stats.shadow_samples,
+            out: (&mut self.p, &mut *self.stats),
+        }
+    }
+}
+
+/// The transmittance sink over one run of packets: the product and the counter as values
+/// (kept in registers by the loop), written back when the run ends.
+struct TransmittanceRun<'r> {
+    volume: &'r Volume,
+    cutoff: f32,
+    p: f32,
+    shadow_samples: u64,
+    out: (&'r mut f32, &'r mut RayStats),
+}
+
+impl PacketRun for TransmittanceRun<'_> {
+    #[inline(always)]
+    fn packet<T: Voxel, I: Isa>(
+        &mut self,
+        isa: I,
+        _: &CellSampler<T>,
+        _: &CellPacket,
+        values: &[f32; LANES],
+        _: i64,
+        count: usize,
+    ) -> bool {
+        let alpha = self.volume.table.lookup_lanes(isa, values).1;
+        let mut pass = 1.0f32;
+        for (i, a) in alpha.iter().enumerate() {
+            pass *= if i < count { 1.0 - a } else { 1.0 };
+        }
+        self.shadow_samples += count as u64;
+        self.p *= pass;
+        self.p <= self.cutoff
+    }
+
+    #[inline(always)]
+    fn finish(self) {
+        *self.out.0 = self.p;
+        self.out.1.shadow_samples = self.shadow_samples;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Shadow rays give the same bits and counts with the portable and the AVX2 kernels, and
+    /// match the reference kernels within the table's rounding.
+    #[test]
+    fn portable_avx2_and_reference_shadow_rays_agree() {
+        let Some(token) = Avx2::detect() else { return };
+        let examples = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+        let scene = crate::io::load_scene(&examples.join("head.toml"))
+            .unwrap()
+            .scene;
+        let volume = &scene.volumes[0];
+        let b = volume.bounds();
+        let mut compared = 0;
+        for i in 0..200 {
+            let f = i as f32;
+            let from = b.min
+                + (b.max - b.min)
+                    * Vec3::new((f * 0.37).fract(), (f * 0.61).fract(), (f * 0.83).fract());
+            let ray = Ray::new(from, Vec3::new(1.0, -0.3, 0.8).normalize());
+            let segment = volume.ray_interval(&ray, Interval::POSITIVE);
+            let grey = |accel: Accel, avx: Option<Avx2>| {
+                let mut stats = RayStats::default();
+                let walk = Walk {
+                    volume,
+                    ray: &ray,
+                    segment,
+                    accel,
+                    avx,
                 };
-            }
-            return packets(Portable, volume, &cells, ray, t, k, cutoff, skip, p, stats);
+                let mut sink = TransmittanceSink {
+                    volume,
+                    cutoff: 0.0,
+                    p: 1.0,
+                    stats: &mut stats,
+                };
+                with_grid!(&volume.data, grid => walk.run(grid, &mut sink));
+                (sink.p, stats)
+            };
+            let portable = grey(Accel::ALL, None);
+            assert_eq!(portable, grey(Accel::ALL, Some(token)), "ray {i}");
+            let reference = grey(Accel::REFERENCE, None).0;
+            assert!(
+                (portable.0 - reference).abs() <= 2e-3,
+                "ray {i}: {} {reference}",
+                portable.0
+            );
+            compared += usize::from(portable.0 < 0.99);
         }
-        let l_origin = volume.lattice.lattice_from_world(ray.origin);
-        let dl = ray.dir * step / volume.lattice.cellsize();
-        while (k as f32) * step < t.max {
-            let l = l_origin + dl * k as f32;
-            let value = cells.value(&cells.cell(l));
-            stats.shadow_samples += 1;
-            *p *= 1.0 - volume.table.lookup(value).1;
-            if *p <= cutoff {
-                return true;
-            }
-            k += 1;
-        }
-    } else {
-        while (k as f32) * step < t.max {
-            let l = volume.lattice.lattice_from_world(ray.at(k as f32 * step));
-            stats.shadow_samples += 1;
-            *p *= 1.0 - volume.rescaled.lookup(sampler::trilinear(grid, l)).1;
-            if *p <= cutoff {
-                return true;
-            }
-            k += 1;
-        }
-    }
-    false
-}
-
-/// The AVX2 instantiation of the shadow packets.
-///
-/// # Safety
-/// Compiled with [`AVX2_FEATURES`](crate::simd::AVX2_FEATURES); `avx` proves the CPU has them.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,bmi2,popcnt")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn packets_avx2<T: Voxel>(
-    avx: Avx2,
-    volume: &Volume,
-    cells: &CellSampler<T>,
-    ray: &Ray,
-    t: Interval,
-    k: i64,
-    cutoff: f32,
-    skip: bool,
-    p: &mut f32,
-    stats: &mut RayStats,
-) -> bool {
-    packets(avx, volume, cells, ray, t, k, cutoff, skip, p, stats)
-}
-
-/// The fast shadow march in packets of [`LANES`] samples, like the primary rays' fast path:
-/// cells (skipped when none is occupied and `skip` is on), trilinear values and table
-/// opacities 8 at a time (`isa`: the portable loops or the AVX2 kernels), the packet's `prod (1 - alpha)`
-/// multiplied into `p`. `p` only falls, so checking the cutoff after each packet stops at the
-/// same answer (zero) as checking after each sample.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn packets<T: Voxel, I: Isa>(
-    isa: I,
-    volume: &Volume,
-    cells: &CellSampler<T>,
-    ray: &Ray,
-    t: Interval,
-    mut k: i64,
-    cutoff: f32,
-    skip: bool,
-    p: &mut f32,
-    stats: &mut RayStats,
-) -> bool {
-    let step = volume.world_step;
-    let l_origin = volume.lattice.lattice_from_world(ray.origin);
-    let dl = ray.dir * step / volume.lattice.cellsize();
-    // The unchecked occupancy test below needs bits that cover the grid (they always do).
-    let skip = skip && volume.occupancy.covers(cells.voxel_count());
-    // One packet for the whole run: each iteration replaces its cells and then its corners.
-    let mut packet = CellPacket::default();
-    let occupancy = skip.then_some(&volume.occupancy);
-    loop {
-        // SAFETY: the bits, when given, cover the voxels (`skip`); the offsets fit an i32 (the
-        // caller checks `packets_fit_i32`).
-        let (count, visible) = unsafe {
-            locate(
-                isa,
-                cells,
-                occupancy,
-                l_origin,
-                dl,
-                k,
-                step,
-                t.max,
-                &mut packet,
-            )
-        };
-        if count == 0 {
-            return false;
-        }
-        if visible {
-            let values = cells.values_of(isa, &mut packet);
-            let alpha = volume.table.lookup_lanes(isa, &values).1;
-            let mut pass = 1.0f32;
-            for (i, a) in alpha.iter().enumerate() {
-                pass *= if i < count { 1.0 - a } else { 1.0 };
-            }
-            stats.shadow_samples += count as u64;
-            *p *= pass;
-            if *p <= cutoff {
-                return true;
-            }
-        }
-        if count < LANES {
-            return false;
-        }
-        k += LANES as i64;
+        assert!(compared > 50, "only {compared} rays were attenuated");
     }
 }

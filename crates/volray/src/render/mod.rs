@@ -92,11 +92,7 @@ pub fn render_progressive(
         .map_err(|e| Error::Invalid(format!("cannot start render threads: {e}")))?;
     scene.validate()?;
     let grid_stats = pool.install(|| build_light_grids(scene, options.accel, cache));
-    let ctx = TraceContext {
-        scene,
-        accel: options.accel,
-        light_grids: cache,
-    };
+    let ctx = TraceContext::new(scene, options.accel, cache);
     if scene.is_path_traced() {
         let (image, rays) = path::render_paths(&pool, &ctx, &camera, progress, on_pass)?;
         let stats = RenderStats {

@@ -1,0 +1,393 @@
+//! The one walk of a ray segment through a volume, shared by every use of volume samples (the
+//! composite marcher, shadow rays, and the modes to come): the global sample grid
+//! (`t = k * world_step`), the runs of macrocells that skipping leaves, and the samples
+//! themselves, either one at a time with the reference kernels (world position, plain
+//! trilinear sampler) or in packets of [`LANES`] with the fast ones (cell sampler, portable or
+//! AVX2). What a sample does is the [`Sink`]'s: the walk knows no colours, opacities or lights.
+//!
+//! This follows pbrt-v4's single tracking loop with a callback and Open VKL's interval
+//! iterators: a new way of using samples is a new sink, not a new loop.
+
+use super::Accel;
+use crate::math::{Interval, Ray, Vec3};
+use crate::simd::{Avx2, Isa, Portable};
+use crate::volume::{
+    CellOccupancy, CellPacket, CellSampler, Grid, LANES, Volume, Voxel, for_each_active_run,
+    sampler,
+};
+
+/// What a walk feeds: each sample (reference kernels) or each packet (fast kernels). Every
+/// method returns true to stop the walk (the ray terminated, the light is blocked, ...).
+pub(super) trait Sink {
+    /// The state a sink keeps over one run of consecutive samples of the fast path (a run ends
+    /// where skipped space begins).
+    type Run<'r>: PacketRun
+    where
+        Self: 'r;
+
+    /// One sample of the reference path at world position `p`, lattice coordinates `l`, with
+    /// the reconstructed `value` (`grid` for what else the sink needs, such as a gradient).
+    fn sample<T: Voxel>(&mut self, grid: &Grid<T>, p: Vec3, l: Vec3, value: f32) -> bool;
+
+    /// Starts a run of fast samples at `t0`.
+    fn begin_run(&mut self, t0: f32) -> Self::Run<'_>;
+}
+
+/// A sink's state over one run of packets.
+pub(super) trait PacketRun {
+    /// A packet whose cells the walk located (at least one of them occupied) and whose
+    /// trilinear `values` it reconstructed: lanes `k .. k + count` of the sample grid (`count`
+    /// is less than [`LANES`] only for the run's last packet; the lanes past it are garbage).
+    /// Returns true to stop the walk.
+    #[allow(clippy::too_many_arguments)]
+    fn packet<T: Voxel, I: Isa>(
+        &mut self,
+        isa: I,
+        sampler: &CellSampler<T>,
+        cells: &CellPacket,
+        values: &[f32; LANES],
+        k: i64,
+        count: usize,
+    ) -> bool;
+
+    /// Ends the run (flushes what the run kept per lane).
+    fn finish(self);
+}
+
+/// One walk: the volume, the ray, the part of it to sample (clipped to the box and the clip
+/// planes), the optimizations in use, and the vector kernels (`None`: the portable ones).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Walk<'a> {
+    /// The volume.
+    pub volume: &'a Volume,
+    /// The ray (unit direction).
+    pub ray: &'a Ray,
+    /// The segment `[min, max)` to sample.
+    pub segment: Interval,
+    /// Optimizations.
+    pub accel: Accel,
+    /// The AVX2 kernels, when the CPU has them.
+    pub avx: Option<Avx2>,
+}
+
+impl Walk<'_> {
+    /// Samples `[segment.min, segment.max)` into `sink`, skipping what the optimizations allow;
+    /// true when the sink stopped the walk.
+    ///
+    /// Samples sit on a global grid `t = k * world_step`, so the pieces of one ray (split at
+    /// surfaces, other volumes or skipped space) sample consistently and never twice.
+    pub(super) fn run<T: Voxel, S: Sink>(&self, grid: &Grid<T>, sink: &mut S) -> bool {
+        let volume = self.volume;
+        if !(self.accel.fast_sampling || self.accel.empty_space_skipping) {
+            return self.samples(grid, self.segment.min, self.segment.max, sink);
+        }
+        let sampler = CellSampler::new(grid, volume.lattice.cellsize());
+        // Packets index voxels with i32 lanes; larger lattices (over 2^31 voxels) take the
+        // reference kernels.
+        let packets = self.accel.fast_sampling && sampler.packets_fit_i32();
+        let mut run = |t0: f32, t1: f32| {
+            if packets {
+                self.packets(&sampler, t0, t1, sink)
+            } else {
+                self.samples(grid, t0, t1, sink)
+            }
+        };
+        if !self.accel.empty_space_skipping {
+            return run(self.segment.min, self.segment.max);
+        }
+        for_each_active_run(
+            &volume.macrocells,
+            &volume.lattice,
+            self.ray,
+            self.segment,
+            |o| run(o.min, o.max),
+        )
+    }
+
+    /// The reference samples `k * world_step` in `[t0, t1)`: each from its world position,
+    /// with the plain trilinear sampler.
+    fn samples<T: Voxel, S: Sink>(&self, grid: &Grid<T>, t0: f32, t1: f32, sink: &mut S) -> bool {
+        let step = self.volume.world_step;
+        let lattice = &self.volume.lattice;
+        let mut k = first_sample(t0, step);
+        loop {
+            let t = k as f32 * step;
+            if t >= t1 {
+                return false;
+            }
+            k += 1;
+            let p = self.ray.at(t);
+            let l = lattice.lattice_from_world(p);
+            if sink.sample(grid, p, l, sampler::trilinear(grid, l)) {
+                return true;
+            }
+        }
+    }
+
+    /// The fast samples in `[t0, t1)`, with the AVX2 kernels when the walk has them.
+    #[inline]
+    fn packets<T: Voxel, S: Sink>(
+        &self,
+        sampler: &CellSampler<T>,
+        t0: f32,
+        t1: f32,
+        sink: &mut S,
+    ) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(avx) = self.avx {
+            // SAFETY: the token proves the CPU has the features the function is compiled for.
+            return unsafe { self.packets_avx2(avx, sampler, t0, t1, sink) };
+        }
+        self.packets_with(Portable, sampler, t0, t1, sink)
+    }
+
+    /// The AVX2 instantiation of the packet loop, with the sink's packet code inlined.
+    ///
+    /// # Safety
+    /// Compiled with [`AVX2_FEATURES`](crate::simd::AVX2_FEATURES); `avx` proves the CPU has
+    /// them, so a caller holding the token may call it.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,bmi2,popcnt")]
+    unsafe fn packets_avx2<T: Voxel, S: Sink>(
+        &self,
+        avx: Avx2,
+        sampler: &CellSampler<T>,
+        t0: f32,
+        t1: f32,
+        sink: &mut S,
+    ) -> bool {
+        self.packets_with(avx, sampler, t0, t1, sink)
+    }
+
+    /// The packet loop of one run: positions `l_origin + k * dl`, cells, the occupancy test
+    /// (a packet whose cells the table cannot see holds only transparent samples and is
+    /// skipped before any voxel is read: exact, see `occupancy`), then values, handed to the
+    /// sink's run.
+    #[inline(always)]
+    fn packets_with<T: Voxel, I: Isa, S: Sink>(
+        &self,
+        isa: I,
+        sampler: &CellSampler<T>,
+        t0: f32,
+        t1: f32,
+        sink: &mut S,
+    ) -> bool {
+        let volume = self.volume;
+        let step = volume.world_step;
+        let lattice = &volume.lattice;
+        let l_origin = lattice.lattice_from_world(self.ray.origin);
+        let dl = self.ray.dir * step / lattice.cellsize();
+        let mut k = first_sample(t0, step);
+        // Cell occupancy is tested when skipping is on and the bits cover this grid (they are
+        // built for it, so they do; the check is what makes the unchecked test below sound).
+        let skip_cells =
+            self.accel.empty_space_skipping && volume.occupancy.covers(sampler.voxel_count());
+        let occupancy = skip_cells.then_some(&volume.occupancy);
+        let mut run = sink.begin_run(t0);
+        // One packet for the whole run: each iteration replaces its cells and then its corners.
+        let mut cells = CellPacket::default();
+        let stopped = loop {
+            // Lanes whose t is still before t1 (t grows with k, so they are a prefix), and
+            // their cells. Like samples in skipped macrocells, the lanes of a skipped packet are
+            // not counted as taken.
+            // SAFETY: the occupancy bits, when given, cover the sampler's voxels
+            // (`skip_cells`); the offsets fit an i32 (`run` takes packets only then).
+            let (count, visible) = unsafe {
+                locate(
+                    isa, sampler, occupancy, l_origin, dl, k, step, t1, &mut cells,
+                )
+            };
+            if count == 0 {
+                break false;
+            }
+            if visible {
+                let values = sampler.values_of(isa, &mut cells);
+                if run.packet(isa, sampler, &cells, &values, k, count) {
+                    break true;
+                }
+            }
+            if count < LANES {
+                break false;
+            }
+            k += LANES as i64;
+        };
+        run.finish();
+        stopped
+    }
+}
+
+/// Index of the first grid sample at or after `t`.
+#[inline]
+pub(super) fn first_sample(t: f32, step: f32) -> i64 {
+    (t / step).ceil() as i64
+}
+
+/// One packet's lanes before `t_end` (their count) and cells, and whether any of those cells
+/// is occupied (always true without `occupancy`). The cells' fractions are filled only when
+/// it is. With the AVX2 token, in explicit AVX2 code (positions kept in registers, the
+/// fractions computed after the test), with the same bits as the portable steps.
+///
+/// # Safety
+/// `occupancy`, when given, must cover the sampler's voxels; the sampler's offsets must fit an
+/// i32.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+unsafe fn locate<T: Voxel, I: Isa>(
+    isa: I,
+    sampler: &CellSampler<T>,
+    occupancy: Option<&CellOccupancy>,
+    l_origin: Vec3,
+    dl: Vec3,
+    k: i64,
+    step: f32,
+    t_end: f32,
+    cells: &mut CellPacket,
+) -> (usize, bool) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(avx) = isa.avx2() {
+        let (count, l) = packet_positions_avx(avx, l_origin, dl, k, step, t_end);
+        if count == 0 {
+            return (0, false);
+        }
+        // SAFETY: the offsets fit an i32 and the bits cover the voxels, as the caller
+        // guarantees.
+        unsafe {
+            let located = sampler.cell_offsets_avx(avx, l, cells);
+            let visible = occupancy.is_none_or(|o| o.any_occupied(cells.offsets(), count));
+            if visible {
+                sampler.fractions_avx(avx, located, cells);
+            }
+            return (count, visible);
+        }
+    }
+    let _ = isa;
+    let (count, l) = packet_positions(l_origin, dl, k, step, t_end);
+    if count == 0 {
+        return (0, false);
+    }
+    sampler.cells_into(l, cells);
+    // SAFETY: the offsets are cells of `sampler`, below its voxel count, which the bits cover.
+    let visible = occupancy.is_none_or(|o| unsafe { o.any_occupied(cells.offsets(), count) });
+    (count, visible)
+}
+
+/// The lattice positions `l_origin + (k + i) * dl` of a packet's lanes and how many of them
+/// lie before `t_end` (`t = (k + i) * step` grows with `i`, so those are a prefix).
+#[inline(always)]
+fn packet_positions(
+    l_origin: Vec3,
+    dl: Vec3,
+    k: i64,
+    step: f32,
+    t_end: f32,
+) -> (usize, [[f32; LANES]; 3]) {
+    let kf = lane_indices(k);
+    let mut count = 0;
+    let mut l = [[0.0f32; LANES]; 3];
+    for i in 0..LANES {
+        count += usize::from(kf[i] * step < t_end);
+        for axis in 0..3 {
+            l[axis][i] = l_origin[axis] + dl[axis] * kf[i];
+        }
+    }
+    (count, l)
+}
+
+/// [`packet_positions`] in AVX, the positions left in registers: the lane indices as one
+/// broadcast and add, the count as a compare, a mask and a population count (the compiler had
+/// built the indices with a dozen lane inserts and blends). The same bits. Inlined into the
+/// AVX2 kernels.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn packet_positions_avx(
+    _: Avx2,
+    l_origin: Vec3,
+    dl: Vec3,
+    k: i64,
+    step: f32,
+    t_end: f32,
+) -> (usize, [std::arch::x86_64::__m256; 3]) {
+    use std::arch::x86_64::*;
+    // SAFETY: the token proves AVX2 and POPCNT; the load covers a whole [f32; 8] array.
+    unsafe {
+        let kf = if lane_indices_exact(k) {
+            _mm256_add_ps(
+                _mm256_set1_ps(k as f32),
+                _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0),
+            )
+        } else {
+            _mm256_loadu_ps(lane_indices(k).as_ptr())
+        };
+        let before = _mm256_cmp_ps::<_CMP_LT_OQ>(
+            _mm256_mul_ps(kf, _mm256_set1_ps(step)),
+            _mm256_set1_ps(t_end),
+        );
+        let count = _mm256_movemask_ps(before).count_ones() as usize;
+        let p = |axis: usize| {
+            _mm256_add_ps(
+                _mm256_set1_ps(l_origin[axis]),
+                _mm256_mul_ps(_mm256_set1_ps(dl[axis]), kf),
+            )
+        };
+        (count, [p(0), p(1), p(2)])
+    }
+}
+
+/// Below this magnitude a sample index and its lane offsets convert to f32 exactly.
+const LANE_INDEX_EXACT: i64 = 1 << 24;
+
+/// True when the lane indices of the packet at `k` are `k as f32 + i` exactly.
+#[inline(always)]
+fn lane_indices_exact(k: i64) -> bool {
+    (-LANE_INDEX_EXACT..=LANE_INDEX_EXACT - LANES as i64).contains(&k)
+}
+
+/// The sample indices `(k + i) as f32` of a packet's lanes. That is a scalar i64 conversion
+/// per lane; below 2^24 in magnitude it equals `k as f32 + i as f32` exactly (both operands
+/// and the sum are integers a float holds), which is one conversion and a vector add.
+#[inline(always)]
+fn lane_indices(k: i64) -> [f32; LANES] {
+    let mut kf = [0.0f32; LANES];
+    if lane_indices_exact(k) {
+        let k0 = k as f32;
+        for (i, x) in kf.iter_mut().enumerate() {
+            *x = k0 + i as f32;
+        }
+    } else {
+        for (i, x) in kf.iter_mut().enumerate() {
+            *x = (k + i as i64) as f32;
+        }
+    }
+    kf
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn avx_packet_positions_equal_the_portable_ones_bit_for_bit() {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(token) = Avx2::detect() {
+            let (origin, dl) = (Vec3::new(-3.25, 17.5, 0.125), Vec3::new(0.31, -0.07, 0.45));
+            // Small and huge sample indices (past 2^24 the lanes convert one by one), and run
+            // ends inside, before and after the packet.
+            for k in [-40, 0, 7, 1000, (1 << 24) - 9, (1 << 24) - 3, 1 << 30] {
+                let step = 0.37;
+                let t0 = k as f32 * step;
+                for t_end in [t0 - 1.0, t0 + 0.1, t0 + 1.2, t0 + 2.9, t0 + 100.0] {
+                    let portable = packet_positions(origin, dl, k, step, t_end);
+                    let mut l = [[0.0f32; LANES]; 3];
+                    let (count, p) = packet_positions_avx(token, origin, dl, k, step, t_end);
+                    // SAFETY: the token proves AVX; each store covers a row.
+                    unsafe {
+                        for (row, p) in l.iter_mut().zip(p) {
+                            std::arch::x86_64::_mm256_storeu_ps(row.as_mut_ptr(), p);
+                        }
+                    }
+                    assert_eq!((count, l), portable, "k {k}, t_end {t_end}");
+                }
+            }
+        }
+    }
+}
