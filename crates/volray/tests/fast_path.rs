@@ -1,4 +1,4 @@
-//! Every optimization against the reference path (issue 3): the same image within 1/255 per
+//! Every optimization against the reference path: the same image within 1/255 per
 //! channel, and empty-space skipping exact up to float rounding.
 
 mod common;

@@ -1,4 +1,4 @@
-//! The path tracer for scattering volumes (issue 4): delta and ratio tracking against the
+//! The path tracer for scattering volumes: delta and ratio tracking against the
 //! closed-form transmittance of a heterogeneous medium, the furnace test, local against global
 //! majorants, and determinism across thread counts.
 

@@ -1,4 +1,4 @@
-//! Attenuated shadows and self-shadowing (issue 4): Beer-Lambert along shadow rays, coloured
+//! Attenuated shadows and self-shadowing: Beer-Lambert along shadow rays, coloured
 //! absorption, floor shadows in a render, the light grid against exact shadow rays, and the
 //! light-grid cache.
 
