@@ -755,6 +755,8 @@ mod tests {
     use crate::simd::Portable;
     use crate::volume::sampler;
 
+    /// Packets (portable and AVX2) equal single samples, value and gradient, for every voxel
+    /// type.
     #[test]
     fn packets_equal_single_samples() {
         let dims = [7, 5, 6];
@@ -772,6 +774,17 @@ mod tests {
         packets_equal_single_samples_for(Grid::new(dims, big).unwrap());
         let floats: Vec<f32> = (0..count).map(|i| (i as f32 * 0.37).sin()).collect();
         packets_equal_single_samples_for(Grid::new(dims, floats).unwrap());
+        // The other voxel types take the generic fetch, in packets all the same.
+        let signed_bytes: Vec<i8> = (0..count).map(|i| (i * 7919 % 251) as i8).collect();
+        packets_equal_single_samples_for(Grid::new(dims, signed_bytes).unwrap());
+        let words: Vec<u32> = (0..count)
+            .map(|i| (i * 2_654_435_761 % 100_003) as u32)
+            .collect();
+        packets_equal_single_samples_for(Grid::new(dims, words).unwrap());
+        let signed_words: Vec<i32> = (0..count).map(|i| (i as i32 - 100) * 977).collect();
+        packets_equal_single_samples_for(Grid::new(dims, signed_words).unwrap());
+        let doubles: Vec<f64> = (0..count).map(|i| (i as f64 * 0.61).cos() * 1e3).collect();
+        packets_equal_single_samples_for(Grid::new(dims, doubles).unwrap());
     }
 
     /// The AVX2 fetches read four bytes a lane for u8 pairs, placed by the row (from the pair

@@ -29,7 +29,7 @@ pub use macrocell::{MACROCELL_CELLS, MacrocellGrid};
 pub(crate) use occupancy::CellOccupancy;
 pub use phase::HenyeyGreenstein;
 pub use presets::{PRESET_NAMES, preset};
-pub use sampled::{ClipPlane, StepSize, Volume, default_light_grid};
+pub use sampled::{ClipPlane, DEFAULT_TERMINATION, StepSize, Volume, default_light_grid};
 pub use shading::{Albedo, PhongParams, ScatterParams, ShadowMethod, VolumeShading};
 pub use stats::VolumeStats;
 pub use transfer::{ControlPoint, RescaledTransfer, TransferFunction};

@@ -115,9 +115,9 @@ impl Volume {
             rescaled,
             world_step,
             density_scale,
-            shading: VolumeShading::Emission,
+            shading: VolumeShading::default(),
             phong: PhongParams::default(),
-            termination: 0.999,
+            termination: DEFAULT_TERMINATION,
             clip: Vec::new(),
             absorption: Rgb::ONE,
             shadows,
@@ -250,6 +250,10 @@ impl Volume {
         out
     }
 }
+
+/// The opacity at which a march stops unless a volume says otherwise (in code and in scene
+/// files).
+pub const DEFAULT_TERMINATION: f32 = 0.999;
 
 /// Errors unless `world_step` is a positive finite distance.
 fn check_step(world_step: f32) -> Result<()> {

@@ -1,13 +1,15 @@
 //! How a volume sample is lit.
 
-/// The per-volume shading model; a closed set.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// The per-volume shading model; a closed set. The default, for volumes built in code and in
+/// scene files alike, is [`VolumeShading::Phong`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum VolumeShading {
     /// The transfer-function colour as emitted light; no normals, no lights.
     Emission,
     /// `c * (ambient + diffuse * sum(max(0, n . l) * light))`.
     Lambert,
     /// Lambert plus `specular * sum(max(0, r . v)^shininess * light)`.
+    #[default]
     Phong,
     /// Phong with self-shadowing: each light's colour is scaled by the light that reaches the
     /// sample through this volume, the other volumes and the surfaces (see [`ShadowMethod`]).

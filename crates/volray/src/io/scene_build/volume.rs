@@ -58,13 +58,16 @@ impl Builder<'_> {
         });
         let mut volume = Volume::new(lattice, data, transfer, step, density_scale)
             .map_err(|e| self.err(step_key, e.to_string()))?;
-        volume.shading = match v.shading.unwrap_or(ShadingDesc::Phong) {
-            ShadingDesc::Emission => VolumeShading::Emission,
-            ShadingDesc::Lambert => VolumeShading::Lambert,
-            ShadingDesc::Phong => VolumeShading::Phong,
-            ShadingDesc::PhongShadowed => VolumeShading::PhongShadowed,
-            ShadingDesc::Scatter => VolumeShading::Scatter,
-        };
+        // Keys left out keep `Volume::new`'s defaults, the same as for volumes built in code.
+        if let Some(shading) = v.shading {
+            volume.shading = match shading {
+                ShadingDesc::Emission => VolumeShading::Emission,
+                ShadingDesc::Lambert => VolumeShading::Lambert,
+                ShadingDesc::Phong => VolumeShading::Phong,
+                ShadingDesc::PhongShadowed => VolumeShading::PhongShadowed,
+                ShadingDesc::Scatter => VolumeShading::Scatter,
+            };
+        }
         volume.scatter = self.scatter_params(i, v, volume.shading)?;
         if let Some(a) = v.absorption {
             let a = self.vec3(&key("absorption"), a)?;
@@ -91,7 +94,7 @@ impl Builder<'_> {
             specular: self.non_negative(&key("specular"), v.specular, d.specular)?,
             shininess: self.positive(&key("shininess"), v.shininess, d.shininess)?,
         };
-        let termination = self.positive(&key("termination"), v.termination, 0.999)?;
+        let termination = self.positive(&key("termination"), v.termination, volume.termination)?;
         if termination > 1.0 {
             return Err(self.err(
                 key("termination"),

@@ -1,0 +1,52 @@
+//! One set of defaults: a volume built in code and one read from a scene file that leaves the
+//! keys out get the same shading, termination, Phong coefficients and shadow method.
+
+mod common;
+
+use common::repo;
+use volray::color::Rgb;
+use volray::io::load_scene;
+use volray::math::{Aabb, Vec3};
+use volray::volume::{
+    ControlPoint, DEFAULT_TERMINATION, Grid, Lattice, StepSize, TransferFunction, Volume,
+    VolumeShading, VoxelData,
+};
+
+#[test]
+fn code_and_scene_files_share_the_volume_defaults() {
+    let dir = std::env::temp_dir().join(format!("volray-defaults-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let data = repo().join("examples/data/headsq_quarter_64x64x93_int16_le.raw");
+    let scene = dir.join("scene.toml");
+    std::fs::write(
+        &scene,
+        format!(
+            "[image]\nwidth = 8\nheight = 8\n\n[camera]\nkind = \"perspective\"\n\
+             eye = [0, 0, 5]\nlookat = [0, 0, 0]\n\n[[volume]]\ndata = {:?}\n\
+             dims = [64, 64, 93]\ntype = \"i16\"\ncolormap = \"ct-bone\"\n",
+            data.to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    let loaded = load_scene(&scene).unwrap().scene;
+    std::fs::remove_dir_all(&dir).unwrap();
+    let from_file = &loaded.volumes[0];
+
+    let lattice = Lattice::new(Aabb::new(Vec3::ZERO, Vec3::ONE), [2, 2, 2]).unwrap();
+    let tf = TransferFunction::new(vec![ControlPoint {
+        value: 0.0,
+        color: Rgb::ONE,
+        attenuation: 1.0,
+    }])
+    .unwrap();
+    let data = VoxelData::U8(Grid::new([2, 2, 2], vec![0; 8]).unwrap());
+    let in_code = Volume::new(lattice, data, tf, StepSize::Cells(0.5), 1.0).unwrap();
+
+    assert_eq!(in_code.shading, VolumeShading::Phong);
+    assert_eq!(from_file.shading, in_code.shading);
+    assert_eq!(in_code.termination, DEFAULT_TERMINATION);
+    assert_eq!(from_file.termination, in_code.termination);
+    assert_eq!(from_file.phong, in_code.phong);
+    assert_eq!(from_file.absorption, in_code.absorption);
+    assert_eq!(from_file.scatter, in_code.scatter);
+}
