@@ -1,22 +1,26 @@
-//! `volray bench --scatter`: the path-traced teapot cloud (workload 4), with local majorants
+//! `volray bench --scatter`: the path-traced teapot cloud, with local majorants
 //! (the default) and with one global majorant, in one run.
 
 use crate::args::BenchArgs;
 use crate::bench::{median, threads_used, time_frames};
-use anyhow::Result;
+use anyhow::{Context, Result};
 use volray::integrator::Accel;
 use volray::io::load_scene;
 use volray::scene::MajorantKind;
 
 pub fn scatter(args: &BenchArgs) -> Result<()> {
     let mut scene = load_scene(&args.bench_dir.join("cloud.toml"))?.scene;
+    let spp = scene
+        .path_settings()
+        .context("bench/cloud.toml is not path traced")?
+        .spp;
     let threads = args.threads.unwrap_or(0);
     let frames = args.frames.min(5);
     println!(
         "volray bench --scatter: cloud {}x{}, {} spp, {} threads, median of {frames} frames",
         scene.width,
         scene.height,
-        scene.path.spp,
+        spp,
         threads_used(args.threads)
     );
     println!(
@@ -24,11 +28,13 @@ pub fn scatter(args: &BenchArgs) -> Result<()> {
         "majorant", "median ms", "Mpaths/s", "real/path", "null/path", "Mcollisions/s"
     );
     for kind in [MajorantKind::Local, MajorantKind::Global] {
-        scene.path.majorant = kind;
+        if let Some(path) = scene.path_settings_mut() {
+            path.majorant = kind;
+        }
         time_frames(&scene, threads, Accel::ALL, 1)?;
         let (times, stats) = time_frames(&scene, threads, Accel::ALL, frames)?;
         let ms = median(times);
-        let paths = scene.width as f64 * scene.height as f64 * scene.path.spp as f64;
+        let paths = scene.width as f64 * scene.height as f64 * spp as f64;
         let (real, null) = (
             stats.rays.real_collisions as f64,
             stats.rays.null_collisions as f64,

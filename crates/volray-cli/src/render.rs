@@ -36,8 +36,11 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if let Some(h) = args.height {
         loaded.scene.height = h;
     }
-    if let Some(spp) = args.spp {
-        loaded.scene.path.spp = spp;
+    // (Ray-cast scenes take one sample per pixel; --spp applies to path tracing.)
+    if let Some(spp) = args.spp
+        && let Some(path) = loaded.scene.path_settings_mut()
+    {
+        path.spp = spp;
     }
     volray::io::memory::check_image_size(loaded.scene.width, loaded.scene.height)?;
     let progress = Progress::new(!args.quiet);

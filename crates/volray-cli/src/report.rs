@@ -71,9 +71,9 @@ impl fmt::Display for Report<'_> {
             "  rays            {rays} ({:.2} M/s)",
             rays as f64 / secs / 1e6
         )?;
-        if self.loaded.scene.is_path_traced() {
+        if let Some(path) = self.loaded.scene.path_settings() {
             let r = &self.stats.rays;
-            let spp = self.loaded.scene.path.spp;
+            let spp = path.spp;
             let per_pixel = s.width as f64 * s.height as f64;
             writeln!(
                 f,

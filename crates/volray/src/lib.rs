@@ -15,7 +15,7 @@
 //! use volray::math::{Aabb, Vec3};
 //! use volray::render::{render, RenderOptions};
 //! use volray::environment::Environment;
-//! use volray::scene::{PathSettings, Scene};
+//! use volray::scene::{Integrator, Scene};
 //! use volray::volume::*;
 //!
 //! let bounds = Aabb::new(Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, 1.0, 1.0));
@@ -29,7 +29,7 @@
 //! let scene = Scene {
 //!     camera, width: 8, height: 8, background: Rgb::ZERO, ambient: Rgb::ZERO,
 //!     lights: vec![], materials: vec![], objects: vec![], volumes: vec![volume], max_depth: 0,
-//!     environment: Environment::Constant(Rgb::ZERO), path: PathSettings::default(),
+//!     environment: Environment::Constant(Rgb::ZERO), integrator: Integrator::RayCast,
 //! };
 //! let (image, stats) = render(&scene, RenderOptions::default(), &|_, _| {})?;
 //! let expected = color * (1.0 - (-2.0f32).exp());

@@ -44,8 +44,20 @@ pub struct Scene {
     pub max_depth: u32,
     /// Light from far away, seen by path-traced rays that leave the scene.
     pub environment: Environment,
-    /// Settings of the path tracer (used when a volume has `Scatter` shading).
-    pub path: PathSettings,
+    /// How the scene is rendered.
+    pub integrator: Integrator,
+}
+
+/// How a scene is rendered; a closed set that will grow.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
+pub enum Integrator {
+    /// Whitted-style ray casting: volumes composited front to back (emission, Lambert, Phong,
+    /// self-shadowed Phong), mirrors, shadow rays. No volume may scatter.
+    RayCast,
+    /// The volumetric path tracer: every volume is a scattering medium (`Scatter` shading),
+    /// surfaces are Lambertian, light comes from the lights and the environment.
+    PathTrace(PathSettings),
 }
 
 /// The most mirror bounces a ray-cast scene may ask for: each bounce is a recursive call of
@@ -87,8 +99,10 @@ impl Default for PathSettings {
 
 impl Scene {
     /// Checks the invariants the integrator relies on: every volume's own ([`Volume::validate`]),
-    /// material indices in range, volume boxes that do not overlap (touching faces are fine), one integrator for all volumes and
-    /// at most [`MAX_MIRROR_DEPTH`] mirror bounces. Errors name the offending items.
+    /// material indices in range, volume boxes that do not overlap (touching faces are fine),
+    /// volumes whose shading the integrator renders (scattering volumes under the path tracer,
+    /// the others under ray casting) and at most [`MAX_MIRROR_DEPTH`] mirror bounces. Errors
+    /// name the offending items.
     pub fn validate(&self) -> Result<()> {
         if self.max_depth > MAX_MIRROR_DEPTH {
             return Err(Error::Invalid(format!(
@@ -113,13 +127,19 @@ impl Scene {
         for (i, v) in self.volumes.iter().enumerate() {
             if scattering && v.shading != VolumeShading::Scatter {
                 return Err(Error::Invalid(format!(
-                    "volume {i} is ray cast ({:?} shading) in a scene whose other volumes scatter; \
+                    "volume {i} is ray cast ({:?} shading) in a path-traced scene; \
                      a scene is either path traced (every volume `scatter`) or ray cast",
                     v.shading
                 )));
             }
+            if !scattering && v.shading == VolumeShading::Scatter {
+                return Err(Error::Invalid(format!(
+                    "volume {i} scatters in a ray-cast scene; scattering volumes need the path \
+                     tracer (`Integrator::PathTrace`)"
+                )));
+            }
         }
-        if scattering && self.path.spp == 0 {
+        if self.path_settings().is_some_and(|p| p.spp == 0) {
             return Err(Error::Invalid("the path tracer needs spp >= 1".into()));
         }
         for (i, a) in self.volumes.iter().enumerate() {
@@ -134,12 +154,28 @@ impl Scene {
         Ok(())
     }
 
-    /// True when the scene is rendered by the path tracer: some volume scatters.
+    /// True when the scene is rendered by the path tracer.
     #[must_use]
     pub fn is_path_traced(&self) -> bool {
-        self.volumes
-            .iter()
-            .any(|v| v.shading == VolumeShading::Scatter)
+        matches!(self.integrator, Integrator::PathTrace(_))
+    }
+
+    /// The path tracer's settings, when the scene is path traced.
+    #[must_use]
+    pub fn path_settings(&self) -> Option<&PathSettings> {
+        match &self.integrator {
+            Integrator::PathTrace(settings) => Some(settings),
+            Integrator::RayCast => None,
+        }
+    }
+
+    /// The path tracer's settings to change (samples per pixel, seed, ...), when the scene is
+    /// path traced.
+    pub fn path_settings_mut(&mut self) -> Option<&mut PathSettings> {
+        match &mut self.integrator {
+            Integrator::PathTrace(settings) => Some(settings),
+            Integrator::RayCast => None,
+        }
     }
 
     /// The volumes `ray` crosses within `range`, nearest first, each with its index and its

@@ -8,7 +8,10 @@ use common::{constant_volume, ortho_scene, slab};
 use volray::color::Rgb;
 use volray::math::{Aabb, Vec3};
 use volray::render::{RenderOptions, render};
-use volray::volume::{ControlPoint, Grid, Lattice, StepSize, TransferFunction, Volume, VoxelData};
+use volray::scene::{Integrator, PathSettings};
+use volray::volume::{
+    ControlPoint, Grid, Lattice, StepSize, TransferFunction, Volume, VolumeShading, VoxelData,
+};
 
 fn grey() -> TransferFunction {
     TransferFunction::new(vec![ControlPoint {
@@ -102,4 +105,32 @@ fn data_of_other_dims_than_the_lattice_is_refused() {
     let data = VoxelData::U8(Grid::new([2, 2, 3], vec![0; 12]).unwrap());
     let err = Volume::new(unit_lattice(), data, grey(), StepSize::Cells(0.5), 1.0).unwrap_err();
     assert!(err.to_string().contains("lattice"), "{err}");
+}
+
+#[test]
+fn the_integrator_and_the_volumes_shading_must_agree() {
+    let mut scene = ortho_scene(
+        vec![constant_volume(slab(0.0, 1.0), Rgb::ONE, 1.0)],
+        vec![],
+        vec![],
+        Rgb::ZERO,
+        Rgb::ZERO,
+    );
+    assert!(!scene.is_path_traced() && scene.path_settings().is_none());
+    // A scattering volume in a ray-cast scene.
+    scene.volumes[0].shading = VolumeShading::Scatter;
+    let err = scene.validate().unwrap_err().to_string();
+    assert!(
+        err.contains("volume 0 scatters in a ray-cast scene"),
+        "{err}"
+    );
+    // The path tracer with it is fine; with a ray-cast volume it is not.
+    scene.integrator = Integrator::PathTrace(PathSettings::default());
+    assert!(scene.validate().is_ok());
+    scene.volumes[0].shading = VolumeShading::Emission;
+    let err = scene.validate().unwrap_err().to_string();
+    assert!(err.contains("volume 0 is ray cast"), "{err}");
+    scene.volumes[0].shading = VolumeShading::Scatter;
+    scene.path_settings_mut().unwrap().spp = 0;
+    assert!(scene.validate().unwrap_err().to_string().contains("spp"));
 }

@@ -10,7 +10,7 @@ use volray::integrator::{RayStats, delta_track, ratio_track};
 use volray::light::Light;
 use volray::math::{Aabb, Ray, Rng, Vec3};
 use volray::render::{RenderOptions, RenderStats, render};
-use volray::scene::{MajorantKind, PathSettings, Scene};
+use volray::scene::{Integrator, MajorantKind, PathSettings, Scene};
 use volray::volume::{
     Albedo, ControlPoint, Grid, Lattice, ScatterParams, StepSize, TransferFunction, Volume,
     VolumeShading, VoxelData,
@@ -138,7 +138,7 @@ fn scene(
         volumes: vec![volume],
         max_depth: 0,
         environment,
-        path,
+        integrator: Integrator::PathTrace(path),
     };
     s.validate().unwrap();
     s

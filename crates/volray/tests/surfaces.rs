@@ -35,7 +35,7 @@ fn floor_scene(lights: Vec<Light>, objects: Vec<Object>, materials: Vec<Material
         volumes: vec![],
         max_depth: 3,
         environment: volray::environment::Environment::Constant(Rgb::ZERO),
-        path: volray::scene::PathSettings::default(),
+        integrator: volray::scene::Integrator::RayCast,
     }
 }
 

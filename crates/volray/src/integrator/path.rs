@@ -14,7 +14,7 @@ use crate::color::Rgb;
 use crate::geometry::Hit;
 use crate::material::Material;
 use crate::math::{Interval, Ray, Rng, Vec3, spawn_ray};
-use crate::scene::Scene;
+use crate::scene::{MajorantKind, Scene};
 use crate::volume::{Albedo, HenyeyGreenstein, Volume};
 use std::f32::consts::PI;
 
@@ -24,7 +24,8 @@ const ROULETTE_DEPTH: u32 = 3;
 /// One path's estimate of the radiance arriving along `ray`.
 pub fn path_radiance(ctx: &TraceContext, ray: &Ray, rng: &mut Rng, stats: &mut RayStats) -> Rgb {
     let scene = ctx.scene;
-    let max_depth = scene.path.max_depth;
+    let settings = scene.path_settings().copied().unwrap_or_default();
+    let max_depth = settings.max_depth;
     let mut ray = *ray;
     let mut throughput = Rgb::ONE;
     let mut radiance = Rgb::ZERO;
@@ -101,7 +102,7 @@ fn medium_collision<'s>(
     scene
         .volumes_along(*ray, Interval::new(0.0, t_end))
         .find_map(|(_, volume, segment)| {
-            delta_track(volume, ray, segment, scene.path.majorant, rng, stats).map(|c| (volume, c))
+            delta_track(volume, ray, segment, path_majorant(scene), rng, stats).map(|c| (volume, c))
         })
 }
 
@@ -126,7 +127,7 @@ fn transmittance_tracked(
     for volume in &scene.volumes {
         let segment = volume.ray_interval(ray, range);
         if !segment.is_empty() {
-            tr *= ratio_track(volume, ray, segment, scene.path.majorant, rng, stats);
+            tr *= ratio_track(volume, ray, segment, path_majorant(scene), rng, stats);
             if tr == 0.0 {
                 break;
             }
@@ -186,4 +187,11 @@ fn cosine_direction(n: Vec3, rng: &mut Rng) -> Vec3 {
     let phi = 2.0 * PI * u2;
     let (t, b) = n.any_orthonormal_pair();
     (t * (r * phi.cos()) + b * (r * phi.sin()) + n * (1.0 - u1).max(0.0).sqrt()).normalize()
+}
+
+/// The tracking majorant of a path-traced scene (the default for any other).
+fn path_majorant(scene: &Scene) -> MajorantKind {
+    scene
+        .path_settings()
+        .map_or(MajorantKind::Local, |p| p.majorant)
 }

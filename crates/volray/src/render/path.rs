@@ -39,7 +39,8 @@ pub(super) fn render_paths(
     let mut sum = Image::new(width, height);
     let band_len = (TILE * width) as usize;
     let bands = height.div_ceil(TILE) as usize;
-    let sizes = pass_sizes(scene.path.spp);
+    let settings = scene.path_settings().copied().unwrap_or_default();
+    let sizes = pass_sizes(settings.spp);
     let total = bands * sizes.len();
     let done = AtomicUsize::new(0);
     let mut stats = RayStats::default();
@@ -89,6 +90,7 @@ fn path_band(
     pixels: &mut [Rgb],
 ) -> RayStats {
     let scene = ctx.scene;
+    let seed = scene.path_settings().map_or(0, |p| p.seed);
     let mut stats = RayStats::default();
     let (width, height) = (scene.width, scene.height);
     let rows = pixels.len() as u32 / width;
@@ -99,7 +101,7 @@ fn path_band(
             let pixel = y as u64 * width as u64 + x as u64;
             let mut acc = Rgb::ZERO;
             for s in samples.clone() {
-                let mut rng = Rng::for_sample(scene.path.seed, pixel, s as u64);
+                let mut rng = Rng::for_sample(seed, pixel, s as u64);
                 let u = 2.0 * (x as f32 + rng.uniform()) / w - 1.0;
                 let v = 1.0 - 2.0 * (y as f32 + rng.uniform()) / h;
                 let ray = camera.ray(u, v);

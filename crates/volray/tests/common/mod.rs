@@ -8,7 +8,7 @@ use volray::environment::Environment;
 use volray::light::Light;
 use volray::material::Material;
 use volray::math::{Aabb, Vec3};
-use volray::scene::{Object, PathSettings, Scene};
+use volray::scene::{Integrator, Object, Scene};
 use volray::volume::{
     ControlPoint, Grid, Lattice, StepSize, TransferFunction, Volume, VolumeShading, VoxelData,
 };
@@ -59,7 +59,7 @@ pub fn ortho_scene(
         volumes,
         max_depth: 0,
         environment: Environment::Constant(Rgb::ZERO),
-        path: PathSettings::default(),
+        integrator: Integrator::RayCast,
     };
     s.validate().unwrap();
     s

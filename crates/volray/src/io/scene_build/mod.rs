@@ -12,7 +12,8 @@ use crate::geometry::Shape;
 use crate::light::Light;
 use crate::material::{Material, SurfaceModel};
 use crate::math::{Aabb, Vec3};
-use crate::scene::{Object, Scene};
+use crate::scene::{Integrator, Object, Scene};
+use crate::volume::VolumeShading;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -133,8 +134,18 @@ impl Builder<'_> {
             volumes,
             max_depth: file.max_depth.unwrap_or(DEFAULT_MAX_DEPTH),
             environment: self.environment(file.environment.as_ref(), image.background)?,
-            path: self.path_settings(file.path.as_ref())?,
+            integrator: Integrator::RayCast,
         };
+        // A scene file's integrator follows its volumes: scattering volumes are path traced.
+        let path = self.path_settings(file.path.as_ref())?;
+        let mut scene = scene;
+        if scene
+            .volumes
+            .iter()
+            .any(|v| v.shading == VolumeShading::Scatter)
+        {
+            scene.integrator = Integrator::PathTrace(path);
+        }
         scene
             .validate()
             .map_err(|e| self.err("volume", e.to_string()))?;
