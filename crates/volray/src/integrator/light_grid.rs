@@ -141,7 +141,7 @@ impl LightGridCache {
     }
 
     /// Drops grids the scene no longer needs and lists those to (re)build, whose inputs changed.
-    pub fn stale(&mut self, scene: &Scene, accel: Accel) -> Vec<GridJob> {
+    pub(crate) fn stale(&mut self, scene: &Scene, accel: Accel) -> Vec<GridJob> {
         self.grids.resize_with(scene.volumes.len(), Vec::new);
         let mut jobs = Vec::new();
         for (v, volume) in scene.volumes.iter().enumerate() {
@@ -173,7 +173,7 @@ impl LightGridCache {
     }
 
     /// Stores a grid built for `job`.
-    pub fn insert(&mut self, job: GridJob, grid: LightGrid) {
+    pub(crate) fn insert(&mut self, job: GridJob, grid: LightGrid) {
         self.grids[job.volume][job.light] = Some((job.fingerprint, grid));
         self.builds += 1;
     }

@@ -14,18 +14,22 @@ mod tracking;
 mod transmittance;
 mod walk;
 
-pub use composite::march;
-pub use light_grid::{GridJob, LightGrid, LightGridCache, fill_slice, light_visibility};
-pub use march::{Composite, MarchInput};
-pub use path::path_radiance;
-pub use sample_shading::{
-    packet_shading_has_avx_form, shade_packet, shade_sample, shade_sample_lit,
-};
+pub use light_grid::LightGridCache;
+// Physics queries along a ray: the transmittance through the scene, and delta and ratio
+// tracking through one scattering volume.
+pub use tracking::{Collision, delta_track, ratio_track};
+pub use transmittance::transmittance;
+
+// The tracer's parts, for the render loop; the public interface of rendering is `render`
+// (the accelerations in `Accel`, the counters in `RayStats`).
+pub(crate) use composite::march;
+pub(crate) use light_grid::{LightGrid, fill_slice, light_visibility};
+pub(crate) use march::{Composite, MarchInput};
+pub(crate) use path::path_radiance;
+pub(crate) use sample_shading::{packet_shading_has_avx_form, shade_packet, shade_sample_lit};
 #[cfg(target_arch = "x86_64")]
 pub(crate) use sample_shading::{shade_packet_avx, shade_packet_avx_call};
-pub use trace::trace;
-pub use tracking::{Collision, delta_track, medium_at, ratio_track};
-pub use transmittance::{transmittance, volume_transmittance};
+pub(crate) use trace::trace;
 
 use crate::scene::Scene;
 use crate::simd::Avx2;
@@ -33,7 +37,7 @@ use crate::simd::Avx2;
 /// What every ray of a render shares: the scene, the optimizations in use and the light grids
 /// built for it.
 #[derive(Clone, Copy, Debug)]
-pub struct TraceContext<'a> {
+pub(crate) struct TraceContext<'a> {
     /// The scene.
     pub scene: &'a Scene,
     /// Optimizations.
@@ -48,7 +52,7 @@ impl<'a> TraceContext<'a> {
     /// The context of a render of `scene` with `accel` and `light_grids`, using the widest
     /// kernels the CPU runs.
     #[must_use]
-    pub fn new(scene: &'a Scene, accel: Accel, light_grids: &'a LightGridCache) -> Self {
+    pub(crate) fn new(scene: &'a Scene, accel: Accel, light_grids: &'a LightGridCache) -> Self {
         TraceContext {
             scene,
             accel,

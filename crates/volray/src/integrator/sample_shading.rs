@@ -10,6 +10,7 @@ use crate::volume::Volume;
 /// The lit colour of a sample of transfer-function colour `c` and data gradient `gradient` at
 /// `p`, seen along `ray_dir`. Two-sided: the normal is the normalized gradient turned towards the
 /// viewer; a zero gradient falls back to facing the viewer. No shadows.
+#[cfg(test)]
 #[must_use]
 pub fn shade_sample(
     volume: &Volume,
