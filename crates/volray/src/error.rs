@@ -47,6 +47,9 @@ pub enum Error {
     /// An invalid value given to the library directly (not from a file).
     #[error("{0}")]
     Invalid(String),
+    /// The render was stopped through its [`Cancel`](crate::render::Cancel) flag.
+    #[error("the render was cancelled")]
+    Cancelled,
 }
 
 impl Error {

@@ -22,8 +22,11 @@ use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use tile_cull::{Tile, tile_misses};
 
+mod cancel;
 mod path;
 mod tile_cull;
+
+pub use cancel::Cancel;
 
 /// Side of a square tile in pixels.
 const TILE: u32 = 16;
@@ -79,11 +82,77 @@ pub fn render_progressive(
     progress: &(dyn Fn(usize, usize) + Sync),
     on_pass: &mut dyn FnMut(&Image, u32) -> Result<()>,
 ) -> Result<(Image, RenderStats)> {
+    let mut image = Image::new(scene.width, scene.height);
+    let stats = render_into(
+        scene,
+        options,
+        cache,
+        &mut image,
+        progress,
+        on_pass,
+        &Cancel::new(),
+    )?;
+    Ok((image, stats))
+}
+
+/// [`render_progressive`] into the caller's `image` (of the scene's width and height; its
+/// memory is reused from frame to frame), stopping early when `cancel` is raised: the bands
+/// of rows in progress finish, no new one starts, and the call returns
+/// [`Error::Cancelled`] with `image` unfinished.
+///
+/// ```
+/// # use volray::camera::Camera;
+/// # use volray::color::Rgb;
+/// # use volray::environment::Environment;
+/// # use volray::math::Vec3;
+/// # use volray::scene::{Integrator, Scene};
+/// use volray::image::Image;
+/// use volray::integrator::LightGridCache;
+/// use volray::render::{Cancel, RenderOptions, render_into};
+///
+/// # let camera = Camera::orthographic(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 1.0, 1.0).unwrap();
+/// # let scene = Scene {
+/// #     camera, width: 32, height: 16, background: Rgb::new(0.2, 0.3, 0.4), ambient: Rgb::ZERO,
+/// #     lights: vec![], materials: vec![], objects: vec![], volumes: vec![], max_depth: 0,
+/// #     environment: Environment::Constant(Rgb::ZERO), integrator: Integrator::RayCast,
+/// # };
+/// let mut image = Image::new(32, 16);
+/// let mut cache = LightGridCache::new();
+/// let cancel = Cancel::new();
+/// let options = RenderOptions::default();
+/// render_into(&scene, options, &mut cache, &mut image, &|_, _| {}, &mut |_, _| Ok(()), &cancel)?;
+/// assert_eq!(image.get(3, 3), Rgb::new(0.2, 0.3, 0.4));
+///
+/// cancel.cancel();
+/// let stopped = render_into(&scene, options, &mut cache, &mut image, &|_, _| {}, &mut |_, _| Ok(()), &cancel);
+/// assert!(matches!(stopped, Err(volray::Error::Cancelled)));
+/// # Ok::<(), volray::Error>(())
+/// ```
+#[allow(clippy::too_many_arguments)]
+pub fn render_into(
+    scene: &Scene,
+    options: RenderOptions,
+    cache: &mut LightGridCache,
+    image: &mut Image,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    on_pass: &mut dyn FnMut(&Image, u32) -> Result<()>,
+    cancel: &Cancel,
+) -> Result<RenderStats> {
     let (width, height) = (scene.width, scene.height);
     if width == 0 || height == 0 {
         return Err(Error::Invalid(format!(
             "image size {width}x{height} has no pixels"
         )));
+    }
+    if (image.width(), image.height()) != (width, height) {
+        return Err(Error::Invalid(format!(
+            "the image is {}x{} pixels but the scene renders {width}x{height}",
+            image.width(),
+            image.height()
+        )));
+    }
+    if cancel.is_cancelled() {
+        return Err(Error::Cancelled);
     }
     let camera = scene.camera.with_aspect(width as f32 / height as f32);
     let pool = rayon::ThreadPoolBuilder::new()
@@ -94,14 +163,13 @@ pub fn render_progressive(
     let grid_stats = pool.install(|| build_light_grids(scene, options.accel, cache));
     let ctx = TraceContext::new(scene, options.accel, cache);
     if scene.is_path_traced() {
-        let (image, rays) = path::render_paths(&pool, &ctx, &camera, progress, on_pass)?;
+        let rays = path::render_paths(&pool, &ctx, &camera, image, progress, on_pass, cancel)?;
         let stats = RenderStats {
             rays,
             threads: pool.current_num_threads(),
         };
-        return Ok((image, stats));
+        return Ok(stats);
     }
-    let mut image = Image::new(width, height);
     let band_len = (TILE * width) as usize;
     let bands = height.div_ceil(TILE) as usize;
     let done = AtomicUsize::new(0);
@@ -111,12 +179,18 @@ pub fn render_progressive(
             .par_chunks_mut(band_len)
             .enumerate()
             .map(|(band, pixels)| {
+                if cancel.is_cancelled() {
+                    return RayStats::default();
+                }
                 let stats = render_band(&ctx, &camera, band as u32 * TILE, pixels);
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, bands);
                 stats
             })
             .collect()
     });
+    if cancel.is_cancelled() {
+        return Err(Error::Cancelled);
+    }
     let mut stats = RenderStats {
         threads: pool.current_num_threads(),
         ..RenderStats::default()
@@ -125,7 +199,7 @@ pub fn render_progressive(
     for s in band_stats {
         stats.rays += s;
     }
-    Ok((image, stats))
+    Ok(stats)
 }
 
 /// Renders the rows `y0..` of one band into `pixels` (row-major, full width), tile by tile

@@ -1,10 +1,10 @@
 //! Progressive rendering of path-traced scenes: passes of samples per pixel, accumulated in
 //! sample order per pixel, so the image does not depend on the thread count.
 
-use super::TILE;
+use super::{Cancel, TILE};
 use crate::camera::Camera;
 use crate::color::Rgb;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::image::Image;
 use crate::integrator::{RayStats, TraceContext, path_radiance};
 use crate::math::Rng;
@@ -26,14 +26,18 @@ fn pass_sizes(spp: u32) -> Vec<u32> {
 }
 
 /// Renders every pass into a running sum, calling `on_pass` with the mean after each pass but
-/// the last; returns the mean of all samples.
+/// the last; writes the mean of all samples into `image`. Stops between bands once `cancel`
+/// is raised.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn render_paths(
     pool: &rayon::ThreadPool,
     ctx: &TraceContext,
     camera: &Camera,
+    image: &mut Image,
     progress: &(dyn Fn(usize, usize) + Sync),
     on_pass: &mut dyn FnMut(&Image, u32) -> Result<()>,
-) -> Result<(Image, RayStats)> {
+    cancel: &Cancel,
+) -> Result<RayStats> {
     let scene = ctx.scene;
     let (width, height) = (scene.width, scene.height);
     let mut sum = Image::new(width, height);
@@ -51,6 +55,9 @@ pub(super) fn render_paths(
                 .par_chunks_mut(band_len)
                 .enumerate()
                 .map(|(band, pixels)| {
+                    if cancel.is_cancelled() {
+                        return RayStats::default();
+                    }
                     let samples = first..first + count;
                     let s = path_band(ctx, camera, band as u32 * TILE, samples, pixels);
                     progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
@@ -58,25 +65,28 @@ pub(super) fn render_paths(
                 })
                 .collect()
         });
+        if cancel.is_cancelled() {
+            return Err(Error::Cancelled);
+        }
         for s in band_stats {
             stats += s;
         }
         first += count;
         if pass + 1 < sizes.len() {
-            on_pass(&mean(&sum, first), first)?;
+            mean_into(&sum, first, image);
+            on_pass(image, first)?;
         }
     }
-    Ok((mean(&sum, first), stats))
+    mean_into(&sum, first, image);
+    Ok(stats)
 }
 
-/// `sum / samples`, pixel by pixel.
-fn mean(sum: &Image, samples: u32) -> Image {
-    let mut out = Image::new(sum.width(), sum.height());
+/// `out = sum / samples`, pixel by pixel (both of one size).
+fn mean_into(sum: &Image, samples: u32, out: &mut Image) {
     let scale = 1.0 / samples as f32;
     for (o, s) in out.pixels_mut().iter_mut().zip(sum.pixels()) {
         *o = *s * scale;
     }
-    out
 }
 
 /// Adds samples `samples` of every pixel of the band starting at row `y0` to `pixels`. Each
