@@ -1,35 +1,33 @@
-//! Layer 4: what a ray sees. A Whitted-style surface tracer whose rays composite every volume
-//! they cross front to back, and continue behind them (the see-through volume material).
+//! Layer 4: what a ray sees. Two integrators, `raycast` (a Whitted-style surface tracer whose
+//! rays composite every volume they cross front to back and continue behind them: the
+//! see-through volume material) and `pathtrace` (scattering media), over shared parts: the one
+//! walk of a volume segment (`walk`) and its transmittance sink (`transmittance`), and surface
+//! shading with shadow rays (`surface`).
 
-mod composite;
-mod light_grid;
-mod march;
-mod packet_composite;
-mod path;
-mod ray_lights;
-mod sample_shading;
+mod pathtrace;
+mod raycast;
 mod surface;
-mod trace;
-mod tracking;
 mod transmittance;
 mod walk;
 
-pub use light_grid::LightGridCache;
+pub use raycast::light_grid::LightGridCache;
 // Physics queries along a ray: the transmittance through the scene, and delta and ratio
 // tracking through one scattering volume.
-pub use tracking::{Collision, delta_track, ratio_track};
+pub use pathtrace::tracking::{Collision, delta_track, ratio_track};
 pub use transmittance::transmittance;
 
 // The tracer's parts, for the render loop; the public interface of rendering is `render`
 // (the accelerations in `Accel`, the counters in `RayStats`).
-pub(crate) use composite::march;
-pub(crate) use light_grid::{LightGrid, fill_slice, light_visibility};
-pub(crate) use march::{Composite, MarchInput};
-pub(crate) use path::path_radiance;
-pub(crate) use sample_shading::{packet_shading_has_avx_form, shade_packet, shade_sample_lit};
+pub(crate) use pathtrace::radiance::path_radiance;
+pub(crate) use raycast::composite::march;
+pub(crate) use raycast::light_grid::{LightGrid, fill_slice, light_visibility};
+pub(crate) use raycast::march::{Composite, MarchInput};
+pub(crate) use raycast::sample_shading::{
+    packet_shading_has_avx_form, shade_packet, shade_sample_lit,
+};
 #[cfg(target_arch = "x86_64")]
-pub(crate) use sample_shading::{shade_packet_avx, shade_packet_avx_call};
-pub(crate) use trace::trace;
+pub(crate) use raycast::sample_shading::{shade_packet_avx, shade_packet_avx_call};
+pub(crate) use raycast::trace::trace;
 
 use crate::scene::Scene;
 use crate::simd::Avx2;

@@ -23,7 +23,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use tile_cull::{Tile, tile_misses};
 
 mod cancel;
-mod path;
+mod passes;
 mod tile_cull;
 
 pub use cancel::Cancel;
@@ -163,7 +163,7 @@ pub fn render_into(
     let grid_stats = pool.install(|| build_light_grids(scene, options.accel, cache));
     let ctx = TraceContext::new(scene, options.accel, cache);
     if scene.is_path_traced() {
-        let rays = path::render_paths(&pool, &ctx, &camera, image, progress, on_pass, cancel)?;
+        let rays = passes::render_paths(&pool, &ctx, &camera, image, progress, on_pass, cancel)?;
         let stats = RenderStats {
             rays,
             threads: pool.current_num_threads(),

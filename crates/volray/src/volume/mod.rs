@@ -1,36 +1,29 @@
-//! Layer 2: sampled volumes. Storage ([`VoxelData`]), the lattice placement ([`Lattice`]),
-//! reconstruction ([`sampler`]), transfer functions ([`TransferFunction`]) and the volume object
-//! that ties them together ([`Volume`]) are separate types.
+//! Layer 2: sampled volumes, in five parts that do not know each other's insides: `data`
+//! (storage [`VoxelData`], placement [`Lattice`], procedural volumes), `sample`
+//! (reconstruction: [`sampler`] and the packet sampler), `accel` (macrocells, their walk, cell
+//! occupancy), `classify` (transfer functions, their table, presets) and `medium` (shading and
+//! scattering parameters, the phase function); the [`Volume`] object ties them together.
 
-mod cell_sampler;
-mod grid;
-pub mod hypertexture;
-mod intervals;
-mod lattice;
-mod macrocell;
-mod narrow_fetch;
-mod occupancy;
-mod phase;
-mod presets;
-pub mod procedural;
+mod accel;
+mod classify;
+mod data;
+mod medium;
+mod sample;
 mod sampled;
-pub mod sampler;
-mod shading;
-mod stats;
-mod transfer;
-mod transfer_table;
 
-pub(crate) use cell_sampler::{CellPacket, CellSampler, LANES};
-pub(crate) use grid::Narrow;
-pub use grid::{Grid, Voxel, VoxelData, VoxelType};
-pub use intervals::{MacrocellIter, MacrocellSpan, for_each_active_run};
-pub use lattice::Lattice;
-pub use macrocell::{MACROCELL_CELLS, MacrocellGrid};
-pub(crate) use occupancy::CellOccupancy;
-pub use phase::HenyeyGreenstein;
-pub use presets::{PRESET_NAMES, preset};
+pub use accel::intervals::{MacrocellIter, MacrocellSpan, for_each_active_run};
+pub use accel::macrocell::{MACROCELL_CELLS, MacrocellGrid};
+pub(crate) use accel::occupancy::CellOccupancy;
+pub use classify::presets::{PRESET_NAMES, preset};
+pub use classify::transfer::{ControlPoint, RescaledTransfer, TransferFunction};
+pub use classify::transfer_table::{TABLE_SIZE, TransferTable};
+pub(crate) use data::grid::Narrow;
+pub use data::grid::{Grid, Voxel, VoxelData, VoxelType};
+pub use data::lattice::Lattice;
+pub use data::stats::VolumeStats;
+pub use data::{hypertexture, procedural};
+pub use medium::phase::HenyeyGreenstein;
+pub use medium::shading::{Albedo, PhongParams, ScatterParams, ShadowMethod, VolumeShading};
+pub(crate) use sample::cell_sampler::{CellPacket, CellSampler, LANES};
+pub use sample::sampler;
 pub use sampled::{ClipPlane, DEFAULT_TERMINATION, StepSize, Volume, default_light_grid};
-pub use shading::{Albedo, PhongParams, ScatterParams, ShadowMethod, VolumeShading};
-pub use stats::VolumeStats;
-pub use transfer::{ControlPoint, RescaledTransfer, TransferFunction};
-pub use transfer_table::{TABLE_SIZE, TransferTable};

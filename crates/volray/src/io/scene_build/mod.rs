@@ -3,7 +3,7 @@
 
 use super::scene_file::*;
 
-mod path;
+mod path_settings;
 mod volume;
 use crate::camera::Camera;
 use crate::color::Rgb;

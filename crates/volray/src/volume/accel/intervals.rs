@@ -3,8 +3,8 @@
 //! macrocells; shadow rays and trackers will walk the same iterator.
 
 use super::macrocell::CLEARANCE_INACTIVE;
-use super::{Lattice, MacrocellGrid};
 use crate::math::{Interval, Ray};
+use crate::volume::{Lattice, MacrocellGrid};
 
 /// The part of a ray segment inside one macrocell.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -5,11 +5,11 @@
 
 #[cfg(target_arch = "x86_64")]
 use super::narrow_fetch;
-use super::{Grid, Narrow, Voxel};
 use crate::math::Vec3;
 #[cfg(target_arch = "x86_64")]
 use crate::simd::Avx2;
 use crate::simd::Isa;
+use crate::volume::{Grid, Narrow, Voxel};
 
 /// A sampler bound to one grid.
 #[derive(Clone, Copy, Debug)]

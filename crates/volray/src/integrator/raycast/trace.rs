@@ -1,9 +1,9 @@
 //! Radiance along a ray: volumes in front of the nearest surface, composited in order, then the
 //! surface (or the background) seen through them.
 
-use super::surface::{reflect, shade_local};
-use super::{Composite, MarchInput, RayStats, TraceContext, march};
 use crate::color::Rgb;
+use crate::integrator::surface::{reflect, shade_local};
+use crate::integrator::{Composite, MarchInput, RayStats, TraceContext, march};
 use crate::math::{Interval, Ray, spawn_ray};
 
 /// The colour seen along `ray` within `range`; `depth` counts mirror bounces so far.

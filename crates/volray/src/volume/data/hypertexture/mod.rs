@@ -8,8 +8,8 @@ mod noise;
 pub use expr::{EXPR_LANES, Expr, ExprError, Func, MAX_OCTAVES};
 pub use noise::Noise;
 
-use super::{Grid, VoxelData};
 use crate::math::{Aabb, Vec3};
+use crate::volume::{Grid, VoxelData};
 
 /// A density expression bound to a box and a noise seed.
 #[derive(Clone, Debug)]

@@ -1,6 +1,6 @@
 //! Summary figures of voxel data, for `volray info`.
 
-use super::{VoxelData, VoxelType};
+use crate::volume::{VoxelData, VoxelType};
 use crate::with_grid;
 
 /// Dimensions, type, value range and a coarse histogram of a voxel array.
@@ -27,7 +27,7 @@ impl VolumeStats {
         let mut histogram = vec![0u64; bins];
         let mut non_finite = 0;
         with_grid!(data, g => {
-            use super::Voxel;
+            use crate::volume::Voxel;
             let (lo, hi) = range.unwrap_or((0.0, 1.0));
             let width = if hi > lo { (hi - lo) / bins as f32 } else { 1.0 };
             for v in g.data().iter().map(|v| v.to_f32()) {

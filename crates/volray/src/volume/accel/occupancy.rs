@@ -5,7 +5,7 @@
 //! its cell's 8 corners, so their range (widened for rounding as the macrocells are) bounds it.
 //! Depends on the data and the transfer function; rebuilt with the activity mask.
 
-use super::{Grid, LANES, Narrow, TransferTable, Voxel, VoxelData};
+use crate::volume::{Grid, LANES, Narrow, TransferTable, Voxel, VoxelData};
 use crate::with_grid;
 
 /// The occupancy bits, indexed like voxels (the cell whose lowest corner is voxel `o` has bit
@@ -193,7 +193,7 @@ mod tests {
     use super::*;
     use crate::math::Vec3;
     use crate::volume::CellSampler;
-    use crate::volume::transfer::white_transfer;
+    use crate::volume::classify::transfer::white_transfer;
 
     #[test]
     fn unoccupied_cells_only_hold_transparent_samples() {

@@ -7,10 +7,10 @@
 use super::march::{Composite, MarchInput};
 use super::packet_composite::{LaneSums, composite_packet, mask_visible};
 use super::ray_lights::RayLights;
-use super::walk::{PacketRun, Sink, Walk};
-use super::{RayStats, packet_shading_has_avx_form, shade_packet};
+use crate::integrator::walk::{PacketRun, Sink, Walk};
+use crate::integrator::{RayStats, packet_shading_has_avx_form, shade_packet};
 #[cfg(target_arch = "x86_64")]
-use super::{shade_packet_avx, shade_packet_avx_call};
+use crate::integrator::{shade_packet_avx, shade_packet_avx_call};
 use crate::light::Light;
 use crate::math::{Ray, Vec3};
 use crate::simd::Isa;

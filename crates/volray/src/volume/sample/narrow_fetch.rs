@@ -13,8 +13,8 @@
 
 #![cfg(target_arch = "x86_64")]
 
-use super::LANES;
 use crate::simd::Avx2;
+use crate::volume::LANES;
 use std::arch::x86_64::*;
 
 /// The eight lanes' voxel offsets of a fetch: `offsets[i] + delta` (the packet's cell offsets

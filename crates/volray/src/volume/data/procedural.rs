@@ -1,6 +1,6 @@
 //! Analytic test volumes.
 
-use super::{Grid, VoxelData};
+use crate::volume::{Grid, VoxelData};
 
 /// The Marschner-Lobb test signal (Marschner and Lobb 1994) with frequency `f_m` and `alpha`,
 /// on `[-1, 1]^3`: `(1 - sin(pi z / 2) + alpha (1 + rho_r(r))) / (2 (1 + alpha))` with

@@ -5,8 +5,8 @@
 //! tissue 1050-1100, bone above 1300). Attenuations are per world unit and assume a volume box
 //! of about 1 to 3 world units; scale them with the volume's `density_scale`.
 
-use super::{ControlPoint, TransferFunction};
 use crate::color::Rgb;
+use crate::volume::{ControlPoint, TransferFunction};
 
 /// The names [`preset`] accepts.
 pub const PRESET_NAMES: [&str; 4] = ["grey", "fire", "ct-bone", "ct-skin-bone"];

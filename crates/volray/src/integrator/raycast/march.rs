@@ -3,8 +3,8 @@
 //! (self-shadowed through shadow rays or a light grid). The march itself is the composite sink's
 //! ([`march`](super::march)).
 
-use super::{RayStats, TraceContext, light_visibility, shade_sample_lit};
 use crate::color::Rgb;
+use crate::integrator::{RayStats, TraceContext, light_visibility, shade_sample_lit};
 use crate::light::LightSample;
 use crate::math::{Interval, Ray, Vec3};
 use crate::volume::{ShadowMethod, Volume, VolumeShading};

@@ -7,11 +7,11 @@
 //! facing it, with no distance falloff. Surfaces reflect `diffuse / pi` (energy conserving), so
 //! a white floor under a unit light has radiance `1 / pi`; the environment is a radiance.
 
-use super::surface::{reflect, shadow_ray};
 use super::tracking::{Collision, delta_track, ratio_track};
-use super::{RayStats, TraceContext};
 use crate::color::Rgb;
 use crate::geometry::Hit;
+use crate::integrator::surface::{reflect, shadow_ray};
+use crate::integrator::{RayStats, TraceContext};
 use crate::material::Material;
 use crate::math::{Interval, Ray, Rng, Vec3, spawn_ray};
 use crate::scene::{MajorantKind, Scene};

@@ -7,11 +7,11 @@
 //! skipping asks the table (not the exact function) which value ranges are transparent, so
 //! skipping is exact for the fast path.
 
-use super::RescaledTransfer;
 use crate::color::Rgb;
 #[cfg(target_arch = "x86_64")]
 use crate::simd::Avx2;
 use crate::simd::Isa;
+use crate::volume::RescaledTransfer;
 use glam::Vec4;
 
 /// Entries of the table (32 bytes each with their differences: 128 KiB per volume).
@@ -252,7 +252,7 @@ impl TransferTable {
 mod tests {
     use super::*;
     use crate::simd::{Avx2, Portable};
-    use crate::volume::transfer::white_transfer;
+    use crate::volume::classify::transfer::white_transfer;
 
     #[test]
     fn transparency_query_agrees_with_max_alpha() {

@@ -2,7 +2,7 @@
 //! function can see. The data part (ranges) is built once per volume; the transfer-function part
 //! (the `active` mask) is cheap and rebuilt when the transfer function changes.
 
-use super::{Grid, RescaledTransfer, TransferFunction, TransferTable, Voxel, VoxelData};
+use crate::volume::{Grid, RescaledTransfer, TransferFunction, TransferTable, Voxel, VoxelData};
 use crate::with_grid;
 
 /// Lattice cells per macrocell edge, chosen by measurement (see docs/performance.md).
@@ -283,7 +283,7 @@ fn ranges<T: Voxel>(grid: &Grid<T>, cells: usize, dims: [usize; 3]) -> Vec<(f32,
 mod tests {
     use super::*;
     use crate::volume::TransferTable;
-    use crate::volume::transfer::white_transfer;
+    use crate::volume::classify::transfer::white_transfer;
 
     /// The plain triple loop the separable passes replace.
     fn brute_force(grid: &Grid<f32>, cells: usize, dims: [usize; 3]) -> Vec<(f32, f32)> {

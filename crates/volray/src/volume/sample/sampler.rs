@@ -1,11 +1,11 @@
 //! Reconstruction: trilinear interpolation of values and of lattice-point gradients.
 //!
-//! Coordinates are continuous lattice coordinates (see [`Lattice`](super::Lattice)). Points
+//! Coordinates are continuous lattice coordinates (see [`Lattice`](crate::volume::Lattice)). Points
 //! outside `[0, n - 1]` are clamped to the boundary, so a sample a rounding error outside the
 //! box reads the boundary value instead of panicking.
 
-use super::{Grid, Voxel};
 use crate::math::Vec3;
+use crate::volume::{Grid, Voxel};
 
 /// The cell base index along one axis and the offset inside the cell, for `n >= 2` points.
 #[inline]

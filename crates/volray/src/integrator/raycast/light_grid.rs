@@ -4,9 +4,9 @@
 //! the last render and rebuilds one only when what it depends on (the light, the transfer
 //! functions, the volume placement and the surfaces) changed.
 
-use super::transmittance::transmittance;
-use super::{Accel, RayStats};
 use crate::color::Rgb;
+use crate::integrator::transmittance::transmittance;
+use crate::integrator::{Accel, RayStats};
 use crate::light::Light;
 use crate::math::{Aabb, Interval, Ray, Vec3};
 use crate::scene::Scene;

@@ -77,7 +77,7 @@ pub trait Voxel: sealed::Sealed + Copy + Send + Sync + 'static {
 }
 
 pub(crate) mod sealed {
-    use super::Narrow;
+    use crate::volume::Narrow;
 
     /// The crate-private part of [`Voxel`](super::Voxel): only this crate implements it.
     pub trait Sealed: Sized {

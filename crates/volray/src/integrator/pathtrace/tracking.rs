@@ -6,8 +6,8 @@
 //! comparison). Both are unbiased whenever the majorant bounds `sigma_t`, which the padded
 //! macrocell ranges guarantee.
 
-use super::RayStats;
 use crate::color::Rgb;
+use crate::integrator::RayStats;
 use crate::math::{Interval, Ray, Rng, Vec3};
 use crate::scene::MajorantKind;
 use crate::volume::{CellSampler, MacrocellIter, Volume};

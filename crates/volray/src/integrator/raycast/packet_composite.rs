@@ -2,9 +2,9 @@
 //! form of the "under" recurrence over a packet (prefix transmittances by a log-step scan, lane
 //! sums as a tree), in portable code and in AVX code with the same bits (tested).
 
-use super::RayStats;
 use super::march::Composite;
 use crate::color::Rgb;
+use crate::integrator::RayStats;
 #[cfg(target_arch = "x86_64")]
 use crate::simd::Avx2;
 use crate::simd::Isa;

@@ -1,0 +1,12 @@
+//! Ray casting: the Whitted-style tracer (`trace`), the composite sink and the march it drives
+//! (`composite`, `march`, with the packet compositing of `packet_composite`), sample shading
+//! (`sample_shading`, and `ray_lights` for the headlight), and light grids for self-shadowing
+//! (`light_grid`).
+
+pub(super) mod composite;
+pub(super) mod light_grid;
+pub(super) mod march;
+pub(super) mod packet_composite;
+pub(super) mod ray_lights;
+pub(super) mod sample_shading;
+pub(super) mod trace;
