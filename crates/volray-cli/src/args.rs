@@ -2,6 +2,8 @@
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
+use volray::io::raw::Endian;
+use volray::volume::VoxelType;
 
 /// volray: a CPU volume renderer built into a ray tracer.
 #[derive(Debug, Parser)]
@@ -113,24 +115,6 @@ pub struct RenderArgs {
     pub progressive: bool,
 }
 
-#[derive(Clone, Copy, Debug, ValueEnum)]
-pub enum VoxelTypeArg {
-    U8,
-    I8,
-    U16,
-    I16,
-    U32,
-    I32,
-    F32,
-    F64,
-}
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-pub enum EndianArg {
-    Little,
-    Big,
-}
-
 #[derive(Debug, Args)]
 pub struct InfoArgs {
     /// A volume file: .nrrd, .nhdr, .nii, .nii.gz, or raw (then give --dims and --type).
@@ -138,12 +122,12 @@ pub struct InfoArgs {
     /// Raw files: voxels per axis, x fastest, as NX,NY,NZ.
     #[arg(long, value_delimiter = ',')]
     pub dims: Option<Vec<usize>>,
-    /// Raw files: voxel type.
-    #[arg(long = "type", value_enum)]
-    pub voxel_type: Option<VoxelTypeArg>,
-    /// Raw files: byte order.
-    #[arg(long, value_enum, default_value = "little")]
-    pub endian: EndianArg,
+    /// Raw files: voxel type (u8, i8, u16, i16, u32, i32, f32 or f64).
+    #[arg(long = "type")]
+    pub voxel_type: Option<VoxelType>,
+    /// Raw files: byte order (little or big).
+    #[arg(long, default_value = "little")]
+    pub endian: Endian,
     /// Raw files: bytes to skip at the start.
     #[arg(long, default_value_t = 0)]
     pub offset: u64,

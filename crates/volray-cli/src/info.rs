@@ -1,10 +1,9 @@
 //! `volray info FILE`.
 
-use crate::args::{EndianArg, InfoArgs, VoxelTypeArg};
+use crate::args::InfoArgs;
 use anyhow::{Result, bail};
-use volray::io::raw::Endian;
 use volray::io::{RawLayout, load_volume};
-use volray::volume::{VolumeStats, VoxelType};
+use volray::volume::VolumeStats;
 
 /// Histogram bins printed.
 const BINS: usize = 16;
@@ -16,8 +15,8 @@ pub fn run(args: InfoArgs) -> Result<()> {
     let layout = match (&args.dims, args.voxel_type) {
         (Some(d), Some(t)) => Some(RawLayout {
             dims: [d[0], d[1], d[2]],
-            voxel_type: voxel_type(t),
-            endian: endian(args.endian),
+            voxel_type: t,
+            endian: args.endian,
             offset: args.offset,
         }),
         (None, None) => None,
@@ -55,24 +54,4 @@ pub fn run(args: InfoArgs) -> Result<()> {
         );
     }
     Ok(())
-}
-
-fn voxel_type(t: VoxelTypeArg) -> VoxelType {
-    match t {
-        VoxelTypeArg::U8 => VoxelType::U8,
-        VoxelTypeArg::I8 => VoxelType::I8,
-        VoxelTypeArg::U16 => VoxelType::U16,
-        VoxelTypeArg::I16 => VoxelType::I16,
-        VoxelTypeArg::U32 => VoxelType::U32,
-        VoxelTypeArg::I32 => VoxelType::I32,
-        VoxelTypeArg::F32 => VoxelType::F32,
-        VoxelTypeArg::F64 => VoxelType::F64,
-    }
-}
-
-fn endian(e: EndianArg) -> Endian {
-    match e {
-        EndianArg::Little => Endian::Little,
-        EndianArg::Big => Endian::Big,
-    }
 }

@@ -6,13 +6,27 @@ use crate::volume::{Grid, VoxelData, VoxelType};
 use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
-/// Byte order of multi-byte voxels.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Byte order of multi-byte voxels; `little` or `big` in scene files and on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Endian {
     /// Least significant byte first.
     Little,
     /// Most significant byte first.
     Big,
+}
+
+impl std::str::FromStr for Endian {
+    type Err = String;
+
+    /// `little` or `big`.
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "little" => Ok(Endian::Little),
+            "big" => Ok(Endian::Big),
+            _ => Err(format!("unknown byte order `{s}`, expected little or big")),
+        }
+    }
 }
 
 /// Bytes decoded per step by [`read_voxels`]: small enough that the staging buffer is noise next

@@ -3,6 +3,8 @@
 //! documented one by one in `docs/scene-format.md`.
 #![allow(missing_docs)] // Each field is documented in docs/scene-format.md, key by key.
 
+use crate::io::raw::Endian;
+use crate::volume::VoxelType;
 use serde::Deserialize;
 
 /// `[f32; 3]` as written in the file.
@@ -158,26 +160,6 @@ pub struct ObjectDesc {
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-pub enum VoxelTypeDesc {
-    U8,
-    I8,
-    U16,
-    I16,
-    U32,
-    I32,
-    F32,
-    F64,
-}
-
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-pub enum EndianDesc {
-    Little,
-    Big,
-}
-
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "kebab-case")]
 pub enum ShadingDesc {
     Emission,
@@ -203,8 +185,8 @@ pub struct VolumeDesc {
     pub seed: Option<u64>,
     pub dims: Option<[usize; 3]>,
     #[serde(rename = "type")]
-    pub voxel_type: Option<VoxelTypeDesc>,
-    pub endian: Option<EndianDesc>,
+    pub voxel_type: Option<VoxelType>,
+    pub endian: Option<Endian>,
     pub offset: Option<u64>,
     pub spacing: Option<Vec3Desc>,
     pub flip: Option<[bool; 3]>,

@@ -266,20 +266,7 @@ impl Builder<'_> {
                 "a raw file needs type (u8, i8, u16, i16, u32, i32, f32, f64)",
             )
         })?;
-        let voxel_type = match voxel_type {
-            VoxelTypeDesc::U8 => VoxelType::U8,
-            VoxelTypeDesc::I8 => VoxelType::I8,
-            VoxelTypeDesc::U16 => VoxelType::U16,
-            VoxelTypeDesc::I16 => VoxelType::I16,
-            VoxelTypeDesc::U32 => VoxelType::U32,
-            VoxelTypeDesc::I32 => VoxelType::I32,
-            VoxelTypeDesc::F32 => VoxelType::F32,
-            VoxelTypeDesc::F64 => VoxelType::F64,
-        };
-        let endian = match v.endian.unwrap_or(EndianDesc::Little) {
-            EndianDesc::Little => Endian::Little,
-            EndianDesc::Big => Endian::Big,
-        };
+        let endian = v.endian.unwrap_or(Endian::Little);
         Ok(Some(RawLayout {
             dims,
             voxel_type,

@@ -2,8 +2,10 @@
 
 use crate::error::{Error, Result};
 
-/// The voxel types volray reads; a closed set.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// The voxel types volray reads; a closed set. Named by [`VoxelType::name`] in scene files
+/// (deserialized from those names) and on the command line ([`std::str::FromStr`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum VoxelType {
     /// unsigned 8-bit
     U8,
@@ -66,6 +68,27 @@ impl VoxelType {
     #[must_use]
     pub fn from_name(name: &str) -> Option<Self> {
         Self::ALL.into_iter().find(|t| t.name() == name)
+    }
+}
+
+impl std::str::FromStr for VoxelType {
+    type Err = String;
+
+    /// The type named `s` (`u8`, `i16`, `f32`, ...), or a message listing the names.
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        VoxelType::from_name(s).ok_or_else(|| {
+            let names: Vec<&str> = VoxelType::ALL.iter().map(|t| t.name()).collect();
+            format!(
+                "unknown voxel type `{s}`, expected one of {}",
+                names.join(", ")
+            )
+        })
+    }
+}
+
+impl std::fmt::Display for VoxelType {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
     }
 }
 
