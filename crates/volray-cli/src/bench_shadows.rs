@@ -22,7 +22,7 @@ pub fn shadows(args: &BenchArgs) -> Result<()> {
     let volume = scene.volumes.first_mut().context("cthead has no volume")?;
     let grid_dims = match volume.shadows {
         ShadowMethod::Grid { dims } => dims,
-        ShadowMethod::Exact => [128, 128, 57],
+        _ => [128, 128, 57],
     };
     let variants = [
         (

@@ -25,33 +25,33 @@ pub fn run(args: InfoArgs) -> Result<()> {
     let loaded = load_volume(&args.file, layout)?;
     let stats = VolumeStats::of(&loaded.data, BINS);
     let [nx, ny, nz] = stats.dims;
-    println!("file      {}", args.file.display());
-    println!("dims      {nx} x {ny} x {nz} ({} voxels)", nx * ny * nz);
-    println!("type      {}", stats.voxel_type.name());
+    outln!("file      {}", args.file.display())?;
+    outln!("dims      {nx} x {ny} x {nz} ({} voxels)", nx * ny * nz)?;
+    outln!("type      {}", stats.voxel_type.name())?;
     match loaded.spacing {
-        Some(s) => println!("spacing   {} x {} x {}", s.x, s.y, s.z),
-        None => println!("spacing   (not in the file)"),
+        Some(s) => outln!("spacing   {} x {} x {}", s.x, s.y, s.z)?,
+        None => outln!("spacing   (not in the file)")?,
     }
     let Some((lo, hi)) = stats.range else {
-        println!("range     (no finite values)");
+        outln!("range     (no finite values)")?;
         return Ok(());
     };
-    println!("range     {lo} .. {hi}");
+    outln!("range     {lo} .. {hi}")?;
     if stats.non_finite > 0 {
-        println!("non-finite voxels {}", stats.non_finite);
+        outln!("non-finite voxels {}", stats.non_finite)?;
     }
-    println!("histogram ({BINS} bins)");
+    outln!("histogram ({BINS} bins)")?;
     let most = stats.histogram.iter().copied().max().unwrap_or(1).max(1);
     let width = (hi - lo) / BINS as f32;
     for (i, &count) in stats.histogram.iter().enumerate() {
         // A square-root scale keeps small bins visible next to a huge background bin.
         let bar = ((count as f64 / most as f64).sqrt() * 40.0).round() as usize;
-        println!(
+        outln!(
             "  {:>12.6} {:>10} {}",
             lo + i as f32 * width,
             count,
             "#".repeat(bar)
-        );
+        )?;
     }
     Ok(())
 }

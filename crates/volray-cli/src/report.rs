@@ -27,6 +27,7 @@ impl fmt::Display for Report<'_> {
             (ImageFormat::Png, true) => "PNG, 8-bit sRGB",
             (ImageFormat::Png, false) => "PNG, 8-bit linear",
             (ImageFormat::Pfm, _) => "PFM, float linear",
+            _ => "image",
         };
         writeln!(f, "volray render report")?;
         writeln!(f, "  scene           {}", self.scene.display())?;

@@ -51,3 +51,23 @@ fn info_refuses_a_raw_file_without_dims() {
     assert_eq!(run.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&run.stderr).contains("needs `dims` and `type`"));
 }
+
+/// Output into a pipe whose reader has gone (`volray info F | head -1`) ends the command with
+/// exit 0 and no panic message.
+#[test]
+fn info_into_a_closed_pipe_exits_quietly() {
+    use std::process::{Command, Stdio};
+    let f = repo().join("examples/data/hydrogen.nrrd");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_volray"))
+        .args(["info", f.to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Close the reading end before the command writes anything.
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+}

@@ -6,6 +6,7 @@ use crate::math::Vec3;
 
 /// The radiance arriving from each direction; a closed set.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum Environment {
     /// The same radiance from every direction (a "furnace" when white).
     Constant(Rgb),

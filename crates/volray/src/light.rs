@@ -9,6 +9,7 @@ use crate::math::Vec3;
 /// Lights have no distance falloff: `color` is the irradiance a surface facing the light
 /// receives, as in the classic ray-casting renderers this one follows.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum Light {
     /// A point light.
     Point {

@@ -4,6 +4,7 @@ use crate::color::Rgb;
 
 /// The reflection model of a surface; a closed set.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub enum SurfaceModel {
     /// Ideal diffuse reflection.
     Lambert,

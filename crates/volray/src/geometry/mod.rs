@@ -20,6 +20,7 @@ pub struct Hit {
 
 /// A surface shape; a closed set.
 #[derive(Clone, Copy, Debug)]
+#[non_exhaustive]
 pub enum Shape {
     /// A sphere.
     Sphere {

@@ -8,6 +8,7 @@ use std::path::Path;
 
 /// Image file formats volray writes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum ImageFormat {
     /// 8-bit RGB PNG.
     Png,

@@ -33,6 +33,7 @@ pub struct LoadedVolume {
 
 /// The formats volray reads; chosen by file name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum VolumeFormat {
     /// `.nrrd`, `.nhdr`
     Nrrd,

@@ -3,6 +3,7 @@
 /// The per-volume shading model; a closed set. The default, for volumes built in code and in
 /// scene files alike, is [`VolumeShading::Phong`].
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum VolumeShading {
     /// The transfer-function colour as emitted light; no normals, no lights.
     Emission,
@@ -35,6 +36,7 @@ impl VolumeShading {
 
 /// How [`VolumeShading::PhongShadowed`] finds the light reaching a sample.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub enum ShadowMethod {
     /// One shadow ray per sample and light, marched like a primary ray: the reference.
     Exact,
