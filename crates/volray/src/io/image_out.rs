@@ -38,11 +38,21 @@ impl ImageFormat {
 /// (linear float, `srgb` ignored), by the extension.
 pub fn write_image(path: &Path, image: &Image, srgb: bool) -> Result<()> {
     match ImageFormat::from_path(path)? {
+        #[cfg(feature = "formats")]
         ImageFormat::Png => write_png(path, image, srgb),
+        #[cfg(not(feature = "formats"))]
+        ImageFormat::Png => {
+            let _ = srgb;
+            Err(Error::Invalid(format!(
+                "{}: this build of volray writes PFM only (the `formats` feature is off)",
+                path.display()
+            )))
+        }
         ImageFormat::Pfm => write_pfm(path, image),
     }
 }
 
+#[cfg(feature = "formats")]
 fn write_png(path: &Path, image: &Image, srgb: bool) -> Result<()> {
     let bytes = image.to_rgb8(srgb);
     write_atomically(path, |w| {

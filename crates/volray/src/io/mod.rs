@@ -1,19 +1,27 @@
 //! Layer 5: files. Scene descriptions (parsed, then built into a [`Scene`](crate::scene::Scene)
 //! with located errors), volume readers, colormap files and image writers. The only module that
-//! touches the file system.
+//! touches the file system. Scene files need the `scene-files` feature, NRRD, NIfTI, NanoVDB
+//! and PNG the `formats` feature (both on by default); raw voxels and PFM images are always
+//! there.
 
 mod atomic;
 pub mod colormap;
 pub mod image_out;
 pub mod memory;
+#[cfg(feature = "formats")]
 pub mod nanovdb;
+#[cfg(feature = "formats")]
 pub mod nifti;
+#[cfg(feature = "formats")]
 pub mod nrrd;
 pub mod raw;
+#[cfg(feature = "scene-files")]
 pub mod scene_build;
+#[cfg(feature = "scene-files")]
 pub mod scene_file;
 pub mod volume_file;
 
 pub use atomic::write_atomically;
+#[cfg(feature = "scene-files")]
 pub use scene_build::load_scene;
 pub use volume_file::{LoadedVolume, RawLayout, load_volume};

@@ -7,8 +7,12 @@ use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
 /// Byte order of multi-byte voxels; `little` or `big` in scene files and on the command line.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "scene-files",
+    derive(serde::Deserialize),
+    serde(rename_all = "lowercase")
+)]
 pub enum Endian {
     /// Least significant byte first.
     Little,

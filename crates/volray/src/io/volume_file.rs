@@ -1,7 +1,10 @@
 //! Picking the reader for a volume file.
 
+#[cfg(feature = "formats")]
 use super::nanovdb::read_nanovdb;
+#[cfg(feature = "formats")]
 use super::nifti::read_nifti;
+#[cfg(feature = "formats")]
 use super::nrrd::read_nrrd;
 use super::raw::{Endian, read_raw};
 use crate::error::{Error, Result};
@@ -84,11 +87,21 @@ pub fn load_volume(path: &Path, raw: Option<RawLayout>) -> Result<LoadedVolume> 
                 "`dims`, `type`, `endian` and `offset` apply to raw files only; this file has a header",
             ));
         }
+        #[cfg(feature = "formats")]
         (VolumeFormat::Nrrd, None) => read_nrrd(path).map_err(in_file(path))?,
+        #[cfg(feature = "formats")]
         (VolumeFormat::Nifti, None) => read_nifti(path).map_err(in_file(path))?,
+        #[cfg(feature = "formats")]
         (VolumeFormat::NanoVdb, None) => {
             let vdb = read_nanovdb(path).map_err(in_file(path))?;
             (vdb.data, Some(vdb.voxel_size))
+        }
+        #[cfg(not(feature = "formats"))]
+        (_, None) => {
+            return Err(Error::data(
+                path,
+                "this build of volray reads raw files only (the `formats` feature is off)",
+            ));
         }
     };
     Ok(LoadedVolume { data, spacing })

@@ -4,8 +4,12 @@ use crate::error::{Error, Result};
 
 /// The voxel types volray reads; a closed set. Named by [`VoxelType::name`] in scene files
 /// (deserialized from those names) and on the command line ([`std::str::FromStr`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "scene-files",
+    derive(serde::Deserialize),
+    serde(rename_all = "lowercase")
+)]
 pub enum VoxelType {
     /// unsigned 8-bit
     U8,
