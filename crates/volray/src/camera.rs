@@ -37,6 +37,17 @@ enum Projection {
 }
 
 /// A pinhole perspective or an orthographic camera.
+///
+/// ```
+/// use volray::camera::Camera;
+/// use volray::math::Vec3;
+///
+/// let camera = Camera::perspective(Vec3::new(0.0, -3.0, 0.0), Vec3::ZERO, Vec3::Z, 40.0, 1.0)
+///     .expect("eye and lookat differ, up is not along the view");
+/// let ray = camera.ray(0.0, 0.0); // the image centre
+/// assert!((ray.dir - Vec3::Y).length() < 1e-6);
+/// assert!(Camera::perspective(Vec3::ZERO, Vec3::ZERO, Vec3::Z, 40.0, 1.0).is_none());
+/// ```
 #[derive(Clone, Copy, Debug)]
 pub struct Camera {
     frame: Frame,

@@ -3,6 +3,16 @@
 use crate::color::{Rgb, quantize_u8, srgb_encode};
 
 /// A rendered image in linear RGB. Row 0 is the top row.
+///
+/// ```
+/// use volray::color::Rgb;
+/// use volray::image::Image;
+///
+/// let mut image = Image::new(4, 2);
+/// image.set(3, 1, Rgb::new(1.0, 0.5, 0.0));
+/// assert_eq!(image.get(3, 1), Rgb::new(1.0, 0.5, 0.0));
+/// assert_eq!(image.to_rgb8(false)[3 * (4 + 3)..][..3], [255, 128, 0]);
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct Image {
     width: u32,

@@ -30,6 +30,19 @@ pub(crate) fn white_transfer(points: &[(f32, f32)]) -> TransferFunction {
 
 /// A piecewise-linear transfer function over strictly increasing control points, clamped to the
 /// first and last point outside their range.
+///
+/// ```
+/// use volray::color::Rgb;
+/// use volray::volume::{ControlPoint, TransferFunction};
+///
+/// let point = |value, attenuation| ControlPoint { value, color: Rgb::ONE, attenuation };
+/// let tf = TransferFunction::new(vec![point(0.0, 0.0), point(100.0, 2.0)]).unwrap();
+/// assert_eq!(tf.lookup(50.0).1, 1.0, "attenuation halfway");
+/// // Per-step opacity at a control point, for steps of 0.5 world units: 1 - exp(-2 * 0.5).
+/// let alpha = tf.rescale(0.5).lookup(100.0).1;
+/// assert!((alpha - (1.0 - (-1.0f32).exp())).abs() < 1e-6);
+/// assert!(TransferFunction::new(vec![point(1.0, 0.0), point(1.0, 1.0)]).is_err());
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct TransferFunction {
     points: Vec<ControlPoint>,

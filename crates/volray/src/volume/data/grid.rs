@@ -163,6 +163,15 @@ macro_rules! impl_narrow_voxel {
 impl_narrow_voxel!(u8 => U8, u16 => U16, i16 => I16, f32 => F32);
 
 /// A dense 3D array, x varying fastest (`index = x + nx * (y + ny * z)`).
+///
+/// ```
+/// use volray::volume::Grid;
+///
+/// let grid = Grid::new([2, 3, 2], (0u8..12).collect())?;
+/// assert_eq!(grid.at(1, 2, 1), 11.0);
+/// assert!(Grid::new([1, 3, 2], vec![0u8; 6]).is_err(), "every axis needs 2 points");
+/// # Ok::<(), volray::Error>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct Grid<T> {
     dims: [usize; 3],

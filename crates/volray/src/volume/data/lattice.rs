@@ -7,6 +7,16 @@ use crate::math::{Aabb, Vec3};
 /// Invariant: every axis has at least 2 lattice points, so `cellsize` is finite and non-zero:
 /// `cellsize = (max - min) / (n - 1)` per axis. Lattice coordinates are continuous: `(0, 0, 0)`
 /// is the first voxel, `(n - 1)` the last.
+///
+/// ```
+/// use volray::math::{Aabb, Vec3};
+/// use volray::volume::Lattice;
+///
+/// let box_ = Aabb::new(Vec3::ZERO, Vec3::new(2.0, 4.0, 1.0));
+/// let lattice = Lattice::new(box_, [3, 5, 2]).unwrap();
+/// assert_eq!(lattice.cellsize(), Vec3::ONE);
+/// assert_eq!(lattice.lattice_from_world(Vec3::new(1.0, 2.0, 0.5)), Vec3::new(1.0, 2.0, 0.5));
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lattice {
     bounds: Aabb,
