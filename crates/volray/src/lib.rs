@@ -14,8 +14,7 @@
 //! use volray::color::Rgb;
 //! use volray::math::{Aabb, Vec3};
 //! use volray::render::{render, RenderOptions};
-//! use volray::environment::Environment;
-//! use volray::scene::{Integrator, Scene};
+//! use volray::scene::Scene;
 //! use volray::volume::*;
 //!
 //! let bounds = Aabb::new(Vec3::new(-1.0, -1.0, 0.0), Vec3::new(1.0, 1.0, 1.0));
@@ -26,11 +25,7 @@
 //! let mut volume = Volume::new(lattice, data, tf, StepSize::World(1.0 / 512.0), 1.0)?;
 //! volume.shading = VolumeShading::Emission;
 //! let camera = Camera::orthographic(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 1.0, 1.0).unwrap();
-//! let scene = Scene {
-//!     camera, width: 8, height: 8, background: Rgb::ZERO, ambient: Rgb::ZERO,
-//!     lights: vec![], materials: vec![], objects: vec![], volumes: vec![volume], max_depth: 0,
-//!     environment: Environment::Constant(Rgb::ZERO), integrator: Integrator::RayCast,
-//! };
+//! let scene = Scene::builder(camera, 8, 8).volume(volume).build()?;
 //! let (image, stats) = render(&scene, RenderOptions::default(), &|_, _| {})?;
 //! let expected = color * (1.0 - (-2.0f32).exp());
 //! assert!((image.get(4, 4) - expected).abs().max_element() < 1e-3);

@@ -64,6 +64,116 @@ pub enum Integrator {
 /// the tracer, so the depth must stay far from the render threads' stack size.
 pub const MAX_MIRROR_DEPTH: u32 = 64;
 
+/// Mirror bounces of a scene that does not say (in code and in scene files).
+pub const DEFAULT_MAX_DEPTH: u32 = 5;
+
+/// Ambient light on surfaces of a scene that does not say (in code and in scene files).
+pub const DEFAULT_AMBIENT: Rgb = Rgb::splat(0.1);
+
+/// Builds a [`Scene`] and checks it ([`Scene::validate`]) before handing it out; what it is
+/// not told takes the same defaults as a scene file: a black background (also the
+/// environment), ambient [`DEFAULT_AMBIENT`], [`DEFAULT_MAX_DEPTH`] mirror bounces, ray
+/// casting.
+///
+/// ```
+/// use volray::camera::Camera;
+/// use volray::color::Rgb;
+/// use volray::light::Light;
+/// use volray::math::Vec3;
+/// use volray::scene::Scene;
+///
+/// let camera = Camera::perspective(Vec3::new(0.0, -3.0, 0.0), Vec3::ZERO, Vec3::Z, 40.0, 1.0)
+///     .unwrap();
+/// let scene = Scene::builder(camera, 64, 48)
+///     .background(Rgb::new(0.1, 0.1, 0.2))
+///     .light(Light::Directional { direction: -Vec3::Z, color: Rgb::ONE })
+///     .build()?;
+/// assert_eq!((scene.width, scene.height, scene.lights.len()), (64, 48, 1));
+/// assert!(Scene::builder(camera, 64, 48).max_depth(1000).build().is_err());
+/// # Ok::<(), volray::Error>(())
+/// ```
+#[derive(Clone, Debug)]
+#[must_use]
+pub struct SceneBuilder {
+    scene: Scene,
+    environment_set: bool,
+}
+
+impl SceneBuilder {
+    /// The colour of rays that hit nothing (and, unless [`SceneBuilder::environment`] says
+    /// otherwise, the constant environment of path-traced rays).
+    pub fn background(mut self, color: Rgb) -> Self {
+        self.scene.background = color;
+        self
+    }
+
+    /// Ambient light on surfaces.
+    pub fn ambient(mut self, color: Rgb) -> Self {
+        self.scene.ambient = color;
+        self
+    }
+
+    /// Adds a light.
+    pub fn light(mut self, light: Light) -> Self {
+        self.scene.lights.push(light);
+        self
+    }
+
+    /// Adds a surface material; objects name it by its index (the first is 0).
+    pub fn material(mut self, material: Material) -> Self {
+        self.scene.materials.push(material);
+        self
+    }
+
+    /// Adds an opaque surface.
+    pub fn object(mut self, object: Object) -> Self {
+        self.scene.objects.push(object);
+        self
+    }
+
+    /// Adds a volume.
+    pub fn volume(mut self, volume: Volume) -> Self {
+        self.scene.volumes.push(volume);
+        self
+    }
+
+    /// Mirror bounces (ray casting), at most [`MAX_MIRROR_DEPTH`].
+    pub fn max_depth(mut self, depth: u32) -> Self {
+        self.scene.max_depth = depth;
+        self
+    }
+
+    /// The light from far away that path-traced rays see when they leave the scene.
+    pub fn environment(mut self, environment: Environment) -> Self {
+        self.scene.environment = environment;
+        self.environment_set = true;
+        self
+    }
+
+    /// How the scene is rendered.
+    pub fn integrator(mut self, integrator: Integrator) -> Self {
+        self.scene.integrator = integrator;
+        self
+    }
+
+    /// The scene, or the first invariant it breaks ([`Scene::validate`]; a zero-sized image
+    /// too).
+    pub fn build(mut self) -> Result<Scene> {
+        if !self.environment_set {
+            self.scene.environment = Environment::Constant(self.scene.background);
+        }
+        let scene = self.scene;
+        if scene.width == 0 || scene.height == 0 {
+            return Err(Error::Invalid(format!(
+                "image size {}x{} has no pixels",
+                scene.width, scene.height
+            )));
+        }
+        scene.validate()?;
+        Ok(scene)
+    }
+}
+
 /// Which tracking majorant the path tracer uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MajorantKind {
@@ -98,6 +208,27 @@ impl Default for PathSettings {
 }
 
 impl Scene {
+    /// A builder for a scene seen by `camera` in an image of `width` x `height` pixels.
+    pub fn builder(camera: Camera, width: u32, height: u32) -> SceneBuilder {
+        SceneBuilder {
+            scene: Scene {
+                camera,
+                width,
+                height,
+                background: Rgb::ZERO,
+                ambient: DEFAULT_AMBIENT,
+                lights: Vec::new(),
+                materials: Vec::new(),
+                objects: Vec::new(),
+                volumes: Vec::new(),
+                max_depth: DEFAULT_MAX_DEPTH,
+                environment: Environment::Constant(Rgb::ZERO),
+                integrator: Integrator::RayCast,
+            },
+            environment_set: false,
+        }
+    }
+
     /// Checks the invariants the integrator relies on: every volume's own ([`Volume::validate`]),
     /// material indices in range, volume boxes that do not overlap (touching faces are fine),
     /// volumes whose shading the integrator renders (scattering volumes under the path tracer,

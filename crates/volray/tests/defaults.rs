@@ -50,3 +50,29 @@ fn code_and_scene_files_share_the_volume_defaults() {
     assert_eq!(from_file.absorption, in_code.absorption);
     assert_eq!(from_file.scatter, in_code.scatter);
 }
+
+#[test]
+fn the_scene_builder_and_scene_files_share_the_scene_defaults() {
+    let dir = std::env::temp_dir().join(format!("volray-scene-defaults-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("scene.toml");
+    std::fs::write(
+        &file,
+        "[image]\nwidth = 8\nheight = 6\n\n[camera]\nkind = \"perspective\"\n\
+         eye = [0, 0, 5]\nlookat = [0, 0, 0]\n",
+    )
+    .unwrap();
+    let from_file = load_scene(&file).unwrap().scene;
+    std::fs::remove_dir_all(&dir).unwrap();
+    let in_code = volray::scene::Scene::builder(from_file.camera, 8, 6)
+        .build()
+        .unwrap();
+    assert_eq!(in_code.background, from_file.background);
+    assert_eq!(in_code.ambient, from_file.ambient);
+    assert_eq!(in_code.max_depth, from_file.max_depth);
+    assert_eq!(in_code.integrator, from_file.integrator);
+    assert_eq!(
+        format!("{:?}", in_code.environment),
+        format!("{:?}", from_file.environment)
+    );
+}

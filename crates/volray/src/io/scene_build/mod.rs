@@ -12,7 +12,7 @@ use crate::geometry::Shape;
 use crate::light::Light;
 use crate::material::{Material, SurfaceModel};
 use crate::math::{Aabb, Vec3};
-use crate::scene::{Integrator, Object, Scene};
+use crate::scene::{DEFAULT_AMBIENT, DEFAULT_MAX_DEPTH, Integrator, Object, Scene};
 use crate::volume::VolumeShading;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -21,8 +21,6 @@ use std::time::{Duration, Instant};
 pub const DEFAULT_CELL_STEP: f32 = 0.5;
 /// Default vertical field of view in degrees.
 pub const DEFAULT_FOV: f32 = 40.0;
-/// Default number of mirror bounces.
-pub const DEFAULT_MAX_DEPTH: u32 = 5;
 
 /// A scene read from a file, with what the file says about output and how long loading took.
 #[derive(Debug)]
@@ -127,7 +125,7 @@ impl Builder<'_> {
             width: image.width,
             height: image.height,
             background: self.color("image.background", image.background, Rgb::ZERO)?,
-            ambient: self.color("ambient", file.ambient, Rgb::splat(0.1))?,
+            ambient: self.color("ambient", file.ambient, DEFAULT_AMBIENT)?,
             lights,
             materials,
             objects,
