@@ -51,7 +51,27 @@ pub enum Encoding {
 /// into the voxel array, so memory peaks near the voxels' size, not a multiple of it.
 pub fn read_nrrd(path: &Path) -> Result<(VoxelData, Option<Vec3>)> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let mut reader = BufReader::new(file);
+    read_nrrd_from(path, BufReader::new(file))
+}
+
+/// [`read_nrrd`] from a stream (a network socket, an archive member, bytes in memory): the
+/// header, then the attached data, or the detached `data file` it names (relative to `path`'s
+/// folder). `path` names the source in errors.
+///
+/// ```
+/// use std::path::Path;
+/// use volray::io::nrrd::read_nrrd_from;
+/// use volray::volume::VoxelType;
+///
+/// let mut bytes = b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n\n".to_vec();
+/// bytes.extend(0u8..8);
+/// let (data, spacing) = read_nrrd_from(Path::new("memory.nrrd"), &bytes[..])?;
+/// assert_eq!((data.dims(), data.voxel_type(), spacing), ([2, 2, 2], VoxelType::U8, None));
+/// assert_eq!(data.at(1, 1, 1), 7.0);
+/// # Ok::<(), volray::Error>(())
+/// ```
+pub fn read_nrrd_from(path: &Path, reader: impl BufRead) -> Result<(VoxelData, Option<Vec3>)> {
+    let mut reader = reader;
     let header_text = read_header(path, &mut reader)?;
     let header = parse_header(path, &header_text)?;
     checked_volume_bytes(path, header.dims.map(|n| n as u64), header.voxel_type)?;

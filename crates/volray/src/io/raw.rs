@@ -40,7 +40,8 @@ const CHUNK: usize = 1 << 20;
 /// Reads exactly `dims` voxels of `voxel_type` from `reader` and decodes them, without holding
 /// the whole byte stream in memory: u8 data is read straight into the voxel array, other types
 /// through a 1 MiB staging buffer, so peak memory stays near the size of the voxels. A stream
-/// that ends early is reported as truncated. `path` names the source in errors.
+/// that ends early is reported as truncated. `path` names the source in errors. The voxel
+/// count is checked against the memory the process may use before anything is allocated.
 pub fn read_voxels(
     path: &Path,
     reader: &mut impl Read,
@@ -48,6 +49,7 @@ pub fn read_voxels(
     voxel_type: VoxelType,
     endian: Endian,
 ) -> Result<VoxelData> {
+    checked_volume_bytes(path, dims.map(|n| n as u64), voxel_type)?;
     let count = dims.iter().product::<usize>();
     let truncated = |e: std::io::Error| {
         if e.kind() == std::io::ErrorKind::UnexpectedEof {
