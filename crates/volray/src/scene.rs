@@ -156,21 +156,13 @@ impl SceneBuilder {
         self
     }
 
-    /// The scene, or the first invariant it breaks ([`Scene::validate`]; a zero-sized image
-    /// too).
+    /// The scene, or the first invariant it breaks ([`Scene::validate`]).
     pub fn build(mut self) -> Result<Scene> {
         if !self.environment_set {
             self.scene.environment = Environment::Constant(self.scene.background);
         }
-        let scene = self.scene;
-        if scene.width == 0 || scene.height == 0 {
-            return Err(Error::Invalid(format!(
-                "image size {}x{} has no pixels",
-                scene.width, scene.height
-            )));
-        }
-        scene.validate()?;
-        Ok(scene)
+        self.scene.validate()?;
+        Ok(self.scene)
     }
 }
 
@@ -229,12 +221,18 @@ impl Scene {
         }
     }
 
-    /// Checks the invariants the integrator relies on: every volume's own ([`Volume::validate`]),
-    /// material indices in range, volume boxes that do not overlap (touching faces are fine),
-    /// volumes whose shading the integrator renders (scattering volumes under the path tracer,
-    /// the others under ray casting) and at most [`MAX_MIRROR_DEPTH`] mirror bounces. Errors
-    /// name the offending items.
+    /// Checks the invariants the integrator relies on: an image with pixels, every volume's own
+    /// ([`Volume::validate`]), material indices in range, volume boxes that do not overlap
+    /// (touching faces are fine), volumes whose shading the integrator renders (scattering
+    /// volumes under the path tracer, the others under ray casting) and at most
+    /// [`MAX_MIRROR_DEPTH`] mirror bounces. Errors name the offending items.
     pub fn validate(&self) -> Result<()> {
+        if self.width == 0 || self.height == 0 {
+            return Err(Error::Invalid(format!(
+                "image size {}x{} has no pixels",
+                self.width, self.height
+            )));
+        }
         if self.max_depth > MAX_MIRROR_DEPTH {
             return Err(Error::Invalid(format!(
                 "max_depth {} is more than the {MAX_MIRROR_DEPTH} mirror bounces supported",

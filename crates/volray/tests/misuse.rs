@@ -26,6 +26,17 @@ fn unit_lattice() -> Lattice {
     Lattice::new(Aabb::new(Vec3::ZERO, Vec3::ONE), [2, 2, 2]).unwrap()
 }
 
+/// A valid ray-cast scene of one emission-only box.
+fn one_box_scene() -> volray::scene::Scene {
+    ortho_scene(
+        vec![constant_volume(slab(0.0, 1.0), Rgb::ONE, 1.0)],
+        vec![],
+        vec![],
+        Rgb::ZERO,
+        Rgb::ZERO,
+    )
+}
+
 fn bytes() -> VoxelData {
     VoxelData::U8(Grid::new([2, 2, 2], vec![100; 8]).unwrap())
 }
@@ -49,13 +60,7 @@ fn a_volume_with_a_zero_or_invalid_step_is_refused() {
 
 #[test]
 fn a_scene_whose_volume_termination_was_set_out_of_range_is_refused_before_rendering() {
-    let mut scene = ortho_scene(
-        vec![constant_volume(slab(0.0, 1.0), Rgb::ONE, 1.0)],
-        vec![],
-        vec![],
-        Rgb::ZERO,
-        Rgb::ZERO,
-    );
+    let mut scene = one_box_scene();
     for termination in [0.0, -1.0, 1.5, f32::NAN] {
         scene.volumes[0].termination = termination;
         let err = scene.validate().unwrap_err().to_string();
@@ -109,13 +114,7 @@ fn data_of_other_dims_than_the_lattice_is_refused() {
 
 #[test]
 fn the_integrator_and_the_volumes_shading_must_agree() {
-    let mut scene = ortho_scene(
-        vec![constant_volume(slab(0.0, 1.0), Rgb::ONE, 1.0)],
-        vec![],
-        vec![],
-        Rgb::ZERO,
-        Rgb::ZERO,
-    );
+    let mut scene = one_box_scene();
     assert!(!scene.is_path_traced() && scene.path_settings().is_none());
     // A scattering volume in a ray-cast scene.
     scene.volumes[0].shading = VolumeShading::Scatter;

@@ -138,12 +138,8 @@ pub fn render_into(
     on_pass: &mut dyn FnMut(&Image, u32) -> Result<()>,
     cancel: &Cancel,
 ) -> Result<RenderStats> {
+    scene.validate()?;
     let (width, height) = (scene.width, scene.height);
-    if width == 0 || height == 0 {
-        return Err(Error::Invalid(format!(
-            "image size {width}x{height} has no pixels"
-        )));
-    }
     if (image.width(), image.height()) != (width, height) {
         return Err(Error::Invalid(format!(
             "the image is {}x{} pixels but the scene renders {width}x{height}",
@@ -159,7 +155,6 @@ pub fn render_into(
         .num_threads(options.threads)
         .build()
         .map_err(|e| Error::Invalid(format!("cannot start render threads: {e}")))?;
-    scene.validate()?;
     let grid_stats = pool.install(|| build_light_grids(scene, options.accel, cache));
     let ctx = TraceContext::new(scene, options.accel, cache);
     if scene.is_path_traced() {

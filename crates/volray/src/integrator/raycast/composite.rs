@@ -32,6 +32,16 @@ pub fn march(input: &MarchInput, acc: &mut Composite, stats: &mut RayStats) -> b
         accel: input.ctx.accel,
         avx: input.ctx.avx,
     };
+    composite_walk(&walk, input, acc, stats)
+}
+
+/// `walk` into the composite sink of the volume's kind (lit or unlit).
+fn composite_walk(
+    walk: &Walk,
+    input: &MarchInput,
+    acc: &mut Composite,
+    stats: &mut RayStats,
+) -> bool {
     with_grid!(&input.volume.data, grid => {
         if input.volume.shading.is_lit() {
             walk.run(grid, &mut CompositeSink::<true>::new(input, acc, stats))
@@ -87,7 +97,7 @@ impl<const LIT: bool> Sink for CompositeSink<'_, LIT> {
         if alpha == 0.0 {
             return false;
         }
-        let shaded = if volume.shading.is_lit() {
+        let shaded = if LIT {
             let g = sampler::gradient(grid, l, volume.lattice.cellsize());
             self.input.shade(color, g, p, self.stats)
         } else {
@@ -129,7 +139,9 @@ impl<const LIT: bool> Sink for CompositeSink<'_, LIT> {
     }
 }
 
-/// The composite sink over one run of packets.
+/// The composite sink over one run of packets. `volume`, `ray` and `lights` repeat what
+/// `input` leads to, taken once per run so that the packet loop does not follow the pointers
+/// for each packet.
 pub(super) struct CompositeRun<'r, const LIT: bool> {
     input: &'r MarchInput<'r>,
     /// The compositing state and the counters over the run, as values: the loop then keeps them
@@ -269,11 +281,7 @@ mod tests {
     use crate::simd::Avx2;
 
     /// One segment marched with the portable kernels and with the AVX2 kernels.
-    fn march_both<T: Voxel>(
-        token: Avx2,
-        input: &MarchInput,
-        grid: &Grid<T>,
-    ) -> [(Composite, RayStats); 2] {
+    fn march_both(token: Avx2, input: &MarchInput) -> [(Composite, RayStats); 2] {
         let mut out = [(Composite::default(), RayStats::default()); 2];
         for (avx, (acc, stats)) in [None, Some(token)].into_iter().zip(out.iter_mut()) {
             let walk = Walk {
@@ -283,11 +291,7 @@ mod tests {
                 accel: Accel::ALL,
                 avx,
             };
-            if input.volume.shading.is_lit() {
-                walk.run(grid, &mut CompositeSink::<true>::new(input, acc, stats));
-            } else {
-                walk.run(grid, &mut CompositeSink::<false>::new(input, acc, stats));
-            }
+            composite_walk(&walk, input, acc, stats);
         }
         out
     }
@@ -322,8 +326,7 @@ mod tests {
                                 segment,
                                 ctx: &ctx,
                             };
-                            let [portable, avx] =
-                                with_grid!(&volume.data, grid => march_both(token, &input, grid));
+                            let [portable, avx] = march_both(token, &input);
                             assert_eq!(portable, avx, "{name}: pixel ({i}, {j})");
                             marched += usize::from(portable.1.volume_samples > 0);
                         }
