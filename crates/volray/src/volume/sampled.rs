@@ -94,11 +94,7 @@ impl Volume {
             StepSize::World(w) => w,
         };
         check_step(world_step)?;
-        if !(density_scale.is_finite() && density_scale >= 0.0) {
-            return Err(Error::Invalid(format!(
-                "density_scale must be a number >= 0, got {density_scale}"
-            )));
-        }
+        check_density_scale(density_scale)?;
         let rescaled = transfer.rescale(density_scale * world_step);
         let table = TransferTable::new(&rescaled);
         let mut macrocells = MacrocellGrid::build(&data, MACROCELL_CELLS);
@@ -187,11 +183,7 @@ impl Volume {
     /// Sets the attenuation multiplier and rebuilds what depends on it; errors (leaving the
     /// volume unchanged) unless it is finite and non-negative.
     pub fn set_density_scale(&mut self, density_scale: f32) -> Result<()> {
-        if !(density_scale.is_finite() && density_scale >= 0.0) {
-            return Err(Error::Invalid(format!(
-                "density_scale must be a number >= 0, got {density_scale}"
-            )));
-        }
+        check_density_scale(density_scale)?;
         self.density_scale = density_scale;
         self.set_transfer(self.transfer.clone());
         Ok(())
@@ -254,6 +246,17 @@ impl Volume {
 /// The opacity at which a march stops unless a volume says otherwise (in code and in scene
 /// files).
 pub const DEFAULT_TERMINATION: f32 = 0.999;
+
+/// Errors unless `density_scale` is a finite number >= 0.
+fn check_density_scale(density_scale: f32) -> Result<()> {
+    if density_scale.is_finite() && density_scale >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::Invalid(format!(
+            "density_scale must be a number >= 0, got {density_scale}"
+        )))
+    }
+}
 
 /// Errors unless `world_step` is a positive finite distance.
 fn check_step(world_step: f32) -> Result<()> {
