@@ -176,7 +176,7 @@ impl Walk<'_> {
         let step = volume.world_step;
         let lattice = &volume.lattice;
         let l_origin = lattice.lattice_from_world(self.ray.origin);
-        let dl = self.ray.dir * step / lattice.cellsize();
+        let dl = lattice.lattice_step(self.ray.dir * step);
         let mut k = first_sample(t0, step);
         // Cell occupancy is tested when skipping is on and the bits cover this grid (they are
         // built for it, so they do; the check is what makes the unchecked test below sound).

@@ -212,4 +212,29 @@ pub struct VolumeDesc {
     pub albedo: Option<AlbedoDesc>,
     pub g: Option<f32>,
     pub emission: Option<f32>,
+    pub transform: Option<TransformDesc>,
+}
+
+/// `transform = { translate = [..], rotate = { axis = [..], degrees = .. }, scale = .. }`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransformDesc {
+    pub translate: Option<Vec3Desc>,
+    pub rotate: Option<RotateDesc>,
+    pub scale: Option<ScaleDesc>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RotateDesc {
+    pub axis: Vec3Desc,
+    pub degrees: f32,
+}
+
+/// `scale = 2.0` or `scale = [1.0, 2.0, 1.0]`.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub enum ScaleDesc {
+    Uniform(f32),
+    PerAxis(Vec3Desc),
 }

@@ -20,6 +20,7 @@ pub use classify::transfer_table::{TABLE_SIZE, TransferTable};
 pub(crate) use data::grid::Narrow;
 pub use data::grid::{Grid, Voxel, VoxelData, VoxelType};
 pub use data::lattice::Lattice;
+pub use data::transform::Transform;
 pub use data::stats::VolumeStats;
 pub use data::{hypertexture, procedural};
 pub use medium::phase::HenyeyGreenstein;

@@ -209,7 +209,7 @@ impl Volume {
             .update_majorants(&self.transfer, self.density_scale);
     }
 
-    /// The world box.
+    /// The world box around the volume (the volume's own box when it is axis-aligned).
     #[must_use]
     pub fn bounds(&self) -> Aabb {
         self.lattice.bounds()
@@ -219,7 +219,8 @@ impl Volume {
     /// plane. The kept set is convex (a box cut by half-spaces), so this is one interval.
     #[must_use]
     pub fn ray_interval(&self, ray: &Ray, range: Interval) -> Interval {
-        let mut out = self.bounds().clip(ray, range);
+        let lattice = &self.lattice;
+        let mut out = lattice.local_bounds().clip(&lattice.local_ray(ray), range);
         for plane in &self.clip {
             if out.is_empty() {
                 break;

@@ -98,7 +98,8 @@ impl<const LIT: bool> Sink for CompositeSink<'_, LIT> {
             return false;
         }
         let shaded = if LIT {
-            let g = sampler::gradient(grid, l, volume.lattice.cellsize());
+            let lattice = &volume.lattice;
+            let g = lattice.world_from_local(sampler::gradient(grid, l, lattice.cellsize()));
             self.input.shade(color, g, p, self.stats)
         } else {
             color
@@ -184,7 +185,7 @@ impl<const LIT: bool> PacketRun for CompositeRun<'_, LIT> {
         if LIT {
             let lights = self.lights;
             // Shade the whole packet at once (vector code); transparent lanes are ignored below.
-            let g = sampler.gradients(isa, cells);
+            let g = volume.lattice.world_from_local_lanes(sampler.gradients(isa, cells));
             let mut p = [[0.0f32; LANES]; 3];
             if self.needs_positions {
                 let step = volume.world_step;

@@ -8,7 +8,7 @@ use crate::color::Rgb;
 use crate::integrator::transmittance::transmittance;
 use crate::integrator::{Accel, RayStats};
 use crate::light::Light;
-use crate::math::{Aabb, Interval, Ray, Vec3};
+use crate::math::{Aabb, Interval, Mat3, Ray, Vec3};
 use crate::scene::Scene;
 use crate::volume::{ShadowMethod, Volume, VolumeShading};
 use std::hash::{DefaultHasher, Hash, Hasher};
@@ -253,8 +253,19 @@ fn can_be_read(volume: &Volume, q: Vec3, cell: Vec3) -> bool {
         }
     }
     let m = &volume.macrocells;
-    let size = volume.lattice.cellsize() * m.cells() as f32;
-    let origin = volume.lattice.bounds().min;
+    // In the lattice's frame, where macrocells are boxes: the world box `q +- half` there lies
+    // within `q' +- |R^T| half`.
+    let lattice = &volume.lattice;
+    let size = lattice.cellsize() * m.cells() as f32;
+    let origin = lattice.local_bounds().min;
+    let (q, half) = match lattice.rotation() {
+        None => (q, half),
+        Some(r) => {
+            let t = r.transpose();
+            let abs = Mat3::from_cols(t.x_axis.abs(), t.y_axis.abs(), t.z_axis.abs());
+            (t * q, abs * half)
+        }
+    };
     let lo = ((q - half - origin) / size).floor();
     let hi = ((q + half - origin) / size).floor();
     let range = |axis: usize| {

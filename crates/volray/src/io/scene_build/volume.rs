@@ -7,10 +7,11 @@ use crate::io::memory::checked_volume_bytes;
 use crate::io::raw::Endian;
 use crate::io::scene_file::*;
 use crate::io::volume_file::{RawLayout, load_volume};
-use crate::math::{Aabb, Vec3};
+use crate::math::{Aabb, Mat3, Vec3};
 use crate::volume::{
     Albedo, ClipPlane, Lattice, PhongParams, ScatterParams, ShadowMethod, StepSize,
-    TransferFunction, Volume, VolumeShading, VoxelData, VoxelType, hypertexture::Hypertexture,
+    TransferFunction, Transform, Volume, VolumeShading, VoxelData, VoxelType,
+    hypertexture::Hypertexture,
     preset,
 };
 
@@ -39,6 +40,12 @@ impl Builder<'_> {
         let dims = data.dims();
         let lattice = Lattice::new(bounds, dims)
             .ok_or_else(|| self.err(key("max"), "the volume box is flat"))?;
+        let lattice = match &v.transform {
+            None => lattice,
+            Some(t) => lattice
+                .transformed(&self.transform(i, t)?)
+                .map_err(|e| self.err(key("transform"), e.to_string()))?,
+        };
         let range = data.value_range().unwrap_or((0.0, 1.0));
         let transfer = self.transfer(i, &v.colormap, range)?;
         if v.cell_step.is_some() && v.world_step.is_some() {
@@ -311,6 +318,42 @@ impl Builder<'_> {
                 Ok(Aabb::new(center - 0.5 * extent, center + 0.5 * extent))
             }
         }
+    }
+
+    /// `transform = { translate, rotate = { axis, degrees }, scale }`, each part optional.
+    fn transform(&self, i: usize, t: &TransformDesc) -> Result<Transform> {
+        let key = |k: &str| format!("volume[{i}].transform.{k}");
+        let d = Transform::default();
+        let translate = match t.translate {
+            Some(v) => self.vec3(&key("translate"), v)?,
+            None => d.translate,
+        };
+        let rotate = match &t.rotate {
+            None => d.rotate,
+            Some(r) => {
+                let axis = self.vec3(&key("rotate.axis"), r.axis)?;
+                if axis.length() == 0.0 || !axis.length().is_finite() {
+                    return Err(self.err(key("rotate.axis"), "must be a non-zero direction"));
+                }
+                if !r.degrees.is_finite() {
+                    return Err(self.err(key("rotate.degrees"), "must be a finite angle"));
+                }
+                Mat3::from_axis_angle(axis.normalize(), r.degrees.to_radians())
+            }
+        };
+        let scale = match t.scale {
+            None => d.scale,
+            Some(ScaleDesc::Uniform(s)) => Vec3::splat(s),
+            Some(ScaleDesc::PerAxis(s)) => self.vec3(&key("scale"), s)?,
+        };
+        if !(scale.is_finite() && scale.min_element() > 0.0) {
+            return Err(self.err(key("scale"), "must be positive and finite on every axis"));
+        }
+        Ok(Transform {
+            translate,
+            rotate,
+            scale,
+        })
     }
 
     /// A preset name (no `/` or `.` in it) or a colormap file relative to the scene.

@@ -41,8 +41,11 @@ impl MacrocellIter {
     /// The iterator over `segment` (already clipped to the volume box) of `ray`.
     #[must_use]
     pub fn new(grid: &MacrocellGrid, lattice: &Lattice, ray: &Ray, segment: Interval) -> Self {
+        // The walk is in the lattice's frame, where macrocells are axis-aligned boxes; `t` is
+        // the same there.
+        let ray = &lattice.local_ray(ray);
         let size = lattice.cellsize() * grid.cells() as f32;
-        let origin = lattice.bounds().min;
+        let origin = lattice.local_bounds().min;
         let dims = grid.dims();
         let start = (ray.at(segment.min) - origin) / size;
         let mut it = MacrocellIter {
