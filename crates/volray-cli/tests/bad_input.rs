@@ -229,7 +229,7 @@ fn io_errors_print_their_cause_once() {
 }
 
 #[test]
-fn issue_4_light_and_scattering_keys_are_checked() {
+fn light_and_scattering_keys_are_checked() {
     let with = |extra: &str| {
         GOOD_SCENE.replace(
             "colormap = \"grey\"",
@@ -371,5 +371,59 @@ fn too_many_mirror_bounces_are_refused() {
         &format!("max_depth = 1000000\n{GOOD_SCENE}"),
         |_| {},
         &["max_depth", "64"],
+    );
+}
+
+#[test]
+fn placement_and_transform_keys_are_checked() {
+    let with = |extra: &str| {
+        GOOD_SCENE.replace(
+            "colormap = \"grey\"",
+            &format!("colormap = \"grey\"\n{extra}"),
+        )
+    };
+    assert_refused(
+        "zero-axis",
+        &with("transform = { rotate = { axis = [0.0, 0.0, 0.0], degrees = 30 } }"),
+        |_| {},
+        &["volume[0].transform.rotate.axis"],
+    );
+    assert_refused(
+        "negative-scale",
+        &with("transform = { scale = -1.0 }"),
+        |_| {},
+        &["volume[0].transform.scale"],
+    );
+    assert_refused(
+        "unknown-transform-key",
+        &with("transform = { spin = 3.0 }"),
+        |_| {},
+        &["scene.toml:", "unknown field `spin`"],
+    );
+    assert_refused(
+        "file-placement-and-box",
+        &with("placement = \"file\"\ncenter = [1.0, 0.0, 0.0]"),
+        |_| {},
+        &["volume[0].center"],
+    );
+    let sheared = |dir: &Path| {
+        let mut f = b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 4 4 4\nencoding: raw\nspace directions: (1,0,0) (0.5,1,0) (0,0,1)\n\n".to_vec();
+        f.extend([9u8; 64]);
+        std::fs::write(dir.join("sheared.nrrd"), f).unwrap();
+    };
+    let nrrd_scene = GOOD_SCENE
+        .replace(
+            "data = \"v.raw\"\ndims = [4, 4, 4]\ntype = \"u8\"\n",
+            "data = \"sheared.nrrd\"\n",
+        )
+        .replace(
+            "colormap = \"grey\"",
+            "colormap = \"grey\"\nplacement = \"file\"",
+        );
+    assert_refused(
+        "sheared-file",
+        &nrrd_scene,
+        sheared,
+        &["volume[0].placement", "sheared.nrrd", "not orthogonal"],
     );
 }

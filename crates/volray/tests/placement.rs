@@ -66,7 +66,11 @@ fn compare(a: &Image, b: &Image) -> (f32, f32) {
         .zip(b.pixels())
         .map(|(p, q)| (*p - *q).abs().max_element())
         .fold(0.0, f32::max);
-    let brightest = a.pixels().iter().map(|p| p.max_element()).fold(0.0, f32::max);
+    let brightest = a
+        .pixels()
+        .iter()
+        .map(|p| p.max_element())
+        .fold(0.0, f32::max);
     (diff, brightest)
 }
 
@@ -93,12 +97,17 @@ fn turning_the_volume_camera_and_lights_together_leaves_the_image_unchanged() {
         let upright = scene(volume(cube(), data.clone(), shading), Mat3::IDENTITY);
         let oriented = scene(volume(turned, data, shading), r);
         for accel in [Accel::ALL, Accel::REFERENCE] {
-            let (diff, brightest) =
-                compare(&render_with(&upright, accel), &render_with(&oriented, accel));
+            let (diff, brightest) = compare(
+                &render_with(&upright, accel),
+                &render_with(&oriented, accel),
+            );
             assert!(brightest > 0.1, "{shading:?}: nearly black ({brightest})");
             // Positions along each ray agree to float rounding; a sample on the edge of a
             // transfer-function step may fall either side of it.
-            assert!(diff <= 2.0 / 255.0, "{shading:?}, {accel:?}: differs by {diff}");
+            assert!(
+                diff <= 2.0 / 255.0,
+                "{shading:?}, {accel:?}: differs by {diff}"
+            );
         }
     }
 }
@@ -159,9 +168,7 @@ fn ratio_tracking_through_a_turned_medium_matches_the_upright_one() {
             let mut rng = Rng::new(i as u64, 7);
             let mut stats = RayStats::default();
             (0..16)
-                .map(|_| {
-                    ratio_track(v, ray, segment, MajorantKind::Local, &mut rng, &mut stats)
-                })
+                .map(|_| ratio_track(v, ray, segment, MajorantKind::Local, &mut rng, &mut stats))
                 .sum::<f32>()
                 / 16.0
         };
@@ -170,4 +177,45 @@ fn ratio_tracking_through_a_turned_medium_matches_the_upright_one() {
         attenuated += usize::from(a < 0.95);
     }
     assert!(attenuated > 16, "only {attenuated} rays were attenuated");
+}
+
+/// A scene file in a fresh folder with `files` beside it, loaded.
+fn load(name: &str, scene: &str, files: &[(&str, &[u8])]) -> volray::Result<Scene> {
+    let dir = std::env::temp_dir().join(format!("volray-placement-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (file, bytes) in files {
+        std::fs::write(dir.join(file), bytes).unwrap();
+    }
+    std::fs::write(dir.join("scene.toml"), scene).unwrap();
+    volray::io::load_scene(&dir.join("scene.toml")).map(|l| l.scene)
+}
+
+const VIEW: &str = "[image]\nwidth = 8\nheight = 8\n[camera]\nkind = \"perspective\"\neye = [0.0, -40.0, 0.0]\nlookat = [0.0, 0.0, 0.0]\nup = [0.0, 0.0, 1.0]\n";
+
+#[test]
+fn scene_files_place_volumes_where_the_file_says_then_transform_them() {
+    // An LPS header: origin (10, -20, 5), index i along -y (LPS) by 0.5, j along +x by 2.
+    let mut nrrd = b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 3 3 3\nencoding: raw\nspace: left-posterior-superior\nspace origin: (10,-20,5)\nspace directions: (0,-0.5,0) (2,0,0) (0,0,3)\n\n".to_vec();
+    nrrd.extend(0u8..27);
+    let volume = "[[volume]]\ndata = \"v.nrrd\"\ncolormap = \"grey\"\nplacement = \"file\"\n";
+    let scene = load("file", &format!("{VIEW}{volume}"), &[("v.nrrd", &nrrd)]).unwrap();
+    let lattice = scene.volumes[0].lattice();
+    // In RAS: x and y negated.
+    assert!((lattice.origin() - Vec3::new(-10.0, 20.0, 5.0)).length() < 1e-5);
+    let axes = lattice.axes();
+    for (a, e) in axes.iter().zip([
+        Vec3::new(0.0, 0.5, 0.0),
+        Vec3::new(-2.0, 0.0, 0.0),
+        Vec3::new(0.0, 0.0, 3.0),
+    ]) {
+        assert!((*a - e).length() < 1e-5, "{a} != {e}");
+    }
+    // Then moved: turned a quarter about z and lifted.
+    let moved = format!(
+        "{VIEW}{volume}transform = {{ rotate = {{ axis = [0.0, 0.0, 1.0], degrees = 90 }}, translate = [0.0, 0.0, 1.0] }}\n"
+    );
+    let scene = load("moved", &moved, &[("v.nrrd", &nrrd)]).unwrap();
+    let lattice = scene.volumes[0].lattice();
+    assert!((lattice.origin() - Vec3::new(-20.0, -10.0, 6.0)).length() < 1e-4);
+    assert!((lattice.axes()[1] - Vec3::new(0.0, -2.0, 0.0)).length() < 1e-5);
 }

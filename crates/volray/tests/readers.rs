@@ -53,6 +53,13 @@ fn nifti_gz_files() {
     assert_eq!(mni.data.dims(), [197, 233, 189]);
     let (lo, hi) = mni.data.value_range().unwrap();
     assert!(lo >= 0.0 && hi <= 255.0 && hi > 100.0, "{lo} {hi}");
+    // The README: a 1 mm RAS sform (code 2) with voxel 0 at (-98, -134, -72) mm.
+    let placement = mni.placement.expect("the MNI template has an sform");
+    assert_eq!(placement.origin, Vec3::new(-98.0, -134.0, -72.0));
+    assert_eq!(placement.axes, [Vec3::X, Vec3::Y, Vec3::Z]);
+    let lattice = mni.file_lattice().unwrap();
+    assert!(lattice.is_axis_aligned());
+    assert_eq!(lattice.bounds().max, Vec3::new(98.0, 98.0, 116.0));
 }
 
 #[test]
@@ -130,6 +137,10 @@ fn nanovdb_teapot_cloud_none_and_zip_give_the_same_grid() {
         "{}",
         none.origin
     );
+    let loaded = load_volume(&dir.join("teapot_cloud_codec-none.nvdb"), None).unwrap();
+    let lattice = loaded.file_lattice().unwrap();
+    assert!((lattice.origin() - none.origin).length() < 1e-6);
+    assert!((lattice.cellsize() - none.voxel_size).length() < 1e-9);
     let VoxelData::F32(a) = &none.data else {
         panic!("float grid")
     };

@@ -4,19 +4,22 @@
 //! are streamed from `vox_offset`. Data with a
 //! scaling (`scl_slope` not 0 or 1, or `scl_inter` not 0) is converted to f32 with the scaling
 //! applied; unscaled data keeps its native type. Spacing comes from `pixdim[1..4]`; the
-//! orientation (qform/sform) is not used: voxel (0,0,0) is at the box's `min` corner.
+//! placement (NIfTI's world is RAS+, volray's frame for files) from the sform when its code is
+//! set, else from the qform (quaternion, offset, `pixdim` and the `qfac` sign in `pixdim[0]`),
+//! as nibabel chooses; a file with neither has none.
 
 use super::memory::checked_volume_bytes;
 use super::raw::{Endian, read_voxels};
+use super::volume_file::{FilePlacement, LoadedVolume};
 use crate::error::{Error, Result};
-use crate::math::Vec3;
+use crate::math::{Mat3, Quat, Vec3};
 use crate::volume::{Grid, VoxelData, VoxelType};
 use nifti::{NiftiHeader, NiftiType};
 use std::io::Read;
 use std::path::Path;
 
-/// Reads a NIfTI-1 volume: voxels and spacing.
-pub fn read_nifti(path: &Path) -> Result<(VoxelData, Option<Vec3>)> {
+/// Reads a NIfTI-1 volume: voxels, spacing and placement.
+pub fn read_nifti(path: &Path) -> Result<LoadedVolume> {
     let nifti_err = |e: nifti::NiftiError| match e {
         nifti::NiftiError::Io(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => Error::data(
             path,
@@ -55,10 +58,43 @@ pub fn read_nifti(path: &Path) -> Result<(VoxelData, Option<Vec3>)> {
     let spacing = Vec3::new(header.pixdim[1], header.pixdim[2], header.pixdim[3]);
     let spacing = (spacing.is_finite() && spacing.min_element() > 0.0).then_some(spacing);
     let (slope, inter) = (header.scl_slope, header.scl_inter);
-    if slope != 0.0 && (slope != 1.0 || inter != 0.0) && slope.is_finite() && inter.is_finite() {
-        return Ok((scaled(&data, slope, inter)?, spacing));
-    }
-    Ok((data, spacing))
+    let data =
+        if slope != 0.0 && (slope != 1.0 || inter != 0.0) && slope.is_finite() && inter.is_finite()
+        {
+            scaled(&data, slope, inter)?
+        } else {
+            data
+        };
+    Ok(LoadedVolume {
+        data,
+        spacing,
+        placement: placement(&header),
+    })
+}
+
+/// The index-to-world map of the header: the sform when `sform_code` is set, else the qform
+/// when `qform_code` is; `None` when neither is, or its numbers are not finite.
+fn placement(h: &NiftiHeader) -> Option<FilePlacement> {
+    let p = if h.sform_code > 0 {
+        let rows = [h.srow_x, h.srow_y, h.srow_z];
+        FilePlacement {
+            origin: Vec3::new(rows[0][3], rows[1][3], rows[2][3]),
+            axes: [0, 1, 2].map(|a| Vec3::new(rows[0][a], rows[1][a], rows[2][a])),
+        }
+    } else if h.qform_code > 0 {
+        let (b, c, d) = (h.quatern_b, h.quatern_c, h.quatern_d);
+        let a = (1.0 - (b * b + c * c + d * d)).max(0.0).sqrt();
+        let r = Mat3::from_quat(Quat::from_xyzw(b, c, d, a).normalize());
+        let qfac = if h.pixdim[0] < 0.0 { -1.0 } else { 1.0 };
+        let scale = [h.pixdim[1], h.pixdim[2], h.pixdim[3] * qfac];
+        FilePlacement {
+            origin: Vec3::new(h.quatern_x, h.quatern_y, h.quatern_z),
+            axes: [0, 1, 2].map(|i| r.col(i) * scale[i]),
+        }
+    } else {
+        return None;
+    };
+    (p.origin.is_finite() && p.axes.iter().all(|a| a.is_finite())).then_some(p)
 }
 
 /// Dims and voxel type from the header; only 3D scalar volumes (extra dims of size 1 allowed).
@@ -107,4 +143,62 @@ fn scaled(data: &VoxelData, slope: f32, inter: f32) -> Result<VoxelData> {
         }
     }
     Ok(VoxelData::F32(Grid::new([nx, ny, nz], out)?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: Vec3, b: Vec3) -> bool {
+        (a - b).length() < 1e-6
+    }
+
+    #[test]
+    fn the_qform_gives_rotation_spacing_and_the_qfac_flip() {
+        // A quarter turn about z, spacing (2, 3, 4), qfac -1 (the third axis mirrored).
+        let h = NiftiHeader {
+            qform_code: 1,
+            sform_code: 0,
+            quatern_d: std::f32::consts::FRAC_1_SQRT_2,
+            quatern_x: 5.0,
+            quatern_y: -6.0,
+            quatern_z: 7.0,
+            pixdim: [-1.0, 2.0, 3.0, 4.0, 1.0, 1.0, 1.0, 1.0],
+            ..NiftiHeader::default()
+        };
+        let p = placement(&h).unwrap();
+        assert_eq!(p.origin, Vec3::new(5.0, -6.0, 7.0));
+        let expected = [
+            Vec3::new(0.0, 2.0, 0.0),
+            Vec3::new(-3.0, 0.0, 0.0),
+            Vec3::new(0.0, 0.0, -4.0),
+        ];
+        for (a, e) in p.axes.iter().zip(expected) {
+            assert!(close(*a, e), "{a} != {e}");
+        }
+    }
+
+    #[test]
+    fn the_sform_wins_over_the_qform_and_neither_gives_none() {
+        let h = NiftiHeader {
+            qform_code: 1,
+            sform_code: 2,
+            srow_x: [0.0, 0.0, 1.5, -10.0],
+            srow_y: [1.0, 0.0, 0.0, 20.0],
+            srow_z: [0.0, -2.0, 0.0, 30.0],
+            ..NiftiHeader::default()
+        };
+        let p = placement(&h).unwrap();
+        assert_eq!(p.origin, Vec3::new(-10.0, 20.0, 30.0));
+        assert_eq!(
+            p.axes,
+            [Vec3::Y, Vec3::new(0.0, 0.0, -2.0), Vec3::new(1.5, 0.0, 0.0)]
+        );
+        let none = NiftiHeader {
+            qform_code: 0,
+            sform_code: 0,
+            ..NiftiHeader::default()
+        };
+        assert_eq!(placement(&none), None);
+    }
 }

@@ -2,13 +2,14 @@
 //! `.nhdr` headers, raw, gzip and ascii encodings, 3D scalar data.
 //!
 //! Supported fields: `type`, `dimension` (3), `sizes`, `endian`, `encoding`, `spacings`,
-//! `space directions` (their lengths give the spacing; the directions' orientation is not used),
-//! `data file` / `datafile` (a single file, relative to the header's folder), `line skip`,
-//! `byte skip`. Other fields (`space`, `space origin`, `kinds`, `units`, ...) and `key:=value`
+//! `space`, `space origin` and `space directions` (the placement, in volray's RAS+ world frame:
+//! see [`FilePlacement`]), `data file` / `datafile` (a single file, relative to the header's
+//! folder), `line skip`, `byte skip`. Other fields (`kinds`, `units`, ...) and `key:=value`
 //! pairs are accepted and ignored.
 
 use super::memory::checked_volume_bytes;
 use super::raw::{Endian, read_voxels};
+use super::volume_file::{FilePlacement, LoadedVolume};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::volume::{Grid, VoxelData, VoxelType};
@@ -28,6 +29,8 @@ pub struct NrrdHeader {
     pub encoding: Encoding,
     /// Voxel spacing, if given.
     pub spacing: Option<Vec3>,
+    /// The placement, when `space directions` are given.
+    pub placement: Option<FilePlacement>,
     /// Detached data file, resolved against the header's folder.
     pub data_file: Option<PathBuf>,
     /// Lines to skip in the data file before the data.
@@ -47,9 +50,9 @@ pub enum Encoding {
     Ascii,
 }
 
-/// Reads a `.nrrd` or `.nhdr` file: voxels and spacing. The data is streamed (raw and gzip)
-/// into the voxel array, so memory peaks near the voxels' size, not a multiple of it.
-pub fn read_nrrd(path: &Path) -> Result<(VoxelData, Option<Vec3>)> {
+/// Reads a `.nrrd` or `.nhdr` file: voxels, spacing and placement. The data is streamed (raw
+/// and gzip) into the voxel array, so memory peaks near the voxels' size, not a multiple of it.
+pub fn read_nrrd(path: &Path) -> Result<LoadedVolume> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     read_nrrd_from(path, BufReader::new(file))
 }
@@ -65,12 +68,13 @@ pub fn read_nrrd(path: &Path) -> Result<(VoxelData, Option<Vec3>)> {
 ///
 /// let mut bytes = b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n\n".to_vec();
 /// bytes.extend(0u8..8);
-/// let (data, spacing) = read_nrrd_from(Path::new("memory.nrrd"), &bytes[..])?;
-/// assert_eq!((data.dims(), data.voxel_type(), spacing), ([2, 2, 2], VoxelType::U8, None));
+/// let loaded = read_nrrd_from(Path::new("memory.nrrd"), &bytes[..])?;
+/// let data = &loaded.data;
+/// assert_eq!((data.dims(), data.voxel_type(), loaded.spacing), ([2, 2, 2], VoxelType::U8, None));
 /// assert_eq!(data.at(1, 1, 1), 7.0);
 /// # Ok::<(), volray::Error>(())
 /// ```
-pub fn read_nrrd_from(path: &Path, reader: impl BufRead) -> Result<(VoxelData, Option<Vec3>)> {
+pub fn read_nrrd_from(path: &Path, reader: impl BufRead) -> Result<LoadedVolume> {
     let mut reader = reader;
     let header_text = read_header(path, &mut reader)?;
     let header = parse_header(path, &header_text)?;
@@ -112,7 +116,11 @@ pub fn read_nrrd_from(path: &Path, reader: impl BufRead) -> Result<(VoxelData, O
             ascii(&data_path, &header, &text)?
         }
     };
-    Ok((voxels, header.spacing))
+    Ok(LoadedVolume {
+        data: voxels,
+        spacing: header.spacing,
+        placement: header.placement,
+    })
 }
 
 /// Longest header accepted: a binary file mistaken for NRRD fails fast instead of being read
@@ -216,8 +224,56 @@ fn parse_header(path: &Path, text: &str) -> Result<NrrdHeader> {
             "multi-byte binary data needs an `endian` field".into(),
         ));
     }
-    let spacing =
-        parse_spacing(&get("spacings"), &get("space directions")).map_err(|(l, m)| err(l, m))?;
+    let directions = match get("space directions") {
+        None => None,
+        Some((line, s)) => Some(parse_directions(s).ok_or_else(|| {
+            err(
+                line,
+                format!("space directions `{s}`: expected 3 vectors like (1,0,0)"),
+            )
+        })?),
+    };
+    let spacing = match get("spacings") {
+        Some((line, s)) => Some(
+            parse_numbers::<f32>(s)
+                .filter(|v| v.len() == 3)
+                .ok_or_else(|| err(line, format!("spacings `{s}`: expected 3 numbers")))?,
+        )
+        .map(|v| Vec3::new(v[0], v[1], v[2])),
+        None => directions.map(|d| Vec3::new(d[0].length(), d[1].length(), d[2].length())),
+    }
+    .filter(|s| s.is_finite() && s.min_element() > 0.0);
+    let placement = match directions {
+        None => None,
+        Some(axes) => {
+            let origin = match get("space origin") {
+                None => Vec3::ZERO,
+                Some((line, s)) => parse_vector(s).ok_or_else(|| {
+                    err(
+                        line,
+                        format!("space origin `{s}`: expected a vector like (0,0,0)"),
+                    )
+                })?,
+            };
+            let to_ras = match get("space") {
+                None => Vec3::ONE,
+                Some((line, s)) => space_to_ras(s).ok_or_else(|| {
+                    err(
+                        line,
+                        format!(
+                            "space `{s}` is not a 3D space (right-anterior-superior, \
+                             left-posterior-superior, left-anterior-superior, scanner-xyz, \
+                             3D-right-handed, 3D-left-handed, or their initials)"
+                        ),
+                    )
+                })?,
+            };
+            Some(FilePlacement {
+                origin: origin * to_ras,
+                axes: axes.map(|a| a * to_ras),
+            })
+        }
+    };
     let data_file = match get("data file").or(get("datafile")) {
         None => None,
         Some((line, f)) if f.starts_with("LIST") || f.split_whitespace().count() > 1 => {
@@ -245,6 +301,7 @@ fn parse_header(path: &Path, text: &str) -> Result<NrrdHeader> {
         endian,
         encoding,
         spacing,
+        placement,
         data_file,
         line_skip: skip_field("line skip", "lineskip")?,
         byte_skip: skip_field("byte skip", "byteskip")?,
@@ -273,45 +330,37 @@ fn parse_numbers<T: std::str::FromStr>(s: &str) -> Option<Vec<T>> {
     s.split_whitespace().map(|t| t.parse().ok()).collect()
 }
 
-/// Spacing from `spacings` or from the lengths of `space directions` vectors `(x,y,z)`.
-fn parse_spacing(
-    spacings: &Option<(usize, &str)>,
-    directions: &Option<(usize, &str)>,
-) -> Result<Option<Vec3>, (usize, String)> {
-    if let Some((line, s)) = spacings {
-        let v = parse_numbers::<f32>(s)
-            .filter(|v| v.len() == 3)
-            .ok_or((*line, format!("spacings `{s}`: expected 3 numbers")))?;
-        return Ok(
-            Some(Vec3::new(v[0], v[1], v[2])).filter(|s| s.is_finite() && s.min_element() > 0.0)
-        );
-    }
-    let Some((line, s)) = directions else {
-        return Ok(None);
-    };
-    let bad = || {
-        (
-            *line,
-            format!("space directions `{s}`: expected 3 vectors like (1,0,0)"),
-        )
-    };
-    let vectors: Vec<&str> = s.split_whitespace().collect();
-    if vectors.len() != 3 {
-        return Err(bad());
-    }
-    let mut lengths = [0.0f32; 3];
-    for (axis, v) in vectors.iter().enumerate() {
-        let inner = v
-            .strip_prefix('(')
-            .and_then(|v| v.strip_suffix(')'))
-            .ok_or_else(bad)?;
-        let c: Vec<f32> = inner
-            .split(',')
-            .map(|t| t.trim().parse().map_err(|_| bad()))
-            .collect::<Result<_, _>>()?;
-        lengths[axis] = c.iter().map(|x| x * x).sum::<f32>().sqrt();
-    }
-    Ok(Some(Vec3::from_array(lengths)).filter(|s| s.is_finite() && s.min_element() > 0.0))
+/// The three vectors `(x,y,z)` of `space directions` (the lattice's axes in the header's
+/// space).
+fn parse_directions(s: &str) -> Option<[Vec3; 3]> {
+    let vectors: Vec<Vec3> = s
+        .split_whitespace()
+        .map(parse_vector)
+        .collect::<Option<_>>()?;
+    <[Vec3; 3]>::try_from(vectors).ok()
+}
+
+/// A vector `(x,y,z)` of finite numbers.
+fn parse_vector(s: &str) -> Option<Vec3> {
+    let inner = s.trim().strip_prefix('(')?.strip_suffix(')')?;
+    let c: Vec<f32> = inner
+        .split(',')
+        .map(|t| t.trim().parse().ok())
+        .collect::<Option<_>>()?;
+    let v = Vec3::from_array(<[f32; 3]>::try_from(c).ok()?);
+    v.is_finite().then_some(v)
+}
+
+/// The signs that take coordinates of a NRRD `space` to RAS+ (`None` for a space that is not
+/// 3D). Spaces without an anatomical meaning keep their coordinates.
+fn space_to_ras(space: &str) -> Option<Vec3> {
+    Some(match space.trim().to_ascii_lowercase().as_str() {
+        "right-anterior-superior" | "ras" => Vec3::ONE,
+        "left-anterior-superior" | "las" => Vec3::new(-1.0, 1.0, 1.0),
+        "left-posterior-superior" | "lps" => Vec3::new(-1.0, -1.0, 1.0),
+        "scanner-xyz" | "3d-right-handed" | "3d-left-handed" => Vec3::ONE,
+        _ => return None,
+    })
 }
 
 fn skip(path: &Path, data: &mut dyn BufRead, lines: usize, bytes: usize) -> Result<()> {
@@ -406,9 +455,10 @@ mod tests {
     fn attached_raw_big_endian() {
         let mut f = b"NRRD0004\n# comment\ntype: unsigned short\ndimension: 3\nsizes: 2 2 2\nendian: big\nencoding: raw\nspacings: 1 2 3\nkey:=value\n\n".to_vec();
         f.extend(u16_be_payload());
-        let (data, spacing) = read_nrrd(&write("a.nrrd", &f)).unwrap();
-        assert_eq!(data.at(1, 1, 1), 2100.0);
-        assert_eq!(spacing, Some(Vec3::new(1.0, 2.0, 3.0)));
+        let loaded = read_nrrd(&write("a.nrrd", &f)).unwrap();
+        assert_eq!(loaded.data.at(1, 1, 1), 2100.0);
+        assert_eq!(loaded.spacing, Some(Vec3::new(1.0, 2.0, 3.0)));
+        assert_eq!(loaded.placement, None);
     }
 
     #[test]
@@ -417,9 +467,44 @@ mod tests {
         std::io::Write::write_all(&mut gz, &u16_be_payload()).unwrap();
         write("d.raw.gz", &gz.finish().unwrap());
         let h = b"NRRD0005\ntype: uint16\ndimension: 3\nsizes: 2 2 2\nendian: big\nencoding: gzip\nspace: left-posterior-superior\nspace directions: (0.5,0,0) (0,2,0) (0,0,3)\ndata file: d.raw.gz\n";
-        let (data, spacing) = read_nrrd(&write("d.nhdr", h)).unwrap();
-        assert_eq!(data.at(0, 1, 0), 600.0);
-        assert_eq!(spacing, Some(Vec3::new(0.5, 2.0, 3.0)));
+        let loaded = read_nrrd(&write("d.nhdr", h)).unwrap();
+        assert_eq!(loaded.data.at(0, 1, 0), 600.0);
+        assert_eq!(loaded.spacing, Some(Vec3::new(0.5, 2.0, 3.0)));
+    }
+
+    #[test]
+    fn lps_space_origin_and_directions_become_ras() {
+        let mut f = b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nencoding: raw\nspace: LPS\nspace origin: (10,-20,5)\nspace directions: (0,0.5,0) (-2,0,0) (0,0,3)\n\n".to_vec();
+        f.extend(0u8..8);
+        let loaded = read_nrrd(&write("lps.nrrd", &f)).unwrap();
+        let placement = loaded.placement.unwrap();
+        assert_eq!(placement.origin, Vec3::new(-10.0, 20.0, 5.0));
+        assert_eq!(
+            placement.axes,
+            [
+                Vec3::new(0.0, -0.5, 0.0),
+                Vec3::new(2.0, 0.0, 0.0),
+                Vec3::new(0.0, 0.0, 3.0)
+            ]
+        );
+        assert_eq!(loaded.spacing, Some(Vec3::new(0.5, 2.0, 3.0)));
+        let lattice = loaded.file_lattice().unwrap();
+        let p = lattice.world_from_lattice(Vec3::new(1.0, 1.0, 1.0));
+        assert!((p - Vec3::new(-8.0, 19.5, 8.0)).length() < 1e-5, "{p}");
+        let unit = "space directions: (1,0,0) (0,1,0) (0,0,1)\n";
+        for fields in [
+            format!("space: 4D-time\n{unit}"),
+            format!("space origin: (1,2)\n{unit}"),
+            "space directions: (1,0,0) (0,1,0)\n".to_string(),
+        ] {
+            let head = "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n";
+            let mut bytes = format!("{head}{fields}\n").into_bytes();
+            bytes.extend(0u8..8);
+            let e = read_nrrd(&write("badspace.nrrd", &bytes))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("badspace.nrrd:6:"), "{fields}: {e}");
+        }
     }
 
     #[test]
@@ -450,16 +535,16 @@ mod tests {
         ] {
             let p = write("rt.nrrd", b"");
             write_nrrd(&p, &data, Vec3::new(1.0, 2.0, 0.5)).unwrap();
-            let (back, spacing) = read_nrrd(&p).unwrap();
-            assert_eq!(back, data);
-            assert_eq!(spacing, Some(Vec3::new(1.0, 2.0, 0.5)));
+            let back = read_nrrd(&p).unwrap();
+            assert_eq!(back.data, data);
+            assert_eq!(back.spacing, Some(Vec3::new(1.0, 2.0, 0.5)));
         }
     }
 
     #[test]
     fn ascii_encoding() {
         let f = b"NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\nencoding: ascii\nline skip: 1\n\nignored line\n1 2.5\n-3 4 5 6\n7 8\n";
-        let (data, _) = read_nrrd(&write("t.nrrd", f)).unwrap();
+        let data = read_nrrd(&write("t.nrrd", f)).unwrap().data;
         assert_eq!(data.at(0, 1, 0), -3.0);
         assert_eq!(data.at(1, 1, 1), 8.0);
     }

@@ -212,7 +212,16 @@ pub struct VolumeDesc {
     pub albedo: Option<AlbedoDesc>,
     pub g: Option<f32>,
     pub emission: Option<f32>,
+    pub placement: Option<PlacementDesc>,
     pub transform: Option<TransformDesc>,
+}
+
+/// `placement = "fit"` (the box keys) or `"file"` (where the file's header puts the lattice).
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum PlacementDesc {
+    Fit,
+    File,
 }
 
 /// `transform = { translate = [..], rotate = { axis = [..], degrees = .. }, scale = .. }`.

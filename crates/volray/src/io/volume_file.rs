@@ -9,7 +9,7 @@ use super::nrrd::read_nrrd;
 use super::raw::{Endian, read_raw};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
-use crate::volume::{VoxelData, VoxelType};
+use crate::volume::{Lattice, VoxelData, VoxelType};
 use std::path::Path;
 
 /// How to read a headerless raw file.
@@ -32,6 +32,50 @@ pub struct LoadedVolume {
     pub data: VoxelData,
     /// Voxel spacing from the file's header, when it has one.
     pub spacing: Option<Vec3>,
+    /// Where the header places the lattice in the world, when it says (see [`FilePlacement`]).
+    pub placement: Option<FilePlacement>,
+}
+
+impl LoadedVolume {
+    /// The voxels with neither spacing nor placement.
+    #[must_use]
+    pub fn bare(data: VoxelData) -> Self {
+        LoadedVolume {
+            data,
+            spacing: None,
+            placement: None,
+        }
+    }
+
+    /// The lattice where the file puts it: its placement, or else voxel 0 at the world origin
+    /// with the file's spacing (1 when it has none) along the world axes. Errors when the
+    /// header's axes are not orthogonal (a sheared lattice).
+    pub fn file_lattice(&self) -> Result<Lattice> {
+        let placement = self.placement.unwrap_or_else(|| {
+            let s = self.spacing.unwrap_or(Vec3::ONE);
+            FilePlacement {
+                origin: Vec3::ZERO,
+                axes: [Vec3::X * s.x, Vec3::Y * s.y, Vec3::Z * s.z],
+            }
+        });
+        Lattice::from_axes(self.data.dims(), placement.origin, placement.axes)
+    }
+}
+
+/// A file's index-to-world map: lattice point `(i, j, k)` at
+/// `origin + i * axes[0] + j * axes[1] + k * axes[2]`.
+///
+/// The world frame is the one NIfTI and 3D Slicer use for medical images, RAS+: +x towards the
+/// patient's right, +y anterior, +z superior, in the file's units (millimetres for medical
+/// formats). Readers of LPS headers
+/// (DICOM's frame, NRRD's `left-posterior-superior`) negate x and y; files with no anatomical
+/// frame (NanoVDB, NRRD's `scanner-xyz` or no `space`) keep their coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FilePlacement {
+    /// World position of lattice point 0.
+    pub origin: Vec3,
+    /// World step of one index along each lattice axis.
+    pub axes: [Vec3; 3],
 }
 
 /// The formats volray reads; chosen by file name.
@@ -70,10 +114,9 @@ impl VolumeFormat {
 
 /// Reads the volume at `path`. A raw file needs `raw`; a file with a header must not get one.
 pub fn load_volume(path: &Path, raw: Option<RawLayout>) -> Result<LoadedVolume> {
-    let (data, spacing) = match (VolumeFormat::of(path), raw) {
-        (VolumeFormat::Raw, Some(l)) => (
+    let loaded = match (VolumeFormat::of(path), raw) {
+        (VolumeFormat::Raw, Some(l)) => LoadedVolume::bare(
             read_raw(path, l.dims, l.voxel_type, l.endian, l.offset).map_err(in_file(path))?,
-            None,
         ),
         (VolumeFormat::Raw, None) => {
             return Err(Error::data(
@@ -94,7 +137,15 @@ pub fn load_volume(path: &Path, raw: Option<RawLayout>) -> Result<LoadedVolume> 
         #[cfg(feature = "formats")]
         (VolumeFormat::NanoVdb, None) => {
             let vdb = read_nanovdb(path).map_err(in_file(path))?;
-            (vdb.data, Some(vdb.voxel_size))
+            let s = vdb.voxel_size;
+            LoadedVolume {
+                data: vdb.data,
+                spacing: Some(s),
+                placement: Some(FilePlacement {
+                    origin: vdb.origin,
+                    axes: [Vec3::X * s.x, Vec3::Y * s.y, Vec3::Z * s.z],
+                }),
+            }
         }
         #[cfg(not(feature = "formats"))]
         (_, None) => {
@@ -104,7 +155,7 @@ pub fn load_volume(path: &Path, raw: Option<RawLayout>) -> Result<LoadedVolume> 
             ));
         }
     };
-    Ok(LoadedVolume { data, spacing })
+    Ok(loaded)
 }
 
 /// Names `path` in an error that a reader's storage step returned without it (such as a grid

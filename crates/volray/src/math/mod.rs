@@ -8,7 +8,7 @@ mod ray;
 mod rng;
 
 pub use aabb::Aabb;
-pub use glam::{Mat3, UVec3, Vec3};
+pub use glam::{Mat3, Quat, UVec3, Vec3};
 pub use interval::Interval;
 pub use offset::{offset_origin, spawn_ray};
 pub use ray::Ray;

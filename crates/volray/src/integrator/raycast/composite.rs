@@ -185,7 +185,9 @@ impl<const LIT: bool> PacketRun for CompositeRun<'_, LIT> {
         if LIT {
             let lights = self.lights;
             // Shade the whole packet at once (vector code); transparent lanes are ignored below.
-            let g = volume.lattice.world_from_local_lanes(sampler.gradients(isa, cells));
+            let g = volume
+                .lattice
+                .world_from_local_lanes(sampler.gradients(isa, cells));
             let mut p = [[0.0f32; LANES]; 3];
             if self.needs_positions {
                 let step = volume.world_step;

@@ -11,8 +11,7 @@ use crate::math::{Aabb, Mat3, Vec3};
 use crate::volume::{
     Albedo, ClipPlane, Lattice, PhongParams, ScatterParams, ShadowMethod, StepSize,
     TransferFunction, Transform, Volume, VolumeShading, VoxelData, VoxelType,
-    hypertexture::Hypertexture,
-    preset,
+    hypertexture::Hypertexture, preset,
 };
 
 /// Default baking resolution of a procedural volume, per axis.
@@ -21,7 +20,7 @@ pub const DEFAULT_RESOLUTION: usize = 128;
 impl Builder<'_> {
     pub(super) fn volume(&self, i: usize, v: &VolumeDesc) -> Result<Volume> {
         let key = |k: &str| format!("volume[{i}].{k}");
-        let (data, bounds) = match (&v.data, &v.density) {
+        let (data, lattice) = match (&v.data, &v.density) {
             (Some(file), None) => self.sampled_data(i, v, file)?,
             (None, Some(expression)) => self.procedural_data(i, v, expression)?,
             (Some(_), Some(_)) => {
@@ -37,9 +36,6 @@ impl Builder<'_> {
                 ));
             }
         };
-        let dims = data.dims();
-        let lattice = Lattice::new(bounds, dims)
-            .ok_or_else(|| self.err(key("max"), "the volume box is flat"))?;
         let lattice = match &v.transform {
             None => lattice,
             Some(t) => lattice
@@ -119,8 +115,8 @@ impl Builder<'_> {
         Ok(volume)
     }
 
-    /// The voxels of a file and the world box.
-    fn sampled_data(&self, i: usize, v: &VolumeDesc, file: &str) -> Result<(VoxelData, Aabb)> {
+    /// The voxels of a file and their lattice.
+    fn sampled_data(&self, i: usize, v: &VolumeDesc, file: &str) -> Result<(VoxelData, Lattice)> {
         let key = |k: &str| format!("volume[{i}].{k}");
         for (k, given) in [
             ("resolution", v.resolution.is_some()),
@@ -140,6 +136,22 @@ impl Builder<'_> {
         {
             loaded.data.flip(axis);
         }
+        if v.placement == Some(PlacementDesc::File) {
+            let centred = v.center.is_some() || v.size.is_some() || v.scale.is_some();
+            let boxed = v.min.is_some() || v.max.is_some();
+            for (k, given) in [
+                ("spacing", v.spacing.is_some()),
+                ("flip", v.flip.is_some()),
+                ("center", centred),
+                ("min", boxed),
+            ] {
+                self.unused(&key(k), given, "a volume placed where its file says")?;
+            }
+            let lattice = loaded
+                .file_lattice()
+                .map_err(|e| self.err(key("placement"), format!("{}: {e}", file)))?;
+            return Ok((loaded.data, lattice));
+        }
         // Grids have at least 2 points on every axis (`Grid::new` refuses fewer).
         let dims = loaded.data.dims();
         let spacing = match v.spacing {
@@ -153,7 +165,13 @@ impl Builder<'_> {
             None => loaded.spacing.unwrap_or(Vec3::ONE),
         };
         let bounds = self.placement(i, v, dims, spacing)?;
-        Ok((loaded.data, bounds))
+        Ok((loaded.data, self.lattice(i, bounds, dims)?))
+    }
+
+    /// The axis-aligned lattice of `dims` points spanning `bounds`.
+    fn lattice(&self, i: usize, bounds: Aabb, dims: [usize; 3]) -> Result<Lattice> {
+        Lattice::new(bounds, dims)
+            .ok_or_else(|| self.err(format!("volume[{i}].max"), "the volume box is flat"))
     }
 
     /// A hypertexture baked at `resolution` over its box.
@@ -162,7 +180,7 @@ impl Builder<'_> {
         i: usize,
         v: &VolumeDesc,
         expression: &str,
-    ) -> Result<(VoxelData, Aabb)> {
+    ) -> Result<(VoxelData, Lattice)> {
         let key = |k: &str| format!("volume[{i}].{k}");
         for (k, given) in [
             ("dims", v.dims.is_some()),
@@ -171,6 +189,7 @@ impl Builder<'_> {
             ("offset", v.offset.is_some()),
             ("spacing", v.spacing.is_some()),
             ("flip", v.flip.is_some()),
+            ("placement", v.placement == Some(PlacementDesc::File)),
         ] {
             self.unused(&key(k), given, "a procedural volume (density = ...)")?;
         }
@@ -183,7 +202,7 @@ impl Builder<'_> {
         let bounds = self.placement(i, v, [2, 2, 2], Vec3::ONE)?;
         let texture = Hypertexture::new(expression, bounds, v.seed.unwrap_or(0))
             .map_err(|e| self.err(key("density"), e.to_string()))?;
-        Ok((texture.bake(bounds, dims)?, bounds))
+        Ok((texture.bake(bounds, dims)?, self.lattice(i, bounds, dims)?))
     }
 
     /// `shadows` and `shadow_grid`: exact shadow rays or a light grid (default: half the

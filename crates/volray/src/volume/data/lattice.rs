@@ -268,7 +268,15 @@ fn cells(dims: [usize; 3]) -> Vec3 {
 
 /// True when each axis points along the world axis of its index, positively.
 fn axes_are_world_axes(axes: [Vec3; 3]) -> bool {
-    (0..3).all(|a| (0..3).all(|b| if a == b { axes[a][b] > 0.0 } else { axes[a][b] == 0.0 }))
+    (0..3).all(|a| {
+        (0..3).all(|b| {
+            if a == b {
+                axes[a][b] > 0.0
+            } else {
+                axes[a][b] == 0.0
+            }
+        })
+    })
 }
 
 /// The orthonormal matrix nearest `m`'s columns (Gram-Schmidt, the third column keeping its
@@ -324,7 +332,11 @@ mod tests {
         let l = Lattice::from_axes([4, 6, 3], origin, axes).unwrap();
         assert!(!l.is_axis_aligned());
         assert!((l.cellsize() - spacing).length() < 1e-6);
-        for p in [Vec3::ZERO, Vec3::new(3.0, 5.0, 2.0), Vec3::new(1.25, 0.5, 1.75)] {
+        for p in [
+            Vec3::ZERO,
+            Vec3::new(3.0, 5.0, 2.0),
+            Vec3::new(1.25, 0.5, 1.75),
+        ] {
             let w = origin + axes[0] * p.x + axes[1] * p.y + axes[2] * p.z;
             assert!((l.world_from_lattice(p) - w).length() < 1e-5, "{p}");
             assert!((l.lattice_from_world(w) - p).length() < 1e-5, "{p}");
@@ -367,6 +379,9 @@ mod tests {
             scale: Vec3::new(1.0, 2.0, 1.0),
             ..Transform::default()
         });
-        assert!(moved.is_err(), "a non-uniform scale shears a rotated lattice");
+        assert!(
+            moved.is_err(),
+            "a non-uniform scale shears a rotated lattice"
+        );
     }
 }

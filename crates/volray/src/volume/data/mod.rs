@@ -5,6 +5,6 @@
 pub(super) mod grid;
 pub mod hypertexture;
 pub(super) mod lattice;
-pub(super) mod transform;
 pub mod procedural;
 pub(super) mod stats;
+pub(super) mod transform;
