@@ -22,11 +22,9 @@ pub(crate) use pathtrace::radiance::path_radiance;
 pub(crate) use raycast::composite::march;
 pub(crate) use raycast::light_grid::{LightGrid, fill_slice, light_visibility};
 pub(crate) use raycast::march::{Composite, MarchInput};
-pub(crate) use raycast::sample_shading::{
-    packet_shading_has_avx_form, shade_packet, shade_sample_lit,
-};
 #[cfg(target_arch = "x86_64")]
-pub(crate) use raycast::sample_shading::{shade_packet_avx, shade_packet_avx_call};
+pub(crate) use raycast::sample_shading::shade_packet_avx2;
+pub(crate) use raycast::sample_shading::{shade_packet, shade_sample_lit};
 pub(crate) use raycast::trace::trace;
 
 use crate::scene::Scene;

@@ -7,10 +7,10 @@
 use super::march::{Composite, MarchInput};
 use super::packet_composite::{LaneSums, composite_packet, mask_visible};
 use super::ray_lights::RayLights;
-use crate::integrator::walk::{PacketRun, Sink, Walk};
-use crate::integrator::{RayStats, packet_shading_has_avx_form, shade_packet};
 #[cfg(target_arch = "x86_64")]
-use crate::integrator::{shade_packet_avx, shade_packet_avx_call};
+use crate::integrator::shade_packet_avx2;
+use crate::integrator::walk::{PacketRun, Sink, Walk};
+use crate::integrator::{RayStats, shade_packet};
 use crate::light::Light;
 use crate::math::{Ray, Vec3};
 use crate::simd::Isa;
@@ -132,7 +132,6 @@ impl<const LIT: bool> Sink for CompositeSink<'_, LIT> {
             stats: *self.stats,
             out: (&mut *self.acc, &mut *self.stats),
             needs_positions,
-            avx_shading: packet_shading_has_avx_form(volume),
             // Kept in memory (loaded and stored by visible packets only): held in registers
             // through the loop, the sums made the compiler spill the packet's other values.
             sums: std::hint::black_box(&mut self.sums),
@@ -156,7 +155,6 @@ pub(super) struct CompositeRun<'r, const LIT: bool> {
     /// The lights as this run's samples see them.
     lights: &'r [Light],
     needs_positions: bool,
-    avx_shading: bool,
     /// Colour sums per lane, added into `acc` when the run ends (or before a packet is
     /// composited lane by lane at termination).
     sums: &'r mut LaneSums,
@@ -198,30 +196,21 @@ impl<const LIT: bool> PacketRun for CompositeRun<'_, LIT> {
                     }
                 }
             }
-            let avx_shading = self.avx_shading;
             color = if volume.shading == VolumeShading::PhongShadowed {
-                // Shaded once per light through a closure (an out-of-line AVX call).
+                // Shaded once per light through a closure (an out-of-line AVX2 call).
                 let shade = |lights: &[Light]| {
                     #[cfg(target_arch = "x86_64")]
-                    if let Some(avx) = isa.avx2()
-                        && avx_shading
-                    {
+                    if let Some(avx) = isa.avx2() {
                         // SAFETY: the token proves the CPU has the function's features.
                         return unsafe {
-                            shade_packet_avx_call(avx, volume, color, g, p, ray.dir, lights)
+                            shade_packet_avx2(avx, volume, color, g, p, ray.dir, lights)
                         };
                     }
-                    shade_packet(volume, color, g, p, ray.dir, lights)
+                    shade_packet(isa, volume, color, g, p, ray.dir, lights)
                 };
                 shade_shadowed(input, lights, &shade, &p, &alpha, count, &mut self.stats)
             } else {
-                match isa.avx2() {
-                    #[cfg(target_arch = "x86_64")]
-                    Some(avx) if avx_shading => {
-                        shade_packet_avx(avx, volume, color, g, p, ray.dir, lights)
-                    }
-                    _ => shade_packet(volume, color, g, p, ray.dir, lights),
-                }
+                shade_packet(isa, volume, color, g, p, ray.dir, lights)
             };
         }
         let (acc, stats) = (&mut self.acc, &mut self.stats);

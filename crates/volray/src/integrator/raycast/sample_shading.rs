@@ -5,7 +5,8 @@ use crate::light::{Light, LightSample};
 use crate::math::Vec3;
 #[cfg(target_arch = "x86_64")]
 use crate::simd::Avx2;
-use crate::volume::Volume;
+use crate::simd::{F32x8, Isa, dot};
+use crate::volume::{LANES, Volume};
 
 /// The lit colour of a sample of transfer-function colour `c` and data gradient `gradient` at
 /// `p`, seen along `ray_dir`. Two-sided: the normal is the normalized gradient turned towards the
@@ -86,446 +87,188 @@ fn light_along_view(light: &Light, ray_dir: Vec3) -> Option<Rgb> {
 /// zero gradient, which faces the viewer), so no normal is formed; `r . v` is
 /// `2 (n . v)^2 - v . v`.
 #[inline(always)]
-fn shade_packet_from_viewer<const L: usize>(
+fn shade_packet_from_viewer<I: Isa>(
+    isa: I,
     volume: &Volume,
-    c: [[f32; L]; 3],
-    g: [[f32; L]; 3],
+    c: [[f32; LANES]; 3],
+    g: [[f32; LANES]; 3],
     v: Vec3,
     color: Rgb,
-) -> [[f32; L]; 3] {
+) -> [[f32; LANES]; 3] {
     let k = &volume.phong;
-    let v_dot_v = v.dot(v);
-    let mut n_dot_v = [0.0f32; L];
-    for i in 0..L {
-        let len2 = g[0][i] * g[0][i] + g[1][i] * g[1][i] + g[2][i] * g[2][i];
-        let g_dot_v = g[0][i] * v.x + g[1][i] * v.y + g[2][i] * v.z;
-        n_dot_v[i] = if len2 > 0.0 {
-            (g_dot_v * g_dot_v / len2).sqrt()
-        } else {
-            v_dot_v
-        };
-    }
-    let mut s = [0.0f32; L];
+    let zero = isa.lanes(0.0);
+    let g = F32x8::load3(isa, &g);
+    let v_dot_v = isa.lanes(v.dot(v));
+    let len2 = dot(g, g);
+    let g_dot_v = dot(g, [isa.lanes(v.x), isa.lanes(v.y), isa.lanes(v.z)]);
+    // Lanes with a zero gradient divide by zero here; the blend replaces them.
+    let q = g_dot_v * g_dot_v / len2;
+    let n_dot_v = v_dot_v.blend(q.sqrt(), len2.gt(zero));
+    let mut s = zero;
     if has_specular_term(volume) {
-        let mut r_dot_v = [0.0f32; L];
-        for i in 0..L {
-            let rv = 2.0 * n_dot_v[i] * n_dot_v[i] - v_dot_v;
-            r_dot_v[i] = if n_dot_v[i] > 0.0 && rv > 0.0 {
-                rv
-            } else {
-                0.0
-            };
-        }
-        s = power_lanes(r_dot_v, k.shininess);
+        let rv = isa.lanes(2.0) * n_dot_v * n_dot_v - v_dot_v;
+        let lit = n_dot_v.gt(zero).and(rv.gt(zero));
+        s = power(rv.and(lit), k.shininess);
     }
-    let color = [color.x, color.y, color.z];
-    let mut out = [[0.0f32; L]; 3];
-    for a in 0..3 {
-        for i in 0..L {
-            out[a][i] = c[a][i] * (k.ambient + k.diffuse * (color[a] * n_dot_v[i]))
-                + k.specular * (color[a] * s[i]);
-        }
-    }
-    out
+    let c = F32x8::load3(isa, &c);
+    let (ambient, diffuse, specular) = (
+        isa.lanes(k.ambient),
+        isa.lanes(k.diffuse),
+        isa.lanes(k.specular),
+    );
+    let col = [isa.lanes(color.x), isa.lanes(color.y), isa.lanes(color.z)];
+    F32x8::store3([
+        c[0] * (ambient + diffuse * (col[0] * n_dot_v)) + specular * (col[0] * s),
+        c[1] * (ambient + diffuse * (col[1] * n_dot_v)) + specular * (col[1] * s),
+        c[2] * (ambient + diffuse * (col[2] * n_dot_v)) + specular * (col[2] * s),
+    ])
 }
 
 /// [`shade_sample`] for a packet of samples in structure-of-arrays form: colours `c`, gradients
-/// `g` and positions `p` (x, y, z arrays). The same formulas lane by lane, written as loops over
-/// lanes so they become vector code; the Phong power uses repeated squaring for whole exponents.
+/// `g` and positions `p` (x, y, z rows), written once over [`F32x8`] for both instruction sets;
+/// the Phong power uses repeated squaring for whole exponents.
 #[must_use]
 #[inline(always)]
-pub fn shade_packet<const L: usize>(
+pub(crate) fn shade_packet<I: Isa>(
+    isa: I,
     volume: &Volume,
-    c: [[f32; L]; 3],
-    g: [[f32; L]; 3],
-    p: [[f32; L]; 3],
+    c: [[f32; LANES]; 3],
+    g: [[f32; LANES]; 3],
+    p: [[f32; LANES]; 3],
     ray_dir: Vec3,
     lights: &[Light],
-) -> [[f32; L]; 3] {
+) -> [[f32; LANES]; 3] {
     let k = &volume.phong;
     let v = -ray_dir;
     if let [light] = lights
         && let Some(color) = light_along_view(light, ray_dir)
     {
-        return shade_packet_from_viewer(volume, c, g, v, color);
+        return shade_packet_from_viewer(isa, volume, c, g, v, color);
     }
-    // Normal: normalized gradient facing the viewer; zero gradient faces the viewer.
-    let mut n = [[0.0f32; L]; 3];
-    // |n . v| after the flip below: a light along the view direction needs nothing else.
-    let mut n_dot_v = [0.0f32; L];
-    for i in 0..L {
-        let len2 = g[0][i] * g[0][i] + g[1][i] * g[1][i] + g[2][i] * g[2][i];
-        let inv = if len2 > 0.0 { 1.0 / len2.sqrt() } else { 0.0 };
-        let (mut nx, mut ny, mut nz) = if len2 > 0.0 {
-            (g[0][i] * inv, g[1][i] * inv, g[2][i] * inv)
-        } else {
-            (v.x, v.y, v.z)
-        };
-        let d = nx * v.x + ny * v.y + nz * v.z;
-        if d < 0.0 {
-            (nx, ny, nz) = (-nx, -ny, -nz);
-        }
-        (n[0][i], n[1][i], n[2][i]) = (nx, ny, nz);
-        n_dot_v[i] = d.abs();
-    }
-    let v_dot_v = v.dot(v);
-    let mut diffuse = [[0.0f32; L]; 3];
-    let mut specular = [[0.0f32; L]; 3];
+    let zero = isa.lanes(0.0);
     let phong = has_specular_term(volume);
+    // Normal: normalized gradient facing the viewer; zero gradient faces the viewer.
+    let vv = [isa.lanes(v.x), isa.lanes(v.y), isa.lanes(v.z)];
+    let g = F32x8::load3(isa, &g);
+    let len2 = dot(g, g);
+    let has = len2.gt(zero);
+    let inv = (isa.lanes(1.0) / len2.sqrt()).and(has);
+    let n = [
+        vv[0].blend(g[0] * inv, has),
+        vv[1].blend(g[1] * inv, has),
+        vv[2].blend(g[2] * inv, has),
+    ];
+    let d = dot(n, vv);
+    let back = d.lt(zero);
+    let n = [
+        n[0].blend(n[0].zero_minus(), back),
+        n[1].blend(n[1].zero_minus(), back),
+        n[2].blend(n[2].zero_minus(), back),
+    ];
+    // |n . v| after the flip: a light along the view direction needs nothing else.
+    let n_dot_v = d.abs();
+    let v_dot_v = isa.lanes(v.dot(v));
+    let mut diffuse = [zero; 3];
+    let mut specular = [zero; 3];
     for light in lights {
         // n . l per lane, and (Phong) the mirror direction's r . v.
-        let mut n_dot_l = [0.0f32; L];
-        let mut r_dot_v = [0.0f32; L];
-        let color = if let Some(color) = light_along_view(light, ray_dir) {
+        let (color, n_dot_l, rv) = if let Some(color) = light_along_view(light, ray_dir) {
             // The light comes from the viewer (a headlight seen along its own rays): n . l is
             // n . v, and r . v is 2 (n . v)^2 - v . v.
-            for i in 0..L {
-                n_dot_l[i] = n_dot_v[i].max(0.0);
-                r_dot_v[i] = 2.0 * n_dot_l[i] * n_dot_l[i] - v_dot_v;
-            }
-            color
+            let n_dot_l = n_dot_v.max(zero);
+            (color, n_dot_l, isa.lanes(2.0) * n_dot_l * n_dot_l - v_dot_v)
         } else {
-            let mut wi = [[0.0f32; L]; 3];
-            let color = match *light {
+            let (wi, color) = match *light {
                 Light::Point { position, color } => {
-                    for i in 0..L {
-                        let d = [
-                            position.x - p[0][i],
-                            position.y - p[1][i],
-                            position.z - p[2][i],
-                        ];
-                        let len2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-                        // A sample at the light itself gets no light, as in `Light::sample`.
-                        let inv = if len2 > 0.0 { 1.0 / len2.sqrt() } else { 0.0 };
-                        for a in 0..3 {
-                            wi[a][i] = d[a] * inv;
-                        }
-                    }
-                    color
-                }
-                Light::Directional { direction, color } => {
-                    for i in 0..L {
-                        (wi[0][i], wi[1][i], wi[2][i]) = (-direction.x, -direction.y, -direction.z);
-                    }
-                    color
-                }
-            };
-            for i in 0..L {
-                n_dot_l[i] =
-                    (n[0][i] * wi[0][i] + n[1][i] * wi[1][i] + n[2][i] * wi[2][i]).max(0.0);
-            }
-            if phong {
-                for i in 0..L {
-                    let r = [
-                        2.0 * n_dot_l[i] * n[0][i] - wi[0][i],
-                        2.0 * n_dot_l[i] * n[1][i] - wi[1][i],
-                        2.0 * n_dot_l[i] * n[2][i] - wi[2][i],
+                    let p = F32x8::load3(isa, &p);
+                    let d = [
+                        isa.lanes(position.x) - p[0],
+                        isa.lanes(position.y) - p[1],
+                        isa.lanes(position.z) - p[2],
                     ];
-                    r_dot_v[i] = r[0] * v.x + r[1] * v.y + r[2] * v.z;
+                    let len2 = dot(d, d);
+                    // A sample at the light itself gets no light, as in `Light::sample`.
+                    let inv = (isa.lanes(1.0) / len2.sqrt()).and(len2.gt(zero));
+                    ([d[0] * inv, d[1] * inv, d[2] * inv], color)
                 }
+                Light::Directional { direction, color } => (
+                    [
+                        isa.lanes(-direction.x),
+                        isa.lanes(-direction.y),
+                        isa.lanes(-direction.z),
+                    ],
+                    color,
+                ),
+            };
+            let n_dot_l = dot(n, wi).max(zero);
+            if phong {
+                let two_ndl = isa.lanes(2.0) * n_dot_l;
+                let r = [
+                    two_ndl * n[0] - wi[0],
+                    two_ndl * n[1] - wi[1],
+                    two_ndl * n[2] - wi[2],
+                ];
+                (color, n_dot_l, dot(r, vv))
+            } else {
+                (color, n_dot_l, zero)
             }
-            color
         };
-        for i in 0..L {
-            diffuse[0][i] += color.x * n_dot_l[i];
-            diffuse[1][i] += color.y * n_dot_l[i];
-            diffuse[2][i] += color.z * n_dot_l[i];
+        let col = [isa.lanes(color.x), isa.lanes(color.y), isa.lanes(color.z)];
+        for a in 0..3 {
+            diffuse[a] = diffuse[a] + col[a] * n_dot_l;
         }
         if phong {
-            for i in 0..L {
-                let rv = r_dot_v[i];
-                r_dot_v[i] = if n_dot_l[i] > 0.0 && rv > 0.0 {
-                    rv
-                } else {
-                    0.0
-                };
-            }
-            let s = power_lanes(r_dot_v, k.shininess);
-            for i in 0..L {
-                specular[0][i] += color.x * s[i];
-                specular[1][i] += color.y * s[i];
-                specular[2][i] += color.z * s[i];
-            }
-        }
-    }
-    let mut out = [[0.0f32; L]; 3];
-    for a in 0..3 {
-        for i in 0..L {
-            out[a][i] =
-                c[a][i] * (k.ambient + k.diffuse * diffuse[a][i]) + k.specular * specular[a][i];
-        }
-    }
-    out
-}
-
-/// [`shade_packet`] for 8 lanes in explicit AVX code, for whole Phong exponents up to 256 (the
-/// caller falls back to [`shade_packet`] otherwise). The same operations in the same order, no
-/// fused multiply-adds, so the same bits. (Not a `target_feature` function, so that it always
-/// inlines into the AVX2 marcher, with the packets in registers rather than copied to a call.)
-#[cfg(target_arch = "x86_64")]
-#[must_use]
-#[inline(always)]
-pub(crate) fn shade_packet_avx(
-    avx: Avx2,
-    volume: &Volume,
-    c: [[f32; 8]; 3],
-    g: [[f32; 8]; 3],
-    p: [[f32; 8]; 3],
-    ray_dir: Vec3,
-    lights: &[Light],
-) -> [[f32; 8]; 3] {
-    use std::arch::x86_64::*;
-    let k = &volume.phong;
-    let v = -ray_dir;
-    let phong = has_specular_term(volume);
-    let exponent = k.shininess as u32;
-    if let [light] = lights
-        && let Some(color) = light_along_view(light, ray_dir)
-    {
-        return shade_packet_from_viewer_avx(avx, volume, c, g, v, color);
-    }
-    // SAFETY: loads and stores of whole [f32; 8] arrays; the token proves AVX.
-    unsafe {
-        let load = |a: &[f32; 8]| _mm256_loadu_ps(a.as_ptr());
-        let splat = _mm256_set1_ps;
-        let zero = _mm256_setzero_ps();
-        let dot = |a: [__m256; 3], b: [__m256; 3]| {
-            _mm256_add_ps(
-                _mm256_add_ps(_mm256_mul_ps(a[0], b[0]), _mm256_mul_ps(a[1], b[1])),
-                _mm256_mul_ps(a[2], b[2]),
-            )
-        };
-        let vv = [splat(v.x), splat(v.y), splat(v.z)];
-        let gv = [load(&g[0]), load(&g[1]), load(&g[2])];
-        let len2 = dot(gv, gv);
-        let has = _mm256_cmp_ps::<_CMP_GT_OQ>(len2, zero);
-        let inv = _mm256_and_ps(has, _mm256_div_ps(splat(1.0), _mm256_sqrt_ps(len2)));
-        let mut n = [zero; 3];
-        for a in 0..3 {
-            n[a] = _mm256_blendv_ps(vv[a], _mm256_mul_ps(gv[a], inv), has);
-        }
-        let d = dot(n, vv);
-        let back = _mm256_cmp_ps::<_CMP_LT_OQ>(d, zero);
-        for a in 0..3 {
-            n[a] = _mm256_blendv_ps(n[a], _mm256_sub_ps(zero, n[a]), back);
-        }
-        // |n . v| after the flip (clearing the sign bit), as in `shade_packet`.
-        let n_dot_v = _mm256_andnot_ps(splat(-0.0), d);
-        let v_dot_v = splat(v.dot(v));
-        let mut diffuse = [zero; 3];
-        let mut specular = [zero; 3];
-        for light in lights {
-            // n . l per lane, and the mirror direction's r . v, as in `shade_packet`.
-            let (color, n_dot_l, rv) = if let Some(color) = light_along_view(light, ray_dir) {
-                let n_dot_l = _mm256_max_ps(n_dot_v, zero);
-                let two_ndl = _mm256_mul_ps(splat(2.0), n_dot_l);
-                (
-                    color,
-                    n_dot_l,
-                    _mm256_sub_ps(_mm256_mul_ps(two_ndl, n_dot_l), v_dot_v),
-                )
-            } else {
-                let (wi, color) = match *light {
-                    Light::Point { position, color } => {
-                        let d = [
-                            _mm256_sub_ps(splat(position.x), load(&p[0])),
-                            _mm256_sub_ps(splat(position.y), load(&p[1])),
-                            _mm256_sub_ps(splat(position.z), load(&p[2])),
-                        ];
-                        let len2 = dot(d, d);
-                        let ok = _mm256_cmp_ps::<_CMP_GT_OQ>(len2, zero);
-                        let inv =
-                            _mm256_and_ps(ok, _mm256_div_ps(splat(1.0), _mm256_sqrt_ps(len2)));
-                        (
-                            [
-                                _mm256_mul_ps(d[0], inv),
-                                _mm256_mul_ps(d[1], inv),
-                                _mm256_mul_ps(d[2], inv),
-                            ],
-                            color,
-                        )
-                    }
-                    Light::Directional { direction, color } => (
-                        [
-                            splat(-direction.x),
-                            splat(-direction.y),
-                            splat(-direction.z),
-                        ],
-                        color,
-                    ),
-                };
-                let n_dot_l = _mm256_max_ps(dot(n, wi), zero);
-                if !phong {
-                    (color, n_dot_l, zero)
-                } else {
-                    let two_ndl = _mm256_mul_ps(splat(2.0), n_dot_l);
-                    let r = [
-                        _mm256_sub_ps(_mm256_mul_ps(two_ndl, n[0]), wi[0]),
-                        _mm256_sub_ps(_mm256_mul_ps(two_ndl, n[1]), wi[1]),
-                        _mm256_sub_ps(_mm256_mul_ps(two_ndl, n[2]), wi[2]),
-                    ];
-                    (color, n_dot_l, dot(r, vv))
-                }
-            };
-            let col = [splat(color.x), splat(color.y), splat(color.z)];
+            let lit = n_dot_l.gt(zero).and(rv.gt(zero));
+            let s = power(rv.and(lit), k.shininess);
             for a in 0..3 {
-                diffuse[a] = _mm256_add_ps(diffuse[a], _mm256_mul_ps(col[a], n_dot_l));
-            }
-            if phong {
-                let lit = _mm256_and_ps(
-                    _mm256_cmp_ps::<_CMP_GT_OQ>(n_dot_l, zero),
-                    _mm256_cmp_ps::<_CMP_GT_OQ>(rv, zero),
-                );
-                let result = power_avx(avx, _mm256_and_ps(lit, rv), exponent);
-                for a in 0..3 {
-                    specular[a] = _mm256_add_ps(specular[a], _mm256_mul_ps(col[a], result));
-                }
+                specular[a] = specular[a] + col[a] * s;
             }
         }
-        let mut out = [[0.0f32; 8]; 3];
-        for a in 0..3 {
-            let lit = _mm256_add_ps(
-                splat(k.ambient),
-                _mm256_mul_ps(splat(k.diffuse), diffuse[a]),
-            );
-            let o = _mm256_add_ps(
-                _mm256_mul_ps(load(&c[a]), lit),
-                _mm256_mul_ps(splat(k.specular), specular[a]),
-            );
-            _mm256_storeu_ps(out[a].as_mut_ptr(), o);
-        }
-        out
     }
+    let c = F32x8::load3(isa, &c);
+    let (ka, kd, ks) = (
+        isa.lanes(k.ambient),
+        isa.lanes(k.diffuse),
+        isa.lanes(k.specular),
+    );
+    F32x8::store3([
+        c[0] * (ka + kd * diffuse[0]) + ks * specular[0],
+        c[1] * (ka + kd * diffuse[1]) + ks * specular[1],
+        c[2] * (ka + kd * diffuse[2]) + ks * specular[2],
+    ])
 }
 
-/// [`shade_packet_from_viewer`] in explicit AVX code: the same operations in the same order.
-///
-/// Inlined into AVX code; the Phong exponent must be whole and at most 256
-/// (`packet_shading_has_avx_form`), or the result is not [`shade_packet_from_viewer`]'s.
+/// [`shade_packet`]'s AVX2 instantiation as a function of its own, for callers that are not
+/// AVX2 code themselves (closures). Callers hold the token, so calling it is sound.
 #[cfg(target_arch = "x86_64")]
-#[inline(always)]
-fn shade_packet_from_viewer_avx(
-    avx: Avx2,
-    volume: &Volume,
-    c: [[f32; 8]; 3],
-    g: [[f32; 8]; 3],
-    v: Vec3,
-    color: Rgb,
-) -> [[f32; 8]; 3] {
-    use std::arch::x86_64::*;
-    let k = &volume.phong;
-    // SAFETY: loads and stores of whole [f32; 8] arrays; the token proves AVX.
-    unsafe {
-        let load = |a: &[f32; 8]| _mm256_loadu_ps(a.as_ptr());
-        let splat = _mm256_set1_ps;
-        let zero = _mm256_setzero_ps();
-        let gv = [load(&g[0]), load(&g[1]), load(&g[2])];
-        let dot = |a: [__m256; 3], b: [__m256; 3]| {
-            _mm256_add_ps(
-                _mm256_add_ps(_mm256_mul_ps(a[0], b[0]), _mm256_mul_ps(a[1], b[1])),
-                _mm256_mul_ps(a[2], b[2]),
-            )
-        };
-        let v_dot_v = splat(v.dot(v));
-        let len2 = dot(gv, gv);
-        let g_dot_v = dot(gv, [splat(v.x), splat(v.y), splat(v.z)]);
-        // Lanes with a zero gradient divide by zero here; the blend replaces them.
-        let q = _mm256_div_ps(_mm256_mul_ps(g_dot_v, g_dot_v), len2);
-        let has = _mm256_cmp_ps::<_CMP_GT_OQ>(len2, zero);
-        let n_dot_v = _mm256_blendv_ps(v_dot_v, _mm256_sqrt_ps(q), has);
-        let mut s = zero;
-        if has_specular_term(volume) {
-            let rv = _mm256_sub_ps(
-                _mm256_mul_ps(_mm256_mul_ps(splat(2.0), n_dot_v), n_dot_v),
-                v_dot_v,
-            );
-            let lit = _mm256_and_ps(
-                _mm256_cmp_ps::<_CMP_GT_OQ>(n_dot_v, zero),
-                _mm256_cmp_ps::<_CMP_GT_OQ>(rv, zero),
-            );
-            s = power_avx(avx, _mm256_and_ps(lit, rv), k.shininess as u32);
-        }
-        let color = [color.x, color.y, color.z];
-        let mut out = [[0.0f32; 8]; 3];
-        for a in 0..3 {
-            let col = splat(color[a]);
-            let lit = _mm256_add_ps(
-                splat(k.ambient),
-                _mm256_mul_ps(splat(k.diffuse), _mm256_mul_ps(col, n_dot_v)),
-            );
-            let o = _mm256_add_ps(
-                _mm256_mul_ps(load(&c[a]), lit),
-                _mm256_mul_ps(splat(k.specular), _mm256_mul_ps(col, s)),
-            );
-            _mm256_storeu_ps(out[a].as_mut_ptr(), o);
-        }
-        out
-    }
-}
-
-/// `base^exponent` lane by lane by repeated squaring, as [`power_lanes`] does for whole
-/// exponents (the same multiplications in the same order). Inlined into AVX code.
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-fn power_avx(_: Avx2, base: std::arch::x86_64::__m256, exponent: u32) -> std::arch::x86_64::__m256 {
-    use std::arch::x86_64::*;
-    // SAFETY: the token proves AVX.
-    unsafe {
-        let (mut result, mut base, mut e) = (_mm256_set1_ps(1.0), base, exponent);
-        while e > 0 {
-            if e & 1 == 1 {
-                result = _mm256_mul_ps(result, base);
-            }
-            base = _mm256_mul_ps(base, base);
-            e >>= 1;
-        }
-        result
-    }
-}
-
-/// [`shade_packet_avx`] as a function of its own with the AVX target feature, for callers that
-/// are not AVX code themselves (closures). Callers hold the token, so calling it is sound.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
+#[target_feature(enable = "avx2")]
 #[must_use]
-pub(crate) fn shade_packet_avx_call(
+pub(crate) fn shade_packet_avx2(
     avx: Avx2,
     volume: &Volume,
-    c: [[f32; 8]; 3],
-    g: [[f32; 8]; 3],
-    p: [[f32; 8]; 3],
+    c: [[f32; LANES]; 3],
+    g: [[f32; LANES]; 3],
+    p: [[f32; LANES]; 3],
     ray_dir: Vec3,
     lights: &[Light],
-) -> [[f32; 8]; 3] {
-    shade_packet_avx(avx, volume, c, g, p, ray_dir, lights)
+) -> [[f32; LANES]; 3] {
+    shade_packet(avx, volume, c, g, p, ray_dir, lights)
 }
 
-/// True when [`shade_packet_avx`] computes what [`shade_packet`] does (a whole Phong exponent).
-#[must_use]
-pub fn packet_shading_has_avx_form(volume: &Volume) -> bool {
-    let e = volume.phong.shininess;
-    e.fract() == 0.0 && (0.0..=256.0).contains(&e)
-}
-
-/// `x^exponent` per lane; repeated squaring (the same steps for every lane) for whole exponents
-/// up to 256, `powf` otherwise. `0^e` is 0 for `e > 0`.
+/// `x^exponent` per lane (`x` in `[0, 1]`, 0 where unlit): repeated squaring, the same steps
+/// for every lane, for whole exponents up to 256; `powf` lane by lane otherwise (rare: scene
+/// files and presets give whole exponents).
 #[inline(always)]
-fn power_lanes<const L: usize>(x: [f32; L], exponent: f32) -> [f32; L] {
+fn power<I: Isa>(x: F32x8<I>, exponent: f32) -> F32x8<I> {
     if !(exponent.fract() == 0.0 && (0.0..=256.0).contains(&exponent)) {
         return x.map(|v| if v > 0.0 { v.powf(exponent) } else { 0.0 });
     }
-    let mut e = exponent as u32;
-    let mut result = [1.0f32; L];
-    let mut base = x;
+    let (mut result, mut base, mut e) = (F32x8::splat(x.isa(), 1.0), x, exponent as u32);
     while e > 0 {
         if e & 1 == 1 {
-            for i in 0..L {
-                result[i] *= base[i];
-            }
+            result = result * base;
         }
-        for i in 0..L {
-            base[i] *= base[i];
-        }
+        base = base * base;
         e >>= 1;
     }
     result
@@ -660,15 +403,13 @@ mod tests {
                     p[a][i] = (f * 0.3 + a as f32).cos();
                 }
             }
-            let out = shade_packet(&v, c, g, p, dir, lights);
-            #[cfg(target_arch = "x86_64")]
-            if let Some(token) = crate::simd::Avx2::detect()
-                && packet_shading_has_avx_form(&v)
-            {
-                let avx = shade_packet_avx(token, &v, c, g, p, dir, lights);
+            let out = shade_packet(crate::simd::Portable, &v, c, g, p, dir, lights);
+            if let Some(token) = crate::simd::Avx2::detect() {
+                let avx = shade_packet(token, &v, c, g, p, dir, lights);
                 assert_eq!(
-                    avx, out,
-                    "{shading:?}: AVX and portable packet shading differ"
+                    avx.map(|r| r.map(f32::to_bits)),
+                    out.map(|r| r.map(f32::to_bits)),
+                    "{shading:?}: AVX2 and portable packet shading differ"
                 );
             }
             for i in 0..8 {
