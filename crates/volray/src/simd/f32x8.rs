@@ -115,6 +115,24 @@ impl<I: Isa> F32x8<I> {
         self.with(self.isa.blend(self.v, if_set.v, mask.v))
     }
 
+    /// The mask of lanes where `self == other`.
+    #[inline(always)]
+    pub(crate) fn eq(self, other: Self) -> Self {
+        self.with(self.isa.eq(self.v, other.v))
+    }
+
+    /// The sign bits, lane `i` at bit `i` (for a mask: which lanes are set).
+    #[inline(always)]
+    pub(crate) fn sign_bits(self) -> u32 {
+        self.isa.sign_bits(self.v)
+    }
+
+    /// The lanes moved up by `by` (1, 2 or 4), the lanes below `by` set to `fill`.
+    #[inline(always)]
+    pub(crate) fn shift_up(self, by: usize, fill: f32) -> Self {
+        self.with(self.isa.shift_up(self.v, by, fill))
+    }
+
     /// `0 - self` (so `+0` for `+0`, as a subtraction gives).
     #[inline(always)]
     pub(crate) fn zero_minus(self) -> Self {
@@ -190,6 +208,11 @@ mod tests {
             check("abs", pa.abs(), xa.abs());
             check("blend", pa.blend(pb, pa.lt(pb)), xa.blend(xb, xa.lt(xb)));
             check("zero_minus", pa.zero_minus(), xa.zero_minus());
+            check("eq", pa.eq(pb), xa.eq(xb));
+            assert_eq!(pa.lt(pb).sign_bits(), xa.lt(xb).sign_bits(), "sign_bits");
+            for by in [1, 2, 4] {
+                check("shift_up", pa.shift_up(by, 1.0), xa.shift_up(by, 1.0));
+            }
         }
     }
 }

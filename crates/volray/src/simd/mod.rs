@@ -49,6 +49,13 @@ pub(crate) trait Isa: Copy {
     fn and_not(self, a: Self::Lanes, b: Self::Lanes) -> Self::Lanes;
     /// `b` where the sign bit of `mask` is set, else `a`.
     fn blend(self, a: Self::Lanes, b: Self::Lanes, mask: Self::Lanes) -> Self::Lanes;
+    /// All bits set where `a == b` (ordered), else zero.
+    fn eq(self, a: Self::Lanes, b: Self::Lanes) -> Self::Lanes;
+    /// The sign bits of the lanes, lane `i` at bit `i`.
+    fn sign_bits(self, a: Self::Lanes) -> u32;
+    /// The lanes moved up by `by` (1, 2 or 4): lane `i` takes lane `i - by`, and the lanes
+    /// below `by` take `fill`.
+    fn shift_up(self, a: Self::Lanes, by: usize, fill: f32) -> Self::Lanes;
 
     /// Every lane `x`, as [`F32x8`]. (Kernels call this rather than a closure: closures are
     /// not always inlined, and an AVX2 operation in a function that is not AVX2 code becomes
@@ -149,6 +156,24 @@ impl Isa for Portable {
         }
         out
     }
+    #[inline(always)]
+    fn eq(self, a: [f32; 8], b: [f32; 8]) -> [f32; 8] {
+        zip(a, b, |x, y| mask(x == y))
+    }
+    #[inline(always)]
+    fn sign_bits(self, a: [f32; 8]) -> u32 {
+        let mut bits = 0;
+        for (i, x) in a.iter().enumerate() {
+            bits |= u32::from(x.is_sign_negative()) << i;
+        }
+        bits
+    }
+    #[inline(always)]
+    fn shift_up(self, a: [f32; 8], by: usize, fill: f32) -> [f32; 8] {
+        let mut out = [fill; 8];
+        out[by..].copy_from_slice(&a[..8 - by]);
+        out
+    }
 }
 
 /// Proof that the CPU has the features the AVX2 kernels are compiled with (AVX2 for the
@@ -247,6 +272,38 @@ impl Isa for Avx2 {
     fn blend(self, a: Self::Lanes, b: Self::Lanes, mask: Self::Lanes) -> Self::Lanes {
         unsafe { std::arch::x86_64::_mm256_blendv_ps(a, b, mask) }
     }
+    #[inline(always)]
+    fn eq(self, a: Self::Lanes, b: Self::Lanes) -> Self::Lanes {
+        use std::arch::x86_64::*;
+        unsafe { _mm256_cmp_ps::<_CMP_EQ_OQ>(a, b) }
+    }
+    #[inline(always)]
+    fn sign_bits(self, a: Self::Lanes) -> u32 {
+        unsafe { std::arch::x86_64::_mm256_movemask_ps(a) as u32 }
+    }
+    /// A lane permute, then a blend with `fill` below the shift (AVX2: the token proves it).
+    #[inline(always)]
+    fn shift_up(self, a: Self::Lanes, by: usize, fill: f32) -> Self::Lanes {
+        use std::arch::x86_64::*;
+        unsafe {
+            let fill = _mm256_set1_ps(fill);
+            match by {
+                1 => _mm256_blend_ps::<0xfe>(
+                    fill,
+                    _mm256_permutevar8x32_ps(a, _mm256_setr_epi32(0, 0, 1, 2, 3, 4, 5, 6)),
+                ),
+                2 => _mm256_blend_ps::<0xfc>(
+                    fill,
+                    _mm256_permutevar8x32_ps(a, _mm256_setr_epi32(0, 0, 0, 1, 2, 3, 4, 5)),
+                ),
+                4 => _mm256_blend_ps::<0xf0>(
+                    fill,
+                    _mm256_permutevar8x32_ps(a, _mm256_setr_epi32(0, 0, 0, 0, 0, 1, 2, 3)),
+                ),
+                _ => unreachable!("lane shifts are by 1, 2 or 4"),
+            }
+        }
+    }
 }
 
 /// Off x86_64 no token exists; the lane loops keep the code generic over [`Isa`] compiling.
@@ -313,6 +370,18 @@ impl Isa for Avx2 {
     #[inline(always)]
     fn blend(self, a: [f32; 8], b: [f32; 8], mask: [f32; 8]) -> [f32; 8] {
         Portable.blend(a, b, mask)
+    }
+    #[inline(always)]
+    fn eq(self, a: [f32; 8], b: [f32; 8]) -> [f32; 8] {
+        Portable.eq(a, b)
+    }
+    #[inline(always)]
+    fn sign_bits(self, a: [f32; 8]) -> u32 {
+        Portable.sign_bits(a)
+    }
+    #[inline(always)]
+    fn shift_up(self, a: [f32; 8], by: usize, fill: f32) -> [f32; 8] {
+        Portable.shift_up(a, by, fill)
     }
 }
 
