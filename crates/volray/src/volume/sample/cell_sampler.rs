@@ -8,7 +8,7 @@ use super::narrow_fetch;
 use crate::math::Vec3;
 #[cfg(target_arch = "x86_64")]
 use crate::simd::Avx2;
-use crate::simd::Isa;
+use crate::simd::{F32x8, Isa};
 use crate::volume::{Grid, Narrow, Voxel};
 
 /// A sampler bound to one grid.
@@ -126,9 +126,8 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         if let Some(avx) = isa.avx2() {
             return self.values_of_avx(avx, packet);
         }
-        let _ = isa;
         packet.corners = self.corners_of(packet);
-        blend_lanes(&packet.corners, &packet.frac)
+        blend_lanes(isa, &packet.corners, &packet.frac)
     }
 
     /// [`CellSampler::values_of`] with the blend in explicit AVX code and, for u8, u16, i16 and
@@ -637,51 +636,38 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
 }
 
 /// Trilinear blend of 8 lanes of corners `c[corner][lane]` (corners ordered `[z][y][x]`) with
-/// offsets `frac[axis][lane]`, as a loop over lanes. Same formula and order of operations as the
-/// scalar blend.
+/// offsets `frac[axis][lane]`, written once over [`F32x8`]: the same formula and order of
+/// operations as the scalar blend.
 #[inline(always)]
-fn blend_lanes(c: &[[f32; LANES]; 8], frac: &[[f32; LANES]; 3]) -> [f32; LANES] {
-    let mut out = [0.0f32; LANES];
-    let lerp = |a: f32, b: f32, t: f32| a * (1.0 - t) + b * t;
-    for i in 0..LANES {
-        let (fx, fy, fz) = (frac[0][i], frac[1][i], frac[2][i]);
-        let y0 = lerp(lerp(c[0][i], c[1][i], fx), lerp(c[2][i], c[3][i], fx), fy);
-        let y1 = lerp(lerp(c[4][i], c[5][i], fx), lerp(c[6][i], c[7][i], fx), fy);
-        out[i] = lerp(y0, y1, fz);
-    }
-    out
+fn blend_lanes<I: Isa>(isa: I, c: &[[f32; LANES]; 8], frac: &[[f32; LANES]; 3]) -> [f32; LANES] {
+    let one = isa.lanes(1.0);
+    let load = F32x8::<I>::load;
+    let (fx, fy, fz) = (
+        load(isa, &frac[0]),
+        load(isa, &frac[1]),
+        load(isa, &frac[2]),
+    );
+    let x0 = lerp(one, load(isa, &c[0]), load(isa, &c[1]), fx);
+    let x1 = lerp(one, load(isa, &c[2]), load(isa, &c[3]), fx);
+    let x2 = lerp(one, load(isa, &c[4]), load(isa, &c[5]), fx);
+    let x3 = lerp(one, load(isa, &c[6]), load(isa, &c[7]), fx);
+    let (y0, y1) = (lerp(one, x0, x1, fy), lerp(one, x2, x3, fy));
+    lerp(one, y0, y1, fz).to_array()
 }
 
-/// [`blend_lanes`] in explicit 8-wide AVX arithmetic (same formula, no fused operations, so the
-/// same bits): left to itself the compiler blends lane by lane with horizontal adds.
+/// `a * (1 - t) + b * t`, as the scalar blend computes it.
+#[inline(always)]
+fn lerp<I: Isa>(one: F32x8<I>, a: F32x8<I>, b: F32x8<I>, t: F32x8<I>) -> F32x8<I> {
+    a * (one - t) + b * t
+}
+
+/// [`blend_lanes`]' AVX2 instantiation as a function of its own: shared by the values and the
+/// three gradient axes of a packet rather than inlined into each.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
 #[inline]
-fn blend_lanes_avx(_: Avx2, c: &[[f32; LANES]; 8], frac: &[[f32; LANES]; 3]) -> [f32; LANES] {
-    use std::arch::x86_64::*;
-    const { assert!(LANES == 8) };
-    // SAFETY: every load and store covers exactly one [f32; 8] array.
-    unsafe {
-        let load = |a: &[f32; LANES]| _mm256_loadu_ps(a.as_ptr());
-        let one = _mm256_set1_ps(1.0);
-        let lerp = |a: __m256, b: __m256, t: __m256| {
-            _mm256_add_ps(_mm256_mul_ps(a, _mm256_sub_ps(one, t)), _mm256_mul_ps(b, t))
-        };
-        let (fx, fy, fz) = (load(&frac[0]), load(&frac[1]), load(&frac[2]));
-        let y0 = lerp(
-            lerp(load(&c[0]), load(&c[1]), fx),
-            lerp(load(&c[2]), load(&c[3]), fx),
-            fy,
-        );
-        let y1 = lerp(
-            lerp(load(&c[4]), load(&c[5]), fx),
-            lerp(load(&c[6]), load(&c[7]), fx),
-            fy,
-        );
-        let mut out = [0.0f32; LANES];
-        _mm256_storeu_ps(out.as_mut_ptr(), lerp(y0, y1, fz));
-        out
-    }
+fn blend_lanes_avx(avx: Avx2, c: &[[f32; LANES]; 8], frac: &[[f32; LANES]; 3]) -> [f32; LANES] {
+    blend_lanes(avx, c, frac)
 }
 
 /// One axis of the packet gradient: the corner differences along `axis` (`(c1 - below) * wm`
