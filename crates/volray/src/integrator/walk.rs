@@ -10,7 +10,7 @@
 
 use super::Accel;
 use crate::math::{Interval, Ray, Vec3};
-use crate::simd::{Avx2, Isa, Portable};
+use crate::simd::{Avx2, F32x8, Isa, Portable};
 use crate::volume::{
     CellOccupancy, CellPacket, CellSampler, Grid, LANES, Volume, Voxel, for_each_active_run,
     sampler,
@@ -245,10 +245,11 @@ unsafe fn locate<T: Voxel, I: Isa>(
 ) -> (usize, bool) {
     #[cfg(target_arch = "x86_64")]
     if let Some(avx) = isa.avx2() {
-        let (count, l) = packet_positions_avx(avx, l_origin, dl, k, step, t_end);
+        let (count, l) = packet_positions(avx, l_origin, dl, k, step, t_end);
         if count == 0 {
             return (0, false);
         }
+        let l = [l[0].raw(), l[1].raw(), l[2].raw()];
         // SAFETY: the offsets fit an i32 and the bits cover the voxels, as the caller
         // guarantees.
         unsafe {
@@ -260,103 +261,63 @@ unsafe fn locate<T: Voxel, I: Isa>(
             return (count, visible);
         }
     }
-    let _ = isa;
-    let (count, l) = packet_positions(l_origin, dl, k, step, t_end);
+    let (count, l) = packet_positions(isa, l_origin, dl, k, step, t_end);
     if count == 0 {
         return (0, false);
     }
-    sampler.cells_into(l, cells);
+    sampler.cells_into([l[0].to_array(), l[1].to_array(), l[2].to_array()], cells);
     // SAFETY: the offsets are cells of `sampler`, below its voxel count, which the bits cover.
     let visible = occupancy.is_none_or(|o| unsafe { o.any_occupied(cells.offsets(), count) });
     (count, visible)
 }
 
 /// The lattice positions `l_origin + (k + i) * dl` of a packet's lanes and how many of them
-/// lie before `t_end` (`t = (k + i) * step` grows with `i`, so those are a prefix).
+/// lie before `t_end` (`t = (k + i) * step` grows with `i`, so those are a prefix): the lane
+/// indices as one broadcast and add, the count as a compare and the population count of its
+/// sign bits, written once over [`F32x8`].
 #[inline(always)]
-fn packet_positions(
+fn packet_positions<I: Isa>(
+    isa: I,
     l_origin: Vec3,
     dl: Vec3,
     k: i64,
     step: f32,
     t_end: f32,
-) -> (usize, [[f32; LANES]; 3]) {
-    let kf = lane_indices(k);
-    let mut count = 0;
-    let mut l = [[0.0f32; LANES]; 3];
-    for i in 0..LANES {
-        count += usize::from(kf[i] * step < t_end);
-        for axis in 0..3 {
-            l[axis][i] = l_origin[axis] + dl[axis] * kf[i];
-        }
-    }
+) -> (usize, [F32x8<I>; 3]) {
+    const OFFSETS: [f32; LANES] = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
+    let kf = if lane_indices_exact(k) {
+        isa.lanes(k as f32) + F32x8::load(isa, &OFFSETS)
+    } else {
+        F32x8::load(isa, &lane_indices(k))
+    };
+    let before = (kf * isa.lanes(step)).lt(isa.lanes(t_end));
+    let count = before.sign_bits().count_ones() as usize;
+    let l = [
+        isa.lanes(l_origin.x) + isa.lanes(dl.x) * kf,
+        isa.lanes(l_origin.y) + isa.lanes(dl.y) * kf,
+        isa.lanes(l_origin.z) + isa.lanes(dl.z) * kf,
+    ];
     (count, l)
-}
-
-/// [`packet_positions`] in AVX, the positions left in registers: the lane indices as one
-/// broadcast and add, the count as a compare, a mask and a population count (the compiler had
-/// built the indices with a dozen lane inserts and blends). The same bits. Inlined into the
-/// AVX2 kernels.
-#[cfg(target_arch = "x86_64")]
-#[inline(always)]
-fn packet_positions_avx(
-    _: Avx2,
-    l_origin: Vec3,
-    dl: Vec3,
-    k: i64,
-    step: f32,
-    t_end: f32,
-) -> (usize, [std::arch::x86_64::__m256; 3]) {
-    use std::arch::x86_64::*;
-    // SAFETY: the token proves AVX2 and POPCNT; the load covers a whole [f32; 8] array.
-    unsafe {
-        let kf = if lane_indices_exact(k) {
-            _mm256_add_ps(
-                _mm256_set1_ps(k as f32),
-                _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0),
-            )
-        } else {
-            _mm256_loadu_ps(lane_indices(k).as_ptr())
-        };
-        let before = _mm256_cmp_ps::<_CMP_LT_OQ>(
-            _mm256_mul_ps(kf, _mm256_set1_ps(step)),
-            _mm256_set1_ps(t_end),
-        );
-        let count = _mm256_movemask_ps(before).count_ones() as usize;
-        let p = |axis: usize| {
-            _mm256_add_ps(
-                _mm256_set1_ps(l_origin[axis]),
-                _mm256_mul_ps(_mm256_set1_ps(dl[axis]), kf),
-            )
-        };
-        (count, [p(0), p(1), p(2)])
-    }
 }
 
 /// Below this magnitude a sample index and its lane offsets convert to f32 exactly.
 const LANE_INDEX_EXACT: i64 = 1 << 24;
 
-/// True when the lane indices of the packet at `k` are `k as f32 + i` exactly.
+/// True when the lane indices of the packet at `k` are `k as f32 + i` exactly: below 2^24 in
+/// magnitude both operands and the sum are integers a float holds, so one conversion and a
+/// vector add give what a conversion per lane does.
 #[inline(always)]
 fn lane_indices_exact(k: i64) -> bool {
     (-LANE_INDEX_EXACT..=LANE_INDEX_EXACT - LANES as i64).contains(&k)
 }
 
-/// The sample indices `(k + i) as f32` of a packet's lanes. That is a scalar i64 conversion
-/// per lane; below 2^24 in magnitude it equals `k as f32 + i as f32` exactly (both operands
-/// and the sum are integers a float holds), which is one conversion and a vector add.
+/// The sample indices `(k + i) as f32` of a packet's lanes, each converted on its own (past
+/// 2^24, where `k as f32 + i` would round differently).
 #[inline(always)]
 fn lane_indices(k: i64) -> [f32; LANES] {
     let mut kf = [0.0f32; LANES];
-    if lane_indices_exact(k) {
-        let k0 = k as f32;
-        for (i, x) in kf.iter_mut().enumerate() {
-            *x = k0 + i as f32;
-        }
-    } else {
-        for (i, x) in kf.iter_mut().enumerate() {
-            *x = (k + i as i64) as f32;
-        }
+    for (i, x) in kf.iter_mut().enumerate() {
+        *x = (k + i as i64) as f32;
     }
     kf
 }
@@ -366,26 +327,25 @@ mod tests {
     use super::*;
 
     #[test]
-    fn avx_packet_positions_equal_the_portable_ones_bit_for_bit() {
-        #[cfg(target_arch = "x86_64")]
-        if let Some(token) = Avx2::detect() {
-            let (origin, dl) = (Vec3::new(-3.25, 17.5, 0.125), Vec3::new(0.31, -0.07, 0.45));
-            // Small and huge sample indices (past 2^24 the lanes convert one by one), and run
-            // ends inside, before and after the packet.
-            for k in [-40, 0, 7, 1000, (1 << 24) - 9, (1 << 24) - 3, 1 << 30] {
-                let step = 0.37;
-                let t0 = k as f32 * step;
-                for t_end in [t0 - 1.0, t0 + 0.1, t0 + 1.2, t0 + 2.9, t0 + 100.0] {
-                    let portable = packet_positions(origin, dl, k, step, t_end);
-                    let mut l = [[0.0f32; LANES]; 3];
-                    let (count, p) = packet_positions_avx(token, origin, dl, k, step, t_end);
-                    // SAFETY: the token proves AVX; each store covers a row.
-                    unsafe {
-                        for (row, p) in l.iter_mut().zip(p) {
-                            std::arch::x86_64::_mm256_storeu_ps(row.as_mut_ptr(), p);
-                        }
-                    }
-                    assert_eq!((count, l), portable, "k {k}, t_end {t_end}");
+    fn avx2_packet_positions_equal_the_portable_ones_bit_for_bit() {
+        let Some(token) = Avx2::detect() else { return };
+        let (origin, dl) = (Vec3::new(-3.25, 17.5, 0.125), Vec3::new(0.31, -0.07, 0.45));
+        // Small and huge sample indices (past 2^24 the lanes convert one by one), and run
+        // ends inside, before and after the packet.
+        for k in [-40, 0, 7, 1000, (1 << 24) - 9, (1 << 24) - 3, 1 << 30] {
+            let step = 0.37;
+            let t0 = k as f32 * step;
+            for t_end in [t0 - 1.0, t0 + 0.1, t0 + 1.2, t0 + 2.9, t0 + 100.0] {
+                let (n, p) = packet_positions(Portable, origin, dl, k, step, t_end);
+                let (m, x) = packet_positions(token, origin, dl, k, step, t_end);
+                let p = p.map(|r| r.to_array());
+                assert_eq!((n, p), (m, x.map(|r| r.to_array())), "k {k}, t_end {t_end}");
+                // The positions are the lanes' `origin + (k + i) * dl`, and the count those
+                // before t_end.
+                let expected = (0..LANES).filter(|&i| ((k + i as i64) as f32) * step < t_end);
+                assert_eq!(n, expected.count());
+                for (i, kf) in lane_indices(k).into_iter().enumerate() {
+                    assert_eq!(p[1][i], origin.y + dl.y * kf);
                 }
             }
         }

@@ -140,6 +140,15 @@ impl<I: Isa> F32x8<I> {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
+impl F32x8<super::Avx2> {
+    /// The AVX register, for the hand-written AVX2 kernels (voxel fetches and cell location).
+    #[inline(always)]
+    pub(crate) fn raw(self) -> std::arch::x86_64::__m256 {
+        self.v
+    }
+}
+
 /// `a[0] * b[0] + a[1] * b[1] + a[2] * b[2]`, in that order.
 #[inline(always)]
 pub(crate) fn dot<I: Isa>(a: [F32x8<I>; 3], b: [F32x8<I>; 3]) -> F32x8<I> {

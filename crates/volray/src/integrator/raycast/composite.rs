@@ -24,6 +24,10 @@ use crate::with_grid;
 /// so the pieces of one ray (split at surfaces or at other volumes) sample consistently and
 /// never twice. The walk and the skipping are [`Walk`]'s; what a sample does is this
 /// sink's.
+///
+/// Kept out of line (one call per volume segment): inlined into the tracer, its walk's loop
+/// keeps less in registers, about 1% more instructions per sample.
+#[inline(never)]
 pub fn march(input: &MarchInput, acc: &mut Composite, stats: &mut RayStats) -> bool {
     let walk = Walk {
         volume: input.volume,
