@@ -8,7 +8,7 @@ use super::narrow_fetch;
 use crate::math::Vec3;
 #[cfg(target_arch = "x86_64")]
 use crate::simd::Avx2;
-use crate::simd::{F32x8, Isa};
+use crate::simd::{F32x8, Isa, Portable};
 use crate::volume::{Grid, Narrow, Voxel};
 
 /// A sampler bound to one grid.
@@ -48,9 +48,9 @@ impl CellPacket {
         &self.offset
     }
 
-    /// The cell of one lane, for the per-sample gradient.
+    /// The cell of one lane, for the per-sample gradient (the packet gradient's reference).
+    #[cfg(test)]
     #[must_use]
-    #[inline(always)]
     pub fn lane(&self, i: usize) -> Cell {
         Cell {
             base: [0, 1, 2].map(|a| self.base[a][i] as usize),
@@ -63,6 +63,8 @@ impl CellPacket {
 /// The cell holding a sample: base lattice index and offsets inside the cell.
 #[derive(Clone, Copy, Debug)]
 pub struct Cell {
+    /// Read by the scalar gradient, the reference of the packet gradient in tests.
+    #[cfg_attr(not(test), allow(dead_code))]
     base: [usize; 3],
     offset: usize,
     frac: Vec3,
@@ -152,60 +154,102 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         unsafe { blend_lanes_avx(avx, &packet.corners, &packet.frac) }
     }
 
-    /// One axis of [`CellSampler::gradients_avx`] for an interior packet (inlined into AVX2
-    /// code).
+    /// One axis of [`CellSampler::gradients`] for an interior packet.
     ///
     /// # Safety
-    /// The packet must be interior.
-    #[cfg(target_arch = "x86_64")]
+    /// The packet must be interior along `AXIS`.
     #[inline(always)]
-    unsafe fn interior_axis_avx<const AXIS: usize>(
+    unsafe fn interior_axis<const AXIS: usize, I: Isa>(
         &self,
-        avx: Avx2,
+        isa: I,
         packet: &CellPacket,
     ) -> [f32; LANES] {
-        let (o, lines) = (&packet.offset, self.lines[AXIS]);
-        let stride = [1, self.stride_y, self.stride_z][AXIS];
-        // SAFETY (each arm): interior cells have both neighbours inside the lattice on every
-        // line.
-        let (below, above) = match T::narrow(self.data) {
-            Narrow::U8(v) if AXIS == 0 => unsafe {
-                narrow_fetch::x_neighbours_interior(avx, v.as_ptr(), o, lines)
-            },
-            Narrow::U16(v) if AXIS == 0 => unsafe {
-                narrow_fetch::x_neighbours_interior(avx, v.as_ptr(), o, lines)
-            },
-            Narrow::I16(v) if AXIS == 0 => unsafe {
-                narrow_fetch::x_neighbours_interior(avx, v.as_ptr(), o, lines)
-            },
-            Narrow::F32(v) if AXIS == 0 => unsafe {
-                narrow_fetch::x_neighbours_interior(avx, v.as_ptr(), o, lines)
-            },
-            Narrow::U8(v) => unsafe {
-                narrow_fetch::pair_neighbours_interior(avx, v.as_ptr(), o, lines, stride)
-            },
-            Narrow::U16(v) => unsafe {
-                narrow_fetch::pair_neighbours_interior(avx, v.as_ptr(), o, lines, stride)
-            },
-            Narrow::I16(v) => unsafe {
-                narrow_fetch::pair_neighbours_interior(avx, v.as_ptr(), o, lines, stride)
-            },
-            Narrow::F32(v) => unsafe {
-                narrow_fetch::pair_neighbours_interior(avx, v.as_ptr(), o, lines, stride)
-            },
-            Narrow::Other => self.neighbours(packet, AXIS, &[(1, 2); LANES]),
-        };
+        let (below, above) = self.interior_neighbours::<AXIS, I>(isa, packet);
         // Central differences on every lane: the halving moves into the one scale after the
         // blend (exact, as halving is).
         let scale = 0.5 * self.inv_cellsize[AXIS];
-        axis_gradient_avx(avx, packet, AXIS, &below, &above, None, scale)
+        axis_gradient(isa, packet, AXIS, &below, &above, None, scale)
     }
 
-    /// True when every lane's cell is at least one voxel inside the lattice on every axis
-    /// (base index in `[1, n - 3]`, two compares of each axis' i32 lanes): the gradient's
-    /// neighbours one step outside the cell then exist on every lane, so none needs the
-    /// one-sided differences of the faces. A lattice too small for an interior never passes.
-    /// Inlined into AVX2 code such as `gradients_avx`.
+    /// The neighbours of an interior packet's cells along `AXIS`, one step below and two
+    /// above the base on each line: with the AVX2 token 8 lanes at a time for the narrow
+    /// types (rows of x neighbours by one wide read), lane by lane otherwise.
+    #[inline(always)]
+    fn interior_neighbours<const AXIS: usize, I: Isa>(
+        &self,
+        isa: I,
+        packet: &CellPacket,
+    ) -> ([[f32; LANES]; 4], [[f32; LANES]; 4]) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(avx) = isa.avx2() {
+            let (o, lines) = (&packet.offset, self.lines[AXIS]);
+            let stride = [1, self.stride_y, self.stride_z][AXIS];
+            // SAFETY (each arm): interior cells have both neighbours inside the lattice on
+            // every line.
+            return match T::narrow(self.data) {
+                Narrow::U8(v) if AXIS == 0 => unsafe {
+                    narrow_fetch::x_neighbours_interior(avx, v.as_ptr(), o, lines)
+                },
+                Narrow::U16(v) if AXIS == 0 => unsafe {
+                    narrow_fetch::x_neighbours_interior(avx, v.as_ptr(), o, lines)
+                },
+                Narrow::I16(v) if AXIS == 0 => unsafe {
+                    narrow_fetch::x_neighbours_interior(avx, v.as_ptr(), o, lines)
+                },
+                Narrow::F32(v) if AXIS == 0 => unsafe {
+                    narrow_fetch::x_neighbours_interior(avx, v.as_ptr(), o, lines)
+                },
+                Narrow::U8(v) => unsafe {
+                    narrow_fetch::pair_neighbours_interior(avx, v.as_ptr(), o, lines, stride)
+                },
+                Narrow::U16(v) => unsafe {
+                    narrow_fetch::pair_neighbours_interior(avx, v.as_ptr(), o, lines, stride)
+                },
+                Narrow::I16(v) => unsafe {
+                    narrow_fetch::pair_neighbours_interior(avx, v.as_ptr(), o, lines, stride)
+                },
+                Narrow::F32(v) => unsafe {
+                    narrow_fetch::pair_neighbours_interior(avx, v.as_ptr(), o, lines, stride)
+                },
+                Narrow::Other => self.neighbours(packet, AXIS, &[(1, 2); LANES]),
+            };
+        }
+        let _ = isa;
+        self.neighbours(packet, AXIS, &[(1, 2); LANES])
+    }
+
+    /// True when every lane's cell is at least one voxel inside the lattice on every axis (base
+    /// index in `[1, n - 3]`): the gradient's neighbours one step outside the cell then exist
+    /// on every lane. With the AVX2 token by two compares of each axis' i32 lanes.
+    #[inline(always)]
+    fn is_interior<I: Isa>(&self, isa: I, packet: &CellPacket) -> bool {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(avx) = isa.avx2() {
+            return self.is_interior_avx(avx, packet);
+        }
+        let _ = isa;
+        self.interior_axes(Portable, packet) == [true; 3]
+    }
+
+    /// Whether every lane's base index along each axis is in `[1, n - 3]`; with the AVX2 token
+    /// by [`CellSampler::interior_axes_avx`].
+    #[inline(always)]
+    fn interior_axes<I: Isa>(&self, isa: I, packet: &CellPacket) -> [bool; 3] {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(avx) = isa.avx2() {
+            return self.interior_axes_avx(avx, packet);
+        }
+        let _ = isa;
+        let mut out = [false; 3];
+        for (axis, inside) in out.iter_mut().enumerate() {
+            let top = self.n[axis] as i32 - 2;
+            *inside = packet.base[axis].iter().all(|&b| (1..top).contains(&b));
+        }
+        out
+    }
+
+    /// [`CellSampler::is_interior`] in AVX2: two compares of each axis' i32 lanes. A lattice
+    /// too small for an interior never passes.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     fn is_interior_avx(&self, _: Avx2, packet: &CellPacket) -> bool {
@@ -224,11 +268,10 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         }
     }
 
-    /// [`CellSampler::is_interior_avx`] axis by axis: whether every lane's base index along
-    /// each axis is in `[1, n - 3]`. (A near-copy on purpose: both built from one per-axis
-    /// helper, or the whole test derived from this one, cost 0.5-1.4% more instructions on the
-    /// shaded workloads, measured; the compiler's inlining of this loop is that sensitive.)
-    /// Inlined into AVX2 code such as `gradients_avx`.
+    /// [`CellSampler::is_interior_avx`] axis by axis. (A near-copy on purpose: both built from
+    /// one per-axis helper, or the whole test derived from this one, cost 0.5-1.4% more
+    /// instructions on the shaded workloads, measured; the compiler's inlining of this loop is
+    /// that sensitive.)
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     fn interior_axes_avx(&self, _: Avx2, packet: &CellPacket) -> [bool; 3] {
@@ -444,66 +487,40 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         blend8(self.corners(c), c.frac)
     }
 
-    /// The gradients of a packet, lane by lane as [`CellSampler::gradient`], in
-    /// structure-of-arrays form (x, y, z components); with the AVX2 token, by
-    /// [`CellSampler::gradients_avx`] (the same bits).
+    /// The gradients of a packet, lane by lane as [`CellSampler::gradient`] computes them, in
+    /// structure-of-arrays form (x, y, z components), written once for both instruction sets:
+    /// the 24 neighbours outside each cell fetched (u8, u16, i16 and f32 8 lanes at a time by
+    /// `narrow_fetch` with the AVX2 token, lane by lane otherwise; the corners come from the
+    /// packet), then the differences and the blend over [`F32x8`]. The same formula as the
+    /// scalar gradient (weights `1/h` or `1/(2h)`, exact halving), so the same bits.
     #[must_use]
     #[inline(always)]
     pub fn gradients<I: Isa>(&self, isa: I, packet: &CellPacket) -> [[f32; LANES]; 3] {
-        #[cfg(target_arch = "x86_64")]
-        if let Some(avx) = isa.avx2() {
-            // SAFETY: the token proves AVX2, the function's feature.
-            return unsafe { self.gradients_avx(avx, packet) };
-        }
-        let _ = isa;
-        let mut out = [[0.0f32; LANES]; 3];
-        for i in 0..LANES {
-            let g = self.gradient(&packet.lane(i));
-            out[0][i] = g.x;
-            out[1][i] = g.y;
-            out[2][i] = g.z;
-        }
-        out
-    }
-
-    /// [`CellSampler::gradients`] with the arithmetic in explicit AVX code: the 24 neighbours
-    /// outside each cell are loaded lane by lane (the corners come from the packet; u8, u16 and
-    /// i16 neighbours 8 lanes at a time by `narrow_fetch`), then the differences and the
-    /// blend run 8-wide.
-    /// The same formula as the scalar gradient (weights `1/h` or `1/(2h)`, exact halving), so
-    /// the same bits.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    #[must_use]
-    #[inline]
-    fn gradients_avx(&self, avx: Avx2, packet: &CellPacket) -> [[f32; LANES]; 3] {
-        use std::arch::x86_64::*;
-        let mut out = [[0.0f32; LANES]; 3];
-        let o = &packet.offset;
-        if self.is_interior_avx(avx, packet) {
+        if self.is_interior(isa, packet) {
             // Central differences on every lane (one step below, two above the base): no face
             // logic, the neighbours at fixed offsets, one weight for all lanes. One call per
             // axis (a const parameter), so each axis' corner indices are constants.
             // SAFETY: the packet is interior.
             return unsafe {
                 [
-                    self.interior_axis_avx::<0>(avx, packet),
-                    self.interior_axis_avx::<1>(avx, packet),
-                    self.interior_axis_avx::<2>(avx, packet),
+                    self.interior_axis::<0, I>(isa, packet),
+                    self.interior_axis::<1, I>(isa, packet),
+                    self.interior_axis::<2, I>(isa, packet),
                 ]
             };
         }
         // A packet at a face is usually inside along the other two axes: those take the
         // interior path (the same bits, tested), the face axis the per-lane steps below.
-        let interior = self.interior_axes_avx(avx, packet);
+        let interior = self.interior_axes(isa, packet);
+        let mut out = [[0.0f32; LANES]; 3];
         for axis in 0..3 {
             if interior[axis] {
                 // SAFETY: the packet is interior along this axis, which is all it reads.
                 out[axis] = unsafe {
                     match axis {
-                        0 => self.interior_axis_avx::<0>(avx, packet),
-                        1 => self.interior_axis_avx::<1>(avx, packet),
-                        _ => self.interior_axis_avx::<2>(avx, packet),
+                        0 => self.interior_axis::<0, I>(isa, packet),
+                        1 => self.interior_axis::<1, I>(isa, packet),
+                        _ => self.interior_axis::<2, I>(isa, packet),
                     }
                 };
                 continue;
@@ -511,7 +528,6 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
             let mut w_below = [0.0f32; LANES];
             let mut w_above = [0.0f32; LANES];
             let mut steps = [(0usize, 0usize); LANES];
-            let inv_h = self.inv_cellsize[axis];
             for i in 0..LANES {
                 let b = packet.base[axis][i] as usize;
                 // One step outside the cell, clamped at the lattice faces (one-sided there).
@@ -520,35 +536,49 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
                 w_above[i] = if dp == 2 { 0.5 } else { 1.0 };
                 steps[i] = (dm, dp);
             }
-            // SAFETY (each arm): the neighbours are inside the lattice (clamped at the faces),
-            // as for the generic fetch.
-            let lines = self.lines[axis];
-            let stride = [1, self.stride_y, self.stride_z][axis];
-            let (below, above) = match T::narrow(self.data) {
-                Narrow::U8(v) => unsafe {
-                    narrow_fetch::neighbours(avx, v.as_ptr(), o, lines, axis, stride, &steps)
-                },
-                Narrow::U16(v) => unsafe {
-                    narrow_fetch::neighbours(avx, v.as_ptr(), o, lines, axis, stride, &steps)
-                },
-                Narrow::I16(v) => unsafe {
-                    narrow_fetch::neighbours(avx, v.as_ptr(), o, lines, axis, stride, &steps)
-                },
-                Narrow::F32(v) => unsafe {
-                    narrow_fetch::neighbours(avx, v.as_ptr(), o, lines, axis, stride, &steps)
-                },
-                Narrow::Other => self.neighbours(packet, axis, &steps),
-            };
-            // SAFETY: the token proves AVX; the loads cover whole [f32; 8] arrays.
-            let (wm, wp) = unsafe {
-                (
-                    _mm256_loadu_ps(w_below.as_ptr()),
-                    _mm256_loadu_ps(w_above.as_ptr()),
-                )
-            };
-            out[axis] = axis_gradient_avx(avx, packet, axis, &below, &above, Some((wm, wp)), inv_h);
+            let (below, above) = self.face_neighbours(isa, packet, axis, &steps);
+            let halves = (F32x8::load(isa, &w_below), F32x8::load(isa, &w_above));
+            let inv_h = self.inv_cellsize[axis];
+            out[axis] = axis_gradient(isa, packet, axis, &below, &above, Some(halves), inv_h);
         }
         out
+    }
+
+    /// The voxels one step below and above the cell along `axis` on each of its 4 lines
+    /// (`steps[i]`: how far, clamped at the faces): with the AVX2 token 8 lanes at a time for
+    /// the narrow types, lane by lane otherwise.
+    #[inline(always)]
+    fn face_neighbours<I: Isa>(
+        &self,
+        isa: I,
+        packet: &CellPacket,
+        axis: usize,
+        steps: &[(usize, usize); LANES],
+    ) -> ([[f32; LANES]; 4], [[f32; LANES]; 4]) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(avx) = isa.avx2() {
+            let (o, lines) = (&packet.offset, self.lines[axis]);
+            let stride = [1, self.stride_y, self.stride_z][axis];
+            // SAFETY (each arm): the neighbours are inside the lattice (clamped at the
+            // faces), as for the generic fetch.
+            return match T::narrow(self.data) {
+                Narrow::U8(v) => unsafe {
+                    narrow_fetch::neighbours(avx, v.as_ptr(), o, lines, axis, stride, steps)
+                },
+                Narrow::U16(v) => unsafe {
+                    narrow_fetch::neighbours(avx, v.as_ptr(), o, lines, axis, stride, steps)
+                },
+                Narrow::I16(v) => unsafe {
+                    narrow_fetch::neighbours(avx, v.as_ptr(), o, lines, axis, stride, steps)
+                },
+                Narrow::F32(v) => unsafe {
+                    narrow_fetch::neighbours(avx, v.as_ptr(), o, lines, axis, stride, steps)
+                },
+                Narrow::Other => self.neighbours(packet, axis, steps),
+            };
+        }
+        let _ = isa;
+        self.neighbours(packet, axis, steps)
     }
 
     /// Offsets from a cell's lowest corner of the 4 lines of the cell along each axis, in the
@@ -581,9 +611,10 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     }
 
     /// The blended lattice gradient in the cell (value per world unit), as
-    /// [`sampler::gradient`](super::sampler::gradient) computes it.
+    /// [`sampler::gradient`](super::sampler::gradient) computes it: the reference of
+    /// [`CellSampler::gradients`] in tests.
+    #[cfg(test)]
     #[must_use]
-    #[inline(always)]
     pub fn gradient(&self, c: &Cell) -> Vec3 {
         let v = self.corners(c);
         let (o, sy, sz) = (c.offset, self.stride_y, self.stride_z);
@@ -673,47 +704,40 @@ fn blend_lanes_avx(avx: Avx2, c: &[[f32; LANES]; 8], frac: &[[f32; LANES]; 3]) -
 /// One axis of the packet gradient: the corner differences along `axis` (`(c1 - below) * wm`
 /// at the low corner of each line, `(above - c0) * wp` at the high one, with `wm`, `wp` 1 or
 /// 1/2 per lane; both 1 when `halves` is `None`) blended trilinearly, then times `scale`. Like
-/// the scalar gradient: halving is exact, so it commutes with the blend. Inlined into AVX2
-/// code.
-#[cfg(target_arch = "x86_64")]
+/// the scalar gradient: halving is exact, so it commutes with the blend.
 #[inline(always)]
-fn axis_gradient_avx(
-    avx: Avx2,
+fn axis_gradient<I: Isa>(
+    isa: I,
     packet: &CellPacket,
     axis: usize,
     below: &[[f32; LANES]; 4],
     above: &[[f32; LANES]; 4],
-    halves: Option<(std::arch::x86_64::__m256, std::arch::x86_64::__m256)>,
+    halves: Option<(F32x8<I>, F32x8<I>)>,
     scale: f32,
 ) -> [f32; LANES] {
-    use std::arch::x86_64::*;
     let c = &packet.corners;
     let bit = [1, 2, 4][axis];
-    // SAFETY: the token proves AVX; loads and stores of whole [f32; 8] arrays.
-    unsafe {
-        let load = |a: &[f32; LANES]| _mm256_loadu_ps(a.as_ptr());
-        let mut g = [[0.0f32; LANES]; 8];
-        for (line, &k0) in LINE_CORNERS[axis].iter().enumerate() {
-            let k1 = k0 + bit;
-            let (c0, c1) = (load(&c[k0]), load(&c[k1]));
-            let (mut low, mut high) = (
-                _mm256_sub_ps(c1, load(&below[line])),
-                _mm256_sub_ps(load(&above[line]), c0),
-            );
-            if let Some((wm, wp)) = halves {
-                (low, high) = (_mm256_mul_ps(low, wm), _mm256_mul_ps(high, wp));
-            }
-            _mm256_storeu_ps(g[k0].as_mut_ptr(), low);
-            _mm256_storeu_ps(g[k1].as_mut_ptr(), high);
-        }
-        let blended = _mm256_loadu_ps(blend_lanes_avx(avx, &g, &packet.frac).as_ptr());
-        let mut out = [0.0f32; LANES];
-        _mm256_storeu_ps(
-            out.as_mut_ptr(),
-            _mm256_mul_ps(blended, _mm256_set1_ps(scale)),
+    let mut g = [[0.0f32; LANES]; 8];
+    for (line, &k0) in LINE_CORNERS[axis].iter().enumerate() {
+        let k1 = k0 + bit;
+        let (c0, c1) = (F32x8::load(isa, &c[k0]), F32x8::load(isa, &c[k1]));
+        let (mut low, mut high) = (
+            c1 - F32x8::load(isa, &below[line]),
+            F32x8::load(isa, &above[line]) - c0,
         );
-        out
+        if let Some((wm, wp)) = halves {
+            (low, high) = (low * wm, high * wp);
+        }
+        g[k0] = low.to_array();
+        g[k1] = high.to_array();
     }
+    let blended = match isa.avx2() {
+        // SAFETY: the token proves AVX, the function's feature.
+        #[cfg(target_arch = "x86_64")]
+        Some(avx) => unsafe { blend_lanes_avx(avx, &g, &packet.frac) },
+        _ => blend_lanes(isa, &g, &packet.frac),
+    };
+    (F32x8::load(isa, &blended) * isa.lanes(scale)).to_array()
 }
 
 /// The corner (index `[z][y][x]` in 0..8) at the low end of each of a cell's 4 lines along
@@ -868,10 +892,18 @@ mod tests {
                 );
             }
         }
+        assert_eq!(fast.is_interior(Portable, &packet), interior);
+        let g_portable = fast.gradients(Portable, &packet);
         for i in 0..LANES {
             let cell = fast.cell(Vec3::new(l[0][i], l[1][i], l[2][i]));
             assert_eq!(values[i], fast.value(&cell), "lane {i}");
-            assert_eq!(fast.gradient(&packet.lane(i)), fast.gradient(&cell));
+            let g = fast.gradient(&cell);
+            assert_eq!(fast.gradient(&packet.lane(i)), g);
+            assert_eq!(
+                (g_portable[0][i], g_portable[1][i], g_portable[2][i]),
+                (g.x, g.y, g.z),
+                "portable packet gradient, lane {i}"
+            );
         }
     }
 
