@@ -224,8 +224,7 @@ pub(super) fn first_sample(t: f32, step: f32) -> i64 {
 
 /// One packet's lanes before `t_end` (their count) and cells, and whether any of those cells
 /// is occupied (always true without `occupancy`). The cells' fractions are filled only when
-/// it is. With the AVX2 token, in explicit AVX2 code (positions kept in registers, the
-/// fractions computed after the test), with the same bits as the portable steps.
+/// it is (the positions stay in registers between the steps).
 ///
 /// # Safety
 /// `occupancy`, when given, must cover the sampler's voxels; the sampler's offsets must fit an
@@ -243,31 +242,17 @@ unsafe fn locate<T: Voxel, I: Isa>(
     t_end: f32,
     cells: &mut CellPacket,
 ) -> (usize, bool) {
-    #[cfg(target_arch = "x86_64")]
-    if let Some(avx) = isa.avx2() {
-        let (count, l) = packet_positions(avx, l_origin, dl, k, step, t_end);
-        if count == 0 {
-            return (0, false);
-        }
-        let l = [l[0].raw(), l[1].raw(), l[2].raw()];
-        // SAFETY: the offsets fit an i32 and the bits cover the voxels, as the caller
-        // guarantees.
-        unsafe {
-            let located = sampler.cell_offsets_avx(avx, l, cells);
-            let visible = occupancy.is_none_or(|o| o.any_occupied(cells.offsets(), count));
-            if visible {
-                sampler.fractions_avx(avx, located, cells);
-            }
-            return (count, visible);
-        }
-    }
     let (count, l) = packet_positions(isa, l_origin, dl, k, step, t_end);
     if count == 0 {
         return (0, false);
     }
-    sampler.cells_into([l[0].to_array(), l[1].to_array(), l[2].to_array()], cells);
-    // SAFETY: the offsets are cells of `sampler`, below its voxel count, which the bits cover.
+    let located = sampler.cell_offsets(isa, l, cells);
+    // SAFETY: the offsets are cells of `sampler`, below its voxel count, which the bits cover
+    // (and fit an i32, as the caller guarantees).
     let visible = occupancy.is_none_or(|o| unsafe { o.any_occupied(cells.offsets(), count) });
+    if visible {
+        sampler.fractions(located, cells);
+    }
     (count, visible)
 }
 

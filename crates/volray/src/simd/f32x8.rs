@@ -115,6 +115,27 @@ impl<I: Isa> F32x8<I> {
         self.with(self.isa.blend(self.v, if_set.v, mask.v))
     }
 
+    /// `self < other ? self : other` per lane (`other` when either is NaN).
+    #[inline(always)]
+    pub(crate) fn min(self, other: Self) -> Self {
+        self.with(self.isa.min(self.v, other.v))
+    }
+
+    /// The lanes truncated to `i32` (lanes in `[0, 2^31)`; see [`Isa::trunc_i32`]).
+    #[inline(always)]
+    pub(crate) fn trunc_i32(self) -> I::Ints {
+        self.isa.trunc_i32(self.v)
+    }
+
+    /// `i32` lanes as `f32`.
+    #[inline(always)]
+    pub(crate) fn from_i32(isa: I, a: I::Ints) -> Self {
+        F32x8 {
+            isa,
+            v: isa.to_f32(a),
+        }
+    }
+
     /// The mask of lanes where `self == other`.
     #[inline(always)]
     pub(crate) fn eq(self, other: Self) -> Self {
@@ -137,15 +158,6 @@ impl<I: Isa> F32x8<I> {
     #[inline(always)]
     pub(crate) fn zero_minus(self) -> Self {
         self.with(self.isa.sub(self.isa.splat(0.0), self.v))
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-impl F32x8<super::Avx2> {
-    /// The AVX register, for the hand-written AVX2 kernels (voxel fetches and cell location).
-    #[inline(always)]
-    pub(crate) fn raw(self) -> std::arch::x86_64::__m256 {
-        self.v
     }
 }
 
@@ -218,6 +230,28 @@ mod tests {
             check("blend", pa.blend(pb, pa.lt(pb)), xa.blend(xb, xa.lt(xb)));
             check("zero_minus", pa.zero_minus(), xa.zero_minus());
             check("eq", pa.eq(pb), xa.eq(xb));
+            check("min", pa.min(pb), xa.min(xb));
+            // Integer lanes from in-range truncations, through each operation.
+            let f = [0.0, 1.9, 7.5, 40_000.3, 2e9, 123.999, 3.0, 65_535.5];
+            let ints = |isa: Portable| {
+                let t = F32x8::load(isa, &f).trunc_i32();
+                let m = isa.min_i32(t, isa.splat_i32(50_000));
+                let s = isa.add_i32(isa.mul_i32(m, isa.splat_i32(-3)), t);
+                (
+                    isa.store_i32(t),
+                    isa.store_i32(s),
+                    F32x8::from_i32(isa, s).to_array(),
+                )
+            };
+            let t = F32x8::load(avx, &f).trunc_i32();
+            let m = avx.min_i32(t, avx.splat_i32(50_000));
+            let s = avx.add_i32(avx.mul_i32(m, avx.splat_i32(-3)), t);
+            let x = (
+                avx.store_i32(t),
+                avx.store_i32(s),
+                F32x8::from_i32(avx, s).to_array(),
+            );
+            assert_eq!(ints(Portable), x, "integer lanes");
             assert_eq!(pa.lt(pb).sign_bits(), xa.lt(xb).sign_bits(), "sign_bits");
             for by in [1, 2, 4] {
                 check("shift_up", pa.shift_up(by, 1.0), xa.shift_up(by, 1.0));

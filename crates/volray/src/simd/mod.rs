@@ -17,6 +17,8 @@ pub(crate) use f32x8::{F32x8, dot};
 pub(crate) trait Isa: Copy {
     /// Eight `f32` lanes as this instruction set holds them.
     type Lanes: Copy;
+    /// Eight `i32` lanes (lattice indices and voxel offsets).
+    type Ints: Copy;
 
     /// The AVX2 proof when this is the AVX2 instantiation, `None` in the portable one (a
     /// constant after inlining).
@@ -56,6 +58,23 @@ pub(crate) trait Isa: Copy {
     /// The lanes moved up by `by` (1, 2 or 4): lane `i` takes lane `i - by`, and the lanes
     /// below `by` take `fill`.
     fn shift_up(self, a: Self::Lanes, by: usize, fill: f32) -> Self::Lanes;
+    /// `a < b ? a : b` (so `b` when either is NaN, as `minps`).
+    fn min(self, a: Self::Lanes, b: Self::Lanes) -> Self::Lanes;
+    /// Truncation towards zero of lanes in `[0, 2^31)` (what the callers pass; other lanes
+    /// give an unspecified value, not undefined behaviour).
+    fn trunc_i32(self, a: Self::Lanes) -> Self::Ints;
+    /// The `i32` lanes as `f32` (rounded to nearest).
+    fn to_f32(self, a: Self::Ints) -> Self::Lanes;
+    /// Every lane `x`.
+    fn splat_i32(self, x: i32) -> Self::Ints;
+    /// The smaller of `a` and `b`.
+    fn min_i32(self, a: Self::Ints, b: Self::Ints) -> Self::Ints;
+    /// `a + b`, wrapping.
+    fn add_i32(self, a: Self::Ints, b: Self::Ints) -> Self::Ints;
+    /// The low 32 bits of `a * b`.
+    fn mul_i32(self, a: Self::Ints, b: Self::Ints) -> Self::Ints;
+    /// The lanes as an array.
+    fn store_i32(self, a: Self::Ints) -> [i32; 8];
 
     /// Every lane `x`, as [`F32x8`]. (Kernels call this rather than a closure: closures are
     /// not always inlined, and an AVX2 operation in a function that is not AVX2 code becomes
@@ -87,8 +106,19 @@ fn mask(m: bool) -> f32 {
     f32::from_bits(if m { u32::MAX } else { 0 })
 }
 
+/// `f(a[i], b[i])` for each `i32` lane.
+#[inline(always)]
+fn zip_i32(a: [i32; 8], b: [i32; 8], f: impl Fn(i32, i32) -> i32) -> [i32; 8] {
+    let mut out = [0i32; 8];
+    for i in 0..8 {
+        out[i] = f(a[i], b[i]);
+    }
+    out
+}
+
 impl Isa for Portable {
     type Lanes = [f32; 8];
+    type Ints = [i32; 8];
 
     #[inline(always)]
     fn avx2(self) -> Option<Avx2> {
@@ -174,6 +204,47 @@ impl Isa for Portable {
         out[by..].copy_from_slice(&a[..8 - by]);
         out
     }
+    #[inline(always)]
+    fn min(self, a: [f32; 8], b: [f32; 8]) -> [f32; 8] {
+        zip(a, b, |x, y| if x < y { x } else { y })
+    }
+    #[inline(always)]
+    fn trunc_i32(self, a: [f32; 8]) -> [i32; 8] {
+        let mut out = [0i32; 8];
+        for i in 0..8 {
+            // Saturating (defined for every input); equal to a truncation in range.
+            out[i] = a[i] as i32;
+        }
+        out
+    }
+    #[inline(always)]
+    fn to_f32(self, a: [i32; 8]) -> [f32; 8] {
+        let mut out = [0.0f32; 8];
+        for i in 0..8 {
+            out[i] = a[i] as f32;
+        }
+        out
+    }
+    #[inline(always)]
+    fn splat_i32(self, x: i32) -> [i32; 8] {
+        [x; 8]
+    }
+    #[inline(always)]
+    fn min_i32(self, a: [i32; 8], b: [i32; 8]) -> [i32; 8] {
+        zip_i32(a, b, i32::min)
+    }
+    #[inline(always)]
+    fn add_i32(self, a: [i32; 8], b: [i32; 8]) -> [i32; 8] {
+        zip_i32(a, b, i32::wrapping_add)
+    }
+    #[inline(always)]
+    fn mul_i32(self, a: [i32; 8], b: [i32; 8]) -> [i32; 8] {
+        zip_i32(a, b, i32::wrapping_mul)
+    }
+    #[inline(always)]
+    fn store_i32(self, a: [i32; 8]) -> [i32; 8] {
+        a
+    }
 }
 
 /// Proof that the CPU has the features the AVX2 kernels are compiled with (AVX2 for the
@@ -205,6 +276,7 @@ impl Avx2 {
 #[cfg(target_arch = "x86_64")]
 impl Isa for Avx2 {
     type Lanes = std::arch::x86_64::__m256;
+    type Ints = std::arch::x86_64::__m256i;
 
     #[inline(always)]
     fn avx2(self) -> Option<Avx2> {
@@ -304,12 +376,47 @@ impl Isa for Avx2 {
             }
         }
     }
+    #[inline(always)]
+    fn min(self, a: Self::Lanes, b: Self::Lanes) -> Self::Lanes {
+        unsafe { std::arch::x86_64::_mm256_min_ps(a, b) }
+    }
+    #[inline(always)]
+    fn trunc_i32(self, a: Self::Lanes) -> Self::Ints {
+        unsafe { std::arch::x86_64::_mm256_cvttps_epi32(a) }
+    }
+    #[inline(always)]
+    fn to_f32(self, a: Self::Ints) -> Self::Lanes {
+        unsafe { std::arch::x86_64::_mm256_cvtepi32_ps(a) }
+    }
+    #[inline(always)]
+    fn splat_i32(self, x: i32) -> Self::Ints {
+        unsafe { std::arch::x86_64::_mm256_set1_epi32(x) }
+    }
+    #[inline(always)]
+    fn min_i32(self, a: Self::Ints, b: Self::Ints) -> Self::Ints {
+        unsafe { std::arch::x86_64::_mm256_min_epi32(a, b) }
+    }
+    #[inline(always)]
+    fn add_i32(self, a: Self::Ints, b: Self::Ints) -> Self::Ints {
+        unsafe { std::arch::x86_64::_mm256_add_epi32(a, b) }
+    }
+    #[inline(always)]
+    fn mul_i32(self, a: Self::Ints, b: Self::Ints) -> Self::Ints {
+        unsafe { std::arch::x86_64::_mm256_mullo_epi32(a, b) }
+    }
+    #[inline(always)]
+    fn store_i32(self, a: Self::Ints) -> [i32; 8] {
+        let mut out = [0i32; 8];
+        unsafe { std::arch::x86_64::_mm256_storeu_si256(out.as_mut_ptr().cast(), a) };
+        out
+    }
 }
 
 /// Off x86_64 no token exists; the lane loops keep the code generic over [`Isa`] compiling.
 #[cfg(not(target_arch = "x86_64"))]
 impl Isa for Avx2 {
     type Lanes = [f32; 8];
+    type Ints = [i32; 8];
 
     #[inline(always)]
     fn avx2(self) -> Option<Avx2> {
@@ -382,6 +489,38 @@ impl Isa for Avx2 {
     #[inline(always)]
     fn shift_up(self, a: [f32; 8], by: usize, fill: f32) -> [f32; 8] {
         Portable.shift_up(a, by, fill)
+    }
+    #[inline(always)]
+    fn min(self, a: [f32; 8], b: [f32; 8]) -> [f32; 8] {
+        Portable.min(a, b)
+    }
+    #[inline(always)]
+    fn trunc_i32(self, a: [f32; 8]) -> [i32; 8] {
+        Portable.trunc_i32(a)
+    }
+    #[inline(always)]
+    fn to_f32(self, a: [i32; 8]) -> [f32; 8] {
+        Portable.to_f32(a)
+    }
+    #[inline(always)]
+    fn splat_i32(self, x: i32) -> [i32; 8] {
+        [x; 8]
+    }
+    #[inline(always)]
+    fn min_i32(self, a: [i32; 8], b: [i32; 8]) -> [i32; 8] {
+        Portable.min_i32(a, b)
+    }
+    #[inline(always)]
+    fn add_i32(self, a: [i32; 8], b: [i32; 8]) -> [i32; 8] {
+        Portable.add_i32(a, b)
+    }
+    #[inline(always)]
+    fn mul_i32(self, a: [i32; 8], b: [i32; 8]) -> [i32; 8] {
+        Portable.mul_i32(a, b)
+    }
+    #[inline(always)]
+    fn store_i32(self, a: [i32; 8]) -> [i32; 8] {
+        a
     }
 }
 

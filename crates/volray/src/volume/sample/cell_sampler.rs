@@ -60,6 +60,14 @@ impl CellPacket {
     }
 }
 
+/// What [`CellSampler::cell_offsets`] hands to [`CellSampler::fractions`]: the clamped
+/// lattice coordinates and base indices, in registers.
+#[derive(Clone, Copy)]
+pub struct Located<I: Isa> {
+    clamped: [F32x8<I>; 3],
+    base: [I::Ints; 3],
+}
+
 /// The cell holding a sample: base lattice index and offsets inside the cell.
 #[derive(Clone, Copy, Debug)]
 pub struct Cell {
@@ -306,109 +314,69 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     /// [`CellSampler::cells`] into an existing packet: its cells are replaced, its corner
     /// values are left for the next value fetch to overwrite (a loop over packets then keeps
     /// one packet instead of clearing a new one each time).
+    #[cfg(test)]
     #[inline(always)]
     pub fn cells_into(&self, l: [[f32; LANES]; 3], packet: &mut CellPacket) {
-        // Index arithmetic in i32 lanes (what vector units convert and multiply natively);
-        // `packets_fit_i32` guarantees every offset fits.
-        let mut base = [[0i32; LANES]; 3];
-        for axis in 0..3 {
-            let max = self.max[axis];
-            let top = self.n[axis] as i32 - 2;
-            for i in 0..LANES {
-                let x = l[axis][i];
-                // The same clamp as glam's (NaN to 0), then the same truncation as `cell`.
-                // (Not `f32::min`: after the first step x is not NaN, and min's NaN rule would
-                // cost a compare and a blend per axis.)
-                let x = if x > 0.0 { x } else { 0.0 };
-                let x = if x < max { x } else { max };
-                // SAFETY: x is finite and in [0, n - 1], and n fits an i32.
-                let b = unsafe { x.to_int_unchecked::<i32>() }.min(top);
-                base[axis][i] = b;
-                packet.frac[axis][i] = x - b as f32;
-            }
-        }
+        let isa = Portable;
+        let located = self.cell_offsets(isa, F32x8::load3(isa, &l), packet);
+        self.fractions(located, packet);
+    }
+
+    /// The cells of samples at lattice coordinates `l`, first half: their base indices and
+    /// voxel offsets go into `packet`; the clamped coordinates and the base indices come back
+    /// for [`CellSampler::fractions`], which completes the packet. Split so that a packet the
+    /// occupancy test rejects (which needs only the offsets) costs no fractions. Index
+    /// arithmetic in i32 lanes, what vector units convert and multiply natively; lane by lane
+    /// the same clamps and truncations as [`CellSampler::cell`].
+    ///
+    /// The caller guarantees that every offset fits an i32 ([`CellSampler::packets_fit_i32`]);
+    /// otherwise the offsets wrap (and the unchecked reads that use them would be unsound).
+    #[inline(always)]
+    pub fn cell_offsets<I: Isa>(
+        &self,
+        isa: I,
+        l: [F32x8<I>; 3],
+        packet: &mut CellPacket,
+    ) -> Located<I> {
+        let (x0, b0) = self.clamp_axis(isa, l[0], 0);
+        let (x1, b1) = self.clamp_axis(isa, l[1], 1);
+        let (x2, b2) = self.clamp_axis(isa, l[2], 2);
+        packet.base = [isa.store_i32(b0), isa.store_i32(b1), isa.store_i32(b2)];
         let (sy, sz) = (self.stride_y as i32, self.stride_z as i32);
-        let mut offset = [0i32; LANES];
+        let offset = isa.add_i32(
+            isa.add_i32(b0, isa.mul_i32(b1, isa.splat_i32(sy))),
+            isa.mul_i32(b2, isa.splat_i32(sz)),
+        );
+        // Non-negative, so kept as unsigned: a lane then becomes an address by a plain 32-bit
+        // load, with no sign extension where it is used.
+        let offset = isa.store_i32(offset);
         for i in 0..LANES {
-            offset[i] = base[0][i] + base[1][i] * sy + base[2][i] * sz;
-        }
-        packet.base = base;
-        for i in 0..LANES {
-            // Non-negative, so kept as unsigned: a lane then becomes an address by a plain
-            // 32-bit load, with no sign extension where it is used.
             packet.offset[i] = offset[i] as u32;
         }
-    }
-
-    /// [`CellSampler::cells_into`] in explicit AVX2 code, first half: the base indices and
-    /// voxel offsets of the cells at lattice coordinates `l` go into `packet`; the clamped
-    /// coordinates and the base indices come back for [`CellSampler::fractions_avx`], which
-    /// completes the packet.
-    /// Split so that a packet the occupancy test rejects (which needs only the offsets) costs
-    /// no fractions. The same clamps and truncations as `cells_into`, so the same bits.
-    ///
-    /// Inlined into AVX2 code.
-    ///
-    /// # Safety
-    /// Every offset must fit an i32 ([`CellSampler::packets_fit_i32`]).
-    #[cfg(target_arch = "x86_64")]
-    #[inline(always)]
-    pub unsafe fn cell_offsets_avx(
-        &self,
-        _: Avx2,
-        l: [std::arch::x86_64::__m256; 3],
-        packet: &mut CellPacket,
-    ) -> (
-        [std::arch::x86_64::__m256; 3],
-        [std::arch::x86_64::__m256i; 3],
-    ) {
-        use std::arch::x86_64::*;
-        // SAFETY: the token proves AVX2; each store covers one [i32; 8] or [u32; 8] array.
-        unsafe {
-            let mut clamped = [_mm256_setzero_ps(); 3];
-            let mut base = [_mm256_setzero_si256(); 3];
-            for axis in 0..3 {
-                // max(x, 0) returns 0 for NaN (its second operand), like `cells_into`.
-                let x = _mm256_max_ps(l[axis], _mm256_setzero_ps());
-                let x = _mm256_min_ps(x, _mm256_set1_ps(self.max[axis]));
-                let top = _mm256_set1_epi32(self.n[axis] as i32 - 2);
-                base[axis] = _mm256_min_epi32(_mm256_cvttps_epi32(x), top);
-                clamped[axis] = x;
-                _mm256_storeu_si256(packet.base[axis].as_mut_ptr().cast(), base[axis]);
-            }
-            let sy = _mm256_set1_epi32(self.stride_y as i32);
-            let sz = _mm256_set1_epi32(self.stride_z as i32);
-            let offset = _mm256_add_epi32(
-                _mm256_add_epi32(base[0], _mm256_mullo_epi32(base[1], sy)),
-                _mm256_mullo_epi32(base[2], sz),
-            );
-            _mm256_storeu_si256(packet.offset.as_mut_ptr().cast(), offset);
-            (clamped, base)
+        Located {
+            clamped: [x0, x1, x2],
+            base: [b0, b1, b2],
         }
     }
 
-    /// [`CellSampler::cell_offsets_avx`], second half: the fractions `x - base` of the
-    /// clamped coordinates and base indices it returned (`packet` must hold the cells it
-    /// returned `located` for). Inlined into AVX2 code.
-    #[cfg(target_arch = "x86_64")]
+    /// Coordinates along `axis` clamped to the lattice and their cells' base indices.
     #[inline(always)]
-    pub fn fractions_avx(
-        &self,
-        _: Avx2,
-        located: (
-            [std::arch::x86_64::__m256; 3],
-            [std::arch::x86_64::__m256i; 3],
-        ),
-        packet: &mut CellPacket,
-    ) {
-        use std::arch::x86_64::*;
-        let (clamped, base) = located;
-        // SAFETY: the token proves AVX2; each store covers one [f32; 8] array.
-        unsafe {
-            for axis in 0..3 {
-                let f = _mm256_sub_ps(clamped[axis], _mm256_cvtepi32_ps(base[axis]));
-                _mm256_storeu_ps(packet.frac[axis].as_mut_ptr(), f);
-            }
+    fn clamp_axis<I: Isa>(&self, isa: I, l: F32x8<I>, axis: usize) -> (F32x8<I>, I::Ints) {
+        // max(x, 0) returns 0 for NaN (its second operand), as glam's clamp does; the
+        // truncation is then of a number in [0, n - 1], which an i32 holds.
+        let x = l.max(isa.lanes(0.0)).min(isa.lanes(self.max[axis]));
+        let b = isa.min_i32(x.trunc_i32(), isa.splat_i32(self.n[axis] as i32 - 2));
+        (x, b)
+    }
+
+    /// The cells' second half: the fractions `x - base` of what [`CellSampler::cell_offsets`]
+    /// returned (`packet` must hold the cells it located).
+    #[inline(always)]
+    pub fn fractions<I: Isa>(&self, located: Located<I>, packet: &mut CellPacket) {
+        let Located { clamped, base } = located;
+        for axis in 0..3 {
+            let isa = clamped[axis].isa();
+            packet.frac[axis] = (clamped[axis] - F32x8::from_i32(isa, base[axis])).to_array();
         }
     }
 
