@@ -5,6 +5,22 @@ use crate::color::Rgb;
 use crate::math::Vec3;
 
 /// The radiance arriving from each direction; a closed set.
+///
+/// ```
+/// use volray::color::Rgb;
+/// use volray::environment::Environment;
+/// use volray::math::Vec3;
+///
+/// let sky = Environment::Sky {
+///     zenith: Rgb::new(0.2, 0.4, 1.0),
+///     horizon: Rgb::ONE,
+///     ground: Rgb::splat(0.1),
+///     up: Vec3::Z,
+/// };
+/// assert_eq!(sky.radiance(Vec3::Z), Rgb::new(0.2, 0.4, 1.0));
+/// assert_eq!(sky.radiance(Vec3::X), Rgb::ONE);
+/// assert_eq!(Environment::Constant(Rgb::ONE).radiance(-Vec3::Y), Rgb::ONE);
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum Environment {

@@ -13,6 +13,17 @@ use crate::color::{Rgb, quantize_u8, srgb_encode};
 /// assert_eq!(image.get(3, 1), Rgb::new(1.0, 0.5, 0.0));
 /// assert_eq!(image.to_rgb8(false)[3 * (4 + 3)..][..3], [255, 128, 0]);
 /// ```
+///
+/// ```
+/// use volray::color::Rgb;
+/// use volray::image::Image;
+///
+/// let mut image = Image::new(4, 2);
+/// image.set(3, 1, Rgb::new(1.0, 0.5, 0.0));
+/// assert_eq!(image.get(3, 1), Rgb::new(1.0, 0.5, 0.0));
+/// let bytes = image.to_rgb8(false);
+/// assert_eq!((bytes.len(), &bytes[21..24]), (24, &[255u8, 128, 0][..]));
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct Image {
     width: u32,

@@ -8,6 +8,18 @@ use crate::math::Vec3;
 ///
 /// Lights have no distance falloff: `color` is the irradiance a surface facing the light
 /// receives, as in the classic ray-casting renderers this one follows.
+///
+/// ```
+/// use volray::color::Rgb;
+/// use volray::light::Light;
+/// use volray::math::Vec3;
+///
+/// let lamp = Light::Point { position: Vec3::new(0.0, 0.0, 2.0), color: Rgb::ONE };
+/// let seen = lamp.sample(Vec3::ZERO).unwrap();
+/// assert_eq!((seen.wi, seen.distance), (Vec3::Z, 2.0));
+/// let sun = Light::Directional { direction: -Vec3::Z, color: Rgb::ONE };
+/// assert_eq!(sun.sample(Vec3::ZERO).unwrap().wi, Vec3::Z);
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum Light {

@@ -18,6 +18,14 @@ pub enum SurfaceModel {
 }
 
 /// An opaque surface material.
+///
+/// ```
+/// use volray::color::Rgb;
+/// use volray::material::{Material, SurfaceModel};
+///
+/// let floor = Material::lambert(Rgb::new(0.5, 0.5, 0.45));
+/// assert_eq!((floor.model, floor.reflect), (SurfaceModel::Lambert, 0.0));
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Material {
     /// Diffuse colour (linear RGB); also scales the scene's ambient light.

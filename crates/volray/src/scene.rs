@@ -20,6 +20,28 @@ pub struct Object {
 }
 
 /// Everything a render needs.
+///
+/// ```
+/// use volray::camera::Camera;
+/// use volray::color::Rgb;
+/// use volray::geometry::Shape;
+/// use volray::material::Material;
+/// use volray::math::Vec3;
+/// use volray::scene::{Object, Scene};
+///
+/// let camera = Camera::perspective(Vec3::new(0.0, -3.0, 0.0), Vec3::ZERO, Vec3::Z, 40.0, 1.0)
+///     .unwrap();
+/// let ball = Object { shape: Shape::Sphere { center: Vec3::ZERO, radius: 1.0 }, material: 0 };
+/// let scene = Scene::builder(camera, 16, 16)
+///     .material(Material::lambert(Rgb::splat(0.8)))
+///     .object(ball)
+///     .build()?;
+/// assert!(scene.validate().is_ok());
+/// // An object naming a material the scene lacks is refused.
+/// let bad = Object { material: 3, ..ball };
+/// assert!(Scene::builder(camera, 16, 16).object(bad).build().is_err());
+/// # Ok::<(), volray::Error>(())
+/// ```
 #[derive(Clone, Debug)]
 pub struct Scene {
     /// The camera (its aspect ratio is reset to the image's when rendering).
@@ -49,6 +71,20 @@ pub struct Scene {
 }
 
 /// How a scene is rendered; a closed set that will grow.
+///
+/// ```
+/// use volray::camera::Camera;
+/// use volray::math::Vec3;
+/// use volray::scene::{Integrator, PathSettings, Scene};
+///
+/// let camera = Camera::perspective(Vec3::new(0.0, -3.0, 0.0), Vec3::ZERO, Vec3::Z, 40.0, 1.0)
+///     .unwrap();
+/// let settings = PathSettings { spp: 64, ..PathSettings::default() };
+/// let scene = Scene::builder(camera, 32, 32).integrator(Integrator::PathTrace(settings)).build()?;
+/// assert!(scene.is_path_traced());
+/// assert_eq!(scene.path_settings().map(|p| p.spp), Some(64));
+/// # Ok::<(), volray::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum Integrator {

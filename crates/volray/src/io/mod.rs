@@ -18,7 +18,7 @@ pub mod raw;
 #[cfg(feature = "scene-files")]
 pub mod scene_build;
 #[cfg(feature = "scene-files")]
-pub mod scene_file;
+pub(crate) mod scene_file;
 pub mod volume_file;
 
 pub use atomic::write_atomically;

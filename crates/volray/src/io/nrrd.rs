@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 
 /// A parsed NRRD header.
 #[derive(Clone, Debug, PartialEq)]
-pub struct NrrdHeader {
+pub(crate) struct NrrdHeader {
     /// Voxel type.
     pub voxel_type: VoxelType,
     /// Voxels per axis.
@@ -41,7 +41,7 @@ pub struct NrrdHeader {
 
 /// NRRD data encodings volray reads.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Encoding {
+pub(crate) enum Encoding {
     /// Plain binary.
     Raw,
     /// gzip-compressed binary.

@@ -26,6 +26,19 @@ pub struct RawLayout {
 }
 
 /// A volume read from a file.
+///
+/// ```
+/// use volray::io::volume_file::LoadedVolume;
+/// use volray::math::Vec3;
+/// use volray::volume::{Grid, VoxelData};
+///
+/// let mut loaded = LoadedVolume::bare(VoxelData::U8(Grid::new([2, 2, 2], vec![0; 8])?));
+/// loaded.spacing = Some(Vec3::new(0.5, 0.5, 2.0));
+/// // No placement in the header: voxel 0 at the origin, the spacing along the world axes.
+/// let lattice = loaded.file_lattice()?;
+/// assert_eq!(lattice.bounds().max, Vec3::new(0.5, 0.5, 2.0));
+/// # Ok::<(), volray::Error>(())
+/// ```
 #[derive(Clone, Debug)]
 pub struct LoadedVolume {
     /// The voxels.

@@ -2,6 +2,15 @@ use super::{Interval, Ray};
 use glam::Vec3;
 
 /// An axis-aligned box `[min, max]`.
+///
+/// ```
+/// use volray::math::{Aabb, Interval, Ray, Vec3};
+///
+/// let unit = Aabb::new(Vec3::ZERO, Vec3::ONE);
+/// let ray = Ray::new(Vec3::new(-1.0, 0.5, 0.5), Vec3::X);
+/// let inside = unit.clip(&ray, Interval::POSITIVE);
+/// assert_eq!((inside.min, inside.max), (1.0, 2.0));
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Aabb {
     /// Corner with the smallest coordinates.

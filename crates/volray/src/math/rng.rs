@@ -3,6 +3,15 @@
 //! per pixel and sample so a render is the same for any thread count. No global state.
 
 /// PCG-XSH-RR with 64-bit state: 32-bit outputs, period 2^64 per stream.
+///
+/// ```
+/// use volray::math::Rng;
+///
+/// let (mut a, mut b) = (Rng::new(7, 1), Rng::new(7, 1));
+/// assert_eq!(a.next_u32(), b.next_u32()); // the same seed and stream, the same numbers
+/// let u = a.uniform();
+/// assert!((0.0..1.0).contains(&u));
+/// ```
 #[derive(Clone, Debug)]
 pub struct Rng {
     state: u64,

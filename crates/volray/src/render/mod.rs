@@ -32,6 +32,18 @@ pub use cancel::Cancel;
 const TILE: u32 = 16;
 
 /// How to render.
+///
+/// ```
+/// use volray::integrator::Accel;
+/// use volray::render::RenderOptions;
+///
+/// // Every optimization on, one thread per logical CPU (`threads: 0`).
+/// let options = RenderOptions::default();
+/// assert_eq!(options.accel, Accel::ALL);
+/// // The reference path, for comparison: the same image within 1/255 per channel.
+/// let reference = RenderOptions { threads: 1, accel: Accel::REFERENCE };
+/// assert_ne!(reference.accel, options.accel);
+/// ```
 #[derive(Clone, Copy, Debug, Default)]
 pub struct RenderOptions {
     /// Worker threads; 0 means one per logical CPU.

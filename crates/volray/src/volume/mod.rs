@@ -11,7 +11,7 @@ mod medium;
 mod sample;
 mod sampled;
 
-pub use accel::intervals::{MacrocellIter, MacrocellSpan, for_each_active_run};
+pub(crate) use accel::intervals::{MacrocellIter, for_each_active_run};
 pub use accel::macrocell::{MACROCELL_CELLS, MacrocellGrid};
 pub(crate) use accel::occupancy::CellOccupancy;
 pub use classify::presets::{PRESET_NAMES, preset};

@@ -18,6 +18,14 @@ pub struct ClipPlane {
 }
 
 /// How the marching step is chosen.
+///
+/// ```
+/// use volray::volume::StepSize;
+///
+/// // Half a cell (the default of scene files), or a distance in world units.
+/// let (cells, world) = (StepSize::Cells(0.5), StepSize::World(0.01));
+/// assert_ne!(cells, world);
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum StepSize {
     /// A fraction of a cell: `world_step = cell_step * |cellsize| / sqrt(3)`, which for cubic
@@ -34,6 +42,23 @@ pub enum StepSize {
 /// (per-step opacities, the macrocell grid, the cell occupancy) must follow them; the
 /// material fields (shading, clip planes, shadows, scattering) are public and checked by
 /// [`Volume::validate`] when a scene is rendered.
+///
+/// ```
+/// use volray::color::Rgb;
+/// use volray::math::{Aabb, Vec3};
+/// use volray::volume::{ControlPoint, Grid, Lattice, StepSize, TransferFunction, Volume, VoxelData};
+///
+/// let lattice = Lattice::new(Aabb::new(Vec3::ZERO, Vec3::ONE), [3, 3, 3]).unwrap();
+/// let data = VoxelData::U8(Grid::new([3, 3, 3], (0u8..27).collect())?);
+/// let point = |value, attenuation| ControlPoint { value, color: Rgb::ONE, attenuation };
+/// let tf = TransferFunction::new(vec![point(0.0, 0.0), point(26.0, 4.0)]).unwrap();
+/// let mut volume = Volume::new(lattice, data.clone(), tf.clone(), StepSize::Cells(0.5), 1.0)?;
+/// assert!((volume.world_step() - 0.25).abs() < 1e-6); // half a cell of side 0.5
+/// volume.set_density_scale(2.0)?;
+/// // A step that would never advance is refused, not rendered forever.
+/// assert!(Volume::new(lattice, data, tf, StepSize::World(0.0), 1.0).is_err());
+/// # Ok::<(), volray::Error>(())
+/// ```
 #[derive(Clone, Debug)]
 pub struct Volume {
     /// Where the lattice sits.

@@ -43,6 +43,19 @@ pub(crate) fn white_transfer(points: &[(f32, f32)]) -> TransferFunction {
 /// assert!((alpha - (1.0 - (-1.0f32).exp())).abs() < 1e-6);
 /// assert!(TransferFunction::new(vec![point(1.0, 0.0), point(1.0, 1.0)]).is_err());
 /// ```
+///
+/// ```
+/// use volray::color::Rgb;
+/// use volray::volume::{ControlPoint, TransferFunction};
+///
+/// let black = ControlPoint { value: 0.0, color: Rgb::ZERO, attenuation: 0.0 };
+/// let white = ControlPoint { value: 100.0, color: Rgb::ONE, attenuation: 2.0 };
+/// let tf = TransferFunction::new(vec![black, white]).unwrap();
+/// let (color, attenuation) = tf.lookup(25.0);
+/// assert_eq!((color, attenuation), (Rgb::splat(0.25), 0.5));
+/// assert_eq!(tf.lookup(500.0).1, 2.0); // clamped past the last point
+/// assert!(TransferFunction::new(vec![white, black]).is_err()); // values must increase
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct TransferFunction {
     points: Vec<ControlPoint>,

@@ -244,6 +244,16 @@ impl<T: Voxel> Grid<T> {
 }
 
 /// Voxel data in its native type; a closed set dispatched with [`with_grid!`](crate::with_grid).
+///
+/// ```
+/// use volray::volume::{Grid, VoxelData, VoxelType};
+///
+/// let data = VoxelData::I16(Grid::new([2, 2, 2], vec![-1000, 0, 0, 0, 0, 0, 0, 3000])?);
+/// assert_eq!(data.voxel_type(), VoxelType::I16);
+/// assert_eq!(data.value_range(), Some((-1000.0, 3000.0)));
+/// assert_eq!(data.at(1, 1, 1), 3000.0);
+/// # Ok::<(), volray::Error>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub enum VoxelData {
     /// u8 voxels
