@@ -166,3 +166,33 @@ fn nanovdb_teapot_cloud_none_and_zip_give_the_same_grid() {
         "{fifty} voxels at 50"
     );
 }
+
+#[test]
+fn readers_take_a_stream_as_well_as_a_path() {
+    let dir = repo().join("examples/data");
+    for name in ["teapot_cloud.nvdb", "hydrogen.nrrd"] {
+        let path = dir.join(name);
+        let bytes = std::fs::read(&path).unwrap();
+        let from_path = load_volume(&path, None).unwrap();
+        let from_stream = if name.ends_with(".nvdb") {
+            volray::io::nanovdb::read_nanovdb_from(&path, &bytes[..])
+                .unwrap()
+                .data
+        } else {
+            volray::io::nrrd::read_nrrd_from(&path, &bytes[..])
+                .unwrap()
+                .data
+        };
+        assert_eq!(from_stream, from_path.data, "{name}");
+        // A stream cut short is an error naming the source.
+        let short = &bytes[..bytes.len() / 2];
+        let e = if name.ends_with(".nvdb") {
+            volray::io::nanovdb::read_nanovdb_from(&path, short).map(|_| ())
+        } else {
+            volray::io::nrrd::read_nrrd_from(&path, short).map(|_| ())
+        }
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains(name), "{name}: {e}");
+    }
+}

@@ -19,7 +19,7 @@
 //!   child offset from the node);
 //! - leaves (8^3): origin `i32[3]` at 0, 96 bytes of header, then 512 f32 values, x slowest.
 
-use super::memory::checked_volume_bytes;
+use super::memory::{check_allocation, checked_volume_bytes, physical_memory};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::volume::{Grid, VoxelData, VoxelType};
@@ -52,10 +52,44 @@ pub struct DenseVdb {
 
 /// Reads the first grid of the NanoVDB file at `path`, densified.
 pub fn read_nanovdb(path: &Path) -> Result<DenseVdb> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let size = file.metadata().map_err(|e| Error::io(path, e))?.len();
+    check_allocation(path, size)?;
+    read_nanovdb_from(path, file)
+}
+
+/// [`read_nanovdb`] from a stream (a socket, an archive member, bytes in memory); `path` names
+/// the source in errors. The grid's nodes point anywhere in the buffer, so the stream is read
+/// whole first, refused when it outgrows the machine's memory.
+///
+/// ```
+/// use std::path::Path;
+/// use volray::io::nanovdb::read_nanovdb_from;
+///
+/// let e = read_nanovdb_from(Path::new("memory.nvdb"), &b"NanoVDB?"[..]).unwrap_err();
+/// assert!(e.to_string().contains("memory.nvdb"), "{e}");
+/// ```
+pub fn read_nanovdb_from(path: &Path, reader: impl Read) -> Result<DenseVdb> {
+    let limit = physical_memory().unwrap_or(1 << 40);
+    let mut bytes = Vec::new();
+    reader
+        .take(limit.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::io(path, e))?;
+    if bytes.len() as u64 > limit {
+        return Err(Error::data(
+            path,
+            "the stream is larger than this machine's memory",
+        ));
+    }
+    parse(path, &bytes)
+}
+
+/// The first grid of the NanoVDB file held in `bytes`, densified.
+fn parse(path: &Path, bytes: &[u8]) -> Result<DenseVdb> {
     let err = |m: String| Error::data(path, m);
     let file = Bytes {
-        data: &bytes,
+        data: bytes,
         what: "file",
     };
     if bytes.len() < FILE_HEADER || &bytes[..8] != MAGIC {

@@ -15,37 +15,66 @@ use crate::error::{Error, Result};
 use crate::math::{Mat3, Quat, Vec3};
 use crate::volume::{Grid, VoxelData, VoxelType};
 use nifti::{NiftiHeader, NiftiType};
-use std::io::Read;
+use std::io::{BufRead, Read};
 use std::path::Path;
 
 /// Reads a NIfTI-1 volume: voxels, spacing and placement.
 pub fn read_nifti(path: &Path) -> Result<LoadedVolume> {
-    let nifti_err = |e: nifti::NiftiError| match e {
-        nifti::NiftiError::Io(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => Error::data(
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    read_nifti_from(path, std::io::BufReader::new(file))
+}
+
+/// The bytes of a NIfTI-1 header.
+const HEADER_BYTES: usize = 348;
+
+/// [`read_nifti`] from a stream (a socket, an archive member, bytes in memory), gzipped or not
+/// (told by the gzip magic, whatever the name); `path` names the source in errors. One pass:
+/// the header, then the voxels streamed from `vox_offset` on, so memory peaks near the voxels'
+/// size.
+///
+/// ```
+/// use std::path::Path;
+/// use volray::io::nifti::read_nifti_from;
+///
+/// let e = read_nifti_from(Path::new("memory.nii"), &b"not a header"[..]).unwrap_err();
+/// assert!(e.to_string().contains("memory.nii"), "{e}");
+/// ```
+pub fn read_nifti_from(path: &Path, reader: impl BufRead) -> Result<LoadedVolume> {
+    let mut reader = reader;
+    let gzipped = reader
+        .fill_buf()
+        .map_err(|e| Error::io(path, e))?
+        .starts_with(&[0x1f, 0x8b]);
+    let mut reader: Box<dyn Read> = if gzipped {
+        Box::new(flate2::bufread::GzDecoder::new(reader))
+    } else {
+        Box::new(reader)
+    };
+    let truncated = || {
+        Error::data(
             path,
             "not a NIfTI-1 file, or truncated: the file ended early",
-        ),
+        )
+    };
+    let mut head = [0u8; HEADER_BYTES];
+    reader.read_exact(&mut head).map_err(|e| match e.kind() {
+        std::io::ErrorKind::UnexpectedEof => truncated(),
+        _ if gzipped => Error::data(path, format!("gzip data is corrupt: {e}")),
+        _ => Error::io(path, e),
+    })?;
+    let header = NiftiHeader::from_reader(&head[..]).map_err(|e| match e {
+        nifti::NiftiError::Io(e) if e.kind() == std::io::ErrorKind::UnexpectedEof => truncated(),
         nifti::NiftiError::Io(e) => Error::io(path, e),
         other => Error::data(path, format!("not a readable NIfTI-1 file: {other}")),
-    };
-    let header = NiftiHeader::from_file(path).map_err(nifti_err)?;
+    })?;
     let (dims, voxel_type) = check_header(path, &header)?;
     checked_volume_bytes(path, dims.map(|n| n as u64), voxel_type)?;
     let endian = match header.endianness {
         nifti::Endianness::Little => Endian::Little,
         nifti::Endianness::Big => Endian::Big,
     };
-    // The voxels are streamed from `vox_offset` on (through gunzip for .gz), instead of the
-    // crate's whole-file read plus a copy: memory peaks near the voxels' size.
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let file = std::io::BufReader::new(file);
-    let mut reader: Box<dyn Read> = if path.to_string_lossy().to_ascii_lowercase().ends_with(".gz")
-    {
-        Box::new(flate2::read::GzDecoder::new(file))
-    } else {
-        Box::new(file)
-    };
-    let offset = header.vox_offset.max(0.0) as u64;
+    // `vox_offset` counts from the start of the file, the header included.
+    let offset = (header.vox_offset.max(0.0) as u64).saturating_sub(HEADER_BYTES as u64);
     let skipped = std::io::copy(&mut (&mut reader).take(offset), &mut std::io::sink())
         .map_err(|e| Error::io(path, e))?;
     if skipped < offset {
@@ -148,6 +177,52 @@ fn scaled(data: &VoxelData, slope: f32, inter: f32) -> Result<VoxelData> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A NIfTI-1 file of 2x3x2 u8 voxels `0..12`, spacing (0.5, 1, 2), no orientation.
+    fn tiny_nifti() -> Vec<u8> {
+        let mut h = vec![0u8; HEADER_BYTES];
+        h[0..4].copy_from_slice(&348i32.to_le_bytes());
+        for (i, d) in [3i16, 2, 3, 2, 1, 1, 1, 1].iter().enumerate() {
+            h[40 + 2 * i..42 + 2 * i].copy_from_slice(&d.to_le_bytes());
+        }
+        h[70..72].copy_from_slice(&2i16.to_le_bytes()); // datatype: u8
+        h[72..74].copy_from_slice(&8i16.to_le_bytes()); // bitpix
+        for (i, p) in [1.0f32, 0.5, 1.0, 2.0].iter().enumerate() {
+            h[76 + 4 * i..80 + 4 * i].copy_from_slice(&p.to_le_bytes());
+        }
+        h[108..112].copy_from_slice(&352.0f32.to_le_bytes()); // vox_offset
+        h[344..348].copy_from_slice(b"n+1\0");
+        h.extend([0u8; 4]); // no extensions
+        h.extend(0u8..12);
+        h
+    }
+
+    #[test]
+    fn plain_and_gzipped_streams_read_the_same() {
+        let plain = tiny_nifti();
+        let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        std::io::Write::write_all(&mut gz, &plain).unwrap();
+        let gz = gz.finish().unwrap();
+        let path = Path::new("memory.nii");
+        let a = read_nifti_from(path, &plain[..]).unwrap();
+        let b = read_nifti_from(path, &gz[..]).unwrap();
+        assert_eq!(a.data, b.data);
+        assert_eq!(a.data.dims(), [2, 3, 2]);
+        assert_eq!(a.data.at(1, 2, 1), 11.0);
+        assert_eq!(a.spacing, Some(Vec3::new(0.5, 1.0, 2.0)));
+        assert_eq!(a.placement, None);
+        // Cut short anywhere: an error naming the source, no panic.
+        for cut in [0, 10, 347, 352, 355] {
+            let e = read_nifti_from(path, &plain[..cut])
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("memory.nii"), "cut at {cut}: {e}");
+        }
+        let e = read_nifti_from(path, &gz[..gz.len() / 2])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("memory.nii"), "{e}");
+    }
 
     fn close(a: Vec3, b: Vec3) -> bool {
         (a - b).length() < 1e-6
