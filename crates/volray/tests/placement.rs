@@ -78,15 +78,18 @@ fn cube() -> Lattice {
     Lattice::new(Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0)), [N; 3]).unwrap()
 }
 
+/// [`cube`] turned by [`turn`] about the origin.
+fn turned_cube() -> Lattice {
+    let turned = cube().transformed(&Transform {
+        rotate: turn(),
+        ..Transform::default()
+    });
+    turned.unwrap()
+}
+
 #[test]
 fn turning_the_volume_camera_and_lights_together_leaves_the_image_unchanged() {
-    let r = turn();
-    let turned = cube()
-        .transformed(&Transform {
-            rotate: r,
-            ..Transform::default()
-        })
-        .unwrap();
+    let (r, turned) = (turn(), turned_cube());
     assert!(!turned.is_axis_aligned());
     for shading in [
         VolumeShading::Emission,
@@ -147,13 +150,7 @@ fn a_quarter_turn_is_the_axis_aligned_lattice_with_permuted_data() {
 
 #[test]
 fn ratio_tracking_through_a_turned_medium_matches_the_upright_one() {
-    let r = turn();
-    let turned = cube()
-        .transformed(&Transform {
-            rotate: r,
-            ..Transform::default()
-        })
-        .unwrap();
+    let (r, turned) = (turn(), turned_cube());
     let data = marschner_lobb_u8(N);
     let upright = volume(cube(), data.clone(), VolumeShading::Scatter);
     let oriented = volume(turned, data, VolumeShading::Scatter);
