@@ -155,11 +155,11 @@ struct TransmittanceRun<'r> {
 
 impl PacketRun for TransmittanceRun<'_> {
     #[inline(always)]
-    fn packet<T: Voxel, I: Isa>(
+    fn packet<'id, T: Voxel, I: Isa>(
         &mut self,
         isa: I,
-        _: &CellSampler<T>,
-        _: &CellPacket,
+        _: &CellSampler<'_, 'id, T>,
+        _: &CellPacket<'id>,
         values: &[f32; LANES],
         _: i64,
         count: usize,

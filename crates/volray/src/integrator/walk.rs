@@ -40,11 +40,11 @@ pub(super) trait PacketRun {
     /// is less than [`LANES`] only for the run's last packet; the lanes past it are garbage).
     /// Returns true to stop the walk.
     #[allow(clippy::too_many_arguments)]
-    fn packet<T: Voxel, I: Isa>(
+    fn packet<'id, T: Voxel, I: Isa>(
         &mut self,
         isa: I,
-        sampler: &CellSampler<T>,
-        cells: &CellPacket,
+        sampler: &CellSampler<'_, 'id, T>,
+        cells: &CellPacket<'id>,
         values: &[f32; LANES],
         k: i64,
         count: usize,
@@ -81,13 +81,27 @@ impl Walk<'_> {
         if !(self.accel.fast_sampling || self.accel.empty_space_skipping) {
             return self.samples(grid, self.segment.min, self.segment.max, sink);
         }
-        let sampler = CellSampler::new(grid, volume.lattice.cellsize());
+        CellSampler::with(grid, volume.lattice.cellsize(), |sampler| {
+            self.fast_runs(grid, &sampler, sink)
+        })
+    }
+
+    /// [`Walk::run`] with the optimizations: the runs skipping leaves, each in packets or
+    /// with the reference kernels.
+    #[inline(always)]
+    fn fast_runs<T: Voxel, S: Sink>(
+        &self,
+        grid: &Grid<T>,
+        sampler: &CellSampler<'_, '_, T>,
+        sink: &mut S,
+    ) -> bool {
+        let volume = self.volume;
         // Packets index voxels with i32 lanes; larger lattices (over 2^31 voxels) take the
         // reference kernels.
         let packets = self.accel.fast_sampling && sampler.packets_fit_i32();
         let mut run = |t0: f32, t1: f32| {
             if packets {
-                self.packets(&sampler, t0, t1, sink)
+                self.packets(sampler, t0, t1, sink)
             } else {
                 self.samples(grid, t0, t1, sink)
             }
@@ -128,7 +142,7 @@ impl Walk<'_> {
     #[inline]
     fn packets<T: Voxel, S: Sink>(
         &self,
-        sampler: &CellSampler<T>,
+        sampler: &CellSampler<'_, '_, T>,
         t0: f32,
         t1: f32,
         sink: &mut S,
@@ -151,7 +165,7 @@ impl Walk<'_> {
     unsafe fn packets_avx2<T: Voxel, S: Sink>(
         &self,
         avx: Avx2,
-        sampler: &CellSampler<T>,
+        sampler: &CellSampler<'_, '_, T>,
         t0: f32,
         t1: f32,
         sink: &mut S,
@@ -167,7 +181,7 @@ impl Walk<'_> {
     fn packets_with<T: Voxel, I: Isa, S: Sink>(
         &self,
         isa: I,
-        sampler: &CellSampler<T>,
+        sampler: &CellSampler<'_, '_, T>,
         t0: f32,
         t1: f32,
         sink: &mut S,
@@ -231,16 +245,16 @@ pub(super) fn first_sample(t: f32, step: f32) -> i64 {
 /// i32.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-unsafe fn locate<T: Voxel, I: Isa>(
+unsafe fn locate<'id, T: Voxel, I: Isa>(
     isa: I,
-    sampler: &CellSampler<T>,
+    sampler: &CellSampler<'_, 'id, T>,
     occupancy: Option<&CellOccupancy>,
     l_origin: Vec3,
     dl: Vec3,
     k: i64,
     step: f32,
     t_end: f32,
-    cells: &mut CellPacket,
+    cells: &mut CellPacket<'id>,
 ) -> (usize, bool) {
     let (count, l) = packet_positions(isa, l_origin, dl, k, step, t_end);
     if count == 0 {

@@ -21,8 +21,7 @@ pub fn medium_at(volume: &Volume, p: Vec3) -> (f32, Rgb) {
     let l = volume.lattice.lattice_from_world(p);
     let cellsize = volume.lattice.cellsize();
     let value = with_grid!(&volume.data, g => {
-        let cells = CellSampler::new(g, cellsize);
-        cells.value(&cells.cell(l))
+        CellSampler::with(g, cellsize, |cells| cells.value(&cells.cell(l)))
     });
     let (color, attenuation) = volume.transfer.lookup(value);
     (attenuation * volume.density_scale, color)

@@ -169,11 +169,11 @@ impl<const LIT: bool> PacketRun for CompositeRun<'_, LIT> {
     /// costs nothing more. Otherwise the packet is shaded at once (when the volume is lit) and
     /// composited by [`composite_packet`], which stops at the same sample as the scalar loop.
     #[inline(always)]
-    fn packet<T: Voxel, I: Isa>(
+    fn packet<'id, T: Voxel, I: Isa>(
         &mut self,
         isa: I,
-        sampler: &CellSampler<T>,
-        cells: &CellPacket,
+        sampler: &CellSampler<'_, 'id, T>,
+        cells: &CellPacket<'id>,
         values: &[f32; LANES],
         k: i64,
         count: usize,

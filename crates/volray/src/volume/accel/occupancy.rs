@@ -222,24 +222,26 @@ mod tests {
         .rescale(0.5);
         let table = TransferTable::new(&tf);
         let occupancy = CellOccupancy::build(&VoxelData::U8(grid.clone()), &table);
-        let sampler = CellSampler::new(&grid, Vec3::ONE);
-        let (mut empty, mut full) = (0, 0);
-        for i in 0..20_000 {
-            let f = i as f32;
-            let l = Vec3::new(
-                (f * 0.137).fract() * 10.0,
-                (f * 0.291).fract() * 8.0,
-                (f * 0.533).fract() * 6.0,
-            );
-            let cell = sampler.cell(l);
-            let offset = cell_offset(l, dims);
-            if occupancy.is_occupied(offset) {
-                full += 1;
-            } else {
-                empty += 1;
-                assert_eq!(table.lookup(sampler.value(&cell)).1, 0.0, "{l}");
+        let (empty, full) = CellSampler::with(&grid, Vec3::ONE, |sampler| {
+            let (mut empty, mut full) = (0, 0);
+            for i in 0..20_000 {
+                let f = i as f32;
+                let l = Vec3::new(
+                    (f * 0.137).fract() * 10.0,
+                    (f * 0.291).fract() * 8.0,
+                    (f * 0.533).fract() * 6.0,
+                );
+                let cell = sampler.cell(l);
+                let offset = cell_offset(l, dims);
+                if occupancy.is_occupied(offset) {
+                    full += 1;
+                } else {
+                    empty += 1;
+                    assert_eq!(table.lookup(sampler.value(&cell)).1, 0.0, "{l}");
+                }
             }
-        }
+            (empty, full)
+        });
         assert!(empty > 1000 && full > 1000, "{empty} {full}");
     }
 

@@ -10,10 +10,18 @@ use crate::math::Vec3;
 use crate::simd::Avx2;
 use crate::simd::{F32x8, Isa, Portable};
 use crate::volume::{Grid, Narrow, Voxel};
+use std::marker::PhantomData;
 
-/// A sampler bound to one grid.
+/// A brand: an invariant lifetime that [`CellSampler::with`] makes fresh for each sampler, and
+/// that the packets and cells it locates carry. A packet located on one grid then cannot be
+/// handed to another grid's sampler (the types differ), which matters because the samplers
+/// read a packet's voxel offsets unchecked.
+type Brand<'id> = PhantomData<fn(&'id ()) -> &'id ()>;
+
+/// A sampler bound to one grid (and to the packets it locates, by its brand `'id`).
 #[derive(Clone, Copy, Debug)]
-pub struct CellSampler<'a, T> {
+pub struct CellSampler<'a, 'id, T> {
+    brand: Brand<'id>,
     data: &'a [T],
     n: [usize; 3],
     max: Vec3,
@@ -30,7 +38,9 @@ pub const LANES: usize = 8;
 
 /// The cells of a packet of samples, in structure-of-arrays form.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct CellPacket {
+pub struct CellPacket<'id> {
+    /// The sampler whose grid the offsets index.
+    brand: Brand<'id>,
     /// Base lattice indices `[axis][lane]` (non-negative; kept as the i32 lanes they are
     /// computed in, so storing them is three vector stores).
     base: [[i32; LANES]; 3],
@@ -40,7 +50,7 @@ pub struct CellPacket {
     corners: [[f32; LANES]; 8],
 }
 
-impl CellPacket {
+impl<'id> CellPacket<'id> {
     /// The voxel offset of each lane's cell (its lowest corner).
     #[must_use]
     #[inline(always)]
@@ -51,8 +61,9 @@ impl CellPacket {
     /// The cell of one lane, for the per-sample gradient (the packet gradient's reference).
     #[cfg(test)]
     #[must_use]
-    pub fn lane(&self, i: usize) -> Cell {
+    pub fn lane(&self, i: usize) -> Cell<'id> {
         Cell {
+            brand: self.brand,
             base: [0, 1, 2].map(|a| self.base[a][i] as usize),
             offset: self.offset[i] as usize,
             frac: Vec3::new(self.frac[0][i], self.frac[1][i], self.frac[2][i]),
@@ -70,7 +81,9 @@ pub struct Located<I: Isa> {
 
 /// The cell holding a sample: base lattice index and offsets inside the cell.
 #[derive(Clone, Copy, Debug)]
-pub struct Cell {
+pub struct Cell<'id> {
+    /// The sampler whose grid the offset indexes.
+    brand: Brand<'id>,
     /// Read by the scalar gradient, the reference of the packet gradient in tests.
     #[cfg_attr(not(test), allow(dead_code))]
     base: [usize; 3],
@@ -78,12 +91,26 @@ pub struct Cell {
     frac: Vec3,
 }
 
-impl<'a, T: Voxel> CellSampler<'a, T> {
-    /// A sampler for `grid` whose cells are `cellsize` world units.
-    #[must_use]
-    pub fn new(grid: &'a Grid<T>, cellsize: Vec3) -> Self {
+impl<'a, T: Voxel> CellSampler<'a, '_, T> {
+    /// Calls `f` with a sampler for `grid` whose cells are `cellsize` world units, under a
+    /// brand of its own.
+    #[inline(always)]
+    pub fn with<R>(
+        grid: &'a Grid<T>,
+        cellsize: Vec3,
+        f: impl for<'id> FnOnce(CellSampler<'a, 'id, T>) -> R,
+    ) -> R {
+        f(CellSampler::branded(grid, cellsize))
+    }
+}
+
+impl<'a, 'id, T: Voxel> CellSampler<'a, 'id, T> {
+    /// The sampler under any brand: only [`CellSampler::with`] calls it, with a fresh one.
+    #[inline(always)]
+    fn branded(grid: &'a Grid<T>, cellsize: Vec3) -> Self {
         let n = grid.dims();
         CellSampler {
+            brand: PhantomData,
             data: grid.data(),
             n,
             max: Vec3::new(n[0] as f32 - 1.0, n[1] as f32 - 1.0, n[2] as f32 - 1.0),
@@ -97,7 +124,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     /// The cell at lattice coordinates `l`, clamped to the lattice like the reference sampler.
     #[must_use]
     #[inline(always)]
-    pub fn cell(&self, l: Vec3) -> Cell {
+    pub fn cell(&self, l: Vec3) -> Cell<'id> {
         // glam's clamp maps NaN to the lower bound, so `l` is finite and in [0, n - 1] here.
         let l = l.clamp(Vec3::ZERO, self.max);
         // SAFETY: each coordinate is finite and in [0, n - 1], so it fits a usize.
@@ -109,6 +136,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         ];
         let frac = l - Vec3::new(base[0] as f32, base[1] as f32, base[2] as f32);
         Cell {
+            brand: self.brand,
             base,
             offset: base[0] + base[1] * self.stride_y + base[2] * self.stride_z,
             frac,
@@ -121,7 +149,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     #[cfg(test)]
     #[must_use]
     #[inline(always)]
-    pub fn values<I: Isa>(&self, isa: I, l: [[f32; LANES]; 3]) -> ([f32; LANES], CellPacket) {
+    pub fn values<I: Isa>(&self, isa: I, l: [[f32; LANES]; 3]) -> ([f32; LANES], CellPacket<'id>) {
         let mut packet = self.cells(l);
         (self.values_of(isa, &mut packet), packet)
     }
@@ -131,7 +159,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     /// [`CellSampler::values_of_avx`] (the same bits).
     #[must_use]
     #[inline(always)]
-    pub fn values_of<I: Isa>(&self, isa: I, packet: &mut CellPacket) -> [f32; LANES] {
+    pub fn values_of<I: Isa>(&self, isa: I, packet: &mut CellPacket<'id>) -> [f32; LANES] {
         #[cfg(target_arch = "x86_64")]
         if let Some(avx) = isa.avx2() {
             return self.values_of_avx(avx, packet);
@@ -147,7 +175,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     #[cfg(target_arch = "x86_64")]
     #[must_use]
     #[inline(always)]
-    fn values_of_avx(&self, avx: Avx2, packet: &mut CellPacket) -> [f32; LANES] {
+    fn values_of_avx(&self, avx: Avx2, packet: &mut CellPacket<'id>) -> [f32; LANES] {
         let (o, rows) = (&packet.offset, self.rows());
         // SAFETY (each arm): the offsets are cell corners, as for `corners_of`, so every pair
         // is in bounds.
@@ -170,7 +198,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     unsafe fn interior_axis<const AXIS: usize, I: Isa>(
         &self,
         isa: I,
-        packet: &CellPacket,
+        packet: &CellPacket<'id>,
     ) -> [f32; LANES] {
         let (below, above) = self.interior_neighbours::<AXIS, I>(isa, packet);
         // Central differences on every lane: the halving moves into the one scale after the
@@ -186,7 +214,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     fn interior_neighbours<const AXIS: usize, I: Isa>(
         &self,
         isa: I,
-        packet: &CellPacket,
+        packet: &CellPacket<'id>,
     ) -> ([[f32; LANES]; 4], [[f32; LANES]; 4]) {
         #[cfg(target_arch = "x86_64")]
         if let Some(avx) = isa.avx2() {
@@ -230,7 +258,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     /// index in `[1, n - 3]`): the gradient's neighbours one step outside the cell then exist
     /// on every lane. With the AVX2 token by two compares of each axis' i32 lanes.
     #[inline(always)]
-    fn is_interior<I: Isa>(&self, isa: I, packet: &CellPacket) -> bool {
+    fn is_interior<I: Isa>(&self, isa: I, packet: &CellPacket<'id>) -> bool {
         #[cfg(target_arch = "x86_64")]
         if let Some(avx) = isa.avx2() {
             return self.is_interior_avx(avx, packet);
@@ -242,7 +270,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     /// Whether every lane's base index along each axis is in `[1, n - 3]`; with the AVX2 token
     /// by [`CellSampler::interior_axes_avx`].
     #[inline(always)]
-    fn interior_axes<I: Isa>(&self, isa: I, packet: &CellPacket) -> [bool; 3] {
+    fn interior_axes<I: Isa>(&self, isa: I, packet: &CellPacket<'id>) -> [bool; 3] {
         #[cfg(target_arch = "x86_64")]
         if let Some(avx) = isa.avx2() {
             return self.interior_axes_avx(avx, packet);
@@ -260,7 +288,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     /// too small for an interior never passes.
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn is_interior_avx(&self, _: Avx2, packet: &CellPacket) -> bool {
+    fn is_interior_avx(&self, _: Avx2, packet: &CellPacket<'id>) -> bool {
         use std::arch::x86_64::*;
         // SAFETY: the token proves AVX2; each load covers one [i32; 8] array.
         unsafe {
@@ -282,7 +310,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     /// that sensitive.)
     #[cfg(target_arch = "x86_64")]
     #[inline(always)]
-    fn interior_axes_avx(&self, _: Avx2, packet: &CellPacket) -> [bool; 3] {
+    fn interior_axes_avx(&self, _: Avx2, packet: &CellPacket<'id>) -> [bool; 3] {
         use std::arch::x86_64::*;
         let mut out = [false; 3];
         // SAFETY: the token proves AVX2; each load covers one [i32; 8] array.
@@ -305,7 +333,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     #[cfg(test)]
     #[must_use]
     #[inline(always)]
-    pub fn cells(&self, l: [[f32; LANES]; 3]) -> CellPacket {
+    pub fn cells(&self, l: [[f32; LANES]; 3]) -> CellPacket<'id> {
         let mut packet = CellPacket::default();
         self.cells_into(l, &mut packet);
         packet
@@ -316,7 +344,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     /// one packet instead of clearing a new one each time).
     #[cfg(test)]
     #[inline(always)]
-    pub fn cells_into(&self, l: [[f32; LANES]; 3], packet: &mut CellPacket) {
+    pub fn cells_into(&self, l: [[f32; LANES]; 3], packet: &mut CellPacket<'id>) {
         let isa = Portable;
         let located = self.cell_offsets(isa, F32x8::load3(isa, &l), packet);
         self.fractions(located, packet);
@@ -336,7 +364,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
         &self,
         isa: I,
         l: [F32x8<I>; 3],
-        packet: &mut CellPacket,
+        packet: &mut CellPacket<'id>,
     ) -> Located<I> {
         let (x0, b0) = self.clamp_axis(isa, l[0], 0);
         let (x1, b1) = self.clamp_axis(isa, l[1], 1);
@@ -372,7 +400,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     /// The cells' second half: the fractions `x - base` of what [`CellSampler::cell_offsets`]
     /// returned (`packet` must hold the cells it located).
     #[inline(always)]
-    pub fn fractions<I: Isa>(&self, located: Located<I>, packet: &mut CellPacket) {
+    pub fn fractions<I: Isa>(&self, located: Located<I>, packet: &mut CellPacket<'id>) {
         let Located { clamped, base } = located;
         for axis in 0..3 {
             let isa = clamped[axis].isa();
@@ -396,7 +424,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     /// The corner values of a packet's cells: each x-row's two neighbours `v[o]`, `v[o + 1]`
     /// come from one unaligned two-voxel load (half the loads of fetching them one by one).
     #[inline(always)]
-    fn corners_of(&self, packet: &CellPacket) -> [[f32; LANES]; 8] {
+    fn corners_of(&self, packet: &CellPacket<'id>) -> [[f32; LANES]; 8] {
         let rows = self.rows();
         let mut c = [[0.0f32; LANES]; 8];
         for (r, &row) in rows.iter().enumerate() {
@@ -434,7 +462,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
 
     /// The 8 corner values `[z][y][x]` of a cell.
     #[inline(always)]
-    fn corners(&self, c: &Cell) -> [f32; 8] {
+    fn corners(&self, c: &Cell<'id>) -> [f32; 8] {
         let (o, sy, sz) = (c.offset, self.stride_y, self.stride_z);
         [
             self.at(o),
@@ -451,7 +479,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     /// The trilinear value in the cell.
     #[must_use]
     #[inline(always)]
-    pub fn value(&self, c: &Cell) -> f32 {
+    pub fn value(&self, c: &Cell<'id>) -> f32 {
         blend8(self.corners(c), c.frac)
     }
 
@@ -463,7 +491,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     /// scalar gradient (weights `1/h` or `1/(2h)`, exact halving), so the same bits.
     #[must_use]
     #[inline(always)]
-    pub fn gradients<I: Isa>(&self, isa: I, packet: &CellPacket) -> [[f32; LANES]; 3] {
+    pub fn gradients<I: Isa>(&self, isa: I, packet: &CellPacket<'id>) -> [[f32; LANES]; 3] {
         if self.is_interior(isa, packet) {
             // Central differences on every lane (one step below, two above the base): no face
             // logic, the neighbours at fixed offsets, one weight for all lanes. One call per
@@ -519,7 +547,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     fn face_neighbours<I: Isa>(
         &self,
         isa: I,
-        packet: &CellPacket,
+        packet: &CellPacket<'id>,
         axis: usize,
         steps: &[(usize, usize); LANES],
     ) -> ([[f32; LANES]; 4], [[f32; LANES]; 4]) {
@@ -560,7 +588,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     #[inline(always)]
     fn neighbours(
         &self,
-        packet: &CellPacket,
+        packet: &CellPacket<'id>,
         axis: usize,
         steps: &[(usize, usize); LANES],
     ) -> ([[f32; LANES]; 4], [[f32; LANES]; 4]) {
@@ -583,7 +611,7 @@ impl<'a, T: Voxel> CellSampler<'a, T> {
     /// [`CellSampler::gradients`] in tests.
     #[cfg(test)]
     #[must_use]
-    pub fn gradient(&self, c: &Cell) -> Vec3 {
+    pub fn gradient(&self, c: &Cell<'id>) -> Vec3 {
         let v = self.corners(c);
         let (o, sy, sz) = (c.offset, self.stride_y, self.stride_z);
         let [x0, y0, z0] = c.base;
@@ -674,9 +702,9 @@ fn blend_lanes_avx(avx: Avx2, c: &[[f32; LANES]; 8], frac: &[[f32; LANES]; 3]) -
 /// 1/2 per lane; both 1 when `halves` is `None`) blended trilinearly, then times `scale`. Like
 /// the scalar gradient: halving is exact, so it commutes with the blend.
 #[inline(always)]
-fn axis_gradient<I: Isa>(
+fn axis_gradient<'id, I: Isa>(
     isa: I,
-    packet: &CellPacket,
+    packet: &CellPacket<'id>,
     axis: usize,
     below: &[[f32; LANES]; 4],
     above: &[[f32; LANES]; 4],
@@ -843,7 +871,7 @@ mod tests {
         l: [[f32; LANES]; 3],
         interior: bool,
     ) {
-        let fast = CellSampler::new(grid, Vec3::ONE);
+        let fast = CellSampler::branded(grid, Vec3::ONE);
         let (values, packet) = fast.values(Portable, l);
         #[cfg(target_arch = "x86_64")]
         if let Some(avx) = Avx2::detect() {
@@ -885,7 +913,7 @@ mod tests {
                 .collect();
             let grid = Grid::new(dims, data).unwrap();
             let cellsize = Vec3::new(0.5, 2.0, 0.3);
-            let fast = CellSampler::new(&grid, cellsize);
+            let fast = CellSampler::branded(&grid, cellsize);
             let max = Vec3::new(
                 dims[0] as f32 - 1.0,
                 dims[1] as f32 - 1.0,
