@@ -93,7 +93,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
         };
         if let Some(cells) = args.macrocell {
             scene
-                .volumes
+                .volumes_mut()
                 .iter_mut()
                 .for_each(|v| v.set_macrocell_size(cells));
         }
@@ -176,7 +176,7 @@ fn measure(name: &str, scene: &Scene, args: &BenchArgs) -> Result<Row> {
         f64::NAN
     };
     let data_bytes: usize = scene
-        .volumes
+        .volumes()
         .iter()
         .map(|v| v.data().dims().iter().product::<usize>() * v.data().voxel_type().size())
         .sum();
@@ -187,7 +187,7 @@ fn measure(name: &str, scene: &Scene, args: &BenchArgs) -> Result<Row> {
         median_ms: median(times),
         reference_ms,
         stats,
-        pixels: scene.width as u64 * scene.height as u64,
+        pixels: u64::from(scene.width()) * u64::from(scene.height()),
         data_mib: data_bytes as f64 / (1 << 20) as f64,
         peak_mib: volray::io::memory::peak_resident_bytes()
             .map_or(f64::NAN, |b| b as f64 / (1 << 20) as f64),
@@ -293,9 +293,10 @@ fn scaling(args: &BenchArgs) -> Result<()> {
         return Ok(());
     };
     let template = scene
-        .volumes
-        .pop()
-        .context("the mlobb scene has no volume")?;
+        .volumes()
+        .first()
+        .context("the mlobb scene has no volume")?
+        .clone();
     println!(
         "volray bench --scaling: Marschner-Lobb, {} threads, median of {} frames",
         threads_used(args.threads),
@@ -309,16 +310,14 @@ fn scaling(args: &BenchArgs) -> Result<()> {
     for n in [64usize, 128, 256, 512] {
         let lattice = Lattice::new(Aabb::new(Vec3::ZERO, Vec3::splat(255.0)), [n, n, n])
             .context("lattice")?;
-        let mut v = Volume::new(
+        let v = Volume::new(
             lattice,
             marschner_lobb_u8(n),
             template.transfer().clone(),
             StepSize::Cells(0.5),
             template.density_scale(),
         )?;
-        v.shading = template.shading;
-        v.phong = template.phong;
-        scene.volumes = vec![v];
+        scene.volumes_mut()[0] = v.with_material(template.material().clone());
         time_frames(&scene, args.threads.unwrap_or(0), Accel::ALL, 1)?;
         let (times, stats) =
             time_frames(&scene, args.threads.unwrap_or(0), Accel::ALL, args.frames)?;
@@ -341,8 +340,7 @@ fn scaling(args: &BenchArgs) -> Result<()> {
     );
     let mut base = None;
     for side in [128u32, 256, 512, 1024] {
-        scene.width = side;
-        scene.height = side;
+        scene.set_size(side, side)?;
         time_frames(&scene, args.threads.unwrap_or(0), Accel::ALL, 1)?;
         let ms = median(time_frames(&scene, args.threads.unwrap_or(0), Accel::ALL, args.frames)?.0);
         let ns = ms * 1e6 / (side as f64 * side as f64);

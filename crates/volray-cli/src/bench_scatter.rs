@@ -18,8 +18,8 @@ pub fn scatter(args: &BenchArgs) -> Result<()> {
     let frames = args.frames.min(5);
     println!(
         "volray bench --scatter: cloud {}x{}, {} spp, {} threads, median of {frames} frames",
-        scene.width,
-        scene.height,
+        scene.width(),
+        scene.height(),
         spp,
         threads_used(args.threads)
     );
@@ -34,7 +34,7 @@ pub fn scatter(args: &BenchArgs) -> Result<()> {
         time_frames(&scene, threads, Accel::ALL, 1)?;
         let (times, stats) = time_frames(&scene, threads, Accel::ALL, frames)?;
         let ms = median(times);
-        let paths = scene.width as f64 * scene.height as f64 * spp as f64;
+        let paths = f64::from(scene.width()) * f64::from(scene.height()) * f64::from(spp);
         let (real, null) = (
             stats.rays.real_collisions as f64,
             stats.rays.null_collisions as f64,

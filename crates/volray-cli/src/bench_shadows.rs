@@ -14,13 +14,13 @@ pub fn shadows(args: &BenchArgs) -> Result<()> {
     let threads = args.threads.unwrap_or(0);
     println!(
         "volray bench --shadows: cthead {}x{}, {} threads, median of {} frames",
-        scene.width,
-        scene.height,
+        scene.width(),
+        scene.height(),
         threads_used(args.threads),
         args.frames
     );
-    let volume = scene.volumes.first_mut().context("cthead has no volume")?;
-    let grid_dims = match volume.shadows {
+    let volume = scene.volumes().first().context("cthead has no volume")?;
+    let grid_dims = match volume.shadow_method() {
         ShadowMethod::Grid { dims } => dims,
         _ => [128, 128, 57],
     };
@@ -28,7 +28,7 @@ pub fn shadows(args: &BenchArgs) -> Result<()> {
         (
             "phong (no self-shadowing)",
             VolumeShading::Phong,
-            volume.shadows,
+            volume.shadow_method(),
         ),
         (
             "phong-shadowed, light grid",
@@ -47,8 +47,9 @@ pub fn shadows(args: &BenchArgs) -> Result<()> {
     );
     let mut grid_ms = f64::NAN;
     for (label, shading, method) in variants {
-        scene.volumes[0].shading = shading;
-        scene.volumes[0].shadows = method;
+        let material = scene.volumes_mut()[0].material_mut();
+        material.set_shading(shading);
+        material.set_shadows(method)?;
         // The exact variant is slow: fewer frames, no warm-up.
         let frames = if method == ShadowMethod::Exact {
             args.frames.min(3)

@@ -30,19 +30,18 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let setup_start = Instant::now();
     let mut loaded = load_scene(&args.scene)?;
     let setup_time = setup_start.elapsed();
-    if let Some(w) = args.width {
-        loaded.scene.width = w;
-    }
-    if let Some(h) = args.height {
-        loaded.scene.height = h;
-    }
+    let scene = &mut loaded.scene;
+    scene.set_size(
+        args.width.unwrap_or(scene.width()),
+        args.height.unwrap_or(scene.height()),
+    )?;
     // (Ray-cast scenes take one sample per pixel; --spp applies to path tracing.)
     if let Some(spp) = args.spp
         && let Some(path) = loaded.scene.path_settings_mut()
     {
         path.spp = spp;
     }
-    volray::io::memory::check_image_size(loaded.scene.width, loaded.scene.height)?;
+    volray::io::memory::check_image_size(loaded.scene.width(), loaded.scene.height())?;
     let progress = Progress::new(!args.quiet);
     let render_start = Instant::now();
     let srgb = loaded.srgb;

@@ -38,8 +38,8 @@ impl fmt::Display for Report<'_> {
             f,
             "  output          {} ({}x{}, {format})",
             self.output.display(),
-            s.width,
-            s.height
+            s.width(),
+            s.height()
         )?;
         writeln!(f, "  cpu             {}", cpu_model())?;
         writeln!(f, "  threads         {}", self.stats.threads)?;
@@ -62,9 +62,9 @@ impl fmt::Display for Report<'_> {
         writeln!(
             f,
             "  image size      {} x {} = {} pixels",
-            s.width,
-            s.height,
-            s.width as u64 * s.height as u64
+            s.width(),
+            s.height(),
+            s.width() as u64 * s.height() as u64
         )?;
         let rays = self.stats.rays.rays;
         writeln!(
@@ -75,7 +75,7 @@ impl fmt::Display for Report<'_> {
         if let Some(path) = self.loaded.scene.path_settings() {
             let r = &self.stats.rays;
             let spp = path.spp;
-            let per_pixel = s.width as f64 * s.height as f64;
+            let per_pixel = s.width() as f64 * s.height() as f64;
             writeln!(
                 f,
                 "  path tracing    {spp} spp ({:.2} M paths/s); collisions: {} real, {} null or ratio",

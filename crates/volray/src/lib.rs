@@ -22,8 +22,8 @@
 //! let data = VoxelData::U8(Grid::new([2, 2, 2], vec![200; 8])?);
 //! let color = Rgb::new(1.0, 0.5, 0.0);
 //! let tf = TransferFunction::new(vec![ControlPoint { value: 0.0, color, attenuation: 2.0 }]).unwrap();
-//! let mut volume = Volume::new(lattice, data, tf, StepSize::World(1.0 / 512.0), 1.0)?;
-//! volume.shading = VolumeShading::Emission;
+//! let volume = Volume::new(lattice, data, tf, StepSize::World(1.0 / 512.0), 1.0)?
+//!     .with_material(VolumeMaterial::new(VolumeShading::Emission));
 //! let camera = Camera::orthographic(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 1.0, 1.0).unwrap();
 //! let scene = Scene::builder(camera, 8, 8).volume(volume).build()?;
 //! let (image, stats) = render(&scene, RenderOptions::default(), &|_, _| {})?;

@@ -19,7 +19,10 @@ pub struct Object {
     pub material: usize,
 }
 
-/// Everything a render needs.
+/// Everything a render needs, built by [`Scene::builder`] (or read from a scene file) and
+/// checked there; the few changes a front end makes between renders (image size, camera, a
+/// volume's classification or material, path-tracer settings) go through methods, and
+/// [`render`](crate::render::render) checks the whole scene again.
 ///
 /// ```
 /// use volray::camera::Camera;
@@ -45,29 +48,29 @@ pub struct Object {
 #[derive(Clone, Debug)]
 pub struct Scene {
     /// The camera (its aspect ratio is reset to the image's when rendering).
-    pub camera: Camera,
+    pub(crate) camera: Camera,
     /// Image width in pixels.
-    pub width: u32,
+    pub(crate) width: u32,
     /// Image height in pixels.
-    pub height: u32,
+    pub(crate) height: u32,
     /// Colour of rays that hit nothing.
-    pub background: Rgb,
+    pub(crate) background: Rgb,
     /// Ambient light on surfaces (times their diffuse colour).
-    pub ambient: Rgb,
+    pub(crate) ambient: Rgb,
     /// Light sources.
-    pub lights: Vec<Light>,
+    pub(crate) lights: Vec<Light>,
     /// Surface materials.
-    pub materials: Vec<Material>,
+    pub(crate) materials: Vec<Material>,
     /// Opaque surfaces.
-    pub objects: Vec<Object>,
+    pub(crate) objects: Vec<Object>,
     /// Sampled volumes; their boxes do not overlap.
-    pub volumes: Vec<Volume>,
+    pub(crate) volumes: Vec<Volume>,
     /// Maximum number of mirror bounces (ray casting).
-    pub max_depth: u32,
+    pub(crate) max_depth: u32,
     /// Light from far away, seen by path-traced rays that leave the scene.
-    pub environment: Environment,
+    pub(crate) environment: Environment,
     /// How the scene is rendered.
-    pub integrator: Integrator,
+    pub(crate) integrator: Integrator,
 }
 
 /// How a scene is rendered; a closed set that will grow.
@@ -124,7 +127,7 @@ pub const DEFAULT_AMBIENT: Rgb = Rgb::splat(0.1);
 ///     .background(Rgb::new(0.1, 0.1, 0.2))
 ///     .light(Light::Directional { direction: -Vec3::Z, color: Rgb::ONE })
 ///     .build()?;
-/// assert_eq!((scene.width, scene.height, scene.lights.len()), (64, 48, 1));
+/// assert_eq!((scene.width(), scene.height(), scene.lights().len()), (64, 48, 1));
 /// assert!(Scene::builder(camera, 64, 48).max_depth(1000).build().is_err());
 /// # Ok::<(), volray::Error>(())
 /// ```
@@ -155,9 +158,21 @@ impl SceneBuilder {
         self
     }
 
+    /// Adds lights.
+    pub fn lights(mut self, lights: impl IntoIterator<Item = Light>) -> Self {
+        self.scene.lights.extend(lights);
+        self
+    }
+
     /// Adds a surface material; objects name it by its index (the first is 0).
     pub fn material(mut self, material: Material) -> Self {
         self.scene.materials.push(material);
+        self
+    }
+
+    /// Adds surface materials, in index order.
+    pub fn materials(mut self, materials: impl IntoIterator<Item = Material>) -> Self {
+        self.scene.materials.extend(materials);
         self
     }
 
@@ -167,9 +182,21 @@ impl SceneBuilder {
         self
     }
 
+    /// Adds opaque surfaces.
+    pub fn objects(mut self, objects: impl IntoIterator<Item = Object>) -> Self {
+        self.scene.objects.extend(objects);
+        self
+    }
+
     /// Adds a volume.
     pub fn volume(mut self, volume: Volume) -> Self {
         self.scene.volumes.push(volume);
+        self
+    }
+
+    /// Adds volumes.
+    pub fn volumes(mut self, volumes: impl IntoIterator<Item = Volume>) -> Self {
+        self.scene.volumes.extend(volumes);
         self
     }
 
@@ -257,8 +284,8 @@ impl Scene {
         }
     }
 
-    /// Checks the invariants the integrator relies on: an image with pixels, every volume's own
-    /// ([`Volume::validate`]), material indices in range, volume boxes that do not overlap
+    /// Checks the invariants the integrator relies on: an image with pixels, material indices
+    /// in range, volume boxes that do not overlap
     /// (touching faces are fine), volumes whose shading the integrator renders (scattering
     /// volumes under the path tracer, the others under ray casting) and at most
     /// [`MAX_MIRROR_DEPTH`] mirror bounces. Errors name the offending items.
@@ -284,20 +311,16 @@ impl Scene {
                 )));
             }
         }
-        for (i, v) in self.volumes.iter().enumerate() {
-            v.validate()
-                .map_err(|e| Error::Invalid(format!("volume {i}: {e}")))?;
-        }
         let scattering = self.is_path_traced();
         for (i, v) in self.volumes.iter().enumerate() {
-            if scattering && v.shading != VolumeShading::Scatter {
+            if scattering && v.material.shading() != VolumeShading::Scatter {
                 return Err(Error::Invalid(format!(
                     "volume {i} is ray cast ({:?} shading) in a path-traced scene; \
                      a scene is either path traced (every volume `scatter`) or ray cast",
-                    v.shading
+                    v.material.shading()
                 )));
             }
-            if !scattering && v.shading == VolumeShading::Scatter {
+            if !scattering && v.material.shading() == VolumeShading::Scatter {
                 return Err(Error::Invalid(format!(
                     "volume {i} scatters in a ray-cast scene; scattering volumes need the path \
                      tracer (`Integrator::PathTrace`)"
@@ -317,6 +340,112 @@ impl Scene {
             }
         }
         Ok(())
+    }
+
+    /// The camera (its aspect ratio is reset to the image's when rendering).
+    #[must_use]
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    /// Image width in pixels.
+    #[must_use]
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Image height in pixels.
+    #[must_use]
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// Colour of rays that hit nothing.
+    #[must_use]
+    pub fn background(&self) -> Rgb {
+        self.background
+    }
+
+    /// Ambient light on surfaces (times their diffuse colour).
+    #[must_use]
+    pub fn ambient(&self) -> Rgb {
+        self.ambient
+    }
+
+    /// The light sources.
+    #[must_use]
+    pub fn lights(&self) -> &[Light] {
+        &self.lights
+    }
+
+    /// The surface materials, which objects name by index.
+    #[must_use]
+    pub fn materials(&self) -> &[Material] {
+        &self.materials
+    }
+
+    /// The opaque surfaces.
+    #[must_use]
+    pub fn objects(&self) -> &[Object] {
+        &self.objects
+    }
+
+    /// The sampled volumes, whose boxes do not overlap.
+    #[must_use]
+    pub fn volumes(&self) -> &[Volume] {
+        &self.volumes
+    }
+
+    /// The volumes, to change through their own checked setters (classification, material);
+    /// what they must agree on (the integrator, no overlap) is checked again when rendering.
+    pub fn volumes_mut(&mut self) -> &mut [Volume] {
+        &mut self.volumes
+    }
+
+    /// The most mirror bounces (ray casting).
+    #[must_use]
+    pub fn max_depth(&self) -> u32 {
+        self.max_depth
+    }
+
+    /// The light from far away that path-traced rays see when they leave the scene.
+    #[must_use]
+    pub fn environment(&self) -> &Environment {
+        &self.environment
+    }
+
+    /// How the scene is rendered.
+    #[must_use]
+    pub fn integrator(&self) -> &Integrator {
+        &self.integrator
+    }
+
+    /// Sets the image size; errors (leaving the scene unchanged) when it has no pixels.
+    pub fn set_size(&mut self, width: u32, height: u32) -> Result<()> {
+        if width == 0 || height == 0 {
+            return Err(Error::Invalid(format!(
+                "image size {width}x{height} has no pixels"
+            )));
+        }
+        self.width = width;
+        self.height = height;
+        Ok(())
+    }
+
+    /// Replaces the camera.
+    pub fn set_camera(&mut self, camera: Camera) {
+        self.camera = camera;
+    }
+
+    /// The lights, to move or recolour; checked again when rendering.
+    pub fn lights_mut(&mut self) -> &mut [Light] {
+        &mut self.lights
+    }
+
+    /// Changes how the scene is rendered; the volumes' shading must agree, which is checked
+    /// again when rendering.
+    pub fn set_integrator(&mut self, integrator: Integrator) {
+        self.integrator = integrator;
     }
 
     /// True when the scene is rendered by the path tracer.

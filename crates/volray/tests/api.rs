@@ -12,10 +12,10 @@ use volray::io::{load_scene, load_volume};
 use volray::light::Light;
 use volray::math::{Aabb, Vec3};
 use volray::render::{Cancel, RenderOptions, render, render_into};
-use volray::scene::{Integrator, Scene};
+use volray::scene::Scene;
 use volray::volume::{
-    ControlPoint, Grid, Lattice, StepSize, TransferFunction, Volume, VolumeShading, VoxelData,
-    preset,
+    ControlPoint, Grid, Lattice, StepSize, TransferFunction, Volume, VolumeMaterial, VolumeShading,
+    VoxelData, preset,
 };
 
 fn repo() -> std::path::PathBuf {
@@ -43,27 +43,22 @@ fn scene_in_code() -> Scene {
         attenuation,
     };
     let tf = TransferFunction::new(vec![point(0.0, 0.0), point(255.0, 8.0)]).unwrap();
-    let mut volume = Volume::new(lattice, data, tf, StepSize::Cells(0.5), 1.0).unwrap();
-    volume.shading = VolumeShading::Phong;
+    let volume = Volume::new(lattice, data, tf, StepSize::Cells(0.5), 1.0)
+        .unwrap()
+        .with_material(VolumeMaterial::new(VolumeShading::Phong));
     let camera =
         Camera::perspective(Vec3::new(0.0, -2.5, 0.0), Vec3::ZERO, Vec3::Z, 40.0, 1.0).unwrap();
-    Scene {
-        camera,
-        width: 32,
-        height: 32,
-        background: Rgb::new(0.1, 0.1, 0.2),
-        ambient: Rgb::splat(0.1),
-        lights: vec![Light::Directional {
+    Scene::builder(camera, 32, 32)
+        .background(Rgb::new(0.1, 0.1, 0.2))
+        .environment(Environment::Constant(Rgb::ZERO))
+        .light(Light::Directional {
             direction: Vec3::new(0.3, 1.0, -0.5).normalize(),
             color: Rgb::ONE,
-        }],
-        materials: vec![],
-        objects: vec![],
-        volumes: vec![volume],
-        max_depth: 0,
-        environment: Environment::Constant(Rgb::ZERO),
-        integrator: Integrator::RayCast,
-    }
+        })
+        .volume(volume)
+        .max_depth(0)
+        .build()
+        .unwrap()
 }
 
 #[test]
@@ -104,8 +99,7 @@ fn files_in_and_images_out() {
     let mut scene = load_scene(&repo().join("examples/hydrogen.toml"))
         .unwrap()
         .scene;
-    scene.width = 16;
-    scene.height = 16;
+    scene.set_size(16, 16).unwrap();
     let (image, _) = render(&scene, RenderOptions::default(), &|_, _| {}).unwrap();
     let dir = std::env::temp_dir().join(format!("volray-api-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -124,6 +118,11 @@ fn bad_values_built_in_code_are_errors_not_panics() {
     assert!(Volume::new(lattice, data, tf, StepSize::World(0.0), 1.0).is_err());
     assert!(Grid::new([1, 4, 4], vec![0u8; 16]).is_err());
     let mut scene = scene_in_code();
-    scene.width = 0;
+    assert!(scene.set_size(0, 16).is_err());
+    assert_eq!((scene.width(), scene.height()), (32, 32));
+    // A scattering volume in a ray-cast scene: refused when rendered.
+    scene.volumes_mut()[0]
+        .material_mut()
+        .set_shading(VolumeShading::Scatter);
     assert!(render(&scene, RenderOptions::default(), &|_, _| {}).is_err());
 }

@@ -39,19 +39,15 @@ fn clip_plane_cuts_the_path() {
     let c = Rgb::new(1.0, 0.5, 0.25);
     let mut v = constant_volume(slab(0.0, 1.0), c, 2.0);
     // Keep z <= 0.25: the path shrinks from 1 to 0.25.
-    v.clip = vec![ClipPlane {
-        normal: Vec3::Z,
-        d: 0.25,
-    }];
+    v.material_mut()
+        .set_clip(vec![ClipPlane::new(Vec3::Z, 0.25).unwrap()]);
     let t = (-2.0f32 * 0.25).exp();
     let got = centre_pixel(&scene(vec![v], vec![]));
     assert!(close(got, c * (1.0 - t) + BACKGROUND * t), "{got}");
     // A plane that keeps nothing leaves only the background.
     let mut v = constant_volume(slab(0.0, 1.0), c, 2.0);
-    v.clip = vec![ClipPlane {
-        normal: -Vec3::Z,
-        d: -2.0,
-    }];
+    v.material_mut()
+        .set_clip(vec![ClipPlane::new(-Vec3::Z, -2.0).unwrap()]);
     assert!(close(centre_pixel(&scene(vec![v], vec![])), BACKGROUND));
 }
 
@@ -114,7 +110,10 @@ fn early_termination_stops_at_the_threshold() {
 fn overlapping_volumes_are_refused() {
     let a = constant_volume(slab(0.0, 1.0), Rgb::ONE, 1.0);
     let b = constant_volume(slab(0.5, 1.5), Rgb::ONE, 1.0);
-    let mut s = scene(vec![a], vec![]);
-    s.volumes.push(b);
-    assert!(s.validate().unwrap_err().to_string().contains("overlap"));
+    let camera = *scene(vec![], vec![]).camera();
+    let err = Scene::builder(camera, 4, 4)
+        .volumes([a, b])
+        .build()
+        .unwrap_err();
+    assert!(err.to_string().contains("overlap"), "{err}");
 }

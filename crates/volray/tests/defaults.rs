@@ -30,7 +30,7 @@ fn code_and_scene_files_share_the_volume_defaults() {
     .unwrap();
     let loaded = load_scene(&scene).unwrap().scene;
     std::fs::remove_dir_all(&dir).unwrap();
-    let from_file = &loaded.volumes[0];
+    let from_file = &loaded.volumes()[0];
 
     let lattice = Lattice::new(Aabb::new(Vec3::ZERO, Vec3::ONE), [2, 2, 2]).unwrap();
     let tf = TransferFunction::new(vec![ControlPoint {
@@ -42,13 +42,9 @@ fn code_and_scene_files_share_the_volume_defaults() {
     let data = VoxelData::U8(Grid::new([2, 2, 2], vec![0; 8]).unwrap());
     let in_code = Volume::new(lattice, data, tf, StepSize::Cells(0.5), 1.0).unwrap();
 
-    assert_eq!(in_code.shading, VolumeShading::Phong);
-    assert_eq!(from_file.shading, in_code.shading);
-    assert_eq!(in_code.termination, DEFAULT_TERMINATION);
-    assert_eq!(from_file.termination, in_code.termination);
-    assert_eq!(from_file.phong, in_code.phong);
-    assert_eq!(from_file.absorption, in_code.absorption);
-    assert_eq!(from_file.scatter, in_code.scatter);
+    assert_eq!(in_code.material().shading(), VolumeShading::Phong);
+    assert_eq!(in_code.material().termination(), DEFAULT_TERMINATION);
+    assert_eq!(from_file.material(), in_code.material());
 }
 
 #[test]
@@ -64,15 +60,15 @@ fn the_scene_builder_and_scene_files_share_the_scene_defaults() {
     .unwrap();
     let from_file = load_scene(&file).unwrap().scene;
     std::fs::remove_dir_all(&dir).unwrap();
-    let in_code = volray::scene::Scene::builder(from_file.camera, 8, 6)
+    let in_code = volray::scene::Scene::builder(*from_file.camera(), 8, 6)
         .build()
         .unwrap();
-    assert_eq!(in_code.background, from_file.background);
-    assert_eq!(in_code.ambient, from_file.ambient);
-    assert_eq!(in_code.max_depth, from_file.max_depth);
-    assert_eq!(in_code.integrator, from_file.integrator);
+    assert_eq!(in_code.background(), from_file.background());
+    assert_eq!(in_code.ambient(), from_file.ambient());
+    assert_eq!(in_code.max_depth(), from_file.max_depth());
+    assert_eq!(in_code.integrator(), from_file.integrator());
     assert_eq!(
-        format!("{:?}", in_code.environment),
-        format!("{:?}", from_file.environment)
+        format!("{:?}", in_code.environment()),
+        format!("{:?}", from_file.environment())
     );
 }

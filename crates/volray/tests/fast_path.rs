@@ -95,8 +95,7 @@ fn assert_fast_paths_match(name: &str, scene: &Scene) {
 }
 
 fn small(mut scene: Scene, width: u32, height: u32) -> Scene {
-    scene.width = width;
-    scene.height = height;
+    scene.set_size(width, height).unwrap();
     scene
 }
 
@@ -117,11 +116,11 @@ fn marschner_lobb_shaded_and_unshaded() {
         .unwrap();
         std::fs::write(dir.join("scene.toml"), text).unwrap();
         let mut scene = small(load_scene(&dir.join("scene.toml")).unwrap().scene, 96, 96);
-        let template = scene.volumes.pop().unwrap();
+        let template = scene.volumes().last().unwrap().clone();
         let lattice =
             Lattice::new(Aabb::new(Vec3::ZERO, Vec3::splat(255.0)), [64, 64, 64]).unwrap();
         let tf = read_colormap(&repo().join("bench/mlobb.colormap.txt")).unwrap();
-        let mut v = Volume::new(
+        let v = Volume::new(
             lattice,
             marschner_lobb_u8(64),
             tf,
@@ -129,9 +128,7 @@ fn marschner_lobb_shaded_and_unshaded() {
             1.0,
         )
         .unwrap();
-        v.shading = template.shading;
-        v.phong = template.phong;
-        scene.volumes.push(v);
+        *scene.volumes_mut().last_mut().unwrap() = v.with_material(template.material().clone());
         assert_fast_paths_match(file, &scene);
     }
 }
@@ -169,9 +166,9 @@ fn changing_the_transfer_function_rebuilds_the_skip_mask() {
         .scene;
     let mut scene = small(scene, 64, 64);
     let bone = volray::volume::preset("ct-bone", (0.0, 4000.0)).unwrap();
-    let before = scene.volumes[0].macrocells().active_fraction();
-    scene.volumes[0].set_transfer(bone);
-    let after = scene.volumes[0].macrocells().active_fraction();
+    let before = scene.volumes()[0].macrocells().active_fraction();
+    scene.volumes_mut()[0].set_transfer(bone);
+    let after = scene.volumes()[0].macrocells().active_fraction();
     assert!(
         after < before,
         "bone only should leave fewer active macrocells: {before} -> {after}"

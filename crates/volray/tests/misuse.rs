@@ -7,10 +7,11 @@ mod common;
 use common::{constant_volume, ortho_scene, slab};
 use volray::color::Rgb;
 use volray::math::{Aabb, Vec3};
-use volray::render::{RenderOptions, render};
-use volray::scene::{Integrator, PathSettings};
+use volray::scene::{Integrator, PathSettings, Scene};
 use volray::volume::{
-    ControlPoint, Grid, Lattice, StepSize, TransferFunction, Volume, VolumeShading, VoxelData,
+    Albedo, ClipPlane, ControlPoint, DEFAULT_TERMINATION, Grid, Lattice, PhongParams,
+    ScatterParams, ShadowMethod, StepSize, TransferFunction, Volume, VolumeMaterial, VolumeShading,
+    VoxelData,
 };
 
 fn grey() -> TransferFunction {
@@ -59,29 +60,45 @@ fn a_volume_with_a_zero_or_invalid_step_is_refused() {
 }
 
 #[test]
-fn a_scene_whose_volume_termination_was_set_out_of_range_is_refused_before_rendering() {
+fn material_setters_refuse_values_the_marchers_cannot_use_and_keep_the_material() {
     let mut scene = one_box_scene();
+    let material = scene.volumes_mut()[0].material_mut();
     for termination in [0.0, -1.0, 1.5, f32::NAN] {
-        scene.volumes[0].termination = termination;
-        let err = scene.validate().unwrap_err().to_string();
-        assert!(
-            err.contains("volume 0") && err.contains("termination"),
-            "{err}"
-        );
-        // The render checks the same before tracing a ray.
-        let err = render(&scene, RenderOptions::default(), &|_, _| {}).unwrap_err();
+        let err = material.set_termination(termination).unwrap_err();
         assert!(err.to_string().contains("termination"), "{err}");
+        assert_eq!(material.termination(), DEFAULT_TERMINATION);
     }
-    scene.volumes[0].termination = 0.99;
-    scene.volumes[0].absorption = Rgb::new(1.0, -0.5, 1.0);
-    assert!(
-        scene
-            .validate()
-            .unwrap_err()
-            .to_string()
-            .contains("absorption")
-    );
-    scene.volumes[0].absorption = Rgb::ONE;
+    for absorption in [Rgb::new(1.0, -0.5, 1.0), Rgb::splat(f32::INFINITY)] {
+        let err = material.set_absorption(absorption).unwrap_err();
+        assert!(err.to_string().contains("absorption"), "{err}");
+        assert_eq!(material.absorption(), Rgb::ONE);
+    }
+    let bad_phong = PhongParams {
+        shininess: 0.0,
+        ..PhongParams::default()
+    };
+    assert!(material.set_phong(bad_phong).is_err());
+    for g in [1.0, -1.0, f32::NAN] {
+        let bad = ScatterParams {
+            g,
+            ..ScatterParams::default()
+        };
+        assert!(material.set_scatter(bad).is_err(), "g = {g}");
+    }
+    let bright = ScatterParams {
+        albedo: Albedo::Constant(1.5),
+        ..ScatterParams::default()
+    };
+    assert!(material.set_scatter(bright).is_err());
+    for dims in [[1, 8, 8], [8, 8, 513]] {
+        let err = material
+            .set_shadows(ShadowMethod::Grid { dims })
+            .unwrap_err();
+        assert!(err.to_string().contains("light grid"), "{dims:?}: {err}");
+    }
+    assert!(ClipPlane::new(Vec3::ZERO, 1.0).is_err());
+    assert!(ClipPlane::new(Vec3::Z, f32::NAN).is_err());
+    assert_eq!(*material, VolumeMaterial::new(VolumeShading::Emission));
     assert!(scene.validate().is_ok());
 }
 
@@ -117,19 +134,20 @@ fn the_integrator_and_the_volumes_shading_must_agree() {
     let mut scene = one_box_scene();
     assert!(!scene.is_path_traced() && scene.path_settings().is_none());
     // A scattering volume in a ray-cast scene.
-    scene.volumes[0].shading = VolumeShading::Scatter;
+    let shading = |scene: &mut Scene, s| scene.volumes_mut()[0].material_mut().set_shading(s);
+    shading(&mut scene, VolumeShading::Scatter);
     let err = scene.validate().unwrap_err().to_string();
     assert!(
         err.contains("volume 0 scatters in a ray-cast scene"),
         "{err}"
     );
     // The path tracer with it is fine; with a ray-cast volume it is not.
-    scene.integrator = Integrator::PathTrace(PathSettings::default());
+    scene.set_integrator(Integrator::PathTrace(PathSettings::default()));
     assert!(scene.validate().is_ok());
-    scene.volumes[0].shading = VolumeShading::Emission;
+    shading(&mut scene, VolumeShading::Emission);
     let err = scene.validate().unwrap_err().to_string();
     assert!(err.contains("volume 0 is ray cast"), "{err}");
-    scene.volumes[0].shading = VolumeShading::Scatter;
+    shading(&mut scene, VolumeShading::Scatter);
     scene.path_settings_mut().unwrap().spp = 0;
     assert!(scene.validate().unwrap_err().to_string().contains("spp"));
 }

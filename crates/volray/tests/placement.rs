@@ -15,7 +15,8 @@ use volray::render::{RenderOptions, render};
 use volray::scene::{MajorantKind, Scene};
 use volray::volume::procedural::marschner_lobb_u8;
 use volray::volume::{
-    Grid, Lattice, ShadowMethod, StepSize, Transform, Volume, VolumeShading, VoxelData,
+    Grid, Lattice, ShadowMethod, StepSize, Transform, Volume, VolumeMaterial, VolumeShading,
+    VoxelData,
 };
 
 const N: usize = 33;
@@ -28,10 +29,11 @@ fn turn() -> Mat3 {
 /// The Marschner-Lobb field on `lattice`, lit with `shading`, sampled every 1/100.
 fn volume(lattice: Lattice, data: VoxelData, shading: VolumeShading) -> Volume {
     let tf = read_colormap(&repo().join("bench/mlobb.colormap.txt")).unwrap();
-    let mut v = Volume::new(lattice, data, tf, StepSize::World(0.01), 1.0).unwrap();
-    v.shading = shading;
-    v.shadows = ShadowMethod::Exact;
-    v
+    let mut material = VolumeMaterial::new(shading);
+    material.set_shadows(ShadowMethod::Exact).unwrap();
+    Volume::new(lattice, data, tf, StepSize::World(0.01), 1.0)
+        .unwrap()
+        .with_material(material)
 }
 
 /// `volume` seen from `eye` with a point and a directional light, everything mapped by `r`.
@@ -196,7 +198,7 @@ fn scene_files_place_volumes_where_the_file_says_then_transform_them() {
     nrrd.extend(0u8..27);
     let volume = "[[volume]]\ndata = \"v.nrrd\"\ncolormap = \"grey\"\nplacement = \"file\"\n";
     let scene = load("file", &format!("{VIEW}{volume}"), &[("v.nrrd", &nrrd)]).unwrap();
-    let lattice = scene.volumes[0].lattice();
+    let lattice = scene.volumes()[0].lattice();
     // In RAS: x and y negated.
     assert!((lattice.origin() - Vec3::new(-10.0, 20.0, 5.0)).length() < 1e-5);
     let axes = lattice.axes();
@@ -212,7 +214,7 @@ fn scene_files_place_volumes_where_the_file_says_then_transform_them() {
         "{VIEW}{volume}transform = {{ rotate = {{ axis = [0.0, 0.0, 1.0], degrees = 90 }}, translate = [0.0, 0.0, 1.0] }}\n"
     );
     let scene = load("moved", &moved, &[("v.nrrd", &nrrd)]).unwrap();
-    let lattice = scene.volumes[0].lattice();
+    let lattice = scene.volumes()[0].lattice();
     assert!((lattice.origin() - Vec3::new(-20.0, -10.0, 6.0)).length() < 1e-4);
     assert!((lattice.axes()[1] - Vec3::new(0.0, -2.0, 0.0)).length() < 1e-5);
 }

@@ -13,8 +13,7 @@ fn head(size: u32) -> volray::scene::Scene {
     let mut scene = load_scene(&repo().join("examples/head.toml"))
         .unwrap()
         .scene;
-    scene.width = size;
-    scene.height = size;
+    scene.set_size(size, size).unwrap();
     scene
 }
 
@@ -66,8 +65,7 @@ fn a_cancelled_render_stops_after_the_bands_in_progress() {
         let mut s = load_scene(&repo().join("examples/cloud.toml"))
             .unwrap()
             .scene;
-        s.width = 64;
-        s.height = 64;
+        s.set_size(64, 64).unwrap();
         s
     };
     for scene in [head(64), path_traced] {

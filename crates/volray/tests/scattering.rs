@@ -13,7 +13,7 @@ use volray::render::{RenderOptions, RenderStats, render};
 use volray::scene::{Integrator, MajorantKind, PathSettings, Scene};
 use volray::volume::{
     Albedo, ControlPoint, Grid, Lattice, ScatterParams, StepSize, TransferFunction, Volume,
-    VolumeShading, VoxelData,
+    VolumeMaterial, VolumeShading, VoxelData,
 };
 
 const N: usize = 33;
@@ -40,17 +40,17 @@ fn ramp(scatter: ScatterParams) -> Volume {
         attenuation,
     };
     let tf = TransferFunction::new(vec![point(0.0, A0), point(1.0, A1)]).unwrap();
-    let mut v = Volume::new(
+    let mut material = VolumeMaterial::new(VolumeShading::Scatter);
+    material.set_scatter(scatter).unwrap();
+    Volume::new(
         lattice,
         VoxelData::F32(Grid::new([N, N, N], data).unwrap()),
         tf,
         StepSize::Cells(0.5),
         1.0,
     )
-    .unwrap();
-    v.shading = VolumeShading::Scatter;
-    v.scatter = scatter;
-    v
+    .unwrap()
+    .with_material(material)
 }
 
 /// Optical depth of the ramp between two points inside the cube: length times the mean of the
@@ -126,22 +126,15 @@ fn scene(
         1.0,
     )
     .unwrap();
-    let s = Scene {
-        camera,
-        width: 8,
-        height: 8,
-        background: Rgb::ZERO,
-        ambient: Rgb::ZERO,
-        lights,
-        materials: vec![],
-        objects: vec![],
-        volumes: vec![volume],
-        max_depth: 0,
-        environment,
-        integrator: Integrator::PathTrace(path),
-    };
-    s.validate().unwrap();
-    s
+    Scene::builder(camera, 8, 8)
+        .ambient(Rgb::ZERO)
+        .lights(lights)
+        .volume(volume)
+        .max_depth(0)
+        .environment(environment)
+        .integrator(Integrator::PathTrace(path))
+        .build()
+        .unwrap()
 }
 
 fn render_threads(s: &Scene, threads: usize) -> (Image, RenderStats) {

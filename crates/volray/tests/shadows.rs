@@ -13,7 +13,7 @@ use volray::light::Light;
 use volray::math::{Interval, Ray, Vec3};
 use volray::render::{RenderOptions, RenderStats, render, render_cached};
 use volray::scene::{Object, Scene};
-use volray::volume::{ShadowMethod, Volume, VolumeShading};
+use volray::volume::{ShadowMethod, Volume, VolumeMaterial, VolumeShading};
 
 /// A 4x4 orthographic view straight down -z from z = 10, no ambient light.
 fn scene(volumes: Vec<Volume>, objects: Vec<Object>, lights: Vec<Light>) -> Scene {
@@ -25,7 +25,7 @@ fn shadow_ray_through_a_constant_slab_is_beer_lambert() {
     for (mu, length) in [(0.5f32, 1.0f32), (2.0, 0.75), (4.0, 0.5)] {
         for absorption in [Rgb::ONE, Rgb::new(1.0, 0.5, 2.0)] {
             let mut v = constant_volume(slab(1.0, 1.0 + length), Rgb::ONE, mu);
-            v.absorption = absorption;
+            v.material_mut().set_absorption(absorption).unwrap();
             let s = scene(vec![v], vec![], vec![]);
             // From below the slab straight up through it, and at 30 degrees off the axis.
             for dir in [Vec3::Z, Vec3::new(0.5, 0.0, 0.75f32.sqrt())] {
@@ -80,7 +80,7 @@ fn a_slab_casts_a_tinted_shadow_on_the_floor() {
     let (mu, length) = (1.5f32, 0.5f32);
     let absorption = Rgb::new(0.25, 1.0, 2.0);
     let mut v = constant_volume(slab(1.0, 1.0 + length), Rgb::ZERO, mu);
-    v.absorption = absorption;
+    v.material_mut().set_absorption(absorption).unwrap();
     let floor = Object {
         shape: Shape::Plane {
             point: Vec3::ZERO,
@@ -124,13 +124,17 @@ const GRID_TOLERANCE: f32 = 2.0 / 255.0;
 /// cost does not grow with the image; the speed-up at full size is measured by
 /// `volray bench --shadows`.)
 fn check_grid_against_exact(name: &str, mut scene: Scene) {
-    scene.width = 96;
-    scene.height = 96;
-    scene.volumes[0].shading = VolumeShading::Phong;
+    scene.set_size(96, 96).unwrap();
+    fn material(scene: &mut Scene) -> &mut VolumeMaterial {
+        scene.volumes_mut()[0].material_mut()
+    }
+    material(&mut scene).set_shading(VolumeShading::Phong);
     let (unshadowed, _) = render_with(&scene, Accel::ALL);
-    scene.volumes[0].shading = VolumeShading::PhongShadowed;
+    material(&mut scene).set_shading(VolumeShading::PhongShadowed);
     let (grid, grid_stats) = render_with(&scene, Accel::ALL);
-    scene.volumes[0].shadows = ShadowMethod::Exact;
+    material(&mut scene)
+        .set_shadows(ShadowMethod::Exact)
+        .unwrap();
     let (exact, exact_stats) = render_with(&scene, Accel::ALL);
     let grid_error = mean_abs_diff(&grid, &exact);
     let shadow_effect = mean_abs_diff(&unshadowed, &exact);
@@ -176,8 +180,7 @@ fn light_grids_are_rebuilt_only_when_their_inputs_change() {
     let mut scene = load_scene(&repo().join("examples/head.toml"))
         .unwrap()
         .scene;
-    scene.width = 16;
-    scene.height = 16;
+    scene.set_size(16, 16).unwrap();
     let options = RenderOptions::default();
     let mut cache = LightGridCache::new();
     let (first, _) = render_cached(&scene, options, &mut cache, &|_, _| {}).unwrap();
@@ -186,13 +189,13 @@ fn light_grids_are_rebuilt_only_when_their_inputs_change() {
     assert_eq!(cache.builds(), 1, "an unchanged scene reuses its grid");
     assert_eq!(first.pixels(), again.pixels());
     // Moving the light rebuilds it.
-    if let Light::Point { position, .. } = &mut scene.lights[0] {
+    if let Light::Point { position, .. } = &mut scene.lights_mut()[0] {
         *position += Vec3::new(0.0, 0.0, 1.0);
     }
     render_cached(&scene, options, &mut cache, &|_, _| {}).unwrap();
     assert_eq!(cache.builds(), 2);
     // So does a new transfer function.
-    scene.volumes[0].set_transfer(volray::volume::preset("ct-bone", (0.0, 4000.0)).unwrap());
+    scene.volumes_mut()[0].set_transfer(volray::volume::preset("ct-bone", (0.0, 4000.0)).unwrap());
     render_cached(&scene, options, &mut cache, &|_, _| {}).unwrap();
     assert_eq!(cache.builds(), 3);
 }

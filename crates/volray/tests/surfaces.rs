@@ -8,13 +8,11 @@ use volray::light::Light;
 use volray::material::{Material, SurfaceModel};
 use volray::math::{Aabb, Vec3};
 use volray::render::{RenderOptions, render};
-use volray::scene::{Object, Scene};
+use volray::scene::{Object, Scene, SceneBuilder};
 
 /// A floor z = 0 (material 0) seen straight down by a 9x9 orthographic camera covering
 /// [-2, 2]^2, lit from above by `lights`, with extra `objects`.
 fn floor_scene(lights: Vec<Light>, objects: Vec<Object>, materials: Vec<Material>) -> Scene {
-    let camera =
-        Camera::orthographic(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, Vec3::Y, 4.0, 1.0).unwrap();
     let mut all = vec![Object {
         shape: Shape::Plane {
             point: Vec3::ZERO,
@@ -23,20 +21,23 @@ fn floor_scene(lights: Vec<Light>, objects: Vec<Object>, materials: Vec<Material
         material: 0,
     }];
     all.extend(objects);
-    Scene {
-        camera,
-        width: 9,
-        height: 9,
-        background: Rgb::new(0.0, 0.0, 1.0),
-        ambient: Rgb::splat(0.1),
-        lights,
-        materials,
-        objects: all,
-        volumes: vec![],
-        max_depth: 3,
-        environment: volray::environment::Environment::Constant(Rgb::ZERO),
-        integrator: volray::scene::Integrator::RayCast,
-    }
+    floor_scene_builder(lights, materials)
+        .objects(all)
+        .build()
+        .unwrap()
+}
+
+/// [`floor_scene`] without its objects (no floor either).
+fn floor_scene_builder(lights: Vec<Light>, materials: Vec<Material>) -> SceneBuilder {
+    let camera =
+        Camera::orthographic(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, Vec3::Y, 4.0, 1.0).unwrap();
+    Scene::builder(camera, 9, 9)
+        .background(Rgb::new(0.0, 0.0, 1.0))
+        .environment(volray::environment::Environment::Constant(Rgb::ZERO))
+        .ambient(Rgb::splat(0.1))
+        .lights(lights)
+        .materials(materials)
+        .max_depth(3)
 }
 
 fn pixels(scene: &Scene) -> volray::image::Image {
@@ -158,10 +159,14 @@ fn triangle_and_sphere_are_hit_where_expected() {
         },
         material: 0,
     };
-    let mut scene = floor_scene(vec![], vec![tri], vec![white]);
-    scene.objects.remove(0);
-    scene.ambient = Rgb::ONE;
-    let image = pixels(&scene);
+    let unlit = |object| {
+        floor_scene_builder(vec![], vec![white])
+            .ambient(Rgb::ONE)
+            .object(object)
+            .build()
+            .unwrap()
+    };
+    let image = pixels(&unlit(tri));
     // Lower-left half (below the diagonal y = -x) is the triangle, upper-right the background.
     assert_eq!(image.get(1, 7), Rgb::ONE);
     assert_eq!(image.get(7, 1), Rgb::new(0.0, 0.0, 1.0));
@@ -172,8 +177,7 @@ fn triangle_and_sphere_are_hit_where_expected() {
         },
         material: 0,
     };
-    scene.objects = vec![sphere];
-    let image = pixels(&scene);
+    let image = pixels(&unlit(sphere));
     assert_eq!(image.get(4, 4), Rgb::ONE);
     assert_eq!(image.get(0, 4), Rgb::new(0.0, 0.0, 1.0));
 }

@@ -59,9 +59,9 @@ pub fn volume_transmittance(
     stats: &mut RayStats,
 ) -> Rgb {
     // The march may stop once every channel is below `1 - termination`: P^a_min is the largest.
-    let a_min = volume.absorption.min_element();
+    let a_min = volume.material.absorption().min_element();
     let cutoff = if a_min > 0.0 {
-        (1.0 - volume.termination).powf(1.0 / a_min)
+        (1.0 - volume.material.termination()).powf(1.0 / a_min)
     } else {
         0.0
     };
@@ -69,13 +69,13 @@ pub fn volume_transmittance(
     if p <= cutoff {
         return Rgb::ZERO;
     }
-    if volume.absorption == Rgb::ONE {
+    if volume.material.absorption() == Rgb::ONE {
         Rgb::splat(p)
     } else {
         Rgb::new(
-            p.powf(volume.absorption.x),
-            p.powf(volume.absorption.y),
-            p.powf(volume.absorption.z),
+            p.powf(volume.material.absorption().x),
+            p.powf(volume.material.absorption().y),
+            p.powf(volume.material.absorption().z),
         )
     }
 }

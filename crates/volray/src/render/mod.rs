@@ -115,19 +115,14 @@ pub fn render_progressive(
 /// ```
 /// # use volray::camera::Camera;
 /// # use volray::color::Rgb;
-/// # use volray::environment::Environment;
 /// # use volray::math::Vec3;
-/// # use volray::scene::{Integrator, Scene};
+/// # use volray::scene::Scene;
 /// use volray::image::Image;
 /// use volray::integrator::LightGridCache;
 /// use volray::render::{Cancel, RenderOptions, render_into};
 ///
 /// # let camera = Camera::orthographic(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 1.0, 1.0).unwrap();
-/// # let scene = Scene {
-/// #     camera, width: 32, height: 16, background: Rgb::new(0.2, 0.3, 0.4), ambient: Rgb::ZERO,
-/// #     lights: vec![], materials: vec![], objects: vec![], volumes: vec![], max_depth: 0,
-/// #     environment: Environment::Constant(Rgb::ZERO), integrator: Integrator::RayCast,
-/// # };
+/// # let scene = Scene::builder(camera, 32, 16).background(Rgb::new(0.2, 0.3, 0.4)).build()?;
 /// let mut image = Image::new(32, 16);
 /// let mut cache = LightGridCache::new();
 /// let cancel = Cancel::new();

@@ -1,21 +1,11 @@
 //! A sampled volume: lattice data in a box, its transfer function and how it is marched.
 
 use super::{
-    CellOccupancy, Lattice, MACROCELL_CELLS, MacrocellGrid, PhongParams, RescaledTransfer,
-    ScatterParams, ShadowMethod, TransferFunction, TransferTable, VolumeShading, VoxelData,
+    CellOccupancy, Lattice, MACROCELL_CELLS, MacrocellGrid, RescaledTransfer, ShadowMethod,
+    TransferFunction, TransferTable, VolumeMaterial, VoxelData,
 };
-use crate::color::Rgb;
 use crate::error::{Error, Result};
-use crate::math::{Aabb, Interval, Ray, Vec3};
-
-/// A half-space cut away from a volume: samples with `normal . p > d` are skipped.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ClipPlane {
-    /// Plane normal (any length; the test is `normal . p > d`).
-    pub normal: Vec3,
-    /// Plane offset.
-    pub d: f32,
-}
+use crate::math::{Aabb, Interval, Ray};
 
 /// How the marching step is chosen.
 ///
@@ -39,22 +29,26 @@ pub enum StepSize {
 ///
 /// The data, its placement and its classification (transfer function, step, density scale)
 /// are fixed by [`Volume::new`] and changed only through setters, because the derived tables
-/// (per-step opacities, the macrocell grid, the cell occupancy) must follow them; the
-/// material fields (shading, clip planes, shadows, scattering) are public and checked by
-/// [`Volume::validate`] when a scene is rendered.
+/// (per-step opacities, the macrocell grid, the cell occupancy) must follow them. How the
+/// samples are lit is a [`VolumeMaterial`], valid by construction.
 ///
 /// ```
 /// use volray::color::Rgb;
 /// use volray::math::{Aabb, Vec3};
-/// use volray::volume::{ControlPoint, Grid, Lattice, StepSize, TransferFunction, Volume, VoxelData};
+/// use volray::volume::{
+///     ControlPoint, Grid, Lattice, StepSize, TransferFunction, Volume, VolumeMaterial, VolumeShading,
+///     VoxelData,
+/// };
 ///
 /// let lattice = Lattice::new(Aabb::new(Vec3::ZERO, Vec3::ONE), [3, 3, 3]).unwrap();
 /// let data = VoxelData::U8(Grid::new([3, 3, 3], (0u8..27).collect())?);
 /// let point = |value, attenuation| ControlPoint { value, color: Rgb::ONE, attenuation };
 /// let tf = TransferFunction::new(vec![point(0.0, 0.0), point(26.0, 4.0)]).unwrap();
-/// let mut volume = Volume::new(lattice, data.clone(), tf.clone(), StepSize::Cells(0.5), 1.0)?;
+/// let mut volume = Volume::new(lattice, data.clone(), tf.clone(), StepSize::Cells(0.5), 1.0)?
+///     .with_material(VolumeMaterial::new(VolumeShading::Emission));
 /// assert!((volume.world_step() - 0.25).abs() < 1e-6); // half a cell of side 0.5
 /// volume.set_density_scale(2.0)?;
+/// volume.material_mut().set_termination(0.99)?;
 /// // A step that would never advance is refused, not rendered forever.
 /// assert!(Volume::new(lattice, data, tf, StepSize::World(0.0), 1.0).is_err());
 /// # Ok::<(), volray::Error>(())
@@ -73,21 +67,8 @@ pub struct Volume {
     pub(crate) world_step: f32,
     /// Multiplies every attenuation.
     pub(crate) density_scale: f32,
-    /// Sample shading.
-    pub shading: VolumeShading,
-    /// Phong/Lambert coefficients.
-    pub phong: PhongParams,
-    /// Opacity above which the march stops.
-    pub termination: f32,
-    /// Cut-away half-spaces.
-    pub clip: Vec<ClipPlane>,
-    /// Per-channel multiplier of the attenuation for light passing through (shadow rays and
-    /// light grids): `[1, 1, 1]` is grey absorption, `[0.2, 0.6, 1]` lets red through.
-    pub absorption: Rgb,
-    /// How `PhongShadowed` samples find their light.
-    pub shadows: ShadowMethod,
-    /// The medium's scattering properties, for `Scatter` shading.
-    pub scatter: ScatterParams,
+    /// How the samples are lit.
+    pub(crate) material: VolumeMaterial,
     /// `rescaled` as a dense table, for the fast path.
     pub(crate) table: TransferTable,
     /// Value ranges of blocks of cells and which of them the transfer function can see.
@@ -126,9 +107,6 @@ impl Volume {
         macrocells.update_active(&rescaled, &table);
         macrocells.update_majorants(&transfer, density_scale);
         let occupancy = CellOccupancy::build(&data, &table);
-        let shadows = ShadowMethod::Grid {
-            dims: default_light_grid(lattice.dims()),
-        };
         Ok(Volume {
             lattice,
             data,
@@ -136,36 +114,38 @@ impl Volume {
             rescaled,
             world_step,
             density_scale,
-            shading: VolumeShading::default(),
-            phong: PhongParams::default(),
-            termination: DEFAULT_TERMINATION,
-            clip: Vec::new(),
-            absorption: Rgb::ONE,
-            shadows,
-            scatter: ScatterParams::default(),
+            material: VolumeMaterial::default(),
             table,
             macrocells,
             occupancy,
         })
     }
 
-    /// Checks the invariants of the public material fields that the marchers rely on: a
-    /// `termination` in `(0, 1]` and finite non-negative absorption. (The step, density scale
-    /// and dims are checked by [`Volume::new`] and the setters, the only ways to change them.)
-    pub fn validate(&self) -> Result<()> {
-        if !(self.termination > 0.0 && self.termination <= 1.0) {
-            return Err(Error::Invalid(format!(
-                "termination must be in (0, 1], got {}",
-                self.termination
-            )));
-        }
-        if !(self.absorption.is_finite() && self.absorption.min_element() >= 0.0) {
-            return Err(Error::Invalid(format!(
-                "absorption must be finite and >= 0, got {}",
-                self.absorption
-            )));
-        }
-        Ok(())
+    /// This volume lit by `material`.
+    #[must_use]
+    pub fn with_material(mut self, material: VolumeMaterial) -> Self {
+        self.material = material;
+        self
+    }
+
+    /// How the samples are lit.
+    #[must_use]
+    pub fn material(&self) -> &VolumeMaterial {
+        &self.material
+    }
+
+    /// How the samples are lit, to change through its checked setters.
+    pub fn material_mut(&mut self) -> &mut VolumeMaterial {
+        &mut self.material
+    }
+
+    /// How `PhongShadowed` samples find their light: the material's method, or a light grid of
+    /// [`default_light_grid`] points when it names none.
+    #[must_use]
+    pub fn shadow_method(&self) -> ShadowMethod {
+        self.material.shadows().unwrap_or(ShadowMethod::Grid {
+            dims: default_light_grid(self.lattice.dims()),
+        })
     }
 
     /// Where the lattice sits.
@@ -246,19 +226,19 @@ impl Volume {
     pub fn ray_interval(&self, ray: &Ray, range: Interval) -> Interval {
         let lattice = &self.lattice;
         let mut out = lattice.local_bounds().clip(&lattice.local_ray(ray), range);
-        for plane in &self.clip {
+        for plane in self.material.clip() {
             if out.is_empty() {
                 break;
             }
-            let along = plane.normal.dot(ray.dir);
-            let at_origin = plane.normal.dot(ray.origin);
+            let along = plane.normal().dot(ray.dir);
+            let at_origin = plane.normal().dot(ray.origin);
             if along == 0.0 {
-                if at_origin > plane.d {
+                if at_origin > plane.d() {
                     return Interval::EMPTY;
                 }
                 continue;
             }
-            let t_cross = (plane.d - at_origin) / along;
+            let t_cross = (plane.d() - at_origin) / along;
             if along > 0.0 {
                 out.max = out.max.min(t_cross)
             } else {
@@ -268,10 +248,6 @@ impl Volume {
         out
     }
 }
-
-/// The opacity at which a march stops unless a volume says otherwise (in code and in scene
-/// files).
-pub const DEFAULT_TERMINATION: f32 = 0.999;
 
 /// Errors unless `density_scale` is a finite number >= 0.
 fn check_density_scale(density_scale: f32) -> Result<()> {

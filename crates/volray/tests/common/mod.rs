@@ -8,9 +8,10 @@ use volray::environment::Environment;
 use volray::light::Light;
 use volray::material::Material;
 use volray::math::{Aabb, Vec3};
-use volray::scene::{Integrator, Object, Scene};
+use volray::scene::{Object, Scene};
 use volray::volume::{
-    ControlPoint, Grid, Lattice, StepSize, TransferFunction, Volume, VolumeShading, VoxelData,
+    ControlPoint, Grid, Lattice, StepSize, TransferFunction, Volume, VolumeMaterial, VolumeShading,
+    VoxelData,
 };
 
 /// The marching step of the closed-form tests: fine enough that sums approach integrals.
@@ -26,9 +27,9 @@ pub fn constant_volume(bounds: Aabb, c: Rgb, mu: f32) -> Volume {
         attenuation: mu,
     }])
     .unwrap();
-    let mut v = Volume::new(lattice, data, tf, StepSize::World(STEP), 1.0).unwrap();
-    v.shading = VolumeShading::Emission;
-    v
+    Volume::new(lattice, data, tf, StepSize::World(STEP), 1.0)
+        .unwrap()
+        .with_material(VolumeMaterial::new(VolumeShading::Emission))
 }
 
 /// The slab `[-1, 1]^2 x [z0, z1]`.
@@ -47,22 +48,17 @@ pub fn ortho_scene(
 ) -> Scene {
     let camera =
         Camera::orthographic(Vec3::new(0.0, 0.0, 10.0), Vec3::ZERO, Vec3::Y, 0.5, 1.0).unwrap();
-    let s = Scene {
-        camera,
-        width: 4,
-        height: 4,
-        background,
-        ambient,
-        lights,
-        materials: vec![Material::lambert(Rgb::new(0.5, 0.6, 0.7))],
-        objects,
-        volumes,
-        max_depth: 0,
-        environment: Environment::Constant(Rgb::ZERO),
-        integrator: Integrator::RayCast,
-    };
-    s.validate().unwrap();
-    s
+    Scene::builder(camera, 4, 4)
+        .background(background)
+        .environment(Environment::Constant(Rgb::ZERO))
+        .ambient(ambient)
+        .lights(lights)
+        .material(Material::lambert(Rgb::new(0.5, 0.6, 0.7)))
+        .objects(objects)
+        .volumes(volumes)
+        .max_depth(0)
+        .build()
+        .unwrap()
 }
 
 /// The repository root.

@@ -36,19 +36,20 @@ pub fn path_radiance(ctx: &TraceContext, ray: &Ray, rng: &mut Rng, stats: &mut R
         let t_end = surface.map_or(f32::INFINITY, |(hit, _)| hit.t);
         if let Some((volume, c)) = medium_collision(scene, &ray, t_end, rng, stats) {
             let p = ray.at(c.t);
-            let albedo = match volume.scatter.albedo {
+            let albedo = match volume.material.scatter().albedo {
                 Albedo::Constant(a) => Rgb::splat(a),
                 Albedo::FromColor => c.color.min(Rgb::ONE),
             };
             // Collision estimator of emission: sigma_a / sigma_t of the collisions emit.
-            if volume.scatter.emission > 0.0 {
-                radiance += throughput * (Rgb::ONE - albedo) * c.color * volume.scatter.emission;
+            if volume.material.scatter().emission > 0.0 {
+                radiance +=
+                    throughput * (Rgb::ONE - albedo) * c.color * volume.material.scatter().emission;
             }
             if depth >= max_depth {
                 break;
             }
             let phase = HenyeyGreenstein {
-                g: volume.scatter.g,
+                g: volume.material.scatter().g,
             };
             for light in &scene.lights {
                 let Some(ls) = light.sample(p) else { continue };

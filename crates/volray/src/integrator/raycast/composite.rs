@@ -47,7 +47,7 @@ fn composite_walk(
     stats: &mut RayStats,
 ) -> bool {
     with_grid!(&input.volume.data, grid => {
-        if input.volume.shading.is_lit() {
+        if input.volume.material.shading().is_lit() {
             walk.run(grid, &mut CompositeSink::<true>::new(input, acc, stats))
         } else {
             walk.run(grid, &mut CompositeSink::<false>::new(input, acc, stats))
@@ -76,7 +76,7 @@ impl<'a, const LIT: bool> CompositeSink<'a, LIT> {
         acc: &'a mut Composite,
         stats: &'a mut RayStats,
     ) -> Self {
-        debug_assert_eq!(LIT, input.volume.shading.is_lit());
+        debug_assert_eq!(LIT, input.volume.material.shading().is_lit());
         CompositeSink {
             input,
             acc,
@@ -109,7 +109,7 @@ impl<const LIT: bool> Sink for CompositeSink<'_, LIT> {
             color
         };
         self.acc.add(shaded, alpha);
-        self.acc.opacity > volume.termination
+        self.acc.opacity > volume.material.termination()
     }
 
     #[inline(always)]
@@ -125,7 +125,7 @@ impl<const LIT: bool> Sink for CompositeSink<'_, LIT> {
             .as_ref()
             .map_or(scene_lights, RayLights::as_slice);
         // Sample positions are needed by point lights and shadow queries only.
-        let needs_positions = volume.shading == VolumeShading::PhongShadowed
+        let needs_positions = volume.material.shading() == VolumeShading::PhongShadowed
             || lights.iter().any(|l| matches!(l, Light::Point { .. }));
         CompositeRun {
             input,
@@ -200,7 +200,7 @@ impl<const LIT: bool> PacketRun for CompositeRun<'_, LIT> {
                     }
                 }
             }
-            color = if volume.shading == VolumeShading::PhongShadowed {
+            color = if volume.material.shading() == VolumeShading::PhongShadowed {
                 // Shaded once per light through a closure (an out-of-line AVX2 call).
                 let shade = |lights: &[Light]| {
                     #[cfg(target_arch = "x86_64")]

@@ -147,8 +147,10 @@ impl LightGridCache {
         for (v, volume) in scene.volumes.iter().enumerate() {
             let row = &mut self.grids[v];
             row.resize_with(scene.lights.len(), || None);
-            let dims = match volume.shadows {
-                ShadowMethod::Grid { dims } if volume.shading == VolumeShading::PhongShadowed => {
+            let dims = match volume.shadow_method() {
+                ShadowMethod::Grid { dims }
+                    if volume.material.shading() == VolumeShading::PhongShadowed =>
+                {
                     dims.map(|n| n.max(2))
                 }
                 _ => {
@@ -197,9 +199,9 @@ fn fingerprint(scene: &Scene, v: usize, l: usize, dims: [usize; 3], accel: Accel
             volume.transfer,
             volume.density_scale,
             volume.world_step,
-            volume.termination,
-            volume.clip,
-            volume.absorption,
+            volume.material.termination(),
+            volume.material.clip(),
+            volume.material.absorption(),
             volume.data.dims(),
             volume.data.voxel_type(),
         )
@@ -246,9 +248,9 @@ pub fn fill_slice(
 /// and touches an active macrocell.
 fn can_be_read(volume: &Volume, q: Vec3, cell: Vec3) -> bool {
     let half = cell * 1.001;
-    for plane in &volume.clip {
+    for plane in volume.material.clip() {
         // The smallest `normal . p` over the box is at its corner against the normal.
-        if plane.normal.dot(q) - plane.normal.abs().dot(half) > plane.d {
+        if plane.normal().dot(q) - plane.normal().abs().dot(half) > plane.d() {
             return false;
         }
     }

@@ -48,15 +48,15 @@ impl MarchInput<'_> {
     /// exact shadow ray, or the light grid's interpolated value.
     pub(super) fn visibility(&self, index: usize, p: Vec3, stats: &mut RayStats) -> Rgb {
         let scene = self.ctx.scene;
-        match self.volume.shadows {
-            ShadowMethod::Grid { .. } => {
+        match self.volume.material.shadows() {
+            None | Some(ShadowMethod::Grid { .. }) => {
                 if let Some(grid) = self.ctx.light_grids.get(self.volume_index, index) {
                     return grid.lookup(p);
                 }
                 // No grid was built (a scene rendered without preparing its grids): fall back to
                 // the exact query rather than drop the shadow.
             }
-            ShadowMethod::Exact => {}
+            Some(ShadowMethod::Exact) => {}
         }
         let start = 0.5 * self.volume.world_step;
         light_visibility(scene, &scene.lights[index], p, start, self.ctx.accel, stats)
@@ -65,7 +65,7 @@ impl MarchInput<'_> {
     /// The shaded colour of a visible sample (lit models only): Phong/Lambert as
     /// [`shade_sample_lit`], with self-shadowing when the model asks for it.
     pub(super) fn shade(&self, color: Rgb, gradient: Vec3, p: Vec3, stats: &mut RayStats) -> Rgb {
-        let shadowed = self.volume.shading == VolumeShading::PhongShadowed;
+        let shadowed = self.volume.material.shading() == VolumeShading::PhongShadowed;
         shade_sample_lit(
             self.volume,
             color,

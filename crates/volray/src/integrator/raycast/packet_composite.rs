@@ -81,14 +81,14 @@ pub(super) fn composite_packet<I: Isa>(
 ) -> bool {
     let (trans, t) = transmittance_scan(isa, alpha);
     let remaining = 1.0 - acc.opacity;
-    if 1.0 - remaining * t > volume.termination {
+    if 1.0 - remaining * t > volume.material.termination() {
         sums.flush(acc);
         for i in 0..count {
             if alpha[i] == 0.0 {
                 continue;
             }
             acc.add(Rgb::new(color[0][i], color[1][i], color[2][i]), alpha[i]);
-            if acc.opacity > volume.termination {
+            if acc.opacity > volume.material.termination() {
                 stats.volume_samples += i as u64 + 1;
                 return true;
             }

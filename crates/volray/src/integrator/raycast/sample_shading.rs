@@ -41,7 +41,7 @@ pub fn shade_sample_lit(
     let to_viewer = -ray_dir;
     let n = gradient.try_normalize().unwrap_or(to_viewer);
     let n = if n.dot(to_viewer) < 0.0 { -n } else { n };
-    let k = &volume.phong;
+    let k = volume.material.phong();
     let mut diffuse = Rgb::ZERO;
     let mut specular = Rgb::ZERO;
     for (index, light) in lights.iter().enumerate() {
@@ -68,7 +68,7 @@ pub fn shade_sample_lit(
 /// True when the volume's shading adds a specular term (a Phong model with a non-zero weight).
 #[inline(always)]
 fn has_specular_term(volume: &Volume) -> bool {
-    volume.shading.has_specular() && volume.phong.specular > 0.0
+    volume.material.shading().has_specular() && volume.material.phong().specular > 0.0
 }
 
 /// The colour of `light` when it shines along the view rays `ray_dir` (a directional light
@@ -95,7 +95,7 @@ fn shade_packet_from_viewer<I: Isa>(
     v: Vec3,
     color: Rgb,
 ) -> [[f32; LANES]; 3] {
-    let k = &volume.phong;
+    let k = volume.material.phong();
     let zero = isa.lanes(0.0);
     let g = F32x8::load3(isa, &g);
     let v_dot_v = isa.lanes(v.dot(v));
@@ -138,7 +138,7 @@ pub(crate) fn shade_packet<I: Isa>(
     ray_dir: Vec3,
     lights: &[Light],
 ) -> [[f32; LANES]; 3] {
-    let k = &volume.phong;
+    let k = volume.material.phong();
     let v = -ray_dir;
     if let [light] = lights
         && let Some(color) = light_along_view(light, ray_dir)
@@ -305,13 +305,15 @@ mod tests {
         }])
         .unwrap();
         let mut v = Volume::new(lattice, data, tf, StepSize::Cells(0.5), 1.0).unwrap();
-        v.shading = shading;
-        v.phong = PhongParams {
-            ambient: 0.1,
-            diffuse: 0.6,
-            specular: 0.3,
-            shininess: 10.0,
-        };
+        v.material.set_shading(shading);
+        v.material
+            .set_phong(PhongParams {
+                ambient: 0.1,
+                diffuse: 0.6,
+                specular: 0.3,
+                shininess: 10.0,
+            })
+            .unwrap();
         v
     }
 

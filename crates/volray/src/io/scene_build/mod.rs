@@ -140,7 +140,7 @@ impl Builder<'_> {
         if scene
             .volumes
             .iter()
-            .any(|v| v.shading == VolumeShading::Scatter)
+            .any(|v| v.material().shading() == VolumeShading::Scatter)
         {
             scene.integrator = Integrator::PathTrace(path);
         }

@@ -1,7 +1,7 @@
 //! Building `[[volume]]` tables: data, placement, transfer function, sampling and shading.
 
 use super::{Builder, DEFAULT_CELL_STEP};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::io::colormap::read_colormap;
 use crate::io::memory::checked_volume_bytes;
 use crate::io::raw::Endian;
@@ -10,7 +10,7 @@ use crate::io::volume_file::{RawLayout, load_volume};
 use crate::math::{Aabb, Mat3, Vec3};
 use crate::volume::{
     Albedo, ClipPlane, Lattice, PhongParams, ScatterParams, ShadowMethod, StepSize,
-    TransferFunction, Transform, Volume, VolumeShading, VoxelData, VoxelType,
+    TransferFunction, Transform, Volume, VolumeMaterial, VolumeShading, VoxelData, VoxelType,
     hypertexture::Hypertexture, preset,
 };
 
@@ -59,28 +59,43 @@ impl Builder<'_> {
         } else {
             "cell_step"
         });
-        let mut volume = Volume::new(lattice, data, transfer, step, density_scale)
+        let volume = Volume::new(lattice, data, transfer, step, density_scale)
             .map_err(|e| self.err(step_key, e.to_string()))?;
-        // Keys left out keep `Volume::new`'s defaults, the same as for volumes built in code.
-        if let Some(shading) = v.shading {
-            volume.shading = match shading {
-                ShadingDesc::Emission => VolumeShading::Emission,
-                ShadingDesc::Lambert => VolumeShading::Lambert,
-                ShadingDesc::Phong => VolumeShading::Phong,
-                ShadingDesc::PhongShadowed => VolumeShading::PhongShadowed,
-                ShadingDesc::Scatter => VolumeShading::Scatter,
-            };
-        }
-        volume.scatter = self.scatter_params(i, v, volume.shading)?;
+        let material = self.material(i, v, volume.shadow_method())?;
+        Ok(volume.with_material(material))
+    }
+
+    /// How the volume is lit: `shading` and the keys of its model. Keys left out keep
+    /// [`VolumeMaterial::new`]'s defaults, the same as for volumes built in code.
+    fn material(
+        &self,
+        i: usize,
+        v: &VolumeDesc,
+        default_shadows: ShadowMethod,
+    ) -> Result<VolumeMaterial> {
+        let key = |k: &str| format!("volume[{i}].{k}");
+        let located = |k: &str| {
+            let k = key(k);
+            move |e: Error| self.err(k, e.to_string())
+        };
+        let shading = match v.shading {
+            None => VolumeShading::default(),
+            Some(ShadingDesc::Emission) => VolumeShading::Emission,
+            Some(ShadingDesc::Lambert) => VolumeShading::Lambert,
+            Some(ShadingDesc::Phong) => VolumeShading::Phong,
+            Some(ShadingDesc::PhongShadowed) => VolumeShading::PhongShadowed,
+            Some(ShadingDesc::Scatter) => VolumeShading::Scatter,
+        };
+        let mut material = VolumeMaterial::new(shading);
+        material
+            .set_scatter(self.scatter_params(i, v, shading)?)
+            .map_err(located("g"))?;
         if let Some(a) = v.absorption {
             let a = self.vec3(&key("absorption"), a)?;
-            if a.min_element() < 0.0 {
-                return Err(self.err(key("absorption"), "must not be negative"));
-            }
-            volume.absorption = a;
+            material.set_absorption(a).map_err(located("absorption"))?;
         }
         if (v.shadows.is_some() || v.shadow_grid.is_some())
-            && volume.shading != VolumeShading::PhongShadowed
+            && shading != VolumeShading::PhongShadowed
         {
             let k = if v.shadows.is_some() {
                 "shadows"
@@ -89,30 +104,34 @@ impl Builder<'_> {
             };
             return Err(self.err(key(k), "only used with shading = \"phong-shadowed\""));
         }
-        volume.shadows = self.shadow_method(i, v, volume.shadows)?;
+        if v.shadows.is_some() || v.shadow_grid.is_some() {
+            let method = self.shadow_method(i, v, default_shadows)?;
+            material
+                .set_shadows(method)
+                .map_err(located("shadow_grid"))?;
+        }
         let d = PhongParams::default();
-        volume.phong = PhongParams {
+        let phong = PhongParams {
             ambient: self.non_negative(&key("ambient"), v.ambient, d.ambient)?,
             diffuse: self.non_negative(&key("diffuse"), v.diffuse, d.diffuse)?,
             specular: self.non_negative(&key("specular"), v.specular, d.specular)?,
             shininess: self.positive(&key("shininess"), v.shininess, d.shininess)?,
         };
-        let termination = self.positive(&key("termination"), v.termination, volume.termination)?;
-        if termination > 1.0 {
-            return Err(self.err(
-                key("termination"),
-                format!("must be in (0, 1], got {termination}"),
-            ));
+        material.set_phong(phong).map_err(located("shininess"))?;
+        if let Some(t) = v.termination {
+            material
+                .set_termination(t)
+                .map_err(located("termination"))?;
         }
-        volume.termination = termination;
-        volume.clip = v
+        let clip = v
             .clip
             .iter()
             .flatten()
             .enumerate()
             .map(|(j, c)| self.clip_plane(&format!("volume[{i}].clip[{j}]"), *c))
             .collect::<Result<_>>()?;
-        Ok(volume)
+        material.set_clip(clip);
+        Ok(material)
     }
 
     /// The voxels of a file and their lattice.
@@ -219,12 +238,7 @@ impl Builder<'_> {
                 return Err(self.err(key("shadow_grid"), "only used with shadows = \"grid\""));
             }
             (Some(ShadowsDesc::Exact), None) => ShadowMethod::Exact,
-            (_, Some(dims)) => {
-                if dims.iter().any(|&n| !(2..=512).contains(&n)) {
-                    return Err(self.err(key("shadow_grid"), "each axis needs 2 to 512 points"));
-                }
-                ShadowMethod::Grid { dims }
-            }
+            (_, Some(dims)) => ShadowMethod::Grid { dims },
             (_, None) => default,
         };
         Ok(method)
@@ -404,9 +418,7 @@ impl Builder<'_> {
 
     fn clip_plane(&self, key: &str, c: [f32; 4]) -> Result<ClipPlane> {
         let normal = self.vec3(key, [c[0], c[1], c[2]])?;
-        if normal == Vec3::ZERO || !c[3].is_finite() {
-            return Err(self.err(key, "expected [nx, ny, nz, d] with a non-zero normal"));
-        }
-        Ok(ClipPlane { normal, d: c[3] })
+        ClipPlane::new(normal, c[3])
+            .map_err(|_| self.err(key, "expected [nx, ny, nz, d] with a non-zero normal"))
     }
 }
