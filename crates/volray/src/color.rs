@@ -4,6 +4,14 @@
 //! Only image output converts to sRGB.
 
 /// A linear RGB colour.
+///
+/// ```
+/// use volray::color::{Rgb, srgb_encode};
+///
+/// let orange = Rgb::new(1.0, 0.5, 0.0);
+/// assert_eq!((orange * 0.5).x, 0.5); // channels scale like vectors
+/// assert!((srgb_encode(orange.y) - 0.7354).abs() < 1e-3); // mid grey is lighter in sRGB
+/// ```
 pub type Rgb = glam::Vec3;
 
 /// The sRGB encoding of one linear channel (IEC 61966-2-1), input clamped to `[0, 1]`.

@@ -3,9 +3,31 @@
 use std::path::PathBuf;
 
 /// Result with the library's [`Error`].
+///
+/// ```
+/// use volray::Result;
+/// use volray::volume::{Grid, VoxelData};
+///
+/// fn checkerboard() -> Result<VoxelData> {
+///     let voxels = (0..8u8).map(|i| (i.count_ones() % 2) as u8 * 255).collect();
+///     Ok(VoxelData::U8(Grid::new([2, 2, 2], voxels)?))
+/// }
+/// assert_eq!(checkerboard()?.dims(), [2, 2, 2]);
+/// # Ok::<(), volray::Error>(())
+/// ```
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 /// Everything that can go wrong with user input or files.
+///
+/// ```
+/// use volray::Error;
+/// use volray::io::load_scene;
+///
+/// let err = load_scene(std::path::Path::new("no/such/scene.toml")).unwrap_err();
+/// // Each variant names where the problem is; its text is ready for a user.
+/// assert!(matches!(err, Error::Io { .. }));
+/// assert!(err.to_string().starts_with("no/such/scene.toml: "), "{err}");
+/// ```
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {

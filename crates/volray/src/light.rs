@@ -40,6 +40,17 @@ pub enum Light {
 }
 
 /// What a point in the scene sees of a light.
+///
+/// ```
+/// use volray::color::Rgb;
+/// use volray::light::Light;
+/// use volray::math::Vec3;
+///
+/// let sun = Light::Directional { direction: -Vec3::Z, color: Rgb::splat(3.0) };
+/// let seen = sun.sample(Vec3::ONE).unwrap();
+/// assert_eq!((seen.wi, seen.color), (Vec3::Z, Rgb::splat(3.0)));
+/// assert!(seen.distance.is_infinite());
+/// ```
 #[derive(Clone, Copy, Debug)]
 pub struct LightSample {
     /// Unit direction from the point towards the light.

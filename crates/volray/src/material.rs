@@ -3,6 +3,17 @@
 use crate::color::Rgb;
 
 /// The reflection model of a surface; a closed set.
+///
+/// ```
+/// use volray::color::Rgb;
+/// use volray::material::{Material, SurfaceModel};
+///
+/// let glossy = Material {
+///     model: SurfaceModel::Phong { specular: Rgb::splat(0.5), shininess: 40.0 },
+///     ..Material::lambert(Rgb::new(0.8, 0.1, 0.1))
+/// };
+/// assert_ne!(glossy.model, SurfaceModel::Lambert);
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[non_exhaustive]
 pub enum SurfaceModel {

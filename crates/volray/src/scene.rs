@@ -11,6 +11,15 @@ use crate::math::{Interval, Ray};
 use crate::volume::{Volume, VolumeShading};
 
 /// An opaque surface: a shape and the index of its material in [`Scene::materials`].
+///
+/// ```
+/// use volray::geometry::Shape;
+/// use volray::math::Vec3;
+/// use volray::scene::Object;
+///
+/// let floor = Object { shape: Shape::Plane { point: Vec3::ZERO, normal: Vec3::Z }, material: 0 };
+/// assert_eq!(floor.material, 0);
+/// ```
 #[derive(Clone, Copy, Debug)]
 pub struct Object {
     /// Geometry.
@@ -229,7 +238,40 @@ impl SceneBuilder {
     }
 }
 
+/// Errors unless the light's numbers are finite, its colour non-negative and a directional
+/// light's direction of unit length (the shading uses its negation as the unit vector towards
+/// the light).
+fn check_light(light: &Light) -> Result<()> {
+    let (place, color) = match *light {
+        Light::Point { position, color } => (position, color),
+        Light::Directional { direction, color } => {
+            if !direction.is_normalized() {
+                return Err(Error::Invalid(format!(
+                    "the direction {direction} is not a unit vector (length {})",
+                    direction.length()
+                )));
+            }
+            (direction, color)
+        }
+    };
+    if !(place.is_finite() && color.is_finite() && color.min_element() >= 0.0) {
+        return Err(Error::Invalid(format!(
+            "needs finite coordinates and a finite colour >= 0, got {light:?}"
+        )));
+    }
+    Ok(())
+}
+
 /// Which tracking majorant the path tracer uses.
+///
+/// ```
+/// use volray::scene::{MajorantKind, PathSettings};
+///
+/// // One bound per volume: more null collisions, the same expected image.
+/// let global = PathSettings { majorant: MajorantKind::Global, ..PathSettings::default() };
+/// assert_eq!(PathSettings::default().majorant, MajorantKind::Local);
+/// assert_ne!(global, PathSettings::default());
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MajorantKind {
     /// Per macrocell, from its value range (the default: fewer null collisions).
@@ -239,6 +281,13 @@ pub enum MajorantKind {
 }
 
 /// Settings of the path tracer.
+///
+/// ```
+/// use volray::scene::PathSettings;
+///
+/// let preview = PathSettings { spp: 4, seed: 42, ..PathSettings::default() };
+/// assert_eq!((preview.spp, PathSettings::default().spp), (4, 16));
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PathSettings {
     /// Samples (paths) per pixel.
@@ -326,6 +375,9 @@ impl Scene {
                      tracer (`Integrator::PathTrace`)"
                 )));
             }
+        }
+        for (i, light) in self.lights.iter().enumerate() {
+            check_light(light).map_err(|e| Error::Invalid(format!("light {i}: {e}")))?;
         }
         if self.path_settings().is_some_and(|p| p.spp == 0) {
             return Err(Error::Invalid("the path tracer needs spp >= 1".into()));

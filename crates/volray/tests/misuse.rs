@@ -6,7 +6,9 @@ mod common;
 
 use common::{constant_volume, ortho_scene, slab};
 use volray::color::Rgb;
+use volray::light::Light;
 use volray::math::{Aabb, Vec3};
+use volray::render::{RenderOptions, render};
 use volray::scene::{Integrator, PathSettings, Scene};
 use volray::volume::{
     Albedo, ClipPlane, ControlPoint, DEFAULT_TERMINATION, Grid, Lattice, PhongParams,
@@ -150,4 +152,36 @@ fn the_integrator_and_the_volumes_shading_must_agree() {
     shading(&mut scene, VolumeShading::Scatter);
     scene.path_settings_mut().unwrap().spp = 0;
     assert!(scene.validate().unwrap_err().to_string().contains("spp"));
+}
+
+#[test]
+fn lights_the_shading_cannot_use_are_refused() {
+    let camera = *one_box_scene().camera();
+    let long = Light::Directional {
+        direction: Vec3::new(0.0, 0.0, -2.0),
+        color: Rgb::ONE,
+    };
+    let err = Scene::builder(camera, 4, 4)
+        .light(long)
+        .build()
+        .unwrap_err();
+    assert!(err.to_string().contains("light 0: the direction"), "{err}");
+    let nowhere = Light::Point {
+        position: Vec3::splat(f32::NAN),
+        color: Rgb::ONE,
+    };
+    assert!(Scene::builder(camera, 4, 4).light(nowhere).build().is_err());
+    // Moved afterwards, checked when rendered.
+    let mut scene = one_box_scene();
+    let sun = Light::Directional {
+        direction: -Vec3::Z,
+        color: Rgb::ONE,
+    };
+    scene = Scene::builder(*scene.camera(), 4, 4)
+        .volumes(scene.volumes().to_vec())
+        .light(sun)
+        .build()
+        .unwrap();
+    scene.lights_mut()[0] = long;
+    assert!(render(&scene, RenderOptions::default(), &|_, _| {}).is_err());
 }

@@ -8,6 +8,15 @@ mod triangle;
 use crate::math::{Interval, Ray, Vec3};
 
 /// A ray-surface intersection.
+///
+/// ```
+/// use volray::geometry::Shape;
+/// use volray::math::{Interval, Ray, Vec3};
+///
+/// let ground = Shape::Plane { point: Vec3::ZERO, normal: Vec3::Z };
+/// let hit = ground.intersect(&Ray::new(Vec3::new(1.0, 2.0, 3.0), -Vec3::Z), Interval::POSITIVE).unwrap();
+/// assert_eq!((hit.t, hit.point, hit.normal), (3.0, Vec3::new(1.0, 2.0, 0.0), Vec3::Z));
+/// ```
 #[derive(Clone, Copy, Debug)]
 pub struct Hit {
     /// Ray parameter (world distance) of the hit.
@@ -19,6 +28,17 @@ pub struct Hit {
 }
 
 /// A surface shape; a closed set.
+///
+/// ```
+/// use volray::geometry::Shape;
+/// use volray::math::{Interval, Ray, Vec3};
+///
+/// let ball = Shape::Sphere { center: Vec3::ZERO, radius: 1.0 };
+/// let ray = Ray::new(Vec3::new(0.0, 0.0, 5.0), -Vec3::Z);
+/// assert_eq!(ball.intersect(&ray, Interval::POSITIVE).map(|h| h.t), Some(4.0));
+/// // Only hits strictly inside the range count.
+/// assert!(ball.intersect(&ray, Interval::new(0.0, 4.0)).is_none());
+/// ```
 #[derive(Clone, Copy, Debug)]
 #[non_exhaustive]
 pub enum Shape {

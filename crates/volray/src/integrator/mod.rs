@@ -60,6 +60,16 @@ impl<'a> TraceContext<'a> {
 
 /// Which optimizations the integrator uses. Every one of them is tested against the reference
 /// path (all off): same image within float rounding.
+///
+/// ```
+/// use volray::integrator::Accel;
+/// use volray::render::RenderOptions;
+///
+/// // The plain algorithm, to check a result or time what the optimizations buy.
+/// let reference = RenderOptions { accel: Accel::REFERENCE, ..RenderOptions::default() };
+/// assert_eq!(RenderOptions::default().accel, Accel::ALL);
+/// assert!(!reference.accel.empty_space_skipping);
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Accel {
     /// Skip runs of macrocells whose value range maps to zero opacity.
@@ -89,6 +99,14 @@ impl Default for Accel {
 }
 
 /// Counters gathered while tracing; summed per tile, so totals are deterministic.
+///
+/// ```
+/// use volray::integrator::RayStats;
+///
+/// let mut total = RayStats { rays: 2, volume_samples: 10, ..RayStats::default() };
+/// total += RayStats { rays: 1, volume_samples: 5, ..RayStats::default() };
+/// assert_eq!((total.rays, total.volume_samples), (3, 15));
+/// ```
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct RayStats {
     /// Rays traced (primary, reflection; shadow rays not counted).

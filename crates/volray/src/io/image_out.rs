@@ -7,6 +7,16 @@ use std::io::Write;
 use std::path::Path;
 
 /// Image file formats volray writes.
+///
+/// ```
+/// use std::path::Path;
+/// use volray::io::image_out::ImageFormat;
+///
+/// assert_eq!(ImageFormat::from_path(Path::new("head.PNG"))?, ImageFormat::Png);
+/// assert_eq!(ImageFormat::from_path(Path::new("head.pfm"))?, ImageFormat::Pfm);
+/// assert!(ImageFormat::from_path(Path::new("head.jpg")).is_err());
+/// # Ok::<(), volray::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum ImageFormat {

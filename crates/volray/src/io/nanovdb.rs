@@ -38,6 +38,16 @@ const LEAF_SIZE: usize = LEAF_VALUES + 512 * 4;
 const GRID_TYPE_FLOAT: u32 = 1;
 
 /// A dense float grid read from a NanoVDB file.
+///
+/// ```
+/// use volray::io::nanovdb::read_nanovdb;
+///
+/// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/data/teapot_cloud.nvdb");
+/// let cloud = read_nanovdb(std::path::Path::new(path))?;
+/// assert!(cloud.data.dims().iter().all(|&n| n >= 2));
+/// assert!(cloud.voxel_size.min_element() > 0.0);
+/// # Ok::<(), volray::Error>(())
+/// ```
 #[derive(Clone, Debug)]
 pub struct DenseVdb {
     /// The voxels over the index bounding box, x fastest.

@@ -7,6 +7,13 @@ use std::io::{Read, Seek, SeekFrom};
 use std::path::Path;
 
 /// Byte order of multi-byte voxels; `little` or `big` in scene files and on the command line.
+///
+/// ```
+/// use volray::io::raw::Endian;
+///
+/// assert_eq!("big".parse::<Endian>(), Ok(Endian::Big));
+/// assert!("middle".parse::<Endian>().is_err());
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(
     feature = "scene-files",

@@ -13,6 +13,21 @@ use crate::volume::{Lattice, VoxelData, VoxelType};
 use std::path::Path;
 
 /// How to read a headerless raw file.
+///
+/// ```
+/// use volray::io::{RawLayout, load_volume};
+/// use volray::io::raw::Endian;
+/// use volray::volume::VoxelType;
+///
+/// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/data/headsq_quarter_64x64x93_int16_le.raw");
+/// let layout = RawLayout { dims: [64, 64, 93], voxel_type: VoxelType::I16, endian: Endian::Little, offset: 0 };
+/// let head = load_volume(std::path::Path::new(path), Some(layout))?;
+/// assert_eq!(head.data.voxel_type(), VoxelType::I16);
+/// // The file is shorter than a bigger layout says: an error naming it, not a short read.
+/// let wrong = RawLayout { dims: [64, 64, 94], ..layout };
+/// assert!(load_volume(std::path::Path::new(path), Some(wrong)).is_err());
+/// # Ok::<(), volray::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RawLayout {
     /// Voxels per axis, x fastest.
@@ -83,6 +98,18 @@ impl LoadedVolume {
 /// formats). Readers of LPS headers
 /// (DICOM's frame, NRRD's `left-posterior-superior`) negate x and y; files with no anatomical
 /// frame (NanoVDB, NRRD's `scanner-xyz` or no `space`) keep their coordinates.
+///
+/// ```
+/// use volray::io::load_volume;
+///
+/// // hydrogen.nrrd says where it is: its placement becomes the lattice's.
+/// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/data/hydrogen.nrrd");
+/// let loaded = load_volume(std::path::Path::new(path), None)?;
+/// if let Some(placement) = loaded.placement {
+///     assert_eq!(loaded.file_lattice()?.origin(), placement.origin);
+/// }
+/// # Ok::<(), volray::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FilePlacement {
     /// World position of lattice point 0.
@@ -92,6 +119,15 @@ pub struct FilePlacement {
 }
 
 /// The formats volray reads; chosen by file name.
+///
+/// ```
+/// use std::path::Path;
+/// use volray::io::volume_file::VolumeFormat;
+///
+/// assert_eq!(VolumeFormat::of(Path::new("brain.NII.GZ")), VolumeFormat::Nifti);
+/// assert_eq!(VolumeFormat::of(Path::new("cloud.nvdb")), VolumeFormat::NanoVdb);
+/// assert_eq!(VolumeFormat::of(Path::new("engine.raw")), VolumeFormat::Raw);
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum VolumeFormat {

@@ -1,4 +1,13 @@
 /// A closed range `[min, max]` of ray parameters. Empty when `min > max`.
+///
+/// ```
+/// use volray::math::Interval;
+///
+/// let inside = Interval::new(1.0, 3.0);
+/// assert!(inside.contains(1.0) && !inside.surrounds(1.0)); // ends are in, not strictly
+/// assert_eq!(inside.intersect(Interval::new(2.0, 9.0)), Interval::new(2.0, 3.0));
+/// assert!(inside.intersect(Interval::new(4.0, 5.0)).is_empty());
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Interval {
     /// Lower end.

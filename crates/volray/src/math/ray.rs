@@ -4,6 +4,13 @@ use glam::Vec3;
 ///
 /// Invariant: `dir` has unit length, so `t` is a world-space distance. The volume marcher relies
 /// on it: sample positions are multiples of a world step along `t`.
+///
+/// ```
+/// use volray::math::{Ray, Vec3};
+///
+/// let ray = Ray::new(Vec3::ZERO, Vec3::new(0.0, 3.0, 4.0)); // normalized here
+/// assert_eq!(ray.at(5.0), Vec3::new(0.0, 3.0, 4.0));
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Ray {
     /// Origin in world space.

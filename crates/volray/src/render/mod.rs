@@ -53,6 +53,21 @@ pub struct RenderOptions {
 }
 
 /// What a render produced besides the image.
+///
+/// ```
+/// # use volray::camera::Camera;
+/// # use volray::math::Vec3;
+/// # use volray::scene::Scene;
+/// use volray::render::{render, RenderOptions};
+///
+/// # let camera = Camera::orthographic(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 1.0, 1.0).unwrap();
+/// let scene = Scene::builder(camera, 8, 4).build()?;
+/// let options = RenderOptions { threads: 2, ..RenderOptions::default() };
+/// let (_, stats) = render(&scene, options, &|_, _| {})?;
+/// assert_eq!(stats.rays.rays, 32); // one primary ray per pixel, nothing to bounce off
+/// assert!(stats.threads >= 1 && stats.threads <= 2);
+/// # Ok::<(), volray::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct RenderStats {
     /// Ray and sample counters summed over all pixels.

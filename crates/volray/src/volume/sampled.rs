@@ -178,11 +178,12 @@ impl Volume {
         self.density_scale
     }
 
-    /// The macrocell grid: value ranges of blocks of cells and which of them the transfer
-    /// function can see.
+    /// The fraction of the volume's macrocells (blocks of 16^3 cells unless
+    /// [`Volume::set_macrocell_size`] says otherwise) that the transfer function can see: the
+    /// rest is skipped by every ray. 1 when nothing can be skipped.
     #[must_use]
-    pub fn macrocells(&self) -> &MacrocellGrid {
-        &self.macrocells
+    pub fn active_fraction(&self) -> f32 {
+        self.macrocells.active_fraction()
     }
 
     /// Sets the attenuation multiplier and rebuilds what depends on it; errors (leaving the

@@ -28,6 +28,31 @@ pub fn medium_at(volume: &Volume, p: Vec3) -> (f32, Rgb) {
 }
 
 /// A real collision found by [`delta_track`].
+///
+/// ```
+/// use volray::color::Rgb;
+/// use volray::integrator::{RayStats, delta_track};
+/// use volray::math::{Aabb, Interval, Ray, Rng, Vec3};
+/// use volray::scene::MajorantKind;
+/// use volray::volume::*;
+///
+/// // A homogeneous medium, sigma_t = 3 per unit, filling the unit cube.
+/// let lattice = Lattice::new(Aabb::new(Vec3::ZERO, Vec3::ONE), [2, 2, 2]).unwrap();
+/// let data = VoxelData::F32(Grid::new([2, 2, 2], vec![1.0; 8])?);
+/// let point = ControlPoint { value: 1.0, color: Rgb::ONE, attenuation: 3.0 };
+/// let tf = TransferFunction::new(vec![point]).unwrap();
+/// let medium = Volume::new(lattice, data, tf, StepSize::Cells(0.5), 1.0)?;
+/// let ray = Ray::new(Vec3::new(0.5, 0.5, -1.0), Vec3::Z);
+/// let inside = Interval::new(1.0, 2.0);
+/// let (mut rng, mut stats) = (Rng::new(7, 0), RayStats::default());
+/// let hits = (0..2000)
+///     .filter_map(|_| delta_track(&medium, &ray, inside, MajorantKind::Local, &mut rng, &mut stats))
+///     .inspect(|c| assert!(inside.contains(c.t) && (c.sigma_t - 3.0).abs() < 1e-4))
+///     .count();
+/// // Beer-Lambert: a collision before the exit with probability 1 - exp(-3).
+/// assert!((hits as f32 / 2000.0 - (1.0 - (-3.0f32).exp())).abs() < 0.03);
+/// # Ok::<(), volray::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug)]
 pub struct Collision {
     /// Distance along the ray.

@@ -103,6 +103,22 @@ fn grid_point(bounds: Aabb, dims: [usize; 3], index: [usize; 3]) -> Vec3 {
 }
 
 /// The light grids of a scene, `[volume][light]`, kept between renders.
+///
+/// ```
+/// use volray::integrator::LightGridCache;
+/// use volray::io::load_scene;
+/// use volray::render::{render_cached, RenderOptions};
+///
+/// // The CT head is self-shadowed through a light grid per light.
+/// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/head.toml");
+/// let mut scene = load_scene(std::path::Path::new(path))?.scene;
+/// scene.set_size(8, 8)?;
+/// let mut cache = LightGridCache::new();
+/// render_cached(&scene, RenderOptions::default(), &mut cache, &|_, _| {})?;
+/// render_cached(&scene, RenderOptions::default(), &mut cache, &|_, _| {})?;
+/// assert_eq!(cache.builds(), 1); // the second render reused the grid
+/// # Ok::<(), volray::Error>(())
+/// ```
 #[derive(Clone, Debug, Default)]
 pub struct LightGridCache {
     grids: Vec<Vec<Option<(u64, LightGrid)>>>,

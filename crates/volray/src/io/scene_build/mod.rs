@@ -23,6 +23,17 @@ pub const DEFAULT_CELL_STEP: f32 = 0.5;
 pub const DEFAULT_FOV: f32 = 40.0;
 
 /// A scene read from a file, with what the file says about output and how long loading took.
+///
+/// ```
+/// use volray::io::load_scene;
+///
+/// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/hydrogen.toml");
+/// let loaded = load_scene(std::path::Path::new(path))?;
+/// assert!(loaded.srgb);
+/// assert!(loaded.data_files[0].ends_with("hydrogen.nrrd"));
+/// assert_eq!(loaded.scene.volumes().len(), 1);
+/// # Ok::<(), volray::Error>(())
+/// ```
 #[derive(Debug)]
 pub struct LoadedScene {
     /// The runtime scene.

@@ -69,7 +69,7 @@ impl MacrocellGrid {
     }
 
     /// The (padded, widened) value range of a macrocell.
-    #[must_use]
+    #[cfg(test)]
     pub fn range(&self, index: usize) -> (f32, f32) {
         self.ranges[index]
     }
@@ -86,8 +86,7 @@ impl MacrocellGrid {
     /// one at distance `r` has not (or the cube reached the cap of 127). The run walker crosses
     /// such a cube in one leap instead of macrocell by macrocell: through active space it only
     /// merges a run, through inactive space it skips what it would have skipped anyway.
-    #[must_use]
-    #[inline]
+    #[cfg(test)]
     pub fn clearance(&self, index: usize) -> u8 {
         self.clearance[index] & CLEARANCE_DISTANCE
     }

@@ -3,6 +3,17 @@
 use crate::color::Rgb;
 
 /// One control point of a transfer function.
+///
+/// ```
+/// use volray::color::Rgb;
+/// use volray::volume::{ControlPoint, TransferFunction};
+///
+/// // Bone: white, absorbing 40 per world unit from value 300 on.
+/// let air = ControlPoint { value: 0.0, color: Rgb::ZERO, attenuation: 0.0 };
+/// let bone = ControlPoint { value: 300.0, color: Rgb::ONE, attenuation: 40.0 };
+/// let tf = TransferFunction::new(vec![air, bone]).unwrap();
+/// assert_eq!(tf.lookup(1000.0), (Rgb::ONE, 40.0));
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControlPoint {
     /// Data value, in the data's own units.
@@ -38,9 +49,6 @@ pub(crate) fn white_transfer(points: &[(f32, f32)]) -> TransferFunction {
 /// let point = |value, attenuation| ControlPoint { value, color: Rgb::ONE, attenuation };
 /// let tf = TransferFunction::new(vec![point(0.0, 0.0), point(100.0, 2.0)]).unwrap();
 /// assert_eq!(tf.lookup(50.0).1, 1.0, "attenuation halfway");
-/// // Per-step opacity at a control point, for steps of 0.5 world units: 1 - exp(-2 * 0.5).
-/// let alpha = tf.rescale(0.5).lookup(100.0).1;
-/// assert!((alpha - (1.0 - (-1.0f32).exp())).abs() < 1e-6);
 /// assert!(TransferFunction::new(vec![point(1.0, 0.0), point(1.0, 1.0)]).is_err());
 /// ```
 ///
@@ -62,6 +70,16 @@ pub struct TransferFunction {
 }
 
 /// Why a list of control points is not a transfer function; `index` is 0-based.
+///
+/// ```
+/// use volray::color::Rgb;
+/// use volray::volume::{ControlPoint, TransferError, TransferFunction};
+///
+/// let point = |value| ControlPoint { value, color: Rgb::ONE, attenuation: 1.0 };
+/// let err = TransferFunction::new(vec![point(0.0), point(5.0), point(5.0)]).unwrap_err();
+/// assert_eq!(err, TransferError::NotIncreasing { index: 2, value: 5.0, previous: 5.0 });
+/// assert_eq!(TransferFunction::new(vec![]).unwrap_err(), TransferError::Empty);
+/// ```
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum TransferError {
     /// No control points.
@@ -161,7 +179,7 @@ impl TransferFunction {
     /// The per-step form for a march with opacity `alpha = 1 - exp(-attenuation * scale)`, where
     /// `scale = density_scale * world_step`.
     #[must_use]
-    pub fn rescale(&self, scale: f32) -> RescaledTransfer {
+    pub(crate) fn rescale(&self, scale: f32) -> RescaledTransfer {
         RescaledTransfer {
             values: self.points.iter().map(|p| p.value).collect(),
             colors: self.points.iter().map(|p| p.color).collect(),

@@ -192,8 +192,7 @@ impl TransferTable {
 
     /// True when [`TransferTable::lookup`] gives zero opacity for every value in `[lo, hi]`:
     /// the same entries as [`TransferTable::max_alpha`], counted in constant time.
-    #[must_use]
-    #[inline]
+    #[cfg(test)]
     pub fn is_transparent(&self, lo: f32, hi: f32) -> bool {
         let (i0, i1) = self.entries_touched(lo, hi);
         self.entries_transparent(i0 as u32, i1 as u32)

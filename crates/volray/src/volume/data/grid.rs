@@ -4,6 +4,14 @@ use crate::error::{Error, Result};
 
 /// The voxel types volray reads; a closed set. Named by [`VoxelType::name`] in scene files
 /// (deserialized from those names) and on the command line ([`std::str::FromStr`]).
+///
+/// ```
+/// use volray::volume::VoxelType;
+///
+/// let t: VoxelType = "i16".parse().unwrap();
+/// assert_eq!((t, t.size(), t.name()), (VoxelType::I16, 2, "i16"));
+/// assert_eq!(VoxelType::from_name("float"), None); // the names are Rust's
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(
     feature = "scene-files",
@@ -98,6 +106,18 @@ impl std::fmt::Display for VoxelType {
 
 /// A voxel value type: plain numbers converted to f32 for reconstruction. Sealed: the voxel
 /// types are the closed set [`VoxelType`] names, each with its own fast fetches.
+///
+/// ```
+/// use volray::volume::{Grid, Voxel};
+///
+/// // Code generic over the voxel type reads every grid the same way.
+/// fn mean<T: Voxel>(grid: &Grid<T>) -> f32 {
+///     let values = grid.data();
+///     values.iter().map(|v| v.to_f32()).sum::<f32>() / values.len() as f32
+/// }
+/// assert_eq!(mean(&Grid::new([2, 2, 2], vec![-4i16, 4, 0, 0, 1, 1, 1, 1])?), 0.5);
+/// # Ok::<(), volray::Error>(())
+/// ```
 pub trait Voxel: sealed::Sealed + Copy + Send + Sync + 'static {
     /// The value as f32 (exact for 8/16-bit integers, rounded for wider types).
     fn to_f32(self) -> f32;

@@ -4,6 +4,16 @@ use crate::volume::{VoxelData, VoxelType};
 use crate::with_grid;
 
 /// Dimensions, type, value range and a coarse histogram of a voxel array.
+///
+/// ```
+/// use volray::volume::{Grid, VolumeStats, VoxelData};
+///
+/// let data = VoxelData::F32(Grid::new([2, 2, 2], vec![0.0, 1.0, 1.0, 2.0, 2.0, 2.0, 4.0, f32::NAN])?);
+/// let stats = VolumeStats::of(&data, 2);
+/// assert_eq!(stats.range, Some((0.0, 4.0)));
+/// assert_eq!((stats.histogram, stats.non_finite), (vec![3, 4], 1)); // [0, 2) and [2, 4]
+/// # Ok::<(), volray::Error>(())
+/// ```
 #[derive(Clone, Debug, PartialEq)]
 pub struct VolumeStats {
     /// Voxels per axis.

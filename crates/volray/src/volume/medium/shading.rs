@@ -2,6 +2,14 @@
 
 /// The per-volume shading model; a closed set. The default, for volumes built in code and in
 /// scene files alike, is [`VolumeShading::Phong`].
+///
+/// ```
+/// use volray::volume::VolumeShading;
+///
+/// assert_eq!(VolumeShading::default(), VolumeShading::Phong);
+/// assert!(VolumeShading::Lambert.is_lit() && !VolumeShading::Emission.is_lit());
+/// assert!(!VolumeShading::Lambert.has_specular());
+/// ```
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum VolumeShading {
@@ -35,6 +43,16 @@ impl VolumeShading {
 }
 
 /// How [`VolumeShading::PhongShadowed`] finds the light reaching a sample.
+///
+/// ```
+/// use volray::volume::{ShadowMethod, VolumeMaterial, VolumeShading};
+///
+/// let mut material = VolumeMaterial::new(VolumeShading::PhongShadowed);
+/// // A coarser grid than the default: cheaper to build, softer shadows.
+/// material.set_shadows(ShadowMethod::Grid { dims: [32, 32, 32] })?;
+/// assert_eq!(material.shadows(), Some(ShadowMethod::Grid { dims: [32, 32, 32] }));
+/// # Ok::<(), volray::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum ShadowMethod {
@@ -50,6 +68,16 @@ pub enum ShadowMethod {
 }
 
 /// Phong coefficients of a volume (scalars, as in VTK's volume property).
+///
+/// ```
+/// use volray::volume::{PhongParams, VolumeMaterial, VolumeShading};
+///
+/// let matte = PhongParams { specular: 0.0, ..PhongParams::default() };
+/// let mut material = VolumeMaterial::new(VolumeShading::Phong);
+/// material.set_phong(matte)?;
+/// assert_eq!(material.phong().diffuse, PhongParams::default().diffuse);
+/// # Ok::<(), volray::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PhongParams {
     /// Ambient weight: the sample keeps `ambient * c` with no light at all.
@@ -74,6 +102,15 @@ impl Default for PhongParams {
 }
 
 /// Where a scattering medium's albedo comes from.
+///
+/// ```
+/// use volray::volume::{Albedo, ScatterParams};
+///
+/// // Coloured smoke: each channel scatters as much as the transfer function's colour says.
+/// let smoke = ScatterParams { albedo: Albedo::FromColor, ..ScatterParams::default() };
+/// assert_eq!(ScatterParams::default().albedo, Albedo::Constant(0.9));
+/// assert_ne!(smoke.albedo, ScatterParams::default().albedo);
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Albedo {
     /// The same single-scattering albedo `sigma_s / sigma_t` everywhere, in [0, 1].
@@ -84,6 +121,15 @@ pub enum Albedo {
 
 /// A participating medium (pbrt-v4 chapter 11): extinction `sigma_t = density_scale *
 /// attenuation(value)`, scattering `sigma_s = albedo * sigma_t`, Henyey-Greenstein phase.
+///
+/// ```
+/// use volray::volume::{ScatterParams, VolumeMaterial, VolumeShading};
+///
+/// let mut cloud = VolumeMaterial::new(VolumeShading::Scatter);
+/// cloud.set_scatter(ScatterParams { g: 0.8, ..ScatterParams::default() })?; // forward scattering
+/// assert!(cloud.set_scatter(ScatterParams { g: 1.0, ..ScatterParams::default() }).is_err());
+/// # Ok::<(), volray::Error>(())
+/// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ScatterParams {
     /// Single-scattering albedo.

@@ -74,6 +74,15 @@ pub enum Expr {
 }
 
 /// Why an expression does not parse; `column` is 1-based.
+///
+/// ```
+/// use volray::math::{Aabb, Vec3};
+/// use volray::volume::hypertexture::Hypertexture;
+///
+/// let cube = Aabb::new(Vec3::ZERO, Vec3::ONE);
+/// let err = Hypertexture::new("sphere(0.5) + fbm(2, 99)", cube, 0).unwrap_err();
+/// assert!(err.column > 1 && err.message.contains("16"), "{err}");
+/// ```
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("column {column}: {message}")]
 pub struct ExprError {

@@ -5,13 +5,27 @@
 mod expr;
 mod noise;
 
-pub use expr::{EXPR_LANES, Expr, ExprError, Func, MAX_OCTAVES};
+pub(crate) use expr::Expr;
+pub use expr::{EXPR_LANES, ExprError, MAX_OCTAVES};
 pub use noise::Noise;
 
 use crate::math::{Aabb, Vec3};
 use crate::volume::{Grid, VoxelData};
 
 /// A density expression bound to a box and a noise seed.
+///
+/// ```
+/// use volray::math::{Aabb, Vec3};
+/// use volray::volume::hypertexture::Hypertexture;
+///
+/// let cube = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
+/// let ball = Hypertexture::new("smoothstep(0, 0.1, sphere(0.7))", cube, 0)?;
+/// assert_eq!(ball.density(Vec3::ZERO), 1.0); // deep inside
+/// assert_eq!(ball.density(Vec3::splat(0.9)), 0.0); // outside the sphere
+/// // Baked into a float grid, it renders like sampled data.
+/// assert_eq!(ball.bake(cube, [16, 16, 16])?.dims(), [16, 16, 16]);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
 #[derive(Clone, Debug)]
 pub struct Hypertexture {
     expr: Expr,

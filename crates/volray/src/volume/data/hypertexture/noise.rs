@@ -6,6 +6,16 @@
 use crate::math::{Rng, Vec3};
 
 /// Gradient noise with a permutation chosen by a seed.
+///
+/// ```
+/// use volray::math::Vec3;
+/// use volray::volume::hypertexture::Noise;
+///
+/// let noise = Noise::new(1);
+/// assert_eq!(noise.at(Vec3::new(3.0, -2.0, 5.0)), 0.0); // zero on the integer lattice
+/// let v = noise.at(Vec3::new(0.3, 0.6, 0.2));
+/// assert!(v.abs() <= 1.1 && v == Noise::new(1).at(Vec3::new(0.3, 0.6, 0.2)));
+/// ```
 #[derive(Clone, Debug)]
 pub struct Noise {
     /// The permutation of 0..256, twice, so `perm[perm[i] + j]` needs no wrap.
