@@ -1,6 +1,6 @@
 //! Command-line arguments (clap derive), validated into jobs by each subcommand.
 
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use volray::io::raw::Endian;
 use volray::volume::VoxelType;
@@ -20,70 +20,9 @@ pub enum Command {
     /// Print dims, voxel type, spacing, value range and a histogram of a volume file.
     Info(InfoArgs),
     /// Time the benchmark workloads of bench/ (fast path and reference path in one run).
-    Bench(BenchArgs),
+    Bench(volray_bench::BenchArgs),
     /// Write an analytic test volume to a NRRD file.
-    Generate(GenerateArgs),
-}
-
-#[derive(Debug, Args)]
-pub struct BenchArgs {
-    /// Workloads to run: mlobb, mlobb-unshaded, cthead, heptane (default: all).
-    pub workloads: Vec<String>,
-    /// Timed frames per workload, after one warm-up frame.
-    #[arg(long, default_value_t = 7)]
-    pub frames: usize,
-    /// Frames of the reference path (every optimization off), for the speedup.
-    #[arg(long, default_value_t = 1)]
-    pub reference_frames: usize,
-    /// Worker threads (default: one per logical CPU).
-    #[arg(long)]
-    pub threads: Option<usize>,
-    /// Also write the figures as JSON.
-    #[arg(long)]
-    pub json: Option<PathBuf>,
-    /// Folder holding the workload scenes.
-    #[arg(long, default_value = "bench")]
-    pub bench_dir: PathBuf,
-    /// Macrocell edge in lattice cells for empty-space skipping (default: the library's).
-    #[arg(long)]
-    pub macrocell: Option<usize>,
-    /// Also time each workload with one optimization off at a time.
-    #[arg(long)]
-    pub ablation: bool,
-    /// Instead of the workloads: time per sample for the Marschner-Lobb volume at 64^3 to 512^3.
-    #[arg(long)]
-    pub scaling: bool,
-    /// Instead of the workloads: self-shadowing of the CT head with the light grid against
-    /// exact shadow rays (and unshadowed Phong), in one run.
-    #[arg(long)]
-    pub shadows: bool,
-    /// Instead of the workloads: nanoseconds per sample of the hypertexture noise (5-octave
-    /// turbulence and fractal sums, and the eroded-cube expression), single-threaded.
-    #[arg(long)]
-    pub noise: bool,
-    /// Instead of the workloads: the path-traced cloud (bench/cloud.toml) with local and with
-    /// global majorants: time, paths per second and collisions.
-    #[arg(long)]
-    pub scatter: bool,
-}
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-pub enum Generator {
-    /// The Marschner-Lobb signal (f_M = 6, alpha = 0.25) on [-1,1]^3, u8.
-    MarschnerLobb,
-}
-
-#[derive(Debug, Args)]
-pub struct GenerateArgs {
-    /// What to generate.
-    #[arg(value_enum)]
-    pub what: Generator,
-    /// Points per axis.
-    #[arg(long, default_value_t = 256)]
-    pub size: usize,
-    /// Output NRRD file.
-    #[arg(short, long)]
-    pub output: PathBuf,
+    Generate(volray_bench::GenerateArgs),
 }
 
 #[derive(Debug, Args)]

@@ -11,10 +11,6 @@ macro_rules! outln {
 }
 
 mod args;
-mod bench;
-mod bench_noise;
-mod bench_scatter;
-mod bench_shadows;
 mod info;
 mod progress;
 mod render;
@@ -28,8 +24,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         args::Command::Render(a) => render::run(a),
         args::Command::Info(a) => info::run(a),
-        args::Command::Bench(a) => bench::run(a),
-        args::Command::Generate(a) => bench::generate(a),
+        args::Command::Bench(a) => volray_bench::run(a),
+        args::Command::Generate(a) => volray_bench::generate(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

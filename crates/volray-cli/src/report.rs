@@ -41,7 +41,7 @@ impl fmt::Display for Report<'_> {
             s.width(),
             s.height()
         )?;
-        writeln!(f, "  cpu             {}", cpu_model())?;
+        writeln!(f, "  cpu             {}", volray_bench::cpu_model())?;
         writeln!(f, "  threads         {}", self.stats.threads)?;
         writeln!(
             f,
@@ -101,17 +101,4 @@ impl fmt::Display for Report<'_> {
         }
         Ok(())
     }
-}
-
-/// The `model name` of the first CPU in /proc/cpuinfo, or "unknown".
-pub fn cpu_model() -> String {
-    std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split_once(':'))
-                .map(|(_, v)| v.trim().to_string())
-        })
-        .unwrap_or_else(|| "unknown".into())
 }

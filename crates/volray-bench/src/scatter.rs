@@ -1,8 +1,8 @@
 //! `volray bench --scatter`: the path-traced teapot cloud, with local majorants
 //! (the default) and with one global majorant, in one run.
 
-use crate::args::BenchArgs;
-use crate::bench::{median, threads_used, time_frames};
+use crate::BenchArgs;
+use crate::workloads::{median, threads_used, time_frames};
 use anyhow::{Context, Result};
 use volray::integrator::Accel;
 use volray::io::load_scene;

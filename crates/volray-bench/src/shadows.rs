@@ -1,8 +1,8 @@
 //! `volray bench --shadows`: what self-shadowing costs, with the light grid (built every frame,
 //! as a changed light would need) and with exact per-sample shadow rays, on the CT head.
 
-use crate::args::BenchArgs;
-use crate::bench::{load_workload, median, threads_used, time_frames};
+use crate::BenchArgs;
+use crate::workloads::{load_workload, median, threads_used, time_frames};
 use anyhow::{Context, Result};
 use volray::integrator::Accel;
 use volray::volume::{ShadowMethod, VolumeShading};

@@ -1,7 +1,7 @@
-//! `volray bench` and `volray generate`: timing the workloads of bench/ with every optimization
+//! The workloads of `volray bench` and `volray generate`: timing the workloads of bench/ with every optimization
 //! on and with the reference path, in one run, so ratios compare like with like.
 
-use crate::args::{BenchArgs, GenerateArgs, Generator};
+use crate::{BenchArgs, GenerateArgs, Generator};
 use anyhow::{Context, Result, bail};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -17,6 +17,7 @@ use volray::volume::{Lattice, StepSize, Volume};
 
 const WORKLOADS: [&str; 4] = ["mlobb", "mlobb-unshaded", "cthead", "heptane"];
 
+/// Writes the analytic volume `args` names (the benchmark data that is generated, not shipped).
 pub fn generate(args: GenerateArgs) -> Result<()> {
     match args.what {
         Generator::MarschnerLobb => {
@@ -39,6 +40,7 @@ struct Row {
     peak_mib: f64,
 }
 
+/// Runs the timing `args` asks for and prints its figures.
 pub fn run(args: BenchArgs) -> Result<()> {
     if args.frames == 0 {
         bail!("--frames must be at least 1");
@@ -47,13 +49,13 @@ pub fn run(args: BenchArgs) -> Result<()> {
         return scaling(&args);
     }
     if args.shadows {
-        return crate::bench_shadows::shadows(&args);
+        return crate::shadows::shadows(&args);
     }
     if args.scatter {
-        return crate::bench_scatter::scatter(&args);
+        return crate::scatter::scatter(&args);
     }
     if args.noise {
-        crate::bench_noise::noise();
+        crate::noise::noise();
         return Ok(());
     }
     let names: Vec<String> = if args.workloads.is_empty() {
@@ -72,7 +74,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
         args.frames,
         args.reference_frames
     );
-    println!("cpu: {}", crate::report::cpu_model());
+    println!("cpu: {}", crate::cpu_model());
     println!(
         "{:<15} {:>9} {:>9} {:>13} {:>10} {:>9} {:>9} {:>8} {:>9} {:>9}",
         "workload",
