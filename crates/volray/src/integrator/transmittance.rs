@@ -4,7 +4,7 @@
 //! iterator to skip empty space, and the same early out: a ray stops once less than
 //! `1 - termination` of the light is left, and then counts as fully blocked.
 
-use super::walk::{PacketRun, Sink, Walk};
+use super::walk::{PacketRun, Sink, Skip, Walk};
 use super::{Accel, RayStats};
 use crate::color::Rgb;
 use crate::math::{Interval, Ray, Vec3};
@@ -123,6 +123,12 @@ impl Sink for TransmittanceSink<'_> {
         = TransmittanceRun<'r>
     where
         Self: 'r;
+
+    /// Transparent samples leave the transmittance as it is.
+    #[inline]
+    fn skip(&self) -> Skip {
+        Skip::Transparent
+    }
 
     #[inline]
     fn sample<T: Voxel>(&mut self, _: &Grid<T>, _: Vec3, _: Vec3, value: f32) -> bool {

@@ -16,9 +16,26 @@ use crate::volume::{
     sampler,
 };
 
+/// What a sink lets the walk leave out without sampling it; a closed set that grows with the
+/// modes (a maximum-intensity projection skips what lies below its running maximum, an
+/// isosurface what cannot cross its iso-value).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Skip {
+    /// Space the volume's transfer function makes transparent: macrocells whose value range
+    /// it maps to zero opacity, and packets whose cells its table cannot see. Exact for a sink
+    /// that ignores zero-opacity samples (compositing, absorption).
+    Transparent,
+    /// Nothing: every sample of the segment reaches the sink.
+    Nothing,
+}
+
 /// What a walk feeds: each sample (reference kernels) or each packet (fast kernels). Every
 /// method returns true to stop the walk (the ray terminated, the light is blocked, ...).
 pub(super) trait Sink {
+    /// What the walk may skip for this sink (when the walk skips at all,
+    /// [`Accel::empty_space_skipping`]).
+    fn skip(&self) -> Skip;
+
     /// The state a sink keeps over one run of consecutive samples of the fast path (a run ends
     /// where skipped space begins).
     type Run<'r>: PacketRun
@@ -99,6 +116,7 @@ impl Walk<'_> {
         // Packets index voxels with i32 lanes; larger lattices (over 2^31 voxels) take the
         // reference kernels.
         let packets = self.accel.fast_sampling && sampler.packets_fit_i32();
+        let skip = self.skip(sink);
         let mut run = |t0: f32, t1: f32| {
             if packets {
                 self.packets(sampler, t0, t1, sink)
@@ -106,16 +124,26 @@ impl Walk<'_> {
                 self.samples(grid, t0, t1, sink)
             }
         };
-        if !self.accel.empty_space_skipping {
-            return run(self.segment.min, self.segment.max);
+        match skip {
+            Skip::Nothing => run(self.segment.min, self.segment.max),
+            Skip::Transparent => for_each_active_run(
+                &volume.macrocells,
+                &volume.lattice,
+                self.ray,
+                self.segment,
+                |o| run(o.min, o.max),
+            ),
         }
-        for_each_active_run(
-            &volume.macrocells,
-            &volume.lattice,
-            self.ray,
-            self.segment,
-            |o| run(o.min, o.max),
-        )
+    }
+
+    /// What this walk skips for `sink`: the sink's query when skipping is on, else nothing.
+    #[inline(always)]
+    fn skip<S: Sink>(&self, sink: &S) -> Skip {
+        if self.accel.empty_space_skipping {
+            sink.skip()
+        } else {
+            Skip::Nothing
+        }
     }
 
     /// The reference samples `k * world_step` in `[t0, t1)`: each from its world position,
@@ -195,7 +223,7 @@ impl Walk<'_> {
         // Cell occupancy is tested when skipping is on and the bits cover this grid (they are
         // built for it, so they do; the check is what makes the unchecked test below sound).
         let skip_cells =
-            self.accel.empty_space_skipping && volume.occupancy.covers(sampler.voxel_count());
+            self.skip(sink) == Skip::Transparent && volume.occupancy.covers(sampler.voxel_count());
         let occupancy = skip_cells.then_some(&volume.occupancy);
         let mut run = sink.begin_run(t0);
         // One packet for the whole run: each iteration replaces its cells and then its corners.

@@ -9,7 +9,7 @@ use super::packet_composite::{LaneSums, composite_packet, mask_visible};
 use super::ray_lights::RayLights;
 #[cfg(target_arch = "x86_64")]
 use crate::integrator::shade_packet_avx2;
-use crate::integrator::walk::{PacketRun, Sink, Walk};
+use crate::integrator::walk::{PacketRun, Sink, Skip, Walk};
 use crate::integrator::{RayStats, shade_packet};
 use crate::light::Light;
 use crate::math::{Ray, Vec3};
@@ -92,6 +92,12 @@ impl<const LIT: bool> Sink for CompositeSink<'_, LIT> {
         = CompositeRun<'r, LIT>
     where
         Self: 'r;
+
+    /// Transparent samples add nothing "under" the composite.
+    #[inline]
+    fn skip(&self) -> Skip {
+        Skip::Transparent
+    }
 
     #[inline]
     fn sample<T: Voxel>(&mut self, grid: &Grid<T>, p: Vec3, l: Vec3, value: f32) -> bool {
