@@ -6,6 +6,15 @@
 
 #![warn(missing_docs)]
 
+/// `println!` that returns the write's error instead of panicking, so that figures piped into
+/// a reader that goes away (`volray bench | head`) end the run quietly.
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*)
+    }};
+}
+
 mod args;
 mod noise;
 mod scatter;

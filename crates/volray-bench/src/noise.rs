@@ -14,7 +14,7 @@ type PacketFn<'a> = &'a dyn Fn(&Packet) -> [f32; EXPR_LANES];
 /// The eroded cube of examples/eroded-cube.toml.
 const ERODED_CUBE: &str = "smoothstep(0, 0.02, box(0.7)) * smoothstep(0.35, 0.39, 0.5 + fbm(1.6, 3)) * (0.55 + 0.45 * fbm(8, 5))";
 
-pub fn noise() {
+pub fn noise() -> anyhow::Result<()> {
     let mut rng = Rng::new(1, 2);
     let points: Vec<Vec3> = (0..1 << 16)
         .map(|_| Vec3::new(rng.uniform(), rng.uniform(), rng.uniform()) * 8.0 - 4.0)
@@ -26,11 +26,11 @@ pub fn noise() {
         0,
     )
     .expect("the built-in expression parses");
-    println!(
+    outln!(
         "volray bench --noise: one thread, {} points, best of 5 runs",
         points.len()
-    );
-    println!("{:<34} {:>10} {:>14}", "sample", "ns/sample", "Msamples/s");
+    )?;
+    outln!("{:<34} {:>10} {:>14}", "sample", "ns/sample", "Msamples/s")?;
     let cases: [(&str, &dyn Fn(Vec3) -> f32); 4] = [
         ("noise (1 octave)", &|p| n.at(p)),
         ("turbulence (5 octaves)", &|p| n.turbulence(p, 5)),
@@ -45,7 +45,7 @@ pub fn noise() {
             }
             sum
         });
-        println!("{label:<34} {ns:>10.1} {:>14.2}", 1e3 / ns);
+        outln!("{label:<34} {ns:>10.1} {:>14.2}", 1e3 / ns)?;
     }
     // The same, 8 points at a time (the form baking uses).
     let packets: Vec<Packet> = points
@@ -69,7 +69,7 @@ pub fn noise() {
     ];
     for (label, f) in lane_cases {
         let ns = best_ns(points.len(), || lanes_sum(&packets, f));
-        println!("{label:<34} {ns:>10.1} {:>14.2}", 1e3 / ns);
+        outln!("{label:<34} {ns:>10.1} {:>14.2}", 1e3 / ns)?;
     }
     // Baking, the path procedural volumes take: 8 lanes, AVX2 chosen at run time.
     let bounds = Aabb::new(Vec3::splat(-1.0), Vec3::splat(1.0));
@@ -83,8 +83,9 @@ pub fn noise() {
             let data = h.bake(bounds, [n, n, n]).expect("a small bake fits");
             data.value_range().map_or(0.0, |r| r.1)
         });
-        println!("{label:<34} {ns:>10.1} {:>14.2}", 1e3 / ns);
+        outln!("{label:<34} {ns:>10.1} {:>14.2}", 1e3 / ns)?;
     }
+    Ok(())
 }
 
 /// Nanoseconds per point of `run` over `count` points, best of 5 runs.

@@ -16,17 +16,22 @@ pub fn scatter(args: &BenchArgs) -> Result<()> {
         .spp;
     let threads = args.threads.unwrap_or(0);
     let frames = args.frames.min(5);
-    println!(
+    outln!(
         "volray bench --scatter: cloud {}x{}, {} spp, {} threads, median of {frames} frames",
         scene.width(),
         scene.height(),
         spp,
         threads_used(args.threads)
-    );
-    println!(
+    )?;
+    outln!(
         "{:<10} {:>10} {:>12} {:>14} {:>14} {:>15}",
-        "majorant", "median ms", "Mpaths/s", "real/path", "null/path", "Mcollisions/s"
-    );
+        "majorant",
+        "median ms",
+        "Mpaths/s",
+        "real/path",
+        "null/path",
+        "Mcollisions/s"
+    )?;
     for kind in [MajorantKind::Local, MajorantKind::Global] {
         if let Some(path) = scene.path_settings_mut() {
             path.majorant = kind;
@@ -39,14 +44,14 @@ pub fn scatter(args: &BenchArgs) -> Result<()> {
             stats.rays.real_collisions as f64,
             stats.rays.null_collisions as f64,
         );
-        println!(
+        outln!(
             "{:<10} {ms:>10.1} {:>12.3} {:>14.2} {:>14.2} {:>15.2}",
             format!("{kind:?}").to_lowercase(),
             paths / ms / 1e3,
             real / paths,
             null / paths,
             (real + null) / ms / 1e3
-        );
+        )?;
     }
     Ok(())
 }

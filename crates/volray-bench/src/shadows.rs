@@ -12,13 +12,13 @@ pub fn shadows(args: &BenchArgs) -> Result<()> {
         return Ok(());
     };
     let threads = args.threads.unwrap_or(0);
-    println!(
+    outln!(
         "volray bench --shadows: cthead {}x{}, {} threads, median of {} frames",
         scene.width(),
         scene.height(),
         threads_used(args.threads),
         args.frames
-    );
+    )?;
     let volume = scene.volumes().first().context("cthead has no volume")?;
     let grid_dims = match volume.shadow_method() {
         ShadowMethod::Grid { dims } => dims,
@@ -41,10 +41,13 @@ pub fn shadows(args: &BenchArgs) -> Result<()> {
             ShadowMethod::Exact,
         ),
     ];
-    println!(
+    outln!(
         "{:<28} {:>10} {:>16} {:>10}",
-        "variant", "median ms", "shadow samples", "vs grid"
-    );
+        "variant",
+        "median ms",
+        "shadow samples",
+        "vs grid"
+    )?;
     let mut grid_ms = f64::NAN;
     for (label, shading, method) in variants {
         let material = scene.volumes_mut()[0].material_mut();
@@ -62,15 +65,17 @@ pub fn shadows(args: &BenchArgs) -> Result<()> {
         if matches!(method, ShadowMethod::Grid { .. }) && shading == VolumeShading::PhongShadowed {
             grid_ms = ms;
         }
-        println!(
+        outln!(
             "{label:<28} {ms:>10.1} {:>16} {:>9.2}x",
             stats.rays.shadow_samples,
             ms / grid_ms
-        );
+        )?;
     }
-    println!(
+    outln!(
         "light grid: {}x{}x{} points",
-        grid_dims[0], grid_dims[1], grid_dims[2]
-    );
+        grid_dims[0],
+        grid_dims[1],
+        grid_dims[2]
+    )?;
     Ok(())
 }

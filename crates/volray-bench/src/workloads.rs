@@ -55,8 +55,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
         return crate::scatter::scatter(&args);
     }
     if args.noise {
-        crate::noise::noise();
-        return Ok(());
+        return crate::noise::noise();
     }
     let names: Vec<String> = if args.workloads.is_empty() {
         WORKLOADS.iter().map(|s| s.to_string()).collect()
@@ -68,14 +67,14 @@ pub fn run(args: BenchArgs) -> Result<()> {
             bail!("unknown workload `{n}` (known: {})", WORKLOADS.join(", "));
         }
     }
-    println!(
+    outln!(
         "volray bench: {} threads, {} frames after a warm-up, reference path {} frame(s)",
         threads_used(args.threads),
         args.frames,
         args.reference_frames
-    );
-    println!("cpu: {}", crate::cpu_model());
-    println!(
+    )?;
+    outln!("cpu: {}", crate::cpu_model())?;
+    outln!(
         "{:<15} {:>9} {:>9} {:>13} {:>10} {:>9} {:>9} {:>8} {:>9} {:>9}",
         "workload",
         "median ms",
@@ -87,7 +86,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
         "speedup",
         "data MiB",
         "peak MiB"
-    );
+    )?;
     let mut rows = Vec::new();
     for name in &names {
         let Some(mut scene) = load_workload(&args.bench_dir, name)? else {
@@ -100,7 +99,7 @@ pub fn run(args: BenchArgs) -> Result<()> {
                 .for_each(|v| v.set_macrocell_size(cells));
         }
         let row = measure(name, &scene, &args)?;
-        print_row(&row);
+        print_row(&row)?;
         rows.push(row);
         if args.ablation {
             ablation(&scene, &args)?;
@@ -131,10 +130,10 @@ pub(crate) fn load_workload(dir: &Path, name: &str) -> Result<Option<Scene>> {
             write_nrrd(&data, &marschner_lobb_u8(256), Vec3::ONE)?;
         }
     } else if !dir.join("../../shared/data").is_dir() {
-        println!(
+        outln!(
             "{name:<15} skipped: {} is missing",
             dir.join("../../shared/data").display()
-        );
+        )?;
         return Ok(None);
     }
     Ok(Some(load_scene(&scene_path)?.scene))
@@ -219,26 +218,26 @@ fn ablation(scene: &Scene, args: &BenchArgs) -> Result<()> {
     for (label, accel) in variants {
         let (times, stats) = time_frames(scene, threads, accel, args.frames)?;
         let ms = median(times);
-        println!(
+        outln!(
             "{label:<30} {ms:>9.1} ms ({:.2}x the time of all on, {} samples/frame)",
             ms / all,
             stats.rays.volume_samples
-        );
+        )?;
     }
     if threads != 1 {
         let one = median(time_frames(scene, 1, Accel::ALL, args.frames)?.0);
-        println!(
+        outln!(
             "{:<30} {one:>9.1} ms (all threads are {:.2}x faster)",
             "  1 thread",
             one / all
-        );
+        )?;
     }
     Ok(())
 }
 
-fn print_row(r: &Row) {
+fn print_row(r: &Row) -> Result<()> {
     let secs = r.median_ms / 1e3;
-    println!(
+    outln!(
         "{:<15} {:>9.1} {:>9.1} {:>13} {:>10.1} {:>9.2} {:>9.1} {:>7.2}x {:>9.1} {:>9.1}",
         r.name,
         r.median_ms,
@@ -250,7 +249,8 @@ fn print_row(r: &Row) {
         r.reference_ms / r.median_ms,
         r.data_mib,
         r.peak_mib
-    );
+    )?;
+    Ok(())
 }
 
 fn json(rows: &[Row]) -> String {
@@ -299,15 +299,19 @@ fn scaling(args: &BenchArgs) -> Result<()> {
         .first()
         .context("the mlobb scene has no volume")?
         .clone();
-    println!(
+    outln!(
         "volray bench --scaling: Marschner-Lobb, {} threads, median of {} frames",
         threads_used(args.threads),
         args.frames
-    );
-    println!(
+    )?;
+    outln!(
         "{:>6} {:>10} {:>14} {:>11} {:>10}",
-        "n", "median ms", "samples/frame", "ns/sample", "vs 64^3"
-    );
+        "n",
+        "median ms",
+        "samples/frame",
+        "ns/sample",
+        "vs 64^3"
+    )?;
     let mut base = None;
     for n in [64usize, 128, 256, 512] {
         let lattice = Lattice::new(Aabb::new(Vec3::ZERO, Vec3::splat(255.0)), [n, n, n])
@@ -327,19 +331,22 @@ fn scaling(args: &BenchArgs) -> Result<()> {
         // Per sample per thread: wall time times threads over samples.
         let ns = ms * 1e6 * stats.threads as f64 / stats.rays.volume_samples.max(1) as f64;
         let rel = ns / *base.get_or_insert(ns);
-        println!(
+        outln!(
             "{n:>6} {ms:>10.1} {:>14} {ns:>11.2} {rel:>9.2}x",
             stats.rays.volume_samples
-        );
+        )?;
     }
     // Time against pixel count, with the 256^3 volume.
     let Some(mut scene) = load_workload(&args.bench_dir, "mlobb")? else {
         return Ok(());
     };
-    println!(
+    outln!(
         "{:>10} {:>10} {:>12} {:>11}",
-        "image", "median ms", "ns/pixel", "vs 128^2"
-    );
+        "image",
+        "median ms",
+        "ns/pixel",
+        "vs 128^2"
+    )?;
     let mut base = None;
     for side in [128u32, 256, 512, 1024] {
         scene.set_size(side, side)?;
@@ -347,10 +354,10 @@ fn scaling(args: &BenchArgs) -> Result<()> {
         let ms = median(time_frames(&scene, args.threads.unwrap_or(0), Accel::ALL, args.frames)?.0);
         let ns = ms * 1e6 / (side as f64 * side as f64);
         let rel = ns / *base.get_or_insert(ns);
-        println!(
+        outln!(
             "{:>10} {ms:>10.1} {ns:>12.1} {rel:>10.2}x",
             format!("{side}^2")
-        );
+        )?;
     }
     Ok(())
 }

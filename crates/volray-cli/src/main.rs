@@ -21,6 +21,7 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     let cli = args::Cli::parse();
+    remove_unfinished_files_on_signals();
     let result = match cli.command {
         args::Command::Render(a) => render::run(a),
         args::Command::Info(a) => info::run(a),
@@ -41,5 +42,26 @@ fn main() -> ExitCode {
             eprintln!("volray: error: {e}");
             ExitCode::from(2)
         }
+    }
+}
+
+/// On SIGINT, SIGTERM or SIGHUP, removes the temporary files of the writes in progress and
+/// exits with the shell's code for the signal (128 + its number): an interrupted command
+/// leaves its outputs as they were before it, or complete, never half written.
+fn remove_unfinished_files_on_signals() {
+    #[cfg(unix)]
+    {
+        use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+        // Without the handler the signal's default action (end the process) still applies,
+        // only without the clean-up; a render is worth more than that, so go on.
+        let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
+            return;
+        };
+        std::thread::spawn(move || {
+            if let Some(signal) = signals.forever().next() {
+                volray::io::atomic::remove_unfinished();
+                std::process::exit(128 + signal);
+            }
+        });
     }
 }

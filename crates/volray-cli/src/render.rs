@@ -4,9 +4,11 @@ use crate::args::RenderArgs;
 use crate::progress::Progress;
 use crate::report::Report;
 use anyhow::{Result, bail};
+use std::io::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 use volray::integrator::LightGridCache;
+use volray::io::atomic::check_writable;
 use volray::io::image_out::{ImageFormat, write_image};
 use volray::io::load_scene;
 use volray::render::{RenderOptions, render_progressive};
@@ -16,8 +18,10 @@ pub fn run(args: RenderArgs) -> Result<()> {
         .output
         .clone()
         .unwrap_or_else(|| default_output(&args.scene));
-    // Check the output format before the (possibly long) load and render.
+    // Check the output format and that it can be written before the (possibly long) load and
+    // render.
     let format = ImageFormat::from_path(&output)?;
+    check_writable(&output)?;
     if args.width == Some(0) || args.height == Some(0) {
         bail!("--width and --height must be at least 1");
     }
@@ -77,7 +81,8 @@ pub fn run(args: RenderArgs) -> Result<()> {
             render_time,
             post_time,
         };
-        print!("{report}");
+        // A closed pipe is an error here, not a panic; `main` ends quietly on it.
+        write!(std::io::stdout().lock(), "{report}")?;
     }
     Ok(())
 }

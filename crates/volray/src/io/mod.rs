@@ -4,7 +4,7 @@
 //! and PNG the `formats` feature (both on by default); raw voxels and PFM images are always
 //! there.
 
-mod atomic;
+pub mod atomic;
 pub mod colormap;
 pub mod image_out;
 pub mod memory;

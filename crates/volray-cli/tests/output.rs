@@ -1,0 +1,210 @@
+//! Where the image goes: checked before any work, written through symbolic links, never left
+//! half written by a signal, and a reader that goes away ends the command quietly.
+
+mod common;
+use common::*;
+use std::path::Path;
+use std::process::{Command, Stdio};
+
+/// True when `bytes` are a whole PNG: the signature first and the IEND chunk last.
+fn is_complete_png(bytes: &[u8]) -> bool {
+    const SIGNATURE: &[u8] = b"\x89PNG\r\n\x1a\n";
+    const IEND: &[u8] = b"\0\0\0\0IEND\xae\x42\x60\x82";
+    bytes.starts_with(SIGNATURE) && bytes.ends_with(IEND)
+}
+
+/// The names in `dir`.
+fn names(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn an_unwritable_output_is_refused_before_the_scene_is_read() {
+    let dir = scratch("unwritable");
+    // The scene does not exist: the error being the output's shows it was checked first.
+    let scene = dir.join("not-read.toml");
+    std::fs::create_dir_all(dir.join("folder.png")).unwrap();
+    for (out, expect) in [
+        (dir.join("missing/out.png"), "does not exist"),
+        (dir.join("folder.png"), "is a folder"),
+    ] {
+        let run = render_to(&scene, &out, &["--quiet"]);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{stderr}");
+        assert!(
+            stderr.contains(out.to_str().unwrap()) && stderr.contains(expect),
+            "{stderr}"
+        );
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    }
+    assert_eq!(names(&dir), ["folder.png"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[cfg(unix)]
+#[test]
+fn a_symlinked_output_is_written_through_to_its_target() {
+    let dir = scratch("symlink");
+    std::fs::create_dir_all(dir.join("renders")).unwrap();
+    std::fs::write(dir.join("renders/v1.png"), b"old").unwrap();
+    std::os::unix::fs::symlink("renders/v1.png", dir.join("latest.png")).unwrap();
+    let run = render_to(
+        &repo().join("examples/hydrogen.toml"),
+        &dir.join("latest.png"),
+        &["--width", "16", "--height", "16", "--quiet"],
+    );
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let link = std::fs::symlink_metadata(dir.join("latest.png")).unwrap();
+    assert!(link.file_type().is_symlink(), "the link is kept");
+    assert!(is_complete_png(
+        &std::fs::read(dir.join("renders/v1.png")).unwrap()
+    ));
+    assert_eq!(names(&dir.join("renders")), ["v1.png"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn an_output_name_of_250_characters_is_written() {
+    let dir = scratch("long-name");
+    let name = format!("{}.png", "h".repeat(246));
+    let run = render_to(
+        &repo().join("examples/hydrogen.toml"),
+        &dir.join(&name),
+        &["--width", "8", "--height", "8", "--quiet"],
+    );
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert_eq!(names(&dir), [name]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_closed_pipe_ends_the_command_quietly() {
+    let dir = scratch("pipe");
+    let out = dir.join("out.png");
+    let hydrogen = repo().join("examples/hydrogen.toml");
+    let data = repo().join("examples/data/hydrogen.nrrd");
+    let commands: [Vec<&str>; 2] = [
+        // The report goes to standard output after the image is written.
+        vec![
+            "render",
+            hydrogen.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "8",
+            "--height",
+            "8",
+        ],
+        vec!["info", data.to_str().unwrap()],
+    ];
+    for args in commands {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_volray"))
+            .args(&args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // The reader goes away before anything is written (`volray ... | head -0`).
+        drop(child.stdout.take());
+        let run = child.wait_with_output().unwrap();
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(0), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+    assert!(is_complete_png(&std::fs::read(&out).unwrap()));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A grey ball on a large image: a quick render and a long PNG write.
+const BALL: &str = r#"
+[image]
+width = 1600
+height = 1600
+
+[camera]
+kind = "perspective"
+eye = [0.0, -4.0, 0.0]
+lookat = [0.0, 0.0, 0.0]
+up = [0.0, 0.0, 1.0]
+
+[[light]]
+kind = "headlight"
+
+[[material]]
+name = "grey"
+kind = "lambert"
+diffuse = [0.6, 0.6, 0.6]
+
+[[object]]
+kind = "sphere"
+center = [0.0, 0.0, 0.0]
+radius = 1.0
+material = "grey"
+"#;
+
+/// SIGINT and SIGTERM at moments spread over a render whose image write takes about half of
+/// it: each run leaves the previous output or a complete new one, and no temporary file.
+#[cfg(unix)]
+#[test]
+fn signals_leave_the_old_output_or_a_complete_new_one() {
+    let dir = scratch("signals");
+    let scene = dir.join("ball.toml");
+    std::fs::write(&scene, BALL).unwrap();
+    let out = dir.join("ball.png");
+    let spawn = || {
+        Command::new(env!("CARGO_BIN_EXE_volray"))
+            .args([
+                "render",
+                scene.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--quiet",
+            ])
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap()
+    };
+    // How long an uninterrupted run takes sets the moments.
+    let start = std::time::Instant::now();
+    assert!(spawn().wait().unwrap().success());
+    let whole = start.elapsed();
+    let runs = 16u32;
+    let mut interrupted = 0;
+    for i in 0..runs {
+        std::fs::write(&out, b"old").unwrap();
+        let mut child = spawn();
+        std::thread::sleep(whole * i / runs);
+        let signal = if i % 2 == 0 { "-INT" } else { "-TERM" };
+        let _ = Command::new("kill")
+            .args([signal, &child.id().to_string()])
+            .status();
+        let status = child.wait().unwrap();
+        interrupted += usize::from(!status.success());
+        let bytes = std::fs::read(&out).unwrap();
+        assert!(
+            bytes == b"old" || is_complete_png(&bytes),
+            "run {i} ({signal}): a partial image of {} bytes",
+            bytes.len()
+        );
+        let expected = ["ball.png", "ball.toml"];
+        assert_eq!(names(&dir), expected, "run {i} ({signal})");
+    }
+    assert!(
+        interrupted >= 8,
+        "only {interrupted} of {runs} runs were interrupted"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
