@@ -167,7 +167,7 @@ fn changing_the_transfer_function_rebuilds_the_skip_mask() {
     let mut scene = small(scene, 64, 64);
     let bone = volray::volume::preset("ct-bone", (0.0, 4000.0)).unwrap();
     let before = scene.volumes()[0].active_fraction();
-    scene.volumes_mut()[0].set_transfer(bone);
+    scene.volumes_mut()[0].set_transfer(bone).unwrap();
     let after = scene.volumes()[0].active_fraction();
     assert!(
         after < before,

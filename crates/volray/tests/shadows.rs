@@ -195,7 +195,8 @@ fn light_grids_are_rebuilt_only_when_their_inputs_change() {
     render_cached(&scene, options, &mut cache, &|_, _| {}).unwrap();
     assert_eq!(cache.builds(), 2);
     // So does a new transfer function.
-    scene.volumes_mut()[0].set_transfer(volray::volume::preset("ct-bone", (0.0, 4000.0)).unwrap());
+    let bone = volray::volume::preset("ct-bone", (0.0, 4000.0)).unwrap();
+    scene.volumes_mut()[0].set_transfer(bone).unwrap();
     render_cached(&scene, options, &mut cache, &|_, _| {}).unwrap();
     assert_eq!(cache.builds(), 3);
 }

@@ -101,6 +101,7 @@ impl Volume {
         };
         check_step(world_step)?;
         check_density_scale(density_scale)?;
+        check_extinction(&transfer, density_scale)?;
         let rescaled = transfer.rescale(density_scale * world_step);
         let table = TransferTable::new(&rescaled);
         let mut macrocells = MacrocellGrid::build(&data, MACROCELL_CELLS);
@@ -190,14 +191,17 @@ impl Volume {
     /// volume unchanged) unless it is finite and non-negative.
     pub fn set_density_scale(&mut self, density_scale: f32) -> Result<()> {
         check_density_scale(density_scale)?;
+        check_extinction(&self.transfer, density_scale)?;
         self.density_scale = density_scale;
-        self.set_transfer(self.transfer.clone());
-        Ok(())
+        self.set_transfer(self.transfer.clone())
     }
 
     /// Replaces the transfer function: rescales it and rebuilds only what depends on it (the
     /// macrocells' activity mask and majorants, the cell occupancy), not the value ranges.
-    pub fn set_transfer(&mut self, transfer: TransferFunction) {
+    /// Errors (leaving the volume unchanged) when its attenuations times the density scale
+    /// overflow to infinity.
+    pub fn set_transfer(&mut self, transfer: TransferFunction) -> Result<()> {
+        check_extinction(&transfer, self.density_scale)?;
         self.rescaled = transfer.rescale(self.density_scale * self.world_step);
         self.transfer = transfer;
         self.table = TransferTable::new(&self.rescaled);
@@ -205,6 +209,7 @@ impl Volume {
         self.macrocells
             .update_majorants(&self.transfer, self.density_scale);
         self.occupancy = CellOccupancy::build(&self.data, &self.table);
+        Ok(())
     }
 
     /// Rebuilds the macrocell grid with `cells` lattice cells per macrocell edge.
@@ -257,6 +262,20 @@ fn check_density_scale(density_scale: f32) -> Result<()> {
     } else {
         Err(Error::Invalid(format!(
             "density_scale must be a number >= 0, got {density_scale}"
+        )))
+    }
+}
+
+/// Errors when the largest extinction, `density_scale` times the largest attenuation, is not
+/// finite: tracking steps by `1 / sigma_t`, which would then be zero.
+fn check_extinction(transfer: &TransferFunction, density_scale: f32) -> Result<()> {
+    let sigma_max = density_scale * transfer.max_attenuation(f32::MIN, f32::MAX);
+    if sigma_max.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::Invalid(format!(
+            "density_scale {density_scale} times the largest attenuation overflows; \
+             scale the transfer function's attenuations down"
         )))
     }
 }

@@ -23,6 +23,10 @@ pub fn medium_at(volume: &Volume, p: Vec3) -> (f32, Rgb) {
     let value = with_grid!(&volume.data, g => {
         CellSampler::with(g, cellsize, |cells| cells.value(&cells.cell(l)))
     });
+    if !value.is_finite() {
+        // Non-finite voxels (and samples next to them) are no medium.
+        return (0.0, Rgb::ZERO);
+    }
     let (color, attenuation) = volume.transfer.lookup(value);
     (attenuation * volume.density_scale, color)
 }
@@ -115,7 +119,8 @@ fn for_each_tentative(
     mut f: impl FnMut(Tentative, &mut Rng) -> bool,
 ) {
     for_each_span(volume, ray, segment, kind, |span, majorant| {
-        if majorant <= 0.0 {
+        // No medium in the span (a NaN majorant cannot arise; it would be crossed the same).
+        if majorant.is_nan() || majorant <= 0.0 {
             return true;
         }
         let mut t = span.min;

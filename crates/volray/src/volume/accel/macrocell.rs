@@ -270,6 +270,11 @@ fn ranges<T: Voxel>(grid: &Grid<T>, cells: usize, dims: [usize; 3]) -> Vec<(f32,
                     }
                 }
                 let (lo, hi) = range;
+                if lo > hi {
+                    // No finite voxel: the range stays empty (padding it would make it NaN).
+                    out.push(empty);
+                    continue;
+                }
                 let pad = 1e-5 * lo.abs().max(hi.abs()).max(1.0);
                 out.push((lo - pad, hi + pad));
             }
@@ -345,5 +350,26 @@ mod tests {
         assert!(!m.is_active(m.index(0, 1, 0)));
         assert!(m.is_active(m.index(1, 0, 1)));
         assert_eq!(m.active_fraction(), 0.5);
+    }
+
+    #[test]
+    fn macrocells_of_only_nan_voxels_are_empty_inactive_and_hold_no_medium() {
+        // Half the voxels NaN (z < 8 of 17): those macrocells see no value at all.
+        let n = 17;
+        let data: Vec<f32> = (0..n * n * n)
+            .map(|i| if i / (n * n) < 8 { f32::NAN } else { 1.0 })
+            .collect();
+        let v = VoxelData::F32(Grid::new([n, n, n], data).unwrap());
+        let mut m = MacrocellGrid::build(&v, 4);
+        let tf = white_transfer(&[(0.0, 1.0), (1.0, 1.0)]);
+        let exact = tf.rescale(0.5);
+        m.update_active(&exact, &TransferTable::new(&exact));
+        m.update_majorants(&tf, 1.0);
+        let (nan_only, finite) = (m.index(0, 0, 0), m.index(0, 0, 3));
+        assert_eq!(m.range(nan_only), (f32::INFINITY, f32::NEG_INFINITY));
+        assert!(!m.is_active(nan_only));
+        assert_eq!(m.majorant(nan_only), 0.0);
+        assert!(m.is_active(finite) && m.majorant(finite) == 1.0);
+        assert_eq!(m.global_majorant(), 1.0);
     }
 }

@@ -168,6 +168,9 @@ impl TransferFunction {
     /// local majorant of `sigma_t` that delta and ratio tracking need.
     #[must_use]
     pub fn max_attenuation(&self, lo: f32, hi: f32) -> f32 {
+        if lo.is_nan() || hi.is_nan() || lo > hi {
+            return 0.0; // an empty range (or NaN ends) holds no value
+        }
         let ends = self.lookup(lo).1.max(self.lookup(hi).1);
         self.points
             .iter()
@@ -255,6 +258,9 @@ impl RescaledTransfer {
     /// range into "can this region be seen?" for empty-space skipping.
     #[must_use]
     pub fn max_alpha(&self, lo: f32, hi: f32) -> f32 {
+        if lo.is_nan() || hi.is_nan() || lo > hi {
+            return 0.0; // an empty range (or NaN ends) holds no value
+        }
         let ends = self.lookup(lo).1.max(self.lookup(hi).1);
         self.values
             .iter()

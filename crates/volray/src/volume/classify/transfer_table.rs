@@ -183,6 +183,9 @@ impl TransferTable {
     /// maximum over the entries of the table cells the range touches.
     #[must_use]
     pub fn max_alpha(&self, lo: f32, hi: f32) -> f32 {
+        if lo.is_nan() || hi.is_nan() || lo > hi {
+            return 0.0; // an empty range (or NaN ends) holds no value
+        }
         let (i0, i1) = self.entries_touched(lo, hi);
         self.entries[i0..=i1]
             .iter()
