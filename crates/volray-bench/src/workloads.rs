@@ -7,18 +7,27 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 use volray::integrator::Accel;
+use volray::io::atomic::check_writable;
 use volray::io::load_scene;
+use volray::io::memory::checked_volume_bytes;
 use volray::io::nrrd::write_nrrd;
 use volray::math::{Aabb, Vec3};
 use volray::render::{RenderOptions, RenderStats, render};
 use volray::scene::Scene;
 use volray::volume::procedural::marschner_lobb_u8;
-use volray::volume::{Lattice, StepSize, Volume};
+use volray::volume::{Lattice, StepSize, Volume, VoxelType};
 
 const WORKLOADS: [&str; 4] = ["mlobb", "mlobb-unshaded", "cthead", "heptane"];
 
 /// Writes the analytic volume `args` names (the benchmark data that is generated, not shipped).
 pub fn generate(args: GenerateArgs) -> Result<()> {
+    let n = args.size;
+    if n < 2 {
+        bail!("--size must be at least 2 points per axis, got {n}");
+    }
+    // The whole volume is held before it is written: refuse what cannot be held, first.
+    checked_volume_bytes(&args.output, [n as u64; 3], VoxelType::U8)?;
+    check_writable(&args.output)?;
     match args.what {
         Generator::MarschnerLobb => {
             write_nrrd(&args.output, &marschner_lobb_u8(args.size), Vec3::ONE)?

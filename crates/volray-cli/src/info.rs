@@ -36,22 +36,35 @@ pub fn run(args: InfoArgs) -> Result<()> {
         outln!("range     (no finite values)")?;
         return Ok(());
     };
-    outln!("range     {lo} .. {hi}")?;
+    outln!("range     {} .. {}", value(lo), value(hi))?;
     if stats.non_finite > 0 {
         outln!("non-finite voxels {}", stats.non_finite)?;
     }
     outln!("histogram ({BINS} bins)")?;
     let most = stats.histogram.iter().copied().max().unwrap_or(1).max(1);
-    let width = (hi - lo) / BINS as f32;
     for (i, &count) in stats.histogram.iter().enumerate() {
         // A square-root scale keeps small bins visible next to a huge background bin.
         let bar = ((count as f64 / most as f64).sqrt() * 40.0).round() as usize;
-        outln!(
-            "  {:>12.6} {:>10} {}",
-            lo + i as f32 * width,
-            count,
-            "#".repeat(bar)
-        )?;
+        let start = stats.bin_start(i).unwrap_or(f64::NAN);
+        outln!("  {:>12} {:>10} {}", label(start), count, "#".repeat(bar))?;
     }
     Ok(())
+}
+
+/// A bin edge in 12 columns: fixed point for everyday magnitudes, scientific beyond.
+fn label(x: f64) -> String {
+    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
+        format!("{x:.6}")
+    } else {
+        format!("{x:.4e}")
+    }
+}
+
+/// A data value as written in full for everyday magnitudes, in scientific notation beyond.
+fn value(x: f32) -> String {
+    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
 }

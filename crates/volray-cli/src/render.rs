@@ -34,6 +34,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
     let setup_start = Instant::now();
     let mut loaded = load_scene(&args.scene)?;
     let setup_time = setup_start.elapsed();
+    for warning in &loaded.warnings {
+        eprintln!("volray: warning: {warning}");
+    }
     let scene = &mut loaded.scene;
     scene.set_size(
         args.width.unwrap_or(scene.width()),

@@ -427,3 +427,78 @@ fn placement_and_transform_keys_are_checked() {
         &["volume[0].placement", "sheared.nrrd", "not orthogonal"],
     );
 }
+
+#[test]
+fn generate_refuses_sizes_it_cannot_write() {
+    let dir = scratch("generate-sizes");
+    let out = dir.join("ml.nrrd");
+    for (size, expect) in [
+        ("0", "at least 2"),
+        ("1", "at least 2"),
+        ("100000", "memory"),
+    ] {
+        let run = volray(&[
+            "generate",
+            "marschner-lobb",
+            "--size",
+            size,
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "size {size}: {stderr}");
+        assert!(stderr.contains(expect), "size {size}: {stderr}");
+    }
+    assert!(!out.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_volume_its_colormap_makes_invisible_is_a_warning() {
+    let dir = scratch("invisible");
+    let scene = std::fs::read_to_string(repo().join("examples/hydrogen.toml"))
+        .unwrap()
+        .replace(
+            "data = \"data/hydrogen.nrrd\"",
+            &format!(
+                "data = {:?}",
+                repo().join("examples/data/hydrogen.nrrd").to_str().unwrap()
+            ),
+        );
+    // The CT bone preset on a field of values 0 .. 1: nothing reaches its 1250.
+    let colormap = scene
+        .lines()
+        .find(|l| l.starts_with("colormap"))
+        .expect("the example names a colormap");
+    std::fs::write(
+        dir.join("bone.toml"),
+        scene.replace(colormap, "colormap = \"ct-bone\""),
+    )
+    .unwrap();
+    let out = dir.join("bone.png");
+    let run = render_to(
+        &dir.join("bone.toml"),
+        &out,
+        &["--width", "8", "--height", "8", "--quiet"],
+    );
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("volray: warning: volume[0].colormap: zero opacity")
+            && stderr.contains("0 .. 1")
+            && stderr.contains("visible above 1250"),
+        "{stderr}"
+    );
+    // The example as shipped shows, and says nothing.
+    let run = render_to(
+        &repo().join("examples/hydrogen.toml"),
+        &out,
+        &["--width", "8", "--height", "8", "--quiet"],
+    );
+    assert!(
+        run.status.success() && run.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -71,3 +71,24 @@ fn info_into_a_closed_pipe_exits_quietly() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert_eq!(out.status.code(), Some(0), "{stderr}");
 }
+
+#[test]
+fn data_spanning_most_of_f32_gets_finite_labels() {
+    let dir = scratch("huge-range");
+    let f = dir.join("huge.raw");
+    let values = [-3.4e38f32, 3.4e38, 0.0, 0.0, 0.0, 0.0, 1.0, 2.0];
+    std::fs::write(&f, values.map(f32::to_le_bytes).concat()).unwrap();
+    let run = volray(&[
+        "info",
+        f.to_str().unwrap(),
+        "--dims",
+        "2,2,2",
+        "--type",
+        "f32",
+    ]);
+    let out = String::from_utf8_lossy(&run.stdout);
+    assert!(run.status.success(), "{out}");
+    assert!(out.contains("range     -3.4e38 .. 3.4e38"), "{out}");
+    assert!(!out.contains("NaN") && !out.contains("inf"), "{out}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

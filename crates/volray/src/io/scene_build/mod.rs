@@ -44,6 +44,32 @@ pub struct LoadedScene {
     pub data_load_time: Duration,
     /// The data files read, in scene order.
     pub data_files: Vec<PathBuf>,
+    /// What the scene asks for that will not show as the author likely meant, one sentence
+    /// each naming its key (a volume its colormap makes invisible); for a front end to print.
+    pub warnings: Vec<String>,
+}
+
+/// A warning when volume `i` cannot show: its colormap gives zero opacity over the whole range
+/// of its data (or the data has no finite value).
+fn invisible(i: usize, volume: &crate::volume::Volume) -> Option<String> {
+    if volume.active_fraction() > 0.0 {
+        return None;
+    }
+    let key = format!("volume[{i}].colormap");
+    let Some((lo, hi)) = volume.data().value_range() else {
+        return Some(format!(
+            "volume[{i}]: the data has no finite value; nothing will show"
+        ));
+    };
+    let visible = match volume.transfer().visible_range() {
+        None => "it is transparent for every value".to_string(),
+        Some((a, b)) if a == f32::NEG_INFINITY => format!("it is visible below {b}"),
+        Some((a, b)) if b == f32::INFINITY => format!("it is visible above {a}"),
+        Some((a, b)) => format!("it is visible between {a} and {b}"),
+    };
+    Some(format!(
+        "{key}: zero opacity over the data's whole range {lo} .. {hi} ({visible}); the volume will not show"
+    ))
 }
 
 /// Reads and builds the scene file at `path`.
@@ -125,11 +151,14 @@ impl Builder<'_> {
         let started = Instant::now();
         let mut data_files = Vec::new();
         let mut volumes = Vec::new();
+        let mut warnings = Vec::new();
         for (i, v) in file.volume.iter().enumerate() {
             if let Some(data) = &v.data {
                 data_files.push(self.resolve(data));
             }
-            volumes.push(self.volume(i, v)?);
+            let volume = self.volume(i, v)?;
+            warnings.extend(invisible(i, &volume));
+            volumes.push(volume);
         }
         let scene = Scene {
             camera,
@@ -163,6 +192,7 @@ impl Builder<'_> {
             srgb: image.srgb.unwrap_or(true),
             data_load_time: started.elapsed(),
             data_files,
+            warnings,
         })
     }
 

@@ -163,6 +163,32 @@ impl TransferFunction {
         )
     }
 
+    /// The open range of values outside which the attenuation is zero: from the last
+    /// transparent point before the first absorbing one to the first transparent point after
+    /// the last absorbing one (infinite where an end point absorbs, the function being
+    /// clamped). `None` when no point absorbs: the function is transparent everywhere.
+    ///
+    /// ```
+    /// use volray::color::Rgb;
+    /// use volray::volume::{ControlPoint, TransferFunction};
+    ///
+    /// let point = |value, attenuation| ControlPoint { value, color: Rgb::ONE, attenuation };
+    /// let bone = TransferFunction::new(vec![point(0.0, 0.0), point(300.0, 0.0), point(900.0, 8.0)]).unwrap();
+    /// assert_eq!(bone.visible_range(), Some((300.0, f32::INFINITY)));
+    /// assert_eq!(TransferFunction::new(vec![point(0.0, 0.0)]).unwrap().visible_range(), None);
+    /// ```
+    #[must_use]
+    pub fn visible_range(&self) -> Option<(f32, f32)> {
+        let points = &self.points;
+        let first = points.iter().position(|p| p.attenuation > 0.0)?;
+        let last = points.iter().rposition(|p| p.attenuation > 0.0)?;
+        let lo = first
+            .checked_sub(1)
+            .map_or(f32::NEG_INFINITY, |i| points[i].value);
+        let hi = points.get(last + 1).map_or(f32::INFINITY, |p| p.value);
+        Some((lo, hi))
+    }
+
     /// The largest attenuation for any value in `[lo, hi]`: attenuation is piecewise linear, so
     /// it is at an end or at a control point inside. Scaled by `density_scale` this is the
     /// local majorant of `sigma_t` that delta and ratio tracking need.
