@@ -49,7 +49,7 @@ fn info_refuses_a_raw_file_without_dims() {
     let f = repo().join("examples/data/headsq_quarter_64x64x93_int16_le.raw");
     let run = volray(&["info", f.to_str().unwrap()]);
     assert_eq!(run.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&run.stderr).contains("needs `dims` and `type`"));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("needs its dims and voxel type"));
 }
 
 /// Output into a pipe whose reader has gone (`volray info F | head -1`) ends the command with

@@ -11,7 +11,7 @@ use std::path::Path;
 
 /// Reads a colormap file.
 pub fn read_colormap(path: &Path) -> Result<TransferFunction> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::io::text::read_text(path, "colormap file")?;
     parse_colormap(path, &text)
 }
 

@@ -19,6 +19,7 @@ pub mod raw;
 pub mod scene_build;
 #[cfg(feature = "scene-files")]
 pub(crate) mod scene_file;
+pub(crate) mod text;
 pub mod volume_file;
 
 pub use atomic::write_atomically;

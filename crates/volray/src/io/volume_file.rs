@@ -161,16 +161,65 @@ impl VolumeFormat {
     }
 }
 
+/// What volray reads, for the errors on other files.
+const READS: &str = "volray reads raw voxels, NRRD (.nrrd, .nhdr), NIfTI-1 (.nii, .nii.gz) and \
+                     NanoVDB (.nvdb)";
+
+/// The format of a file volray does not read, told by its name or first bytes (DICOM's
+/// `DICM` at byte 128, VTK's and MetaImage's text headers, OpenVDB's magic number).
+fn foreign_format(path: &Path) -> Option<&'static str> {
+    use std::io::Read;
+    let name = path.file_name()?.to_string_lossy().to_ascii_lowercase();
+    let mut head = Vec::new();
+    let _ = std::fs::File::open(path).and_then(|f| f.take(132).read_to_end(&mut head));
+    let starts = |magic: &[u8]| head.starts_with(magic);
+    if head.get(128..132) == Some(b"DICM") || name.ends_with(".dcm") {
+        Some("a DICOM file (a DICOM series is a folder of them)")
+    } else if starts(b"# vtk DataFile") {
+        Some("a legacy VTK file")
+    } else if head.windows(8).any(|w| w == b"<VTKFile") || name.ends_with(".vti") {
+        Some("a VTK XML file")
+    } else if name.ends_with(".mhd") || name.ends_with(".mha") || starts(b"ObjectType") {
+        Some("a MetaImage file")
+    } else if starts(&[0x20, 0x42, 0x44, 0x56]) || name.ends_with(".vdb") {
+        Some("an OpenVDB file (convert it to NanoVDB, .nvdb, with nanovdb_convert)")
+    } else {
+        None
+    }
+}
+
+/// True when one of the first files in `folder` is a DICOM file.
+fn holds_dicom(folder: &Path) -> bool {
+    std::fs::read_dir(folder).is_ok_and(|entries| {
+        entries
+            .flatten()
+            .take(8)
+            .any(|e| foreign_format(&e.path()).is_some_and(|f| f.starts_with("a DICOM")))
+    })
+}
+
 /// Reads the volume at `path`. A raw file needs `raw`; a file with a header must not get one.
 pub fn load_volume(path: &Path, raw: Option<RawLayout>) -> Result<LoadedVolume> {
+    if path.is_dir() {
+        let what = if holds_dicom(path) {
+            "is a folder of DICOM files (a series), not a volume file"
+        } else {
+            "is a folder, not a volume file"
+        };
+        return Err(Error::data(path, format!("{what}; {READS}")));
+    }
     let loaded = match (VolumeFormat::of(path), raw) {
         (VolumeFormat::Raw, Some(l)) => LoadedVolume::bare(
             read_raw(path, l.dims, l.voxel_type, l.endian, l.offset).map_err(in_file(path))?,
         ),
         (VolumeFormat::Raw, None) => {
+            if let Some(what) = foreign_format(path) {
+                return Err(Error::data(path, format!("this is {what}; {READS}")));
+            }
             return Err(Error::data(
                 path,
-                "a raw file (not .nrrd, .nhdr, .nii, .nii.gz, .nvdb) needs `dims` and `type`",
+                "a raw file (not .nrrd, .nhdr, .nii, .nii.gz, .nvdb) needs its dims and voxel \
+                 type (scene keys `dims` and `type`; `volray info --dims NX,NY,NZ --type T`)",
             ));
         }
         (_, Some(_)) => {
@@ -213,5 +262,67 @@ fn in_file(path: &Path) -> impl Fn(Error) -> Error + '_ {
     move |e| match e {
         Error::Invalid(message) => Error::data(path, message),
         other => other,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn formats_volray_does_not_read_are_named_by_their_bytes() {
+        let dir = std::env::temp_dir().join(format!("volray-foreign-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("series")).unwrap();
+        let mut dicom = vec![0u8; 128];
+        dicom.extend_from_slice(b"DICM\x02\x00");
+        std::fs::write(dir.join("series/IM0001"), &dicom).unwrap();
+        let files: [(&str, &[u8], &str); 5] = [
+            ("slice", &dicom, "a DICOM file"),
+            (
+                "field.data",
+                b"# vtk DataFile Version 3.0\n",
+                "a legacy VTK file",
+            ),
+            (
+                "field.xml",
+                b"<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\">",
+                "a VTK XML file",
+            ),
+            (
+                "head.bin",
+                b"ObjectType = Image\nNDims = 3\n",
+                "a MetaImage file",
+            ),
+            (
+                "cloud.grid",
+                &[0x20, 0x42, 0x44, 0x56, 0, 0, 0, 0],
+                "an OpenVDB file",
+            ),
+        ];
+        for (name, bytes, what) in files {
+            std::fs::write(dir.join(name), bytes).unwrap();
+            let err = load_volume(&dir.join(name), None).unwrap_err().to_string();
+            assert!(
+                err.contains(&format!("this is {what}")) && err.contains("volray reads"),
+                "{err}"
+            );
+        }
+        let err = load_volume(&dir.join("series"), None)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("is a folder of DICOM files"), "{err}");
+        std::fs::create_dir_all(dir.join("empty")).unwrap();
+        let err = load_volume(&dir.join("empty"), None)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("is a folder, not a volume file"), "{err}");
+        // Bytes of no known format keep the raw file's message.
+        std::fs::write(dir.join("voxels.bin"), [7u8; 64]).unwrap();
+        let err = load_volume(&dir.join("voxels.bin"), None)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("needs its dims and voxel type"), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

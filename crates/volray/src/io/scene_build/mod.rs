@@ -74,7 +74,7 @@ fn invisible(i: usize, volume: &crate::volume::Volume) -> Option<String> {
 
 /// Reads and builds the scene file at `path`.
 pub fn load_scene(path: &Path) -> Result<LoadedScene> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = crate::io::text::read_text(path, "scene file")?;
     let file = parse_scene(path, &text)?;
     Builder {
         path,
