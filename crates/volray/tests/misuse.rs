@@ -155,6 +155,17 @@ fn the_integrator_and_the_volumes_shading_must_agree() {
 }
 
 #[test]
+fn more_render_threads_than_the_bound_are_refused_before_any_start() {
+    let scene = one_box_scene();
+    let options = RenderOptions {
+        threads: 100_000,
+        ..RenderOptions::default()
+    };
+    let err = render(&scene, options, &|_, _| {}).unwrap_err().to_string();
+    assert!(err.contains("at most 1024"), "{err}");
+}
+
+#[test]
 fn lights_the_shading_cannot_use_are_refused() {
     let camera = *one_box_scene().camera();
     let long = Light::Directional {

@@ -46,11 +46,16 @@ const TILE: u32 = 16;
 /// ```
 #[derive(Clone, Copy, Debug, Default)]
 pub struct RenderOptions {
-    /// Worker threads; 0 means one per logical CPU.
+    /// Worker threads, at most [`MAX_THREADS`]; 0 means one per logical CPU.
     pub threads: usize,
     /// Optimizations (all on by default; [`Accel::REFERENCE`] for the plain path).
     pub accel: Accel,
 }
+
+/// The most worker threads a render starts: each has its own stack and the bands are shared
+/// among them, so far more threads than cores only costs memory and start-up time (100,000
+/// threads took minutes to start).
+pub const MAX_THREADS: usize = 1024;
 
 /// What a render produced besides the image.
 ///
@@ -171,6 +176,12 @@ pub fn render_into(
     }
     if cancel.is_cancelled() {
         return Err(Error::Cancelled);
+    }
+    if options.threads > MAX_THREADS {
+        return Err(Error::Invalid(format!(
+            "{} render threads asked for; at most {MAX_THREADS} are started",
+            options.threads
+        )));
     }
     let camera = scene.camera.with_aspect(width as f32 / height as f32);
     let pool = rayon::ThreadPoolBuilder::new()
