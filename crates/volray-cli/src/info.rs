@@ -51,9 +51,9 @@ pub fn run(args: InfoArgs) -> Result<()> {
     Ok(())
 }
 
-/// A bin edge in 12 columns: fixed point for everyday magnitudes, scientific beyond.
+/// A bin edge: fixed point with six decimals for everyday magnitudes, scientific beyond.
 fn label(x: f64) -> String {
-    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
+    if everyday(x) {
         format!("{x:.6}")
     } else {
         format!("{x:.4e}")
@@ -62,9 +62,14 @@ fn label(x: f64) -> String {
 
 /// A data value as written in full for everyday magnitudes, in scientific notation beyond.
 fn value(x: f32) -> String {
-    if x == 0.0 || (1e-3..1e6).contains(&x.abs()) {
+    if everyday(f64::from(x)) {
         format!("{x}")
     } else {
         format!("{x:e}")
     }
+}
+
+/// True for 0 and magnitudes from a thousandth to a million, which print well in full.
+fn everyday(x: f64) -> bool {
+    x == 0.0 || (1e-3..1e6).contains(&x.abs())
 }

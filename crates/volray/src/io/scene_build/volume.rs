@@ -61,18 +61,13 @@ impl Builder<'_> {
         });
         let volume = Volume::new(lattice, data, transfer, step, density_scale)
             .map_err(|e| self.err(step_key, e.to_string()))?;
-        let material = self.material(i, v, volume.shadow_method())?;
+        let material = self.material(i, v)?;
         Ok(volume.with_material(material))
     }
 
     /// How the volume is lit: `shading` and the keys of its model. Keys left out keep
     /// [`VolumeMaterial::new`]'s defaults, the same as for volumes built in code.
-    fn material(
-        &self,
-        i: usize,
-        v: &VolumeDesc,
-        default_shadows: ShadowMethod,
-    ) -> Result<VolumeMaterial> {
+    fn material(&self, i: usize, v: &VolumeDesc) -> Result<VolumeMaterial> {
         let key = |k: &str| format!("volume[{i}].{k}");
         let located = |k: &str| {
             let k = key(k);
@@ -104,8 +99,7 @@ impl Builder<'_> {
             };
             return Err(self.err(key(k), "only used with shading = \"phong-shadowed\""));
         }
-        if v.shadows.is_some() || v.shadow_grid.is_some() {
-            let method = self.shadow_method(i, v, default_shadows)?;
+        if let Some(method) = self.shadow_method(i, v)? {
             material
                 .set_shadows(method)
                 .map_err(located("shadow_grid"))?;
@@ -224,22 +218,17 @@ impl Builder<'_> {
         Ok((texture.bake(bounds, dims)?, self.lattice(i, bounds, dims)?))
     }
 
-    /// `shadows` and `shadow_grid`: exact shadow rays or a light grid (default: half the
-    /// lattice resolution per axis).
-    fn shadow_method(
-        &self,
-        i: usize,
-        v: &VolumeDesc,
-        default: ShadowMethod,
-    ) -> Result<ShadowMethod> {
+    /// `shadows` and `shadow_grid`: exact shadow rays or a light grid of the given points;
+    /// `None` for the material's default (a light grid of the volume's default resolution).
+    fn shadow_method(&self, i: usize, v: &VolumeDesc) -> Result<Option<ShadowMethod>> {
         let key = |k: &str| format!("volume[{i}].{k}");
         let method = match (v.shadows, v.shadow_grid) {
             (Some(ShadowsDesc::Exact), Some(_)) => {
                 return Err(self.err(key("shadow_grid"), "only used with shadows = \"grid\""));
             }
-            (Some(ShadowsDesc::Exact), None) => ShadowMethod::Exact,
-            (_, Some(dims)) => ShadowMethod::Grid { dims },
-            (_, None) => default,
+            (Some(ShadowsDesc::Exact), None) => Some(ShadowMethod::Exact),
+            (_, Some(dims)) => Some(ShadowMethod::Grid { dims }),
+            (_, None) => None,
         };
         Ok(method)
     }
