@@ -11,6 +11,37 @@ use volray::volume::VoxelType;
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
+    /// Memory this process may use, as bytes or with a unit (512M, 8G, 1.5GiB): volumes,
+    /// images and grids beyond it are refused before they are allocated. Without it the
+    /// bound is the machine's memory, `ulimit -v`/`-d` and the cgroup limit.
+    #[arg(long, global = true, value_name = "SIZE", value_parser = parse_memory_size)]
+    pub max_memory: Option<u64>,
+}
+
+/// A memory size: a number of bytes, or a number with K, M, G or T (powers of 1024; `B`, `iB`
+/// and lower case accepted).
+fn parse_memory_size(text: &str) -> Result<u64, String> {
+    let t = text.trim();
+    let digits = t
+        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .unwrap_or(t.len());
+    let (number, unit) = t.split_at(digits);
+    let shift = match unit.trim().to_ascii_lowercase().as_str() {
+        "" | "b" => 0,
+        "k" | "kb" | "kib" => 10,
+        "m" | "mb" | "mib" => 20,
+        "g" | "gb" | "gib" => 30,
+        "t" | "tb" | "tib" => 40,
+        other => return Err(format!("unknown unit `{other}` (use K, M, G or T)")),
+    };
+    let value: f64 = number
+        .parse()
+        .map_err(|_| format!("`{text}` is not a size like 512M or 8G"))?;
+    let bytes = value * (1u64 << shift) as f64;
+    if !(1.0..1.8e19).contains(&bytes) {
+        return Err(format!("`{text}` is not a size between 1 byte and 16 EiB"));
+    }
+    Ok(bytes as u64)
 }
 
 #[derive(Debug, Subcommand)]
@@ -70,4 +101,20 @@ pub struct InfoArgs {
     /// Raw files: bytes to skip at the start.
     #[arg(long, default_value_t = 0)]
     pub offset: u64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_memory_size;
+
+    #[test]
+    fn memory_sizes_parse_with_units() {
+        assert_eq!(parse_memory_size("4096"), Ok(4096));
+        assert_eq!(parse_memory_size("512M"), Ok(512 << 20));
+        assert_eq!(parse_memory_size("1.5GiB"), Ok(3 << 29));
+        assert_eq!(parse_memory_size("8g"), Ok(8 << 30));
+        for bad in ["", "M", "-1G", "12X", "1e30", "0"] {
+            assert!(parse_memory_size(bad).is_err(), "{bad}");
+        }
+    }
 }

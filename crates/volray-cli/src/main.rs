@@ -22,6 +22,7 @@ use std::process::ExitCode;
 fn main() -> ExitCode {
     let cli = args::Cli::parse();
     remove_unfinished_files_on_signals();
+    volray::io::memory::set_memory_limit(cli.max_memory);
     let result = match cli.command {
         args::Command::Render(a) => render::run(a),
         args::Command::Info(a) => info::run(a),

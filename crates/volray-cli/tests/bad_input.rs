@@ -146,7 +146,7 @@ fn dims_needing_more_memory_than_the_machine_has() {
         "too-big",
         &text,
         |_| {},
-        &["v.raw", "more than this machine has"],
+        &["v.raw", "this process may allocate"],
     );
 }
 
@@ -215,7 +215,7 @@ fn image_too_big_for_memory() {
         &["--width", "4000000", "--height", "4000000"],
     );
     assert_eq!(run.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&run.stderr).contains("more than this machine has"));
+    assert!(String::from_utf8_lossy(&run.stderr).contains("this process may allocate"));
     assert!(!out.exists());
 }
 
@@ -501,4 +501,38 @@ fn a_volume_its_colormap_makes_invisible_is_a_warning() {
         String::from_utf8_lossy(&run.stderr)
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn sizes_are_checked_against_the_memory_limits_of_the_process() {
+    let text = GOOD_SCENE.replace("[4, 4, 4]", "[1000, 1000, 100]");
+    let dir = scratch("max-memory");
+    std::fs::write(dir.join("scene.toml"), &text).unwrap();
+    let out = dir.join("out.png");
+    let scene = dir.join("scene.toml");
+    let run = render_to(&scene, &out, &["--max-memory", "64M"]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("95.4 MiB of memory, more than the")
+            && stderr.contains("(the memory limit set for this process)"),
+        "{stderr}"
+    );
+    // An address-space limit (ulimit -v, in KiB) is honoured the same way.
+    let text = GOOD_SCENE.replace("[4, 4, 4]", "[2000, 2000, 1000]");
+    std::fs::write(&scene, &text).unwrap();
+    let run = std::process::Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -v 2000000 && exec \"$0\" render -q \"$1\" -o \"$2\"")
+        .arg(env!("CARGO_BIN_EXE_volray"))
+        .args([&scene, &out])
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert_eq!(run.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("(the address-space limit (ulimit -v))"),
+        "{stderr}"
+    );
+    assert!(!out.exists());
 }

@@ -19,7 +19,7 @@
 //!   child offset from the node);
 //! - leaves (8^3): origin `i32[3]` at 0, 96 bytes of header, then 512 f32 values, x slowest.
 
-use super::memory::{check_allocation, checked_volume_bytes, physical_memory};
+use super::memory::{check_allocation, checked_volume_bytes, memory_budget};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::volume::{Grid, VoxelData, VoxelType};
@@ -70,7 +70,7 @@ pub fn read_nanovdb(path: &Path) -> Result<DenseVdb> {
 
 /// [`read_nanovdb`] from a stream (a socket, an archive member, bytes in memory); `path` names
 /// the source in errors. The grid's nodes point anywhere in the buffer, so the stream is read
-/// whole first, refused when it outgrows the machine's memory.
+/// whole first, refused when it outgrows the memory the process may allocate.
 ///
 /// ```
 /// use std::path::Path;
@@ -80,16 +80,16 @@ pub fn read_nanovdb(path: &Path) -> Result<DenseVdb> {
 /// assert!(e.to_string().contains("memory.nvdb"), "{e}");
 /// ```
 pub fn read_nanovdb_from(path: &Path, reader: impl Read) -> Result<DenseVdb> {
-    let limit = physical_memory().unwrap_or(1 << 40);
+    let budget = memory_budget();
     let mut bytes = Vec::new();
     reader
-        .take(limit.saturating_add(1))
+        .take(budget.bytes.saturating_add(1))
         .read_to_end(&mut bytes)
         .map_err(|e| Error::io(path, e))?;
-    if bytes.len() as u64 > limit {
+    if bytes.len() as u64 > budget.bytes {
         return Err(Error::data(
             path,
-            "the stream is larger than this machine's memory",
+            format!("the stream is larger than the {budget} this process may allocate"),
         ));
     }
     parse(path, &bytes)
@@ -270,7 +270,10 @@ fn densify(path: &Path, g: Bytes, name: String) -> Result<DenseVdb> {
         .map_err(err)?;
     let tree = GRID_DATA;
     let offset = |i: usize| -> std::result::Result<usize, String> {
-        Ok(tree + g.u64(tree + 8 * i)? as usize)
+        usize::try_from(g.u64(tree + 8 * i)?)
+            .ok()
+            .and_then(|o| o.checked_add(tree))
+            .ok_or_else(|| format!("node offset {i} of the tree lies past any buffer"))
     };
     let (leaves, lowers, uppers, root) = (
         offset(0).map_err(err)?,
@@ -283,6 +286,29 @@ fn densify(path: &Path, g: Bytes, name: String) -> Result<DenseVdb> {
         .into_iter()
         .collect::<std::result::Result<Vec<_>, _>>()
         .map_err(err)?;
+    let table_size = g.u32(root + 24).map_err(err)? as usize;
+    // Every node array must lie in the buffer before any node is visited: counts come from
+    // the file, and a few bytes must not claim billions of nodes.
+    for (what, first, count, size) in [
+        ("root tiles", root + ROOT_TILES, table_size, ROOT_TILE),
+        (
+            "upper nodes",
+            uppers,
+            counts[2] as usize,
+            internal_node_size(5),
+        ),
+        (
+            "lower nodes",
+            lowers,
+            counts[1] as usize,
+            internal_node_size(4),
+        ),
+        ("leaves", leaves, counts[0] as usize, LEAF_SIZE),
+    ] {
+        let bytes = count.saturating_mul(size);
+        g.slice(first, bytes)
+            .map_err(|m| err(format!("{count} {what}: {m}")))?;
+    }
     let bbox = [0, 1, 2, 3, 4, 5]
         .map(|i| g.i32(root + 4 * i))
         .into_iter()
@@ -292,6 +318,36 @@ fn densify(path: &Path, g: Bytes, name: String) -> Result<DenseVdb> {
     let max = [bbox[3] as i64, bbox[4] as i64, bbox[5] as i64];
     if (0..3).any(|a| max[a] < min[a]) {
         return Err(err("the grid is empty (no active voxels)".into()));
+    }
+    let root_tiles = (0..table_size)
+        .map(|t| {
+            let tile = root + ROOT_TILES + t * ROOT_TILE;
+            Ok(RootTile {
+                origin: root_key_origin(g.u64(tile)?),
+                child: g.i64(tile + 8)?,
+                active: g.u32(tile + 16)? != 0,
+                value: g.f32(tile + 20)?,
+            })
+        })
+        .collect::<std::result::Result<Vec<_>, String>>()
+        .map_err(err)?;
+    // The bounding box is that of the active voxels, which lie in leaves and active tiles:
+    // one reaching beyond them is corrupt, and densifying it would allocate for nothing.
+    let mut content = Extent::EMPTY;
+    for tile in root_tiles.iter().filter(|t| t.child == 0 && t.active) {
+        content.add(tile.origin, 4096);
+    }
+    internal_active_tiles(&g, &mut content, uppers, counts[2] as usize, 5, 7).map_err(err)?;
+    internal_active_tiles(&g, &mut content, lowers, counts[1] as usize, 4, 3).map_err(err)?;
+    for n in 0..counts[0] as usize {
+        content.add(leaf_origin(&g, leaves + n * LEAF_SIZE).map_err(err)?, 8);
+    }
+    if !content.holds(min, max) {
+        return Err(err(format!(
+            "the index bounding box {min:?}..{max:?} reaches beyond the grid's leaves and \
+             active tiles ({})",
+            content.describe()
+        )));
     }
     let dims_u64 = [0, 1, 2].map(|a| (max[a] - min[a] + 1) as u64);
     checked_volume_bytes(path, dims_u64, VoxelType::F32)?;
@@ -303,26 +359,15 @@ fn densify(path: &Path, g: Bytes, name: String) -> Result<DenseVdb> {
         values: vec![background; dims.iter().product()],
     };
     // Root tiles without a child: constant 4096^3 regions.
-    let table_size = g.u32(root + 24).map_err(err)? as usize;
-    for t in 0..table_size {
-        let tile = root + ROOT_TILES + t * ROOT_TILE;
-        let child = g.i64(tile + 8).map_err(err)?;
-        if child == 0 {
-            let key = g.u64(tile).map_err(err)?;
-            let value = g.f32(tile + 20).map_err(err)?;
-            dense.fill_cube(root_key_origin(key), 4096, value);
-        }
+    for tile in root_tiles.iter().filter(|t| t.child == 0) {
+        dense.fill_cube(tile.origin, 4096, tile.value);
     }
     // Tiles of the upper (32^3 children of 128^3) and lower (16^3 children of 8^3) nodes.
     internal_tiles(&g, &mut dense, uppers, counts[2] as usize, 5, 7).map_err(err)?;
     internal_tiles(&g, &mut dense, lowers, counts[1] as usize, 4, 3).map_err(err)?;
     for n in 0..counts[0] as usize {
         let leaf = leaves + n * LEAF_SIZE;
-        // The stored minimum is of the active voxels; rounded down to 8 it is the origin.
-        let mut origin = [0i64; 3];
-        for (a, o) in origin.iter_mut().enumerate() {
-            *o = i64::from(g.i32(leaf + 4 * a).map_err(err)?).div_euclid(8) * 8;
-        }
+        let origin = leaf_origin(&g, leaf).map_err(err)?;
         let values = g.slice(leaf + LEAF_VALUES, 512 * 4).map_err(err)?;
         for (i, v) in values.chunks_exact(4).enumerate() {
             let ijk = [
@@ -347,8 +392,105 @@ fn densify(path: &Path, g: Bytes, name: String) -> Result<DenseVdb> {
     })
 }
 
-/// Writes the non-child entries of `count` internal nodes of `log2dim` (children of
-/// `2^child_log2` voxels) at `first`, each node `2 * mask + table` bytes after its header.
+/// A tile of the root table.
+struct RootTile {
+    origin: [i64; 3],
+    /// Offset of the child node from the root; 0 for a tile without one.
+    child: i64,
+    active: bool,
+    value: f32,
+}
+
+/// The union of axis-aligned cubes of index space, as a box.
+struct Extent {
+    min: [i64; 3],
+    max: [i64; 3],
+}
+
+impl Extent {
+    const EMPTY: Self = Self {
+        min: [i64::MAX; 3],
+        max: [i64::MIN; 3],
+    };
+
+    fn add(&mut self, origin: [i64; 3], side: i64) {
+        for a in 0..3 {
+            self.min[a] = self.min[a].min(origin[a]);
+            self.max[a] = self.max[a].max(origin[a] + side - 1);
+        }
+    }
+
+    fn holds(&self, min: [i64; 3], max: [i64; 3]) -> bool {
+        (0..3).all(|a| self.min[a] <= min[a] && max[a] <= self.max[a])
+    }
+
+    fn describe(&self) -> String {
+        if self.min[0] > self.max[0] {
+            "there are none".into()
+        } else {
+            format!("{:?}..{:?}", self.min, self.max)
+        }
+    }
+}
+
+/// The origin of the leaf at `leaf`: the stored minimum of its active voxels, rounded down
+/// to 8.
+fn leaf_origin(g: &Bytes, leaf: usize) -> std::result::Result<[i64; 3], String> {
+    let mut origin = [0i64; 3];
+    for (a, o) in origin.iter_mut().enumerate() {
+        *o = i64::from(g.i32(leaf + 4 * a)?).div_euclid(8) * 8;
+    }
+    Ok(origin)
+}
+
+/// Bytes of an internal node of `log2dim`: bbox and flags, value and child masks, statistics,
+/// one 8-byte entry per child.
+const fn internal_node_size(log2dim: u32) -> usize {
+    let entries = 1usize << (3 * log2dim);
+    32 + 2 * (entries / 8) + 32 + 8 * entries
+}
+
+/// Calls `visit(origin, side, entry_offset, active)` for each entry without a child of the
+/// `count` internal nodes of `log2dim` (children of `2^child_log2` voxels) at `first`.
+fn visit_internal_tiles(
+    g: &Bytes,
+    first: usize,
+    count: usize,
+    log2dim: u32,
+    child_log2: u32,
+    mut visit: impl FnMut([i64; 3], i64, usize, bool) -> std::result::Result<(), String>,
+) -> std::result::Result<(), String> {
+    let entries = 1usize << (3 * log2dim);
+    let mask_bytes = entries / 8;
+    let side = 1i64 << child_log2;
+    for n in 0..count {
+        let node = first + n * internal_node_size(log2dim);
+        let origin = [g.i32(node)?, g.i32(node + 4)?, g.i32(node + 8)?].map(i64::from);
+        // The bbox minimum is of the active voxels; the node's own origin is it rounded down
+        // to the node size.
+        let node_side = side << log2dim;
+        let origin = origin.map(|c| c.div_euclid(node_side) * node_side);
+        let value_mask = g.slice(node + 32, mask_bytes)?;
+        let child_mask = g.slice(node + 32 + mask_bytes, mask_bytes)?;
+        let table = node + 32 + 2 * mask_bytes + 32;
+        let dim = 1usize << log2dim;
+        for i in 0..entries {
+            let bit = |mask: &[u8]| mask[i / 8] & (1 << (i % 8)) != 0;
+            if bit(child_mask) {
+                continue;
+            }
+            let at = [
+                origin[0] + (i / (dim * dim)) as i64 * side,
+                origin[1] + ((i / dim) % dim) as i64 * side,
+                origin[2] + (i % dim) as i64 * side,
+            ];
+            visit(at, side, table + 8 * i, bit(value_mask))?;
+        }
+    }
+    Ok(())
+}
+
+/// Writes the tile values of internal nodes into `dense` (see [`visit_internal_tiles`]).
 fn internal_tiles(
     g: &Bytes,
     dense: &mut Dense,
@@ -357,34 +499,41 @@ fn internal_tiles(
     log2dim: u32,
     child_log2: u32,
 ) -> std::result::Result<(), String> {
-    let entries = 1usize << (3 * log2dim);
-    let mask_bytes = entries / 8;
-    let node_size = 32 + 2 * mask_bytes + 32 + 8 * entries;
-    let side = 1i64 << child_log2;
-    for n in 0..count {
-        let node = first + n * node_size;
-        let origin = [g.i32(node)?, g.i32(node + 4)?, g.i32(node + 8)?].map(i64::from);
-        // The bbox minimum is of the active voxels; the node's own origin is it rounded down
-        // to the node size.
-        let node_side = side << log2dim;
-        let origin = origin.map(|c| c.div_euclid(node_side) * node_side);
-        let child_mask = g.slice(node + 32 + mask_bytes, mask_bytes)?;
-        let table = node + 32 + 2 * mask_bytes + 32;
-        let dim = 1usize << log2dim;
-        for i in 0..entries {
-            if child_mask[i / 8] & (1 << (i % 8)) != 0 {
-                continue;
+    visit_internal_tiles(
+        g,
+        first,
+        count,
+        log2dim,
+        child_log2,
+        |at, side, entry, _| {
+            dense.fill_cube(at, side, g.f32(entry)?);
+            Ok(())
+        },
+    )
+}
+
+/// Adds the active tiles of internal nodes to `content` (see [`visit_internal_tiles`]).
+fn internal_active_tiles(
+    g: &Bytes,
+    content: &mut Extent,
+    first: usize,
+    count: usize,
+    log2dim: u32,
+    child_log2: u32,
+) -> std::result::Result<(), String> {
+    visit_internal_tiles(
+        g,
+        first,
+        count,
+        log2dim,
+        child_log2,
+        |at, side, _, active| {
+            if active {
+                content.add(at, side);
             }
-            let value = g.f32(table + 8 * i)?;
-            let at = [
-                origin[0] + (i / (dim * dim)) as i64 * side,
-                origin[1] + ((i / dim) % dim) as i64 * side,
-                origin[2] + (i % dim) as i64 * side,
-            ];
-            dense.fill_cube(at, side, value);
-        }
-    }
-    Ok(())
+            Ok(())
+        },
+    )
 }
 
 /// The origin of a root tile from its 64-bit key: per axis the coordinate's 32 bits shifted
@@ -396,4 +545,101 @@ fn root_key_origin(key: u64) -> [i64; 3] {
         i64::from((bits << 12) as i32)
     };
     [axis(42), axis(21), axis(0)]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A NanoVDB file (codec NONE) of one float grid of unit voxels whose tree has only a
+    /// root: `bbox` as min and max corners, `tiles` as (key, child, active, value), and the
+    /// node counts `counts` (leaf, lower, upper) claimed by the tree.
+    fn synthetic(bbox: [i32; 6], tiles: &[(u64, i64, bool, f32)], counts: [u32; 3]) -> Vec<u8> {
+        let root = GRID_DATA + 64;
+        let mut grid = vec![0u8; root + ROOT_TILES + ROOT_TILE * tiles.len()];
+        grid[..8].copy_from_slice(MAGIC);
+        for a in 0..3 {
+            let at = 384 + 8 * (3 * a + a);
+            grid[at..at + 8].copy_from_slice(&1.0f64.to_le_bytes());
+        }
+        grid[636..640].copy_from_slice(&GRID_TYPE_FLOAT.to_le_bytes());
+        for i in 0..4 {
+            let at = GRID_DATA + 8 * i;
+            grid[at..at + 8].copy_from_slice(&64u64.to_le_bytes());
+        }
+        for (i, c) in counts.iter().enumerate() {
+            let at = GRID_DATA + 32 + 4 * i;
+            grid[at..at + 4].copy_from_slice(&c.to_le_bytes());
+        }
+        for (i, c) in bbox.iter().enumerate() {
+            grid[root + 4 * i..root + 4 * i + 4].copy_from_slice(&c.to_le_bytes());
+        }
+        let table = tiles.len() as u32;
+        grid[root + 24..root + 28].copy_from_slice(&table.to_le_bytes());
+        grid[root + 28..root + 32].copy_from_slice(&0.25f32.to_le_bytes());
+        for (t, &(key, child, active, value)) in tiles.iter().enumerate() {
+            let at = root + ROOT_TILES + ROOT_TILE * t;
+            grid[at..at + 8].copy_from_slice(&key.to_le_bytes());
+            grid[at + 8..at + 16].copy_from_slice(&child.to_le_bytes());
+            grid[at + 16..at + 20].copy_from_slice(&u32::from(active).to_le_bytes());
+            grid[at + 20..at + 24].copy_from_slice(&value.to_le_bytes());
+        }
+        let mut file = MAGIC.to_vec();
+        file.extend(0x0020_0000u32.to_le_bytes());
+        file.extend(1u16.to_le_bytes());
+        file.extend(0u16.to_le_bytes());
+        let mut meta = vec![0u8; META];
+        meta[..8].copy_from_slice(&(grid.len() as u64).to_le_bytes());
+        meta[32..36].copy_from_slice(&GRID_TYPE_FLOAT.to_le_bytes());
+        file.extend(meta);
+        file.extend(grid);
+        file
+    }
+
+    fn read(bytes: &[u8]) -> Result<DenseVdb> {
+        parse(Path::new("s.nvdb"), bytes)
+    }
+
+    #[test]
+    fn an_active_root_tile_densifies_to_its_value() {
+        let grid = read(&synthetic([0, 0, 0, 3, 4, 5], &[(0, 0, true, 2.0)], [0; 3])).unwrap();
+        assert_eq!(grid.data.dims(), [4, 5, 6]);
+        assert_eq!((grid.data.at(0, 0, 0), grid.data.at(3, 4, 5)), (2.0, 2.0));
+    }
+
+    #[test]
+    fn claims_beyond_the_buffer_or_the_nodes_are_refused() {
+        let cases: [(Vec<u8>, &str); 4] = [
+            (
+                synthetic([0, 0, 0, 2047, 2047, 2047], &[], [0; 3]),
+                "reaches beyond the grid's leaves and active tiles (there are none)",
+            ),
+            (
+                synthetic([0, 0, 0, 4096, 3, 3], &[(0, 0, true, 1.0)], [0; 3]),
+                "reaches beyond the grid's leaves and active tiles ([0, 0, 0]..[4095, 4095, 4095])",
+            ),
+            (
+                synthetic([0, 0, 0, 3, 3, 3], &[(0, 0, false, 1.0)], [0; 3]),
+                "(there are none)",
+            ),
+            (
+                synthetic([0, 0, 0, 3, 3, 3], &[], [u32::MAX, 0, 0]),
+                "4294967295 leaves: truncated",
+            ),
+        ];
+        for (bytes, expect) in cases {
+            let e = read(&bytes).unwrap_err().to_string();
+            assert!(e.contains("s.nvdb") && e.contains(expect), "{expect}: {e}");
+        }
+        let mut bytes = synthetic([0, 0, 0, 3, 3, 3], &[], [0; 3]);
+        let table = FILE_HEADER + META + GRID_DATA + 64 + 24;
+        bytes[table..table + 4].copy_from_slice(&u32::MAX.to_le_bytes());
+        let e = read(&bytes).unwrap_err().to_string();
+        assert!(e.contains("4294967295 root tiles: truncated"), "{e}");
+        let mut bytes = synthetic([0, 0, 0, 3, 3, 3], &[], [0; 3]);
+        let offset = FILE_HEADER + META + GRID_DATA;
+        bytes[offset..offset + 8].copy_from_slice(&u64::MAX.to_le_bytes());
+        let e = read(&bytes).unwrap_err().to_string();
+        assert!(e.contains("node offset 0"), "{e}");
+    }
 }

@@ -36,7 +36,16 @@ pub(crate) struct NrrdHeader {
     /// Lines to skip in the data file before the data.
     pub line_skip: usize,
     /// Bytes to skip (after the lines) before the data.
-    pub byte_skip: usize,
+    pub byte_skip: ByteSkip,
+}
+
+/// Where the data starts after the skipped lines.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum ByteSkip {
+    /// This many bytes further on.
+    Bytes(u64),
+    /// `byte skip: -1`: the raw data are the last bytes of the data file.
+    FromEnd,
 }
 
 /// NRRD data encodings volray reads.
@@ -53,8 +62,8 @@ pub(crate) enum Encoding {
 /// Reads a `.nrrd` or `.nhdr` file: voxels, spacing and placement. The data is streamed (raw
 /// and gzip) into the voxel array, so memory peaks near the voxels' size, not a multiple of it.
 pub fn read_nrrd(path: &Path) -> Result<LoadedVolume> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    read_nrrd_from(path, BufReader::new(file))
+    let (file, len) = open_data_file(path)?;
+    read_nrrd_stream(path, BufReader::new(file), Some(len))
 }
 
 /// [`read_nrrd`] from a stream (a network socket, an archive member, bytes in memory): the
@@ -75,20 +84,55 @@ pub fn read_nrrd(path: &Path) -> Result<LoadedVolume> {
 /// # Ok::<(), volray::Error>(())
 /// ```
 pub fn read_nrrd_from(path: &Path, reader: impl BufRead) -> Result<LoadedVolume> {
+    read_nrrd_stream(path, reader, None)
+}
+
+/// [`read_nrrd_from`] where the length of the stream may be known (a file), which bounds the
+/// skips of attached data.
+fn read_nrrd_stream(path: &Path, reader: impl BufRead, len: Option<u64>) -> Result<LoadedVolume> {
     let mut reader = reader;
     let header_text = read_header(path, &mut reader)?;
     let header = parse_header(path, &header_text)?;
     checked_volume_bytes(path, header.dims.map(|n| n as u64), header.voxel_type)?;
-    let (data_path, mut data): (PathBuf, Box<dyn BufRead>) = match &header.data_file {
-        Some(file) => (
-            file.clone(),
-            Box::new(BufReader::new(
-                std::fs::File::open(file).map_err(|e| Error::io(file, e))?,
-            )),
-        ),
-        None => (path.to_path_buf(), Box::new(reader)),
+    let data_bytes = header.dims.iter().product::<usize>() as u64 * header.voxel_type.size() as u64;
+    let (data_path, mut data, data_len): (PathBuf, Box<dyn BufRead>, Option<u64>) =
+        match &header.data_file {
+            Some(file) => {
+                let (opened, len) = open_data_file(file)?;
+                (file.clone(), Box::new(BufReader::new(opened)), Some(len))
+            }
+            None => (path.to_path_buf(), Box::new(reader), len),
+        };
+    let byte_skip = match (header.byte_skip, data_len) {
+        (ByteSkip::Bytes(n), _) => n,
+        (ByteSkip::FromEnd, Some(len))
+            if header.data_file.is_some()
+                && header.encoding == Encoding::Raw
+                && header.line_skip == 0 =>
+        {
+            len.checked_sub(data_bytes).ok_or_else(|| {
+                Error::data(
+                    &data_path,
+                    format!("truncated: the data need {data_bytes} bytes, the data file has {len}"),
+                )
+            })?
+        }
+        (ByteSkip::FromEnd, _) => {
+            return Err(Error::data(
+                path,
+                "byte skip -1 needs raw data in a detached data file, without line skip",
+            ));
+        }
     };
-    skip(&data_path, &mut data, header.line_skip, header.byte_skip)?;
+    if let Some(len) = data_len
+        && byte_skip > len
+    {
+        return Err(Error::data(
+            &data_path,
+            format!("byte skip {byte_skip} lies past the end of the data file ({len} bytes)"),
+        ));
+    }
+    skip(&data_path, &mut data, header.line_skip, byte_skip)?;
     let endian = header.endian.unwrap_or(Endian::Little);
     let voxels = match header.encoding {
         Encoding::Raw => read_voxels(
@@ -109,12 +153,7 @@ pub fn read_nrrd_from(path: &Path, reader: impl BufRead) -> Result<LoadedVolume>
                 },
             )?
         }
-        Encoding::Ascii => {
-            let mut text = String::new();
-            data.read_to_string(&mut text)
-                .map_err(|_| Error::data(&data_path, "ascii data is not text"))?;
-            ascii(&data_path, &header, &text)?
-        }
+        Encoding::Ascii => ascii(&data_path, header.dims, &mut data)?,
     };
     Ok(LoadedVolume {
         data: voxels,
@@ -134,7 +173,11 @@ fn read_header(path: &Path, reader: &mut impl BufRead) -> Result<String> {
     let mut line = Vec::new();
     loop {
         line.clear();
+        // Bounded before the line is read: a file without newlines must not be read whole.
+        let room = (MAX_HEADER - text.len()) as u64 + 1;
         let n = reader
+            .by_ref()
+            .take(room)
             .read_until(b'\n', &mut line)
             .map_err(|e| Error::io(path, e))?;
         if text.is_empty() && !line.starts_with(b"NRRD000") {
@@ -153,7 +196,7 @@ fn read_header(path: &Path, reader: &mut impl BufRead) -> Result<String> {
             message: "header is not text".into(),
         })?;
         text.push_str(s);
-        if text.len() > MAX_HEADER {
+        if text.len() > MAX_HEADER || (n as u64 == room && !line.ends_with(b"\n")) {
             return Err(Error::data(
                 path,
                 "header longer than 1 MiB: not a NRRD file",
@@ -284,16 +327,24 @@ fn parse_header(path: &Path, text: &str) -> Result<NrrdHeader> {
         }
         Some((_, f)) => Some(path.parent().unwrap_or(Path::new("")).join(f)),
     };
-    let skip_field = |key: &str, alias: &str| -> Result<usize> {
-        match get(key).or(get(alias)) {
-            None => Ok(0),
-            Some((line, v)) => v.parse().map_err(|_| {
-                err(
-                    line,
-                    format!("{key} `{v}`: expected a non-negative integer"),
-                )
-            }),
-        }
+    let line_skip = match get("line skip").or(get("lineskip")) {
+        None => 0,
+        Some((line, v)) => v.parse().map_err(|_| {
+            err(
+                line,
+                format!("line skip `{v}`: expected a non-negative integer"),
+            )
+        })?,
+    };
+    let byte_skip = match get("byte skip").or(get("byteskip")) {
+        None => ByteSkip::Bytes(0),
+        Some((_, "-1")) => ByteSkip::FromEnd,
+        Some((line, v)) => ByteSkip::Bytes(v.parse().map_err(|_| {
+            err(
+                line,
+                format!("byte skip `{v}`: expected a non-negative integer or -1"),
+            )
+        })?),
     };
     Ok(NrrdHeader {
         voxel_type,
@@ -303,8 +354,8 @@ fn parse_header(path: &Path, text: &str) -> Result<NrrdHeader> {
         spacing,
         placement,
         data_file,
-        line_skip: skip_field("line skip", "lineskip")?,
-        byte_skip: skip_field("byte skip", "byteskip")?,
+        line_skip,
+        byte_skip,
     })
 }
 
@@ -363,46 +414,121 @@ fn space_to_ras(space: &str) -> Option<Vec3> {
     })
 }
 
-fn skip(path: &Path, data: &mut dyn BufRead, lines: usize, bytes: usize) -> Result<()> {
+/// Opens a NRRD file or its detached data file and returns it with its length. Only regular
+/// files: the length bounds every skip and read, where a pipe or a device (`/dev/zero`) would
+/// never end (streams go through [`read_nrrd_from`]).
+fn open_data_file(file: &Path) -> Result<(std::fs::File, u64)> {
+    let opened = std::fs::File::open(file).map_err(|e| Error::io(file, e))?;
+    let meta = opened.metadata().map_err(|e| Error::io(file, e))?;
+    if !meta.is_file() {
+        return Err(Error::data(
+            file,
+            "not a regular file (a folder, pipe or device)",
+        ));
+    }
+    Ok((opened, meta.len()))
+}
+
+/// Longest line `line skip` passes over: the skipped lines are a header of another program,
+/// and data without newlines must fail rather than be read to its end as one line.
+const MAX_SKIPPED_LINE: u64 = 1 << 20;
+
+fn skip(path: &Path, data: &mut dyn BufRead, lines: usize, bytes: u64) -> Result<()> {
     let mut sink = Vec::new();
-    for _ in 0..lines {
+    for line in 0..lines {
         sink.clear();
         let n = data
+            .take(MAX_SKIPPED_LINE)
             .read_until(b'\n', &mut sink)
             .map_err(|e| Error::io(path, e))?;
         if n == 0 {
             return Err(Error::data(path, "line skip runs past the end of the data"));
         }
+        if !sink.ends_with(b"\n") && n as u64 == MAX_SKIPPED_LINE {
+            return Err(Error::data(
+                path,
+                format!("line skip: line {} is longer than 1 MiB", line + 1),
+            ));
+        }
     }
-    let skipped = std::io::copy(&mut data.take(bytes as u64), &mut std::io::sink())
+    let skipped = std::io::copy(&mut data.take(bytes), &mut std::io::sink())
         .map_err(|e| Error::io(path, e))?;
-    if skipped < bytes as u64 {
+    if skipped < bytes {
         return Err(Error::data(path, "byte skip runs past the end of the data"));
     }
     Ok(())
 }
 
-fn ascii(path: &Path, h: &NrrdHeader, text: &str) -> Result<VoxelData> {
-    let count = h.dims.iter().product::<usize>();
-    let values: Vec<f64> = text
-        .split_whitespace()
-        .take(count)
-        .map(|t| {
-            t.parse::<f64>()
-                .map_err(|_| Error::data(path, format!("ascii data: `{t}` is not a number")))
-        })
-        .collect::<Result<_>>()?;
+/// Longest number accepted in ascii data; longer runs of non-space bytes are not numbers.
+const MAX_ASCII_TOKEN: usize = 64;
+
+/// Reads `dims` whitespace-separated numbers from `data`, stopping after the last one needed.
+/// Values are kept as f32: ascii data holds no more precision than that in practice. Errors
+/// give the byte offset from the start of the data.
+fn ascii(path: &Path, dims: [usize; 3], data: &mut dyn BufRead) -> Result<VoxelData> {
+    let count = dims.iter().product::<usize>();
+    let mut values: Vec<f32> = Vec::new();
+    let mut token = Vec::with_capacity(MAX_ASCII_TOKEN);
+    let mut offset = 0u64;
+    let mut end = false;
+    while values.len() < count && !end {
+        let buf = data.fill_buf().map_err(|e| Error::io(path, e))?;
+        end = buf.is_empty();
+        let mut used = 0;
+        for &b in buf {
+            used += 1;
+            if !b.is_ascii_whitespace() {
+                if token.len() == MAX_ASCII_TOKEN {
+                    return Err(Error::data(
+                        path,
+                        format!(
+                            "ascii data: bytes {} on are not a number (longer than {MAX_ASCII_TOKEN})",
+                            offset + used as u64 - 1 - token.len() as u64
+                        ),
+                    ));
+                }
+                token.push(b);
+                continue;
+            }
+            if !token.is_empty() {
+                let at = offset + used as u64 - 1 - token.len() as u64;
+                values.push(parse_ascii_value(path, &token, at)?);
+                token.clear();
+                if values.len() == count {
+                    break;
+                }
+            }
+        }
+        offset += used as u64;
+        data.consume(used);
+        if end && !token.is_empty() {
+            let at = offset - token.len() as u64;
+            values.push(parse_ascii_value(path, &token, at)?);
+        }
+    }
     if values.len() < count {
         return Err(Error::data(
             path,
             format!("truncated: {} values, sizes need {count}", values.len()),
         ));
     }
-    // Ascii values are kept as f32: the text holds no more precision than that in practice.
-    Ok(VoxelData::F32(Grid::new(
-        h.dims,
-        values.into_iter().map(|v| v as f32).collect(),
-    )?))
+    Ok(VoxelData::F32(Grid::new(dims, values)?))
+}
+
+fn parse_ascii_value(path: &Path, token: &[u8], at: u64) -> Result<f32> {
+    std::str::from_utf8(token)
+        .ok()
+        .and_then(|t| t.parse::<f64>().ok())
+        .map(|v| v as f32)
+        .ok_or_else(|| {
+            Error::data(
+                path,
+                format!(
+                    "ascii data: `{}` at byte {at} is not a number",
+                    String::from_utf8_lossy(token)
+                ),
+            )
+        })
 }
 
 /// Writes `data` as an attached raw little-endian NRRD file (atomically), with `spacing`.
@@ -546,6 +672,74 @@ mod tests {
         let f = b"NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\nencoding: ascii\nline skip: 1\n\nignored line\n1 2.5\n-3 4 5 6\n7 8\n";
         let data = read_nrrd(&write("t.nrrd", f)).unwrap().data;
         assert_eq!(data.at(0, 1, 0), -3.0);
+        assert_eq!(data.at(1, 1, 1), 8.0);
+    }
+
+    #[test]
+    fn endless_or_oversized_inputs_fail_fast_with_their_bound() {
+        let head = "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\n";
+        let mut long_line = b"NRRD0004\n".to_vec();
+        long_line.extend(vec![b'a'; 3 << 20]);
+        let e = read_nrrd(&write("longline.nrrd", &long_line))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("longer than 1 MiB"), "{e}");
+        write("eight.raw", &[1u8; 8]);
+        let cases = [
+            (
+                "encoding: raw\ndata file: /dev/zero\n",
+                "not a regular file",
+            ),
+            (
+                "encoding: raw\nbyte skip: 1000000000000000000\ndata file: eight.raw\n",
+                "byte skip 1000000000000000000 lies past the end of the data file (8 bytes)",
+            ),
+            ("encoding: raw\nbyte skip: -1\n", "byte skip -1 needs"),
+            (
+                "encoding: raw\nbyte skip: -2\n",
+                "expected a non-negative integer or -1",
+            ),
+        ];
+        for (fields, expect) in cases {
+            let path = write("endless.nhdr", format!("{head}{fields}").as_bytes());
+            let e = read_nrrd(&path).unwrap_err().to_string();
+            assert!(e.contains(expect), "{fields}: {e}");
+        }
+        let mut no_newline = vec![b'x'; 2 << 20];
+        no_newline.extend([5u8; 8]);
+        write("nonl.raw", &no_newline);
+        let path = write(
+            "nonl.nhdr",
+            format!("{head}encoding: raw\nline skip: 1\ndata file: nonl.raw\n").as_bytes(),
+        );
+        let e = read_nrrd(&path).unwrap_err().to_string();
+        assert!(e.contains("line 1 is longer than 1 MiB"), "{e}");
+        let mut endless_token = format!("{head}encoding: ascii\n\n1 2 ").into_bytes();
+        endless_token.extend(vec![b'7'; 1 << 20]);
+        let e = read_nrrd(&write("token.nrrd", &endless_token))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("bytes 4 on are not a number"), "{e}");
+    }
+
+    #[test]
+    fn byte_skip_minus_one_reads_the_last_bytes() {
+        let mut bytes = b"a preamble of another program".to_vec();
+        bytes.extend(0u8..8);
+        write("tail.raw", &bytes);
+        let h = b"NRRD0004\ntype: uint8\ndimension: 3\nsizes: 2 2 2\nencoding: raw\nbyte skip: -1\ndata file: tail.raw\n";
+        let data = read_nrrd(&write("tail.nhdr", h)).unwrap().data;
+        assert_eq!((data.at(0, 0, 0), data.at(1, 1, 1)), (0.0, 7.0));
+    }
+
+    #[test]
+    fn ascii_errors_give_the_byte_offset() {
+        let f =
+            b"NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\nencoding: ascii\n\n1 2\n3 x4 5";
+        let e = read_nrrd(&write("tx.nrrd", f)).unwrap_err().to_string();
+        assert!(e.contains("`x4` at byte 6 is not a number"), "{e}");
+        let f = b"NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\nencoding: ascii\n\n1 2 3 4 5 6 7 8";
+        let data = read_nrrd(&write("t8.nrrd", f)).unwrap().data;
         assert_eq!(data.at(1, 1, 1), 8.0);
     }
 }

@@ -48,7 +48,9 @@ const CHUNK: usize = 1 << 20;
 /// the whole byte stream in memory: u8 data is read straight into the voxel array, other types
 /// through a 1 MiB staging buffer, so peak memory stays near the size of the voxels. A stream
 /// that ends early is reported as truncated. `path` names the source in errors. The voxel
-/// count is checked against the memory the process may use before anything is allocated.
+/// count is checked against the memory the process may use before anything is allocated, and
+/// the array grows with the data read (doubling, the last step exact), so a header that
+/// claims more voxels than its stream holds ends at the stream's end, not in the allocator.
 pub fn read_voxels(
     path: &Path,
     reader: &mut impl Read,
@@ -72,17 +74,25 @@ pub fn read_voxels(
         }
     };
     if voxel_type == VoxelType::U8 {
-        let mut data = vec![0u8; count];
-        reader.read_exact(&mut data).map_err(truncated)?;
+        let mut data: Vec<u8> = Vec::new();
+        while data.len() < count {
+            let len = data.len();
+            data.reserve_exact(growth(len, count));
+            data.resize(data.capacity().min(count), 0);
+            reader.read_exact(&mut data[len..]).map_err(truncated)?;
+        }
         return Ok(VoxelData::U8(Grid::new(dims, data)?));
     }
     macro_rules! typed {
         ($variant:ident, $t:ty) => {{
             const N: usize = std::mem::size_of::<$t>();
-            let mut values: Vec<$t> = Vec::with_capacity(count);
+            let mut values: Vec<$t> = Vec::new();
             let mut buf = vec![0u8; (CHUNK / N) * N];
             while values.len() < count {
-                let n = ((count - values.len()) * N).min(buf.len());
+                if values.len() == values.capacity() {
+                    values.reserve_exact(growth(values.len(), count));
+                }
+                let n = ((values.capacity().min(count) - values.len()) * N).min(buf.len());
                 reader.read_exact(&mut buf[..n]).map_err(truncated)?;
                 values.extend(buf[..n].chunks_exact(N).map(|c| {
                     let a: [u8; N] = c.try_into().expect("chunks_exact yields N bytes");
@@ -175,6 +185,12 @@ pub fn read_raw(
         voxel_type,
         endian,
     )
+}
+
+/// Voxels to add to an array of `len` on its way to `count`: as many as it holds (at least a
+/// chunk's worth), never past `count`.
+fn growth(len: usize, count: usize) -> usize {
+    (count - len).min(len.max(CHUNK))
 }
 
 #[cfg(test)]

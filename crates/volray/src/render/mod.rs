@@ -188,7 +188,7 @@ pub fn render_into(
         .num_threads(options.threads)
         .build()
         .map_err(|e| Error::Invalid(format!("cannot start render threads: {e}")))?;
-    let grid_stats = pool.install(|| build_light_grids(scene, options.accel, cache));
+    let grid_stats = pool.install(|| build_light_grids(scene, options.accel, cache))?;
     let ctx = TraceContext::new(scene, options.accel, cache);
     if scene.is_path_traced() {
         let rays = passes::render_paths(&pool, &ctx, &camera, image, progress, on_pass, cancel)?;
@@ -276,10 +276,19 @@ fn render_band(ctx: &TraceContext, camera: &Camera, y0: u32, pixels: &mut [Rgb])
 
 /// Builds the light grids `cache` lacks (or holds for other inputs), one z-slice per task.
 /// Each point is computed on its own, so the grids do not depend on the thread count; the
-/// statistics are summed in slice order.
-fn build_light_grids(scene: &Scene, accel: Accel, cache: &mut LightGridCache) -> RayStats {
+/// statistics are summed in slice order. Their memory is checked against what the process
+/// may allocate before any is built.
+fn build_light_grids(scene: &Scene, accel: Accel, cache: &mut LightGridCache) -> Result<RayStats> {
     let mut total = RayStats::default();
-    for job in cache.stale(scene, accel) {
+    let jobs = cache.stale(scene, accel);
+    let bytes: u64 = jobs
+        .iter()
+        .map(|job| job.dims.iter().product::<usize>() as u64 * std::mem::size_of::<Rgb>() as u64)
+        .sum();
+    crate::io::memory::check_working_memory(bytes, || {
+        format!("{} light grid(s) of the shadowed volumes need", jobs.len())
+    })?;
+    for job in jobs {
         let mut grid = LightGrid::new(scene.volumes[job.volume].bounds(), job.dims);
         let slice_stats: Vec<RayStats> = grid
             .slices_mut()
@@ -293,5 +302,5 @@ fn build_light_grids(scene: &Scene, accel: Accel, cache: &mut LightGridCache) ->
         }
         cache.insert(job, grid);
     }
-    total
+    Ok(total)
 }
