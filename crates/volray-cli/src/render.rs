@@ -69,6 +69,13 @@ pub fn run(args: RenderArgs) -> Result<()> {
     )?;
     let render_time = render_start.elapsed();
     progress.finish();
+    if stats.non_finite_pixels > 0 {
+        eprintln!(
+            "volray: warning: {} pixels came out NaN or infinite (radiance beyond single \
+             precision, or NaN arithmetic) and were written as 0 (NaN) or the largest float (+inf)",
+            stats.non_finite_pixels
+        );
+    }
     let post_start = Instant::now();
     write_image(&output, &image, loaded.srgb)?;
     let post_time = post_start.elapsed();

@@ -77,6 +77,34 @@ impl Image {
         &mut self.pixels
     }
 
+    /// Replaces every non-finite channel, so that no NaN or infinity is ever written out: NaN
+    /// and -inf become 0, +inf the largest finite float (an overflow stays the brightest value
+    /// there is). Returns how many pixels had such a channel.
+    ///
+    /// ```
+    /// use volray::color::Rgb;
+    /// use volray::image::Image;
+    ///
+    /// let mut image = Image::new(2, 1);
+    /// image.set(0, 0, Rgb::new(f32::NAN, f32::INFINITY, 0.5));
+    /// assert_eq!(image.replace_non_finite(), 1);
+    /// assert_eq!(image.get(0, 0), Rgb::new(0.0, f32::MAX, 0.5));
+    /// ```
+    pub fn replace_non_finite(&mut self) -> u64 {
+        let mut count = 0;
+        for p in &mut self.pixels {
+            if !p.is_finite() {
+                count += 1;
+                *p = Rgb::from_array(p.to_array().map(|c| match c {
+                    c if c.is_nan() || c == f32::NEG_INFINITY => 0.0,
+                    f32::INFINITY => f32::MAX,
+                    c => c,
+                }));
+            }
+        }
+        count
+    }
+
     fn index(&self, x: u32, y: u32) -> usize {
         y as usize * self.width as usize + x as usize
     }

@@ -46,16 +46,26 @@ impl std::fmt::Display for MemoryBudget {
 }
 
 /// The memory this process may still allocate: the smallest of the limits in the
-/// [module docs](self). Read afresh on each call (a few small `/proc` and `/sys` files).
+/// [module docs](self). The limits are read once per process; what the process and its
+/// cgroup use is read afresh on each call (one or two small `/proc` and `/sys` files, and
+/// none when no limit below the machine's memory is set).
 #[must_use]
 pub fn memory_budget() -> MemoryBudget {
-    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    let limits = std::fs::read_to_string("/proc/self/limits").unwrap_or_default();
+    let limits = process_limits();
+    let user = USER_LIMIT.load(Ordering::Relaxed);
     let mut best = MemoryBudget {
-        // Without /proc/meminfo, still refuse what no machine here could hold.
-        bytes: physical_memory().unwrap_or(1 << 40),
+        bytes: limits.physical,
         source: "the machine's memory",
     };
+    if limits.address_space.is_none()
+        && limits.data_size.is_none()
+        && limits.cgroup.is_none()
+        && user == u64::MAX
+    {
+        return best;
+    }
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    let used = |key: &str| status_kib(&status, key).unwrap_or(0);
     let mut consider = |bytes: Option<u64>, source: &'static str| {
         if let Some(bytes) = bytes
             && bytes < best.bytes
@@ -63,22 +73,54 @@ pub fn memory_budget() -> MemoryBudget {
             best = MemoryBudget { bytes, source };
         }
     };
-    let used = |key: &str| status_kib(&status, key).unwrap_or(0);
     consider(
-        rlimit(&limits, "Max address space").map(|l| l.saturating_sub(used("VmSize:"))),
+        limits
+            .address_space
+            .map(|l| l.saturating_sub(used("VmSize:"))),
         "the address-space limit (ulimit -v)",
     );
     consider(
-        rlimit(&limits, "Max data size").map(|l| l.saturating_sub(used("VmData:"))),
+        limits.data_size.map(|l| l.saturating_sub(used("VmData:"))),
         "the data-size limit (ulimit -d)",
     );
-    consider(cgroup_room(), "the cgroup memory limit");
-    let user = USER_LIMIT.load(Ordering::Relaxed);
+    consider(
+        limits.cgroup.as_ref().map(|(limit, usage_file)| {
+            let usage = std::fs::read_to_string(usage_file)
+                .ok()
+                .and_then(|t| t.trim().parse().ok())
+                .unwrap_or(0);
+            limit.saturating_sub(usage)
+        }),
+        "the cgroup memory limit",
+    );
     consider(
         (user != u64::MAX).then(|| user.saturating_sub(used("VmRSS:"))),
         "the memory limit set for this process",
     );
     best
+}
+
+/// The limits of this process that do not change while it runs.
+struct ProcessLimits {
+    physical: u64,
+    address_space: Option<u64>,
+    data_size: Option<u64>,
+    /// The tightest cgroup memory limit and the file giving that group's usage.
+    cgroup: Option<(u64, std::path::PathBuf)>,
+}
+
+fn process_limits() -> &'static ProcessLimits {
+    static LIMITS: std::sync::OnceLock<ProcessLimits> = std::sync::OnceLock::new();
+    LIMITS.get_or_init(|| {
+        let limits = std::fs::read_to_string("/proc/self/limits").unwrap_or_default();
+        ProcessLimits {
+            // Without /proc/meminfo, still refuse what no machine here could hold.
+            physical: physical_memory().unwrap_or(1 << 40),
+            address_space: rlimit(&limits, "Max address space"),
+            data_size: rlimit(&limits, "Max data size"),
+            cgroup: cgroup_limit(),
+        }
+    })
 }
 
 /// Physical memory of the machine in bytes (`MemTotal` of `/proc/meminfo`), or `None` where it
@@ -109,13 +151,14 @@ fn rlimit(limits: &str, name: &str) -> Option<u64> {
     rest.split_whitespace().next()?.parse().ok()
 }
 
-/// Room left under the memory limit of this process's cgroup (v2 `memory.max`, or v1
-/// `memory.limit_in_bytes`), `None` when there is no limit or no cgroup file to read. The
-/// group's own path and the mount's root are both tried: inside a container the mount shows
-/// the container's group at its root.
-fn cgroup_room() -> Option<u64> {
+/// The memory limit of this process's cgroup (v2 `memory.max`, or v1
+/// `memory.limit_in_bytes`) and the file of the group's usage, the tightest where several
+/// apply; `None` when there is no limit or no cgroup file to read. The group's own path and
+/// the mount's root are both tried: inside a container the mount shows the container's group
+/// at its root.
+fn cgroup_limit() -> Option<(u64, std::path::PathBuf)> {
     let groups = std::fs::read_to_string("/proc/self/cgroup").unwrap_or_default();
-    let mut room: Option<u64> = None;
+    let mut best: Option<(u64, std::path::PathBuf)> = None;
     for line in groups.lines() {
         let mut parts = line.splitn(3, ':');
         let (Some(_), Some(controllers), Some(group)) = (parts.next(), parts.next(), parts.next())
@@ -135,21 +178,18 @@ fn cgroup_room() -> Option<u64> {
         };
         let group = group.trim_start_matches('/');
         for folder in [Path::new(root).join(group), Path::new(root).to_path_buf()] {
-            let read = |file: &str| -> Option<u64> {
-                std::fs::read_to_string(folder.join(file))
-                    .ok()?
-                    .trim()
-                    .parse()
-                    .ok()
-            };
+            let limit: Option<u64> = std::fs::read_to_string(folder.join(limit_file))
+                .ok()
+                .and_then(|t| t.trim().parse().ok());
             // "max" (v2) does not parse; v1 reports no limit as a number near 2^63.
-            if let Some(limit) = read(limit_file).filter(|&l| l < 1 << 62) {
-                let left = limit.saturating_sub(read(usage_file).unwrap_or(0));
-                room = Some(room.map_or(left, |r| r.min(left)));
+            if let Some(limit) = limit.filter(|&l| l < 1 << 62)
+                && best.as_ref().is_none_or(|(b, _)| limit < *b)
+            {
+                best = Some((limit, folder.join(usage_file)));
             }
         }
     }
-    room
+    best
 }
 
 /// Refuses `bytes` of memory for `what` (a sentence's subject: "dims 2x2x2 u8 need") beyond

@@ -24,5 +24,5 @@ pub mod volume_file;
 
 pub use atomic::write_atomically;
 #[cfg(feature = "scene-files")]
-pub use scene_build::load_scene;
+pub use scene_build::{load_scene, scene_from_text};
 pub use volume_file::{LoadedVolume, RawLayout, load_volume};

@@ -87,7 +87,7 @@ pub fn read_voxels(
         ($variant:ident, $t:ty) => {{
             const N: usize = std::mem::size_of::<$t>();
             let mut values: Vec<$t> = Vec::new();
-            let mut buf = vec![0u8; (CHUNK / N) * N];
+            let mut buf = vec![0u8; (CHUNK / N).min(count) * N];
             while values.len() < count {
                 if values.len() == values.capacity() {
                     values.reserve_exact(growth(values.len(), count));
@@ -187,10 +187,10 @@ pub fn read_raw(
     )
 }
 
-/// Voxels to add to an array of `len` on its way to `count`: as many as it holds (at least a
-/// chunk's worth), never past `count`.
+/// Voxels to add to an array of `len` on its way to `count`: as many as it holds (at least
+/// 64 Ki), never past `count`.
 fn growth(len: usize, count: usize) -> usize {
-    (count - len).min(len.max(CHUNK))
+    (count - len).min(len.max(1 << 16))
 }
 
 #[cfg(test)]

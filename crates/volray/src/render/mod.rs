@@ -79,6 +79,9 @@ pub struct RenderStats {
     pub rays: RayStats,
     /// Threads actually used.
     pub threads: usize,
+    /// Pixels that came out NaN or infinite (an overflowing light or environment, arithmetic
+    /// beyond single precision) and were written as 0 (NaN) or the largest float (+inf).
+    pub non_finite_pixels: u64,
 }
 
 /// Renders `scene` at its width and height. `progress(done, total)` is called from worker
@@ -191,10 +194,12 @@ pub fn render_into(
     let grid_stats = pool.install(|| build_light_grids(scene, options.accel, cache))?;
     let ctx = TraceContext::new(scene, options.accel, cache);
     if scene.is_path_traced() {
-        let rays = passes::render_paths(&pool, &ctx, &camera, image, progress, on_pass, cancel)?;
+        let (rays, non_finite_pixels) =
+            passes::render_paths(&pool, &ctx, &camera, image, progress, on_pass, cancel)?;
         let stats = RenderStats {
             rays,
             threads: pool.current_num_threads(),
+            non_finite_pixels,
         };
         return Ok(stats);
     }
@@ -221,6 +226,7 @@ pub fn render_into(
     }
     let mut stats = RenderStats {
         threads: pool.current_num_threads(),
+        non_finite_pixels: image.replace_non_finite(),
         ..RenderStats::default()
     };
     stats.rays += grid_stats;

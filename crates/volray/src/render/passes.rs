@@ -26,8 +26,9 @@ fn pass_sizes(spp: u32) -> Vec<u32> {
 }
 
 /// Renders every pass into a running sum, calling `on_pass` with the mean after each pass but
-/// the last; writes the mean of all samples into `image`. Stops between bands once `cancel`
-/// is raised.
+/// the last; writes the mean of all samples into `image`, and returns with the ray statistics
+/// how many of its pixels were not finite (see [`Image::replace_non_finite`]; every image
+/// handed out has none). Stops between bands once `cancel` is raised.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn render_paths(
     pool: &rayon::ThreadPool,
@@ -37,7 +38,7 @@ pub(super) fn render_paths(
     progress: &(dyn Fn(usize, usize) + Sync),
     on_pass: &mut dyn FnMut(&Image, u32) -> Result<()>,
     cancel: &Cancel,
-) -> Result<RayStats> {
+) -> Result<(RayStats, u64)> {
     let scene = ctx.scene;
     let (width, height) = (scene.width, scene.height);
     let mut sum = Image::new(width, height);
@@ -77,16 +78,18 @@ pub(super) fn render_paths(
             on_pass(image, first)?;
         }
     }
-    mean_into(&sum, first, image);
-    Ok(stats)
+    let non_finite = mean_into(&sum, first, image);
+    Ok((stats, non_finite))
 }
 
-/// `out = sum / samples`, pixel by pixel (both of one size).
-fn mean_into(sum: &Image, samples: u32, out: &mut Image) {
+/// `out = sum / samples`, pixel by pixel (both of one size), without non-finite channels;
+/// returns how many pixels had one.
+fn mean_into(sum: &Image, samples: u32, out: &mut Image) -> u64 {
     let scale = 1.0 / samples as f32;
     for (o, s) in out.pixels_mut().iter_mut().zip(sum.pixels()) {
         *o = *s * scale;
     }
+    out.replace_non_finite()
 }
 
 /// Adds samples `samples` of every pixel of the band starting at row `y0` to `pixels`. Each

@@ -99,7 +99,7 @@ impl Volume {
             StepSize::Cells(c) => c * lattice.cellsize().length() / 3f32.sqrt(),
             StepSize::World(w) => w,
         };
-        check_step(world_step)?;
+        check_step(world_step, lattice.bounds().extent().length())?;
         check_density_scale(density_scale)?;
         check_extinction(&transfer, density_scale)?;
         let rescaled = transfer.rescale(density_scale * world_step);
@@ -281,14 +281,26 @@ fn check_extinction(transfer: &TransferFunction, density_scale: f32) -> Result<(
 }
 
 /// Errors unless `world_step` is a positive finite distance.
-fn check_step(world_step: f32) -> Result<()> {
-    if world_step.is_finite() && world_step > 0.0 {
-        Ok(())
-    } else {
-        Err(Error::Invalid(format!(
+/// The most samples one ray takes through a volume: its box's diagonal over the step. At the
+/// default half-cell step a 2048^3 volume needs about 7,100; a step so small that a ray would
+/// take more (`cell_step = 1e-6`) would run for hours, or (`world_step = 1e-8`) add steps too
+/// small for single precision to the ray distance, and is refused.
+pub const MAX_SAMPLES_PER_RAY: f32 = 1_048_576.0;
+
+fn check_step(world_step: f32, diagonal: f32) -> Result<()> {
+    if !(world_step.is_finite() && world_step > 0.0) {
+        return Err(Error::Invalid(format!(
             "the step between samples must be a positive distance, got {world_step}"
-        )))
+        )));
     }
+    let samples = diagonal / world_step;
+    if samples > MAX_SAMPLES_PER_RAY {
+        return Err(Error::Invalid(format!(
+            "a step of {world_step:e} gives {samples:.3e} samples across the volume's box \
+             (diagonal {diagonal}), more than the {MAX_SAMPLES_PER_RAY} volray takes per ray"
+        )));
+    }
+    Ok(())
 }
 
 /// The default light-grid resolution: one point every `s` voxels per axis, with `s` two voxels

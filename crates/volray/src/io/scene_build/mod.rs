@@ -75,7 +75,25 @@ fn invisible(i: usize, volume: &crate::volume::Volume) -> Option<String> {
 /// Reads and builds the scene file at `path`.
 pub fn load_scene(path: &Path) -> Result<LoadedScene> {
     let text = crate::io::text::read_text(path, "scene file")?;
-    let file = parse_scene(path, &text)?;
+    scene_from_text(path, &text)
+}
+
+/// Builds the scene `text` as if read from `path`: files it names are found relative to
+/// `path`'s folder, and errors name `path`.
+///
+/// ```
+/// use std::path::Path;
+/// use volray::io::scene_from_text;
+///
+/// let text = "[image]\nwidth = 8\nheight = 8\n[camera]\nkind = \"perspective\"\n\
+///             eye = [0.0, 0.0, 3.0]\nlookat = [0.0, 0.0, 0.0]\n\
+///             [[object]]\nkind = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\n";
+/// let loaded = scene_from_text(Path::new("memory.toml"), text)?;
+/// assert_eq!((loaded.scene.width(), loaded.scene.objects().len()), (8, 1));
+/// # Ok::<(), volray::Error>(())
+/// ```
+pub fn scene_from_text(path: &Path, text: &str) -> Result<LoadedScene> {
+    let file = parse_scene(path, text)?;
     Builder {
         path,
         dir: path.parent().unwrap_or(Path::new("")),
@@ -96,6 +114,11 @@ pub fn parse_scene(path: &Path, text: &str) -> Result<SceneFile> {
         }
     })
 }
+
+/// The largest magnitude of a coordinate, radius or length in a scene file. Intersections
+/// take products of up to three lengths in single precision; within +-1e9 they stay far inside
+/// its range (3.4e38), where 1e19 overflows and a sphere of radius 1e20 would silently vanish.
+pub const MAX_COORDINATE: f32 = 1e9;
 
 struct Builder<'a> {
     path: &'a Path,
@@ -198,11 +221,32 @@ impl Builder<'_> {
 
     fn vec3(&self, key: &str, v: Vec3Desc) -> Result<Vec3> {
         let v = Vec3::from_array(v);
-        if v.is_finite() {
-            Ok(v)
-        } else {
-            Err(self.err(key, "values must be finite numbers"))
+        if !v.is_finite() {
+            return Err(self.err(key, "values must be finite numbers"));
         }
+        if v.abs().max_element() > MAX_COORDINATE {
+            return Err(self.err(
+                key,
+                format!(
+                    "{v} lies beyond +-{MAX_COORDINATE:e}, the range of volray's single-precision geometry"
+                ),
+            ));
+        }
+        Ok(v)
+    }
+
+    /// A positive length (a radius, a camera height) within the range of the geometry.
+    fn length(&self, key: &str, v: Option<f32>, default: f32) -> Result<f32> {
+        let x = self.positive(key, v, default)?;
+        if x > MAX_COORDINATE {
+            return Err(self.err(
+                key,
+                format!(
+                    "{x:e} is beyond {MAX_COORDINATE:e}, the range of volray's single-precision geometry"
+                ),
+            ));
+        }
+        Ok(x)
     }
 
     fn required(&self, key: &str, v: Option<Vec3Desc>) -> Result<Vec3> {
@@ -277,7 +321,7 @@ impl Builder<'_> {
                     c.fov.is_some(),
                     "an orthographic camera (use height)",
                 )?;
-                let height = self.positive(
+                let height = self.length(
                     "camera.height",
                     Some(c.height.ok_or_else(|| {
                         self.err("camera.height", "is required for an orthographic camera")
@@ -288,10 +332,15 @@ impl Builder<'_> {
             }
         };
         camera.ok_or_else(|| {
-            self.err(
-                "camera",
-                "eye and lookat must differ and up must not be parallel to the view direction",
-            )
+            let view = lookat - eye;
+            let message = if view == Vec3::ZERO {
+                "eye and lookat must differ"
+            } else if view.normalize().cross(up.normalize()).length() < 1e-6 {
+                "up must not be parallel to the view direction (lookat - eye)"
+            } else {
+                "eye, lookat and up do not make a camera frame in single precision"
+            };
+            self.err("camera", message)
         })
     }
 
@@ -411,7 +460,7 @@ impl Builder<'_> {
         let shape = match o.kind {
             ObjectKind::Sphere => Shape::Sphere {
                 center: self.required(&key("center"), o.center)?,
-                radius: self.positive(
+                radius: self.length(
                     &key("radius"),
                     Some(
                         o.radius

@@ -183,8 +183,22 @@ impl Builder<'_> {
 
     /// The axis-aligned lattice of `dims` points spanning `bounds`.
     fn lattice(&self, i: usize, bounds: Aabb, dims: [usize; 3]) -> Result<Lattice> {
-        Lattice::new(bounds, dims)
-            .ok_or_else(|| self.err(format!("volume[{i}].max"), "the volume box is flat"))
+        Lattice::new(bounds, dims).ok_or_else(|| {
+            let extent = bounds.extent();
+            let message = if !extent.is_finite() {
+                format!(
+                    "the volume box {} .. {} is not finite in single precision",
+                    bounds.min, bounds.max
+                )
+            } else if extent.min_element() <= 0.0 {
+                format!("the volume box is flat (extent {extent})")
+            } else {
+                format!(
+                    "the volume's cells are too small for single precision (box extent {extent})"
+                )
+            };
+            self.err(format!("volume[{i}].max"), message)
+        })
     }
 
     /// A hypertexture baked at `resolution` over its box.

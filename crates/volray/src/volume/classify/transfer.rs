@@ -113,6 +113,10 @@ impl TransferError {
     }
 }
 
+/// The narrowest value range control points may span: the lookup table divides it into 4095
+/// steps, each of which must be a normal single-precision number.
+const MIN_SPAN: f64 = f32::MIN_POSITIVE as f64 * 4096.0;
+
 impl TransferFunction {
     /// A transfer function over `points`, validated.
     pub fn new(points: Vec<ControlPoint>) -> Result<Self, TransferError> {
@@ -139,6 +143,16 @@ impl TransferFunction {
                     previous: points[index - 1].value,
                 });
             }
+        }
+        let span = f64::from(points[points.len() - 1].value) - f64::from(points[0].value);
+        if points.len() > 1 && span < MIN_SPAN {
+            return Err(TransferError::BadNumber(
+                format!(
+                    "the values span {span:e}, too narrow for single precision \
+                     (at least {MIN_SPAN:e}; rescale the data)"
+                ),
+                points.len() - 1,
+            ));
         }
         Ok(TransferFunction { points })
     }
@@ -242,7 +256,12 @@ fn segment(n: usize, value_at: impl Fn(usize) -> f32, value: f32) -> (usize, f32
         }
     }
     let (a, b) = (value_at(lo), value_at(lo + 1));
-    (lo, (value - a) / (b - a))
+    if (b - a).is_finite() {
+        return (lo, (value - a) / (b - a));
+    }
+    // Neighbours at -2e38 and 2e38 are 4e38 apart, beyond f32: divide in f64.
+    let f = (f64::from(value) - f64::from(a)) / (f64::from(b) - f64::from(a));
+    (lo, f as f32)
 }
 
 /// A transfer function rescaled for one marching step: per-control-point opacity
@@ -320,6 +339,28 @@ mod tests {
             },
         ])
         .unwrap()
+    }
+
+    #[test]
+    fn spans_beyond_single_precision_still_interpolate_and_too_narrow_ones_are_refused() {
+        let point = |value: f32, a: f32| ControlPoint {
+            value,
+            color: Rgb::ONE,
+            attenuation: a,
+        };
+        let wide = TransferFunction::new(vec![point(-2e38, 0.0), point(2e38, 8.0)]).unwrap();
+        assert_eq!(wide.lookup(0.0).1, 4.0);
+        let rescaled = wide.rescale(1.0);
+        let (_, alpha) = crate::volume::TransferTable::new(&rescaled).lookup(0.0);
+        let expected = rescaled.lookup(0.0).1;
+        assert!((expected - 0.5 * (1.0 - (-8.0f32).exp())).abs() < 1e-6);
+        assert!((alpha - expected).abs() < 1e-3, "{alpha} vs {expected}");
+        let e = TransferFunction::new(vec![point(0.0, 0.0), point(1e-45, 1.0)]).unwrap_err();
+        assert!(
+            e.to_string().contains("too narrow for single precision"),
+            "{e}"
+        );
+        assert!(TransferFunction::new(vec![point(0.0, 0.0), point(1e-30, 1.0)]).is_ok());
     }
 
     #[test]

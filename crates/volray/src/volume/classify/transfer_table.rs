@@ -39,9 +39,18 @@ impl TransferTable {
         let (first, last) = transfer.value_range();
         let span = if last > first { last - first } else { 1.0 };
         let scale = (TABLE_SIZE - 1) as f32 / span;
+        // The span of points at -2e38 and 2e38 overflows f32 (its scale does not): then the
+        // scale and the entries' values are taken in f64.
+        let wide = (!span.is_finite())
+            .then(|| (TABLE_SIZE - 1) as f64 / (f64::from(last) - f64::from(first)));
+        let scale = wide.map_or(scale, |s| s as f32);
+        let value_at = |i: usize| match wide {
+            None => first + i as f32 / scale,
+            Some(s) => (f64::from(first) + i as f64 / s) as f32,
+        };
         let values = (0..TABLE_SIZE)
             .map(|i| {
-                let (c, a) = transfer.lookup(first + i as f32 / scale);
+                let (c, a) = transfer.lookup(value_at(i));
                 Vec4::new(c.x, c.y, c.z, a)
             })
             .collect::<Vec<Vec4>>();

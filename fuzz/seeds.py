@@ -1,0 +1,94 @@
+#!/usr/bin/env python3
+"""Writes the seed corpora of the fuzz targets into fuzz/corpus/<target>/: small valid inputs
+of each kind (the examples' scenes and colormaps, tiny NRRD, NIfTI and NanoVDB files built
+here), from which libFuzzer mutates."""
+import gzip
+import os
+import struct
+import sys
+
+here = os.path.dirname(os.path.abspath(__file__))
+repo = os.path.dirname(here)
+
+
+def put(target, name, data):
+    folder = os.path.join(here, "corpus", target)
+    os.makedirs(folder, exist_ok=True)
+    with open(os.path.join(folder, name), "wb") as f:
+        f.write(data if isinstance(data, bytes) else data.encode())
+
+
+head = "NRRD0004\ntype: {t}\ndimension: 3\nsizes: 2 2 2\n"
+put("nrrd", "raw-u8", (head.format(t="uint8") + "encoding: raw\n\n").encode() + bytes(range(8)))
+put("nrrd", "raw-i16-big", (head.format(t="short") + "endian: big\nencoding: raw\nspacings: 1 2 3\n\n").encode()
+    + b"".join(struct.pack(">h", v * 100) for v in range(8)))
+put("nrrd", "gzip-f32", (head.format(t="float") + "endian: little\nencoding: gzip\nspace: LPS\n"
+    "space origin: (1,2,3)\nspace directions: (1,0,0) (0,1,0) (0,0,2)\n\n").encode()
+    + gzip.compress(struct.pack("<8f", *range(8))))
+put("nrrd", "ascii-skip", head.format(t="double") + "encoding: ascii\nline skip: 1\nbyte skip: 2\n\nskip\nxx1 2 3 4 5 6 7 8\n")
+
+def nifti(datatype, bitpix, payload, sform=True):
+    h = bytearray(348)
+    struct.pack_into("<i", h, 0, 348)
+    struct.pack_into("<8h", h, 40, 3, 2, 2, 2, 1, 1, 1, 1)
+    struct.pack_into("<hh", h, 70, datatype, bitpix)
+    struct.pack_into("<8f", h, 76, 1, 1.5, 1, 2, 1, 1, 1, 1)
+    struct.pack_into("<f", h, 108, 352.0)
+    struct.pack_into("<ff", h, 112, 2.0, -1.0)
+    if sform:
+        struct.pack_into("<hh", h, 252, 1, 1)
+        struct.pack_into("<12f", h, 280, 1.5, 0, 0, 10, 0, 1, 0, 20, 0, 0, 2, 30)
+    else:
+        struct.pack_into("<hh", h, 252, 1, 0)
+        struct.pack_into("<6f", h, 256, 0.0, 0.0, 0.7071, 1, 2, 3)
+    h[344:348] = b"n+1\0"
+    return bytes(h) + b"\0\0\0\0" + payload
+
+put("nifti", "u8-sform", nifti(2, 8, bytes(range(8))))
+put("nifti", "i16-qform.gz", gzip.compress(nifti(4, 16, struct.pack("<8h", *range(8)), sform=False)))
+put("nifti", "f32", nifti(16, 32, struct.pack("<8f", *range(8))))
+
+def nanovdb(bbox, tiles, codec=0):
+    grid_data, root = 672, 672 + 64
+    grid = bytearray(root + 64 + 32 * len(tiles))
+    grid[0:8] = b"NanoVDB0"
+    for a in range(3):
+        struct.pack_into("<d", grid, 384 + 8 * (3 * a + a), 0.5)
+        struct.pack_into("<d", grid, 528 + 8 * a, 1.0)
+    struct.pack_into("<I", grid, 636, 1)
+    struct.pack_into("<4Q", grid, grid_data, 64, 64, 64, 64)
+    struct.pack_into("<6i", grid, root, *bbox)
+    struct.pack_into("<If", grid, root + 24, len(tiles), 0.25)
+    for t, (key, active, value) in enumerate(tiles):
+        struct.pack_into("<QqIf", grid, root + 64 + 32 * t, key, 0, active, value)
+    meta = bytearray(176)
+    struct.pack_into("<Q", meta, 0, len(grid))
+    struct.pack_into("<I", meta, 32, 1)
+    struct.pack_into("<I", meta, 136, 4)
+    struct.pack_into("<H", meta, 168, codec)
+    body = bytes(grid)
+    if codec == 1:
+        import zlib
+        z = zlib.compress(body)
+        body = struct.pack("<Q", len(z)) + z
+    return b"NanoVDB0" + struct.pack("<IHH", 0x00200000, 1, codec) + bytes(meta) + b"den\0" + body
+
+put("nanovdb", "root-tile", nanovdb([0, 0, 0, 3, 4, 5], [(0, 1, 2.0)]))
+put("nanovdb", "two-tiles-zip", nanovdb([0, 0, 0, 7, 3, 3], [(0, 1, 2.0), (1, 0, 5.0)], codec=1))
+
+put("raw", "u8", bytes([2, 0, 2, 0, 2, 0, 0, 0]) + bytes(range(8)))
+put("raw", "f64-big", bytes([2, 0, 1, 0, 2, 0, 7, 1]) + struct.pack(">4d", 1, 2, 3, 4))
+
+for name in sorted(os.listdir(os.path.join(repo, "examples"))):
+    path = os.path.join(repo, "examples", name)
+    if name.endswith(".toml"):
+        put("scene", name, open(path, "rb").read())
+    if name.endswith(".colormap.txt"):
+        put("colormap", name, open(path, "rb").read())
+put("colormap", "rows", "# value r g b attenuation\n0 0 0 0 0\n0.5 1 0.5 0 2\n1 1 1 1 8\n")
+
+put("expression", "sphere", "smoothstep(0, 0.1, sphere(0.6) - 0.25 * turbulence(1.5, 4))")
+put("expression", "noise", "smoothstep(0, 0.02, box(0.7)) * (0.55 + 0.45 * fbm(8, 5))")
+put("expression", "ops", "clamp(pow(abs(x), 2) - min(y, r) / (1 + z), 0, 1) * bias(0.3, gain(0.7, r))")
+put("expression", "torus", "-(torus(0.55, 0.25) + noise(4)) * 1e38 * 1e38")
+print("seeds written to", os.path.join(here, "corpus"), file=sys.stderr)
