@@ -260,7 +260,10 @@ impl Builder<'_> {
     }
 
     fn color(&self, key: &str, v: Option<Vec3Desc>, default: Rgb) -> Result<Rgb> {
-        let c = v.map(|c| self.vec3(key, c)).transpose()?.unwrap_or(default);
+        let c = v.map(Vec3::from_array).unwrap_or(default);
+        if !c.is_finite() {
+            return Err(self.err(key, "values must be finite numbers"));
+        }
         if c.min_element() < 0.0 {
             Err(self.err(key, "colour channels must not be negative"))
         } else {

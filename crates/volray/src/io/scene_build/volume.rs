@@ -17,6 +17,10 @@ use crate::volume::{
 /// Default baking resolution of a procedural volume, per axis.
 pub const DEFAULT_RESOLUTION: usize = 128;
 
+/// The smallest voxel spacing accepted: boxes are fitted and cells divided in single
+/// precision, where spacings near 1e-38 underflow.
+const MIN_SPACING: f32 = 1e-30;
+
 impl Builder<'_> {
     pub(super) fn volume(&self, i: usize, v: &VolumeDesc) -> Result<Volume> {
         let key = |k: &str| format!("volume[{i}].{k}");
@@ -173,6 +177,12 @@ impl Builder<'_> {
                 if s.min_element() <= 0.0 {
                     return Err(self.err(key("spacing"), "must be positive on every axis"));
                 }
+                if s.min_element() < MIN_SPACING {
+                    return Err(self.err(
+                        key("spacing"),
+                        format!("{s} is too small for single precision (at least {MIN_SPACING:e})"),
+                    ));
+                }
                 s
             }
             None => loaded.spacing.unwrap_or(Vec3::ONE),
@@ -224,8 +234,13 @@ impl Builder<'_> {
         if dims.iter().any(|&n| !(2..=2048).contains(&n)) {
             return Err(self.err(key("resolution"), "each axis needs 2 to 2048 points"));
         }
-        checked_volume_bytes(self.path, dims.map(|n| n as u64), VoxelType::F32)
-            .map_err(|e| self.err(key("resolution"), e.to_string()))?;
+        checked_volume_bytes(self.path, dims.map(|n| n as u64), VoxelType::F32).map_err(|e| {
+            let message = match e {
+                Error::Data { message, .. } => message,
+                other => other.to_string(),
+            };
+            self.err(key("resolution"), message)
+        })?;
         let bounds = self.placement(i, v, [2, 2, 2], Vec3::ONE)?;
         let texture = Hypertexture::new(expression, bounds, v.seed.unwrap_or(0))
             .map_err(|e| self.err(key("density"), e.to_string()))?;
