@@ -1,5 +1,6 @@
 //! Non-finite voxels and numbers that overflow: a path-traced medium treats NaN and infinite
-//! samples as no medium (it used to track them forever), and an extinction that overflows to
+//! samples as no medium (it used to track them forever), ray casting treats them as
+//! transparent in the fast and the reference path alike, and an extinction that overflows to
 //! infinity is refused when the volume is built.
 
 mod common;
@@ -149,4 +150,68 @@ fn an_extinction_that_overflows_is_refused() {
     v.set_transfer(bigger).unwrap();
     assert!(v.set_density_scale(2.0).is_err());
     assert_eq!(v.transfer().lookup(0.0).1, f32::MAX);
+}
+
+#[test]
+fn ray_casting_treats_non_finite_samples_as_transparent_in_both_paths() {
+    use volray::integrator::Accel;
+    use volray::light::Light;
+    // NaN and infinite voxels in the lower third; a ramp above them.
+    let voxels: Vec<f32> = (0..N * N * N)
+        .map(|i| match (i / (N * N), i % 2) {
+            (z, 0) if z < 2 => f32::NAN,
+            (z, _) if z < 2 => f32::INFINITY,
+            (z, _) => z as f32 / N as f32,
+        })
+        .collect();
+    let camera = Camera::orthographic(
+        Vec3::new(0.5, -3.0, 0.5),
+        Vec3::splat(0.5),
+        Vec3::Z,
+        1.2,
+        1.0,
+    )
+    .unwrap();
+    let light = Light::Directional {
+        direction: Vec3::new(0.0, 1.0, 0.0),
+        color: Rgb::ONE,
+    };
+    for shading in [
+        VolumeShading::Emission,
+        VolumeShading::Lambert,
+        VolumeShading::Phong,
+        VolumeShading::PhongShadowed,
+    ] {
+        let volume = medium(voxels.clone()).with_material(VolumeMaterial::new(shading));
+        let scene = Scene::builder(camera, 12, 12)
+            .volume(volume)
+            .light(light)
+            .build()
+            .unwrap();
+        let image =
+            |accel| render(&scene, RenderOptions { threads: 1, accel }, &|_, _| {}).unwrap();
+        let ((fast, fast_stats), (reference, reference_stats)) =
+            (image(Accel::default()), image(Accel::REFERENCE));
+        assert_eq!(fast_stats.non_finite_pixels, 0, "{shading:?}");
+        assert_eq!(reference_stats.non_finite_pixels, 0, "{shading:?}");
+        let bottom = |img: &volray::image::Image| img.get(6, 11);
+        let top = |img: &volray::image::Image| img.get(6, 1);
+        // The rows that see only the non-finite voxels show nothing; the ramp shows.
+        assert_eq!(
+            (bottom(&fast), bottom(&reference)),
+            (Rgb::ZERO, Rgb::ZERO),
+            "{shading:?}"
+        );
+        assert!(
+            top(&fast).max_element() > 0.05,
+            "{shading:?}: {}",
+            top(&fast)
+        );
+        for (a, b) in fast.pixels().iter().zip(reference.pixels()) {
+            assert!(
+                (*a - *b).abs().max_element() < 1.0 / 255.0,
+                "{shading:?}: {a} vs {b}"
+            );
+        }
+    }
 }

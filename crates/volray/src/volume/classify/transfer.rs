@@ -277,10 +277,14 @@ pub struct RescaledTransfer {
 }
 
 impl RescaledTransfer {
-    /// Colour and per-step opacity at `value`.
+    /// Colour and per-step opacity at `value`; none (transparent) at a NaN or infinite value,
+    /// as the fast path's table gives.
     #[must_use]
     #[inline]
     pub fn lookup(&self, value: f32) -> (Rgb, f32) {
+        if !value.is_finite() {
+            return (Rgb::ZERO, 0.0);
+        }
         let n = self.values.len();
         let (i, f) = segment(n, |k| self.values[k], value);
         let j = (i + 1).min(n - 1);

@@ -17,12 +17,16 @@ use glam::Vec4;
 /// Entries of the table (32 bytes each with their differences: 128 KiB per volume).
 pub const TABLE_SIZE: usize = 4096;
 
+/// The index of the transparent entry after the table, read for non-finite values.
+const TRANSPARENT: usize = TABLE_SIZE;
+
 /// Colour and per-step opacity at equally spaced values.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TransferTable {
     /// Entry `i` and its difference to entry `i + 1` (zero for the last), side by side: a
     /// lookup is `e + d * f`, the same float operations as `e + (next - e) * f`, from one
-    /// 32-byte pair.
+    /// 32-byte pair. One more, all zero, at [`TRANSPARENT`]: what a NaN or infinite value
+    /// reads (a sample that is not a number is no material).
     entries: Vec<[Vec4; 2]>,
     first: f32,
     scale: f32,
@@ -66,6 +70,7 @@ impl TransferTable {
                 let next = values.get(i + 1).copied().unwrap_or(values[i]);
                 [values[i], next - values[i]]
             })
+            .chain([[Vec4::ZERO; 2]])
             .collect();
         TransferTable {
             entries,
@@ -84,7 +89,7 @@ impl TransferTable {
         (if x > 0.0 { x } else { 0.0 }).min(self.last_index)
     }
 
-    /// Colour and per-step opacity at `value`.
+    /// Colour and per-step opacity at `value`; none (transparent) at a NaN or infinite value.
     #[must_use]
     #[inline(always)]
     pub fn lookup(&self, value: f32) -> (Rgb, f32) {
@@ -92,9 +97,12 @@ impl TransferTable {
         // SAFETY: x is finite and in [0, TABLE_SIZE - 1]; i32 converts in vector lanes, and the
         // fraction is taken from the i32 too (a usize-to-f32 conversion costs a branch).
         let index = unsafe { x.to_int_unchecked::<i32>() }.min(TABLE_SIZE as i32 - 2);
-        let f = x - index as f32;
-        let i = index as usize;
-        // SAFETY: i <= TABLE_SIZE - 2 < entries.len().
+        let (i, f) = if value.is_finite() {
+            (index as usize, x - index as f32)
+        } else {
+            (TRANSPARENT, 0.0)
+        };
+        // SAFETY: i <= TABLE_SIZE - 2, or TRANSPARENT, both < entries.len().
         let [a, d] = unsafe { *self.entries.get_unchecked(i) };
         let e = a + d * f;
         (Rgb::new(e.x, e.y, e.z), e.w)
@@ -134,8 +142,8 @@ impl TransferTable {
     #[inline]
     fn lookup_lanes_avx2(&self, _: Avx2, values: &[f32; 8]) -> ([[f32; 8]; 3], [f32; 8]) {
         use std::arch::x86_64::*;
-        // SAFETY: loads and stores cover exactly [f32; 8] / [i32; 8] arrays or one Vec4 entry;
-        // every index is clamped to [0, TABLE_SIZE - 2], so `index + 1` is an entry too.
+        // SAFETY: loads and stores cover exactly [f32; 8] / [i32; 8] arrays or one entry pair;
+        // every index is clamped to [0, TABLE_SIZE - 2] or is TRANSPARENT, all entries.
         unsafe {
             let v = _mm256_loadu_ps(values.as_ptr());
             let x = _mm256_mul_ps(
@@ -152,8 +160,17 @@ impl TransferTable {
                 _mm256_set1_epi32(TABLE_SIZE as i32 - 2),
             );
             let f = _mm256_sub_ps(x, _mm256_cvtepi32_ps(index));
+            // Non-finite lanes read the transparent entry with no fraction: `v - v` is 0 for a
+            // finite `v` and NaN otherwise, which ordered equality rejects.
+            let finite = _mm256_cmp_ps::<_CMP_EQ_OQ>(_mm256_sub_ps(v, v), _mm256_setzero_ps());
+            let index = _mm256_blendv_epi8(
+                _mm256_set1_epi32(TRANSPARENT as i32),
+                index,
+                _mm256_castps_si256(finite),
+            );
+            let f = _mm256_and_ps(f, finite);
             // Byte offsets of the entry pairs (32 bytes each), as unsigned 32-bit lanes: the
-            // index is in [0, TABLE_SIZE - 2], so the shift cannot overflow and each lane
+            // index is at most TABLE_SIZE, so the shift cannot overflow and each lane
             // widens to an address by a plain 32-bit move. They are read back from memory
             // (volatile, so the compiler does not turn the reads into lane extracts, which
             // compete with the shuffles below for one port).
