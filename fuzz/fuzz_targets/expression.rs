@@ -4,7 +4,7 @@
 mod limits;
 
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
-    limits::init();
+    limits::working(4 << 20);
     let Ok(expr) = std::str::from_utf8(data) else {
         return;
     };

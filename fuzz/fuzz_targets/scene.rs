@@ -4,7 +4,7 @@
 mod limits;
 
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
-    limits::init();
+    limits::working(4 << 20);
     if let Ok(text) = std::str::from_utf8(data) {
         let _ = volray::io::scene_from_text(std::path::Path::new("/fuzz/none/scene.toml"), text);
     }
