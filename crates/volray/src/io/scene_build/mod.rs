@@ -49,6 +49,25 @@ pub struct LoadedScene {
     pub warnings: Vec<String>,
 }
 
+/// A warning when some voxels of volume `i` are NaN or infinite: they are transparent (no
+/// medium when path traced), which the author may not expect of their data.
+fn non_finite(i: usize, volume: &crate::volume::Volume) -> Option<String> {
+    use crate::volume::VoxelType;
+    let data = volume.data();
+    if !matches!(data.voxel_type(), VoxelType::F32 | VoxelType::F64) {
+        return None;
+    }
+    let stats = crate::volume::VolumeStats::of(data, 1);
+    let total: usize = stats.dims.iter().product();
+    (stats.non_finite > 0).then(|| {
+        format!(
+            "volume[{i}]: {} of {total} voxels are NaN or infinite; samples touching them are \
+             transparent (no medium when path traced)",
+            stats.non_finite
+        )
+    })
+}
+
 /// A warning when volume `i` cannot show: its colormap gives zero opacity over the whole range
 /// of its data (or the data has no finite value).
 fn invisible(i: usize, volume: &crate::volume::Volume) -> Option<String> {
@@ -180,7 +199,7 @@ impl Builder<'_> {
                 data_files.push(self.resolve(data));
             }
             let volume = self.volume(i, v)?;
-            warnings.extend(invisible(i, &volume));
+            warnings.extend(invisible(i, &volume).or_else(|| non_finite(i, &volume)));
             volumes.push(volume);
         }
         let scene = Scene {
