@@ -3,6 +3,7 @@
 //! instead of being allocated.
 
 /// Sets a 256 MiB limit, once per process.
+#[allow(dead_code)]
 pub fn init() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| volray::io::memory::set_memory_limit(Some(256 << 20)));

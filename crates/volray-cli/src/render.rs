@@ -49,6 +49,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
         path.spp = spp;
     }
     volray::io::memory::check_image_size(loaded.scene.width(), loaded.scene.height())?;
+    if let Some(warning) = long_render(&loaded.scene) {
+        eprintln!("volray: warning: {warning}");
+    }
     let progress = Progress::new(!args.quiet);
     let render_start = Instant::now();
     let srgb = loaded.srgb;
@@ -104,4 +107,51 @@ fn default_output(scene: &std::path::Path) -> PathBuf {
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "volray".into());
     PathBuf::from(format!("{stem}.png"))
+}
+
+/// A warning when the scene's work bound would take more than an hour at a rate this renderer
+/// reaches on one core (1e8 volume samples or 1e6 paths a second).
+fn long_render(scene: &volray::scene::Scene) -> Option<String> {
+    use volray::scene::WorkBound;
+    let (count, what, rate) = match scene.work_bound() {
+        WorkBound::VolumeSamples(n) => (n, "volume samples", 1e8),
+        WorkBound::Paths(n) => (n, "paths", 1e6),
+    };
+    let hours = count / rate / 3600.0;
+    (hours > 1.0).then(|| {
+        format!(
+            "this render takes up to {count:.1e} {what} ({}x{} pixels): about {hours:.1} hours \
+             on one core at {rate:.0e} a second",
+            scene.width(),
+            scene.height()
+        )
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::long_render;
+
+    fn scene(width: u32, cell_step: f32) -> volray::scene::Scene {
+        let text = format!(
+            "[image]\nwidth = {width}\nheight = {width}\n[camera]\nkind = \"perspective\"\n\
+             eye = [0.0, 0.0, 4.0]\nlookat = [0.0, 0.0, 0.0]\n[[volume]]\n\
+             density = \"sphere(0.5)\"\nresolution = [4, 4, 4]\ncolormap = \"grey\"\n\
+             cell_step = {cell_step}\n"
+        );
+        volray::io::scene_from_text(std::path::Path::new("s.toml"), &text)
+            .unwrap()
+            .scene
+    }
+
+    #[test]
+    fn renders_of_more_than_an_hour_are_warned_about() {
+        // 1e8 pixels, about 5,200 samples per ray at this step: 5.2e11 samples.
+        let warning = long_render(&scene(10_000, 1e-3)).unwrap();
+        assert!(
+            warning.contains("5.2e11 volume samples (10000x10000 pixels): about 1.4 hours"),
+            "{warning}"
+        );
+        assert_eq!(long_render(&scene(10_000, 0.5)), None);
+    }
 }

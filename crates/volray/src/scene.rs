@@ -311,6 +311,15 @@ impl Default for PathSettings {
     }
 }
 
+/// An upper bound of a render's work ([`Scene::work_bound`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum WorkBound {
+    /// Ray casting: volume samples.
+    VolumeSamples(f64),
+    /// Path tracing: paths, each of up to `max_depth` events.
+    Paths(f64),
+}
+
 impl Scene {
     /// A builder for a scene seen by `camera` in an image of `width` x `height` pixels.
     pub fn builder(camera: Camera, width: u32, height: u32) -> SceneBuilder {
@@ -504,6 +513,37 @@ impl Scene {
     #[must_use]
     pub fn is_path_traced(&self) -> bool {
         matches!(self.integrator, Integrator::PathTrace(_))
+    }
+
+    /// An upper bound of the work of a render: for ray casting, the volume samples of one ray
+    /// through every volume's box diagonal at its step, times the pixels (mirror bounces not
+    /// counted); for path tracing, the paths (pixels times samples per pixel). For a front end
+    /// to warn before a render that would run for hours.
+    ///
+    /// ```
+    /// use volray::camera::Camera;
+    /// use volray::math::Vec3;
+    /// use volray::scene::{Scene, WorkBound};
+    ///
+    /// let camera = Camera::perspective(Vec3::Z * 4.0, Vec3::ZERO, Vec3::Y, 40.0, 1.0).unwrap();
+    /// let scene = Scene::builder(camera, 100, 50).build()?;
+    /// assert_eq!(scene.work_bound(), WorkBound::VolumeSamples(0.0));
+    /// # Ok::<(), volray::Error>(())
+    /// ```
+    #[must_use]
+    pub fn work_bound(&self) -> WorkBound {
+        let pixels = f64::from(self.width) * f64::from(self.height);
+        match &self.integrator {
+            Integrator::PathTrace(settings) => WorkBound::Paths(pixels * f64::from(settings.spp)),
+            Integrator::RayCast => WorkBound::VolumeSamples(
+                pixels
+                    * self
+                        .volumes
+                        .iter()
+                        .map(|v| f64::from(v.bounds().extent().length() / v.world_step()))
+                        .sum::<f64>(),
+            ),
+        }
     }
 
     /// The path tracer's settings, when the scene is path traced.
