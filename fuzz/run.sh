@@ -4,6 +4,8 @@
 # toolchain and cargo-fuzz (`cargo install cargo-fuzz`). Parsers are safe Rust, so the
 # targets are built without AddressSanitizer (`-s none`), which runs them several times faster;
 # a panic, an abort, a timeout (10 s) or an allocation past libFuzzer's RSS limit is a crash.
+# FUZZ_BUILD_FLAGS adds cargo-fuzz build flags: `-a` keeps debug assertions and overflow
+# checks in the optimized build (an arithmetic overflow is then a crash too).
 # Usage: fuzz/run.sh [RUNS] [TARGET...]
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -12,7 +14,7 @@ shift || true
 targets=("$@")
 [ ${#targets[@]} -gt 0 ] || targets=(colormap nrrd nifti raw nanovdb expression scene)
 [ -d corpus ] || python3 seeds.py
-cargo +nightly fuzz build -O -s none
+cargo +nightly fuzz build -O -s none ${FUZZ_BUILD_FLAGS:-}
 mkdir -p logs
 for t in "${targets[@]}"; do
   start=$(date +%s)

@@ -270,10 +270,17 @@ fn densify(path: &Path, g: Bytes, name: String) -> Result<DenseVdb> {
         .map_err(err)?;
     let tree = GRID_DATA;
     let offset = |i: usize| -> std::result::Result<usize, String> {
+        // Within the buffer, so that the offsets added to it below cannot overflow.
         usize::try_from(g.u64(tree + 8 * i)?)
             .ok()
             .and_then(|o| o.checked_add(tree))
-            .ok_or_else(|| format!("node offset {i} of the tree lies past any buffer"))
+            .filter(|&at| at <= g.data.len())
+            .ok_or_else(|| {
+                format!(
+                    "node offset {i} of the tree lies past the end of the grid buffer ({} bytes)",
+                    g.data.len()
+                )
+            })
     };
     let (leaves, lowers, uppers, root) = (
         offset(0).map_err(err)?,
