@@ -140,7 +140,7 @@ fn voxel_count_overflow() {
 }
 
 #[test]
-fn dims_needing_more_memory_than_the_machine_has() {
+fn dims_needing_more_memory_than_the_process_may_allocate() {
     let text = GOOD_SCENE.replace("[4, 4, 4]", "[200000, 200000, 200000]");
     assert_refused(
         "too-big",
