@@ -7,7 +7,8 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
-    if let Ok(tf) = volray::io::colormap::parse_colormap(std::path::Path::new("/fuzz/c.txt"), text) {
+    if let Ok(tf) = volray::io::colormap::parse_colormap(std::path::Path::new("/fuzz/c.txt"), text)
+    {
         for v in [f32::NEG_INFINITY, -1e30, 0.0, 0.5, 1e30, f32::NAN] {
             let _ = tf.lookup(v);
         }

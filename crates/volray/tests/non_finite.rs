@@ -34,16 +34,21 @@ fn medium(voxels: Vec<f32>) -> Volume {
         .with_material(VolumeMaterial::new(VolumeShading::Scatter))
 }
 
-/// `volume` path traced at 8x8, 2 paths per pixel, under a constant environment `sky`.
-fn path_traced(volume: Volume, sky: Rgb) -> volray::image::Image {
-    let camera = Camera::orthographic(
+/// An orthographic view of the unit cube from -y, z up.
+fn side_view() -> Camera {
+    Camera::orthographic(
         Vec3::new(0.5, -3.0, 0.5),
         Vec3::splat(0.5),
         Vec3::Z,
         1.2,
         1.0,
     )
-    .unwrap();
+    .unwrap()
+}
+
+/// `volume` path traced at 8x8, 2 paths per pixel, under a constant environment `sky`.
+fn path_traced(volume: Volume, sky: Rgb) -> volray::image::Image {
+    let camera = side_view();
     let settings = PathSettings {
         spp: 2,
         ..PathSettings::default()
@@ -164,14 +169,7 @@ fn ray_casting_treats_non_finite_samples_as_transparent_in_both_paths() {
             (z, _) => z as f32 / N as f32,
         })
         .collect();
-    let camera = Camera::orthographic(
-        Vec3::new(0.5, -3.0, 0.5),
-        Vec3::splat(0.5),
-        Vec3::Z,
-        1.2,
-        1.0,
-    )
-    .unwrap();
+    let camera = side_view();
     let light = Light::Directional {
         direction: Vec3::new(0.0, 1.0, 0.0),
         color: Rgb::ONE,

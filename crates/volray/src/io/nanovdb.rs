@@ -344,8 +344,24 @@ fn densify(path: &Path, g: Bytes, name: String) -> Result<DenseVdb> {
     for tile in root_tiles.iter().filter(|t| t.child == 0 && t.active) {
         content.add(tile.origin, 4096);
     }
-    internal_active_tiles(&g, &mut content, uppers, counts[2] as usize, 5, 7).map_err(err)?;
-    internal_active_tiles(&g, &mut content, lowers, counts[1] as usize, 4, 3).map_err(err)?;
+    for (first, count, log2dim, child_log2) in
+        [(uppers, counts[2], 5, 7), (lowers, counts[1], 4, 3)]
+    {
+        visit_internal_tiles(
+            &g,
+            first,
+            count as usize,
+            log2dim,
+            child_log2,
+            |at, side, _, active| {
+                if active {
+                    content.add(at, side);
+                }
+                Ok(())
+            },
+        )
+        .map_err(err)?;
+    }
     for n in 0..counts[0] as usize {
         content.add(leaf_origin(&g, leaves + n * LEAF_SIZE).map_err(err)?, 8);
     }
@@ -370,8 +386,22 @@ fn densify(path: &Path, g: Bytes, name: String) -> Result<DenseVdb> {
         dense.fill_cube(tile.origin, 4096, tile.value);
     }
     // Tiles of the upper (32^3 children of 128^3) and lower (16^3 children of 8^3) nodes.
-    internal_tiles(&g, &mut dense, uppers, counts[2] as usize, 5, 7).map_err(err)?;
-    internal_tiles(&g, &mut dense, lowers, counts[1] as usize, 4, 3).map_err(err)?;
+    for (first, count, log2dim, child_log2) in
+        [(uppers, counts[2], 5, 7), (lowers, counts[1], 4, 3)]
+    {
+        visit_internal_tiles(
+            &g,
+            first,
+            count as usize,
+            log2dim,
+            child_log2,
+            |at, side, entry, _| {
+                dense.fill_cube(at, side, g.f32(entry)?);
+                Ok(())
+            },
+        )
+        .map_err(err)?;
+    }
     for n in 0..counts[0] as usize {
         let leaf = leaves + n * LEAF_SIZE;
         let origin = leaf_origin(&g, leaf).map_err(err)?;
@@ -495,52 +525,6 @@ fn visit_internal_tiles(
         }
     }
     Ok(())
-}
-
-/// Writes the tile values of internal nodes into `dense` (see [`visit_internal_tiles`]).
-fn internal_tiles(
-    g: &Bytes,
-    dense: &mut Dense,
-    first: usize,
-    count: usize,
-    log2dim: u32,
-    child_log2: u32,
-) -> std::result::Result<(), String> {
-    visit_internal_tiles(
-        g,
-        first,
-        count,
-        log2dim,
-        child_log2,
-        |at, side, entry, _| {
-            dense.fill_cube(at, side, g.f32(entry)?);
-            Ok(())
-        },
-    )
-}
-
-/// Adds the active tiles of internal nodes to `content` (see [`visit_internal_tiles`]).
-fn internal_active_tiles(
-    g: &Bytes,
-    content: &mut Extent,
-    first: usize,
-    count: usize,
-    log2dim: u32,
-    child_log2: u32,
-) -> std::result::Result<(), String> {
-    visit_internal_tiles(
-        g,
-        first,
-        count,
-        log2dim,
-        child_log2,
-        |at, side, _, active| {
-            if active {
-                content.add(at, side);
-            }
-            Ok(())
-        },
-    )
 }
 
 /// The origin of a root tile from its 64-bit key: per axis the coordinate's 32 bits shifted
