@@ -344,24 +344,15 @@ fn densify(path: &Path, g: Bytes, name: String) -> Result<DenseVdb> {
     for tile in root_tiles.iter().filter(|t| t.child == 0 && t.active) {
         content.add(tile.origin, 4096);
     }
-    for (first, count, log2dim, child_log2) in
-        [(uppers, counts[2], 5, 7), (lowers, counts[1], 4, 3)]
-    {
-        visit_internal_tiles(
-            &g,
-            first,
-            count as usize,
-            log2dim,
-            child_log2,
-            |at, side, _, active| {
-                if active {
-                    content.add(at, side);
-                }
-                Ok(())
-            },
-        )
-        .map_err(err)?;
-    }
+    // Upper nodes (32^3 children of 128^3) and lower nodes (16^3 children of 8^3).
+    let internal = [(uppers, counts[2], 5, 7), (lowers, counts[1], 4, 3)];
+    visit_internal_tiles(&g, &internal, |at, side, _, active| {
+        if active {
+            content.add(at, side);
+        }
+        Ok(())
+    })
+    .map_err(err)?;
     for n in 0..counts[0] as usize {
         content.add(leaf_origin(&g, leaves + n * LEAF_SIZE).map_err(err)?, 8);
     }
@@ -385,23 +376,11 @@ fn densify(path: &Path, g: Bytes, name: String) -> Result<DenseVdb> {
     for tile in root_tiles.iter().filter(|t| t.child == 0) {
         dense.fill_cube(tile.origin, 4096, tile.value);
     }
-    // Tiles of the upper (32^3 children of 128^3) and lower (16^3 children of 8^3) nodes.
-    for (first, count, log2dim, child_log2) in
-        [(uppers, counts[2], 5, 7), (lowers, counts[1], 4, 3)]
-    {
-        visit_internal_tiles(
-            &g,
-            first,
-            count as usize,
-            log2dim,
-            child_log2,
-            |at, side, entry, _| {
-                dense.fill_cube(at, side, g.f32(entry)?);
-                Ok(())
-            },
-        )
-        .map_err(err)?;
-    }
+    visit_internal_tiles(&g, &internal, |at, side, entry, _| {
+        dense.fill_cube(at, side, g.f32(entry)?);
+        Ok(())
+    })
+    .map_err(err)?;
     for n in 0..counts[0] as usize {
         let leaf = leaves + n * LEAF_SIZE;
         let origin = leaf_origin(&g, leaf).map_err(err)?;
@@ -488,14 +467,27 @@ const fn internal_node_size(log2dim: u32) -> usize {
 }
 
 /// Calls `visit(origin, side, entry_offset, active)` for each entry without a child of the
-/// `count` internal nodes of `log2dim` (children of `2^child_log2` voxels) at `first`.
+/// internal nodes of each level `(first, count, log2dim, child_log2)`: `count` nodes of
+/// `2^log2dim` children of `2^child_log2` voxels each, at `first`.
 fn visit_internal_tiles(
+    g: &Bytes,
+    levels: &[(usize, u32, u32, u32)],
+    mut visit: impl FnMut([i64; 3], i64, usize, bool) -> std::result::Result<(), String>,
+) -> std::result::Result<(), String> {
+    for &(first, count, log2dim, child_log2) in levels {
+        visit_level(g, first, count as usize, log2dim, child_log2, &mut visit)?;
+    }
+    Ok(())
+}
+
+/// [`visit_internal_tiles`] for one level.
+fn visit_level(
     g: &Bytes,
     first: usize,
     count: usize,
     log2dim: u32,
     child_log2: u32,
-    mut visit: impl FnMut([i64; 3], i64, usize, bool) -> std::result::Result<(), String>,
+    visit: &mut impl FnMut([i64; 3], i64, usize, bool) -> std::result::Result<(), String>,
 ) -> std::result::Result<(), String> {
     let entries = 1usize << (3 * log2dim);
     let mask_bytes = entries / 8;
