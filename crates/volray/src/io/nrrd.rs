@@ -93,8 +93,8 @@ fn read_nrrd_stream(path: &Path, reader: impl BufRead, len: Option<u64>) -> Resu
     let mut reader = reader;
     let header_text = read_header(path, &mut reader)?;
     let header = parse_header(path, &header_text)?;
-    checked_volume_bytes(path, header.dims.map(|n| n as u64), header.voxel_type)?;
-    let data_bytes = header.dims.iter().product::<usize>() as u64 * header.voxel_type.size() as u64;
+    let data_bytes =
+        checked_volume_bytes(path, header.dims.map(|n| n as u64), header.voxel_type)? as u64;
     let (data_path, mut data, data_len): (PathBuf, Box<dyn BufRead>, Option<u64>) =
         match &header.data_file {
             Some(file) => {
