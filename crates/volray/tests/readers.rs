@@ -196,3 +196,58 @@ fn readers_take_a_stream_as_well_as_a_path() {
         assert!(e.contains(name), "{name}: {e}");
     }
 }
+
+#[test]
+#[ignore = "needs ../shared"]
+fn metaimage_head_mr_equals_its_raw_file_read_alone() {
+    let d = shared_data();
+    let mhd = load_volume(&d.join("HeadMRVolume.mhd"), None).unwrap();
+    let raw_file = load_volume(
+        &d.join("HeadMRVolume.raw"),
+        raw([48, 62, 42], VoxelType::U8, Endian::Little),
+    )
+    .unwrap();
+    assert_eq!(mhd.data, raw_file.data);
+    assert_eq!(mhd.spacing, Some(Vec3::splat(4.0)));
+    // No Offset or TransformMatrix: ITK's default identity in LPS, which is x and y
+    // reversed in volray's RAS+ frame.
+    let placement = mhd.placement.unwrap();
+    assert_eq!(placement.origin, Vec3::ZERO);
+    assert_eq!(
+        placement.axes,
+        [Vec3::X * -4.0, Vec3::Y * -4.0, Vec3::Z * 4.0]
+    );
+    let (lo, hi) = mhd.data.value_range().unwrap();
+    assert_eq!((lo, hi), (0.0, 255.0));
+}
+
+#[test]
+#[ignore = "needs ../shared"]
+fn legacy_vtk_iron_protein_equals_its_bytes_after_the_header() {
+    let d = shared_data();
+    let vtk = load_volume(&d.join("ironProt.vtk"), None).unwrap();
+    // The data README: the 68^3 u8 voxels start at byte 209.
+    let bytes = std::fs::read(d.join("ironProt.vtk")).unwrap();
+    let independent = volray::io::raw::decode(
+        &bytes[209..209 + 68 * 68 * 68],
+        [68, 68, 68],
+        VoxelType::U8,
+        Endian::Big,
+    )
+    .unwrap();
+    assert_eq!(vtk.data, independent);
+    assert_eq!(vtk.spacing, Some(Vec3::ONE));
+    assert_eq!(vtk.placement.unwrap().origin, Vec3::ZERO);
+    assert_eq!(
+        vtk.details,
+        vec![("array".to_string(), "scalars".to_string())]
+    );
+    let zeros = (0..68 * 68 * 68)
+        .filter(|&i| independent.at(i % 68, (i / 68) % 68, i / (68 * 68)) == 0.0)
+        .count();
+    // The README: 66% zeros.
+    assert!(
+        (0.65..0.67).contains(&(zeros as f64 / 314_432.0)),
+        "{zeros}"
+    );
+}

@@ -9,6 +9,8 @@ pub mod colormap;
 pub mod image_out;
 pub mod memory;
 #[cfg(feature = "formats")]
+pub mod metaimage;
+#[cfg(feature = "formats")]
 pub mod nanovdb;
 #[cfg(feature = "formats")]
 pub mod nifti;
@@ -19,10 +21,14 @@ pub mod raw;
 pub mod scene_build;
 #[cfg(feature = "scene-files")]
 pub(crate) mod scene_file;
+#[cfg(feature = "formats")]
+pub(crate) mod stream;
 pub(crate) mod text;
 pub mod volume_file;
+#[cfg(feature = "formats")]
+pub mod vtk_legacy;
 
 pub use atomic::write_atomically;
 #[cfg(feature = "scene-files")]
 pub use scene_build::{load_scene, scene_from_text};
-pub use volume_file::{LoadedVolume, RawLayout, load_volume};
+pub use volume_file::{LoadedVolume, RawLayout, ReadOptions, load_volume, read_volume};

@@ -94,11 +94,7 @@ pub fn read_nifti_from(path: &Path, reader: impl BufRead) -> Result<LoadedVolume
         } else {
             data
         };
-    Ok(LoadedVolume {
-        data,
-        spacing,
-        placement: placement(&header),
-    })
+    Ok(LoadedVolume::placed(data, spacing, placement(&header)))
 }
 
 /// The index-to-world map of the header: the sform when `sform_code` is set, else the qform

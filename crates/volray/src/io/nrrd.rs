@@ -8,11 +8,12 @@
 //! pairs are accepted and ignored.
 
 use super::memory::checked_volume_bytes;
-use super::raw::{Endian, read_voxels};
+use super::raw::Endian;
+use super::stream::{Compression, open_regular_file, read_ascii_values, read_payload, skip};
 use super::volume_file::{FilePlacement, LoadedVolume};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
-use crate::volume::{Grid, VoxelData, VoxelType};
+use crate::volume::{VoxelData, VoxelType};
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 
@@ -62,7 +63,7 @@ pub(crate) enum Encoding {
 /// Reads a `.nrrd` or `.nhdr` file: voxels, spacing and placement. The data is streamed (raw
 /// and gzip) into the voxel array, so memory peaks near the voxels' size, not a multiple of it.
 pub fn read_nrrd(path: &Path) -> Result<LoadedVolume> {
-    let (file, len) = open_data_file(path)?;
+    let (file, len) = open_regular_file(path)?;
     read_nrrd_stream(path, BufReader::new(file), Some(len))
 }
 
@@ -98,7 +99,7 @@ fn read_nrrd_stream(path: &Path, reader: impl BufRead, len: Option<u64>) -> Resu
     let (data_path, mut data, data_len): (PathBuf, Box<dyn BufRead>, Option<u64>) =
         match &header.data_file {
             Some(file) => {
-                let (opened, len) = open_data_file(file)?;
+                let (opened, len) = open_regular_file(file)?;
                 (file.clone(), Box::new(BufReader::new(opened)), Some(len))
             }
             None => (path.to_path_buf(), Box::new(reader), len),
@@ -135,31 +136,28 @@ fn read_nrrd_stream(path: &Path, reader: impl BufRead, len: Option<u64>) -> Resu
     skip(&data_path, &mut data, header.line_skip, byte_skip)?;
     let endian = header.endian.unwrap_or(Endian::Little);
     let voxels = match header.encoding {
-        Encoding::Raw => read_voxels(
-            &data_path,
-            &mut data,
-            header.dims,
-            header.voxel_type,
-            endian,
-        )?,
-        Encoding::Gzip => {
-            let mut gz = flate2::bufread::GzDecoder::new(data);
-            read_voxels(&data_path, &mut gz, header.dims, header.voxel_type, endian).map_err(
-                |e| match e {
-                    Error::Io { source, .. } => {
-                        Error::data(&data_path, format!("gzip data is corrupt: {source}"))
-                    }
-                    other => other,
-                },
+        Encoding::Raw | Encoding::Gzip => {
+            let compression = if header.encoding == Encoding::Gzip {
+                Compression::Gzip
+            } else {
+                Compression::None
+            };
+            read_payload(
+                &data_path,
+                &mut data,
+                compression,
+                header.dims,
+                header.voxel_type,
+                endian,
             )?
         }
-        Encoding::Ascii => ascii(&data_path, header.dims, &mut data)?,
+        Encoding::Ascii => read_ascii_values(&data_path, header.dims, &mut data)?,
     };
-    Ok(LoadedVolume {
-        data: voxels,
-        spacing: header.spacing,
-        placement: header.placement,
-    })
+    Ok(LoadedVolume::placed(
+        voxels,
+        header.spacing,
+        header.placement,
+    ))
 }
 
 /// Longest header accepted: a binary file mistaken for NRRD fails fast instead of being read
@@ -414,123 +412,6 @@ fn space_to_ras(space: &str) -> Option<Vec3> {
     })
 }
 
-/// Opens a NRRD file or its detached data file and returns it with its length. Only regular
-/// files: the length bounds every skip and read, where a pipe or a device (`/dev/zero`) would
-/// never end (streams go through [`read_nrrd_from`]).
-fn open_data_file(file: &Path) -> Result<(std::fs::File, u64)> {
-    let opened = std::fs::File::open(file).map_err(|e| Error::io(file, e))?;
-    let meta = opened.metadata().map_err(|e| Error::io(file, e))?;
-    if !meta.is_file() {
-        return Err(Error::data(
-            file,
-            "not a regular file (a folder, pipe or device)",
-        ));
-    }
-    Ok((opened, meta.len()))
-}
-
-/// Longest line `line skip` passes over: the skipped lines are a header of another program,
-/// and data without newlines must fail rather than be read to its end as one line.
-const MAX_SKIPPED_LINE: u64 = 1 << 20;
-
-fn skip(path: &Path, data: &mut dyn BufRead, lines: usize, bytes: u64) -> Result<()> {
-    let mut sink = Vec::new();
-    for line in 0..lines {
-        sink.clear();
-        let n = data
-            .take(MAX_SKIPPED_LINE)
-            .read_until(b'\n', &mut sink)
-            .map_err(|e| Error::io(path, e))?;
-        if n == 0 {
-            return Err(Error::data(path, "line skip runs past the end of the data"));
-        }
-        if !sink.ends_with(b"\n") && n as u64 == MAX_SKIPPED_LINE {
-            return Err(Error::data(
-                path,
-                format!("line skip: line {} is longer than 1 MiB", line + 1),
-            ));
-        }
-    }
-    let skipped = std::io::copy(&mut data.take(bytes), &mut std::io::sink())
-        .map_err(|e| Error::io(path, e))?;
-    if skipped < bytes {
-        return Err(Error::data(path, "byte skip runs past the end of the data"));
-    }
-    Ok(())
-}
-
-/// Longest number accepted in ascii data; longer runs of non-space bytes are not numbers.
-const MAX_ASCII_TOKEN: usize = 64;
-
-/// Reads `dims` whitespace-separated numbers from `data`, stopping after the last one needed.
-/// Values are kept as f32: ascii data holds no more precision than that in practice. Errors
-/// give the byte offset from the start of the data.
-fn ascii(path: &Path, dims: [usize; 3], data: &mut dyn BufRead) -> Result<VoxelData> {
-    let count = dims.iter().product::<usize>();
-    let mut values: Vec<f32> = Vec::new();
-    let mut token = Vec::with_capacity(MAX_ASCII_TOKEN);
-    let mut offset = 0u64;
-    let mut end = false;
-    while values.len() < count && !end {
-        let buf = data.fill_buf().map_err(|e| Error::io(path, e))?;
-        end = buf.is_empty();
-        let mut used = 0;
-        for &b in buf {
-            used += 1;
-            if !b.is_ascii_whitespace() {
-                if token.len() == MAX_ASCII_TOKEN {
-                    return Err(Error::data(
-                        path,
-                        format!(
-                            "ascii data: bytes {} on are not a number (longer than {MAX_ASCII_TOKEN})",
-                            offset + used as u64 - 1 - token.len() as u64
-                        ),
-                    ));
-                }
-                token.push(b);
-                continue;
-            }
-            if !token.is_empty() {
-                let at = offset + used as u64 - 1 - token.len() as u64;
-                values.push(parse_ascii_value(path, &token, at)?);
-                token.clear();
-                if values.len() == count {
-                    break;
-                }
-            }
-        }
-        offset += used as u64;
-        data.consume(used);
-        if end && !token.is_empty() {
-            let at = offset - token.len() as u64;
-            values.push(parse_ascii_value(path, &token, at)?);
-        }
-    }
-    if values.len() < count {
-        return Err(Error::data(
-            path,
-            format!("truncated: {} values, sizes need {count}", values.len()),
-        ));
-    }
-    Ok(VoxelData::F32(Grid::new(dims, values)?))
-}
-
-fn parse_ascii_value(path: &Path, token: &[u8], at: u64) -> Result<f32> {
-    std::str::from_utf8(token)
-        .ok()
-        .and_then(|t| t.parse::<f64>().ok())
-        .map(|v| v as f32)
-        .ok_or_else(|| {
-            Error::data(
-                path,
-                format!(
-                    "ascii data: `{}` at byte {at} is not a number",
-                    String::from_utf8_lossy(token)
-                ),
-            )
-        })
-}
-
 /// Writes `data` as an attached raw little-endian NRRD file (atomically), with `spacing`.
 pub fn write_nrrd(path: &Path, data: &VoxelData, spacing: Vec3) -> Result<()> {
     use crate::with_grid;
@@ -564,6 +445,7 @@ pub fn write_nrrd(path: &Path, data: &VoxelData, spacing: Vec3) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::volume::Grid;
 
     fn write(name: &str, bytes: &[u8]) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("volray-nrrd-{}", std::process::id()));

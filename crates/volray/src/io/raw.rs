@@ -53,7 +53,7 @@ const CHUNK: usize = 1 << 20;
 /// claims more voxels than its stream holds ends at the stream's end, not in the allocator.
 pub fn read_voxels(
     path: &Path,
-    reader: &mut impl Read,
+    reader: &mut (impl Read + ?Sized),
     dims: [usize; 3],
     voxel_type: VoxelType,
     endian: Endian,

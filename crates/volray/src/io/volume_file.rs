@@ -1,12 +1,16 @@
 //! Picking the reader for a volume file.
 
 #[cfg(feature = "formats")]
+use super::metaimage::read_metaimage;
+#[cfg(feature = "formats")]
 use super::nanovdb::read_nanovdb;
 #[cfg(feature = "formats")]
 use super::nifti::read_nifti;
 #[cfg(feature = "formats")]
 use super::nrrd::read_nrrd;
 use super::raw::{Endian, read_raw};
+#[cfg(feature = "formats")]
+use super::vtk_legacy::read_vtk_legacy;
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::volume::{Lattice, VoxelData, VoxelType};
@@ -40,6 +44,25 @@ pub struct RawLayout {
     pub offset: u64,
 }
 
+/// What to read from a volume file beyond what its header says.
+///
+/// ```
+/// use volray::io::volume_file::{ReadOptions, read_volume};
+///
+/// let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/data/hydrogen.nrrd");
+/// // `array` names a VTK file's point array; a NRRD file has one value a voxel.
+/// let options = ReadOptions { array: Some("density".into()), ..ReadOptions::default() };
+/// let e = read_volume(std::path::Path::new(path), &options).unwrap_err();
+/// assert!(e.to_string().contains("`array` applies to VTK files"), "{e}");
+/// ```
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ReadOptions {
+    /// The layout of a headerless raw file (required for one, refused for others).
+    pub raw: Option<RawLayout>,
+    /// The point array of a VTK file (`.vtk`, `.vti`); the first one when `None`.
+    pub array: Option<String>,
+}
+
 /// A volume read from a file.
 ///
 /// ```
@@ -62,16 +85,34 @@ pub struct LoadedVolume {
     pub spacing: Option<Vec3>,
     /// Where the header places the lattice in the world, when it says (see [`FilePlacement`]).
     pub placement: Option<FilePlacement>,
+    /// What else the file says, as (label, text) pairs for a listing such as `volray info`:
+    /// a DICOM series' UID, modality and slice count, the VTK array read.
+    pub details: Vec<(String, String)>,
+    /// What the reader noticed in the file and worked around, for the user to know: uneven
+    /// slice gaps, a gantry tilt, other series left out.
+    pub warnings: Vec<String>,
 }
 
 impl LoadedVolume {
     /// The voxels with neither spacing nor placement.
     #[must_use]
     pub fn bare(data: VoxelData) -> Self {
+        LoadedVolume::placed(data, None, None)
+    }
+
+    /// The voxels with the spacing and placement a header gives.
+    #[must_use]
+    pub fn placed(
+        data: VoxelData,
+        spacing: Option<Vec3>,
+        placement: Option<FilePlacement>,
+    ) -> Self {
         LoadedVolume {
             data,
-            spacing: None,
-            placement: None,
+            spacing,
+            placement,
+            details: Vec::new(),
+            warnings: Vec::new(),
         }
     }
 
@@ -137,6 +178,10 @@ pub enum VolumeFormat {
     Nifti,
     /// `.nvdb` (NanoVDB, codec NONE or ZIP), densified
     NanoVdb,
+    /// `.mha`, `.mhd` (MetaImage)
+    MetaImage,
+    /// `.vtk` (legacy VTK, STRUCTURED_POINTS)
+    VtkLegacy,
     /// anything else: headerless voxels described by a [`RawLayout`]
     Raw,
 }
@@ -155,6 +200,10 @@ impl VolumeFormat {
             VolumeFormat::Nifti
         } else if name.ends_with(".nvdb") {
             VolumeFormat::NanoVdb
+        } else if name.ends_with(".mha") || name.ends_with(".mhd") {
+            VolumeFormat::MetaImage
+        } else if name.ends_with(".vtk") {
+            VolumeFormat::VtkLegacy
         } else {
             VolumeFormat::Raw
         }
@@ -162,8 +211,9 @@ impl VolumeFormat {
 }
 
 /// What volray reads, for the errors on other files.
-const READS: &str = "volray reads raw voxels, NRRD (.nrrd, .nhdr), NIfTI-1 (.nii, .nii.gz) and \
-                     NanoVDB (.nvdb)";
+const READS: &str = "volray reads raw voxels, NRRD (.nrrd, .nhdr), NIfTI-1 (.nii, .nii.gz), \
+                     MetaImage (.mha, .mhd), legacy VTK \
+                     (.vtk) and NanoVDB (.nvdb)";
 
 /// The format of a file volray does not read, told by its name or first bytes (DICOM's
 /// `DICM` at byte 128, VTK's and MetaImage's text headers, OpenVDB's magic number).
@@ -176,11 +226,11 @@ fn foreign_format(path: &Path) -> Option<&'static str> {
     if head.get(128..132) == Some(b"DICM") || name.ends_with(".dcm") {
         Some("a DICOM file (a DICOM series is a folder of them)")
     } else if starts(b"# vtk DataFile") {
-        Some("a legacy VTK file")
+        Some("a legacy VTK file (name it .vtk)")
     } else if head.windows(8).any(|w| w == b"<VTKFile") || name.ends_with(".vti") {
         Some("a VTK XML file")
-    } else if name.ends_with(".mhd") || name.ends_with(".mha") || starts(b"ObjectType") {
-        Some("a MetaImage file")
+    } else if starts(b"ObjectType") || starts(b"NDims") {
+        Some("a MetaImage file (name it .mha or .mhd)")
     } else if starts(&[0x20, 0x42, 0x44, 0x56]) || name.ends_with(".vdb") {
         Some("an OpenVDB file (convert it to NanoVDB, .nvdb, with nanovdb_convert)")
     } else {
@@ -200,6 +250,25 @@ fn holds_dicom(folder: &Path) -> bool {
 
 /// Reads the volume at `path`. A raw file needs `raw`; a file with a header must not get one.
 pub fn load_volume(path: &Path, raw: Option<RawLayout>) -> Result<LoadedVolume> {
+    read_volume(
+        path,
+        &ReadOptions {
+            raw,
+            ..ReadOptions::default()
+        },
+    )
+}
+
+/// Reads the volume at `path` as `options` say, choosing the reader by the file's name.
+pub fn read_volume(path: &Path, options: &ReadOptions) -> Result<LoadedVolume> {
+    let format = VolumeFormat::of(path);
+    if options.array.is_some() && !matches!(format, VolumeFormat::VtkLegacy) {
+        return Err(Error::data(
+            path,
+            "`array` applies to VTK files (.vtk, .vti) only",
+        ));
+    }
+    let raw = options.raw;
     if path.is_dir() {
         let what = if holds_dicom(path) {
             "is a folder of DICOM files (a series), not a volume file"
@@ -208,7 +277,7 @@ pub fn load_volume(path: &Path, raw: Option<RawLayout>) -> Result<LoadedVolume> 
         };
         return Err(Error::data(path, format!("{what}; {READS}")));
     }
-    let loaded = match (VolumeFormat::of(path), raw) {
+    let loaded = match (format, raw) {
         (VolumeFormat::Raw, Some(l)) => LoadedVolume::bare(
             read_raw(path, l.dims, l.voxel_type, l.endian, l.offset).map_err(in_file(path))?,
         ),
@@ -218,7 +287,7 @@ pub fn load_volume(path: &Path, raw: Option<RawLayout>) -> Result<LoadedVolume> 
             }
             return Err(Error::data(
                 path,
-                "a raw file (not .nrrd, .nhdr, .nii, .nii.gz, .nvdb) needs its dims and voxel \
+                "a raw file (not .nrrd, .nhdr, .nii, .nii.gz, .mha, .mhd, .vtk, .nvdb) needs its dims and voxel \
                  type (scene keys `dims` and `type`; `volray info --dims NX,NY,NZ --type T`)",
             ));
         }
@@ -233,17 +302,20 @@ pub fn load_volume(path: &Path, raw: Option<RawLayout>) -> Result<LoadedVolume> 
         #[cfg(feature = "formats")]
         (VolumeFormat::Nifti, None) => read_nifti(path).map_err(in_file(path))?,
         #[cfg(feature = "formats")]
+        (VolumeFormat::MetaImage, None) => read_metaimage(path).map_err(in_file(path))?,
+        #[cfg(feature = "formats")]
+        (VolumeFormat::VtkLegacy, None) => {
+            read_vtk_legacy(path, options.array.as_deref()).map_err(in_file(path))?
+        }
+        #[cfg(feature = "formats")]
         (VolumeFormat::NanoVdb, None) => {
             let vdb = read_nanovdb(path).map_err(in_file(path))?;
             let s = vdb.voxel_size;
-            LoadedVolume {
-                data: vdb.data,
-                spacing: Some(s),
-                placement: Some(FilePlacement {
-                    origin: vdb.origin,
-                    axes: [Vec3::X * s.x, Vec3::Y * s.y, Vec3::Z * s.z],
-                }),
-            }
+            let placement = FilePlacement {
+                origin: vdb.origin,
+                axes: [Vec3::X * s.x, Vec3::Y * s.y, Vec3::Z * s.z],
+            };
+            LoadedVolume::placed(vdb.data, Some(s), Some(placement))
         }
         #[cfg(not(feature = "formats"))]
         (_, None) => {

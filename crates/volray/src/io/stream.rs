@@ -1,0 +1,272 @@
+//! The plumbing every header-and-data reader shares: regular files with their length, header
+//! lines read with a bound, skips that stop at the end of the data, compressed payloads and
+//! ascii voxel values streamed into the voxel array.
+
+use super::raw::{Endian, read_voxels};
+use crate::error::{Error, Result};
+use crate::volume::{Grid, VoxelData, VoxelType};
+use std::io::{BufRead, Read};
+use std::path::Path;
+
+/// Opens `file` and returns it with its length. Only regular files: the length bounds every
+/// skip and read, where a pipe or a device (`/dev/zero`) would never end.
+pub(crate) fn open_regular_file(file: &Path) -> Result<(std::fs::File, u64)> {
+    let opened = std::fs::File::open(file).map_err(|e| Error::io(file, e))?;
+    let meta = opened.metadata().map_err(|e| Error::io(file, e))?;
+    if !meta.is_file() {
+        return Err(Error::data(
+            file,
+            "not a regular file (a folder, pipe or device)",
+        ));
+    }
+    Ok((opened, meta.len()))
+}
+
+/// Reads one line (its `\n` included, if any) into `line`, refusing a line longer than `max`
+/// bytes before it is read whole: data without newlines must not be read to its end as one
+/// line. Returns the bytes read, 0 at the end of the stream.
+pub(crate) fn read_line_bounded(
+    path: &Path,
+    reader: &mut dyn BufRead,
+    line: &mut Vec<u8>,
+    max: usize,
+    what: &str,
+) -> Result<usize> {
+    line.clear();
+    let n = reader
+        .take(max as u64 + 1)
+        .read_until(b'\n', line)
+        .map_err(|e| Error::io(path, e))?;
+    if n > max && !(n == max + 1 && line.ends_with(b"\n")) {
+        return Err(Error::data(
+            path,
+            format!("{what} is longer than {}", size_name(max)),
+        ));
+    }
+    Ok(n)
+}
+
+/// `1 MiB`, `64 KiB` or `100 bytes`.
+fn size_name(bytes: usize) -> String {
+    if bytes >= 1 << 20 && bytes.is_multiple_of(1 << 20) {
+        format!("{} MiB", bytes >> 20)
+    } else if bytes >= 1 << 10 && bytes.is_multiple_of(1 << 10) {
+        format!("{} KiB", bytes >> 10)
+    } else {
+        format!("{bytes} bytes")
+    }
+}
+
+/// Longest line a line skip passes over: the skipped lines are a header of another program,
+/// and data without newlines must fail rather than be read to its end as one line.
+const MAX_SKIPPED_LINE: usize = 1 << 20;
+
+/// Passes over `lines` lines, then `bytes` bytes of `data`; running out of data first is an
+/// error.
+pub(crate) fn skip(path: &Path, data: &mut dyn BufRead, lines: usize, bytes: u64) -> Result<()> {
+    let mut sink = Vec::new();
+    for line in 0..lines {
+        let what = format!("line skip: line {}", line + 1);
+        if read_line_bounded(path, data, &mut sink, MAX_SKIPPED_LINE, &what)? == 0 {
+            return Err(Error::data(path, "line skip runs past the end of the data"));
+        }
+    }
+    let skipped = std::io::copy(&mut data.take(bytes), &mut std::io::sink())
+        .map_err(|e| Error::io(path, e))?;
+    if skipped < bytes {
+        return Err(Error::data(path, "byte skip runs past the end of the data"));
+    }
+    Ok(())
+}
+
+/// How a binary payload is compressed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Compression {
+    /// Stored as is.
+    None,
+    /// A gzip stream (RFC 1952).
+    Gzip,
+    /// A zlib stream (RFC 1950).
+    Zlib,
+    /// zlib or gzip, told by the first bytes (MetaImage writers use both).
+    Detect,
+}
+
+/// Reads `dims` voxels from `data`, decompressed as `compression` says. A decompressor's error
+/// is the file's: "compressed data is corrupt", with the decoder's reason.
+pub(crate) fn read_payload(
+    path: &Path,
+    data: &mut dyn BufRead,
+    compression: Compression,
+    dims: [usize; 3],
+    voxel_type: VoxelType,
+    endian: Endian,
+) -> Result<VoxelData> {
+    let compression = match compression {
+        Compression::Detect => {
+            let head = data.fill_buf().map_err(|e| Error::io(path, e))?;
+            if head.starts_with(&[0x1f, 0x8b]) {
+                Compression::Gzip
+            } else {
+                Compression::Zlib
+            }
+        }
+        other => other,
+    };
+    let corrupt = |e: Error| match e {
+        Error::Io { source, .. } => {
+            Error::data(path, format!("compressed data is corrupt: {source}"))
+        }
+        other => other,
+    };
+    match compression {
+        Compression::None => read_voxels(path, data, dims, voxel_type, endian),
+        Compression::Gzip => read_voxels(
+            path,
+            &mut flate2::bufread::GzDecoder::new(data),
+            dims,
+            voxel_type,
+            endian,
+        )
+        .map_err(corrupt),
+        Compression::Zlib | Compression::Detect => read_voxels(
+            path,
+            &mut flate2::bufread::ZlibDecoder::new(data),
+            dims,
+            voxel_type,
+            endian,
+        )
+        .map_err(corrupt),
+    }
+}
+
+/// Longest number accepted in ascii data; longer runs of non-space bytes are not numbers.
+const MAX_ASCII_TOKEN: usize = 64;
+
+/// Reads `dims` whitespace-separated numbers from `data`, stopping after the last one needed.
+/// Values are kept as f32: ascii data holds no more precision than that in practice. Errors
+/// give the byte offset from the start of the data.
+pub(crate) fn read_ascii_values(
+    path: &Path,
+    dims: [usize; 3],
+    data: &mut dyn BufRead,
+) -> Result<VoxelData> {
+    let count = dims.iter().product::<usize>();
+    let mut values: Vec<f32> = Vec::new();
+    let mut token = Vec::with_capacity(MAX_ASCII_TOKEN);
+    let mut offset = 0u64;
+    let mut end = false;
+    while values.len() < count && !end {
+        let buf = data.fill_buf().map_err(|e| Error::io(path, e))?;
+        end = buf.is_empty();
+        let mut used = 0;
+        for &b in buf {
+            used += 1;
+            if !b.is_ascii_whitespace() {
+                if token.len() == MAX_ASCII_TOKEN {
+                    return Err(Error::data(
+                        path,
+                        format!(
+                            "ascii data: bytes {} on are not a number (longer than {MAX_ASCII_TOKEN})",
+                            offset + used as u64 - 1 - token.len() as u64
+                        ),
+                    ));
+                }
+                token.push(b);
+                continue;
+            }
+            if !token.is_empty() {
+                let at = offset + used as u64 - 1 - token.len() as u64;
+                values.push(parse_ascii_value(path, &token, at)?);
+                token.clear();
+                if values.len() == count {
+                    break;
+                }
+            }
+        }
+        offset += used as u64;
+        data.consume(used);
+        if end && !token.is_empty() {
+            let at = offset - token.len() as u64;
+            values.push(parse_ascii_value(path, &token, at)?);
+        }
+    }
+    if values.len() < count {
+        return Err(Error::data(
+            path,
+            format!("truncated: {} values, the dims need {count}", values.len()),
+        ));
+    }
+    Ok(VoxelData::F32(Grid::new(dims, values)?))
+}
+
+fn parse_ascii_value(path: &Path, token: &[u8], at: u64) -> Result<f32> {
+    std::str::from_utf8(token)
+        .ok()
+        .and_then(|t| t.parse::<f64>().ok())
+        .map(|v| v as f32)
+        .ok_or_else(|| {
+            Error::data(
+                path,
+                format!(
+                    "ascii data: `{}` at byte {at} is not a number",
+                    String::from_utf8_lossy(token)
+                ),
+            )
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_line_at_the_bound_passes_and_one_past_it_fails() {
+        let p = Path::new("h");
+        let mut line = Vec::new();
+        let n = read_line_bounded(p, &mut &b"abcd\nrest"[..], &mut line, 4, "a line").unwrap();
+        assert_eq!((n, &line[..]), (5, &b"abcd\n"[..]));
+        let e = read_line_bounded(p, &mut &b"abcde\n"[..], &mut line, 4, "a header line")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("a header line is longer than 4 bytes"), "{e}");
+        let n = read_line_bounded(p, &mut &b"abc"[..], &mut line, 4, "a line").unwrap();
+        assert_eq!(n, 3);
+    }
+
+    #[test]
+    fn zlib_and_gzip_payloads_are_told_apart() {
+        use std::io::Write;
+        let voxels: Vec<u8> = (0..8).collect();
+        let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::fast());
+        z.write_all(&voxels).unwrap();
+        let z = z.finish().unwrap();
+        let mut g = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        g.write_all(&voxels).unwrap();
+        let g = g.finish().unwrap();
+        let p = Path::new("c");
+        for bytes in [&z, &g] {
+            let d = read_payload(
+                p,
+                &mut &bytes[..],
+                Compression::Detect,
+                [2, 2, 2],
+                VoxelType::U8,
+                Endian::Little,
+            )
+            .unwrap();
+            assert_eq!(d.at(1, 1, 1), 7.0);
+        }
+        let e = read_payload(
+            p,
+            &mut &z[..z.len() / 2],
+            Compression::Zlib,
+            [2, 2, 2],
+            VoxelType::U8,
+            Endian::Little,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("truncated") || e.contains("corrupt"), "{e}");
+    }
+}
