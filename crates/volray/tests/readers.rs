@@ -251,3 +251,33 @@ fn legacy_vtk_iron_protein_equals_its_bytes_after_the_header() {
         "{zeros}"
     );
 }
+
+#[test]
+#[ignore = "needs ../shared"]
+fn vti_hydrogen_equals_the_raw_floats_vtk_decoded() {
+    let d = shared_data();
+    let vti = load_volume(&d.join("hydrogen.vti"), None).unwrap();
+    let raw_file = load_volume(
+        &d.join("hydrogen_64x64x64_float32_le.raw"),
+        raw([64, 64, 64], VoxelType::F32, Endian::Little),
+    )
+    .unwrap();
+    assert_eq!(vti.data, raw_file.data);
+    assert_eq!(vti.spacing, Some(Vec3::ONE));
+    let placement = vti.placement.unwrap();
+    assert_eq!(placement.origin, Vec3::ZERO);
+    assert_eq!(placement.axes, [Vec3::X, Vec3::Y, Vec3::Z]);
+    assert_eq!(
+        vti.details,
+        vec![("array".to_string(), "probability_density".to_string())]
+    );
+    let by_name = volray::io::read_volume(
+        &d.join("hydrogen.vti"),
+        &volray::io::ReadOptions {
+            array: Some("probability_density".into()),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(by_name.data, raw_file.data);
+}

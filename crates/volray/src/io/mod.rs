@@ -26,6 +26,8 @@ pub(crate) mod stream;
 pub(crate) mod text;
 pub mod volume_file;
 #[cfg(feature = "formats")]
+pub mod vti;
+#[cfg(feature = "formats")]
 pub mod vtk_legacy;
 
 pub use atomic::write_atomically;

@@ -10,6 +10,8 @@ use super::nifti::read_nifti;
 use super::nrrd::read_nrrd;
 use super::raw::{Endian, read_raw};
 #[cfg(feature = "formats")]
+use super::vti::read_vti;
+#[cfg(feature = "formats")]
 use super::vtk_legacy::read_vtk_legacy;
 use crate::error::{Error, Result};
 use crate::math::Vec3;
@@ -182,6 +184,8 @@ pub enum VolumeFormat {
     MetaImage,
     /// `.vtk` (legacy VTK, STRUCTURED_POINTS)
     VtkLegacy,
+    /// `.vti` (VTK XML ImageData)
+    Vti,
     /// anything else: headerless voxels described by a [`RawLayout`]
     Raw,
 }
@@ -204,6 +208,8 @@ impl VolumeFormat {
             VolumeFormat::MetaImage
         } else if name.ends_with(".vtk") {
             VolumeFormat::VtkLegacy
+        } else if name.ends_with(".vti") {
+            VolumeFormat::Vti
         } else {
             VolumeFormat::Raw
         }
@@ -212,8 +218,8 @@ impl VolumeFormat {
 
 /// What volray reads, for the errors on other files.
 const READS: &str = "volray reads raw voxels, NRRD (.nrrd, .nhdr), NIfTI-1 (.nii, .nii.gz), \
-                     MetaImage (.mha, .mhd), legacy VTK \
-                     (.vtk) and NanoVDB (.nvdb)";
+                     MetaImage (.mha, .mhd), VTK ImageData \
+                     (.vti, legacy .vtk) and NanoVDB (.nvdb)";
 
 /// The format of a file volray does not read, told by its name or first bytes (DICOM's
 /// `DICM` at byte 128, VTK's and MetaImage's text headers, OpenVDB's magic number).
@@ -227,8 +233,8 @@ fn foreign_format(path: &Path) -> Option<&'static str> {
         Some("a DICOM file (a DICOM series is a folder of them)")
     } else if starts(b"# vtk DataFile") {
         Some("a legacy VTK file (name it .vtk)")
-    } else if head.windows(8).any(|w| w == b"<VTKFile") || name.ends_with(".vti") {
-        Some("a VTK XML file")
+    } else if head.windows(8).any(|w| w == b"<VTKFile") {
+        Some("a VTK XML file (volray reads ImageData named .vti)")
     } else if starts(b"ObjectType") || starts(b"NDims") {
         Some("a MetaImage file (name it .mha or .mhd)")
     } else if starts(&[0x20, 0x42, 0x44, 0x56]) || name.ends_with(".vdb") {
@@ -262,7 +268,7 @@ pub fn load_volume(path: &Path, raw: Option<RawLayout>) -> Result<LoadedVolume> 
 /// Reads the volume at `path` as `options` say, choosing the reader by the file's name.
 pub fn read_volume(path: &Path, options: &ReadOptions) -> Result<LoadedVolume> {
     let format = VolumeFormat::of(path);
-    if options.array.is_some() && !matches!(format, VolumeFormat::VtkLegacy) {
+    if options.array.is_some() && !matches!(format, VolumeFormat::VtkLegacy | VolumeFormat::Vti) {
         return Err(Error::data(
             path,
             "`array` applies to VTK files (.vtk, .vti) only",
@@ -287,7 +293,7 @@ pub fn read_volume(path: &Path, options: &ReadOptions) -> Result<LoadedVolume> {
             }
             return Err(Error::data(
                 path,
-                "a raw file (not .nrrd, .nhdr, .nii, .nii.gz, .mha, .mhd, .vtk, .nvdb) needs its dims and voxel \
+                "a raw file (not .nrrd, .nhdr, .nii, .nii.gz, .mha, .mhd, .vti, .vtk, .nvdb) needs its dims and voxel \
                  type (scene keys `dims` and `type`; `volray info --dims NX,NY,NZ --type T`)",
             ));
         }
@@ -306,6 +312,10 @@ pub fn read_volume(path: &Path, options: &ReadOptions) -> Result<LoadedVolume> {
         #[cfg(feature = "formats")]
         (VolumeFormat::VtkLegacy, None) => {
             read_vtk_legacy(path, options.array.as_deref()).map_err(in_file(path))?
+        }
+        #[cfg(feature = "formats")]
+        (VolumeFormat::Vti, None) => {
+            read_vti(path, options.array.as_deref()).map_err(in_file(path))?
         }
         #[cfg(feature = "formats")]
         (VolumeFormat::NanoVdb, None) => {
