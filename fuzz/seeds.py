@@ -76,6 +76,37 @@ def nanovdb(bbox, tiles, codec=0):
 put("nanovdb", "root-tile", nanovdb([0, 0, 0, 3, 4, 5], [(0, 1, 2.0)]))
 put("nanovdb", "two-tiles-zip", nanovdb([0, 0, 0, 7, 3, 3], [(0, 1, 2.0), (1, 0, 5.0)], codec=1))
 
+mha = "ObjectType = Image\nNDims = 3\nDimSize = 2 2 2\nElementSpacing = 1 1 2\n"
+put("metaimage", "local-u8", (mha + "ElementType = MET_UCHAR\nOffset = 1 2 3\n"
+    "TransformMatrix = 0 1 0 -1 0 0 0 0 1\nElementDataFile = LOCAL\n").encode() + bytes(range(8)))
+put("metaimage", "zlib-i16-msb", (mha + "ElementType = MET_SHORT\nBinaryDataByteOrderMSB = True\n"
+    "CompressedData = True\nElementDataFile = LOCAL\n").encode()
+    + __import__("zlib").compress(struct.pack(">8h", *range(8))))
+put("metaimage", "ascii-f32", mha + "ElementType = MET_FLOAT\nBinaryData = False\nElementDataFile = LOCAL\n1 2 3 4 5 6 7 8\n")
+
+vtk = "# vtk DataFile Version 3.0\nseed\n{enc}\nDATASET STRUCTURED_POINTS\nDIMENSIONS 2 2 2\nSPACING 1 1 2\nORIGIN 0 0 1\n"
+put("vtk_legacy", "binary-two-arrays", (vtk.format(enc="BINARY") + "POINT_DATA 8\nSCALARS a unsigned_char\nLOOKUP_TABLE default\n").encode()
+    + bytes(range(8)) + b"\nSCALARS b short 1\nLOOKUP_TABLE default\n" + struct.pack(">8h", *range(8)) + b"\n")
+put("vtk_legacy", "ascii-field", vtk.format(enc="ASCII") + "CELL_DATA 1\nSCALARS c float\nLOOKUP_TABLE default\n5\n"
+    "POINT_DATA 8\nVECTORS v float\n" + "0 " * 24 + "\nFIELD f 1\nd 1 8 double\n1 2 3 4 5 6 7 8\n")
+
+def b64(b):
+    return __import__("base64").b64encode(b).decode()
+
+vti = ('<?xml version="1.0"?>\n<VTKFile type="ImageData" version="1.0" byte_order="LittleEndian" {attrs}>\n'
+       '<ImageData WholeExtent="0 1 0 1 0 1" Origin="0 0 0" Spacing="1 1 1" Direction="1 0 0 0 1 0 0 0 1">\n'
+       '<Piece Extent="0 1 0 1 0 1"><PointData Scalars="d">\n{array}</PointData><CellData/></Piece></ImageData>\n{appended}</VTKFile>\n')
+floats = struct.pack("<8f", *range(8))
+z = __import__("zlib").compress(floats)
+put("vti", "ascii", vti.format(attrs="", array='<DataArray type="Float32" Name="d" format="ascii">0 1 2 3 4 5 6 7</DataArray>\n', appended=""))
+put("vti", "binary", vti.format(attrs='header_type="UInt32"', array='<DataArray type="Float32" Name="d" format="binary">'
+    + b64(struct.pack("<I", 32) + floats) + '</DataArray>\n', appended=""))
+put("vti", "binary-zlib", vti.format(attrs='compressor="vtkZLibDataCompressor"', array='<DataArray type="Float32" Name="d" format="binary">'
+    + b64(struct.pack("<4I", 1, 32, 32, len(z))) + b64(z) + '</DataArray>\n', appended=""))
+put("vti", "appended-raw-u64", vti.format(attrs='header_type="UInt64"', array='<DataArray type="Float32" Name="d" format="appended" offset="0"/>\n',
+    appended='<AppendedData encoding="raw">_').encode().replace(b"</VTKFile>\n", b"") + struct.pack("<Q", 32) + floats
+    + b"\n</AppendedData>\n</VTKFile>\n")
+
 put("raw", "u8", bytes([2, 0, 2, 0, 2, 0, 0, 0]) + bytes(range(8)))
 put("raw", "f64-big", bytes([2, 0, 1, 0, 2, 0, 7, 1]) + struct.pack(">4d", 1, 2, 3, 4))
 

@@ -48,11 +48,31 @@ use std::path::Path;
 /// ```
 pub fn read_vti(path: &Path, array: Option<&str>) -> Result<LoadedVolume> {
     let (file, len) = open_regular_file(path)?;
-    let layout = scan(path, &mut BufReader::new(file))?;
+    read_vti_from(path, file, len, array)
+}
+
+/// [`read_vti`] from any seekable source of `len` bytes (a file, bytes in memory); `path`
+/// names it in errors.
+///
+/// ```
+/// use volray::io::vti::read_vti_from;
+///
+/// let bytes = br#"<VTKFile type="PolyData"></VTKFile>"#;
+/// let source = std::io::Cursor::new(&bytes[..]);
+/// let e = read_vti_from(std::path::Path::new("mesh.vtp"), source, bytes.len() as u64, None);
+/// assert!(e.unwrap_err().to_string().contains("volray reads ImageData"));
+/// ```
+pub fn read_vti_from(
+    path: &Path,
+    source: impl Read + Seek,
+    len: u64,
+    array: Option<&str>,
+) -> Result<LoadedVolume> {
+    let mut reader = BufReader::new(source);
+    let layout = scan(path, &mut reader)?;
     let (tag, voxel_type) = choose(path, &layout, array)?;
     let dims = layout.dims;
     checked_volume_bytes(path, dims.map(|n| n as u64), voxel_type)?;
-    let (mut file, _) = open_regular_file(path)?;
     let start = match tag.format {
         ArrayFormat::Appended { offset } => {
             let base = layout.appended.ok_or_else(|| {
@@ -79,9 +99,9 @@ pub fn read_vti(path: &Path, array: Option<&str>) -> Result<LoadedVolume> {
         }
         _ => tag.content_start,
     };
-    file.seek(SeekFrom::Start(start))
+    reader
+        .seek(SeekFrom::Start(start))
         .map_err(|e| Error::io(path, e))?;
-    let reader = BufReader::new(file);
     let base64 = match tag.format {
         ArrayFormat::Ascii => {
             let data = read_ascii_values(path, dims, &mut UntilTag(reader))?;
