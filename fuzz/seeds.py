@@ -107,6 +107,14 @@ put("vti", "appended-raw-u64", vti.format(attrs='header_type="UInt64"', array='<
     appended='<AppendedData encoding="raw">_').encode().replace(b"</VTKFile>\n", b"") + struct.pack("<Q", 32) + floats
     + b"\n</AppendedData>\n</VTKFile>\n")
 
+def npy(header, payload, major=1):
+    h = header.encode()
+    size = struct.pack("<H", len(h)) if major == 1 else struct.pack("<I", len(h))
+    return b"\x93NUMPY" + bytes([major, 0]) + size + h + payload
+
+put("npy", "c-u8", npy("{'descr': '|u1', 'fortran_order': False, 'shape': (2, 2, 2), }\n", bytes(range(8))))
+put("npy", "f-f8-big-v2", npy("{'descr': '>f8', 'fortran_order': True, 'shape': (2, 2, 2), }\n", struct.pack(">8d", *range(8)), 2))
+
 put("raw", "u8", bytes([2, 0, 2, 0, 2, 0, 0, 0]) + bytes(range(8)))
 put("raw", "f64-big", bytes([2, 0, 1, 0, 2, 0, 7, 1]) + struct.pack(">4d", 1, 2, 3, 4))
 

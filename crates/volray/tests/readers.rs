@@ -281,3 +281,77 @@ fn vti_hydrogen_equals_the_raw_floats_vtk_decoded() {
     .unwrap();
     assert_eq!(by_name.data, raw_file.data);
 }
+
+/// Runs `script` with python3 and returns its standard output; panics with its errors.
+fn python(script: &str) -> String {
+    let out = std::process::Command::new("python3")
+        .args(["-c", script])
+        .output()
+        .expect("python3 runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+#[test]
+#[ignore = "needs python3 with numpy"]
+fn npy_files_round_trip_through_numpy() {
+    use volray::io::npy::{read_npy, write_npy};
+    use volray::volume::Grid;
+    let dir = std::env::temp_dir().join(format!("volray-npy-numpy-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // volray writes, NumPy reads: shape (z, y, x) and element [z][y][x] = voxel (x, y, z).
+    let values: Vec<i16> = (0..5 * 4 * 3).map(|i| (i * 37 % 101 - 50) as i16).collect();
+    let data = VoxelData::I16(Grid::new([5, 4, 3], values).unwrap());
+    let written = dir.join("volray.npy");
+    write_npy(&written, &data).unwrap();
+    let seen = python(&format!(
+        "import numpy as np; a = np.load({:?}); print(a.shape, a.dtype, a[2, 3, 4], a[1, 0, 2])",
+        written.display().to_string()
+    ));
+    let expect = format!(
+        "(3, 4, 5) int16 {} {}\n",
+        data.at(4, 3, 2),
+        data.at(2, 0, 1)
+    );
+    assert_eq!(seen, expect);
+    // NumPy writes every stored dtype in both orders, big-endian too; volray reads each the same.
+    let script = format!(
+        "import numpy as np\n\
+         base = np.arange(24).reshape(2, 3, 4) * 3 - 20\n\
+         for i, t in enumerate(['u1', 'i1', '<u2', '>i2', '<u4', '>i4', '<f4', '>f8']):\n\
+         \x20   a = (base + 20 if 'u' in t else base).astype(t)\n\
+         \x20   kind = 'u' if 'u' in t else 's'\n\
+         \x20   np.save('{0}/c-%d%s.npy' % (i, kind), a)\n\
+         \x20   np.save('{0}/f-%d%s.npy' % (i, kind), np.asfortranarray(a.transpose()))\n\
+         print('ok')",
+        dir.display()
+    );
+    assert_eq!(python(&script), "ok\n");
+    let mut read = 0;
+    for entry in std::fs::read_dir(&dir).unwrap() {
+        let p = entry.unwrap().path();
+        let name = p.file_name().unwrap().to_string_lossy().to_string();
+        if !name.starts_with("c-") {
+            continue;
+        }
+        let c = read_npy(&p).unwrap().data;
+        let f = read_npy(&dir.join(name.replacen("c-", "f-", 1)))
+            .unwrap()
+            .data;
+        // The C array is (z, y, x) = (2, 3, 4); its Fortran transpose is (x, y, z) with x
+        // fastest: both are the same 4x3x2 lattice.
+        assert_eq!(c.dims(), [4, 3, 2], "{name}");
+        assert_eq!(c, f, "{name}");
+        let unsigned = name.ends_with("u.npy");
+        let expect = |i: usize| i as f32 * 3.0 - if unsigned { 0.0 } else { 20.0 };
+        assert_eq!(c.at(3, 2, 1), expect(23), "{name}");
+        assert_eq!(c.at(1, 0, 1), expect(13), "{name}");
+        read += 1;
+    }
+    assert_eq!(read, 8);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

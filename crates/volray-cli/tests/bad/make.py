@@ -43,6 +43,8 @@ def nanovdb(bbox, tiles, table_size=None):
 
 
 put("nifti-claims-16gb.nii", nifti((2048, 2048, 1024), 16, 32))
+npy_header = b"{'descr': '<f4', 'fortran_order': False, 'shape': (1024, 2048, 2048), }\n"
+put("npy-claims-16gb.npy", b"\x93NUMPY\x01\x00" + struct.pack("<H", len(npy_header)) + npy_header + bytes(16))
 put("nvdb-root-tiles-past-the-end.nvdb", nanovdb([0, 0, 0, 7, 7, 7], [], table_size=0x7fffffff))
 put("nvdb-bbox-without-nodes.nvdb", nanovdb([-1000000, -1000000, -1000000, 1000000, 1000000, 1000000], []))
 put("nvdb-bbox-16gb.nvdb", nanovdb([0, 0, 0, 2047, 2047, 1023], [(0, 1, 1.0)]))

@@ -15,6 +15,8 @@ pub mod nanovdb;
 #[cfg(feature = "formats")]
 pub mod nifti;
 #[cfg(feature = "formats")]
+pub mod npy;
+#[cfg(feature = "formats")]
 pub mod nrrd;
 pub mod raw;
 #[cfg(feature = "scene-files")]

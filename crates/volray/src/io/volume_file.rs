@@ -7,6 +7,8 @@ use super::nanovdb::read_nanovdb;
 #[cfg(feature = "formats")]
 use super::nifti::read_nifti;
 #[cfg(feature = "formats")]
+use super::npy::read_npy;
+#[cfg(feature = "formats")]
 use super::nrrd::read_nrrd;
 use super::raw::{Endian, read_raw};
 #[cfg(feature = "formats")]
@@ -186,6 +188,8 @@ pub enum VolumeFormat {
     VtkLegacy,
     /// `.vti` (VTK XML ImageData)
     Vti,
+    /// `.npy` (NumPy array)
+    Npy,
     /// anything else: headerless voxels described by a [`RawLayout`]
     Raw,
 }
@@ -210,6 +214,8 @@ impl VolumeFormat {
             VolumeFormat::VtkLegacy
         } else if name.ends_with(".vti") {
             VolumeFormat::Vti
+        } else if name.ends_with(".npy") {
+            VolumeFormat::Npy
         } else {
             VolumeFormat::Raw
         }
@@ -219,7 +225,7 @@ impl VolumeFormat {
 /// What volray reads, for the errors on other files.
 const READS: &str = "volray reads raw voxels, NRRD (.nrrd, .nhdr), NIfTI-1 (.nii, .nii.gz), \
                      MetaImage (.mha, .mhd), VTK ImageData \
-                     (.vti, legacy .vtk) and NanoVDB (.nvdb)";
+                     (.vti, legacy .vtk), NumPy (.npy) and NanoVDB (.nvdb)";
 
 /// The format of a file volray does not read, told by its name or first bytes (DICOM's
 /// `DICM` at byte 128, VTK's and MetaImage's text headers, OpenVDB's magic number).
@@ -293,7 +299,7 @@ pub fn read_volume(path: &Path, options: &ReadOptions) -> Result<LoadedVolume> {
             }
             return Err(Error::data(
                 path,
-                "a raw file (not .nrrd, .nhdr, .nii, .nii.gz, .mha, .mhd, .vti, .vtk, .nvdb) needs its dims and voxel \
+                "a raw file (not .nrrd, .nhdr, .nii, .nii.gz, .mha, .mhd, .vti, .vtk, .npy, .nvdb) needs its dims and voxel \
                  type (scene keys `dims` and `type`; `volray info --dims NX,NY,NZ --type T`)",
             ));
         }
@@ -313,6 +319,8 @@ pub fn read_volume(path: &Path, options: &ReadOptions) -> Result<LoadedVolume> {
         (VolumeFormat::VtkLegacy, None) => {
             read_vtk_legacy(path, options.array.as_deref()).map_err(in_file(path))?
         }
+        #[cfg(feature = "formats")]
+        (VolumeFormat::Npy, None) => read_npy(path).map_err(in_file(path))?,
         #[cfg(feature = "formats")]
         (VolumeFormat::Vti, None) => {
             read_vti(path, options.array.as_deref()).map_err(in_file(path))?
