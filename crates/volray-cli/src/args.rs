@@ -87,8 +87,17 @@ pub struct RenderArgs {
 
 #[derive(Debug, Args)]
 pub struct InfoArgs {
-    /// A volume file: .nrrd, .nhdr, .nii, .nii.gz, or raw (then give --dims and --type).
+    /// A volume file (.nrrd, .nhdr, .nii, .nii.gz, .mha, .mhd, .vti, .vtk, .npy, .nvdb), a
+    /// DICOM series (its folder or one of its files), or raw voxels (then give --dims and
+    /// --type).
     pub file: PathBuf,
+    /// VTK files: the point array to read (the first one by default).
+    #[arg(long)]
+    pub array: Option<String>,
+    /// DICOM: the series to read (SeriesInstanceUID or SeriesNumber), when a folder holds
+    /// several (the largest by default).
+    #[arg(long)]
+    pub series: Option<String>,
     /// Raw files: voxels per axis, x fastest, as NX,NY,NZ.
     #[arg(long, value_delimiter = ',')]
     pub dims: Option<Vec<usize>>,

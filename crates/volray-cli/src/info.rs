@@ -2,7 +2,9 @@
 
 use crate::args::InfoArgs;
 use anyhow::{Result, bail};
-use volray::io::{RawLayout, load_volume};
+use volray::io::volume_file::FilePlacement;
+use volray::io::{RawLayout, ReadOptions, read_volume};
+use volray::math::Vec3;
 use volray::volume::VolumeStats;
 
 /// Histogram bins printed.
@@ -22,7 +24,15 @@ pub fn run(args: InfoArgs) -> Result<()> {
         (None, None) => None,
         _ => bail!("--dims and --type go together"),
     };
-    let loaded = load_volume(&args.file, layout)?;
+    let options = ReadOptions {
+        raw: layout,
+        array: args.array.clone(),
+        series: args.series.clone(),
+    };
+    let loaded = read_volume(&args.file, &options)?;
+    for warning in &loaded.warnings {
+        eprintln!("volray: warning: {}: {warning}", args.file.display());
+    }
     let stats = VolumeStats::of(&loaded.data, BINS);
     let [nx, ny, nz] = stats.dims;
     outln!("file      {}", args.file.display())?;
@@ -31,6 +41,18 @@ pub fn run(args: InfoArgs) -> Result<()> {
     match loaded.spacing {
         Some(s) => outln!("spacing   {} x {} x {}", s.x, s.y, s.z)?,
         None => outln!("spacing   (not in the file)")?,
+    }
+    match &loaded.placement {
+        Some(p) => {
+            // Adding 0 turns the -0 of a negated zero into 0.
+            let o = p.origin + Vec3::ZERO;
+            outln!("origin    {}, {}, {} (world, RAS+)", o.x, o.y, o.z)?;
+            outln!("axes      {}", orientation(p))?;
+        }
+        None => outln!("origin    (not in the file: voxel 0 at the world origin)")?,
+    }
+    for (label, text) in &loaded.details {
+        outln!("{label:<9} {text}")?;
     }
     let Some((lo, hi)) = stats.range else {
         outln!("range     (no finite values)")?;
@@ -49,6 +71,61 @@ pub fn run(args: InfoArgs) -> Result<()> {
         outln!("  {:>12} {:>10} {}", label(start), count, "#".repeat(bar))?;
     }
     Ok(())
+}
+
+/// The lattice axes as anatomical letters (`LPS`: i towards the left, j posterior, k
+/// superior), with the direction cosines when an axis is oblique.
+fn orientation(p: &FilePlacement) -> String {
+    let letters: String = p.axes.iter().map(|a| axis_letter(*a)).collect();
+    let oblique = p.axes.iter().any(|a| {
+        let u = a.normalize();
+        u.abs().max_element() < 0.9998
+    });
+    if oblique {
+        let cosines: Vec<String> = p
+            .axes
+            .iter()
+            .map(|a| {
+                let u = a.normalize();
+                format!("({:.4}, {:.4}, {:.4})", u.x, u.y, u.z)
+            })
+            .collect();
+        format!(
+            "oblique, nearest {letters}: i {}, j {}, k {}",
+            cosines[0], cosines[1], cosines[2]
+        )
+    } else {
+        format!("{letters} (i, j, k towards {})", words(&letters))
+    }
+}
+
+/// The anatomical direction an axis points to most: R/L for +x/-x, A/P for +y/-y, S/I for
+/// +z/-z (volray's world is RAS+).
+fn axis_letter(a: Vec3) -> char {
+    let m = a.abs();
+    let (positive, negative, c) = if m.x >= m.y && m.x >= m.z {
+        ('R', 'L', a.x)
+    } else if m.y >= m.z {
+        ('A', 'P', a.y)
+    } else {
+        ('S', 'I', a.z)
+    };
+    if c >= 0.0 { positive } else { negative }
+}
+
+fn words(letters: &str) -> String {
+    letters
+        .chars()
+        .map(|c| match c {
+            'R' => "right",
+            'L' => "left",
+            'A' => "anterior",
+            'P' => "posterior",
+            'S' => "superior",
+            _ => "inferior",
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// A bin edge: fixed point with six decimals for everyday magnitudes, scientific beyond.

@@ -355,3 +355,152 @@ fn npy_files_round_trip_through_numpy() {
     assert_eq!(read, 8);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// Reads the DICOM series in `folder` with pydicom: slices sorted by ImagePositionPatient
+/// along the slice normal, rescale applied, saved as a (z, y, x) float64 .npy in `out`;
+/// prints the first slice's position and the spacings.
+fn pydicom_stack(folder: &std::path::Path, out: &std::path::Path) -> String {
+    python(&format!(
+        "import os, numpy as np, pydicom\n\
+         d = {folder:?}\n\
+         ds = [pydicom.dcmread(os.path.join(d, f)) for f in sorted(os.listdir(d))]\n\
+         o = np.array(ds[0].ImageOrientationPatient, float)\n\
+         n = np.cross(o[:3], o[3:])\n\
+         ds.sort(key=lambda s: float(np.dot(np.array(s.ImagePositionPatient, float), n)))\n\
+         v = np.stack([s.pixel_array * float(getattr(s, 'RescaleSlope', 1)) + float(getattr(s, 'RescaleIntercept', 0)) for s in ds])\n\
+         np.save({out:?}, v)\n\
+         p = [float(x) for x in ds[0].ImagePositionPatient]\n\
+         gap = float(np.dot(np.array(ds[1].ImagePositionPatient, float) - np.array(ds[0].ImagePositionPatient, float), n))\n\
+         print(p, [float(x) for x in ds[0].PixelSpacing], gap, os.path.basename(ds[0].filename), os.path.basename(ds[-1].filename))",
+        folder = folder.display().to_string(),
+        out = out.display().to_string()
+    ))
+}
+
+#[test]
+#[ignore = "needs ../shared and python3 with numpy and pydicom"]
+fn dicom_series_equal_pydicom_stacks_sorted_by_position() {
+    let d = shared_data();
+    let tmp = std::env::temp_dir().join(format!("volray-dicom-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).unwrap();
+    // CT: Explicit VR, HU through RescaleIntercept -1024, names that sort wrongly as text.
+    // MR: Implicit VR, no rescale.
+    for (folder, voxel_type, first, last, range) in [
+        (
+            "dicom_ct_series",
+            VoxelType::I16,
+            "I10",
+            "I280",
+            (-1024.0, 782.0),
+        ),
+        (
+            "dicom_mr_series",
+            VoxelType::U16,
+            "1-001.dcm",
+            "1-120.dcm",
+            (0.0, 1826.0),
+        ),
+    ] {
+        let npy = tmp.join(format!("{folder}.npy"));
+        let seen = pydicom_stack(&d.join(folder), &npy);
+        let volume = load_volume(&d.join(folder), None).unwrap();
+        let reference = volray::io::npy::read_npy(&npy).unwrap().data;
+        assert_eq!(volume.data.voxel_type(), voxel_type, "{folder}");
+        assert_eq!(volume.data.dims(), reference.dims(), "{folder}");
+        let [nx, ny, nz] = reference.dims();
+        for k in 0..nz {
+            for j in 0..ny {
+                for i in 0..nx {
+                    assert_eq!(
+                        volume.data.at(i, j, k),
+                        reference.at(i, j, k),
+                        "{folder} ({i}, {j}, {k})"
+                    );
+                }
+            }
+        }
+        assert_eq!(volume.data.value_range(), Some(range), "{folder}");
+        // pydicom's first and last files after the sort, the position and spacings.
+        let words: Vec<&str> = seen.split_whitespace().collect();
+        assert_eq!(words[words.len() - 2..], [first, last], "{folder}: {seen}");
+        let numbers: Vec<f32> = seen
+            .replace(['[', ']', ','], " ")
+            .split_whitespace()
+            .filter_map(|w| w.parse().ok())
+            .collect();
+        let (p, spacing, gap) = (
+            Vec3::new(numbers[0], numbers[1], numbers[2]),
+            [numbers[3], numbers[4]],
+            numbers[5],
+        );
+        let placement = volume.placement.unwrap();
+        // LPS to RAS: x and y negated.
+        assert!(
+            (placement.origin - Vec3::new(-p.x, -p.y, p.z)).length() < 1e-3,
+            "{folder}: {} vs {p}",
+            placement.origin
+        );
+        assert_eq!(
+            volume.spacing,
+            Some(Vec3::new(spacing[1], spacing[0], gap)),
+            "{folder}"
+        );
+        // Axial slices, z superior: i to the patient's left (-x in RAS), j posterior (-y).
+        assert!(
+            placement.axes[0].x < 0.0 && placement.axes[1].y < 0.0 && placement.axes[2].z > 0.0
+        );
+        let slices = volume.details.iter().find(|(k, _)| k == "slices").unwrap();
+        assert_eq!(slices.1, nz.to_string());
+        assert!(
+            volume.warnings.is_empty(),
+            "{folder}: {:?}",
+            volume.warnings
+        );
+    }
+    std::fs::remove_dir_all(&tmp).unwrap();
+}
+
+#[test]
+#[ignore = "needs ../shared and dcm2niix"]
+fn a_dicom_series_and_its_dcm2niix_nifti_land_on_the_same_world_box() {
+    let d = shared_data();
+    let tmp = std::env::temp_dir().join(format!("volray-dcm2niix-{}", std::process::id()));
+    std::fs::create_dir_all(&tmp).unwrap();
+    for folder in ["dicom_ct_series", "dicom_mr_series"] {
+        let status = std::process::Command::new("dcm2niix")
+            .args(["-z", "n", "-f", folder, "-o"])
+            .arg(&tmp)
+            .arg(d.join(folder))
+            .output()
+            .expect("dcm2niix runs");
+        assert!(
+            status.status.success(),
+            "{folder}: {}",
+            String::from_utf8_lossy(&status.stderr)
+        );
+        let dicom = load_volume(&d.join(folder), None).unwrap();
+        let nifti = load_volume(&tmp.join(format!("{folder}.nii")), None).unwrap();
+        let (a, b) = (dicom.file_lattice().unwrap(), nifti.file_lattice().unwrap());
+        let (ba, bb) = (a.bounds(), b.bounds());
+        assert!(
+            (ba.min - bb.min).length() < 1e-2 && (ba.max - bb.max).length() < 1e-2,
+            "{folder}: DICOM box {ba:?}, NIfTI box {bb:?}"
+        );
+        // The same world point holds the same value, whichever way each file orders its axes.
+        let [nx, ny, nz] = dicom.data.dims();
+        let mut compared = 0;
+        for k in (0..nz).step_by(3) {
+            for j in (0..ny).step_by(37) {
+                for i in (0..nx).step_by(29) {
+                    let world = a.world_from_lattice(Vec3::new(i as f32, j as f32, k as f32));
+                    let l = b.lattice_from_world(world).round();
+                    let v = nifti.data.at(l.x as usize, l.y as usize, l.z as usize);
+                    assert_eq!(dicom.data.at(i, j, k), v, "{folder} ({i}, {j}, {k}) -> {l}");
+                    compared += 1;
+                }
+            }
+        }
+        assert!(compared > 1000, "{compared}");
+    }
+    std::fs::remove_dir_all(&tmp).unwrap();
+}

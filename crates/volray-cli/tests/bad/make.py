@@ -51,6 +51,33 @@ put("nvdb-bbox-16gb.nvdb", nanovdb([0, 0, 0, 2047, 2047, 1023], [(0, 1, 1.0)]))
 put("all-nan-4x4x4-f32.raw", struct.pack("<f", float("nan")) * 64)
 put("extreme-4x4x4-f32.raw", struct.pack("<64f", *([-3.4e38, 3.4e38] * 32)))
 put("u8-4x4x4.raw", bytes(range(0, 256, 4)))
-put("dicom-file.dcm", bytes(128) + b"DICM" + bytes(64))
+put("dicom-garbage.dcm", bytes(128) + b"DICM" + bytes(64))
+
+
+def dicom_element(group, element, vr, value):
+    """An Explicit VR little-endian data element."""
+    head = struct.pack("<HH", group, element) + vr
+    if vr in (b"OB", b"OW", b"UN", b"SQ", b"UT"):
+        return head + b"\0\0" + struct.pack("<I", len(value)) + value
+    return head + struct.pack("<H", len(value)) + value
+
+
+def dicom(transfer_syntax, rows, columns, pixels):
+    """A DICOM Part 10 file of one 16-bit slice."""
+    ts = transfer_syntax.encode()
+    ts += b"\0" * (len(ts) % 2)
+    meta = dicom_element(0x0002, 0x0010, b"UI", ts)
+    meta = dicom_element(0x0002, 0x0000, b"UL", struct.pack("<I", len(meta))) + meta
+    body = (dicom_element(0x0020, 0x000E, b"UI", b"1.2.3.4\0")
+            + dicom_element(0x0028, 0x0002, b"US", struct.pack("<H", 1))
+            + dicom_element(0x0028, 0x0010, b"US", struct.pack("<H", rows))
+            + dicom_element(0x0028, 0x0011, b"US", struct.pack("<H", columns))
+            + dicom_element(0x0028, 0x0100, b"US", struct.pack("<H", 16))
+            + dicom_element(0x7FE0, 0x0010, b"OW", pixels))
+    return bytes(128) + b"DICM" + meta + body
+
+
+put("dicom-rows-65535.dcm", dicom("1.2.840.10008.1.2.1", 65535, 65535, bytes(8)))
+put("dicom-jpeg-lossless.dcm", dicom("1.2.840.10008.1.2.4.70", 2, 2, bytes(8)))
 put("openvdb.vdb", b"\x20\x42\x44\x56\0\0\0\0" + bytes(64))
 put("some-nan-4x4x4-f32.raw", struct.pack("<64f", *([float("nan")] * 5 + [float("inf")] * 2 + [0.5] * 57)))

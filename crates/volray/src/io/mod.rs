@@ -6,6 +6,8 @@
 
 pub mod atomic;
 pub mod colormap;
+#[cfg(feature = "dicom")]
+pub mod dicom;
 pub mod image_out;
 pub mod memory;
 #[cfg(feature = "formats")]

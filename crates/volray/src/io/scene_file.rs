@@ -180,6 +180,8 @@ pub enum ShadowsDesc {
 #[serde(deny_unknown_fields)]
 pub struct VolumeDesc {
     pub data: Option<String>,
+    pub array: Option<String>,
+    pub series: Option<String>,
     pub density: Option<String>,
     pub resolution: Option<[usize; 3]>,
     pub seed: Option<u64>,

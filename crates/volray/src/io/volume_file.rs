@@ -65,6 +65,9 @@ pub struct ReadOptions {
     pub raw: Option<RawLayout>,
     /// The point array of a VTK file (`.vtk`, `.vti`); the first one when `None`.
     pub array: Option<String>,
+    /// The DICOM series (SeriesInstanceUID or SeriesNumber) among several in a folder; the
+    /// largest when `None`.
+    pub series: Option<String>,
 }
 
 /// A volume read from a file.
@@ -250,6 +253,17 @@ fn foreign_format(path: &Path) -> Option<&'static str> {
     }
 }
 
+/// True when `path` is a DICOM file (by its `DICM` magic) or a folder holding one.
+#[cfg(feature = "dicom")]
+fn is_dicom(path: &Path) -> bool {
+    let dicom = |p: &Path| foreign_format(p).is_some_and(|f| f.starts_with("a DICOM"));
+    if path.is_dir() {
+        holds_dicom(path)
+    } else {
+        dicom(path)
+    }
+}
+
 /// True when one of the first files in `folder` is a DICOM file.
 fn holds_dicom(folder: &Path) -> bool {
     std::fs::read_dir(folder).is_ok_and(|entries| {
@@ -273,6 +287,22 @@ pub fn load_volume(path: &Path, raw: Option<RawLayout>) -> Result<LoadedVolume> 
 
 /// Reads the volume at `path` as `options` say, choosing the reader by the file's name.
 pub fn read_volume(path: &Path, options: &ReadOptions) -> Result<LoadedVolume> {
+    #[cfg(feature = "dicom")]
+    if is_dicom(path) {
+        if options.raw.is_some() || options.array.is_some() {
+            return Err(Error::data(
+                path,
+                "`dims`, `type`, `endian`, `offset` and `array` do not apply to a DICOM series",
+            ));
+        }
+        return super::dicom::read_dicom(path, options.series.as_deref());
+    }
+    if options.series.is_some() {
+        return Err(Error::data(
+            path,
+            "`series` applies to DICOM files (a folder of slices) only",
+        ));
+    }
     let format = VolumeFormat::of(path);
     if options.array.is_some() && !matches!(format, VolumeFormat::VtkLegacy | VolumeFormat::Vti) {
         return Err(Error::data(
@@ -367,8 +397,7 @@ mod tests {
         let mut dicom = vec![0u8; 128];
         dicom.extend_from_slice(b"DICM\x02\x00");
         std::fs::write(dir.join("series/IM0001"), &dicom).unwrap();
-        let files: [(&str, &[u8], &str); 5] = [
-            ("slice", &dicom, "a DICOM file"),
+        let files: [(&str, &[u8], &str); 4] = [
             (
                 "field.data",
                 b"# vtk DataFile Version 3.0\n",
@@ -398,10 +427,16 @@ mod tests {
                 "{err}"
             );
         }
+        // A DICOM file, or a folder of them, goes to the DICOM reader when there is one.
         let err = load_volume(&dir.join("series"), None)
             .unwrap_err()
             .to_string();
-        assert!(err.contains("is a folder of DICOM files"), "{err}");
+        let expect = if cfg!(feature = "dicom") {
+            "IM0001: not a readable DICOM file"
+        } else {
+            "is a folder of DICOM files"
+        };
+        assert!(err.contains(expect), "{err}");
         std::fs::create_dir_all(dir.join("empty")).unwrap();
         let err = load_volume(&dir.join("empty"), None)
             .unwrap_err()

@@ -198,7 +198,8 @@ impl Builder<'_> {
             if let Some(data) = &v.data {
                 data_files.push(self.resolve(data));
             }
-            let volume = self.volume(i, v)?;
+            let (volume, read) = self.volume(i, v)?;
+            warnings.extend(read);
             warnings.extend(invisible(i, &volume).or_else(|| non_finite(i, &volume)));
             volumes.push(volume);
         }

@@ -6,7 +6,7 @@ use crate::io::colormap::read_colormap;
 use crate::io::memory::checked_volume_bytes;
 use crate::io::raw::Endian;
 use crate::io::scene_file::*;
-use crate::io::volume_file::{RawLayout, load_volume};
+use crate::io::volume_file::{RawLayout, ReadOptions, read_volume};
 use crate::math::{Aabb, Mat3, Vec3};
 use crate::volume::{
     Albedo, ClipPlane, Lattice, PhongParams, ScatterParams, ShadowMethod, StepSize,
@@ -22,10 +22,12 @@ pub const DEFAULT_RESOLUTION: usize = 128;
 const MIN_SPACING: f32 = 1e-30;
 
 impl Builder<'_> {
-    pub(super) fn volume(&self, i: usize, v: &VolumeDesc) -> Result<Volume> {
+    /// The volume of table `i`, with what its file's reader reported.
+    pub(super) fn volume(&self, i: usize, v: &VolumeDesc) -> Result<(Volume, Vec<String>)> {
         let key = |k: &str| format!("volume[{i}].{k}");
+        let mut warnings = Vec::new();
         let (data, lattice) = match (&v.data, &v.density) {
-            (Some(file), None) => self.sampled_data(i, v, file)?,
+            (Some(file), None) => self.sampled_data(i, v, file, &mut warnings)?,
             (None, Some(expression)) => self.procedural_data(i, v, expression)?,
             (Some(_), Some(_)) => {
                 return Err(self.err(
@@ -66,7 +68,7 @@ impl Builder<'_> {
         let volume = Volume::new(lattice, data, transfer, step, density_scale)
             .map_err(|e| self.err(step_key, e.to_string()))?;
         let material = self.material(i, v)?;
-        Ok(volume.with_material(material))
+        Ok((volume.with_material(material), warnings))
     }
 
     /// How the volume is lit: `shading` and the keys of its model. Keys left out keep
@@ -133,7 +135,13 @@ impl Builder<'_> {
     }
 
     /// The voxels of a file and their lattice.
-    fn sampled_data(&self, i: usize, v: &VolumeDesc, file: &str) -> Result<(VoxelData, Lattice)> {
+    fn sampled_data(
+        &self,
+        i: usize,
+        v: &VolumeDesc,
+        file: &str,
+        warnings: &mut Vec<String>,
+    ) -> Result<(VoxelData, Lattice)> {
         let key = |k: &str| format!("volume[{i}].{k}");
         for (k, given) in [
             ("resolution", v.resolution.is_some()),
@@ -142,8 +150,18 @@ impl Builder<'_> {
             self.unused(&key(k), given, "a volume read from a file")?;
         }
         let data_path = self.resolve(file);
-        let layout = self.raw_layout(i, v)?;
-        let mut loaded = load_volume(&data_path, layout)?;
+        let options = ReadOptions {
+            raw: self.raw_layout(i, v)?,
+            array: v.array.clone(),
+            series: v.series.clone(),
+        };
+        let mut loaded = read_volume(&data_path, &options)?;
+        warnings.extend(
+            loaded
+                .warnings
+                .iter()
+                .map(|w| format!("volume[{i}]: {}: {w}", data_path.display())),
+        );
         for (axis, _) in v
             .flip
             .unwrap_or_default()
@@ -224,6 +242,8 @@ impl Builder<'_> {
             ("type", v.voxel_type.is_some()),
             ("endian", v.endian.is_some()),
             ("offset", v.offset.is_some()),
+            ("array", v.array.is_some()),
+            ("series", v.series.is_some()),
             ("spacing", v.spacing.is_some()),
             ("flip", v.flip.is_some()),
             ("placement", v.placement == Some(PlacementDesc::File)),
