@@ -115,6 +115,14 @@ def npy(header, payload, major=1):
 put("npy", "c-u8", npy("{'descr': '|u1', 'fortran_order': False, 'shape': (2, 2, 2), }\n", bytes(range(8))))
 put("npy", "f-f8-big-v2", npy("{'descr': '>f8', 'fortran_order': True, 'shape': (2, 2, 2), }\n", struct.pack(">8d", *range(8)), 2))
 
+# DICOM seeds: the bytes after the preamble and magic of small files of the shared series
+# (the fuzz target adds those 132 bytes back), when ../shared is beside the checkout.
+shared = os.path.join(repo, "..", "shared", "data")
+for folder, name in [("dicom_ct_series", "I10"), ("dicom_mr_series", "1-001.dcm")]:
+    path = os.path.join(shared, folder, name)
+    if os.path.exists(path):
+        put("dicom", folder, open(path, "rb").read()[132:])
+
 put("raw", "u8", bytes([2, 0, 2, 0, 2, 0, 0, 0]) + bytes(range(8)))
 put("raw", "f64-big", bytes([2, 0, 1, 0, 2, 0, 7, 1]) + struct.pack(">4d", 1, 2, 3, 4))
 

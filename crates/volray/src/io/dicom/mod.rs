@@ -496,3 +496,6 @@ fn read_voxels(slices: &[Slice], dims: [usize; 3]) -> Result<VoxelData> {
         }
     })
 }
+
+#[cfg(test)]
+mod tests;
