@@ -115,13 +115,34 @@ def npy(header, payload, major=1):
 put("npy", "c-u8", npy("{'descr': '|u1', 'fortran_order': False, 'shape': (2, 2, 2), }\n", bytes(range(8))))
 put("npy", "f-f8-big-v2", npy("{'descr': '>f8', 'fortran_order': True, 'shape': (2, 2, 2), }\n", struct.pack(">8d", *range(8)), 2))
 
-# DICOM seeds: the bytes after the preamble and magic of small files of the shared series
-# (the fuzz target adds those 132 bytes back), when ../shared is beside the checkout.
-shared = os.path.join(repo, "..", "shared", "data")
-for folder, name in [("dicom_ct_series", "I10"), ("dicom_mr_series", "1-001.dcm")]:
-    path = os.path.join(shared, folder, name)
-    if os.path.exists(path):
-        put("dicom", folder, open(path, "rb").read()[132:])
+# DICOM seeds: one small slice in each uncompressed transfer syntax, without the preamble and
+# magic (the fuzz target adds those 132 bytes back).
+def dicom_element(group, element, vr, value, explicit=True):
+    if len(value) % 2:
+        value += b"\0" if vr == b"UI" else b" "
+    head = struct.pack("<HH", group, element)
+    if not explicit:
+        return head + struct.pack("<I", len(value)) + value
+    if vr in (b"OB", b"OW", b"UN", b"SQ", b"UT"):
+        return head + vr + b"\0\0" + struct.pack("<I", len(value)) + value
+    return head + vr + struct.pack("<H", len(value)) + value
+
+
+def dicom(ts, explicit):
+    meta = dicom_element(0x0002, 0x0010, b"UI", ts.encode())
+    meta = dicom_element(0x0002, 0x0000, b"UL", struct.pack("<I", len(meta))) + meta
+    e = lambda g, n, vr, v: dicom_element(g, n, vr, v, explicit)
+    body = (e(0x0008, 0x0060, b"CS", b"CT") + e(0x0020, 0x000E, b"UI", b"1.2.3")
+            + e(0x0020, 0x0032, b"DS", b"1\\2\\3") + e(0x0020, 0x0037, b"DS", b"1\\0\\0\\0\\1\\0")
+            + e(0x0028, 0x0002, b"US", struct.pack("<H", 1)) + e(0x0028, 0x0010, b"US", struct.pack("<H", 2))
+            + e(0x0028, 0x0011, b"US", struct.pack("<H", 3)) + e(0x0028, 0x0030, b"DS", b"0.5\\0.5")
+            + e(0x0028, 0x0100, b"US", struct.pack("<H", 16)) + e(0x0028, 0x0101, b"US", struct.pack("<H", 12))
+            + e(0x0028, 0x1052, b"DS", b"-1024") + e(0x0028, 0x1053, b"DS", b"1")
+            + e(0x7FE0, 0x0010, b"OW", struct.pack("<6H", *range(6))))
+    return meta + body
+
+put("dicom", "explicit-le", dicom("1.2.840.10008.1.2.1", True))
+put("dicom", "implicit-le", dicom("1.2.840.10008.1.2", False))
 
 put("raw", "u8", bytes([2, 0, 2, 0, 2, 0, 0, 0]) + bytes(range(8)))
 put("raw", "f64-big", bytes([2, 0, 1, 0, 2, 0, 7, 1]) + struct.pack(">4d", 1, 2, 3, 4))
