@@ -4,5 +4,6 @@ mod limits;
 
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     limits::init();
-    let _ = volray::io::metaimage::read_metaimage_from(std::path::Path::new("/fuzz/input.mha"), data);
+    let _ =
+        volray::io::metaimage::read_metaimage_from(std::path::Path::new("/fuzz/input.mha"), data);
 });

@@ -73,7 +73,10 @@ fn write(dir: &Path, name: &str, s: &SliceSpec) {
         .media_storage_sop_class_uid("1.2.840.10008.5.1.4.1.1.2")
         .media_storage_sop_instance_uid(format!(
             "1.2.3.{}",
-            name.bytes().map(|b| b.to_string()).collect::<Vec<_>>().join(".")
+            name.bytes()
+                .map(|b| b.to_string())
+                .collect::<Vec<_>>()
+                .join(".")
         ));
     obj.with_meta(meta)
         .unwrap()
