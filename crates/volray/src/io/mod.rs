@@ -20,6 +20,7 @@ pub mod nifti;
 pub mod npy;
 #[cfg(feature = "formats")]
 pub mod nrrd;
+pub mod presets;
 pub mod raw;
 #[cfg(feature = "scene-files")]
 pub mod scene_build;
@@ -33,6 +34,7 @@ pub mod volume_file;
 pub mod vti;
 #[cfg(feature = "formats")]
 pub mod vtk_legacy;
+pub(crate) mod xml;
 
 pub use atomic::write_atomically;
 #[cfg(feature = "scene-files")]

@@ -4,6 +4,7 @@ use super::{Builder, DEFAULT_CELL_STEP};
 use crate::error::{Error, Result};
 use crate::io::colormap::read_colormap;
 use crate::io::memory::checked_volume_bytes;
+use crate::io::presets::slicer::{SlicerPreset, shipped_presets};
 use crate::io::raw::Endian;
 use crate::io::scene_file::*;
 use crate::io::volume_file::{RawLayout, ReadOptions, read_volume};
@@ -26,8 +27,16 @@ impl Builder<'_> {
     pub(super) fn volume(&self, i: usize, v: &VolumeDesc) -> Result<(Volume, Vec<String>)> {
         let key = |k: &str| format!("volume[{i}].{k}");
         let mut warnings = Vec::new();
+        // World units per unit of the file's own coordinates (millimetres for medical
+        // images): the scale at which presets given per millimetre apply.
+        let mut world_per_file_unit = 1.0;
         let (data, lattice) = match (&v.data, &v.density) {
-            (Some(file), None) => self.sampled_data(i, v, file, &mut warnings)?,
+            (Some(file), None) => {
+                let (data, lattice, file_spacing) = self.sampled_data(i, v, file, &mut warnings)?;
+                let ratio = lattice.cellsize() / file_spacing;
+                world_per_file_unit = (ratio.x * ratio.y * ratio.z).cbrt();
+                (data, lattice)
+            }
             (None, Some(expression)) => self.procedural_data(i, v, expression)?,
             (Some(_), Some(_)) => {
                 return Err(self.err(
@@ -49,7 +58,21 @@ impl Builder<'_> {
                 .map_err(|e| self.err(key("transform"), e.to_string()))?,
         };
         let range = data.value_range().unwrap_or((0.0, 1.0));
-        let transfer = self.transfer(i, &v.colormap, range)?;
+        let slicer = self.slicer_preset(i, &v.colormap)?;
+        let transfer = match &slicer {
+            Some(p) => {
+                if !p.gradient_opacity_is_one() {
+                    warnings.push(format!(
+                        "volume[{i}]: the gradient opacity of Slicer preset {} is not applied \
+                         (volray classifies by value only)",
+                        p.name
+                    ));
+                }
+                p.transfer_function(world_per_file_unit)
+                    .map_err(|e| self.err(key("colormap"), e.to_string()))?
+            }
+            None => self.transfer(i, &v.colormap, range)?,
+        };
         if v.cell_step.is_some() && v.world_step.is_some() {
             return Err(self.err(key("world_step"), "give cell_step or world_step, not both"));
         }
@@ -67,19 +90,26 @@ impl Builder<'_> {
         });
         let volume = Volume::new(lattice, data, transfer, step, density_scale)
             .map_err(|e| self.err(step_key, e.to_string()))?;
-        let material = self.material(i, v)?;
+        let material = self.material(i, v, slicer.as_ref())?;
         Ok((volume.with_material(material), warnings))
     }
 
     /// How the volume is lit: `shading` and the keys of its model. Keys left out keep
     /// [`VolumeMaterial::new`]'s defaults, the same as for volumes built in code.
-    fn material(&self, i: usize, v: &VolumeDesc) -> Result<VolumeMaterial> {
+    /// A Slicer preset gives the shading and Phong coefficients the keys leave out.
+    fn material(
+        &self,
+        i: usize,
+        v: &VolumeDesc,
+        slicer: Option<&SlicerPreset>,
+    ) -> Result<VolumeMaterial> {
         let key = |k: &str| format!("volume[{i}].{k}");
         let located = |k: &str| {
             let k = key(k);
             move |e: Error| self.err(k, e.to_string())
         };
         let shading = match v.shading {
+            None if slicer.is_some_and(|p| !p.shade) => VolumeShading::Emission,
             None => VolumeShading::default(),
             Some(ShadingDesc::Emission) => VolumeShading::Emission,
             Some(ShadingDesc::Lambert) => VolumeShading::Lambert,
@@ -110,7 +140,15 @@ impl Builder<'_> {
                 .set_shadows(method)
                 .map_err(located("shadow_grid"))?;
         }
-        let d = PhongParams::default();
+        let d = match slicer {
+            Some(p) => PhongParams {
+                ambient: p.ambient,
+                diffuse: p.diffuse,
+                specular: p.specular,
+                shininess: p.specular_power,
+            },
+            None => PhongParams::default(),
+        };
         let phong = PhongParams {
             ambient: self.non_negative(&key("ambient"), v.ambient, d.ambient)?,
             diffuse: self.non_negative(&key("diffuse"), v.diffuse, d.diffuse)?,
@@ -141,7 +179,7 @@ impl Builder<'_> {
         v: &VolumeDesc,
         file: &str,
         warnings: &mut Vec<String>,
-    ) -> Result<(VoxelData, Lattice)> {
+    ) -> Result<(VoxelData, Lattice, Vec3)> {
         let key = |k: &str| format!("volume[{i}].{k}");
         for (k, given) in [
             ("resolution", v.resolution.is_some()),
@@ -185,7 +223,8 @@ impl Builder<'_> {
             let lattice = loaded
                 .file_lattice()
                 .map_err(|e| self.err(key("placement"), format!("{}: {e}", file)))?;
-            return Ok((loaded.data, lattice));
+            let spacing = lattice.cellsize();
+            return Ok((loaded.data, lattice, spacing));
         }
         // Grids have at least 2 points on every axis (`Grid::new` refuses fewer).
         let dims = loaded.data.dims();
@@ -206,7 +245,7 @@ impl Builder<'_> {
             None => loaded.spacing.unwrap_or(Vec3::ONE),
         };
         let bounds = self.placement(i, v, dims, spacing)?;
-        Ok((loaded.data, self.lattice(i, bounds, dims)?))
+        Ok((loaded.data, self.lattice(i, bounds, dims)?, spacing))
     }
 
     /// The axis-aligned lattice of `dims` points spanning `bounds`.
@@ -428,6 +467,25 @@ impl Builder<'_> {
     }
 
     /// A preset name (no `/` or `.` in it) or a colormap file relative to the scene.
+    /// The Slicer preset a `slicer:NAME` colormap names, `None` for other colormaps.
+    fn slicer_preset(&self, i: usize, colormap: &str) -> Result<Option<SlicerPreset>> {
+        let Some(name) = colormap.strip_prefix("slicer:") else {
+            return Ok(None);
+        };
+        let (presets, _) = shipped_presets();
+        let names: Vec<&str> = presets.iter().map(|p| p.name.as_str()).collect();
+        match presets.iter().find(|p| p.name == name) {
+            Some(p) => Ok(Some(p.clone())),
+            None => Err(self.err(
+                format!("volume[{i}].colormap"),
+                format!(
+                    "no Slicer preset `{name}`; the presets are {}",
+                    names.join(", ")
+                ),
+            )),
+        }
+    }
+
     fn transfer(&self, i: usize, colormap: &str, range: (f32, f32)) -> Result<TransferFunction> {
         if colormap.contains(['/', '.', '\\']) {
             return read_colormap(&self.resolve(colormap));

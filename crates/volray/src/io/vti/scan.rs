@@ -8,6 +8,7 @@
 use super::voxel_type;
 use crate::error::{Error, Result};
 use crate::io::raw::Endian;
+use crate::io::xml::{Tag, parse_tag};
 use crate::math::Vec3;
 use crate::volume::VoxelType;
 use std::io::BufRead;
@@ -165,55 +166,6 @@ impl Cursor<'_> {
             last = [last[1], b];
         }
     }
-}
-
-/// A start tag's name and attributes.
-struct Tag {
-    name: String,
-    attributes: Vec<(String, String)>,
-}
-
-impl Tag {
-    fn get(&self, key: &str) -> Option<&str> {
-        self.attributes
-            .iter()
-            .find(|(k, _)| k == key)
-            .map(|(_, v)| v.as_str())
-    }
-}
-
-/// Parses `Name a="1" b='2'` (a trailing `/` allowed).
-fn parse_tag(text: &str) -> Option<Tag> {
-    let text = text.strip_suffix('/').unwrap_or(text).trim();
-    let name_end = text.find(|c: char| c.is_whitespace()).unwrap_or(text.len());
-    let (name, mut rest) = text.split_at(name_end);
-    let mut attributes = Vec::new();
-    loop {
-        rest = rest.trim_start();
-        if rest.is_empty() {
-            break;
-        }
-        let eq = rest.find('=')?;
-        let key = rest[..eq].trim().to_string();
-        rest = rest[eq + 1..].trim_start();
-        let q = rest.chars().next().filter(|&c| c == '"' || c == '\'')?;
-        let end = rest[1..].find(q)? + 1;
-        attributes.push((key, unescape(&rest[1..end])));
-        rest = &rest[end + 1..];
-    }
-    Some(Tag {
-        name: name.to_string(),
-        attributes,
-    })
-}
-
-/// The five predefined XML entities, decoded.
-fn unescape(s: &str) -> String {
-    s.replace("&lt;", "<")
-        .replace("&gt;", ">")
-        .replace("&quot;", "\"")
-        .replace("&apos;", "'")
-        .replace("&amp;", "&")
 }
 
 /// Scans `reader` (a `.vti` file from its start) for its layout.
