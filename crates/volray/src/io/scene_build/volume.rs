@@ -4,6 +4,8 @@ use super::{Builder, DEFAULT_CELL_STEP};
 use crate::error::{Error, Result};
 use crate::io::colormap::read_colormap;
 use crate::io::memory::checked_volume_bytes;
+#[cfg(feature = "formats")]
+use crate::io::presets::paraview::find_color_map;
 use crate::io::presets::slicer::{SlicerPreset, shipped_presets};
 use crate::io::raw::Endian;
 use crate::io::scene_file::*;
@@ -14,6 +16,10 @@ use crate::volume::{
     TransferFunction, Transform, Volume, VolumeMaterial, VolumeShading, VoxelData, VoxelType,
     hypertexture::Hypertexture, preset,
 };
+
+/// The attenuation per world unit at the top of the default opacity ramp of a ParaView colour
+/// map, as the `grey` preset's.
+const DEFAULT_OPACITY: f32 = 4.0;
 
 /// Default baking resolution of a procedural volume, per axis.
 pub const DEFAULT_RESOLUTION: usize = 128;
@@ -71,8 +77,25 @@ impl Builder<'_> {
                 p.transfer_function(world_per_file_unit)
                     .map_err(|e| self.err(key("colormap"), e.to_string()))?
             }
-            None => self.transfer(i, &v.colormap, range)?,
+            None => match v.colormap.strip_prefix("paraview:") {
+                Some(name) => self.paraview(i, name, v.opacity.as_deref(), range)?,
+                None => {
+                    self.unused(
+                        &key("opacity"),
+                        v.opacity.is_some(),
+                        "a colormap other than paraview:",
+                    )?;
+                    self.transfer(i, &v.colormap, range)?
+                }
+            },
         };
+        if slicer.is_some() {
+            self.unused(
+                &key("opacity"),
+                v.opacity.is_some(),
+                "a Slicer preset (it has its own opacity)",
+            )?;
+        }
         if v.cell_step.is_some() && v.world_step.is_some() {
             return Err(self.err(key("world_step"), "give cell_step or world_step, not both"));
         }
@@ -484,6 +507,62 @@ impl Builder<'_> {
                 ),
             )),
         }
+    }
+
+    /// A ParaView colour map spread over the data's `range`, with the `opacity` ramp given (or
+    /// 0 at the range's low end to 4 per world unit at its high end).
+    #[cfg(feature = "formats")]
+    fn paraview(
+        &self,
+        i: usize,
+        name: &str,
+        opacity: Option<&[[f32; 2]]>,
+        range: (f32, f32),
+    ) -> Result<TransferFunction> {
+        let key = |k: &str| format!("volume[{i}].{k}");
+        let map = find_color_map(name).ok_or_else(|| {
+            self.err(
+                key("colormap"),
+                format!(
+                    "no ParaView colour map `{name}` (the names are those of ParaView's \
+                     ColorMaps.json, e.g. \"Cool to Warm\", \"Viridis\", \"Jet\")"
+                ),
+            )
+        })?;
+        let ramp: Vec<(f32, f32)> = match opacity {
+            None => vec![(range.0, 0.0), (range.1, DEFAULT_OPACITY)],
+            Some(points) => {
+                let ok = !points.is_empty()
+                    && points
+                        .iter()
+                        .all(|p| p[0].is_finite() && p[1].is_finite() && p[1] >= 0.0)
+                    && points.windows(2).all(|w| w[1][0] > w[0][0]);
+                if !ok {
+                    return Err(self.err(
+                        key("opacity"),
+                        "expected [[value, attenuation], ...] with increasing values and \
+                         attenuations of 0 or more",
+                    ));
+                }
+                points.iter().map(|p| (p[0], p[1])).collect()
+            }
+        };
+        map.transfer_function(range, &ramp)
+            .map_err(|e| self.err(key("colormap"), e.to_string()))
+    }
+
+    #[cfg(not(feature = "formats"))]
+    fn paraview(
+        &self,
+        i: usize,
+        _name: &str,
+        _opacity: Option<&[[f32; 2]]>,
+        _range: (f32, f32),
+    ) -> Result<TransferFunction> {
+        Err(self.err(
+            format!("volume[{i}].colormap"),
+            "ParaView colour maps need the `formats` feature",
+        ))
     }
 
     fn transfer(&self, i: usize, colormap: &str, range: (f32, f32)) -> Result<TransferFunction> {
