@@ -50,6 +50,8 @@ pub enum Command {
     Render(RenderArgs),
     /// Print dims, voxel type, spacing, value range and a histogram of a volume file.
     Info(InfoArgs),
+    /// Render a volume file in one command: framed, lit and classified from its values.
+    View(ViewArgs),
     /// Time the benchmark workloads of bench/ (fast path and reference path in one run).
     Bench(volray_bench::BenchArgs),
     /// Write an analytic test volume to a NRRD file.
@@ -83,6 +85,56 @@ pub struct RenderArgs {
     /// so it can be watched while it converges.
     #[arg(long)]
     pub progressive: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct ViewArgs {
+    /// The volume: any file `volray info` reads, or a DICOM series' folder.
+    pub file: PathBuf,
+    /// The transfer function: a built-in preset (grey, fire, ct-bone-hu, ct-skin-bone-hu,
+    /// ...), slicer:NAME, paraview:NAME or a colormap file. Default: chosen from the values
+    /// (CT in Hounsfield units: skin and bone; other data: a ramp over robust percentiles).
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// Output image (.png or .pfm). Default: the file's name with .png, in the current folder.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Degrees the camera turns about the volume's up axis from the front view.
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
+    pub azimuth: f32,
+    /// Degrees the camera rises above the volume's horizontal plane.
+    #[arg(long, default_value_t = 15.0, allow_negative_numbers = true)]
+    pub elevation: f32,
+    /// Magnification: 2 brings the camera twice as close as the framing of the whole volume.
+    #[arg(long, default_value_t = 1.0)]
+    pub zoom: f32,
+    /// Image width and height in pixels.
+    #[arg(long, default_value_t = 512)]
+    pub size: u32,
+    /// Write the scene used to this TOML file, to refine it by hand and `volray render` it.
+    #[arg(long)]
+    pub save_scene: Option<PathBuf>,
+    /// VTK files: the point array to read.
+    #[arg(long)]
+    pub array: Option<String>,
+    /// DICOM: the series to read (SeriesInstanceUID or SeriesNumber).
+    #[arg(long)]
+    pub series: Option<String>,
+    /// Raw files: voxels per axis, x fastest, as NX,NY,NZ.
+    #[arg(long, value_delimiter = ',')]
+    pub dims: Option<Vec<usize>>,
+    /// Raw files: voxel type (u8, i8, u16, i16, u32, i32, f32 or f64).
+    #[arg(long = "type")]
+    pub voxel_type: Option<VoxelType>,
+    /// Raw files: byte order (little or big).
+    #[arg(long, default_value = "little")]
+    pub endian: Endian,
+    /// Worker threads (default: one per logical CPU).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar and no report.
+    #[arg(short, long)]
+    pub quiet: bool,
 }
 
 #[derive(Debug, Args)]

@@ -15,6 +15,7 @@ mod info;
 mod progress;
 mod render;
 mod report;
+mod view;
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -26,6 +27,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         args::Command::Render(a) => render::run(a),
         args::Command::Info(a) => info::run(a),
+        args::Command::View(a) => view::run(a),
         args::Command::Bench(a) => volray_bench::run(a),
         args::Command::Generate(a) => volray_bench::generate(a),
     };

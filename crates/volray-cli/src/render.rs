@@ -11,6 +11,7 @@ use volray::integrator::LightGridCache;
 use volray::io::atomic::check_writable;
 use volray::io::image_out::{ImageFormat, write_image};
 use volray::io::load_scene;
+use volray::io::scene_build::LoadedScene;
 use volray::render::{RenderOptions, render_progressive};
 
 pub fn run(args: RenderArgs) -> Result<()> {
@@ -20,7 +21,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         .unwrap_or_else(|| default_output(&args.scene));
     // Check the output format and that it can be written before the (possibly long) load and
     // render.
-    let format = ImageFormat::from_path(&output)?;
+    ImageFormat::from_path(&output)?;
     check_writable(&output)?;
     if args.width == Some(0) || args.height == Some(0) {
         bail!("--width and --height must be at least 1");
@@ -32,8 +33,19 @@ pub fn run(args: RenderArgs) -> Result<()> {
         bail!("--spp must be at least 1");
     }
     let setup_start = Instant::now();
-    let mut loaded = load_scene(&args.scene)?;
-    let setup_time = setup_start.elapsed();
+    let loaded = load_scene(&args.scene)?;
+    render_loaded(&args, loaded, &output, setup_start.elapsed())
+}
+
+/// Renders a loaded scene as `args` say (its size, threads, samples, report) to `output`,
+/// whose format and folder have been checked; `setup_time` is the loading's.
+pub fn render_loaded(
+    args: &RenderArgs,
+    mut loaded: LoadedScene,
+    output: &std::path::Path,
+    setup_time: std::time::Duration,
+) -> Result<()> {
+    let format = ImageFormat::from_path(output)?;
     for warning in &loaded.warnings {
         eprintln!("volray: warning: {warning}");
     }
@@ -65,7 +77,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         &|d, t| progress.update(d, t),
         &mut |partial, _spp| {
             if args.progressive {
-                write_image(&output, partial, srgb)?;
+                write_image(output, partial, srgb)?;
             }
             Ok(())
         },
@@ -80,12 +92,12 @@ pub fn run(args: RenderArgs) -> Result<()> {
         );
     }
     let post_start = Instant::now();
-    write_image(&output, &image, loaded.srgb)?;
+    write_image(output, &image, loaded.srgb)?;
     let post_time = post_start.elapsed();
     if !args.quiet {
         let report = Report {
             scene: &args.scene,
-            output: &output,
+            output,
             format,
             srgb: loaded.srgb,
             loaded: &loaded,

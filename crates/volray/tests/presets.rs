@@ -117,6 +117,10 @@ fn unknown_names_and_misplaced_keys_name_the_key() {
             "volume[0].opacity: does not apply to a Slicer preset",
         ),
         (
+            "colormap = \"paraview:Jet\"\nrange = [3, 1]",
+            "volume[0].range: expected [low, high] with low < high",
+        ),
+        (
             "colormap = \"paraview:Jet\"\nopacity = [[5, 1], [5, 2]]",
             "volume[0].opacity: expected [[value, attenuation], ...] with increasing values",
         ),

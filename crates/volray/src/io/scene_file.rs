@@ -199,6 +199,7 @@ pub struct VolumeDesc {
     pub scale: Option<f32>,
     pub colormap: String,
     pub opacity: Option<Vec<[f32; 2]>>,
+    pub range: Option<[f32; 2]>,
     pub density_scale: Option<f32>,
     pub cell_step: Option<f32>,
     pub world_step: Option<f32>,

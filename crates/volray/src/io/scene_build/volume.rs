@@ -33,17 +33,15 @@ impl Builder<'_> {
     pub(super) fn volume(&self, i: usize, v: &VolumeDesc) -> Result<(Volume, Vec<String>)> {
         let key = |k: &str| format!("volume[{i}].{k}");
         let mut warnings = Vec::new();
-        // World units per unit of the file's own coordinates (millimetres for medical
-        // images): the scale at which presets given per millimetre apply.
-        let mut world_per_file_unit = 1.0;
-        let (data, lattice) = match (&v.data, &v.density) {
-            (Some(file), None) => {
-                let (data, lattice, file_spacing) = self.sampled_data(i, v, file, &mut warnings)?;
-                let ratio = lattice.cellsize() / file_spacing;
-                world_per_file_unit = (ratio.x * ratio.y * ratio.z).cbrt();
-                (data, lattice)
+        // The spacing in the file's own units (millimetres for medical images), against which
+        // the final lattice's cells give the scale at which presets per millimetre apply.
+        let (data, lattice, file_spacing) = match (&v.data, &v.density) {
+            (Some(file), None) => self.sampled_data(i, v, file, &mut warnings)?,
+            (None, Some(expression)) => {
+                let (data, lattice) = self.procedural_data(i, v, expression)?;
+                let cells = lattice.cellsize();
+                (data, lattice, cells)
             }
-            (None, Some(expression)) => self.procedural_data(i, v, expression)?,
             (Some(_), Some(_)) => {
                 return Err(self.err(
                     key("density"),
@@ -63,6 +61,8 @@ impl Builder<'_> {
                 .transformed(&self.transform(i, t)?)
                 .map_err(|e| self.err(key("transform"), e.to_string()))?,
         };
+        let ratio = lattice.cellsize() / file_spacing;
+        let world_per_file_unit = (ratio.x * ratio.y * ratio.z).cbrt();
         let range = data.value_range().unwrap_or((0.0, 1.0));
         let slicer = self.slicer_preset(i, &v.colormap)?;
         let transfer = match &slicer {
@@ -78,23 +78,30 @@ impl Builder<'_> {
                     .map_err(|e| self.err(key("colormap"), e.to_string()))?
             }
             None => match v.colormap.strip_prefix("paraview:") {
-                Some(name) => self.paraview(i, name, v.opacity.as_deref(), range)?,
+                Some(name) => {
+                    let span = match v.range {
+                        None => range,
+                        Some([lo, hi]) if lo.is_finite() && hi.is_finite() && lo < hi => (lo, hi),
+                        Some(_) => {
+                            return Err(
+                                self.err(key("range"), "expected [low, high] with low < high")
+                            );
+                        }
+                    };
+                    self.paraview(i, name, v.opacity.as_deref(), span)?
+                }
                 None => {
-                    self.unused(
-                        &key("opacity"),
-                        v.opacity.is_some(),
-                        "a colormap other than paraview:",
-                    )?;
+                    let other = "a colormap other than paraview:";
+                    self.unused(&key("opacity"), v.opacity.is_some(), other)?;
+                    self.unused(&key("range"), v.range.is_some(), other)?;
                     self.transfer(i, &v.colormap, range)?
                 }
             },
         };
         if slicer.is_some() {
-            self.unused(
-                &key("opacity"),
-                v.opacity.is_some(),
-                "a Slicer preset (it has its own opacity)",
-            )?;
+            let preset = "a Slicer preset (it has its own opacity, in absolute values)";
+            self.unused(&key("opacity"), v.opacity.is_some(), preset)?;
+            self.unused(&key("range"), v.range.is_some(), preset)?;
         }
         if v.cell_step.is_some() && v.world_step.is_some() {
             return Err(self.err(key("world_step"), "give cell_step or world_step, not both"));

@@ -9,12 +9,34 @@ use crate::color::Rgb;
 use crate::volume::{ControlPoint, TransferFunction};
 
 /// The names [`preset`] accepts.
-pub const PRESET_NAMES: [&str; 4] = ["grey", "fire", "ct-bone", "ct-skin-bone"];
+pub const PRESET_NAMES: [&str; 6] = [
+    "grey",
+    "fire",
+    "ct-bone",
+    "ct-skin-bone",
+    "ct-bone-hu",
+    "ct-skin-bone-hu",
+];
 
 /// The built-in transfer function `name`, or `None` for an unknown name. `grey` and `fire` span
-/// the data's `value_range` (`(min, max)`); the CT presets are in absolute CT numbers.
+/// the data's `value_range` (`(min, max)`); the CT presets are in absolute CT numbers, stored
+/// as HU + 1024, or in Hounsfield units themselves for the `-hu` variants (DICOM CT after its
+/// rescale, most CT NIfTI files).
 #[must_use]
 pub fn preset(name: &str, value_range: (f32, f32)) -> Option<TransferFunction> {
+    if let Some(stored) = name.strip_suffix("-hu")
+        && stored.starts_with("ct-")
+    {
+        let shifted = preset(stored, value_range)?
+            .points()
+            .iter()
+            .map(|p| ControlPoint {
+                value: p.value - 1024.0,
+                ..*p
+            })
+            .collect();
+        return TransferFunction::new(shifted).ok();
+    }
     let (lo, hi) = value_range;
     // A flat (or nearly flat) data set still gets a valid, strictly increasing ramp: the span
     // is at least a thousandth of the values' size, so the control points stay distinct in f32.
