@@ -218,3 +218,64 @@ fn scene_files_place_volumes_where_the_file_says_then_transform_them() {
     assert!((lattice.origin() - Vec3::new(-20.0, -10.0, 6.0)).length() < 1e-4);
     assert!((lattice.axes()[1] - Vec3::new(0.0, -2.0, 0.0)).length() < 1e-5);
 }
+
+/// A MetaImage file of the Marschner-Lobb field whose lattice axes point along `r`'s columns
+/// (in volray's RAS+ frame; the file holds them in ITK's LPS) about a centred origin.
+fn metaimage_of_turned_cube(name: &str, r: Mat3) -> std::path::PathBuf {
+    let lps = |v: Vec3| Vec3::new(-v.x, -v.y, v.z);
+    let spacing = 2.0 / (N - 1) as f32;
+    let origin = lps(r * Vec3::splat(-1.0));
+    let rows: Vec<String> = (0..3)
+        .map(|a| {
+            let d = lps(r.col(a));
+            format!("{} {} {}", d.x, d.y, d.z)
+        })
+        .collect();
+    let mut bytes = format!(
+        "ObjectType = Image\nNDims = 3\nDimSize = {N} {N} {N}\nElementType = MET_UCHAR\n\
+         ElementSpacing = {spacing} {spacing} {spacing}\nOffset = {} {} {}\n\
+         TransformMatrix = {}\nElementDataFile = LOCAL\n",
+        origin.x,
+        origin.y,
+        origin.z,
+        rows.join(" ")
+    )
+    .into_bytes();
+    let VoxelData::U8(grid) = marschner_lobb_u8(N) else {
+        unreachable!("marschner_lobb_u8 is u8")
+    };
+    bytes.extend_from_slice(grid.data());
+    let path = std::env::temp_dir().join(format!(
+        "volray-placement-{}-{name}.mha",
+        std::process::id()
+    ));
+    std::fs::write(&path, bytes).unwrap();
+    path
+}
+
+#[test]
+fn a_metaimage_turned_by_its_transform_matrix_renders_as_the_upright_one_seen_turned() {
+    let r = turn();
+    let read = |name: &str, r: Mat3| {
+        let path = metaimage_of_turned_cube(name, r);
+        let loaded = volray::io::load_volume(&path, None).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        (loaded.file_lattice().unwrap(), loaded.data)
+    };
+    let (upright_lattice, upright_data) = read("upright", Mat3::IDENTITY);
+    let (turned_lattice, turned_data) = read("turned", r);
+    assert!(upright_lattice.is_axis_aligned() && !turned_lattice.is_axis_aligned());
+    let b = upright_lattice.bounds();
+    assert!((b.min - Vec3::splat(-1.0)).length() < 1e-5 && (b.max - Vec3::ONE).length() < 1e-5);
+    let upright = scene(
+        volume(upright_lattice, upright_data, VolumeShading::Phong),
+        Mat3::IDENTITY,
+    );
+    let turned = scene(volume(turned_lattice, turned_data, VolumeShading::Phong), r);
+    let (diff, brightest) = compare(
+        &render_with(&upright, Accel::ALL),
+        &render_with(&turned, Accel::ALL),
+    );
+    assert!(brightest > 0.1, "nearly black ({brightest})");
+    assert!(diff <= 2.0 / 255.0, "differs by {diff}");
+}
