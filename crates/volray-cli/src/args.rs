@@ -85,6 +85,11 @@ pub struct RenderArgs {
     /// so it can be watched while it converges.
     #[arg(long)]
     pub progressive: bool,
+    /// A turntable of N frames: the camera turned about its lookat point and up direction,
+    /// 360/N degrees a frame, written as numbered images (OUT-000.png, ...) and an animated
+    /// GIF (OUT.gif).
+    #[arg(long, value_name = "N")]
+    pub orbit: Option<u32>,
 }
 
 #[derive(Debug, Args)]
@@ -114,6 +119,9 @@ pub struct ViewArgs {
     /// Write the scene used to this TOML file, to refine it by hand and `volray render` it.
     #[arg(long)]
     pub save_scene: Option<PathBuf>,
+    /// A turntable of N frames about the volume, as numbered images and an animated GIF.
+    #[arg(long, value_name = "N")]
+    pub orbit: Option<u32>,
     /// VTK files: the point array to read.
     #[arg(long)]
     pub array: Option<String>,

@@ -32,6 +32,9 @@ pub fn run(args: RenderArgs) -> Result<()> {
     if args.spp == Some(0) {
         bail!("--spp must be at least 1");
     }
+    if args.orbit == Some(0) {
+        bail!("--orbit must be at least 1 frame");
+    }
     let setup_start = Instant::now();
     let loaded = load_scene(&args.scene)?;
     render_loaded(&args, loaded, &output, setup_start.elapsed())
@@ -63,6 +66,9 @@ pub fn render_loaded(
     volray::io::memory::check_image_size(loaded.scene.width(), loaded.scene.height())?;
     if let Some(warning) = long_render(&loaded.scene) {
         eprintln!("volray: warning: {warning}");
+    }
+    if let Some(frames) = args.orbit {
+        return render_orbit(args, &loaded, output, frames);
     }
     let progress = Progress::new(!args.quiet);
     let render_start = Instant::now();
@@ -108,6 +114,77 @@ pub fn render_loaded(
         };
         // A closed pipe is an error here, not a panic; `main` ends quietly on it.
         write!(std::io::stdout().lock(), "{report}")?;
+    }
+    Ok(())
+}
+
+/// The image of frame `i` of a turntable written to `output`: `OUT-000.png` beside it.
+fn frame_path(output: &std::path::Path, i: u32) -> PathBuf {
+    let stem = output.file_stem().unwrap_or_default().to_string_lossy();
+    let ext = output.extension().unwrap_or_default().to_string_lossy();
+    output.with_file_name(format!("{stem}-{i:03}.{ext}"))
+}
+
+/// Renders `frames` frames of a turntable of the loaded scene (its camera turned about its
+/// lookat point and up direction, 360/frames degrees a frame) with one progress bar over all
+/// of them; writes each frame beside `output` and an animated GIF of them (`OUT.gif`, 25
+/// frames a second, looping).
+fn render_orbit(
+    args: &RenderArgs,
+    loaded: &LoadedScene,
+    output: &std::path::Path,
+    frames: u32,
+) -> Result<()> {
+    let gif_path = output.with_extension("gif");
+    check_writable(&gif_path)?;
+    let mut scene = loaded.scene.clone();
+    let base = *scene.camera();
+    let (width, height) = (scene.width(), scene.height());
+    if width > u32::from(u16::MAX) || height > u32::from(u16::MAX) {
+        bail!("a GIF holds at most 65535x65535 pixels");
+    }
+    let progress = Progress::new(!args.quiet);
+    let start = Instant::now();
+    let mut cache = LightGridCache::new();
+    let mut gif_frames = Vec::with_capacity(frames as usize);
+    for i in 0..frames {
+        scene.set_camera(base.orbited(360.0 * i as f32 / frames as f32));
+        let done_before = |total: usize| i as usize * total;
+        let (image, _) = render_progressive(
+            &scene,
+            RenderOptions {
+                threads: args.threads.unwrap_or(0),
+                ..RenderOptions::default()
+            },
+            &mut cache,
+            &|d, t| progress.update(done_before(t) + d, t * frames as usize),
+            &mut |_, _| Ok(()),
+        )?;
+        write_image(&frame_path(output, i), &image, loaded.srgb)?;
+        gif_frames.push(image.to_rgb8(loaded.srgb));
+    }
+    progress.finish();
+    volray::io::write_atomically(&gif_path, |w| {
+        let to_io = |e: gif::EncodingError| std::io::Error::other(e.to_string());
+        let mut encoder = gif::Encoder::new(w, width as u16, height as u16, &[]).map_err(to_io)?;
+        encoder.set_repeat(gif::Repeat::Infinite).map_err(to_io)?;
+        for rgb in &gif_frames {
+            let mut frame = gif::Frame::from_rgb_speed(width as u16, height as u16, rgb, 10);
+            frame.delay = 4;
+            encoder.write_frame(&frame).map_err(to_io)?;
+        }
+        Ok(())
+    })?;
+    if !args.quiet {
+        let seconds = start.elapsed().as_secs_f64();
+        writeln!(
+            std::io::stdout().lock(),
+            "volray orbit: {frames} frames of {width}x{height} in {seconds:.2} s ({:.2} s a frame): {} .. {}, {}",
+            seconds / f64::from(frames),
+            frame_path(output, 0).display(),
+            frame_path(output, frames - 1).display(),
+            gif_path.display()
+        )?;
     }
     Ok(())
 }

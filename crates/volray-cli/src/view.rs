@@ -76,6 +76,7 @@ pub fn run(args: ViewArgs) -> Result<()> {
         quiet: args.quiet,
         spp: None,
         progressive: false,
+        orbit: args.orbit,
     };
     crate::render::render_loaded(&render_args, scene, &output, setup_start.elapsed())
 }

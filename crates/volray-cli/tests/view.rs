@@ -194,3 +194,68 @@ fn every_shared_dataset_gives_a_picture() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn an_orbit_writes_numbered_frames_and_a_looping_gif_whose_first_frame_is_the_plain_render() {
+    let dir = scratch("orbit");
+    let scene = repo().join("examples/head.toml");
+    let plain = dir.join("plain.png");
+    let run = render_to(
+        &scene,
+        &plain,
+        &["--width", "24", "--height", "24", "--quiet"],
+    );
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let out = dir.join("turn.png");
+    let run = render_to(
+        &scene,
+        &out,
+        &["--width", "24", "--height", "24", "--orbit", "4"],
+    );
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(stdout.contains("4 frames of 24x24"), "{stdout}");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        [
+            "plain.png",
+            "turn-000.png",
+            "turn-001.png",
+            "turn-002.png",
+            "turn-003.png",
+            "turn.gif"
+        ]
+    );
+    assert_eq!(
+        std::fs::read(dir.join("turn-000.png")).unwrap(),
+        std::fs::read(&plain).unwrap()
+    );
+    // A quarter turn about the head changes the picture.
+    let (first, second) = (
+        std::fs::read(dir.join("turn-000.png")).unwrap(),
+        std::fs::read(dir.join("turn-001.png")).unwrap(),
+    );
+    assert!(first != second, "frames 0 and 1 are the same picture");
+    let gif = std::fs::read(dir.join("turn.gif")).unwrap();
+    assert!(gif.starts_with(b"GIF89a") && gif.ends_with(b";"));
+    // The NETSCAPE2.0 block makes it loop; 4 frames, each with its graphic control block.
+    assert!(gif.windows(11).any(|w| w == b"NETSCAPE2.0"));
+    let controls = gif.windows(3).filter(|w| w == &[0x21, 0xF9, 0x04]).count();
+    assert_eq!(controls, 4);
+    let run = render_to(&scene, &out, &["--orbit", "0"]);
+    assert_eq!(run.status.code(), Some(2));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -9,20 +9,26 @@ struct Frame {
     right: Vec3,
     up: Vec3,
     forward: Vec3,
+    /// The point looked at and the approximate up direction given, kept so the camera can
+    /// be turned about them ([`Camera::orbited`]).
+    lookat: Vec3,
+    up_hint: Vec3,
 }
 
 impl Frame {
     /// The frame looking from `eye` at `lookat`, with `up` as the approximate up direction.
     /// `None` when the view direction is zero or parallel to `up`.
-    fn look_at(eye: Vec3, lookat: Vec3, up: Vec3) -> Option<Frame> {
+    fn look_at(eye: Vec3, lookat: Vec3, up_hint: Vec3) -> Option<Frame> {
         let forward = (lookat - eye).try_normalize()?;
-        let right = forward.cross(up).try_normalize()?;
+        let right = forward.cross(up_hint).try_normalize()?;
         let up = right.cross(forward);
         Some(Frame {
             eye,
             right,
             up,
             forward,
+            lookat,
+            up_hint,
         })
     }
 }
@@ -97,6 +103,31 @@ impl Camera {
             },
             aspect,
         })
+    }
+
+    /// The camera turned by `degrees` about the line through the point it looks at along the
+    /// up direction it was given (right-handed): one frame of a turntable. The lookat point
+    /// and the up direction stay.
+    ///
+    /// ```
+    /// use volray::camera::Camera;
+    /// use volray::math::Vec3;
+    ///
+    /// let c = Camera::perspective(Vec3::new(0.0, -4.0, 1.0), Vec3::ZERO, Vec3::Z, 30.0, 1.0).unwrap();
+    /// let quarter = c.orbited(90.0);
+    /// assert!((quarter.eye() - Vec3::new(4.0, 0.0, 1.0)).length() < 1e-5);
+    /// assert!((c.orbited(360.0).eye() - c.eye()).length() < 1e-5);
+    /// ```
+    #[must_use]
+    pub fn orbited(&self, degrees: f32) -> Self {
+        let f = self.frame;
+        let axis = f.up_hint.normalize_or_zero();
+        let turn = crate::math::Quat::from_axis_angle(axis, degrees.to_radians());
+        let eye = f.lookat + turn * (f.eye - f.lookat);
+        // A rotation about the up direction keeps the view direction off it, so the frame
+        // exists; the fallback keeps the camera as it was should rounding say otherwise.
+        let frame = Frame::look_at(eye, f.lookat, f.up_hint).unwrap_or(f);
+        Camera { frame, ..*self }
     }
 
     /// The same camera for an image of aspect ratio `aspect = width / height`.
