@@ -79,5 +79,8 @@ def dicom(transfer_syntax, rows, columns, pixels):
 
 put("dicom-rows-65535.dcm", dicom("1.2.840.10008.1.2.1", 65535, 65535, bytes(8)))
 put("dicom-jpeg-lossless.dcm", dicom("1.2.840.10008.1.2.4.70", 2, 2, bytes(8)))
+# An OB element claiming 4 GiB, 8 bytes present: refused before the parser allocates it.
+put("dicom-element-claims-4gb.dcm", dicom("1.2.840.10008.1.2.1", 2, 2, bytes(8))
+    + struct.pack("<HH", 0x0009, 0x1010) + b"OB\0\0" + struct.pack("<I", 0xFFFFFFF0) + bytes(8))
 put("openvdb.vdb", b"\x20\x42\x44\x56\0\0\0\0" + bytes(64))
 put("some-nan-4x4x4-f32.raw", struct.pack("<64f", *([float("nan")] * 5 + [float("inf")] * 2 + [0.5] * 57)))

@@ -17,6 +17,7 @@
 //! signed or not. Refused with the reason: compressed transfer syntaxes, multi-frame files,
 //! colour images.
 
+mod prescan;
 mod slice;
 
 use super::memory::checked_volume_bytes;

@@ -66,8 +66,10 @@ pub(super) fn is_dicom_file(path: &Path) -> bool {
         && &head[128..] == b"DICM"
 }
 
-/// Opens `path` up to (not including) its pixel data, or whole.
+/// Opens `path` up to (not including) its pixel data, or whole, once its element lengths
+/// have been checked against the file (see [`super::prescan`]).
 pub(super) fn open(path: &Path, with_pixels: bool) -> Result<DefaultDicomObject> {
+    super::prescan::check_element_lengths(path)?;
     let options = OpenFileOptions::new();
     let options = if with_pixels {
         options
@@ -124,6 +126,11 @@ pub(super) fn check_transfer_syntax(path: &Path, obj: &DefaultDicomObject) -> Re
     if uid == IMPLICIT_LE || uid == EXPLICIT_LE {
         return Ok(());
     }
+    Err(transfer_syntax_error(path, uid))
+}
+
+/// Why the pixel data of transfer syntax `uid` are not read.
+pub(super) fn transfer_syntax_error(path: &Path, uid: &str) -> Error {
     let name = match uid {
         "1.2.840.10008.1.2.1.99" => "Deflated Explicit VR Little Endian",
         "1.2.840.10008.1.2.2" => "Explicit VR Big Endian",
@@ -135,13 +142,13 @@ pub(super) fn check_transfer_syntax(path: &Path, obj: &DefaultDicomObject) -> Re
         "1.2.840.10008.1.2.5" => "RLE Lossless",
         _ => "a transfer syntax",
     };
-    Err(Error::data(
+    Error::data(
         path,
         format!(
             "{name} ({uid}): volray reads uncompressed little-endian pixel data only; \
              decompress the series first (e.g. `gdcmconv --raw` or dcmtk's `dcmdjpeg`)"
         ),
-    ))
+    )
 }
 
 /// The header of the image file at `path`; `None` for a DICOM file that holds no image (a
