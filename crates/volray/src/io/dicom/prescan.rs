@@ -23,24 +23,14 @@ const MAX_UID: u32 = 64;
 /// Most data elements walked: far more than any image's header holds.
 const MAX_ELEMENTS: u64 = 1 << 20;
 
-/// VRs whose explicit header has a 4-byte length after 2 reserved bytes.
+/// True for a VR whose explicit header has a 4-byte length after 2 reserved bytes: every VR
+/// but the ones with a 2-byte length, since the parser reads an unknown VR that way too.
 fn long_vr(vr: [u8; 2]) -> bool {
-    matches!(
-        &vr,
-        b"OB"
-            | b"OD"
-            | b"OF"
-            | b"OL"
-            | b"OV"
-            | b"OW"
-            | b"SQ"
-            | b"SV"
-            | b"UC"
-            | b"UN"
-            | b"UR"
-            | b"UT"
-            | b"UV"
-    )
+    const SHORT: [&[u8; 2]; 21] = [
+        b"AE", b"AS", b"AT", b"CS", b"DA", b"DS", b"DT", b"FL", b"FD", b"IS", b"LO", b"LT", b"PN",
+        b"SH", b"SL", b"SS", b"ST", b"TM", b"UI", b"UL", b"US",
+    ];
+    !SHORT.contains(&&vr)
 }
 
 struct Walk<R> {
