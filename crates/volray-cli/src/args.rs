@@ -3,6 +3,7 @@
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 use volray::io::raw::Endian;
+use volray::io::{RawLayout, ReadOptions};
 use volray::volume::VoxelType;
 
 /// volray: a CPU volume renderer built into a ray tracer.
@@ -94,8 +95,8 @@ pub struct RenderArgs {
 
 #[derive(Debug, Args)]
 pub struct ViewArgs {
-    /// The volume: any file `volray info` reads, or a DICOM series' folder.
-    pub file: PathBuf,
+    #[command(flatten)]
+    pub source: VolumeSource,
     /// The transfer function: a built-in preset (grey, fire, ct-bone-hu, ct-skin-bone-hu,
     /// ...), slicer:NAME, paraview:NAME or a colormap file. Default: chosen from the values
     /// (CT in Hounsfield units: skin and bone; other data: a ramp over robust percentiles).
@@ -122,21 +123,6 @@ pub struct ViewArgs {
     /// A turntable of N frames about the volume, as numbered images and an animated GIF.
     #[arg(long, value_name = "N")]
     pub orbit: Option<u32>,
-    /// VTK files: the point array to read.
-    #[arg(long)]
-    pub array: Option<String>,
-    /// DICOM: the series to read (SeriesInstanceUID or SeriesNumber).
-    #[arg(long)]
-    pub series: Option<String>,
-    /// Raw files: voxels per axis, x fastest, as NX,NY,NZ.
-    #[arg(long, value_delimiter = ',')]
-    pub dims: Option<Vec<usize>>,
-    /// Raw files: voxel type (u8, i8, u16, i16, u32, i32, f32 or f64).
-    #[arg(long = "type")]
-    pub voxel_type: Option<VoxelType>,
-    /// Raw files: byte order (little or big).
-    #[arg(long, default_value = "little")]
-    pub endian: Endian,
     /// Worker threads (default: one per logical CPU).
     #[arg(long)]
     pub threads: Option<usize>,
@@ -147,6 +133,13 @@ pub struct ViewArgs {
 
 #[derive(Debug, Args)]
 pub struct InfoArgs {
+    #[command(flatten)]
+    pub source: VolumeSource,
+}
+
+/// A volume file and what its reader may need to be told: shared by `info` and `view`.
+#[derive(Debug, Args)]
+pub struct VolumeSource {
     /// A volume file (.nrrd, .nhdr, .nii, .nii.gz, .mha, .mhd, .vti, .vtk, .npy, .nvdb), a
     /// DICOM series (its folder or one of its files), or raw voxels (then give --dims and
     /// --type).
@@ -170,6 +163,31 @@ pub struct InfoArgs {
     /// Raw files: bytes to skip at the start.
     #[arg(long, default_value_t = 0)]
     pub offset: u64,
+}
+
+impl VolumeSource {
+    /// The reader's options, the raw layout checked: `--dims` takes three numbers and goes
+    /// with `--type`.
+    pub fn read_options(&self) -> anyhow::Result<ReadOptions> {
+        if self.dims.as_ref().is_some_and(|d| d.len() != 3) {
+            anyhow::bail!("--dims takes three numbers: NX,NY,NZ");
+        }
+        let raw = match (&self.dims, self.voxel_type) {
+            (Some(d), Some(t)) => Some(RawLayout {
+                dims: [d[0], d[1], d[2]],
+                voxel_type: t,
+                endian: self.endian,
+                offset: self.offset,
+            }),
+            (None, None) => None,
+            _ => anyhow::bail!("--dims and --type go together"),
+        };
+        Ok(ReadOptions {
+            raw,
+            array: self.array.clone(),
+            series: self.series.clone(),
+        })
+    }
 }
 
 #[cfg(test)]

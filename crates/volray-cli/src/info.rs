@@ -1,9 +1,9 @@
 //! `volray info FILE`.
 
 use crate::args::InfoArgs;
-use anyhow::{Result, bail};
+use anyhow::Result;
+use volray::io::read_volume;
 use volray::io::volume_file::FilePlacement;
-use volray::io::{RawLayout, ReadOptions, read_volume};
 use volray::math::Vec3;
 use volray::volume::VolumeStats;
 
@@ -11,24 +11,8 @@ use volray::volume::VolumeStats;
 const BINS: usize = 16;
 
 pub fn run(args: InfoArgs) -> Result<()> {
-    if args.dims.as_ref().is_some_and(|d| d.len() != 3) {
-        bail!("--dims takes three numbers: NX,NY,NZ");
-    }
-    let layout = match (&args.dims, args.voxel_type) {
-        (Some(d), Some(t)) => Some(RawLayout {
-            dims: [d[0], d[1], d[2]],
-            voxel_type: t,
-            endian: args.endian,
-            offset: args.offset,
-        }),
-        (None, None) => None,
-        _ => bail!("--dims and --type go together"),
-    };
-    let options = ReadOptions {
-        raw: layout,
-        array: args.array.clone(),
-        series: args.series.clone(),
-    };
+    let args = args.source;
+    let options = args.read_options()?;
     let loaded = read_volume(&args.file, &options)?;
     for warning in &loaded.warnings {
         eprintln!("volray: warning: {}: {warning}", args.file.display());

@@ -11,7 +11,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use volray::io::volume_file::VolumeFormat;
-use volray::io::{LoadedVolume, RawLayout, ReadOptions, read_volume, scene_from_text};
+use volray::io::{LoadedVolume, read_volume, scene_from_text};
 use volray::math::Vec3;
 use volray::volume::VolumeStats;
 
@@ -33,30 +33,15 @@ pub fn run(args: ViewArgs) -> Result<()> {
     if !(args.azimuth.is_finite() && args.elevation.is_finite()) {
         bail!("--azimuth and --elevation must be numbers of degrees");
     }
-    let raw = match (&args.dims, args.voxel_type) {
-        (Some(d), Some(t)) if d.len() == 3 => Some(RawLayout {
-            dims: [d[0], d[1], d[2]],
-            voxel_type: t,
-            endian: args.endian,
-            offset: 0,
-        }),
-        (Some(_), Some(_)) => bail!("--dims takes three numbers: NX,NY,NZ"),
-        (None, None) => None,
-        _ => bail!("--dims and --type go together"),
-    };
+    let options = args.source.read_options()?;
     let output = args
         .output
         .clone()
-        .unwrap_or_else(|| default_output(&args.file));
+        .unwrap_or_else(|| default_output(&args.source.file));
     volray::io::image_out::ImageFormat::from_path(&output)?;
     volray::io::atomic::check_writable(&output)?;
     let setup_start = Instant::now();
-    let options = ReadOptions {
-        raw,
-        array: args.array.clone(),
-        series: args.series.clone(),
-    };
-    let loaded = read_volume(&args.file, &options)?;
+    let loaded = read_volume(&args.source.file, &options)?;
     let text = scene_text(&args, &loaded)?;
     let scene_path = args
         .save_scene
@@ -208,7 +193,7 @@ fn vec3(v: Vec3) -> String {
 fn scene_text(args: &ViewArgs, loaded: &LoadedVolume) -> Result<String> {
     let lattice = loaded
         .file_lattice()
-        .with_context(|| format!("{}: cannot place the volume", args.file.display()))?;
+        .with_context(|| format!("{}: cannot place the volume", args.source.file.display()))?;
     let bounds = lattice.bounds();
     let center = (bounds.min + bounds.max) * 0.5;
     let diagonal = (bounds.max - bounds.min).length();
@@ -217,17 +202,18 @@ fn scene_text(args: &ViewArgs, loaded: &LoadedVolume) -> Result<String> {
     let Some(range) = stats.range else {
         bail!(
             "{}: the volume has no finite values to show",
-            args.file.display()
+            args.source.file.display()
         );
     };
-    let up = up_axis(&args.file);
+    let up = up_axis(&args.source.file);
     // The front: anterior (+y) for z-up data, +z for y-up grids.
     let front = if up == Vec3::Z { Vec3::Y } else { Vec3::Z };
     let (az, el) = (args.azimuth.to_radians(), args.elevation.to_radians());
     let turned = volray::math::Quat::from_axis_angle(up, az) * front;
     let direction = turned * el.cos() + up * el.sin();
     let distance = framing_distance(&lattice, center, scale, direction, up) / args.zoom;
-    let file = std::fs::canonicalize(&args.file).unwrap_or_else(|_| args.file.clone());
+    let file =
+        std::fs::canonicalize(&args.source.file).unwrap_or_else(|_| args.source.file.clone());
     let mut t = String::new();
     let w = &mut t;
     let _ = writeln!(
@@ -258,10 +244,10 @@ fn scene_text(args: &ViewArgs, loaded: &LoadedVolume) -> Result<String> {
     if let Some(l) = options_layout(args) {
         let _ = writeln!(w, "{l}");
     }
-    if let Some(a) = &args.array {
+    if let Some(a) = &args.source.array {
         let _ = writeln!(w, "array = {}", toml_string(a));
     }
-    if let Some(s) = &args.series {
+    if let Some(s) = &args.source.series {
         let _ = writeln!(w, "series = {}", toml_string(s));
     }
     let _ = writeln!(
@@ -277,7 +263,7 @@ fn scene_text(args: &ViewArgs, loaded: &LoadedVolume) -> Result<String> {
     let colormap = match &args.preset {
         Some(p) => p.clone(),
         None if is_ct_in_hu(loaded, range) => "ct-skin-bone-hu".to_string(),
-        None if up == Vec3::Z && anatomical(&args.file) => "paraview:Grayscale".to_string(),
+        None if up == Vec3::Z && anatomical(&args.source.file) => "paraview:Grayscale".to_string(),
         None => "paraview:Viridis".to_string(),
     };
     let _ = writeln!(w, "colormap = {}", toml_string(&colormap));
@@ -301,17 +287,19 @@ fn scene_text(args: &ViewArgs, loaded: &LoadedVolume) -> Result<String> {
 
 /// The raw layout keys, when the file is raw.
 fn options_layout(args: &ViewArgs) -> Option<String> {
-    let (d, t) = (args.dims.as_ref()?, args.voxel_type?);
-    let endian = match args.endian {
+    let source = &args.source;
+    let (d, t) = (source.dims.as_ref()?, source.voxel_type?);
+    let endian = match source.endian {
         volray::io::raw::Endian::Little => "little",
         volray::io::raw::Endian::Big => "big",
     };
     Some(format!(
-        "dims = [{}, {}, {}]\ntype = \"{}\"\nendian = \"{endian}\"",
+        "dims = [{}, {}, {}]\ntype = \"{}\"\nendian = \"{endian}\"\noffset = {}",
         d[0],
         d[1],
         d[2],
-        t.name()
+        t.name(),
+        source.offset
     ))
 }
 

@@ -95,6 +95,10 @@ fn bad_view_arguments_exit_2_naming_the_problem() {
         ),
         (
             vec!["view", data, "--dims", "2,2"],
+            "--dims takes three numbers",
+        ),
+        (
+            vec!["view", data, "--dims", "2,2,2"],
             "--dims and --type go together",
         ),
         (

@@ -223,7 +223,6 @@ fn dtype(descr: &str) -> std::result::Result<(VoxelType, Endian), String> {
 /// Writes `data` as a version-1 `.npy` file (atomically): C order, little-endian, shape
 /// `(z, y, x)`.
 pub fn write_npy(path: &Path, data: &VoxelData) -> Result<()> {
-    use crate::with_grid;
     use std::io::Write;
     let [nx, ny, nz] = data.dims();
     let descr = match data.voxel_type() {
@@ -248,12 +247,7 @@ pub fn write_npy(path: &Path, data: &VoxelData) -> Result<()> {
         w.write_all(&[1, 0])?;
         w.write_all(&(header.len() as u16).to_le_bytes())?;
         w.write_all(header.as_bytes())?;
-        with_grid!(data, g => {
-            for v in g.data() {
-                w.write_all(&v.to_le_bytes())?;
-            }
-        });
-        Ok(())
+        super::raw::write_voxels_le(w, data)
     })
 }
 

@@ -414,7 +414,6 @@ fn space_to_ras(space: &str) -> Option<Vec3> {
 
 /// Writes `data` as an attached raw little-endian NRRD file (atomically), with `spacing`.
 pub fn write_nrrd(path: &Path, data: &VoxelData, spacing: Vec3) -> Result<()> {
-    use crate::with_grid;
     use std::io::Write;
     let [nx, ny, nz] = data.dims();
     let type_name = match data.voxel_type() {
@@ -433,12 +432,7 @@ pub fn write_nrrd(path: &Path, data: &VoxelData, spacing: Vec3) -> Result<()> {
             "NRRD0004\ntype: {type_name}\ndimension: 3\nsizes: {nx} {ny} {nz}\nspacings: {} {} {}\nendian: little\nencoding: raw\n\n",
             spacing.x, spacing.y, spacing.z
         )?;
-        with_grid!(data, g => {
-            for v in g.data() {
-                w.write_all(&v.to_le_bytes())?;
-            }
-        });
-        Ok(())
+        super::raw::write_voxels_le(w, data)
     })
 }
 

@@ -187,6 +187,20 @@ pub fn read_raw(
     )
 }
 
+/// Writes the voxels of `data`, x fastest, little-endian: the payload of the files volray
+/// writes.
+pub(crate) fn write_voxels_le(
+    w: &mut impl std::io::Write,
+    data: &VoxelData,
+) -> std::io::Result<()> {
+    crate::with_grid!(data, g => {
+        for v in g.data() {
+            w.write_all(&v.to_le_bytes())?;
+        }
+    });
+    Ok(())
+}
+
 /// Voxels to add to an array of `len` on its way to `count`: as many as it holds (at least
 /// 64 Ki), never past `count`.
 fn growth(len: usize, count: usize) -> usize {
