@@ -189,6 +189,7 @@ pub fn read_raw(
 
 /// Writes the voxels of `data`, x fastest, little-endian: the payload of the files volray
 /// writes.
+#[cfg(feature = "formats")]
 pub(crate) fn write_voxels_le(
     w: &mut impl std::io::Write,
     data: &VoxelData,

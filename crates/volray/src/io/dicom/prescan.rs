@@ -33,6 +33,16 @@ fn long_vr(vr: [u8; 2]) -> bool {
     !SHORT.contains(&&vr)
 }
 
+/// The size of one value of a binary VR, whose length must be a multiple of it.
+fn value_size(vr: [u8; 2]) -> Option<u32> {
+    Some(match &vr {
+        b"US" | b"SS" | b"OW" => 2,
+        b"UL" | b"SL" | b"FL" | b"AT" | b"OL" | b"OF" => 4,
+        b"FD" | b"OD" | b"SV" | b"UV" | b"OV" => 8,
+        _ => return None,
+    })
+}
+
 struct Walk<R> {
     reader: R,
     offset: u64,
@@ -89,6 +99,8 @@ pub(super) fn check_element_lengths(path: &Path) -> Result<()> {
     w.skip(path, 132)?;
     // The file meta group: explicit VR little endian, group 0002.
     let mut transfer_syntax = None;
+    // Where (0002,0000), the group length, says the group ends: the parser goes by it.
+    let mut declared_end = None;
     loop {
         let start = w.offset;
         let Some(tag) = w.bytes::<4>(path)? else {
@@ -102,7 +114,15 @@ pub(super) fn check_element_lengths(path: &Path) -> Result<()> {
         }
         let length = explicit_length(&mut w, path, start)?;
         check(&w, path, start, tag, length)?;
-        if u16::from_le_bytes([tag[2], tag[3]]) == 0x0010 && length <= MAX_UID {
+        let element = u16::from_le_bytes([tag[2], tag[3]]);
+        if element == 0x0000 && length == 4 {
+            let Some(v) = w.bytes::<4>(path)? else {
+                return truncated(path, start);
+            };
+            declared_end = Some(w.offset + u64::from(u32::from_le_bytes(v)));
+            continue;
+        }
+        if element == 0x0010 && length <= MAX_UID {
             let mut uid = vec![0u8; length as usize];
             w.reader
                 .read_exact(&mut uid)
@@ -116,6 +136,18 @@ pub(super) fn check_element_lengths(path: &Path) -> Result<()> {
         } else {
             w.skip(path, length)?;
         }
+    }
+    if let Some(end) = declared_end
+        && end != w.offset
+    {
+        return Err(Error::data(
+            path,
+            format!(
+                "not a readable DICOM file: the file meta group's length (0002,0000) puts its \
+                 end at byte {end}, its elements end at byte {}",
+                w.offset
+            ),
+        ));
     }
     let Some(uid) = transfer_syntax else {
         return Err(Error::data(
@@ -150,7 +182,7 @@ pub(super) fn check_element_lengths(path: &Path) -> Result<()> {
             }
             continue;
         }
-        let (length, sequence) = if explicit {
+        let (length, vr) = if explicit {
             let vr_at = w.offset;
             let Some(vr) = w.bytes::<2>(path)? else {
                 return truncated(path, start);
@@ -167,24 +199,43 @@ pub(super) fn check_element_lengths(path: &Path) -> Result<()> {
                     None => return truncated(path, vr_at),
                 }
             };
-            (length, &vr == b"SQ")
+            (length, Some(vr))
         } else {
             let Some(l) = w.bytes::<4>(path)? else {
                 return truncated(path, start);
             };
-            let sq =
+            // The parser takes an implicit VR element's VR from the dictionary.
+            let vr =
                 dicom_core::dictionary::DataDictionary::by_tag(&dictionary, Tag(group, element))
-                    .is_some_and(|entry| {
-                        dicom_core::dictionary::DataDictionaryEntry::vr(entry).relaxed()
-                            == dicom_core::VR::SQ
+                    .map(|entry| {
+                        let vr = dicom_core::dictionary::DataDictionaryEntry::vr(entry).relaxed();
+                        let name = vr.to_string();
+                        let b = name.as_bytes();
+                        [b[0], b[1]]
                     });
-            (u32::from_le_bytes(l), sq)
+            (u32::from_le_bytes(l), vr)
         };
+        let sequence = vr == Some(*b"SQ");
         if length == UNDEFINED {
             // A sequence or encapsulated pixel data: its items follow.
             continue;
         }
         check(&w, path, start, tag, length)?;
+        if let Some(size) = vr.and_then(value_size)
+            && length % size != 0
+        {
+            // The parser reads whole values and moves on by the declared length, then reads
+            // on from bytes that are not a header.
+            return Err(Error::data(
+                path,
+                format!(
+                    "data element ({group:04X},{element:04X}) at byte {start}: {} bytes of {}, \
+                     whose values are {size} bytes each",
+                    length,
+                    String::from_utf8_lossy(&vr.unwrap_or_default())
+                ),
+            ));
+        }
         if !sequence {
             w.skip(path, length)?;
         }

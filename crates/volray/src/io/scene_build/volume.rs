@@ -19,6 +19,7 @@ use crate::volume::{
 
 /// The attenuation per world unit at the top of the default opacity ramp of a ParaView colour
 /// map, as the `grey` preset's.
+#[cfg(feature = "formats")]
 const DEFAULT_OPACITY: f32 = 4.0;
 
 /// Default baking resolution of a procedural volume, per axis.
