@@ -432,7 +432,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         let expect = if cfg!(feature = "dicom") {
-            "IM0001: not a readable DICOM file"
+            "IM0001: truncated: the file ends inside a data element header"
         } else {
             "is a folder of DICOM files"
         };
