@@ -47,11 +47,12 @@ pub fn run(args: ViewArgs) -> Result<()> {
         .save_scene
         .clone()
         .unwrap_or_else(|| PathBuf::from(format!("{}.view.toml", output.display())));
+    drop(loaded);
+    let scene = scene_from_text(&scene_path, &text)?;
+    // Saved once it builds: a scene that names an unknown preset is not left behind.
     if let Some(path) = &args.save_scene {
         volray::io::write_atomically(path, |w| std::io::Write::write_all(w, text.as_bytes()))?;
     }
-    drop(loaded);
-    let scene = scene_from_text(&scene_path, &text)?;
     let render_args = RenderArgs {
         scene: scene_path,
         output: Some(output.clone()),

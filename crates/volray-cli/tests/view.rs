@@ -84,6 +84,9 @@ fn a_raw_ct_head_gives_a_framed_picture_and_a_scene_that_renders_it_again() {
 fn bad_view_arguments_exit_2_naming_the_problem() {
     let data = repo().join("examples/data/hydrogen.nrrd");
     let data = data.to_str().unwrap();
+    let dir = scratch("view-bad");
+    let (out, saved) = (dir.join("x.png"), dir.join("x.toml"));
+    let (out, saved) = (out.to_str().unwrap(), saved.to_str().unwrap());
     for (args, expect) in [
         (
             vec!["view", data, "--zoom", "0"],
@@ -108,7 +111,9 @@ fn bad_view_arguments_exit_2_naming_the_problem() {
                 "--preset",
                 "no-such-preset",
                 "-o",
-                "/tmp/x.png",
+                out,
+                "--save-scene",
+                saved,
             ],
             "`no-such-preset` is neither a preset",
         ),
@@ -119,6 +124,9 @@ fn bad_view_arguments_exit_2_naming_the_problem() {
         assert_eq!(run.status.code(), Some(2), "{args:?}: {stderr}");
         assert!(stderr.contains(expect), "{args:?}: {stderr}");
     }
+    // Neither the image nor the scene of a failed view is written.
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
