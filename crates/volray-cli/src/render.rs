@@ -68,7 +68,7 @@ pub fn render_loaded(
         eprintln!("volray: warning: {warning}");
     }
     if let Some(frames) = args.orbit {
-        return render_orbit(args, &loaded, output, frames);
+        return render_orbit(args, &mut loaded, output, frames);
     }
     let progress = Progress::new(!args.quiet);
     let render_start = Instant::now();
@@ -131,13 +131,15 @@ fn frame_path(output: &std::path::Path, i: u32) -> PathBuf {
 /// frames a second, looping).
 fn render_orbit(
     args: &RenderArgs,
-    loaded: &LoadedScene,
+    loaded: &mut LoadedScene,
     output: &std::path::Path,
     frames: u32,
 ) -> Result<()> {
     let gif_path = output.with_extension("gif");
     check_writable(&gif_path)?;
-    let mut scene = loaded.scene.clone();
+    // The camera is turned in place: the scene (its volumes) is not copied.
+    let srgb = loaded.srgb;
+    let scene = &mut loaded.scene;
     let base = *scene.camera();
     let (width, height) = (scene.width(), scene.height());
     if width > u32::from(u16::MAX) || height > u32::from(u16::MAX) {
@@ -151,7 +153,7 @@ fn render_orbit(
         scene.set_camera(base.orbited(360.0 * i as f32 / frames as f32));
         let done_before = |total: usize| i as usize * total;
         let (image, _) = render_progressive(
-            &scene,
+            scene,
             RenderOptions {
                 threads: args.threads.unwrap_or(0),
                 ..RenderOptions::default()
@@ -160,8 +162,8 @@ fn render_orbit(
             &|d, t| progress.update(done_before(t) + d, t * frames as usize),
             &mut |_, _| Ok(()),
         )?;
-        write_image(&frame_path(output, i), &image, loaded.srgb)?;
-        gif_frames.push(image.to_rgb8(loaded.srgb));
+        write_image(&frame_path(output, i), &image, srgb)?;
+        gif_frames.push(image.to_rgb8(srgb));
     }
     progress.finish();
     volray::io::write_atomically(&gif_path, |w| {
