@@ -47,7 +47,7 @@ fn parse_memory_size(text: &str) -> Result<u64, String> {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Render a TOML scene file to a PNG or PFM image.
+    /// Render a TOML scene file to a PNG, OpenEXR or PFM image.
     Render(RenderArgs),
     /// Print dims, voxel type, spacing, value range and a histogram of a volume file.
     Info(InfoArgs),
@@ -63,10 +63,12 @@ pub enum Command {
 pub struct RenderArgs {
     /// The scene file (TOML; see docs/scene-format.md).
     pub scene: PathBuf,
-    /// Output image; the format follows the extension (.png or .pfm).
+    /// Output image; the format follows the extension (.png, .exr or .pfm).
     /// Default: the scene's name with .png, in the current folder.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
+    #[command(flatten)]
+    pub layers: Layers,
     /// Image width in pixels (overrides the scene's).
     #[arg(long)]
     pub width: Option<u32>,
@@ -102,9 +104,12 @@ pub struct ViewArgs {
     /// (CT in Hounsfield units: skin and bone; other data: a ramp over robust percentiles).
     #[arg(long)]
     pub preset: Option<String>,
-    /// Output image (.png or .pfm). Default: the file's name with .png, in the current folder.
+    /// Output image (.png, .exr or .pfm). Default: the file's name with .png, in the current
+    /// folder.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
+    #[command(flatten)]
+    pub layers: Layers,
     /// Degrees the camera turns about the volume's up axis from the front view.
     #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
     pub azimuth: f32,
@@ -129,6 +134,20 @@ pub struct ViewArgs {
     /// No progress bar and no report.
     #[arg(short, long)]
     pub quiet: bool,
+}
+
+/// The channels for compositing, besides the scene's `[image] alpha` and `depth`.
+#[derive(Clone, Debug, Default, Args)]
+pub struct Layers {
+    /// Leave the background out and write the coverage as alpha (PNG: straight alpha;
+    /// OpenEXR: premultiplied), as `[image] alpha = true`.
+    #[arg(long)]
+    pub alpha: bool,
+    /// Write a depth image to this file (.exr with a `Z` channel, or .pfm): the distance to the
+    /// first opaque surface or to where the volumes' opacity reaches 0.5; +inf where the ray
+    /// meets nothing.
+    #[arg(long, value_name = "FILE")]
+    pub depth: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]

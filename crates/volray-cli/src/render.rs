@@ -1,15 +1,16 @@
 //! `volray render SCENE`: load, render, write, report.
 
-use crate::args::RenderArgs;
+use crate::args::{Layers, RenderArgs};
 use crate::progress::Progress;
 use crate::report::Report;
 use anyhow::{Result, bail};
 use std::io::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
+use volray::image::Channels;
 use volray::integrator::LightGridCache;
 use volray::io::atomic::check_writable;
-use volray::io::image_out::{ImageFormat, write_image};
+use volray::io::image_out::{ImageFormat, write_depth, write_image};
 use volray::io::load_scene;
 use volray::io::scene_build::LoadedScene;
 use volray::render::{RenderOptions, render_progressive};
@@ -19,10 +20,7 @@ pub fn run(args: RenderArgs) -> Result<()> {
         .output
         .clone()
         .unwrap_or_else(|| default_output(&args.scene));
-    // Check the output format and that it can be written before the (possibly long) load and
-    // render.
-    ImageFormat::from_path(&output)?;
-    check_writable(&output)?;
+    check_outputs(&output, &args.layers)?;
     if args.width == Some(0) || args.height == Some(0) {
         bail!("--width and --height must be at least 1");
     }
@@ -40,6 +38,57 @@ pub fn run(args: RenderArgs) -> Result<()> {
     render_loaded(&args, loaded, &output, setup_start.elapsed())
 }
 
+/// Checks the output formats and that the files can be written before the (possibly long) load
+/// and render: the image at `output`, and the depth image `layers` name.
+pub fn check_outputs(output: &Path, layers: &Layers) -> Result<()> {
+    let format = ImageFormat::from_path(output)?;
+    let channels = Channels {
+        alpha: layers.alpha,
+        depth: layers.depth.is_some(),
+    };
+    format.check_channels(output, channels)?;
+    check_writable(output)?;
+    if let Some(depth) = &layers.depth {
+        if !matches!(
+            ImageFormat::from_path(depth)?,
+            ImageFormat::Exr | ImageFormat::Pfm
+        ) {
+            bail!(
+                "{}: a depth image is written as .exr or .pfm (float distances)",
+                depth.display()
+            );
+        }
+        if depth == output {
+            bail!("--depth names the output image {}", output.display());
+        }
+        check_writable(depth)?;
+    }
+    Ok(())
+}
+
+/// The film channels of a render: the scene's `[image] alpha` and `depth`, and those the
+/// command line adds. A depth channel needs somewhere to go: OpenEXR output or `--depth`.
+fn channels(
+    scene: Channels,
+    layers: &Layers,
+    format: ImageFormat,
+    output: &Path,
+) -> Result<Channels> {
+    let channels = Channels {
+        alpha: scene.alpha || layers.alpha,
+        depth: scene.depth || layers.depth.is_some(),
+    };
+    format.check_channels(output, channels)?;
+    if channels.depth && format != ImageFormat::Exr && layers.depth.is_none() {
+        bail!(
+            "the scene keeps a depth channel (`[image] depth = true`) but {} cannot store it: \
+             write .exr, or give --depth FILE",
+            output.display()
+        );
+    }
+    Ok(channels)
+}
+
 /// Renders a loaded scene as `args` say (its size, threads, samples, report) to `output`,
 /// whose format and folder have been checked; `setup_time` is the loading's.
 pub fn render_loaded(
@@ -49,6 +98,8 @@ pub fn render_loaded(
     setup_time: std::time::Duration,
 ) -> Result<()> {
     let format = ImageFormat::from_path(output)?;
+    let channels = channels(loaded.scene.channels(), &args.layers, format, output)?;
+    loaded.scene.set_channels(channels);
     for warning in &loaded.warnings {
         eprintln!("volray: warning: {warning}");
     }
@@ -99,6 +150,9 @@ pub fn render_loaded(
     }
     let post_start = Instant::now();
     write_image(output, &image, loaded.srgb)?;
+    if let Some(depth) = &args.layers.depth {
+        write_depth(depth, &image)?;
+    }
     let post_time = post_start.elapsed();
     if !args.quiet {
         let report = Report {
@@ -163,6 +217,9 @@ fn render_orbit(
             &mut |_, _| Ok(()),
         )?;
         write_image(&frame_path(output, i), &image, srgb)?;
+        if let Some(depth) = &args.layers.depth {
+            write_depth(&frame_path(depth, i), &image)?;
+        }
         gif_frames.push(image.to_rgb8(srgb));
     }
     progress.finish();

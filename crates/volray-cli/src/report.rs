@@ -23,10 +23,15 @@ impl fmt::Display for Report<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let s = &self.loaded.scene;
         let secs = self.render_time.as_secs_f64().max(1e-9);
-        let format = match (self.format, self.srgb) {
-            (ImageFormat::Png, true) => "PNG, 8-bit sRGB",
-            (ImageFormat::Png, false) => "PNG, 8-bit linear",
-            (ImageFormat::Pfm, _) => "PFM, float linear",
+        let alpha = s.channels().alpha;
+        let format = match (self.format, self.srgb, alpha) {
+            (ImageFormat::Png, true, false) => "PNG, 8-bit sRGB",
+            (ImageFormat::Png, false, false) => "PNG, 8-bit linear",
+            (ImageFormat::Png, true, true) => "PNG, 8-bit sRGB with alpha",
+            (ImageFormat::Png, false, true) => "PNG, 8-bit linear with alpha",
+            (ImageFormat::Pfm, _, _) => "PFM, float linear",
+            (ImageFormat::Exr, _, false) => "OpenEXR, float linear",
+            (ImageFormat::Exr, _, true) => "OpenEXR, float linear, premultiplied alpha",
             _ => "image",
         };
         writeln!(f, "volray render report")?;

@@ -38,8 +38,7 @@ pub fn run(args: ViewArgs) -> Result<()> {
         .output
         .clone()
         .unwrap_or_else(|| default_output(&args.source.file));
-    volray::io::image_out::ImageFormat::from_path(&output)?;
-    volray::io::atomic::check_writable(&output)?;
+    crate::render::check_outputs(&output, &args.layers)?;
     let setup_start = Instant::now();
     let loaded = read_volume(&args.source.file, &options)?;
     let text = scene_text(&args, &loaded)?;
@@ -56,6 +55,7 @@ pub fn run(args: ViewArgs) -> Result<()> {
     let render_args = RenderArgs {
         scene: scene_path,
         output: Some(output.clone()),
+        layers: args.layers.clone(),
         width: None,
         height: None,
         threads: args.threads,

@@ -188,7 +188,7 @@ fn unknown_output_format() {
     let out = dir.join("out.jpg");
     let run = render_to(&dir.join("scene.toml"), &out, &[]);
     assert_eq!(run.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&run.stderr).contains(".png or .pfm"));
+    assert!(String::from_utf8_lossy(&run.stderr).contains(".png, .exr or .pfm"));
     assert!(!out.exists());
 }
 

@@ -208,3 +208,107 @@ fn signals_leave_the_old_output_or_a_complete_new_one() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn alpha_and_depth_go_to_openexr_png_and_a_depth_image() {
+    let dir = scratch("layers");
+    let scene = repo().join("examples/hydrogen.toml");
+    let size = ["--width", "24", "--height", "16", "--quiet"];
+    let exr = dir.join("h.exr");
+    let depth = dir.join("h-depth.pfm");
+    let run = render_to(
+        &scene,
+        &exr,
+        &[&size[..], &["--alpha", "--depth", depth.to_str().unwrap()]].concat(),
+    );
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let film = volray::io::image_out::read_exr(&exr).unwrap();
+    let alpha = film.alpha().expect("an A channel");
+    let z = film.depth().expect("a Z channel");
+    assert!(alpha.iter().any(|&a| a > 0.2) && alpha.contains(&0.0));
+    // Where the ray met nothing the depth is +inf, and the depth image holds the same values.
+    assert!(
+        z.iter()
+            .zip(alpha)
+            .all(|(d, &a)| a > 0.0 || *d == f32::INFINITY)
+    );
+    let pfm = std::fs::read(&depth).unwrap();
+    assert!(pfm.starts_with(b"Pf\n24 16\n-1.0\n"));
+    assert_eq!(pfm.len(), 14 + 24 * 16 * 4);
+
+    let png = dir.join("h.png");
+    let run = render_to(&scene, &png, &[&size[..], &["--alpha"]].concat());
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let bytes = std::fs::read(&png).unwrap();
+    // IHDR's colour type byte: 6 is RGBA.
+    assert_eq!(bytes[25], 6, "an RGBA PNG");
+    assert_eq!(names(&dir), ["h-depth.pfm", "h.exr", "h.png"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_channel_the_output_cannot_store_is_refused_before_rendering() {
+    let dir = scratch("layers-refused");
+    let hydrogen = repo().join("examples/hydrogen.toml");
+    let with_depth = dir.join("depth.toml");
+    let text = "[image]\nwidth = 8\nheight = 8\ndepth = true\n[camera]\nkind = \"perspective\"\n\
+                eye = [0.0, 0.0, 4.0]\nlookat = [0.0, 0.0, 0.0]\n[[volume]]\n\
+                density = \"sphere(0.5)\"\nresolution = [4, 4, 4]\ncolormap = \"grey\"\n";
+    std::fs::write(&with_depth, text).unwrap();
+    let cases: [(&Path, &str, Vec<&str>, &str); 4] = [
+        (&hydrogen, "h.pfm", vec!["--alpha"], "PFM stores no alpha"),
+        (
+            &hydrogen,
+            "h.png",
+            vec!["--depth", "d.png"],
+            "written as .exr or .pfm",
+        ),
+        (
+            &hydrogen,
+            "h.exr",
+            vec!["--depth", "h.exr"],
+            "--depth names the output",
+        ),
+        (&with_depth, "h.png", vec![], "cannot store it"),
+    ];
+    for (scene, out, extra, expect) in cases {
+        let extra: Vec<String> = extra
+            .iter()
+            .map(|a| {
+                if a.contains('.') {
+                    dir.join(a).display().to_string()
+                } else {
+                    a.to_string()
+                }
+            })
+            .collect();
+        let extra: Vec<&str> = extra.iter().map(String::as_str).collect();
+        let run = render_to(scene, &dir.join(out), &[&["--quiet"][..], &extra].concat());
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{out} {extra:?}: {stderr}");
+        assert!(stderr.contains(expect), "{stderr}");
+    }
+    assert_eq!(names(&dir), ["depth.toml"], "nothing written");
+    // The scene's `[image] depth = true` goes into OpenEXR output as its Z channel.
+    let run = render_to(&with_depth, &dir.join("d.exr"), &["--quiet"]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let film = volray::io::image_out::read_exr(&dir.join("d.exr")).unwrap();
+    assert!(
+        film.depth()
+            .is_some_and(|z| z.iter().any(|d| d.is_finite()))
+    );
+    assert!(film.alpha().is_none());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

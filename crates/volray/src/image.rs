@@ -1,4 +1,5 @@
-//! Layer 1: the film, a width x height array of linear RGB pixels, and its 8-bit encoding.
+//! Layer 1: the film, a width x height array of linear RGB pixels with optional alpha and
+//! depth channels, and its 8-bit encoding.
 
 use crate::color::{Rgb, quantize_u8, srgb_encode};
 
@@ -29,17 +30,128 @@ pub struct Image {
     width: u32,
     height: u32,
     pixels: Vec<Rgb>,
+    /// Coverage per pixel, when kept: then `pixels` hold colour premultiplied by it, with no
+    /// background composited.
+    alpha: Option<Vec<f32>>,
+    /// Distance along each pixel's camera ray to what it shows, when kept.
+    depth: Option<Vec<f32>>,
+}
+
+/// The channels a film keeps besides colour.
+///
+/// - `alpha`: the coverage of each pixel, for compositing over other pictures. The colour is
+///   then premultiplied by it and the scene's background is left out: a ray that meets nothing
+///   has colour 0 and alpha 0, one that ends on a surface or stops in a volume (early
+///   termination) alpha 1, one through translucent volumes only the opacity it accumulated.
+///   Composited over the background, the film gives the picture rendered without alpha.
+///   Path-traced pixels take the fraction of their paths that met something.
+/// - `depth`: the distance along the pixel centre's camera ray (from the camera's eye, or its
+///   image plane for an orthographic camera) to the first of: an opaque surface, or the sample
+///   where the opacity accumulated through the volumes reaches 0.5. A ray that meets neither
+///   holds `+inf`.
+///
+/// ```
+/// use volray::image::{Channels, Image};
+///
+/// let film = Image::with_channels(4, 2, Channels { alpha: true, depth: false });
+/// assert_eq!(film.alpha().map(<[f32]>::len), Some(8));
+/// assert!(film.depth().is_none());
+/// assert_eq!(film.channels(), Channels { alpha: true, depth: false });
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Channels {
+    /// Keep the coverage (and leave the background out of the colour).
+    pub alpha: bool,
+    /// Keep the depth.
+    pub depth: bool,
+}
+
+/// The rows of a band of an [`Image`], each channel as a mutable slice (row-major, full
+/// width), so bands can be rendered in parallel.
+#[derive(Debug)]
+pub struct BandMut<'a> {
+    /// Colour.
+    pub pixels: &'a mut [Rgb],
+    /// Alpha, when the image keeps it.
+    pub alpha: Option<&'a mut [f32]>,
+    /// Depth, when the image keeps it.
+    pub depth: Option<&'a mut [f32]>,
 }
 
 impl Image {
     /// A black image.
     #[must_use]
     pub fn new(width: u32, height: u32) -> Self {
+        Image::with_channels(width, height, Channels::default())
+    }
+
+    /// A black image keeping `channels` (alpha 0, depth `+inf`).
+    #[must_use]
+    pub fn with_channels(width: u32, height: u32, channels: Channels) -> Self {
+        let n = width as usize * height as usize;
         Image {
             width,
             height,
-            pixels: vec![Rgb::ZERO; width as usize * height as usize],
+            pixels: vec![Rgb::ZERO; n],
+            alpha: channels.alpha.then(|| vec![0.0; n]),
+            depth: channels.depth.then(|| vec![f32::INFINITY; n]),
         }
+    }
+
+    /// The channels kept besides colour.
+    #[must_use]
+    pub fn channels(&self) -> Channels {
+        Channels {
+            alpha: self.alpha.is_some(),
+            depth: self.depth.is_some(),
+        }
+    }
+
+    /// Coverage per pixel, row by row from the top, when kept (see [`Channels`]).
+    #[must_use]
+    pub fn alpha(&self) -> Option<&[f32]> {
+        self.alpha.as_deref()
+    }
+
+    /// Depth per pixel, row by row from the top, when kept (see [`Channels`]).
+    #[must_use]
+    pub fn depth(&self) -> Option<&[f32]> {
+        self.depth.as_deref()
+    }
+
+    /// Coverage per pixel, mutable, when kept.
+    pub fn alpha_mut(&mut self) -> Option<&mut [f32]> {
+        self.alpha.as_deref_mut()
+    }
+
+    /// Depth per pixel, mutable, when kept.
+    pub fn depth_mut(&mut self) -> Option<&mut [f32]> {
+        self.depth.as_deref_mut()
+    }
+
+    /// The image cut into bands of `rows` rows (the last one shorter), every channel with it.
+    ///
+    /// ```
+    /// use volray::image::{Channels, Image};
+    ///
+    /// let mut film = Image::with_channels(3, 5, Channels { alpha: false, depth: true });
+    /// let bands = film.bands_mut(2);
+    /// assert_eq!(bands.len(), 3);
+    /// assert_eq!(bands[2].pixels.len(), 3);
+    /// assert!(bands[2].alpha.is_none() && bands[2].depth.as_ref().unwrap().len() == 3);
+    /// ```
+    pub fn bands_mut(&mut self, rows: u32) -> Vec<BandMut<'_>> {
+        let len = (rows.max(1) as usize) * self.width.max(1) as usize;
+        let mut alpha = self.alpha.as_deref_mut().map(|a| a.chunks_mut(len));
+        let mut depth = self.depth.as_deref_mut().map(|d| d.chunks_mut(len));
+        self.pixels
+            .chunks_mut(len)
+            .map(|pixels| BandMut {
+                pixels,
+                alpha: alpha.as_mut().and_then(Iterator::next),
+                depth: depth.as_mut().and_then(Iterator::next),
+            })
+            .collect()
     }
 
     /// Width in pixels.
@@ -90,8 +202,16 @@ impl Image {
     /// assert_eq!(image.replace_non_finite(), 1);
     /// assert_eq!(image.get(0, 0), Rgb::new(0.0, f32::MAX, 0.5));
     /// ```
+    /// The alpha channel's non-finite values become 0 as well (they are counted with the
+    /// colours); depth keeps `+inf` for rays that meet nothing.
     pub fn replace_non_finite(&mut self) -> u64 {
         let mut count = 0;
+        for a in self.alpha.iter_mut().flatten() {
+            if !a.is_finite() {
+                count += 1;
+                *a = 0.0;
+            }
+        }
         for p in &mut self.pixels {
             if !p.is_finite() {
                 count += 1;
@@ -123,5 +243,40 @@ impl Image {
             .iter()
             .flat_map(|c| [encode(c.x), encode(c.y), encode(c.z)])
             .collect()
+    }
+
+    /// Interleaved 8-bit RGBA with straight (unpremultiplied) colour, as PNG stores it:
+    /// colour divided by alpha where alpha is above 0, encoded as [`Image::to_rgb8`]; alpha is
+    /// linear. An image without alpha is opaque.
+    ///
+    /// ```
+    /// use volray::color::Rgb;
+    /// use volray::image::{Channels, Image};
+    ///
+    /// let mut film = Image::with_channels(1, 1, Channels { alpha: true, depth: false });
+    /// film.set(0, 0, Rgb::new(0.5, 0.25, 0.0)); // premultiplied by alpha 0.5
+    /// film.alpha_mut().unwrap()[0] = 0.5;
+    /// assert_eq!(film.to_rgba8(false), [255, 128, 0, 128]);
+    /// ```
+    #[must_use]
+    pub fn to_rgba8(&self, srgb: bool) -> Vec<u8> {
+        let rgb = |c: Rgb| {
+            let v = |v: f32| {
+                if srgb {
+                    quantize_u8(srgb_encode(v))
+                } else {
+                    quantize_u8(v)
+                }
+            };
+            [v(c.x), v(c.y), v(c.z)]
+        };
+        let mut out = Vec::with_capacity(self.pixels.len() * 4);
+        for (i, &c) in self.pixels.iter().enumerate() {
+            let a = self.alpha.as_ref().map_or(1.0, |alpha| alpha[i]);
+            let straight = if a > 0.0 { c / a } else { Rgb::ZERO };
+            out.extend_from_slice(&rgb(straight));
+            out.push(quantize_u8(a));
+        }
+        out
     }
 }

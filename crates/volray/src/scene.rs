@@ -5,6 +5,7 @@ use crate::color::Rgb;
 use crate::environment::Environment;
 use crate::error::{Error, Result};
 use crate::geometry::{Hit, Shape};
+use crate::image::Channels;
 use crate::light::Light;
 use crate::material::Material;
 use crate::math::{Interval, Ray};
@@ -80,6 +81,8 @@ pub struct Scene {
     pub(crate) environment: Environment,
     /// How the scene is rendered.
     pub(crate) integrator: Integrator,
+    /// The film's channels besides colour.
+    pub(crate) channels: Channels,
 }
 
 /// How a scene is rendered; a closed set that will grow.
@@ -222,7 +225,14 @@ impl SceneBuilder {
         self
     }
 
-    /// How the scene is rendered.
+    /// The film's channels besides colour (none unless told): alpha and depth, see
+    /// [`Channels`].
+    pub fn channels(mut self, channels: Channels) -> Self {
+        self.scene.channels = channels;
+        self
+    }
+
+    /// How the scene is rendered (ray casting unless told).
     pub fn integrator(mut self, integrator: Integrator) -> Self {
         self.scene.integrator = integrator;
         self
@@ -337,6 +347,7 @@ impl Scene {
                 max_depth: DEFAULT_MAX_DEPTH,
                 environment: Environment::Constant(Rgb::ZERO),
                 integrator: Integrator::RayCast,
+                channels: Channels::default(),
             },
             environment_set: false,
         }
@@ -479,6 +490,17 @@ impl Scene {
     #[must_use]
     pub fn integrator(&self) -> &Integrator {
         &self.integrator
+    }
+
+    /// The film's channels besides colour.
+    #[must_use]
+    pub fn channels(&self) -> Channels {
+        self.channels
+    }
+
+    /// Changes the film's channels besides colour.
+    pub fn set_channels(&mut self, channels: Channels) {
+        self.channels = channels;
     }
 
     /// Sets the image size; errors (leaving the scene unchanged) when it has no pixels.

@@ -4,6 +4,7 @@
 //! walk of a volume segment (`walk`) and its transmittance sink (`transmittance`), and surface
 //! shading with shadow rays (`surface`).
 
+mod depth;
 mod pathtrace;
 mod raycast;
 mod surface;
@@ -15,6 +16,8 @@ pub use raycast::light_grid::LightGridCache;
 // tracking through one scattering volume.
 pub use pathtrace::tracking::{Collision, delta_track, ratio_track};
 pub use transmittance::transmittance;
+// The depth a pixel shows (the film's depth channel).
+pub use depth::{DEPTH_OPACITY, first_depth};
 
 // The tracer's parts, for the render loop; the public interface of rendering is `render`
 // (the accelerations in `Accel`, the counters in `RayStats`).
@@ -25,7 +28,7 @@ pub(crate) use raycast::march::{Composite, MarchInput};
 #[cfg(target_arch = "x86_64")]
 pub(crate) use raycast::sample_shading::shade_packet_avx2;
 pub(crate) use raycast::sample_shading::{shade_packet, shade_sample_lit};
-pub(crate) use raycast::trace::trace;
+pub(crate) use raycast::trace::trace_layer;
 
 use crate::scene::Scene;
 use crate::simd::Avx2;

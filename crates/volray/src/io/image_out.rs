@@ -1,8 +1,10 @@
-//! Image writers: 8-bit PNG and float PFM, chosen by extension, always written atomically.
+//! Image writers: 8-bit PNG (RGB, or RGBA with straight alpha), float PFM and OpenEXR (float
+//! RGB, premultiplied alpha and depth as `A` and `Z`), chosen by extension, always written
+//! atomically; depth images on their own (OpenEXR `Z` or grey PFM).
 
 use super::write_atomically;
 use crate::error::{Error, Result};
-use crate::image::Image;
+use crate::image::{Channels, Image};
 use std::io::Write;
 use std::path::Path;
 
@@ -14,6 +16,7 @@ use std::path::Path;
 ///
 /// assert_eq!(ImageFormat::from_path(Path::new("head.PNG"))?, ImageFormat::Png);
 /// assert_eq!(ImageFormat::from_path(Path::new("head.pfm"))?, ImageFormat::Pfm);
+/// assert_eq!(ImageFormat::from_path(Path::new("head.exr"))?, ImageFormat::Exr);
 /// assert!(ImageFormat::from_path(Path::new("head.jpg")).is_err());
 /// # Ok::<(), volray::Error>(())
 /// ```
@@ -24,6 +27,9 @@ pub enum ImageFormat {
     Png,
     /// Portable float map: 32-bit float linear RGB.
     Pfm,
+    /// OpenEXR: 32-bit float linear RGB, with the film's alpha (`A`, the colour premultiplied
+    /// by it, as OpenEXR defines) and depth (`Z`) when it keeps them; ZIP compressed.
+    Exr,
 }
 
 impl ImageFormat {
@@ -36,38 +42,211 @@ impl ImageFormat {
         {
             Some("png") => Ok(ImageFormat::Png),
             Some("pfm") => Ok(ImageFormat::Pfm),
+            Some("exr") => Ok(ImageFormat::Exr),
             _ => Err(Error::Invalid(format!(
-                "{}: unknown image format (use .png or .pfm)",
+                "{}: unknown image format (use .png, .exr or .pfm)",
                 path.display()
             ))),
         }
     }
+
+    /// Checks that this format stores a film with `channels`, naming `path`: PFM has no alpha
+    /// (PNG and OpenEXR do); a depth channel goes to OpenEXR output, or to a depth image of its
+    /// own ([`write_depth`]) beside any other format.
+    pub fn check_channels(self, path: &Path, channels: Channels) -> Result<()> {
+        match self {
+            ImageFormat::Pfm if channels.alpha => Err(Error::Invalid(format!(
+                "{}: PFM stores no alpha; write .png or .exr for an image with alpha",
+                path.display()
+            ))),
+            ImageFormat::Png | ImageFormat::Pfm | ImageFormat::Exr => Ok(()),
+        }
+    }
 }
 
-/// Writes `image` to `path` as PNG (sRGB-encoded when `srgb`, else linear clamped) or PFM
-/// (linear float, `srgb` ignored), by the extension.
+/// Writes `image` to `path` by the extension: PNG (sRGB-encoded when `srgb`, else linear
+/// clamped; RGBA with straight alpha when the film keeps alpha), PFM (linear float RGB) or
+/// OpenEXR (linear float; `srgb` ignored by both). A film's depth is written only by OpenEXR.
+/// Errors when the format cannot store the film's alpha ([`ImageFormat::check_channels`]).
 pub fn write_image(path: &Path, image: &Image, srgb: bool) -> Result<()> {
-    match ImageFormat::from_path(path)? {
+    let format = ImageFormat::from_path(path)?;
+    format.check_channels(path, image.channels())?;
+    match format {
         #[cfg(feature = "formats")]
         ImageFormat::Png => write_png(path, image, srgb),
+        #[cfg(feature = "formats")]
+        ImageFormat::Exr => write_exr(path, image, true),
         #[cfg(not(feature = "formats"))]
-        ImageFormat::Png => {
+        ImageFormat::Png | ImageFormat::Exr => {
             let _ = srgb;
-            Err(Error::Invalid(format!(
-                "{}: this build of volray writes PFM only (the `formats` feature is off)",
-                path.display()
-            )))
+            Err(without_formats(path))
         }
         ImageFormat::Pfm => write_pfm(path, image),
     }
 }
 
+/// Writes the film's depth channel to `path` on its own: OpenEXR with one `Z` channel, or a
+/// grey PFM (`Pf`). Pixels whose ray met nothing hold `+inf` in both. Errors when the image keeps
+/// no depth or the extension is neither.
+pub fn write_depth(path: &Path, image: &Image) -> Result<()> {
+    let Some(depth) = image.depth() else {
+        return Err(Error::Invalid(format!(
+            "{}: the image keeps no depth channel",
+            path.display()
+        )));
+    };
+    match ImageFormat::from_path(path)? {
+        #[cfg(feature = "formats")]
+        ImageFormat::Exr => write_exr(path, image, false),
+        #[cfg(not(feature = "formats"))]
+        ImageFormat::Exr => Err(without_formats(path)),
+        ImageFormat::Pfm => write_atomically(path, |w| {
+            write!(w, "Pf\n{} {}\n-1.0\n", image.width(), image.height())?;
+            let width = image.width() as usize;
+            for row in depth.chunks(width.max(1)).rev() {
+                for v in row {
+                    w.write_all(&v.to_le_bytes())?;
+                }
+            }
+            Ok(())
+        }),
+        ImageFormat::Png => Err(Error::Invalid(format!(
+            "{}: a depth image is written as .exr or .pfm (float distances)",
+            path.display()
+        ))),
+    }
+}
+
+#[cfg(not(feature = "formats"))]
+fn without_formats(path: &Path) -> Error {
+    Error::Invalid(format!(
+        "{}: this build of volray writes PFM only (the `formats` feature is off)",
+        path.display()
+    ))
+}
+
+/// OpenEXR: the colour as `R`, `G`, `B` (when `color`), with `A` and `Z` for the channels the
+/// film keeps (only `Z` when not `color`), 32-bit float, ZIP compressed (lossless).
+#[cfg(feature = "formats")]
+fn write_exr(path: &Path, image: &Image, color: bool) -> Result<()> {
+    use exr::prelude::{
+        AnyChannel, AnyChannels, Encoding, FlatSamples, Layer, LayerAttributes, SmallVec,
+        WritableImage,
+    };
+    let pixels = image.pixels();
+    let mut channels: SmallVec<[AnyChannel<FlatSamples>; 4]> = SmallVec::new();
+    let channel = |name: &str, values: Vec<f32>| AnyChannel::new(name, FlatSamples::F32(values));
+    if color {
+        channels.push(channel("R", pixels.iter().map(|c| c.x).collect()));
+        channels.push(channel("G", pixels.iter().map(|c| c.y).collect()));
+        channels.push(channel("B", pixels.iter().map(|c| c.z).collect()));
+        if let Some(alpha) = image.alpha() {
+            channels.push(channel("A", alpha.to_vec()));
+        }
+    }
+    if let Some(depth) = image.depth() {
+        channels.push(channel("Z", depth.to_vec()));
+    }
+    let size = (image.width() as usize, image.height() as usize);
+    let attributes = LayerAttributes {
+        software_name: Some("volray".into()),
+        ..LayerAttributes::default()
+    };
+    let layer = Layer::new(
+        size,
+        attributes,
+        Encoding::SMALL_LOSSLESS,
+        AnyChannels::sort(channels),
+    );
+    let exr_image = exr::prelude::Image::from_layer(layer);
+    write_atomically(path, |w| {
+        exr_image
+            .write()
+            .to_buffered(w)
+            .map_err(|e| std::io::Error::other(e.to_string()))
+    })
+}
+
+/// Reads an OpenEXR file written by [`write_image`] or [`write_depth`]: its first layer's `R`,
+/// `G`, `B` channels (black when absent), and `A` and `Z` as the film's alpha and depth when
+/// present. The header's size is checked against the memory the process may use before any
+/// pixel is read. Errors name the file.
+#[cfg(feature = "formats")]
+pub fn read_exr(path: &Path) -> Result<Image> {
+    use exr::prelude::{ReadChannels, ReadLayers};
+    let bad =
+        |e: exr::error::Error| Error::data(path, format!("not an OpenEXR file volray reads: {e}"));
+    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(bad)?;
+    let header = meta
+        .headers
+        .first()
+        .ok_or_else(|| Error::data(path, "no layer"))?;
+    let (w, h) = (header.layer_size.0 as u64, header.layer_size.1 as u64);
+    // The decoded channels as f32, and the image built from them (colour, alpha, depth).
+    let per_pixel = 4 * header.channels.list.len() as u64 + 20;
+    super::memory::check_working_memory(w.saturating_mul(h).saturating_mul(per_pixel), || {
+        format!("{}: an OpenEXR image of {w}x{h} needs", path.display())
+    })?;
+    let exr_image = exr::prelude::read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .map_err(bad)?;
+    let layer = &exr_image.layer_data;
+    let (width, height) = (layer.size.0, layer.size.1);
+    let find = |name: &str| {
+        layer
+            .channel_data
+            .list
+            .iter()
+            .find(|c| c.name == *name)
+            .map(|c| c.sample_data.values_as_f32().collect::<Vec<f32>>())
+    };
+    let (alpha, depth) = (find("A"), find("Z"));
+    let channels = Channels {
+        alpha: alpha.is_some(),
+        depth: depth.is_some(),
+    };
+    let (w, h) = (
+        u32::try_from(width).map_err(|_| Error::data(path, "width"))?,
+        u32::try_from(height).map_err(|_| Error::data(path, "height"))?,
+    );
+    let mut image = Image::with_channels(w, h, channels);
+    let rgb = [find("R"), find("G"), find("B")];
+    for (i, p) in image.pixels_mut().iter_mut().enumerate() {
+        for (axis, values) in rgb.iter().enumerate() {
+            if let Some(v) = values {
+                p[axis] = v[i];
+            }
+        }
+    }
+    if let (Some(out), Some(a)) = (image.alpha_mut(), alpha) {
+        out.copy_from_slice(&a);
+    }
+    if let (Some(out), Some(z)) = (image.depth_mut(), depth) {
+        out.copy_from_slice(&z);
+    }
+    Ok(image)
+}
+
 #[cfg(feature = "formats")]
 fn write_png(path: &Path, image: &Image, srgb: bool) -> Result<()> {
-    let bytes = image.to_rgb8(srgb);
+    let alpha = image.alpha().is_some();
+    let bytes = if alpha {
+        image.to_rgba8(srgb)
+    } else {
+        image.to_rgb8(srgb)
+    };
     write_atomically(path, |w| {
         let mut encoder = png::Encoder::new(w, image.width(), image.height());
-        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_color(if alpha {
+            png::ColorType::Rgba
+        } else {
+            png::ColorType::Rgb
+        });
         encoder.set_depth(png::BitDepth::Eight);
         if srgb {
             encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);

@@ -79,6 +79,8 @@ pub struct ImageDesc {
     pub height: u32,
     pub background: Option<Vec3Desc>,
     pub srgb: Option<bool>,
+    pub alpha: Option<bool>,
+    pub depth: Option<bool>,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]

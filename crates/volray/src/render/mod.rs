@@ -12,9 +12,9 @@
 use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::error::{Error, Result};
-use crate::image::Image;
+use crate::image::{BandMut, Image};
 use crate::integrator::{
-    Accel, LightGrid, LightGridCache, RayStats, TraceContext, fill_slice, trace,
+    Accel, LightGrid, LightGridCache, RayStats, TraceContext, fill_slice, first_depth, trace_layer,
 };
 use crate::math::{Aabb, Interval};
 use crate::scene::Scene;
@@ -117,7 +117,7 @@ pub fn render_progressive(
     progress: &(dyn Fn(usize, usize) + Sync),
     on_pass: &mut dyn FnMut(&Image, u32) -> Result<()>,
 ) -> Result<(Image, RenderStats)> {
-    let mut image = Image::new(scene.width, scene.height);
+    let mut image = Image::with_channels(scene.width, scene.height, scene.channels);
     let stats = render_into(
         scene,
         options,
@@ -130,8 +130,8 @@ pub fn render_progressive(
     Ok((image, stats))
 }
 
-/// [`render_progressive`] into the caller's `image` (of the scene's width and height; its
-/// memory is reused from frame to frame), stopping early when `cancel` is raised: the bands
+/// [`render_progressive`] into the caller's `image` (of the scene's width, height and
+/// [`channels`](Scene::channels); its memory is reused from frame to frame), stopping early when `cancel` is raised: the bands
 /// of rows in progress finish, no new one starts, and the call returns
 /// [`Error::Cancelled`] with `image` unfinished.
 ///
@@ -177,6 +177,13 @@ pub fn render_into(
             image.height()
         )));
     }
+    if image.channels() != scene.channels {
+        return Err(Error::Invalid(format!(
+            "the image keeps {:?} but the scene renders {:?}",
+            image.channels(),
+            scene.channels
+        )));
+    }
     if cancel.is_cancelled() {
         return Err(Error::Cancelled);
     }
@@ -203,19 +210,18 @@ pub fn render_into(
         };
         return Ok(stats);
     }
-    let band_len = (TILE * width) as usize;
     let bands = height.div_ceil(TILE) as usize;
     let done = AtomicUsize::new(0);
     let band_stats: Vec<RayStats> = pool.install(|| {
         image
-            .pixels_mut()
-            .par_chunks_mut(band_len)
+            .bands_mut(TILE)
+            .into_par_iter()
             .enumerate()
-            .map(|(band, pixels)| {
+            .map(|(band, rows)| {
                 if cancel.is_cancelled() {
                     return RayStats::default();
                 }
-                let stats = render_band(&ctx, &camera, band as u32 * TILE, pixels);
+                let stats = render_band(&ctx, &camera, band as u32 * TILE, rows);
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, bands);
                 stats
             })
@@ -236,19 +242,30 @@ pub fn render_into(
     Ok(stats)
 }
 
-/// Renders the rows `y0..` of one band into `pixels` (row-major, full width), tile by tile
-/// from left to right. One ray through each pixel centre.
-fn render_band(ctx: &TraceContext, camera: &Camera, y0: u32, pixels: &mut [Rgb]) -> RayStats {
+/// Renders the rows `y0..` of one band into `band` (row-major, full width), tile by tile
+/// from left to right. One ray through each pixel centre; its depth, when the film keeps it,
+/// along the same ray.
+fn render_band(ctx: &TraceContext, camera: &Camera, y0: u32, band: BandMut) -> RayStats {
     let scene = ctx.scene;
     let mut stats = RayStats::default();
     let (width, height) = (scene.width, scene.height);
+    let BandMut {
+        pixels,
+        mut alpha,
+        mut depth,
+    } = band;
     let rows = pixels.len() as u32 / width;
     // Tiles whose rays all miss every volume box are background (what `trace` returns for a
     // ray that meets nothing), when there are no surfaces to hit instead. Part of empty-space
     // skipping, so the reference path traces every ray.
     let cull = ctx.accel.empty_space_skipping && scene.objects.is_empty();
     let boxes: Vec<Aabb> = scene.volumes.iter().map(|v| v.bounds()).collect();
-    let miss = Rgb::ZERO + scene.background * 1.0;
+    // With an alpha channel the background is left out of the colour.
+    let miss = if alpha.is_some() {
+        Rgb::ZERO
+    } else {
+        Rgb::ZERO + scene.background * 1.0
+    };
     for x0 in (0..width).step_by(TILE as usize) {
         let x1 = (x0 + TILE).min(width);
         let tile = Tile {
@@ -261,8 +278,14 @@ fn render_band(ctx: &TraceContext, camera: &Camera, y0: u32, pixels: &mut [Rgb])
         };
         if cull && tile_misses(camera, tile, &boxes) {
             for dy in 0..rows {
-                let row = (dy * width) as usize;
-                pixels[row + x0 as usize..row + x1 as usize].fill(miss);
+                let span = (dy * width + x0) as usize..(dy * width + x1) as usize;
+                pixels[span.clone()].fill(miss);
+                if let Some(alpha) = alpha.as_deref_mut() {
+                    alpha[span.clone()].fill(0.0);
+                }
+                if let Some(depth) = depth.as_deref_mut() {
+                    depth[span].fill(f32::INFINITY);
+                }
             }
             stats.rays += u64::from((x1 - x0) * rows);
             continue;
@@ -272,8 +295,15 @@ fn render_band(ctx: &TraceContext, camera: &Camera, y0: u32, pixels: &mut [Rgb])
             for x in x0..x1 {
                 // The ray through the pixel centre, formed as the culling test forms its rays.
                 let ray = tile.ray(camera, x as f32 + 0.5, y as f32 + 0.5);
-                pixels[(dy * width + x) as usize] =
-                    trace(ctx, &ray, Interval::POSITIVE, 0, &mut stats);
+                let i = (dy * width + x) as usize;
+                let layer = trace_layer(ctx, &ray, Interval::POSITIVE, 0, &mut stats);
+                match alpha.as_deref_mut() {
+                    Some(alpha) => (pixels[i], alpha[i]) = (layer.color, layer.alpha),
+                    None => pixels[i] = layer.over(scene.background),
+                }
+                if let Some(depth) = depth.as_deref_mut() {
+                    depth[i] = first_depth(scene, &ray, Interval::POSITIVE, ctx.accel, &mut stats);
+                }
             }
         }
     }

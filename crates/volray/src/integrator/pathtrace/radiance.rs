@@ -21,8 +21,14 @@ use std::f32::consts::PI;
 /// Events after which Russian roulette starts.
 const ROULETTE_DEPTH: u32 = 3;
 
-/// One path's estimate of the radiance arriving along `ray`.
-pub fn path_radiance(ctx: &TraceContext, ray: &Ray, rng: &mut Rng, stats: &mut RayStats) -> Rgb {
+/// One path's estimate of the radiance arriving along `ray`, and whether the path left the
+/// scene at once (its first ray met no medium and no surface: it sees the environment only).
+pub fn path_radiance(
+    ctx: &TraceContext,
+    ray: &Ray,
+    rng: &mut Rng,
+    stats: &mut RayStats,
+) -> (Rgb, bool) {
     let scene = ctx.scene;
     let settings = scene.path_settings().copied().unwrap_or_default();
     let max_depth = settings.max_depth;
@@ -77,7 +83,7 @@ pub fn path_radiance(ctx: &TraceContext, ray: &Ray, rng: &mut Rng, stats: &mut R
             ray = next;
         } else {
             radiance += throughput * scene.environment.radiance(ray.dir);
-            break;
+            return (radiance, depth == 0);
         }
         depth += 1;
         if depth > ROULETTE_DEPTH {
@@ -88,7 +94,7 @@ pub fn path_radiance(ctx: &TraceContext, ray: &Ray, rng: &mut Rng, stats: &mut R
             throughput /= survive;
         }
     }
-    radiance
+    (radiance, false)
 }
 
 /// The nearest real collision in a scattering volume before `t_end`: volumes in entry order

@@ -6,12 +6,30 @@ use crate::integrator::surface::{reflect, shade_local};
 use crate::integrator::{Composite, MarchInput, RayStats, TraceContext, march};
 use crate::math::{Interval, Ray, spawn_ray};
 
+/// What a ray sees before the background: colour premultiplied by the coverage `alpha`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Layer {
+    /// Premultiplied colour (no background in it).
+    pub color: Rgb,
+    /// Coverage in `[0, 1]`: 1 when the ray ended on a surface or stopped in a volume, the
+    /// accumulated opacity when it passed through volumes only, 0 when it met nothing.
+    pub alpha: f32,
+}
+
+impl Layer {
+    /// The layer composited over `background`.
+    #[inline]
+    #[must_use]
+    pub fn over(self, background: Rgb) -> Rgb {
+        if self.alpha == 1.0 {
+            self.color
+        } else {
+            self.color + background * (1.0 - self.alpha)
+        }
+    }
+}
+
 /// The colour seen along `ray` within `range`; `depth` counts mirror bounces so far.
-///
-/// The see-through material: volumes between the ray start and the nearest opaque surface are
-/// marched front to back; unless the ray terminated, the exit colour (the shaded surface, or the
-/// background) is added with weight `1 - opacity`. A surface inside or cutting through a volume
-/// box ends that volume's march at the surface.
 pub fn trace(
     ctx: &TraceContext,
     ray: &Ray,
@@ -19,34 +37,58 @@ pub fn trace(
     depth: u32,
     stats: &mut RayStats,
 ) -> Rgb {
+    trace_layer(ctx, ray, range, depth, stats).over(ctx.scene.background)
+}
+
+/// What `ray` sees within `range` before the background; `depth` counts mirror bounces so far.
+///
+/// The see-through material: volumes between the ray start and the nearest opaque surface are
+/// marched front to back; unless the ray terminated, the exit colour (the shaded surface, with
+/// what its mirror sees) is added with weight `1 - opacity`, and the background is left to
+/// [`Layer::over`]. A surface inside or cutting through a volume box ends that volume's march at
+/// the surface.
+pub fn trace_layer(
+    ctx: &TraceContext,
+    ray: &Ray,
+    range: Interval,
+    depth: u32,
+    stats: &mut RayStats,
+) -> Layer {
     let scene = ctx.scene;
     stats.rays += 1;
     let surface = scene.intersect_surfaces(ray, range);
     let t_end = surface.map_or(range.max, |(hit, _)| hit.t);
     let mut acc = Composite::default();
     if composite_volumes(ctx, ray, Interval::new(range.min, t_end), &mut acc, stats) {
-        return acc.color;
+        return Layer {
+            color: acc.color,
+            alpha: 1.0,
+        };
     }
-    let exit_color = match surface {
-        None => scene.background,
-        Some((hit, material)) => {
-            let local = shade_local(ctx, &hit, material, ray.dir, stats);
-            if material.reflect > 0.0 && depth < scene.max_depth {
-                let dir = reflect(ray.dir, hit.normal);
-                let mirror = trace(
-                    ctx,
-                    &spawn_ray(hit.point, hit.normal, dir),
-                    Interval::POSITIVE,
-                    depth + 1,
-                    stats,
-                );
-                local * (1.0 - material.reflect) + mirror * material.reflect
-            } else {
-                local
-            }
-        }
+    let Some((hit, material)) = surface else {
+        return Layer {
+            color: acc.color,
+            alpha: acc.opacity,
+        };
     };
-    acc.color + exit_color * (1.0 - acc.opacity)
+    let local = shade_local(ctx, &hit, material, ray.dir, stats);
+    let exit_color = if material.reflect > 0.0 && depth < scene.max_depth {
+        let dir = reflect(ray.dir, hit.normal);
+        let mirror = trace(
+            ctx,
+            &spawn_ray(hit.point, hit.normal, dir),
+            Interval::POSITIVE,
+            depth + 1,
+            stats,
+        );
+        local * (1.0 - material.reflect) + mirror * material.reflect
+    } else {
+        local
+    };
+    Layer {
+        color: acc.color + exit_color * (1.0 - acc.opacity),
+        alpha: 1.0,
+    }
 }
 
 /// Marches every volume the ray crosses within `range`, front to back

@@ -9,6 +9,7 @@ use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::error::{Error, Result};
 use crate::geometry::Shape;
+use crate::image::Channels;
 use crate::light::Light;
 use crate::material::{Material, SurfaceModel};
 use crate::math::{Aabb, Vec3};
@@ -216,6 +217,10 @@ impl Builder<'_> {
             max_depth: file.max_depth.unwrap_or(DEFAULT_MAX_DEPTH),
             environment: self.environment(file.environment.as_ref(), image.background)?,
             integrator: Integrator::RayCast,
+            channels: Channels {
+                alpha: image.alpha.unwrap_or(false),
+                depth: image.depth.unwrap_or(false),
+            },
         };
         // A scene file's integrator follows its volumes: scattering volumes are path traced.
         let path = self.path_settings(file.path.as_ref())?;

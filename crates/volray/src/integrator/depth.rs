@@ -1,0 +1,148 @@
+//! The depth a pixel shows, for compositing with other renders: the distance along its camera
+//! ray to the first opaque surface, or to the sample where the opacity accumulated through the
+//! volumes reaches one half, whichever comes first (`+inf` when neither happens).
+//!
+//! The volumes are walked with their own sink (opacity only, no shading), on the same sample
+//! grid and with the same skipping as the picture's rays, so the depth is where the picture's
+//! rays pass the threshold, and the colour loop pays nothing for it when no depth is asked.
+
+use super::walk::{PacketRun, Sink, Skip, Walk};
+use super::{Accel, RayStats};
+use crate::math::{Interval, Ray, Vec3};
+use crate::scene::Scene;
+use crate::simd::{Avx2, Isa};
+use crate::volume::{CellPacket, CellSampler, Grid, LANES, Volume, Voxel};
+use crate::with_grid;
+
+/// The accumulated opacity at which a volume counts as the depth a pixel shows.
+pub const DEPTH_OPACITY: f32 = 0.5;
+
+/// The depth along `ray` (unit direction) within `range`: the nearest surface hit's `t`, unless
+/// the volumes in front of it reach [`DEPTH_OPACITY`] first, then that sample's `t`; `+inf`
+/// when the ray meets neither. Counts the samples as volume samples.
+#[must_use]
+pub fn first_depth(
+    scene: &Scene,
+    ray: &Ray,
+    range: Interval,
+    accel: Accel,
+    stats: &mut RayStats,
+) -> f32 {
+    let surface = scene.intersect_surfaces(ray, range);
+    let t_end = surface.map_or(range.max, |(hit, _)| hit.t);
+    // The transmittance left: the opacity reaches the threshold when it falls to `1 - 0.5`.
+    let mut transmittance = 1.0f32;
+    for (_, volume, segment) in scene.volumes_along(*ray, Interval::new(range.min, t_end)) {
+        let found = with_grid!(&volume.data, grid => {
+            volume_depth(volume, grid, ray, segment, accel, &mut transmittance, stats)
+        });
+        if let Some(t) = found {
+            return t;
+        }
+    }
+    surface.map_or(f32::INFINITY, |(hit, _)| hit.t)
+}
+
+/// Walks one volume's `segment`, multiplying `transmittance` by `1 - alpha` per sample; the
+/// `t` of the sample at which it falls to `1 - DEPTH_OPACITY` or below, if one does.
+fn volume_depth<T: Voxel>(
+    volume: &Volume,
+    grid: &Grid<T>,
+    ray: &Ray,
+    segment: Interval,
+    accel: Accel,
+    transmittance: &mut f32,
+    stats: &mut RayStats,
+) -> Option<f32> {
+    let walk = Walk {
+        volume,
+        ray,
+        segment,
+        accel,
+        avx: Avx2::detect(),
+    };
+    let mut sink = DepthSink {
+        volume,
+        ray,
+        p: *transmittance,
+        t: None,
+        stats,
+    };
+    walk.run(grid, &mut sink);
+    *transmittance = sink.p;
+    sink.t
+}
+
+/// The depth sink: the transmittance so far and the `t` where it fell to the threshold.
+struct DepthSink<'a> {
+    volume: &'a Volume,
+    ray: &'a Ray,
+    p: f32,
+    t: Option<f32>,
+    stats: &'a mut RayStats,
+}
+
+/// The transmittance at which the opacity has reached [`DEPTH_OPACITY`].
+const THRESHOLD: f32 = 1.0 - DEPTH_OPACITY;
+
+impl<'a> Sink for DepthSink<'a> {
+    type Run<'r>
+        = DepthRun<'r, 'a>
+    where
+        Self: 'r;
+
+    /// Transparent samples leave the opacity as it is.
+    #[inline]
+    fn skip(&self) -> Skip {
+        Skip::Transparent
+    }
+
+    #[inline]
+    fn sample<T: Voxel>(&mut self, _: &Grid<T>, p: Vec3, _: Vec3, value: f32) -> bool {
+        self.stats.volume_samples += 1;
+        self.p *= 1.0 - self.volume.rescaled.lookup(value).1;
+        if self.p <= THRESHOLD {
+            self.t = Some((p - self.ray.origin).dot(self.ray.dir));
+            return true;
+        }
+        false
+    }
+
+    #[inline(always)]
+    fn begin_run(&mut self, _: f32) -> DepthRun<'_, 'a> {
+        DepthRun { sink: self }
+    }
+}
+
+/// The depth sink over one run of packets.
+struct DepthRun<'r, 'a> {
+    sink: &'r mut DepthSink<'a>,
+}
+
+impl PacketRun for DepthRun<'_, '_> {
+    #[inline(always)]
+    fn packet<'id, T: Voxel, I: Isa>(
+        &mut self,
+        isa: I,
+        _: &CellSampler<'_, 'id, T>,
+        _: &CellPacket<'id>,
+        values: &[f32; LANES],
+        k: i64,
+        count: usize,
+    ) -> bool {
+        let sink = &mut *self.sink;
+        let alpha = sink.volume.table.lookup_lanes(isa, values).1;
+        for (i, a) in alpha.iter().enumerate().take(count) {
+            sink.stats.volume_samples += 1;
+            sink.p *= 1.0 - a;
+            if sink.p <= THRESHOLD {
+                sink.t = Some((k + i as i64) as f32 * sink.volume.world_step);
+                return true;
+            }
+        }
+        false
+    }
+
+    #[inline(always)]
+    fn finish(self) {}
+}
