@@ -44,6 +44,10 @@ pub struct BenchArgs {
     /// global majorants: time, paths per second and collisions.
     #[arg(long)]
     pub scatter: bool,
+    /// Instead of the workloads: the cost of a ray against triangle meshes of 1k to 1M
+    /// triangles through the scene's bounding volume hierarchy.
+    #[arg(long)]
+    pub meshes: bool,
 }
 
 /// The analytic volumes `volray generate` writes.

@@ -16,6 +16,7 @@ macro_rules! outln {
 }
 
 mod args;
+mod meshes;
 mod noise;
 mod scatter;
 mod shadows;

@@ -60,6 +60,9 @@ pub fn run(args: BenchArgs) -> Result<()> {
     if args.shadows {
         return crate::shadows::shadows(&args);
     }
+    if args.meshes {
+        return crate::meshes::meshes(&args);
+    }
     if args.scatter {
         return crate::scatter::scatter(&args);
     }

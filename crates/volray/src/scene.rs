@@ -4,7 +4,7 @@ use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::environment::Environment;
 use crate::error::{Error, Result};
-use crate::geometry::{Hit, Shape};
+use crate::geometry::{Bvh, Hit, Shape};
 use crate::image::Channels;
 use crate::light::Light;
 use crate::material::Material;
@@ -21,7 +21,7 @@ use crate::volume::{Volume, VolumeShading};
 /// let floor = Object { shape: Shape::Plane { point: Vec3::ZERO, normal: Vec3::Z }, material: 0 };
 /// assert_eq!(floor.material, 0);
 /// ```
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct Object {
     /// Geometry.
     pub shape: Shape,
@@ -47,7 +47,7 @@ pub struct Object {
 /// let ball = Object { shape: Shape::Sphere { center: Vec3::ZERO, radius: 1.0 }, material: 0 };
 /// let scene = Scene::builder(camera, 16, 16)
 ///     .material(Material::lambert(Rgb::splat(0.8)))
-///     .object(ball)
+///     .object(ball.clone())
 ///     .build()?;
 /// assert!(scene.validate().is_ok());
 /// // An object naming a material the scene lacks is refused.
@@ -83,6 +83,45 @@ pub struct Scene {
     pub(crate) integrator: Integrator,
     /// The film's channels besides colour.
     pub(crate) channels: Channels,
+    /// The hierarchy over the objects' parts, built from `objects` when the scene is built.
+    pub(crate) surfaces: SurfaceIndex,
+}
+
+/// One bounding volume hierarchy over every bounded surface of a scene (each triangle of each
+/// mesh, each sphere, box and triangle), and the unbounded ones (planes) tested on their own.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct SurfaceIndex {
+    bvh: Bvh,
+    /// The object and its part for each primitive of the hierarchy.
+    parts: Vec<(u32, u32)>,
+    /// Objects without bounds.
+    unbounded: Vec<u32>,
+}
+
+impl SurfaceIndex {
+    /// The index of `objects`.
+    fn new(objects: &[Object]) -> Self {
+        let mut parts = Vec::new();
+        let mut bounds = Vec::new();
+        let mut unbounded = Vec::new();
+        for (o, object) in objects.iter().enumerate() {
+            let n = object.shape.part_count();
+            if n == 0 {
+                unbounded.push(o as u32);
+            }
+            parts.reserve(n);
+            bounds.reserve(n);
+            for i in 0..n {
+                parts.push((o as u32, i as u32));
+                bounds.push(object.shape.part_bounds(i));
+            }
+        }
+        SurfaceIndex {
+            bvh: Bvh::build(&bounds),
+            parts,
+            unbounded,
+        }
+    }
 }
 
 /// How a scene is rendered; a closed set that will grow.
@@ -244,6 +283,7 @@ impl SceneBuilder {
             self.scene.environment = Environment::Constant(self.scene.background);
         }
         self.scene.validate()?;
+        self.scene.index_surfaces();
         Ok(self.scene)
     }
 }
@@ -348,6 +388,7 @@ impl Scene {
                 environment: Environment::Constant(Rgb::ZERO),
                 integrator: Integrator::RayCast,
                 channels: Channels::default(),
+                surfaces: SurfaceIndex::default(),
             },
             environment_set: false,
         }
@@ -616,17 +657,50 @@ impl Scene {
         })
     }
 
-    /// The nearest surface hit in `range` and the material there.
+    /// Builds the hierarchy over the objects (after they change).
+    pub(crate) fn index_surfaces(&mut self) {
+        self.surfaces = SurfaceIndex::new(&self.objects);
+    }
+
+    /// The nearest surface hit in `range` and the material there: the unbounded objects one
+    /// by one, then the hierarchy up to the nearest hit so far.
     #[must_use]
     pub fn intersect_surfaces(&self, ray: &Ray, range: Interval) -> Option<(Hit, &Material)> {
+        let index = &self.surfaces;
         let mut nearest: Option<(Hit, usize)> = None;
         let mut range = range;
-        for o in &self.objects {
+        for &o in &index.unbounded {
+            let o = &self.objects[o as usize];
             if let Some(hit) = o.shape.intersect(ray, range) {
                 range.max = hit.t;
                 nearest = Some((hit, o.material));
             }
         }
+        let mut found = None;
+        index.bvh.closest(ray, range, |p, range| {
+            let (o, part) = index.parts[p as usize];
+            let object = &self.objects[o as usize];
+            let hit = object.shape.intersect_part(part as usize, ray, range)?;
+            found = Some((hit, object.material));
+            Some(hit.t)
+        });
+        nearest = found.or(nearest);
         nearest.map(|(hit, m)| (hit, &self.materials[m]))
+    }
+
+    /// True when an opaque surface lies along `ray` strictly inside `range` (shadow rays).
+    #[must_use]
+    pub fn occluded(&self, ray: &Ray, range: Interval) -> bool {
+        let index = &self.surfaces;
+        index.unbounded.iter().any(|&o| {
+            self.objects[o as usize]
+                .shape
+                .intersect(ray, range)
+                .is_some()
+        }) || index.bvh.any(ray, range, |p, range| {
+            let (o, part) = index.parts[p as usize];
+            let shape = &self.objects[o as usize].shape;
+            shape.intersect_part(part as usize, ray, range).is_some()
+        })
     }
 }

@@ -69,7 +69,11 @@ fn lambert_floor_and_hard_shadow_of_a_box() {
         )),
         material: 1,
     };
-    let image = pixels(&floor_scene(vec![sun], vec![blocker], vec![grey, red]));
+    let image = pixels(&floor_scene(
+        vec![sun],
+        vec![blocker.clone()],
+        vec![grey, red],
+    ));
     // Lit floor: ambient 0.1 * 0.5 + 1 * 0.5 * cos 0.
     assert!(
         (image.get(0, 0) - Rgb::splat(0.55)).abs().max_element() < 1e-5,

@@ -1,11 +1,18 @@
-//! Layer 2: opaque surfaces and their ray intersections.
+//! Layer 2: opaque surfaces, their ray intersections, triangle meshes, and the bounding volume
+//! hierarchy a scene keeps over all of them.
 
 mod aabox;
+mod bvh;
+mod mesh;
 mod plane;
 mod sphere;
 mod triangle;
 
-use crate::math::{Interval, Ray, Vec3};
+pub use bvh::Bvh;
+pub use mesh::TriangleMesh;
+
+use crate::math::{Aabb, Interval, Ray, Vec3};
+use std::sync::Arc;
 
 /// A ray-surface intersection.
 ///
@@ -39,7 +46,7 @@ pub struct Hit {
 /// // Only hits strictly inside the range count.
 /// assert!(ball.intersect(&ray, Interval::new(0.0, 4.0)).is_none());
 /// ```
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 #[non_exhaustive]
 pub enum Shape {
     /// A sphere.
@@ -67,17 +74,60 @@ pub enum Shape {
         /// Third vertex.
         c: Vec3,
     },
+    /// A triangle mesh (shared, so scenes and their copies do not duplicate its vertices).
+    Mesh(Arc<TriangleMesh>),
 }
 
 impl Shape {
     /// The nearest hit with `t` strictly inside `range`, if any.
     #[must_use]
+    /// A mesh tests each of its triangles here; a scene tests only those its hierarchy
+    /// leads to ([`Shape::part_count`], [`Shape::intersect_part`]).
     pub fn intersect(&self, ray: &Ray, range: Interval) -> Option<Hit> {
-        match *self {
-            Shape::Sphere { center, radius } => sphere::intersect(center, radius, ray, range),
-            Shape::Plane { point, normal } => plane::intersect(point, normal, ray, range),
-            Shape::Box(aabb) => aabox::intersect(&aabb, ray, range),
-            Shape::Triangle { a, b, c } => triangle::intersect(a, b, c, ray, range),
+        match self {
+            &Shape::Sphere { center, radius } => sphere::intersect(center, radius, ray, range),
+            &Shape::Plane { point, normal } => plane::intersect(point, normal, ray, range),
+            Shape::Box(aabb) => aabox::intersect(aabb, ray, range),
+            &Shape::Triangle { a, b, c } => triangle::intersect(a, b, c, ray, range),
+            Shape::Mesh(mesh) => mesh.intersect(ray, range),
+        }
+    }
+
+    /// How many parts the shape has for a bounding volume hierarchy: a mesh's triangles, 1
+    /// for the other bounded shapes, 0 for a plane (unbounded, tested on its own).
+    #[must_use]
+    pub fn part_count(&self) -> usize {
+        match self {
+            Shape::Plane { .. } => 0,
+            Shape::Sphere { .. } | Shape::Box(_) | Shape::Triangle { .. } => 1,
+            Shape::Mesh(mesh) => mesh.triangles().len(),
+        }
+    }
+
+    /// The bounds of part `i` (`i < part_count()`).
+    #[must_use]
+    pub fn part_bounds(&self, i: usize) -> Aabb {
+        match self {
+            &Shape::Sphere { center, radius } => {
+                let r = Vec3::splat(radius.abs());
+                Aabb::new(center - r, center + r)
+            }
+            Shape::Box(aabb) => *aabb,
+            &Shape::Triangle { a, b, c } => Aabb {
+                min: a.min(b).min(c),
+                max: a.max(b).max(c),
+            },
+            Shape::Mesh(mesh) => mesh.triangle_bounds(i),
+            Shape::Plane { .. } => Aabb::new(Vec3::splat(f32::NAN), Vec3::splat(f32::NAN)),
+        }
+    }
+
+    /// The nearest hit on part `i` strictly inside `range`.
+    #[must_use]
+    pub fn intersect_part(&self, i: usize, ray: &Ray, range: Interval) -> Option<Hit> {
+        match self {
+            Shape::Mesh(mesh) => mesh.intersect_triangle(i, ray, range),
+            _ => self.intersect(ray, range),
         }
     }
 }

@@ -3,6 +3,24 @@ use crate::math::{Interval, Ray, Vec3};
 
 /// Möller-Trumbore ray-triangle intersection (Möller and Trumbore 1997).
 pub(super) fn intersect(a: Vec3, b: Vec3, c: Vec3, ray: &Ray, range: Interval) -> Option<Hit> {
+    let (t, _, _) = barycentric_hit(a, b, c, ray, range)?;
+    Some(Hit {
+        t,
+        point: ray.at(t),
+        normal: (b - a).cross(c - a).normalize(),
+    })
+}
+
+/// The ray's distance `t` to triangle `a b c`, strictly inside `range`, and the barycentric
+/// coordinates `(u, v)` of the hit (weights of `b` and `c`).
+#[inline]
+pub(super) fn barycentric_hit(
+    a: Vec3,
+    b: Vec3,
+    c: Vec3,
+    ray: &Ray,
+    range: Interval,
+) -> Option<(f32, f32, f32)> {
     let e1 = b - a;
     let e2 = c - a;
     let p = ray.dir.cross(e2);
@@ -22,11 +40,7 @@ pub(super) fn intersect(a: Vec3, b: Vec3, c: Vec3, ray: &Ray, range: Interval) -
         return None;
     }
     let t = e2.dot(q) * inv_det;
-    range.surrounds(t).then(|| Hit {
-        t,
-        point: ray.at(t),
-        normal: e1.cross(e2).normalize(),
-    })
+    range.surrounds(t).then_some((t, u, v))
 }
 
 #[cfg(test)]

@@ -23,11 +23,7 @@ pub fn transmittance(
     accel: Accel,
     stats: &mut RayStats,
 ) -> Rgb {
-    if scene
-        .objects
-        .iter()
-        .any(|o| o.shape.intersect(ray, range).is_some())
-    {
+    if scene.occluded(ray, range) {
         return Rgb::ZERO;
     }
     let mut total = Rgb::ONE;

@@ -11,6 +11,8 @@ pub mod dicom;
 pub mod image_out;
 pub mod memory;
 #[cfg(feature = "formats")]
+pub mod mesh;
+#[cfg(feature = "formats")]
 pub mod metaimage;
 #[cfg(feature = "formats")]
 pub mod nanovdb;

@@ -143,6 +143,7 @@ pub enum ObjectKind {
     Plane,
     Box,
     Triangle,
+    Mesh,
 }
 
 #[derive(Debug, Deserialize)]
@@ -159,6 +160,8 @@ pub struct ObjectDesc {
     pub a: Option<Vec3Desc>,
     pub b: Option<Vec3Desc>,
     pub c: Option<Vec3Desc>,
+    pub file: Option<String>,
+    pub transform: Option<TransformDesc>,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]

@@ -123,11 +123,7 @@ fn transmittance_tracked(
     stats: &mut RayStats,
 ) -> f32 {
     let range = Interval::new(0.0, distance);
-    if scene
-        .objects
-        .iter()
-        .any(|o| o.shape.intersect(ray, range).is_some())
-    {
+    if scene.occluded(ray, range) {
         return 0.0;
     }
     let mut tr = 1.0;

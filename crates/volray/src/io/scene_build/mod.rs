@@ -13,7 +13,7 @@ use crate::image::Channels;
 use crate::light::Light;
 use crate::material::{Material, SurfaceModel};
 use crate::math::{Aabb, Vec3};
-use crate::scene::{DEFAULT_AMBIENT, DEFAULT_MAX_DEPTH, Integrator, Object, Scene};
+use crate::scene::{DEFAULT_AMBIENT, DEFAULT_MAX_DEPTH, Integrator, Object, Scene, SurfaceIndex};
 use crate::volume::VolumeShading;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -174,12 +174,17 @@ impl Builder<'_> {
             .map(|(i, l)| self.light(i, l, camera.eye()))
             .collect::<Result<_>>()?;
         let materials = self.materials(&file.material)?;
-        let objects = file
-            .object
-            .iter()
-            .enumerate()
-            .map(|(i, o)| self.object(i, o, &file.material))
-            .collect::<Result<_>>()?;
+        let mut objects = Vec::with_capacity(file.object.len());
+        let mut mesh_warnings = Vec::new();
+        let mut mesh_files = Vec::new();
+        for (i, o) in file.object.iter().enumerate() {
+            let (object, warnings) = self.object(i, o, &file.material)?;
+            if let Some(f) = &o.file {
+                mesh_files.push(self.resolve(f));
+            }
+            mesh_warnings.extend(warnings);
+            objects.push(object);
+        }
         if let Some(d) = file.max_depth
             && d > crate::scene::MAX_MIRROR_DEPTH
         {
@@ -192,9 +197,9 @@ impl Builder<'_> {
             ));
         }
         let started = Instant::now();
-        let mut data_files = Vec::new();
+        let mut data_files = mesh_files;
         let mut volumes = Vec::new();
-        let mut warnings = Vec::new();
+        let mut warnings = mesh_warnings;
         for (i, v) in file.volume.iter().enumerate() {
             if let Some(data) = &v.data {
                 data_files.push(self.resolve(data));
@@ -221,6 +226,7 @@ impl Builder<'_> {
                 alpha: image.alpha.unwrap_or(false),
                 depth: image.depth.unwrap_or(false),
             },
+            surfaces: SurfaceIndex::default(),
         };
         // A scene file's integrator follows its volumes: scattering volumes are path traced.
         let path = self.path_settings(file.path.as_ref())?;
@@ -235,6 +241,7 @@ impl Builder<'_> {
         scene
             .validate()
             .map_err(|e| self.err("volume", e.to_string()))?;
+        scene.index_surfaces();
         Ok(LoadedScene {
             scene,
             srgb: image.srgb.unwrap_or(true),
@@ -447,7 +454,13 @@ impl Builder<'_> {
         Ok(out)
     }
 
-    fn object(&self, i: usize, o: &ObjectDesc, materials: &[MaterialDesc]) -> Result<Object> {
+    /// Object `i`, and what its mesh file's reader left out.
+    fn object(
+        &self,
+        i: usize,
+        o: &ObjectDesc,
+        materials: &[MaterialDesc],
+    ) -> Result<(Object, Vec<String>)> {
         let key = |k: &str| format!("object[{i}].{k}");
         // Index 0 is the default material; named materials follow in file order.
         let material = match &o.material {
@@ -466,6 +479,7 @@ impl Builder<'_> {
             ObjectKind::Plane => &["point", "normal"],
             ObjectKind::Box => &["min", "max"],
             ObjectKind::Triangle => &["a", "b", "c"],
+            ObjectKind::Mesh => &["file", "transform"],
         };
         let present = [
             ("center", o.center.is_some()),
@@ -477,6 +491,8 @@ impl Builder<'_> {
             ("a", o.a.is_some()),
             ("b", o.b.is_some()),
             ("c", o.c.is_some()),
+            ("file", o.file.is_some()),
+            ("transform", o.transform.is_some()),
         ];
         for (name, is_present) in present {
             self.unused(
@@ -485,6 +501,7 @@ impl Builder<'_> {
                 &format!("a {:?}", o.kind).to_lowercase(),
             )?;
         }
+        let mut warnings = Vec::new();
         let shape = match o.kind {
             ObjectKind::Sphere => Shape::Sphere {
                 center: self.required(&key("center"), o.center)?,
@@ -525,7 +542,53 @@ impl Builder<'_> {
                 }
                 Shape::Triangle { a, b, c }
             }
+            ObjectKind::Mesh => {
+                let (mesh, read) = self.mesh(i, o)?;
+                warnings = read;
+                Shape::Mesh(std::sync::Arc::new(mesh))
+            }
         };
-        Ok(Object { shape, material })
+        Ok((Object { shape, material }, warnings))
+    }
+
+    /// The mesh of object `i`: its `file` read and moved by its `transform`.
+    #[cfg(feature = "formats")]
+    fn mesh(
+        &self,
+        i: usize,
+        o: &ObjectDesc,
+    ) -> Result<(crate::geometry::TriangleMesh, Vec<String>)> {
+        let owner = format!("object[{i}]");
+        let file = o
+            .file
+            .as_deref()
+            .ok_or_else(|| self.err(format!("{owner}.file"), "is required for a mesh"))?;
+        let loaded = super::mesh::read_mesh(&self.resolve(file))?;
+        let Some(t) = &o.transform else {
+            return Ok((loaded.mesh, loaded.warnings));
+        };
+        let t = self.transform(&owner, t)?;
+        let m = glam::Affine3A::from_mat3_translation(
+            t.rotate * glam::Mat3::from_diagonal(t.scale),
+            t.translate,
+        );
+        let mesh = loaded
+            .mesh
+            .transformed(m)
+            .map_err(|e| self.err(format!("{owner}.transform"), e.to_string()))?;
+        Ok((mesh, loaded.warnings))
+    }
+
+    /// Without the `formats` feature no mesh file is read.
+    #[cfg(not(feature = "formats"))]
+    fn mesh(
+        &self,
+        i: usize,
+        _: &ObjectDesc,
+    ) -> Result<(crate::geometry::TriangleMesh, Vec<String>)> {
+        Err(self.err(
+            format!("object[{i}].kind"),
+            "this build of volray reads no mesh files (the `formats` feature is off)",
+        ))
     }
 }

@@ -59,7 +59,7 @@ impl Builder<'_> {
         let lattice = match &v.transform {
             None => lattice,
             Some(t) => lattice
-                .transformed(&self.transform(i, t)?)
+                .transformed(&self.transform(&format!("volume[{i}]"), t)?)
                 .map_err(|e| self.err(key("transform"), e.to_string()))?,
         };
         let ratio = lattice.cellsize() / file_spacing;
@@ -461,9 +461,10 @@ impl Builder<'_> {
         }
     }
 
-    /// `transform = { translate, rotate = { axis, degrees }, scale }`, each part optional.
-    fn transform(&self, i: usize, t: &TransformDesc) -> Result<Transform> {
-        let key = |k: &str| format!("volume[{i}].transform.{k}");
+    /// `transform = { translate, rotate = { axis, degrees }, scale }`, each part optional, of
+    /// the table at `owner` (`volume[0]`, `object[2]`), which the error keys name.
+    pub(super) fn transform(&self, owner: &str, t: &TransformDesc) -> Result<Transform> {
+        let key = |k: &str| format!("{owner}.transform.{k}");
         let d = Transform::default();
         let translate = match t.translate {
             Some(v) => self.vec3(&key("translate"), v)?,
