@@ -14,7 +14,7 @@ cd "$(dirname "$0")"
 runs=${1:-10000000}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -gt 0 ] || targets=(colormap nrrd nifti raw nanovdb metaimage vtk_legacy vti npy dicom expression scene)
+[ ${#targets[@]} -gt 0 ] || targets=(colormap nrrd nifti raw nanovdb metaimage vtk_legacy vti npy dicom obj ply expression scene)
 [ -d corpus ] || python3 seeds.py
 cargo +nightly fuzz build -O -s none ${FUZZ_BUILD_FLAGS:-}
 mkdir -p logs

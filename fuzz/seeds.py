@@ -115,6 +115,15 @@ def npy(header, payload, major=1):
 put("npy", "c-u8", npy("{'descr': '|u1', 'fortran_order': False, 'shape': (2, 2, 2), }\n", bytes(range(8))))
 put("npy", "f-f8-big-v2", npy("{'descr': '>f8', 'fortran_order': True, 'shape': (2, 2, 2), }\n", struct.pack(">8d", *range(8)), 2))
 
+put("obj", "square", b"# square\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\nvt 0 0\nf 1//1 2//1 3//1 4//1\nf -4 -3 -2\n")
+ply_head = ("ply\nformat {} 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+            "element face 1\nproperty list uchar int vertex_indices\nend_header\n")
+put("ply", "ascii", (ply_head.format("ascii") + "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").encode())
+put("ply", "binary-le", ply_head.format("binary_little_endian").encode() + struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0)
+    + b"\x03" + struct.pack("<3i", 0, 1, 2))
+put("ply", "binary-be", ply_head.format("binary_big_endian").encode() + struct.pack(">9f", 0, 0, 0, 1, 0, 0, 0, 1, 0)
+    + b"\x03" + struct.pack(">3i", 0, 1, 2))
+
 # DICOM seeds: one small slice in each uncompressed transfer syntax, without the preamble and
 # magic (the fuzz target adds those 132 bytes back).
 def dicom_element(group, element, vr, value, explicit=True):

@@ -37,7 +37,7 @@ impl fmt::Display for Report<'_> {
         writeln!(f, "volray render report")?;
         writeln!(f, "  scene           {}", self.scene.display())?;
         for data in &self.loaded.data_files {
-            writeln!(f, "  volume data     {}", data.display())?;
+            writeln!(f, "  data file       {}", data.display())?;
         }
         writeln!(
             f,
@@ -50,7 +50,7 @@ impl fmt::Display for Report<'_> {
         writeln!(f, "  threads         {}", self.stats.threads)?;
         writeln!(
             f,
-            "  setup + load    {:.3} s (volume data {:.3} s)",
+            "  setup + load    {:.3} s (data files {:.3} s)",
             self.setup_time.as_secs_f64(),
             self.loaded.data_load_time.as_secs_f64()
         )?;

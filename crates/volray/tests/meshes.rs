@@ -254,8 +254,33 @@ fn scene_files_place_mesh_objects_and_name_their_errors() {
     );
     assert_eq!(hit.map(|(h, _)| h.t), Some(5.0));
 
+    // A mesh in LPS coordinates (as 3D Slicer exports them) turns into RAS+: x and y negated,
+    // the triangles still facing out.
+    let lps = scene_text("kind = \"mesh\"\nfile = \"tri.obj\"\ncoordinates = \"lps\"");
+    let loaded = volray::io::scene_from_text(&path, &lps).unwrap();
+    let Shape::Mesh(mesh) = &loaded.scene.objects()[0].shape else {
+        panic!("not a mesh");
+    };
+    assert_eq!(
+        mesh.positions(),
+        [
+            Vec3::ZERO,
+            Vec3::new(-1.0, 0.0, 0.0),
+            Vec3::new(0.0, -1.0, 0.0)
+        ]
+    );
+    assert_eq!(
+        mesh.triangles(),
+        [[0, 1, 2]],
+        "a rotation by 180 degrees keeps the winding"
+    );
+
     for (object, expect) in [
         ("kind = \"mesh\"", "object[0].file"),
+        (
+            "kind = \"mesh\"\nfile = \"tri.obj\"\ncoordinates = \"xyz\"",
+            "s.toml:15: unknown variant `xyz`",
+        ),
         ("kind = \"mesh\"\nfile = \"missing.obj\"", "missing.obj"),
         (
             "kind = \"mesh\"\nfile = \"tri.obj\"\nradius = 1.0",
@@ -319,4 +344,69 @@ fn the_ct_head_bone_mesh_renders_inside_its_volume() {
     // The centre of the picture shows the skull (close), not the floor behind.
     let centre = film.depth().unwrap()[48 * 96 + 48];
     assert!(centre < 4.5, "depth at the centre {centre}");
+}
+
+#[test]
+fn a_coarse_smooth_mesh_has_no_shadow_streaks_where_its_shading_sees_the_light() {
+    // A 10-ring sphere lit from the side: its shading normals see the light past the flat
+    // facets' own terminator, where shadow rays from the facets would meet the neighbouring
+    // facets; started from the lifted point they do not.
+    let light = volray::light::Light::Directional {
+        direction: Vec3::new(-1.0, 0.3, -0.2).normalize(),
+        color: Rgb::ONE,
+    };
+    let scene = Scene::builder(camera(), 64, 64)
+        .ambient(Rgb::ZERO)
+        .material(Material::lambert(Rgb::ONE))
+        .light(light)
+        .object(Object {
+            shape: Shape::Mesh(Arc::new(sphere_mesh(Vec3::ZERO, 1.0, 10))),
+            material: 0,
+        })
+        .channels(Channels {
+            alpha: true,
+            depth: false,
+        })
+        .build()
+        .unwrap();
+    let film = render(&scene, RenderOptions::default(), &|_, _| {})
+        .unwrap()
+        .0;
+    let to_light = Vec3::new(1.0, -0.3, 0.2).normalize();
+    let cam = camera();
+    let (mut lit, mut dark) = (0, 0);
+    for y in 0..64u32 {
+        for x in 0..64u32 {
+            let i = (y * 64 + x) as usize;
+            if film.alpha().unwrap()[i] < 1.0 {
+                continue;
+            }
+            // The exact sphere's cosine at this pixel.
+            let ray = cam.ray(
+                2.0 * (x as f32 + 0.5) / 64.0 - 1.0,
+                1.0 - 2.0 * (y as f32 + 0.5) / 64.0,
+            );
+            let Some(hit) = (Shape::Sphere {
+                center: Vec3::ZERO,
+                radius: 1.0,
+            })
+            .intersect(&ray, Interval::POSITIVE) else {
+                continue;
+            };
+            let cos = hit.normal.dot(to_light);
+            if cos > 0.02 {
+                lit += 1;
+                // Lit pixels shade within the facets' error of the sphere; a shadowed one is
+                // black (no ambient light).
+                if film.pixels()[i].x < 0.3 * cos {
+                    dark += 1;
+                }
+            }
+        }
+    }
+    assert!(lit > 300, "only {lit} lit pixels");
+    assert_eq!(
+        dark, 0,
+        "{dark} of {lit} pixels facing the light are in shadow"
+    );
 }

@@ -11,11 +11,7 @@ pub(super) fn intersect(aabb: &Aabb, ray: &Ray, range: Interval) -> Option<Hit> 
         .into_iter()
         .find(|&t| range.surrounds(t))?;
     let point = ray.at(t);
-    Some(Hit {
-        t,
-        point,
-        normal: face_normal(aabb, point),
-    })
+    Some(Hit::flat(t, point, face_normal(aabb, point)))
 }
 
 /// The outward normal of the face nearest to `p` (relative to the box size).

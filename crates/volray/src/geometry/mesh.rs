@@ -170,9 +170,10 @@ impl TriangleMesh {
         self.triangles[i].map(|v| self.positions[v as usize])
     }
 
-    /// The hit of `ray` on triangle `i` strictly inside `range` (Möller-Trumbore), with the
-    /// interpolated vertex normal when the mesh has normals and it lies on the geometric
-    /// normal's side (so a hit is never lit from behind its surface), else the geometric normal.
+    /// The hit of `ray` on triangle `i` strictly inside `range` (Möller-Trumbore). With vertex
+    /// normals, the shading normal interpolates them (when on the geometric normal's side, so a
+    /// hit is never lit from behind its surface) and shadow rays start from the point lifted
+    /// onto the vertices' tangent planes (see [`Hit::shadow_origin`]).
     #[must_use]
     pub fn intersect_triangle(&self, i: usize, ray: &Ray, range: Interval) -> Option<Hit> {
         let [a, b, c] = self.corners(i);
@@ -181,18 +182,32 @@ impl TriangleMesh {
         if !geometric.is_finite() {
             return None;
         }
-        let normal = match &self.normals {
-            None => geometric,
-            Some(ns) => {
-                let [ia, ib, ic] = self.triangles[i].map(|v| v as usize);
-                let n = (ns[ia] * (1.0 - u - v) + ns[ib] * u + ns[ic] * v).normalize_or_zero();
-                if n.dot(geometric) > 0.0 { n } else { geometric }
-            }
+        let point = ray.at(t);
+        let Some(ns) = &self.normals else {
+            return Some(Hit::flat(t, point, geometric));
         };
+        let [ia, ib, ic] = self.triangles[i].map(|v| v as usize);
+        let w = [1.0 - u - v, u, v];
+        let n = (ns[ia] * w[0] + ns[ib] * w[1] + ns[ic] * w[2]).normalize_or_zero();
+        if n.dot(geometric) <= 0.0 {
+            return Some(Hit::flat(t, point, geometric));
+        }
+        // Each vertex's tangent plane through the point where it lies below it (a convex
+        // patch), blended by the barycentric weights.
+        let mut lifted = Vec3::ZERO;
+        for (k, (corner, normal)) in [(a, ns[ia]), (b, ns[ib]), (c, ns[ic])]
+            .into_iter()
+            .enumerate()
+        {
+            let below = (point - corner).dot(normal).min(0.0);
+            lifted += w[k] * (point - below * normal);
+        }
         Some(Hit {
             t,
-            point: ray.at(t),
-            normal,
+            point,
+            normal: geometric,
+            shading_normal: n,
+            shadow_origin: if lifted.is_finite() { lifted } else { point },
         })
     }
 

@@ -30,8 +30,32 @@ pub struct Hit {
     pub t: f32,
     /// Hit point in world space.
     pub point: Vec3,
-    /// Unit geometric normal, oriented outward (not flipped towards the ray).
+    /// Unit geometric normal, oriented outward (not flipped towards the ray): which side of
+    /// the surface a ray is on, and the direction secondary rays start off along.
     pub normal: Vec3,
+    /// Unit normal for lighting, on the geometric normal's side: a smooth mesh's interpolated
+    /// vertex normal, else the geometric normal.
+    pub shading_normal: Vec3,
+    /// Where shadow rays start: the hit point, or for a smooth mesh the point lifted onto the
+    /// tangent planes of the triangle's vertices (Hanika, "Hacking the shadow terminator",
+    /// Ray Tracing Gems II, 2021), so that where the shading normal sees a light that the flat
+    /// triangle faces away from, the shadow ray does not meet the neighbouring facets.
+    pub shadow_origin: Vec3,
+}
+
+impl Hit {
+    /// A hit on a flat-shaded surface: the geometric normal shades it, shadow rays start at
+    /// the point.
+    #[must_use]
+    pub fn flat(t: f32, point: Vec3, normal: Vec3) -> Self {
+        Hit {
+            t,
+            point,
+            normal,
+            shading_normal: normal,
+            shadow_origin: point,
+        }
+    }
 }
 
 /// A surface shape; a closed set.

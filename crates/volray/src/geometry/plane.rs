@@ -8,11 +8,7 @@ pub(super) fn intersect(point: Vec3, normal: Vec3, ray: &Ray, range: Interval) -
         return None;
     }
     let t = (point - ray.origin).dot(normal) / denom;
-    range.surrounds(t).then(|| Hit {
-        t,
-        point: ray.at(t),
-        normal,
-    })
+    range.surrounds(t).then(|| Hit::flat(t, ray.at(t), normal))
 }
 
 #[cfg(test)]

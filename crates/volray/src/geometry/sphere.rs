@@ -15,11 +15,7 @@ pub(super) fn intersect(center: Vec3, radius: f32, ray: &Ray, range: Interval) -
         .into_iter()
         .find(|&t| range.surrounds(t))?;
     let point = ray.at(t);
-    Some(Hit {
-        t,
-        point,
-        normal: (point - center) / radius,
-    })
+    Some(Hit::flat(t, point, (point - center) / radius))
 }
 
 #[cfg(test)]

@@ -4,11 +4,7 @@ use crate::math::{Interval, Ray, Vec3};
 /// Möller-Trumbore ray-triangle intersection (Möller and Trumbore 1997).
 pub(super) fn intersect(a: Vec3, b: Vec3, c: Vec3, ray: &Ray, range: Interval) -> Option<Hit> {
     let (t, _, _) = barycentric_hit(a, b, c, ray, range)?;
-    Some(Hit {
-        t,
-        point: ray.at(t),
-        normal: (b - a).cross(c - a).normalize(),
-    })
+    Some(Hit::flat(t, ray.at(t), (b - a).cross(c - a).normalize()))
 }
 
 /// The ray's distance `t` to triangle `a b c`, strictly inside `range`, and the barycentric

@@ -20,10 +20,12 @@ pub fn shade_local(
 ) -> Rgb {
     let scene = ctx.scene;
     let to_viewer = -ray_dir;
+    // The side the viewer is on follows the geometric normal; the shading normal lies on the
+    // same side of the surface.
     let n = if hit.normal.dot(to_viewer) < 0.0 {
-        -hit.normal
+        -hit.shading_normal
     } else {
-        hit.normal
+        hit.shading_normal
     };
     let mut color = scene.ambient * material.diffuse;
     for light in &scene.lights {
@@ -67,7 +69,7 @@ pub fn shade_local(
 /// from its origin.
 #[must_use]
 pub fn shadow_ray(hit: &Hit, ls: &LightSample) -> (Ray, f32) {
-    let ray = spawn_ray(hit.point, hit.normal, ls.wi);
+    let ray = spawn_ray(hit.shadow_origin, hit.normal, ls.wi);
     let remaining = (ls.distance - (ray.origin - hit.point).length()).max(0.0);
     (ray, remaining)
 }

@@ -161,7 +161,17 @@ pub struct ObjectDesc {
     pub b: Option<Vec3Desc>,
     pub c: Option<Vec3Desc>,
     pub file: Option<String>,
+    pub coordinates: Option<CoordinatesDesc>,
     pub transform: Option<TransformDesc>,
+}
+
+/// `coordinates = "ras"` (as the file says: volray's world frame) or `"lps"` (x and y negated
+/// into RAS+, as 3D Slicer exports segmentations by default and as DICOM positions are).
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum CoordinatesDesc {
+    Ras,
+    Lps,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]

@@ -155,9 +155,9 @@ fn bounce(
 ) -> Option<Ray> {
     // Two-sided: the normal on the side the ray came from.
     let n = if hit.normal.dot(ray.dir) < 0.0 {
-        hit.normal
+        hit.shading_normal
     } else {
-        -hit.normal
+        -hit.shading_normal
     };
     if material.reflect > 0.0 && rng.uniform() < material.reflect {
         return Some(spawn_ray(hit.point, hit.normal, reflect(ray.dir, n)));

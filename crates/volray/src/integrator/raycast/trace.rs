@@ -73,7 +73,7 @@ pub fn trace_layer(
     };
     let local = shade_local(ctx, &hit, material, ray.dir, stats);
     let exit_color = if material.reflect > 0.0 && depth < scene.max_depth {
-        let dir = reflect(ray.dir, hit.normal);
+        let dir = reflect(ray.dir, hit.shading_normal);
         let mirror = trace(
             ctx,
             &spawn_ray(hit.point, hit.normal, dir),

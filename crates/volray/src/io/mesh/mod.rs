@@ -13,8 +13,8 @@ use crate::error::{Error, Result};
 use crate::geometry::TriangleMesh;
 use std::path::Path;
 
-pub use obj::read_obj;
-pub use ply::read_ply;
+pub use obj::{read_obj, read_obj_from};
+pub use ply::{read_ply, read_ply_from};
 
 /// A mesh read from a file, and what the reader left out that the file holds (texture
 /// coordinates, materials, lines, degenerate faces), one sentence each.

@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::geometry::TriangleMesh;
 use crate::io::stream::{open_regular_file, read_line_bounded};
 use crate::math::Vec3;
-use std::io::BufReader;
+use std::io::{BufRead, BufReader};
 use std::path::Path;
 
 /// Longest line read: a face of thousands of corners fits, a file without newlines does not
@@ -20,10 +20,14 @@ const MAX_LINE: usize = 1 << 20;
 /// a crease, is smoothed). Errors name the file and line.
 pub fn read_obj(path: &Path) -> Result<LoadedMesh> {
     let (file, len) = open_regular_file(path)?;
-    // Each vertex needs at least `v 0 0 0\n` (8 bytes) and each triangle about 6, so the
+    read_obj_from(path, &mut BufReader::new(file), len)
+}
+
+/// [`read_obj`] from `reader`, which holds `len` bytes; `path` names it in errors.
+pub fn read_obj_from(path: &Path, reader: &mut dyn BufRead, len: u64) -> Result<LoadedMesh> {
+    // Each vertex needs at least `v 0 0 0\n` (8 bytes) and each triangle corner 2, so the
     // file's length bounds what it can hold.
     check_mesh_memory(path, len / 8, len / 2)?;
-    let mut reader = BufReader::new(file);
     let mut positions: Vec<Vec3> = Vec::new();
     let mut normals: Vec<Vec3> = Vec::new();
     let mut triangles: Vec<[u32; 3]> = Vec::new();
@@ -36,7 +40,7 @@ pub fn read_obj(path: &Path) -> Result<LoadedMesh> {
     let mut polygon_normals: Vec<Option<u32>> = Vec::new();
     let mut fans: Vec<[u32; 3]> = Vec::new();
     loop {
-        if read_line_bounded(path, &mut reader, &mut line, MAX_LINE, "a line")? == 0 {
+        if read_line_bounded(path, reader, &mut line, MAX_LINE, "a line")? == 0 {
             break;
         }
         number += 1;

@@ -96,8 +96,12 @@ impl Element {
 /// byte offset (binary).
 pub fn read_ply(path: &Path) -> Result<LoadedMesh> {
     let (file, len) = open_regular_file(path)?;
-    let mut reader = BufReader::new(file);
-    let (encoding, elements, header_len) = header(path, &mut reader)?;
+    read_ply_from(path, &mut BufReader::new(file), len)
+}
+
+/// [`read_ply`] from `reader`, which holds `len` bytes; `path` names it in errors.
+pub fn read_ply_from(path: &Path, reader: &mut dyn BufRead, len: u64) -> Result<LoadedMesh> {
+    let (encoding, elements, header_len) = header(path, reader)?;
     let left = len - header_len.min(len);
     for e in &elements {
         if e.count > left / e.min_record(encoding) {
@@ -120,7 +124,7 @@ pub fn read_ply(path: &Path) -> Result<LoadedMesh> {
     check_mesh_memory(path, vertices, faces)?;
     let mut data = Data {
         path,
-        reader: &mut reader,
+        reader,
         encoding,
         offset: header_len,
         line: Vec::new(),

@@ -479,7 +479,7 @@ impl Builder<'_> {
             ObjectKind::Plane => &["point", "normal"],
             ObjectKind::Box => &["min", "max"],
             ObjectKind::Triangle => &["a", "b", "c"],
-            ObjectKind::Mesh => &["file", "transform"],
+            ObjectKind::Mesh => &["file", "coordinates", "transform"],
         };
         let present = [
             ("center", o.center.is_some()),
@@ -492,6 +492,7 @@ impl Builder<'_> {
             ("b", o.b.is_some()),
             ("c", o.c.is_some()),
             ("file", o.file.is_some()),
+            ("coordinates", o.coordinates.is_some()),
             ("transform", o.transform.is_some()),
         ];
         for (name, is_present) in present {
@@ -564,14 +565,25 @@ impl Builder<'_> {
             .as_deref()
             .ok_or_else(|| self.err(format!("{owner}.file"), "is required for a mesh"))?;
         let loaded = super::mesh::read_mesh(&self.resolve(file))?;
-        let Some(t) = &o.transform else {
-            return Ok((loaded.mesh, loaded.warnings));
+        // The file's frame into RAS+ first, then the transform.
+        let frame = match o.coordinates.unwrap_or(CoordinatesDesc::Ras) {
+            CoordinatesDesc::Ras => glam::Affine3A::IDENTITY,
+            CoordinatesDesc::Lps => glam::Affine3A::from_scale(glam::Vec3::new(-1.0, -1.0, 1.0)),
         };
-        let t = self.transform(&owner, t)?;
-        let m = glam::Affine3A::from_mat3_translation(
-            t.rotate * glam::Mat3::from_diagonal(t.scale),
-            t.translate,
-        );
+        let moved = match &o.transform {
+            None => glam::Affine3A::IDENTITY,
+            Some(t) => {
+                let t = self.transform(&owner, t)?;
+                glam::Affine3A::from_mat3_translation(
+                    t.rotate * glam::Mat3::from_diagonal(t.scale),
+                    t.translate,
+                )
+            }
+        };
+        let m = moved * frame;
+        if m == glam::Affine3A::IDENTITY {
+            return Ok((loaded.mesh, loaded.warnings));
+        }
         let mesh = loaded
             .mesh
             .transformed(m)
