@@ -536,3 +536,48 @@ fn sizes_are_checked_against_the_memory_limits_of_the_process() {
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn bad_mesh_files_are_refused_naming_file_and_place() {
+    let mesh =
+        |file: &str| format!("{GOOD_SCENE}\n[[object]]\nkind = \"mesh\"\nfile = \"{file}\"\n");
+    let ply_head = "ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\n\
+                    property float y\nproperty float z\nelement face 1\n\
+                    property list uchar int vertex_indices\nend_header\n";
+    let cases: [(&str, &str, Vec<u8>, &[&str]); 4] = [
+        (
+            "mesh-truncated-ply",
+            "m.ply",
+            [ply_head.as_bytes(), &[0u8; 36], &[3, 0, 0, 0, 0]].concat(),
+            &["m.ply", "byte 210", "ends inside the data"],
+        ),
+        (
+            "mesh-lying-ply",
+            "m.ply",
+            ply_head
+                .replace("vertex 3", "vertex 900000000")
+                .into_bytes(),
+            &["m.ply", "declares 900000000 `vertex` records"],
+        ),
+        (
+            "mesh-obj-index",
+            "m.obj",
+            b"v 0 0 0\nv 1 0 0\nf 1 2 9\n".to_vec(),
+            &["m.obj", "line 3", "names vertex 9"],
+        ),
+        (
+            "mesh-unknown-format",
+            "m.stl",
+            b"solid x\n".to_vec(),
+            &["m.stl", "unknown mesh format"],
+        ),
+    ];
+    for (name, file, bytes, expect) in cases {
+        assert_refused(
+            name,
+            &mesh(file),
+            |dir| std::fs::write(dir.join(file), &bytes).unwrap(),
+            expect,
+        );
+    }
+}
