@@ -17,7 +17,7 @@ targets=("$@")
 [ ${#targets[@]} -gt 0 ] || targets=(colormap nrrd nifti raw nanovdb metaimage vtk_legacy vti npy dicom obj ply expression scene)
 [ -d corpus ] || python3 seeds.py
 cargo +nightly fuzz build -O -s none ${FUZZ_BUILD_FLAGS:-}
-mkdir -p logs
+mkdir -p logs artifacts
 for t in "${targets[@]}"; do
   start=$(date +%s)
   status=ok

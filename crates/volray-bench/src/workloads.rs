@@ -17,7 +17,7 @@ use volray::scene::Scene;
 use volray::volume::procedural::marschner_lobb_u8;
 use volray::volume::{Lattice, StepSize, Volume, VoxelType};
 
-const WORKLOADS: [&str; 4] = ["mlobb", "mlobb-unshaded", "cthead", "heptane"];
+const WORKLOADS: [&str; 5] = ["mlobb", "mlobb-unshaded", "cthead", "cthead-mip", "heptane"];
 
 /// Writes the analytic volume `args` names (the benchmark data that is generated, not shipped).
 pub fn generate(args: GenerateArgs) -> Result<()> {

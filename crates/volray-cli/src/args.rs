@@ -104,6 +104,10 @@ pub struct ViewArgs {
     /// (CT in Hounsfield units: skin and bone; other data: a ramp over robust percentiles).
     #[arg(long)]
     pub preset: Option<String>,
+    /// How the volume shows: composited and lit (the default), or as a maximum, minimum or
+    /// mean intensity projection (grey over the values' robust range unless --preset says).
+    #[arg(long, value_enum, default_value_t = ViewMode::Composite)]
+    pub mode: ViewMode,
     /// Output image (.png, .exr or .pfm). Default: the file's name with .png, in the current
     /// folder.
     #[arg(short, long)]
@@ -134,6 +138,31 @@ pub struct ViewArgs {
     /// No progress bar and no report.
     #[arg(short, long)]
     pub quiet: bool,
+}
+
+/// The rendering modes `volray view` offers (a volume's `mode` in scene files).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ViewMode {
+    /// Emission and absorption, lit.
+    Composite,
+    /// Maximum intensity projection.
+    Mip,
+    /// Minimum intensity projection.
+    Minip,
+    /// Mean intensity along each ray.
+    Average,
+}
+
+impl ViewMode {
+    /// The scene file's name of the mode.
+    pub fn name(self) -> &'static str {
+        match self {
+            ViewMode::Composite => "composite",
+            ViewMode::Mip => "mip",
+            ViewMode::Minip => "minip",
+            ViewMode::Average => "average",
+        }
+    }
 }
 
 /// The channels for compositing, besides the scene's `[image] alpha` and `depth`.

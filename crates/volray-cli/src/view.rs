@@ -5,7 +5,7 @@
 //! volume sits where its file puts it (its oriented box), scaled into a box of diagonal 2
 //! about the origin, so that presets given per world unit for a box of 1 to 3 units apply.
 
-use crate::args::{RenderArgs, ViewArgs};
+use crate::args::{RenderArgs, ViewArgs, ViewMode};
 use anyhow::{Context, Result, bail};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -261,8 +261,11 @@ fn scene_text(args: &ViewArgs, loaded: &LoadedVolume) -> Result<String> {
         "transform = {{ scale = {scale}, translate = {} }}",
         vec3(-center * scale)
     );
+    let projection = args.mode != ViewMode::Composite;
     let colormap = match &args.preset {
         Some(p) => p.clone(),
+        // A projection shows values as grey levels, as radiologists read them.
+        None if projection => "paraview:Grayscale".to_string(),
         None if is_ct_in_hu(loaded, range) => "ct-skin-bone-hu".to_string(),
         None if up == Vec3::Z && anatomical(&args.source.file) => "paraview:Grayscale".to_string(),
         None => "paraview:Viridis".to_string(),
@@ -270,14 +273,19 @@ fn scene_text(args: &ViewArgs, loaded: &LoadedVolume) -> Result<String> {
     let _ = writeln!(w, "colormap = {}", toml_string(&colormap));
     if colormap.starts_with("paraview:") {
         let (lo, hi) = robust_range(&stats).unwrap_or(range);
+        // A projection's brightest rays are its point: grey up to the largest value, not
+        // saturated at the 99.5th percentile.
+        let hi = if projection { range.1.max(hi) } else { hi };
         let _ = writeln!(
             w,
-            "# Transparent up to the 20th percentile of the non-background voxels, opaque at the 99.5th."
+            "# Transparent up to the 20th percentile of the non-background voxels, opaque at the 99.5th (at the largest value for a projection)."
         );
         let _ = writeln!(w, "opacity = [[{lo}, 0.0], [{hi}, {RAMP_TOP}]]");
         let _ = writeln!(w, "range = [{lo}, {hi}]");
     }
-    if !colormap.starts_with("slicer:") {
+    if projection {
+        let _ = writeln!(w, "mode = \"{}\"\nshading = \"emission\"", args.mode.name());
+    } else if !colormap.starts_with("slicer:") {
         let _ = writeln!(
             w,
             "shading = \"phong\"\nambient = 0.3\ndiffuse = 0.7\nspecular = 0.25\nshininess = 20"

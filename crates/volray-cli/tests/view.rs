@@ -271,3 +271,62 @@ fn an_orbit_writes_numbered_frames_and_a_looping_gif_whose_first_frame_is_the_pl
     assert_eq!(run.status.code(), Some(2));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn view_modes_project_the_volume_and_save_the_mode() {
+    let dir = scratch("view-modes");
+    let data = repo().join("examples/data/headsq_quarter_64x64x93_int16_le.raw");
+    let mut means = Vec::new();
+    for mode in ["mip", "minip", "average", "composite"] {
+        let (image, scene) = (
+            dir.join(format!("{mode}.pfm")),
+            dir.join(format!("{mode}.toml")),
+        );
+        let run = volray(&[
+            "view",
+            data.to_str().unwrap(),
+            "--dims",
+            "64,64,93",
+            "--type",
+            "i16",
+            "--mode",
+            mode,
+            "--size",
+            "32",
+            "--quiet",
+            "-o",
+            image.to_str().unwrap(),
+            "--save-scene",
+            scene.to_str().unwrap(),
+        ]);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let text = std::fs::read_to_string(&scene).unwrap();
+        assert_eq!(
+            text.contains(&format!("mode = \"{mode}\"")),
+            mode != "composite",
+            "{text}"
+        );
+        let pixels = pfm_pixels(&image);
+        let mean = pixels.iter().map(|p| p[0]).sum::<f32>() / pixels.len() as f32;
+        means.push(mean);
+    }
+    // Grey levels of the maximum, mean and minimum along each ray, in that order.
+    let (mip, minip, average) = (means[0], means[1], means[2]);
+    assert!(mip > average && average > minip, "{means:?}");
+    let run = volray(&[
+        "view",
+        data.to_str().unwrap(),
+        "--dims",
+        "64,64,93",
+        "--type",
+        "i16",
+        "--mode",
+        "iso",
+    ]);
+    assert_eq!(run.status.code(), Some(2));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

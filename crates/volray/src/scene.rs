@@ -430,6 +430,12 @@ impl Scene {
                     v.material.shading()
                 )));
             }
+            if scattering && v.material.mode().is_projection() {
+                return Err(Error::Invalid(format!(
+                    "volume {i} is a {:?} projection in a path-traced scene; projections are ray cast",
+                    v.material.mode()
+                )));
+            }
             if !scattering && v.material.shading() == VolumeShading::Scatter {
                 return Err(Error::Invalid(format!(
                     "volume {i} scatters in a ray-cast scene; scattering volumes need the path \

@@ -12,8 +12,8 @@ use super::Accel;
 use crate::math::{Interval, Ray, Vec3};
 use crate::simd::{Avx2, F32x8, Isa, Portable};
 use crate::volume::{
-    CellOccupancy, CellPacket, CellSampler, Grid, LANES, Volume, Voxel, for_each_active_run,
-    sampler,
+    CellOccupancy, CellPacket, CellSampler, Grid, LANES, MacrocellIter, Volume, Voxel,
+    for_each_active_run, sampler,
 };
 
 /// What a sink lets the walk leave out without sampling it; a closed set that grows with the
@@ -25,6 +25,10 @@ pub(super) enum Skip {
     /// it maps to zero opacity, and packets whose cells its table cannot see. Exact for a sink
     /// that ignores zero-opacity samples (compositing, absorption).
     Transparent,
+    /// Macrocells whose value range cannot change the sink's answer ([`Sink::may_change`],
+    /// asked as the walk reaches each macrocell, since the answer changes along the ray: a
+    /// running maximum only grows).
+    Range,
     /// Nothing: every sample of the segment reaches the sink.
     Nothing,
 }
@@ -48,6 +52,13 @@ pub(super) trait Sink {
 
     /// Starts a run of fast samples at `t0`.
     fn begin_run(&mut self, t0: f32) -> Self::Run<'_>;
+
+    /// For [`Skip::Range`]: whether samples with values in `[lo, hi]` could change what the
+    /// sink has found so far.
+    #[inline]
+    fn may_change(&self, _lo: f32, _hi: f32) -> bool {
+        true
+    }
 }
 
 /// A sink's state over one run of packets.
@@ -133,7 +144,39 @@ impl Walk<'_> {
                 self.segment,
                 |o| run(o.min, o.max),
             ),
+            Skip::Range => self.range_runs(grid, sampler, packets, sink),
         }
+    }
+
+    /// [`Skip::Range`]: the macrocells along the segment one by one, each sampled only when
+    /// the sink says its value range may change its answer (exact: the padded range bounds
+    /// every sample inside). Each sampled macrocell is a run of its own, so that the sink's
+    /// answer for the next one counts every sample before it.
+    #[inline(always)]
+    fn range_runs<T: Voxel, S: Sink>(
+        &self,
+        grid: &Grid<T>,
+        sampler: &CellSampler<'_, '_, T>,
+        packets: bool,
+        sink: &mut S,
+    ) -> bool {
+        let volume = self.volume;
+        for span in MacrocellIter::new(&volume.macrocells, &volume.lattice, self.ray, self.segment)
+        {
+            let (lo, hi) = volume.macrocells.range(span.index);
+            if !sink.may_change(lo, hi) {
+                continue;
+            }
+            let stopped = if packets {
+                self.packets(sampler, span.t.min, span.t.max, sink)
+            } else {
+                self.samples(grid, span.t.min, span.t.max, sink)
+            };
+            if stopped {
+                return true;
+            }
+        }
+        false
     }
 
     /// What this walk skips for `sink`: the sink's query when skipping is on, else nothing.

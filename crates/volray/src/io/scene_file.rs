@@ -219,6 +219,7 @@ pub struct VolumeDesc {
     pub cell_step: Option<f32>,
     pub world_step: Option<f32>,
     pub shading: Option<ShadingDesc>,
+    pub mode: Option<String>,
     pub termination: Option<f32>,
     pub ambient: Option<f32>,
     pub diffuse: Option<f32>,

@@ -7,6 +7,7 @@ pub(super) mod composite;
 pub(super) mod light_grid;
 pub(super) mod march;
 pub(super) mod packet_composite;
+pub(super) mod projection;
 pub(super) mod ray_lights;
 pub(super) mod sample_shading;
 pub(super) mod trace;

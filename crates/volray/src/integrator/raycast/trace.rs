@@ -1,6 +1,7 @@
 //! Radiance along a ray: volumes in front of the nearest surface, composited in order, then the
 //! surface (or the background) seen through them.
 
+use super::projection::project;
 use crate::color::Rgb;
 use crate::integrator::surface::{reflect, shade_local};
 use crate::integrator::{Composite, MarchInput, RayStats, TraceContext, march};
@@ -109,7 +110,12 @@ fn composite_volumes(
             segment,
             ctx,
         };
-        if march(&input, acc, stats) {
+        let stopped = if volume.material.mode().is_projection() {
+            project(&input, acc, stats)
+        } else {
+            march(&input, acc, stats)
+        };
+        if stopped {
             return true;
         }
     }

@@ -13,8 +13,8 @@ use crate::io::volume_file::{RawLayout, ReadOptions, read_volume};
 use crate::math::{Aabb, Mat3, Vec3};
 use crate::volume::{
     Albedo, ClipPlane, Lattice, PhongParams, ScatterParams, ShadowMethod, StepSize,
-    TransferFunction, Transform, Volume, VolumeMaterial, VolumeShading, VoxelData, VoxelType,
-    hypertexture::Hypertexture, preset,
+    TransferFunction, Transform, Volume, VolumeMaterial, VolumeMode, VolumeShading, VoxelData,
+    VoxelType, hypertexture::Hypertexture, preset,
 };
 
 /// The attenuation per world unit at the top of the default opacity ramp of a ParaView colour
@@ -149,6 +149,22 @@ impl Builder<'_> {
             Some(ShadingDesc::Scatter) => VolumeShading::Scatter,
         };
         let mut material = VolumeMaterial::new(shading);
+        if let Some(name) = &v.mode {
+            let mode = VolumeMode::parse(name).ok_or_else(|| {
+                let names: Vec<&str> = VolumeMode::NAMES.iter().map(|(n, _)| *n).collect();
+                self.err(
+                    key("mode"),
+                    format!("unknown mode `{name}` (use {})", names.join(", ")),
+                )
+            })?;
+            if mode.is_projection() && shading == VolumeShading::Scatter {
+                return Err(self.err(
+                    key("mode"),
+                    format!("a `{name}` projection is ray cast; it cannot scatter (shading = \"scatter\")"),
+                ));
+            }
+            material.set_mode(mode);
+        }
         material
             .set_scatter(self.scatter_params(i, v, shading)?)
             .map_err(located("g"))?;

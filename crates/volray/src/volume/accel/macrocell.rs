@@ -68,8 +68,10 @@ impl MacrocellGrid {
         i + self.dims[0] * (j + self.dims[1] * k)
     }
 
-    /// The (padded, widened) value range of a macrocell.
-    #[cfg(test)]
+    /// The (padded, widened) value range of a macrocell: every trilinear sample inside it lies
+    /// within.
+    #[must_use]
+    #[inline]
     pub fn range(&self, index: usize) -> (f32, f32) {
         self.ranges[index]
     }

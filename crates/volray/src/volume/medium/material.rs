@@ -1,5 +1,6 @@
 //! What a volume's samples do with light: the shading model and its parameters, checked when set.
 
+use super::mode::VolumeMode;
 use super::shading::{Albedo, PhongParams, ScatterParams, ShadowMethod, VolumeShading};
 use crate::color::Rgb;
 use crate::error::{Error, Result};
@@ -79,6 +80,7 @@ impl ClipPlane {
 #[derive(Clone, Debug, PartialEq)]
 pub struct VolumeMaterial {
     shading: VolumeShading,
+    mode: VolumeMode,
     phong: PhongParams,
     termination: f32,
     clip: Vec<ClipPlane>,
@@ -102,6 +104,7 @@ impl VolumeMaterial {
     pub fn new(shading: VolumeShading) -> Self {
         VolumeMaterial {
             shading,
+            mode: VolumeMode::Composite,
             phong: PhongParams::default(),
             termination: DEFAULT_TERMINATION,
             clip: Vec::new(),
@@ -153,6 +156,17 @@ impl VolumeMaterial {
     #[must_use]
     pub fn scatter(&self) -> ScatterParams {
         self.scatter
+    }
+
+    /// How samples become what a ray sees (compositing unless set).
+    #[must_use]
+    pub fn mode(&self) -> VolumeMode {
+        self.mode
+    }
+
+    /// Sets the rendering mode (the scene checks that its integrator renders it).
+    pub fn set_mode(&mut self, mode: VolumeMode) {
+        self.mode = mode;
     }
 
     /// Sets the shading model (every model is valid with any parameters).

@@ -3,5 +3,6 @@
 //! phase function of a scattering medium ([`phase`]).
 
 pub(super) mod material;
+pub(super) mod mode;
 pub(super) mod phase;
 pub(super) mod shading;

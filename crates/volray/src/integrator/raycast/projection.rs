@@ -1,0 +1,151 @@
+//! The projection sink: the maximum, minimum or mean of a volume's reconstructed values along a
+//! ray segment, mapped through the transfer function and composited as one layer (see
+//! [`VolumeMode`] for the rule). Maximum and minimum projections skip macrocells whose value
+//! range cannot beat the running maximum (or minimum): exact, since the padded range bounds
+//! every sample inside.
+
+use super::march::{Composite, MarchInput};
+use crate::integrator::RayStats;
+use crate::integrator::walk::{PacketRun, Sink, Skip, Walk};
+use crate::math::Vec3;
+use crate::simd::Isa;
+use crate::volume::{CellPacket, CellSampler, Grid, LANES, VolumeMode, Voxel};
+use crate::with_grid;
+
+/// Projects `input.segment` of a volume in a projection mode and composites the result into
+/// `acc`. Returns true when the opacity passed the volume's termination.
+pub fn project(input: &MarchInput, acc: &mut Composite, stats: &mut RayStats) -> bool {
+    let volume = input.volume;
+    let walk = Walk {
+        volume,
+        ray: input.ray,
+        segment: input.segment,
+        accel: input.ctx.accel,
+        avx: input.ctx.avx,
+    };
+    let mut sink = ProjectionSink::new(volume.material.mode());
+    with_grid!(&volume.data, grid => walk.run(grid, &mut sink));
+    stats.volume_samples += sink.count;
+    let Some(value) = sink.value() else {
+        return false;
+    };
+    let (color, attenuation) = volume.transfer.lookup(value);
+    let mu = attenuation * volume.density_scale;
+    let alpha = 1.0 - (-mu * input.segment.length()).exp();
+    if alpha > 0.0 {
+        acc.add(color, alpha);
+    }
+    acc.opacity > volume.material.termination()
+}
+
+/// The running maximum, minimum or sum of the samples' values, and their count (NaN values
+/// are left out of the maximum and minimum, as `f32::max` and `min` do, and of the mean).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ProjectionSink {
+    mode: VolumeMode,
+    /// The maximum or minimum so far, or the sum.
+    acc: f32,
+    /// Samples taken.
+    count: u64,
+    /// Samples in the sum (finite values).
+    summed: u64,
+}
+
+impl ProjectionSink {
+    pub(crate) fn new(mode: VolumeMode) -> Self {
+        let acc = match mode {
+            VolumeMode::Mip => f32::NEG_INFINITY,
+            VolumeMode::Minip => f32::INFINITY,
+            VolumeMode::Average | VolumeMode::Composite => 0.0,
+        };
+        ProjectionSink {
+            mode,
+            acc,
+            count: 0,
+            summed: 0,
+        }
+    }
+
+    /// The projected value, if any sample had a finite one.
+    pub(crate) fn value(&self) -> Option<f32> {
+        match self.mode {
+            VolumeMode::Average | VolumeMode::Composite => {
+                (self.summed > 0).then(|| (f64::from(self.acc) / self.summed as f64) as f32)
+            }
+            VolumeMode::Mip | VolumeMode::Minip => self.acc.is_finite().then_some(self.acc),
+        }
+    }
+
+    #[inline(always)]
+    fn add(&mut self, value: f32) {
+        match self.mode {
+            VolumeMode::Mip => self.acc = self.acc.max(value),
+            VolumeMode::Minip => self.acc = self.acc.min(value),
+            VolumeMode::Average | VolumeMode::Composite => {
+                if value.is_finite() {
+                    self.acc += value;
+                    self.summed += 1;
+                }
+            }
+        }
+    }
+}
+
+impl Sink for ProjectionSink {
+    type Run<'r>
+        = &'r mut ProjectionSink
+    where
+        Self: 'r;
+
+    /// The maximum and minimum skip by the macrocells' value ranges; the mean needs every sample.
+    #[inline]
+    fn skip(&self) -> Skip {
+        match self.mode {
+            VolumeMode::Mip | VolumeMode::Minip => Skip::Range,
+            VolumeMode::Average | VolumeMode::Composite => Skip::Nothing,
+        }
+    }
+
+    #[inline]
+    fn may_change(&self, lo: f32, hi: f32) -> bool {
+        match self.mode {
+            VolumeMode::Mip => hi > self.acc,
+            VolumeMode::Minip => lo < self.acc,
+            VolumeMode::Average | VolumeMode::Composite => true,
+        }
+    }
+
+    #[inline]
+    fn sample<T: Voxel>(&mut self, _: &Grid<T>, _: Vec3, _: Vec3, value: f32) -> bool {
+        self.count += 1;
+        self.add(value);
+        false
+    }
+
+    #[inline(always)]
+    fn begin_run(&mut self, _: f32) -> &mut ProjectionSink {
+        self
+    }
+}
+
+impl PacketRun for &mut ProjectionSink {
+    #[inline(always)]
+    fn packet<'id, T: Voxel, I: Isa>(
+        &mut self,
+        _: I,
+        _: &CellSampler<'_, 'id, T>,
+        _: &CellPacket<'id>,
+        values: &[f32; LANES],
+        _: i64,
+        count: usize,
+    ) -> bool {
+        self.count += count as u64;
+        for &v in &values[..count] {
+            self.add(v);
+        }
+        false
+    }
+
+    #[inline(always)]
+    fn finish(self) {}
+}
