@@ -249,16 +249,23 @@ fn ablation(scene: &Scene, args: &BenchArgs) -> Result<()> {
 
 fn print_row(r: &Row) -> Result<()> {
     let secs = r.median_ms / 1e3;
+    // Without reference frames (`--reference-frames 0`) there is no reference time to show.
+    let (reference, speedup) = if r.reference_ms.is_nan() {
+        ("-".to_string(), "-".to_string())
+    } else {
+        (
+            format!("{:.1}", r.reference_ms),
+            format!("{:.2}x", r.reference_ms / r.median_ms),
+        )
+    };
     outln!(
-        "{:<15} {:>9.1} {:>9.1} {:>13} {:>10.1} {:>9.2} {:>9.1} {:>7.2}x {:>9.1} {:>9.1}",
+        "{:<15} {:>9.1} {:>9.1} {:>13} {:>10.1} {:>9.2} {reference:>9} {speedup:>8} {:>9.1} {:>9.1}",
         r.name,
         r.median_ms,
         r.min_ms,
         r.stats.rays.volume_samples,
         r.stats.rays.volume_samples as f64 / secs / 1e6,
         r.stats.rays.rays as f64 / secs / 1e6,
-        r.reference_ms,
-        r.reference_ms / r.median_ms,
         r.data_mib,
         r.peak_mib
     )?;

@@ -104,8 +104,9 @@ pub struct ViewArgs {
     /// (CT in Hounsfield units: skin and bone; other data: a ramp over robust percentiles).
     #[arg(long)]
     pub preset: Option<String>,
-    /// How the volume shows: composited and lit (the default), or as a maximum, minimum or
-    /// mean intensity projection (grey over the values' robust range unless --preset says).
+    /// How the volume shows: composited and lit (the default), as a maximum, minimum or mean
+    /// intensity projection (grey over the values' robust range unless --preset says), or as
+    /// an isosurface.
     #[arg(long, value_enum, default_value_t = ViewMode::Composite)]
     pub mode: ViewMode,
     /// Output image (.png, .exr or .pfm). Default: the file's name with .png, in the current
@@ -151,6 +152,9 @@ pub enum ViewMode {
     Minip,
     /// Mean intensity along each ray.
     Average,
+    /// An opaque, lit isosurface (bone at 300 HU for CT in Hounsfield units; elsewhere the low
+    /// end of the values' robust range, the object's outer surface).
+    Isosurface,
 }
 
 impl ViewMode {
@@ -161,6 +165,7 @@ impl ViewMode {
             ViewMode::Mip => "mip",
             ViewMode::Minip => "minip",
             ViewMode::Average => "average",
+            ViewMode::Isosurface => "isosurface",
         }
     }
 }

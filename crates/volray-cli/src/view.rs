@@ -261,7 +261,7 @@ fn scene_text(args: &ViewArgs, loaded: &LoadedVolume) -> Result<String> {
         "transform = {{ scale = {scale}, translate = {} }}",
         vec3(-center * scale)
     );
-    let projection = args.mode != ViewMode::Composite;
+    let projection = !matches!(args.mode, ViewMode::Composite | ViewMode::Isosurface);
     let colormap = match &args.preset {
         Some(p) => p.clone(),
         // A projection shows values as grey levels, as radiologists read them.
@@ -283,7 +283,19 @@ fn scene_text(args: &ViewArgs, loaded: &LoadedVolume) -> Result<String> {
         let _ = writeln!(w, "opacity = [[{lo}, 0.0], [{hi}, {RAMP_TOP}]]");
         let _ = writeln!(w, "range = [{lo}, {hi}]");
     }
-    if projection {
+    if args.mode == ViewMode::Isosurface {
+        let iso = if is_ct_in_hu(loaded, range) {
+            300.0f32.clamp(range.0, range.1)
+        } else {
+            robust_range(&stats).map_or(0.5 * (range.0 + range.1), |(lo, _)| lo)
+        };
+        let _ = writeln!(
+            w,
+            "mode = \"isosurface\"\niso = [{iso}]\niso_material = [\"surface\"]\n\n\
+             [[material]]\nname = \"surface\"\nkind = \"phong\"\ndiffuse = [0.9, 0.86, 0.78]\n\
+             specular = [0.3, 0.3, 0.3]\nshininess = 24"
+        );
+    } else if projection {
         let _ = writeln!(w, "mode = \"{}\"\nshading = \"emission\"", args.mode.name());
     } else if !colormap.starts_with("slicer:") {
         let _ = writeln!(

@@ -273,11 +273,11 @@ fn an_orbit_writes_numbered_frames_and_a_looping_gif_whose_first_frame_is_the_pl
 }
 
 #[test]
-fn view_modes_project_the_volume_and_save_the_mode() {
+fn view_modes_show_projections_and_isosurfaces_and_save_the_mode() {
     let dir = scratch("view-modes");
     let data = repo().join("examples/data/headsq_quarter_64x64x93_int16_le.raw");
     let mut means = Vec::new();
-    for mode in ["mip", "minip", "average", "composite"] {
+    for mode in ["mip", "minip", "average", "composite", "isosurface"] {
         let (image, scene) = (
             dir.join(format!("{mode}.pfm")),
             dir.join(format!("{mode}.toml")),
@@ -317,6 +317,8 @@ fn view_modes_project_the_volume_and_save_the_mode() {
     // Grey levels of the maximum, mean and minimum along each ray, in that order.
     let (mip, minip, average) = (means[0], means[1], means[2]);
     assert!(mip > average && average > minip, "{means:?}");
+    // The isosurface is an opaque lit surface over the dark background.
+    assert!(means[4] > 0.1, "{means:?}");
     let run = volray(&[
         "view",
         data.to_str().unwrap(),
@@ -327,6 +329,6 @@ fn view_modes_project_the_volume_and_save_the_mode() {
         "--mode",
         "iso",
     ]);
-    assert_eq!(run.status.code(), Some(2));
+    assert_eq!(run.status.code(), Some(2), "`iso` is not a mode's name");
     std::fs::remove_dir_all(&dir).unwrap();
 }

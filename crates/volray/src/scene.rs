@@ -9,7 +9,7 @@ use crate::image::Channels;
 use crate::light::Light;
 use crate::material::Material;
 use crate::math::{Interval, Ray};
-use crate::volume::{Volume, VolumeShading};
+use crate::volume::{Volume, VolumeMode, VolumeShading};
 
 /// An opaque surface: a shape and the index of its material in [`Scene::materials`].
 ///
@@ -429,6 +429,31 @@ impl Scene {
                      a scene is either path traced (every volume `scatter`) or ray cast",
                     v.material.shading()
                 )));
+            }
+            if v.material.mode() == VolumeMode::Isosurface {
+                if v.material.isosurfaces().is_empty() {
+                    return Err(Error::Invalid(format!(
+                        "volume {i} is an isosurface volume without iso-values"
+                    )));
+                }
+                if let Some(s) = v
+                    .material
+                    .isosurfaces()
+                    .iter()
+                    .find(|s| s.material >= self.materials.len())
+                {
+                    return Err(Error::Invalid(format!(
+                        "volume {i}'s isosurface at {} uses material {} of {}",
+                        s.value,
+                        s.material,
+                        self.materials.len()
+                    )));
+                }
+                if scattering {
+                    return Err(Error::Invalid(format!(
+                        "volume {i} is an isosurface in a path-traced scene; isosurfaces are ray cast"
+                    )));
+                }
             }
             if scattering && v.material.mode().is_projection() {
                 return Err(Error::Invalid(format!(

@@ -202,7 +202,7 @@ fn bad_modes_name_their_key() {
     for (replace, expect) in [
         (
             "mode = \"maximum\"",
-            "volume[0].mode: unknown mode `maximum` (use composite, mip, minip, average)",
+            "volume[0].mode: unknown mode `maximum` (use composite, mip, minip, average, isosurface)",
         ),
         ("mode = \"mip\"\nshading = \"scatter\"", "volume[0].mode"),
     ] {

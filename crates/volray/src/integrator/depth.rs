@@ -6,11 +6,13 @@
 //! grid and with the same skipping as the picture's rays, so the depth is where the picture's
 //! rays pass the threshold, and the colour loop pays nothing for it when no depth is asked.
 
+use super::raycast::isosurface::find_isosurface;
 use super::walk::{PacketRun, Sink, Skip, Walk};
 use super::{Accel, RayStats};
 use crate::math::{Interval, Ray, Vec3};
 use crate::scene::Scene;
 use crate::simd::{Avx2, Isa};
+use crate::volume::VolumeMode;
 use crate::volume::{CellPacket, CellSampler, Grid, LANES, Volume, Voxel};
 use crate::with_grid;
 
@@ -33,6 +35,12 @@ pub fn first_depth(
     // The transmittance left: the opacity reaches the threshold when it falls to `1 - 0.5`.
     let mut transmittance = 1.0f32;
     for (_, volume, segment) in scene.volumes_along(*ray, Interval::new(range.min, t_end)) {
+        if volume.material.mode() == VolumeMode::Isosurface {
+            if let Some((hit, _)) = find_isosurface(volume, ray, segment, accel, stats) {
+                return hit.t;
+            }
+            continue;
+        }
         let found = with_grid!(&volume.data, grid => {
             volume_depth(volume, grid, ray, segment, accel, &mut transmittance, stats)
         });

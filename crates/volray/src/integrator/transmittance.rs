@@ -4,12 +4,14 @@
 //! iterator to skip empty space, and the same early out: a ray stops once less than
 //! `1 - termination` of the light is left, and then counts as fully blocked.
 
+use super::raycast::isosurface::find_isosurface;
 use super::walk::{PacketRun, Sink, Skip, Walk};
 use super::{Accel, RayStats};
 use crate::color::Rgb;
 use crate::math::{Interval, Ray, Vec3};
 use crate::scene::Scene;
 use crate::simd::{Avx2, Isa};
+use crate::volume::VolumeMode;
 use crate::volume::{CellPacket, CellSampler, Grid, LANES, Volume, Voxel};
 use crate::with_grid;
 
@@ -54,6 +56,11 @@ pub fn volume_transmittance(
     accel: Accel,
     stats: &mut RayStats,
 ) -> Rgb {
+    // An isosurface is an opaque surface: it blocks the light where the segment crosses it.
+    if volume.material.mode() == VolumeMode::Isosurface {
+        let crossed = find_isosurface(volume, ray, segment, accel, stats).is_some();
+        return if crossed { Rgb::ZERO } else { Rgb::ONE };
+    }
     // The march may stop once every channel is below `1 - termination`: P^a_min is the largest.
     let a_min = volume.material.absorption().min_element();
     let cutoff = if a_min > 0.0 {

@@ -220,6 +220,8 @@ pub struct VolumeDesc {
     pub world_step: Option<f32>,
     pub shading: Option<ShadingDesc>,
     pub mode: Option<String>,
+    pub iso: Option<Vec<f32>>,
+    pub iso_material: Option<Vec<String>>,
     pub termination: Option<f32>,
     pub ambient: Option<f32>,
     pub diffuse: Option<f32>,

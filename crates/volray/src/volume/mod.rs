@@ -24,7 +24,9 @@ pub use data::lattice::Lattice;
 pub use data::stats::VolumeStats;
 pub use data::transform::Transform;
 pub use data::{hypertexture, procedural};
-pub use medium::material::{ClipPlane, DEFAULT_TERMINATION, MAX_LIGHT_GRID_AXIS, VolumeMaterial};
+pub use medium::material::{
+    ClipPlane, DEFAULT_TERMINATION, IsoSurface, MAX_LIGHT_GRID_AXIS, VolumeMaterial,
+};
 pub use medium::mode::VolumeMode;
 pub(crate) use medium::phase::HenyeyGreenstein;
 pub use medium::shading::{Albedo, PhongParams, ScatterParams, ShadowMethod, VolumeShading};

@@ -4,6 +4,7 @@
 //! (`light_grid`).
 
 pub(super) mod composite;
+pub(super) mod isosurface;
 pub(super) mod light_grid;
 pub(super) mod march;
 pub(super) mod packet_composite;

@@ -23,7 +23,10 @@ pub fn project(input: &MarchInput, acc: &mut Composite, stats: &mut RayStats) ->
         accel: input.ctx.accel,
         avx: input.ctx.avx,
     };
-    let mut sink = ProjectionSink::new(volume.material.mode());
+    let Some(projection) = Projection::of(volume.material.mode()) else {
+        return false;
+    };
+    let mut sink = ProjectionSink::new(projection);
     with_grid!(&volume.data, grid => walk.run(grid, &mut sink));
     stats.volume_samples += sink.count;
     let Some(value) = sink.value() else {
@@ -38,11 +41,31 @@ pub fn project(input: &MarchInput, acc: &mut Composite, stats: &mut RayStats) ->
     acc.opacity > volume.material.termination()
 }
 
+/// What a projection keeps of the values along a ray.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Projection {
+    Max,
+    Min,
+    Mean,
+}
+
+impl Projection {
+    /// The projection of a volume mode, if it is one.
+    pub(crate) fn of(mode: VolumeMode) -> Option<Self> {
+        match mode {
+            VolumeMode::Mip => Some(Projection::Max),
+            VolumeMode::Minip => Some(Projection::Min),
+            VolumeMode::Average => Some(Projection::Mean),
+            VolumeMode::Composite | VolumeMode::Isosurface => None,
+        }
+    }
+}
+
 /// The running maximum, minimum or sum of the samples' values, and their count (NaN values
 /// are left out of the maximum and minimum, as `f32::max` and `min` do, and of the mean).
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct ProjectionSink {
-    mode: VolumeMode,
+    mode: Projection,
     /// The maximum or minimum so far, or the sum.
     acc: f32,
     /// Samples taken.
@@ -52,11 +75,11 @@ pub(crate) struct ProjectionSink {
 }
 
 impl ProjectionSink {
-    pub(crate) fn new(mode: VolumeMode) -> Self {
+    pub(crate) fn new(mode: Projection) -> Self {
         let acc = match mode {
-            VolumeMode::Mip => f32::NEG_INFINITY,
-            VolumeMode::Minip => f32::INFINITY,
-            VolumeMode::Average | VolumeMode::Composite => 0.0,
+            Projection::Max => f32::NEG_INFINITY,
+            Projection::Min => f32::INFINITY,
+            Projection::Mean => 0.0,
         };
         ProjectionSink {
             mode,
@@ -69,19 +92,19 @@ impl ProjectionSink {
     /// The projected value, if any sample had a finite one.
     pub(crate) fn value(&self) -> Option<f32> {
         match self.mode {
-            VolumeMode::Average | VolumeMode::Composite => {
+            Projection::Mean => {
                 (self.summed > 0).then(|| (f64::from(self.acc) / self.summed as f64) as f32)
             }
-            VolumeMode::Mip | VolumeMode::Minip => self.acc.is_finite().then_some(self.acc),
+            Projection::Max | Projection::Min => self.acc.is_finite().then_some(self.acc),
         }
     }
 
     #[inline(always)]
     fn add(&mut self, value: f32) {
         match self.mode {
-            VolumeMode::Mip => self.acc = self.acc.max(value),
-            VolumeMode::Minip => self.acc = self.acc.min(value),
-            VolumeMode::Average | VolumeMode::Composite => {
+            Projection::Max => self.acc = self.acc.max(value),
+            Projection::Min => self.acc = self.acc.min(value),
+            Projection::Mean => {
                 if value.is_finite() {
                     self.acc += value;
                     self.summed += 1;
@@ -101,17 +124,17 @@ impl Sink for ProjectionSink {
     #[inline]
     fn skip(&self) -> Skip {
         match self.mode {
-            VolumeMode::Mip | VolumeMode::Minip => Skip::Range,
-            VolumeMode::Average | VolumeMode::Composite => Skip::Nothing,
+            Projection::Max | Projection::Min => Skip::Range,
+            Projection::Mean => Skip::Nothing,
         }
     }
 
     #[inline]
     fn may_change(&self, lo: f32, hi: f32) -> bool {
         match self.mode {
-            VolumeMode::Mip => hi > self.acc,
-            VolumeMode::Minip => lo < self.acc,
-            VolumeMode::Average | VolumeMode::Composite => true,
+            Projection::Max => hi > self.acc,
+            Projection::Min => lo < self.acc,
+            Projection::Mean => true,
         }
     }
 

@@ -1,11 +1,15 @@
 //! Radiance along a ray: volumes in front of the nearest surface, composited in order, then the
 //! surface (or the background) seen through them.
 
+use super::isosurface::find_isosurface;
 use super::projection::project;
 use crate::color::Rgb;
+use crate::geometry::Hit;
 use crate::integrator::surface::{reflect, shade_local};
 use crate::integrator::{Composite, MarchInput, RayStats, TraceContext, march};
+use crate::material::Material;
 use crate::math::{Interval, Ray, spawn_ray};
+use crate::volume::VolumeMode;
 
 /// What a ray sees before the background: colour premultiplied by the coverage `alpha`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -57,14 +61,19 @@ pub fn trace_layer(
 ) -> Layer {
     let scene = ctx.scene;
     stats.rays += 1;
-    let surface = scene.intersect_surfaces(ray, range);
+    let mut surface = scene.intersect_surfaces(ray, range);
     let t_end = surface.map_or(range.max, |(hit, _)| hit.t);
     let mut acc = Composite::default();
-    if composite_volumes(ctx, ray, Interval::new(range.min, t_end), &mut acc, stats) {
-        return Layer {
-            color: acc.color,
-            alpha: 1.0,
-        };
+    match composite_volumes(ctx, ray, Interval::new(range.min, t_end), &mut acc, stats) {
+        VolumeEnd::Terminated => {
+            return Layer {
+                color: acc.color,
+                alpha: 1.0,
+            };
+        }
+        // An isosurface in front of every other surface.
+        VolumeEnd::Surface(hit, material) => surface = Some((hit, material)),
+        VolumeEnd::Through => {}
     }
     let Some((hit, material)) = surface else {
         return Layer {
@@ -92,17 +101,35 @@ pub fn trace_layer(
     }
 }
 
+/// How the volumes along a ray ended it.
+enum VolumeEnd<'s> {
+    /// The opacity passed a volume's termination.
+    Terminated,
+    /// The ray met an isosurface: an opaque surface hit and its material.
+    Surface(Hit, &'s Material),
+    /// The ray passed through every volume.
+    Through,
+}
+
 /// Marches every volume the ray crosses within `range`, front to back
-/// ([`Scene::volumes_along`](crate::scene::Scene::volumes_along)). Returns true when the ray
-/// terminated.
-fn composite_volumes(
-    ctx: &TraceContext,
+/// ([`Scene::volumes_along`](crate::scene::Scene::volumes_along)), up to the first isosurface.
+fn composite_volumes<'s>(
+    ctx: &TraceContext<'s>,
     ray: &Ray,
     range: Interval,
     acc: &mut Composite,
     stats: &mut RayStats,
-) -> bool {
-    for (volume_index, volume, segment) in ctx.scene.volumes_along(*ray, range) {
+) -> VolumeEnd<'s> {
+    let scene = ctx.scene;
+    for (volume_index, volume, segment) in scene.volumes_along(*ray, range) {
+        if volume.material.mode() == VolumeMode::Isosurface {
+            let found = find_isosurface(volume, ray, segment, ctx.accel, stats);
+            if let Some((hit, iso)) = found {
+                let material = volume.material.isosurfaces()[iso].material;
+                return VolumeEnd::Surface(hit, &scene.materials[material]);
+            }
+            continue;
+        }
         let input = MarchInput {
             volume,
             volume_index,
@@ -116,8 +143,8 @@ fn composite_volumes(
             march(&input, acc, stats)
         };
         if stopped {
-            return true;
+            return VolumeEnd::Terminated;
         }
     }
-    false
+    VolumeEnd::Through
 }

@@ -204,7 +204,8 @@ impl Builder<'_> {
             if let Some(data) = &v.data {
                 data_files.push(self.resolve(data));
             }
-            let (volume, read) = self.volume(i, v)?;
+            let (mut volume, read) = self.volume(i, v)?;
+            self.isosurfaces(i, v, &mut volume, &file.material)?;
             warnings.extend(read);
             warnings.extend(invisible(i, &volume).or_else(|| non_finite(i, &volume)));
             volumes.push(volume);
@@ -322,6 +323,77 @@ impl Builder<'_> {
     }
 
     /// Errors when a key that does not apply to this kind is present.
+    /// `iso` and `iso_material` of volume `i` (in `mode = "isosurface"` only): each iso-value
+    /// inside the data's range, each material a name of `materials` (the default grey one
+    /// when not given).
+    fn isosurfaces(
+        &self,
+        i: usize,
+        v: &VolumeDesc,
+        volume: &mut crate::volume::Volume,
+        materials: &[MaterialDesc],
+    ) -> Result<()> {
+        let key = |k: &str| format!("volume[{i}].{k}");
+        let iso_mode = volume.material().mode() == crate::volume::VolumeMode::Isosurface;
+        let what = "a volume whose mode is not \"isosurface\"";
+        self.unused(&key("iso"), v.iso.is_some() && !iso_mode, what)?;
+        self.unused(
+            &key("iso_material"),
+            v.iso_material.is_some() && !iso_mode,
+            what,
+        )?;
+        if !iso_mode {
+            return Ok(());
+        }
+        let values = v.iso.as_deref().unwrap_or(&[]);
+        if values.is_empty() {
+            return Err(self.err(
+                key("iso"),
+                "an isosurface volume needs at least one iso-value",
+            ));
+        }
+        let range = crate::volume::VolumeStats::of(volume.data(), 16).range;
+        for (k, &value) in values.iter().enumerate() {
+            let inside = range.is_some_and(|(lo, hi)| value >= lo && value <= hi);
+            if !value.is_finite() || !inside {
+                let (lo, hi) = range.unwrap_or((f32::NAN, f32::NAN));
+                return Err(self.err(
+                    format!("volume[{i}].iso[{k}]"),
+                    format!("{value} is outside the data's range {lo} .. {hi}: no surface there"),
+                ));
+            }
+        }
+        let names = v.iso_material.as_deref().unwrap_or(&[]);
+        if !names.is_empty() && names.len() != values.len() {
+            return Err(self.err(
+                key("iso_material"),
+                format!("{} materials for {} iso-values", names.len(), values.len()),
+            ));
+        }
+        let mut surfaces = Vec::with_capacity(values.len());
+        for (k, &value) in values.iter().enumerate() {
+            let material = match names.get(k) {
+                None => 0,
+                Some(name) => {
+                    1 + materials
+                        .iter()
+                        .position(|m| &m.name == name)
+                        .ok_or_else(|| {
+                            self.err(
+                                format!("volume[{i}].iso_material[{k}]"),
+                                format!("no material named `{name}`"),
+                            )
+                        })?
+                }
+            };
+            surfaces.push(crate::volume::IsoSurface { value, material });
+        }
+        volume
+            .material_mut()
+            .set_isosurfaces(surfaces)
+            .map_err(|e| self.err(key("iso"), e.to_string()))
+    }
+
     fn unused(&self, key: &str, present: bool, what: &str) -> Result<()> {
         if present {
             Err(self.err(key, format!("does not apply to {what}")))

@@ -58,6 +58,17 @@ impl ClipPlane {
     }
 }
 
+/// One isosurface of a volume: where the reconstructed value crosses `value`, an opaque
+/// surface of the scene's material `material` (an index into
+/// [`Scene::materials`](crate::scene::Scene::materials)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IsoSurface {
+    /// The iso-value, in the data's units.
+    pub value: f32,
+    /// The surface material's index in the scene.
+    pub material: usize,
+}
+
 /// How a volume's samples are lit, and what the marchers may assume of it.
 ///
 /// Built with [`VolumeMaterial::new`] (the parameters at their defaults, shared with scene
@@ -81,6 +92,7 @@ impl ClipPlane {
 pub struct VolumeMaterial {
     shading: VolumeShading,
     mode: VolumeMode,
+    isosurfaces: Vec<IsoSurface>,
     phong: PhongParams,
     termination: f32,
     clip: Vec<ClipPlane>,
@@ -105,6 +117,7 @@ impl VolumeMaterial {
         VolumeMaterial {
             shading,
             mode: VolumeMode::Composite,
+            isosurfaces: Vec::new(),
             phong: PhongParams::default(),
             termination: DEFAULT_TERMINATION,
             clip: Vec::new(),
@@ -164,9 +177,29 @@ impl VolumeMaterial {
         self.mode
     }
 
-    /// Sets the rendering mode (the scene checks that its integrator renders it).
+    /// Sets the rendering mode (the scene checks that its integrator renders it, and that an
+    /// isosurface volume has iso-values).
     pub fn set_mode(&mut self, mode: VolumeMode) {
         self.mode = mode;
+    }
+
+    /// The iso-values an [`VolumeMode::Isosurface`] volume shows, each with its surface
+    /// material.
+    #[must_use]
+    pub fn isosurfaces(&self) -> &[IsoSurface] {
+        &self.isosurfaces
+    }
+
+    /// Sets the iso-values; errors unless each is finite.
+    pub fn set_isosurfaces(&mut self, isosurfaces: Vec<IsoSurface>) -> Result<()> {
+        if let Some(bad) = isosurfaces.iter().find(|s| !s.value.is_finite()) {
+            return Err(Error::Invalid(format!(
+                "iso-value {} is not finite",
+                bad.value
+            )));
+        }
+        self.isosurfaces = isosurfaces;
+        Ok(())
     }
 
     /// Sets the shading model (every model is valid with any parameters).

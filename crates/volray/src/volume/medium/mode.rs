@@ -31,15 +31,20 @@ pub enum VolumeMode {
     Minip,
     /// The mean of the samples.
     Average,
+    /// Opaque surfaces where the reconstructed value crosses the material's iso-values
+    /// ([`VolumeMaterial::isosurfaces`](crate::volume::VolumeMaterial::isosurfaces)), shaded
+    /// with surface materials and lit like any surface.
+    Isosurface,
 }
 
 impl VolumeMode {
     /// Every mode, with its name in scene files.
-    pub const NAMES: [(&'static str, VolumeMode); 4] = [
+    pub const NAMES: [(&'static str, VolumeMode); 5] = [
         ("composite", VolumeMode::Composite),
         ("mip", VolumeMode::Mip),
         ("minip", VolumeMode::Minip),
         ("average", VolumeMode::Average),
+        ("isosurface", VolumeMode::Isosurface),
     ];
 
     /// The mode of a scene-file name.
@@ -64,7 +69,7 @@ impl VolumeMode {
     #[must_use]
     pub fn is_projection(self) -> bool {
         match self {
-            VolumeMode::Composite => false,
+            VolumeMode::Composite | VolumeMode::Isosurface => false,
             VolumeMode::Mip | VolumeMode::Minip | VolumeMode::Average => true,
         }
     }

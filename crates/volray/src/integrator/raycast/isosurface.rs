@@ -1,0 +1,193 @@
+//! Isosurfaces of a volume: the first place along a ray segment where the reconstructed value
+//! crosses one of the volume's iso-values. The walk's samples bracket the crossing (the value
+//! at two consecutive samples lies on either side), then bisection on the trilinear field
+//! along the ray refines it to float precision; the normal is the volume's gradient there
+//! (central differences blended across the cell, as the shading of composited volumes uses).
+//!
+//! Every sample is visited (no skipping): a crossing can lie between the last sample before a
+//! skipped macrocell and the macrocell itself, which the bracketing would miss.
+
+use crate::geometry::Hit;
+use crate::integrator::walk::{PacketRun, Sink, Skip, Walk};
+use crate::integrator::{Accel, RayStats};
+use crate::math::{Interval, Ray, Vec3};
+use crate::simd::{Avx2, Isa};
+use crate::volume::{CellPacket, CellSampler, Grid, LANES, Volume, Voxel, sampler};
+use crate::with_grid;
+
+/// Bisection steps: each halves the bracket, so 40 take a step of any size below float
+/// resolution.
+const BISECTIONS: usize = 40;
+
+/// The first isosurface crossing of `volume` along `segment` of `ray`: the hit (geometric and
+/// shading normal the unit gradient, pointing towards larger values) and the index of the
+/// iso-value crossed in the volume's [`isosurfaces`](crate::volume::VolumeMaterial::isosurfaces).
+#[must_use]
+pub fn find_isosurface(
+    volume: &Volume,
+    ray: &Ray,
+    segment: Interval,
+    accel: Accel,
+    stats: &mut RayStats,
+) -> Option<(Hit, usize)> {
+    let isos: Vec<f32> = volume
+        .material
+        .isosurfaces()
+        .iter()
+        .map(|s| s.value)
+        .collect();
+    if isos.is_empty() || segment.is_empty() {
+        return None;
+    }
+    let walk = Walk {
+        volume,
+        ray,
+        segment,
+        accel: Accel {
+            empty_space_skipping: false,
+            ..accel
+        },
+        avx: Avx2::detect(),
+    };
+    with_grid!(&volume.data, grid => {
+        let mut sink = IsoSink {
+            isos: &isos,
+            step: volume.world_step,
+            ray,
+            previous: None,
+            bracket: None,
+            samples: 0,
+        };
+        walk.run(grid, &mut sink);
+        stats.volume_samples += sink.samples;
+        let (t0, t1, iso) = sink.bracket?;
+        let lattice = &volume.lattice;
+        let value = |t: f32| sampler::trilinear(grid, lattice.lattice_from_world(ray.at(t)));
+        let t = bisect(value, t0, t1, isos[iso]);
+        let point = ray.at(t);
+        let l = lattice.lattice_from_world(point);
+        let g = lattice.world_from_local(sampler::gradient(grid, l, lattice.cellsize()));
+        let normal = g.try_normalize().unwrap_or(-ray.dir);
+        Some((Hit::flat(t, point, normal), iso))
+    })
+}
+
+/// The root of `value(t) = iso` in `[t0, t1]`, where `value - iso` changes sign (or is zero at
+/// an end), by bisection.
+fn bisect(value: impl Fn(f32) -> f32, t0: f32, t1: f32, iso: f32) -> f32 {
+    let (mut a, mut b) = (t0, t1);
+    let below = value(a) < iso;
+    for _ in 0..BISECTIONS {
+        let m = 0.5 * (a + b);
+        if m <= a || m >= b {
+            break;
+        }
+        if (value(m) < iso) == below {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    0.5 * (a + b)
+}
+
+/// The index of the first iso-value (in `isos` order) that lies between `a` and `b`
+/// (inclusive of `b`, so a sample exactly on the surface counts once), if any.
+fn crossed(isos: &[f32], a: f32, b: f32) -> Option<usize> {
+    if !(a.is_finite() && b.is_finite()) {
+        return None;
+    }
+    isos.iter()
+        .position(|&iso| (a < iso && iso <= b) || (b <= iso && iso < a))
+}
+
+/// The isosurface sink: the previous sample's `t` and value, and the first bracket found.
+struct IsoSink<'a> {
+    isos: &'a [f32],
+    step: f32,
+    ray: &'a Ray,
+    previous: Option<(f32, f32)>,
+    bracket: Option<(f32, f32, usize)>,
+    samples: u64,
+}
+
+impl IsoSink<'_> {
+    /// One sample at `t` with `value`; true once a crossing is bracketed.
+    #[inline(always)]
+    fn take(&mut self, t: f32, value: f32) -> bool {
+        self.samples += 1;
+        if let Some((t0, v0)) = self.previous
+            && let Some(iso) = crossed(self.isos, v0, value)
+        {
+            self.bracket = Some((t0, t, iso));
+            return true;
+        }
+        if value.is_finite() {
+            self.previous = Some((t, value));
+        }
+        false
+    }
+}
+
+impl<'a> Sink for IsoSink<'a> {
+    type Run<'r>
+        = &'r mut IsoSink<'a>
+    where
+        Self: 'r;
+
+    #[inline]
+    fn skip(&self) -> Skip {
+        Skip::Nothing
+    }
+
+    #[inline]
+    fn sample<T: Voxel>(&mut self, _: &Grid<T>, p: Vec3, _: Vec3, value: f32) -> bool {
+        let t = (p - self.ray.origin).dot(self.ray.dir);
+        self.take(t, value)
+    }
+
+    #[inline(always)]
+    fn begin_run(&mut self, _: f32) -> &mut IsoSink<'a> {
+        self
+    }
+}
+
+impl PacketRun for &mut IsoSink<'_> {
+    #[inline(always)]
+    fn packet<'id, T: Voxel, I: Isa>(
+        &mut self,
+        _: I,
+        _: &CellSampler<'_, 'id, T>,
+        _: &CellPacket<'id>,
+        values: &[f32; LANES],
+        k: i64,
+        count: usize,
+    ) -> bool {
+        for (i, &v) in values[..count].iter().enumerate() {
+            let t = (k + i as i64) as f32 * self.step;
+            if self.take(t, v) {
+                return true;
+            }
+        }
+        false
+    }
+
+    #[inline(always)]
+    fn finish(self) {}
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crossings_and_bisection() {
+        assert_eq!(crossed(&[0.5], 0.2, 0.7), Some(0));
+        assert_eq!(crossed(&[0.5], 0.7, 0.2), Some(0));
+        assert_eq!(crossed(&[0.5], 0.2, 0.4), None);
+        assert_eq!(crossed(&[0.9, 0.5], 0.2, 0.7), Some(1));
+        assert_eq!(crossed(&[0.5], f32::NAN, 0.7), None);
+        let root = bisect(|t| t * t, 0.0, 2.0, 2.0);
+        assert!((root - 2f32.sqrt()).abs() < 1e-6);
+    }
+}
