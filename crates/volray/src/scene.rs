@@ -697,6 +697,10 @@ impl Scene {
     /// by one, then the hierarchy up to the nearest hit so far.
     #[must_use]
     pub fn intersect_surfaces(&self, ray: &Ray, range: Interval) -> Option<(Hit, &Material)> {
+        // Volume-only scenes (the common case) pay one compare per ray.
+        if self.objects.is_empty() {
+            return None;
+        }
         let index = &self.surfaces;
         let mut nearest: Option<(Hit, usize)> = None;
         let mut range = range;
