@@ -154,6 +154,7 @@ pub enum ViewMode {
     Average,
     /// An opaque, lit isosurface (bone at 300 HU for CT in Hounsfield units; elsewhere the low
     /// end of the values' robust range, the object's outer surface).
+    #[value(alias = "iso")]
     Isosurface,
 }
 

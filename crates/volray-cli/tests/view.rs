@@ -319,16 +319,25 @@ fn view_modes_show_projections_and_isosurfaces_and_save_the_mode() {
     assert!(mip > average && average > minip, "{means:?}");
     // The isosurface is an opaque lit surface over the dark background.
     assert!(means[4] > 0.1, "{means:?}");
-    let run = volray(&[
-        "view",
-        data.to_str().unwrap(),
-        "--dims",
-        "64,64,93",
-        "--type",
-        "i16",
-        "--mode",
-        "iso",
-    ]);
-    assert_eq!(run.status.code(), Some(2), "`iso` is not a mode's name");
+    // `iso` is short for `isosurface`; an unknown mode exits 2.
+    let short = dir.join("iso.pfm");
+    let out = short.to_str().unwrap();
+    let raw = [
+        "--dims", "64,64,93", "--type", "i16", "--size", "8", "--quiet", "-o", out,
+    ];
+    let run = volray(&[&["view", data.to_str().unwrap(), "--mode", "iso"][..], &raw].concat());
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let run = volray(
+        &[
+            &["view", data.to_str().unwrap(), "--mode", "xray"][..],
+            &raw,
+        ]
+        .concat(),
+    );
+    assert_eq!(run.status.code(), Some(2));
     std::fs::remove_dir_all(&dir).unwrap();
 }
