@@ -224,9 +224,13 @@ fn scene_text(args: &ViewArgs, loaded: &LoadedVolume) -> Result<String> {
     let _ = writeln!(w, "ambient = [0.15, 0.15, 0.15]\n");
     let _ = writeln!(
         w,
-        "[image]\nwidth = {0}\nheight = {0}\nbackground = [0.02, 0.02, 0.03]\n",
+        "[image]\nwidth = {0}\nheight = {0}\nbackground = [0.02, 0.02, 0.03]",
         args.size
     );
+    if args.layers.alpha {
+        let _ = writeln!(w, "alpha = true");
+    }
+    let _ = writeln!(w);
     let _ = writeln!(
         w,
         "[camera]\nkind = \"perspective\"\neye = {}\nlookat = [0.0, 0.0, 0.0]\nup = {}\nfov = {FOV}\n",

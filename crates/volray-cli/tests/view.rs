@@ -341,3 +341,39 @@ fn view_modes_show_projections_and_isosurfaces_and_save_the_mode() {
     assert_eq!(run.status.code(), Some(2));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn view_with_alpha_saves_a_scene_that_keeps_it() {
+    let dir = scratch("view-alpha");
+    let data = repo().join("examples/data/headsq_quarter_64x64x93_int16_le.raw");
+    let (image, scene) = (dir.join("head.png"), dir.join("head.toml"));
+    let run = volray(&[
+        "view",
+        data.to_str().unwrap(),
+        "--dims",
+        "64,64,93",
+        "--type",
+        "i16",
+        "--alpha",
+        "--size",
+        "16",
+        "--quiet",
+        "-o",
+        image.to_str().unwrap(),
+        "--save-scene",
+        scene.to_str().unwrap(),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(
+        std::fs::read_to_string(&scene)
+            .unwrap()
+            .contains("alpha = true")
+    );
+    // IHDR's colour type byte: 6 is RGBA.
+    assert_eq!(std::fs::read(&image).unwrap()[25], 6);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -202,25 +202,27 @@ impl Image {
     /// assert_eq!(image.replace_non_finite(), 1);
     /// assert_eq!(image.get(0, 0), Rgb::new(0.0, f32::MAX, 0.5));
     /// ```
-    /// The alpha channel's non-finite values become 0 as well (they are counted with the
-    /// colours); depth keeps `+inf` for rays that meet nothing.
+    /// A non-finite alpha becomes 0 as well (its pixel counted once); depth keeps `+inf` for
+    /// rays that meet nothing.
     pub fn replace_non_finite(&mut self) -> u64 {
         let mut count = 0;
-        for a in self.alpha.iter_mut().flatten() {
-            if !a.is_finite() {
-                count += 1;
+        for (i, p) in self.pixels.iter_mut().enumerate() {
+            let mut bad = false;
+            if let Some(a) = self.alpha.as_mut().map(|a| &mut a[i])
+                && !a.is_finite()
+            {
                 *a = 0.0;
+                bad = true;
             }
-        }
-        for p in &mut self.pixels {
             if !p.is_finite() {
-                count += 1;
+                bad = true;
                 *p = Rgb::from_array(p.to_array().map(|c| match c {
                     c if c.is_nan() || c == f32::NEG_INFINITY => 0.0,
                     f32::INFINITY => f32::MAX,
                     c => c,
                 }));
             }
+            count += u64::from(bad);
         }
         count
     }
