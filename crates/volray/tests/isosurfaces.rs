@@ -237,3 +237,32 @@ fn bad_isosurface_keys_name_their_key() {
         assert!(err.contains(expect), "{volume}: {err}");
     }
 }
+
+#[test]
+fn skipping_macrocells_without_an_iso_value_changes_nothing_but_the_sample_count() {
+    // The distance-field sphere on a 64^3 lattice: most macrocells lie wholly inside or
+    // outside the radius, and a ray crossing several of them must still find its surface.
+    for light in [-Vec3::Z, Vec3::new(0.4, 0.2, -1.0)] {
+        let scene = sphere_scene(true, true, light);
+        let options = |accel| RenderOptions { threads: 2, accel };
+        let (skipped, fast) = render(&scene, options(Accel::ALL), &|_, _| {}).unwrap();
+        let unskipped = Accel {
+            empty_space_skipping: false,
+            ..Accel::ALL
+        };
+        let (all, slow) = render(&scene, options(unskipped), &|_, _| {}).unwrap();
+        let worst = skipped
+            .pixels()
+            .iter()
+            .zip(all.pixels())
+            .map(|(a, b)| (*a - *b).abs().max_element())
+            .fold(0.0, f32::max);
+        assert!(worst <= 1.0 / 255.0, "skipping moved a pixel by {worst}");
+        assert!(
+            fast.rays.volume_samples * 2 < slow.rays.volume_samples,
+            "{} samples with skipping, {} without",
+            fast.rays.volume_samples,
+            slow.rays.volume_samples
+        );
+    }
+}

@@ -59,6 +59,13 @@ pub(super) trait Sink {
     fn may_change(&self, _lo: f32, _hi: f32) -> bool {
         true
     }
+
+    /// For [`Skip::Range`]: the walk passed over the macrocell spanning `t` (value range
+    /// `[lo, hi]`) without sampling it. Returns true to stop the walk.
+    #[inline]
+    fn skipped(&mut self, _lo: f32, _hi: f32, _t: Interval) -> bool {
+        false
+    }
 }
 
 /// A sink's state over one run of packets.
@@ -165,6 +172,9 @@ impl Walk<'_> {
         {
             let (lo, hi) = volume.macrocells.range(span.index);
             if !sink.may_change(lo, hi) {
+                if sink.skipped(lo, hi, span.t) {
+                    return true;
+                }
                 continue;
             }
             let stopped = if packets {

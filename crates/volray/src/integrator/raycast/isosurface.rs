@@ -4,8 +4,10 @@
 //! along the ray refines it to float precision; the normal is the volume's gradient there
 //! (central differences blended across the cell, as the shading of composited volumes uses).
 //!
-//! Every sample is visited (no skipping): a crossing can lie between the last sample before a
-//! skipped macrocell and the macrocell itself, which the bracketing would miss.
+//! Macrocells whose value range holds no iso-value are skipped: the field inside lies on one
+//! side of every iso-value, so a crossing can only lie between the last sample before such a
+//! macrocell and its entry, which the sink brackets when it is told of the skip (and the
+//! macrocell's side then stands for the samples it did not take).
 
 use crate::geometry::Hit;
 use crate::integrator::walk::{PacketRun, Sink, Skip, Walk};
@@ -43,10 +45,7 @@ pub fn find_isosurface(
         volume,
         ray,
         segment,
-        accel: Accel {
-            empty_space_skipping: false,
-            ..accel
-        },
+        accel,
         avx: Avx2::detect(),
     };
     with_grid!(&volume.data, grid => {
@@ -137,7 +136,28 @@ impl<'a> Sink for IsoSink<'a> {
 
     #[inline]
     fn skip(&self) -> Skip {
-        Skip::Nothing
+        Skip::Range
+    }
+
+    /// A macrocell can hold a crossing only when an iso-value lies in its value range.
+    #[inline]
+    fn may_change(&self, lo: f32, hi: f32) -> bool {
+        self.isos.iter().any(|&iso| lo <= iso && iso <= hi)
+    }
+
+    /// Every value in the skipped macrocell (its entry included) is on the side of each
+    /// iso-value that `lo` is: a crossing since the last sample lies before its entry.
+    #[inline]
+    fn skipped(&mut self, lo: f32, _: f32, t: Interval) -> bool {
+        if let Some((t0, v0)) = self.previous
+            && let Some(iso) = crossed(self.isos, v0, lo)
+        {
+            self.bracket = Some((t0, t.min, iso));
+            return true;
+        }
+        // The macrocell's exit stands for its samples: on their side of every iso-value.
+        self.previous = Some((t.max, lo));
+        false
     }
 
     #[inline]
