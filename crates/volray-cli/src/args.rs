@@ -159,14 +159,15 @@ pub enum ViewMode {
 }
 
 impl ViewMode {
-    /// The scene file's name of the mode.
-    pub fn name(self) -> &'static str {
+    /// The library's mode (whose `name` is the scene file's).
+    pub fn mode(self) -> volray::volume::VolumeMode {
+        use volray::volume::VolumeMode;
         match self {
-            ViewMode::Composite => "composite",
-            ViewMode::Mip => "mip",
-            ViewMode::Minip => "minip",
-            ViewMode::Average => "average",
-            ViewMode::Isosurface => "isosurface",
+            ViewMode::Composite => VolumeMode::Composite,
+            ViewMode::Mip => VolumeMode::Mip,
+            ViewMode::Minip => VolumeMode::Minip,
+            ViewMode::Average => VolumeMode::Average,
+            ViewMode::Isosurface => VolumeMode::Isosurface,
         }
     }
 }

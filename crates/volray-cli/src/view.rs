@@ -265,7 +265,7 @@ fn scene_text(args: &ViewArgs, loaded: &LoadedVolume) -> Result<String> {
         "transform = {{ scale = {scale}, translate = {} }}",
         vec3(-center * scale)
     );
-    let projection = !matches!(args.mode, ViewMode::Composite | ViewMode::Isosurface);
+    let projection = args.mode.mode().is_projection();
     let colormap = match &args.preset {
         Some(p) => p.clone(),
         // A projection shows values as grey levels, as radiologists read them.
@@ -300,7 +300,11 @@ fn scene_text(args: &ViewArgs, loaded: &LoadedVolume) -> Result<String> {
              specular = [0.3, 0.3, 0.3]\nshininess = 24"
         );
     } else if projection {
-        let _ = writeln!(w, "mode = \"{}\"\nshading = \"emission\"", args.mode.name());
+        let _ = writeln!(
+            w,
+            "mode = \"{}\"\nshading = \"emission\"",
+            args.mode.mode().name()
+        );
     } else if !colormap.starts_with("slicer:") {
         let _ = writeln!(
             w,

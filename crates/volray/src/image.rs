@@ -234,16 +234,9 @@ impl Image {
     /// Interleaved 8-bit RGB: sRGB-encoded when `srgb`, else linear values clamped to `[0, 1]`.
     #[must_use]
     pub fn to_rgb8(&self, srgb: bool) -> Vec<u8> {
-        let encode = |v: f32| {
-            if srgb {
-                quantize_u8(srgb_encode(v))
-            } else {
-                quantize_u8(v)
-            }
-        };
         self.pixels
             .iter()
-            .flat_map(|c| [encode(c.x), encode(c.y), encode(c.z)])
+            .flat_map(|&c| encode_rgb8(c, srgb))
             .collect()
     }
 
@@ -262,23 +255,19 @@ impl Image {
     /// ```
     #[must_use]
     pub fn to_rgba8(&self, srgb: bool) -> Vec<u8> {
-        let rgb = |c: Rgb| {
-            let v = |v: f32| {
-                if srgb {
-                    quantize_u8(srgb_encode(v))
-                } else {
-                    quantize_u8(v)
-                }
-            };
-            [v(c.x), v(c.y), v(c.z)]
-        };
         let mut out = Vec::with_capacity(self.pixels.len() * 4);
         for (i, &c) in self.pixels.iter().enumerate() {
             let a = self.alpha.as_ref().map_or(1.0, |alpha| alpha[i]);
             let straight = if a > 0.0 { c / a } else { Rgb::ZERO };
-            out.extend_from_slice(&rgb(straight));
+            out.extend_from_slice(&encode_rgb8(straight, srgb));
             out.push(quantize_u8(a));
         }
         out
     }
+}
+
+/// One colour as 8-bit RGB: sRGB-encoded when `srgb`, else linear, clamped to `[0, 1]`.
+fn encode_rgb8(c: Rgb, srgb: bool) -> [u8; 3] {
+    let v = |v: f32| quantize_u8(if srgb { srgb_encode(v) } else { v });
+    [v(c.x), v(c.y), v(c.z)]
 }

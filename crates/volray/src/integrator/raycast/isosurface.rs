@@ -14,7 +14,7 @@ use crate::integrator::walk::{PacketRun, Sink, Skip, Walk};
 use crate::integrator::{Accel, RayStats};
 use crate::math::{Interval, Ray, Vec3};
 use crate::simd::{Avx2, Isa};
-use crate::volume::{CellPacket, CellSampler, Grid, LANES, Volume, Voxel, sampler};
+use crate::volume::{CellPacket, CellSampler, Grid, IsoSurface, LANES, Volume, Voxel, sampler};
 use crate::with_grid;
 
 /// Bisection steps: each halves the bracket, so 40 take a step of any size below float
@@ -32,12 +32,7 @@ pub fn find_isosurface(
     accel: Accel,
     stats: &mut RayStats,
 ) -> Option<(Hit, usize)> {
-    let isos: Vec<f32> = volume
-        .material
-        .isosurfaces()
-        .iter()
-        .map(|s| s.value)
-        .collect();
+    let isos = volume.material.isosurfaces();
     if isos.is_empty() || segment.is_empty() {
         return None;
     }
@@ -50,7 +45,7 @@ pub fn find_isosurface(
     };
     with_grid!(&volume.data, grid => {
         let mut sink = IsoSink {
-            isos: &isos,
+            isos,
             step: volume.world_step,
             ray,
             previous: None,
@@ -62,7 +57,7 @@ pub fn find_isosurface(
         let (t0, t1, iso) = sink.bracket?;
         let lattice = &volume.lattice;
         let value = |t: f32| sampler::trilinear(grid, lattice.lattice_from_world(ray.at(t)));
-        let t = bisect(value, t0, t1, isos[iso]);
+        let t = bisect(value, t0, t1, isos[iso].value);
         let point = ray.at(t);
         let l = lattice.lattice_from_world(point);
         let g = lattice.world_from_local(sampler::gradient(grid, l, lattice.cellsize()));
@@ -92,17 +87,18 @@ fn bisect(value: impl Fn(f32) -> f32, t0: f32, t1: f32, iso: f32) -> f32 {
 
 /// The index of the first iso-value (in `isos` order) that lies between `a` and `b`
 /// (inclusive of `b`, so a sample exactly on the surface counts once), if any.
-fn crossed(isos: &[f32], a: f32, b: f32) -> Option<usize> {
+fn crossed(isos: &[IsoSurface], a: f32, b: f32) -> Option<usize> {
     if !(a.is_finite() && b.is_finite()) {
         return None;
     }
     isos.iter()
-        .position(|&iso| (a < iso && iso <= b) || (b <= iso && iso < a))
+        .map(|s| s.value)
+        .position(|iso| (a < iso && iso <= b) || (b <= iso && iso < a))
 }
 
 /// The isosurface sink: the previous sample's `t` and value, and the first bracket found.
 struct IsoSink<'a> {
-    isos: &'a [f32],
+    isos: &'a [IsoSurface],
     step: f32,
     ray: &'a Ray,
     previous: Option<(f32, f32)>,
@@ -142,7 +138,7 @@ impl<'a> Sink for IsoSink<'a> {
     /// A macrocell can hold a crossing only when an iso-value lies in its value range.
     #[inline]
     fn may_change(&self, lo: f32, hi: f32) -> bool {
-        self.isos.iter().any(|&iso| lo <= iso && iso <= hi)
+        self.isos.iter().any(|s| lo <= s.value && s.value <= hi)
     }
 
     /// Every value in the skipped macrocell (its entry included) is on the side of each
@@ -202,11 +198,17 @@ mod tests {
 
     #[test]
     fn crossings_and_bisection() {
-        assert_eq!(crossed(&[0.5], 0.2, 0.7), Some(0));
-        assert_eq!(crossed(&[0.5], 0.7, 0.2), Some(0));
-        assert_eq!(crossed(&[0.5], 0.2, 0.4), None);
-        assert_eq!(crossed(&[0.9, 0.5], 0.2, 0.7), Some(1));
-        assert_eq!(crossed(&[0.5], f32::NAN, 0.7), None);
+        let iso = |values: &[f32]| -> Vec<IsoSurface> {
+            values
+                .iter()
+                .map(|&value| IsoSurface { value, material: 0 })
+                .collect()
+        };
+        assert_eq!(crossed(&iso(&[0.5]), 0.2, 0.7), Some(0));
+        assert_eq!(crossed(&iso(&[0.5]), 0.7, 0.2), Some(0));
+        assert_eq!(crossed(&iso(&[0.5]), 0.2, 0.4), None);
+        assert_eq!(crossed(&iso(&[0.9, 0.5]), 0.2, 0.7), Some(1));
+        assert_eq!(crossed(&iso(&[0.5]), f32::NAN, 0.7), None);
         let root = bisect(|t| t * t, 0.0, 2.0, 2.0);
         assert!((root - 2f32.sqrt()).abs() < 1e-6);
     }

@@ -372,26 +372,32 @@ impl Builder<'_> {
         }
         let mut surfaces = Vec::with_capacity(values.len());
         for (k, &value) in values.iter().enumerate() {
-            let material = match names.get(k) {
-                None => 0,
-                Some(name) => {
-                    1 + materials
-                        .iter()
-                        .position(|m| &m.name == name)
-                        .ok_or_else(|| {
-                            self.err(
-                                format!("volume[{i}].iso_material[{k}]"),
-                                format!("no material named `{name}`"),
-                            )
-                        })?
-                }
-            };
+            let material = self.material_index(
+                &format!("volume[{i}].iso_material[{k}]"),
+                names.get(k),
+                materials,
+            )?;
             surfaces.push(crate::volume::IsoSurface { value, material });
         }
         volume
             .material_mut()
             .set_isosurfaces(surfaces)
             .map_err(|e| self.err(key("iso"), e.to_string()))
+    }
+
+    /// The scene's index of the material `name` (index 0 is the default material; named
+    /// materials follow in file order), 0 without a name; an unknown name is an error at `key`.
+    fn material_index(
+        &self,
+        key: &str,
+        name: Option<&String>,
+        materials: &[MaterialDesc],
+    ) -> Result<usize> {
+        let Some(name) = name else { return Ok(0) };
+        let found = materials.iter().position(|m| &m.name == name);
+        found
+            .map(|m| 1 + m)
+            .ok_or_else(|| self.err(key, format!("no material named `{name}`")))
     }
 
     fn unused(&self, key: &str, present: bool, what: &str) -> Result<()> {
@@ -534,18 +540,7 @@ impl Builder<'_> {
         materials: &[MaterialDesc],
     ) -> Result<(Object, Vec<String>)> {
         let key = |k: &str| format!("object[{i}].{k}");
-        // Index 0 is the default material; named materials follow in file order.
-        let material = match &o.material {
-            None => 0,
-            Some(name) => {
-                1 + materials
-                    .iter()
-                    .position(|m| &m.name == name)
-                    .ok_or_else(|| {
-                        self.err(key("material"), format!("no material named `{name}`"))
-                    })?
-            }
-        };
+        let material = self.material_index(&key("material"), o.material.as_ref(), materials)?;
         let allowed: &[&str] = match o.kind {
             ObjectKind::Sphere => &["center", "radius"],
             ObjectKind::Plane => &["point", "normal"],
