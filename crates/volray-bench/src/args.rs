@@ -6,7 +6,8 @@ use std::path::PathBuf;
 /// What `volray bench` times.
 #[derive(Debug, Args)]
 pub struct BenchArgs {
-    /// Workloads to run: mlobb, mlobb-unshaded, cthead, cthead-mip, heptane (default: all).
+    /// Workloads to run: mlobb, mlobb-unshaded, mlobb-iso, cthead, cthead-mip, cthead-iso,
+    /// mr-mip, heptane (default: all).
     pub workloads: Vec<String>,
     /// Timed frames per workload, after one warm-up frame.
     #[arg(long, default_value_t = 7)]

@@ -17,7 +17,16 @@ use volray::scene::Scene;
 use volray::volume::procedural::marschner_lobb_u8;
 use volray::volume::{Lattice, StepSize, Volume, VoxelType};
 
-const WORKLOADS: [&str; 5] = ["mlobb", "mlobb-unshaded", "cthead", "cthead-mip", "heptane"];
+const WORKLOADS: [&str; 8] = [
+    "mlobb",
+    "mlobb-unshaded",
+    "mlobb-iso",
+    "cthead",
+    "cthead-mip",
+    "cthead-iso",
+    "mr-mip",
+    "heptane",
+];
 
 /// Writes the analytic volume `args` names (the benchmark data that is generated, not shipped).
 pub fn generate(args: GenerateArgs) -> Result<()> {

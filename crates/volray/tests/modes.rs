@@ -136,15 +136,40 @@ fn a_projected_layer_has_the_opacity_of_a_chord_full_of_its_value() {
     }
 }
 
-/// The shipped CT head in `mode`, at 96x96.
-fn head(mode: &str) -> Scene {
-    let text = std::fs::read_to_string(repo().join("examples/head.toml"))
-        .unwrap()
+/// Fails with how many pixels differ, and by how much, unless `a` and `b` are the same image.
+fn assert_same(a: &Image, b: &Image, what: &str) {
+    let differ: Vec<f32> = a
+        .pixels()
+        .iter()
+        .zip(b.pixels())
+        .filter(|(p, q)| p != q)
+        .map(|(p, q)| (*p - *q).abs().max_element())
+        .collect();
+    let worst = differ.iter().copied().fold(0.0, f32::max);
+    assert!(
+        differ.is_empty(),
+        "{what}: {} pixels differ, by up to {worst}",
+        differ.len()
+    );
+}
+
+/// The shipped CT head in `mode` with `colormap`, at 96x96, without its floor (whose shadow
+/// rays would compare the shadow path too).
+fn head(mode: &str, colormap: &str) -> Scene {
+    let text = std::fs::read_to_string(repo().join("examples/head.toml")).unwrap();
+    let (floor, volume) = (
+        text.find("[[object]]").unwrap(),
+        text.find("[[volume]]").unwrap(),
+    );
+    let text = format!("{}{}", &text[..floor], &text[volume..])
         .replace(
             "shading = \"phong-shadowed\"",
             &format!("shading = \"emission\"\nmode = \"{mode}\""),
         )
-        .replace("colormap = \"ct-skin-bone\"", "colormap = \"grey\"");
+        .replace(
+            "colormap = \"ct-skin-bone\"",
+            &format!("colormap = \"{colormap}\""),
+        );
     let path = repo().join("examples/head-mode.toml");
     let mut scene = volray::io::scene_from_text(&path, &text).unwrap().scene;
     scene.set_size(96, 96).unwrap();
@@ -153,16 +178,42 @@ fn head(mode: &str) -> Scene {
 
 #[test]
 fn range_skipping_changes_nothing_and_the_fast_path_matches_the_reference() {
-    for mode in ["mip", "minip", "average"] {
-        let scene = head(mode);
+    // `grey` sees every value; `ct-bone` only bone, so a maximum below it is skipped too.
+    let cases = [
+        ("mip", "grey"),
+        ("minip", "grey"),
+        ("average", "grey"),
+        ("mip", "ct-bone"),
+    ];
+    let mut mip_bright = 0;
+    for (mode, colormap) in cases {
+        let scene = head(mode, colormap);
         let (all, fast) = render_with(&scene, 2, Accel::ALL);
         let unskipped = Accel {
             empty_space_skipping: false,
             ..Accel::ALL
         };
         let (plain, plain_stats) = render_with(&scene, 2, unskipped);
-        assert_eq!(all, plain, "{mode}: skipping changed the image");
-        if mode == "mip" {
+        assert_same(&all, &plain, &format!("{mode} {colormap}: skipping"));
+        let reference_skipping = Accel {
+            fast_sampling: false,
+            ..Accel::ALL
+        };
+        let (reference, _) = render_with(&scene, 1, Accel::REFERENCE);
+        assert_same(
+            &render_with(&scene, 1, reference_skipping).0,
+            &reference,
+            &format!("{mode} {colormap}: skipping with the reference kernels"),
+        );
+        if colormap == "ct-bone" {
+            // Below the window nothing can show: most of the head is skipped.
+            assert!(
+                2 * fast.rays.volume_samples < plain_stats.rays.volume_samples,
+                "{mode} {colormap}: {} samples with skipping, {} without",
+                fast.rays.volume_samples,
+                plain_stats.rays.volume_samples
+            );
+        } else if mode == "mip" {
             // Macrocells below the running maximum are skipped (this small head has few
             // macrocells along a ray; `volray bench` shows the saving on larger data).
             assert!(
@@ -172,7 +223,6 @@ fn range_skipping_changes_nothing_and_the_fast_path_matches_the_reference() {
                 plain_stats.rays.volume_samples
             );
         }
-        let (reference, _) = render_with(&scene, 1, Accel::REFERENCE);
         let worst = all
             .pixels()
             .iter()
@@ -183,10 +233,18 @@ fn range_skipping_changes_nothing_and_the_fast_path_matches_the_reference() {
             worst <= 1.0 / 255.0,
             "{mode}: fast and reference differ by {worst}"
         );
-        assert!(
-            all.pixels().iter().any(|c| c.x > 0.3),
-            "{mode}: a blank image"
-        );
+        // Most rays through the head also cross air, whose minimum the colormap makes
+        // transparent: the minimum projection shows little but the background, the others
+        // the head.
+        let bright = all.pixels().iter().filter(|c| c.x > 0.15).count();
+        if mode == "minip" {
+            assert!(bright * 10 < mip_bright, "{mode}: {bright} bright pixels");
+        } else {
+            assert!(bright > 500, "{mode} {colormap}: a blank image");
+        }
+        if mode == "mip" {
+            mip_bright = mip_bright.max(bright);
+        }
         assert_eq!(
             render_with(&scene, 1, Accel::ALL).0,
             all,

@@ -87,6 +87,21 @@ pub(super) trait PacketRun {
 
     /// Ends the run (flushes what the run kept per lane).
     fn finish(self);
+
+    /// For [`Skip::Range`]: whether samples with values in `[lo, hi]` could change what the
+    /// sink has found so far (asked once per packet, from the bricks its cells lie in).
+    #[inline(always)]
+    fn may_change(&self, _lo: f32, _hi: f32) -> bool {
+        true
+    }
+
+    /// For [`Skip::Range`]: the walk passed over the packet of samples `t` (first and last
+    /// lane's), all with values in `[lo, hi]`, without reconstructing them. Returns true to
+    /// stop the walk.
+    #[inline(always)]
+    fn skipped(&mut self, _lo: f32, _hi: f32, _t: Interval) -> bool {
+        false
+    }
 }
 
 /// One walk: the volume, the ray, the part of it to sample (clipped to the box and the clip
@@ -135,7 +150,7 @@ impl Walk<'_> {
         // reference kernels.
         let packets = self.accel.fast_sampling && sampler.packets_fit_i32();
         let skip = self.skip(sink);
-        let mut run = |t0: f32, t1: f32| {
+        let run = |t0: f32, t1: f32, sink: &mut S| {
             if packets {
                 self.packets(sampler, t0, t1, sink)
             } else {
@@ -143,50 +158,55 @@ impl Walk<'_> {
             }
         };
         match skip {
-            Skip::Nothing => run(self.segment.min, self.segment.max),
+            Skip::Nothing => run(self.segment.min, self.segment.max, sink),
             Skip::Transparent => for_each_active_run(
                 &volume.macrocells,
                 &volume.lattice,
                 self.ray,
                 self.segment,
-                |o| run(o.min, o.max),
+                |o| run(o.min, o.max, sink),
             ),
-            Skip::Range => self.range_runs(grid, sampler, packets, sink),
+            Skip::Range => self.range_runs(sink, run),
         }
     }
 
-    /// [`Skip::Range`]: the macrocells along the segment one by one, each sampled only when
-    /// the sink says its value range may change its answer (exact: the padded range bounds
-    /// every sample inside). Each sampled macrocell is a run of its own, so that the sink's
-    /// answer for the next one counts every sample before it.
+    /// [`Skip::Range`]: the macrocells along the segment, each skipped when the sink says
+    /// its value range cannot change its answer (exact: the padded range bounds every sample
+    /// inside). Consecutive macrocells that may change it form one run, sampled when the next
+    /// skip begins or the segment ends: their question was asked before the samples of the
+    /// run ahead of them were taken, which only makes it ask for more (the answer counts fewer
+    /// samples), so a skip is decided on every sample before it. Inside a run the fast path
+    /// asks finer bricks per packet ([`PacketRun::may_change`]).
     #[inline(always)]
-    fn range_runs<T: Voxel, S: Sink>(
+    fn range_runs<S: Sink>(
         &self,
-        grid: &Grid<T>,
-        sampler: &CellSampler<'_, '_, T>,
-        packets: bool,
         sink: &mut S,
+        mut run: impl FnMut(f32, f32, &mut S) -> bool,
     ) -> bool {
         let volume = self.volume;
+        let mut pending: Option<Interval> = None;
         for span in MacrocellIter::new(&volume.macrocells, &volume.lattice, self.ray, self.segment)
         {
             let (lo, hi) = volume.macrocells.range(span.index);
-            if !sink.may_change(lo, hi) {
-                if sink.skipped(lo, hi, span.t) {
-                    return true;
-                }
+            if sink.may_change(lo, hi) {
+                pending = Some(pending.map_or(span.t, |p| Interval::new(p.min, span.t.max)));
                 continue;
             }
-            let stopped = if packets {
-                self.packets(sampler, span.t.min, span.t.max, sink)
-            } else {
-                self.samples(grid, span.t.min, span.t.max, sink)
-            };
-            if stopped {
+            if let Some(p) = pending.take() {
+                if run(p.min, p.max, sink) {
+                    return true;
+                }
+                // The run's samples may have made this macrocell worth sampling after all.
+                if sink.may_change(lo, hi) {
+                    pending = Some(span.t);
+                    continue;
+                }
+            }
+            if sink.skipped(lo, hi, span.t) {
                 return true;
             }
         }
-        false
+        pending.is_some_and(|p| run(p.min, p.max, sink))
     }
 
     /// What this walk skips for `sink`: the sink's query when skipping is on, else nothing.
@@ -278,6 +298,7 @@ impl Walk<'_> {
         let skip_cells =
             self.skip(sink) == Skip::Transparent && volume.occupancy.covers(sampler.voxel_count());
         let occupancy = skip_cells.then_some(&volume.occupancy);
+        let bricks = (self.skip(sink) == Skip::Range).then(|| volume.range_bricks());
         let mut run = sink.begin_run(t0);
         // One packet for the whole run: each iteration replaces its cells and then its corners.
         let mut cells = CellPacket::default();
@@ -295,7 +316,20 @@ impl Walk<'_> {
             if count == 0 {
                 break false;
             }
-            if visible {
+            let mut wanted = visible;
+            // Range skipping: the bricks between the first and the last lane's cells bound
+            // every value of the packet (its samples lie on a segment between the two).
+            if let Some(bricks) = bricks.filter(|_| visible) {
+                let (lo, hi) = bricks.range_between(cells.base_of(0), cells.base_of(count - 1));
+                if !run.may_change(lo, hi) {
+                    wanted = false;
+                    let t = Interval::new(k as f32 * step, (k + count as i64 - 1) as f32 * step);
+                    if run.skipped(lo, hi, t) {
+                        break true;
+                    }
+                }
+            }
+            if wanted {
                 let values = sampler.values_of(isa, &mut cells);
                 if run.packet(isa, sampler, &cells, &values, k, count) {
                     break true;

@@ -11,6 +11,7 @@ mod medium;
 mod sample;
 mod sampled;
 
+pub(crate) use accel::bricks::RangeBricks;
 pub(crate) use accel::intervals::{MacrocellIter, for_each_active_run};
 pub(crate) use accel::macrocell::{MACROCELL_CELLS, MacrocellGrid};
 pub(crate) use accel::occupancy::CellOccupancy;

@@ -1,11 +1,12 @@
 //! A sampled volume: lattice data in a box, its transfer function and how it is marched.
 
 use super::{
-    CellOccupancy, Lattice, MACROCELL_CELLS, MacrocellGrid, RescaledTransfer, ShadowMethod,
-    TransferFunction, TransferTable, VolumeMaterial, VoxelData,
+    CellOccupancy, Lattice, MACROCELL_CELLS, MacrocellGrid, RangeBricks, RescaledTransfer,
+    ShadowMethod, TransferFunction, TransferTable, VolumeMaterial, VoxelData,
 };
 use crate::error::{Error, Result};
 use crate::math::{Aabb, Interval, Ray};
+use std::sync::OnceLock;
 
 /// How the marching step is chosen.
 ///
@@ -75,6 +76,9 @@ pub struct Volume {
     pub(crate) macrocells: MacrocellGrid,
     /// Which single cells the table can see (the fast path's finest skipping).
     pub(crate) occupancy: CellOccupancy,
+    /// Value ranges of small blocks of cells, for the modes that skip by value range; built
+    /// on first use (a composited volume never needs them).
+    pub(crate) bricks: OnceLock<RangeBricks>,
 }
 
 impl Volume {
@@ -119,6 +123,7 @@ impl Volume {
             table,
             macrocells,
             occupancy,
+            bricks: OnceLock::new(),
         })
     }
 
@@ -218,6 +223,12 @@ impl Volume {
         self.macrocells.update_active(&self.rescaled, &self.table);
         self.macrocells
             .update_majorants(&self.transfer, self.density_scale);
+    }
+
+    /// The value ranges of the volume's bricks, built by the first caller (the data never
+    /// changes after construction, so they stay valid).
+    pub(crate) fn range_bricks(&self) -> &RangeBricks {
+        self.bricks.get_or_init(|| RangeBricks::build(&self.data))
     }
 
     /// The world box around the volume (the volume's own box when it is axis-aligned).

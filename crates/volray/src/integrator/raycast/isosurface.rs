@@ -1,7 +1,7 @@
 //! Isosurfaces of a volume: the first place along a ray segment where the reconstructed value
 //! crosses one of the volume's iso-values. The walk's samples bracket the crossing (the value
-//! at two consecutive samples lies on either side), then bisection on the trilinear field
-//! along the ray refines it to float precision; the normal is the volume's gradient there
+//! at two consecutive samples lies on either side), then regula falsi on the trilinear field
+//! along the ray refines it to 1e-5 of a step; the normal is the volume's gradient there
 //! (central differences blended across the cell, as the shading of composited volumes uses).
 //!
 //! Macrocells whose value range holds no iso-value are skipped: the field inside lies on one
@@ -17,9 +17,12 @@ use crate::simd::{Avx2, Isa};
 use crate::volume::{CellPacket, CellSampler, Grid, IsoSurface, LANES, Volume, Voxel, sampler};
 use crate::with_grid;
 
-/// Bisection steps: each halves the bracket, so 40 take a step of any size below float
-/// resolution.
-const BISECTIONS: usize = 40;
+/// The most refinement steps of a bracketed crossing (enough for bisection alone, which the
+/// refinement falls back to, to take any bracket below float resolution).
+const REFINEMENTS: usize = 40;
+
+/// The refined crossing lies within this fraction of a step of the root.
+const ROOT_TOLERANCE: f32 = 1e-5;
 
 /// The first isosurface crossing of `volume` along `segment` of `ray`: the hit (geometric and
 /// shading normal the unit gradient, pointing towards larger values) and the index of the
@@ -56,8 +59,11 @@ pub fn find_isosurface(
         stats.volume_samples += sink.samples;
         let (t0, t1, iso) = sink.bracket?;
         let lattice = &volume.lattice;
-        let value = |t: f32| sampler::trilinear(grid, lattice.lattice_from_world(ray.at(t)));
-        let t = bisect(value, t0, t1, isos[iso].value);
+        // The field along the ray in lattice coordinates: one transform, then a line.
+        let (l0, dl) = (lattice.lattice_from_world(ray.origin), lattice.lattice_step(ray.dir));
+        let value = |t: f32| sampler::trilinear(grid, l0 + dl * t);
+        let tol = ROOT_TOLERANCE * volume.world_step;
+        let t = refine(value, t0, t1, isos[iso].value, tol);
         let point = ray.at(t);
         let l = lattice.lattice_from_world(point);
         let g = lattice.world_from_local(sampler::gradient(grid, l, lattice.cellsize()));
@@ -67,22 +73,55 @@ pub fn find_isosurface(
 }
 
 /// The root of `value(t) = iso` in `[t0, t1]`, where `value - iso` changes sign (or is zero at
-/// an end), by bisection.
-fn bisect(value: impl Fn(f32) -> f32, t0: f32, t1: f32, iso: f32) -> f32 {
+/// an end), by the Illinois variant of regula falsi: the secant through the bracket's ends,
+/// with the stale end's value halved when the same end moves twice, so the bracket shrinks
+/// superlinearly even where the field is curved. Stops when the bracket is shorter than `tol`
+/// or than float resolution, or after [`REFINEMENTS`] steps (bisection would need about 17 to
+/// take a half-cell bracket to 1e-5 of a cell; this takes 3 to 6).
+fn refine(value: impl Fn(f32) -> f32, t0: f32, t1: f32, iso: f32, tol: f32) -> f32 {
     let (mut a, mut b) = (t0, t1);
-    let below = value(a) < iso;
-    for _ in 0..BISECTIONS {
-        let m = 0.5 * (a + b);
-        if m <= a || m >= b {
+    let (mut fa, mut fb) = (value(a) - iso, value(b) - iso);
+    if fa == 0.0 {
+        return a;
+    }
+    if fb == 0.0 || !(fa.is_finite() && fb.is_finite()) {
+        return b;
+    }
+    // Which end moved last: -1 for `b`, 1 for `a`, 0 for neither yet.
+    let mut side = 0;
+    let mut m = 0.5 * (a + b);
+    for _ in 0..REFINEMENTS {
+        if b - a <= tol {
             break;
         }
-        if (value(m) < iso) == below {
-            a = m;
-        } else {
+        m = b - fb * (b - a) / (fb - fa);
+        if !(a < m && m < b) {
+            m = 0.5 * (a + b);
+            if m <= a || m >= b {
+                break; // a and b are adjacent floats
+            }
+        }
+        let fm = value(m) - iso;
+        if fm == 0.0 {
+            return m;
+        }
+        if (fm < 0.0) == (fb < 0.0) {
             b = m;
+            fb = fm;
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+        } else {
+            a = m;
+            fa = fm;
+            if side == 1 {
+                fb *= 0.5;
+            }
+            side = 1;
         }
     }
-    0.5 * (a + b)
+    m
 }
 
 /// The index of the first iso-value (in `isos` order) that lies between `a` and `b`
@@ -190,6 +229,17 @@ impl PacketRun for &mut IsoSink<'_> {
 
     #[inline(always)]
     fn finish(self) {}
+
+    #[inline(always)]
+    fn may_change(&self, lo: f32, hi: f32) -> bool {
+        Sink::may_change(&**self, lo, hi)
+    }
+
+    /// As for a skipped macrocell: the packet's last sample stands for its samples.
+    #[inline(always)]
+    fn skipped(&mut self, lo: f32, hi: f32, t: Interval) -> bool {
+        Sink::skipped(&mut **self, lo, hi, t)
+    }
 }
 
 #[cfg(test)]
@@ -197,7 +247,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn crossings_and_bisection() {
+    fn crossings_and_refinement() {
         let iso = |values: &[f32]| -> Vec<IsoSurface> {
             values
                 .iter()
@@ -209,7 +259,13 @@ mod tests {
         assert_eq!(crossed(&iso(&[0.5]), 0.2, 0.4), None);
         assert_eq!(crossed(&iso(&[0.9, 0.5]), 0.2, 0.7), Some(1));
         assert_eq!(crossed(&iso(&[0.5]), f32::NAN, 0.7), None);
-        let root = bisect(|t| t * t, 0.0, 2.0, 2.0);
-        assert!((root - 2f32.sqrt()).abs() < 1e-6);
+        for (iso, tol) in [(2.0f32, 1e-6), (3.9, 1e-6), (0.01, 1e-3)] {
+            let root = refine(|t| t * t, 0.0, 2.0, iso, tol);
+            assert!((root - iso.sqrt()).abs() <= tol, "{iso}: {root}");
+        }
+        // A crossing at an end is that end; a step function still converges by bisection.
+        assert_eq!(refine(|t| t, 0.0, 1.0, 0.0, 1e-6), 0.0);
+        let step = refine(|t| if t < 0.3 { 0.0 } else { 1.0 }, 0.0, 1.0, 0.5, 1e-6);
+        assert!((step - 0.3).abs() < 1e-6, "{step}");
     }
 }

@@ -1,8 +1,8 @@
 //! The projection sink: the maximum, minimum or mean of a volume's reconstructed values along a
 //! ray segment, mapped through the transfer function and composited as one layer (see
-//! [`VolumeMode`] for the rule). Maximum and minimum projections skip macrocells whose value
-//! range cannot beat the running maximum (or minimum): exact, since the padded range bounds
-//! every sample inside.
+//! [`VolumeMode`] for the rule). Maximum and minimum projections skip macrocells and bricks
+//! whose value range cannot beat the running maximum (or minimum), or cannot reach the values
+//! the transfer function sees: exact, since the range bounds every sample inside.
 
 use super::march::{Composite, MarchInput};
 use crate::integrator::RayStats;
@@ -26,7 +26,7 @@ pub fn project(input: &MarchInput, acc: &mut Composite, stats: &mut RayStats) ->
     let Some(projection) = Projection::of(volume.material.mode()) else {
         return false;
     };
-    let mut sink = ProjectionSink::new(projection);
+    let mut sink = ProjectionSink::new(projection, volume.transfer.visible_range());
     with_grid!(&volume.data, grid => walk.run(grid, &mut sink));
     stats.volume_samples += sink.count;
     let Some(value) = sink.value() else {
@@ -72,10 +72,15 @@ pub(crate) struct ProjectionSink {
     count: u64,
     /// Samples in the sum (finite values).
     summed: u64,
+    /// The values the transfer function can see: a maximum that ends at or below the low end
+    /// (a minimum at or above the high end) is transparent, whatever it is.
+    visible: (f32, f32),
 }
 
 impl ProjectionSink {
-    pub(crate) fn new(mode: Projection) -> Self {
+    /// A projection whose transfer function sees the open range `visible` (none: it sees no
+    /// value, see [`TransferFunction::visible_range`](crate::volume::TransferFunction::visible_range)).
+    pub(crate) fn new(mode: Projection, visible: Option<(f32, f32)>) -> Self {
         let acc = match mode {
             Projection::Max => f32::NEG_INFINITY,
             Projection::Min => f32::INFINITY,
@@ -86,6 +91,7 @@ impl ProjectionSink {
             acc,
             count: 0,
             summed: 0,
+            visible: visible.unwrap_or((f32::INFINITY, f32::NEG_INFINITY)),
         }
     }
 
@@ -129,11 +135,14 @@ impl Sink for ProjectionSink {
         }
     }
 
+    /// Values at or below the running maximum cannot raise it, and values at or below the
+    /// visible range's low end cannot make it visible: if every sample is there, the maximum
+    /// is transparent (or absent) either way. The minimum mirrors this.
     #[inline]
     fn may_change(&self, lo: f32, hi: f32) -> bool {
         match self.mode {
-            Projection::Max => hi > self.acc,
-            Projection::Min => lo < self.acc,
+            Projection::Max => hi > self.acc.max(self.visible.0),
+            Projection::Min => lo < self.acc.min(self.visible.1),
             Projection::Mean => true,
         }
     }
@@ -171,4 +180,9 @@ impl PacketRun for &mut ProjectionSink {
 
     #[inline(always)]
     fn finish(self) {}
+
+    #[inline(always)]
+    fn may_change(&self, lo: f32, hi: f32) -> bool {
+        Sink::may_change(&**self, lo, hi)
+    }
 }

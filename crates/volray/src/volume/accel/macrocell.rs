@@ -34,7 +34,7 @@ impl MacrocellGrid {
         let cells = cells.max(1);
         let n = data.dims();
         let dims = n.map(|n| (n - 1).div_ceil(cells).max(1));
-        let ranges = with_grid!(data, g => ranges(g, cells, dims));
+        let ranges = with_grid!(data, g => ranges(g, cells, dims, 1));
         let active = vec![true; ranges.len()];
         let majorants = vec![f32::INFINITY; ranges.len()];
         let mut grid = MacrocellGrid {
@@ -232,18 +232,24 @@ fn chebyshev_clearance(set: &[bool], dims: [usize; 3]) -> Vec<u8> {
     out
 }
 
-/// The padded, widened value range of every macrocell, in two separable passes per layer of
+/// The value range of every macrocell of `cells` cells per edge, padded by `pad` voxels on
+/// every side and widened for rounding, in two separable passes per layer of
 /// macrocells: first the range of each voxel row's x-span, then the ranges of those row
 /// results over each macrocell's y- and z-span. One layer's row results (the slices its z-span
 /// covers) are kept at a time, so the extra memory is a few hundred KiB, and each voxel is read
 /// about `(B + 3) / B` times instead of `((B + 3) / B)^3`.
-fn ranges<T: Voxel>(grid: &Grid<T>, cells: usize, dims: [usize; 3]) -> Vec<(f32, f32)> {
+pub(super) fn ranges<T: Voxel>(
+    grid: &Grid<T>,
+    cells: usize,
+    dims: [usize; 3],
+    pad: usize,
+) -> Vec<(f32, f32)> {
     let n = grid.dims();
     let (nx, ny) = (n[0], n[1]);
     let data = grid.data();
     let span = |m: usize, axis: usize| {
-        let lo = (m * cells).saturating_sub(1);
-        let hi = ((m + 1) * cells + 1).min(n[axis] - 1);
+        let lo = (m * cells).saturating_sub(pad);
+        let hi = ((m + 1) * cells + pad).min(n[axis] - 1);
         lo..=hi
     };
     // f32::min/max skip NaN, so NaN voxels do not widen (or poison) a range.

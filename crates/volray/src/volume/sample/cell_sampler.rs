@@ -58,6 +58,13 @@ impl<'id> CellPacket<'id> {
         &self.offset
     }
 
+    /// The base lattice indices (the lowest corner) of one lane's cell.
+    #[must_use]
+    #[inline(always)]
+    pub fn base_of(&self, lane: usize) -> [i32; 3] {
+        [self.base[0][lane], self.base[1][lane], self.base[2][lane]]
+    }
+
     /// The cell of one lane, for the per-sample gradient (the packet gradient's reference).
     #[cfg(test)]
     #[must_use]
