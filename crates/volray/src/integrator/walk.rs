@@ -66,6 +66,11 @@ pub(super) trait Sink {
     fn skipped(&mut self, _lo: f32, _hi: f32, _t: Interval) -> bool {
         false
     }
+
+    /// The walk jumps over cut-away space (a crop region or the clip sphere) to the next kept
+    /// piece: the next sample does not continue the last one.
+    #[inline]
+    fn cut(&mut self) {}
 }
 
 /// A sink's state over one run of packets.
@@ -127,6 +132,23 @@ impl Walk<'_> {
     /// Samples sit on a global grid `t = k * world_step`, so the pieces of one ray (split at
     /// surfaces, other volumes or skipped space) sample consistently and never twice.
     pub(super) fn run<T: Voxel, S: Sink>(&self, grid: &Grid<T>, sink: &mut S) -> bool {
+        if !self.volume.material.has_cuts() {
+            return self.run_piece(grid, sink);
+        }
+        let kept = self.volume.kept_pieces(self.ray, self.segment);
+        for (i, &segment) in kept.as_slice().iter().enumerate() {
+            if i > 0 {
+                sink.cut();
+            }
+            if (Walk { segment, ..*self }).run_piece(grid, sink) {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// [`Walk::run`] over one kept piece, `self.segment`.
+    fn run_piece<T: Voxel, S: Sink>(&self, grid: &Grid<T>, sink: &mut S) -> bool {
         let volume = self.volume;
         if !(self.accel.fast_sampling || self.accel.empty_space_skipping) {
             return self.samples(grid, self.segment.min, self.segment.max, sink);

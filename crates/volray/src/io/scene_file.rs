@@ -228,6 +228,8 @@ pub struct VolumeDesc {
     pub specular: Option<f32>,
     pub shininess: Option<f32>,
     pub clip: Option<Vec<[f32; 4]>>,
+    pub crop: Option<CropDesc>,
+    pub clip_sphere: Option<[f32; 4]>,
     pub absorption: Option<Vec3Desc>,
     pub shadows: Option<ShadowsDesc>,
     pub shadow_grid: Option<[usize; 3]>,
@@ -236,6 +238,15 @@ pub struct VolumeDesc {
     pub emission: Option<f32>,
     pub placement: Option<PlacementDesc>,
     pub transform: Option<TransformDesc>,
+}
+
+/// `crop = { min = [..], max = [..], regions = ".." }`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CropDesc {
+    pub min: Vec3Desc,
+    pub max: Vec3Desc,
+    pub regions: Option<String>,
 }
 
 /// `placement = "fit"` (the box keys) or `"file"` (where the file's header puts the lattice).

@@ -1,8 +1,8 @@
 //! A sampled volume: lattice data in a box, its transfer function and how it is marched.
 
 use super::{
-    CellOccupancy, Lattice, MACROCELL_CELLS, MacrocellGrid, RangeBricks, RescaledTransfer,
-    ShadowMethod, TransferFunction, TransferTable, VolumeMaterial, VoxelData,
+    CellOccupancy, KeptPieces, Lattice, MACROCELL_CELLS, MacrocellGrid, RangeBricks,
+    RescaledTransfer, ShadowMethod, TransferFunction, TransferTable, VolumeMaterial, VoxelData,
 };
 use crate::error::{Error, Result};
 use crate::math::{Aabb, Interval, Ray};
@@ -223,6 +223,18 @@ impl Volume {
         self.macrocells.update_active(&self.rescaled, &self.table);
         self.macrocells
             .update_majorants(&self.transfer, self.density_scale);
+    }
+
+    /// The parts of `segment` (from [`Volume::ray_interval`]) that the crop box and the clip
+    /// sphere keep: the whole segment when neither is set.
+    #[must_use]
+    pub fn kept_pieces(&self, ray: &Ray, segment: Interval) -> KeptPieces {
+        let m = &self.material;
+        if !m.has_cuts() {
+            return KeptPieces::whole(segment);
+        }
+        let local = self.lattice.local_ray(ray);
+        KeptPieces::cut(ray, &local, segment, m.crop(), m.clip_sphere())
     }
 
     /// The value ranges of the volume's bricks, built by the first caller (the data never

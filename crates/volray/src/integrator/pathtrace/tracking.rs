@@ -67,9 +67,10 @@ pub struct Collision {
     pub color: Rgb,
 }
 
-/// Calls `f(span, majorant)` for consecutive pieces of `segment`, front to back, until it
-/// returns false: one piece per macrocell with its local majorant, or the whole segment with
-/// the volume's global majorant.
+/// Calls `f(span, majorant)` for consecutive pieces of `segment` that the crop box and clip
+/// sphere keep, front to back, until it returns false: one piece per macrocell with its local
+/// majorant, or each kept piece with the volume's global majorant. Cut-away space holds no
+/// medium, so no collision is drawn there.
 fn for_each_span(
     volume: &Volume,
     ray: &Ray,
@@ -78,14 +79,18 @@ fn for_each_span(
     mut f: impl FnMut(Interval, f32) -> bool,
 ) {
     let m = &volume.macrocells;
-    match kind {
-        MajorantKind::Global => {
-            f(segment, m.global_majorant());
-        }
-        MajorantKind::Local => {
-            for span in MacrocellIter::new(m, &volume.lattice, ray, segment) {
-                if !f(span.t, m.majorant(span.index)) {
+    for &piece in volume.kept_pieces(ray, segment).as_slice() {
+        match kind {
+            MajorantKind::Global => {
+                if !f(piece, m.global_majorant()) {
                     return;
+                }
+            }
+            MajorantKind::Local => {
+                for span in MacrocellIter::new(m, &volume.lattice, ray, piece) {
+                    if !f(span.t, m.majorant(span.index)) {
+                        return;
+                    }
                 }
             }
         }

@@ -195,6 +195,12 @@ impl<'a> Sink for IsoSink<'a> {
         false
     }
 
+    /// No crossing is bracketed across cut-away space.
+    #[inline]
+    fn cut(&mut self) {
+        self.previous = None;
+    }
+
     #[inline]
     fn sample<T: Voxel>(&mut self, _: &Grid<T>, p: Vec3, _: Vec3, value: f32) -> bool {
         let t = (p - self.ray.origin).dot(self.ray.dir);

@@ -34,7 +34,9 @@ pub fn project(input: &MarchInput, acc: &mut Composite, stats: &mut RayStats) ->
     };
     let (color, attenuation) = volume.transfer.lookup(value);
     let mu = attenuation * volume.density_scale;
-    let alpha = 1.0 - (-mu * input.segment.length()).exp();
+    // The chord is what the crop box and the clip sphere keep of the segment.
+    let chord = volume.kept_pieces(input.ray, input.segment).length();
+    let alpha = 1.0 - (-mu * chord).exp();
     if alpha > 0.0 {
         acc.add(color, alpha);
     }

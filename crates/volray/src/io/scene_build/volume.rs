@@ -12,9 +12,9 @@ use crate::io::scene_file::*;
 use crate::io::volume_file::{RawLayout, ReadOptions, read_volume};
 use crate::math::{Aabb, Mat3, Vec3};
 use crate::volume::{
-    Albedo, ClipPlane, Lattice, PhongParams, ScatterParams, ShadowMethod, StepSize,
-    TransferFunction, Transform, Volume, VolumeMaterial, VolumeMode, VolumeShading, VoxelData,
-    VoxelType, hypertexture::Hypertexture, preset,
+    Albedo, ClipPlane, ClipSphere, Crop, CropRegions, Lattice, PhongParams, ScatterParams,
+    ShadowMethod, StepSize, TransferFunction, Transform, Volume, VolumeMaterial, VolumeMode,
+    VolumeShading, VoxelData, VoxelType, hypertexture::Hypertexture, preset,
 };
 
 /// The attenuation per world unit at the top of the default opacity ramp of a ParaView colour
@@ -216,7 +216,38 @@ impl Builder<'_> {
             .map(|(j, c)| self.clip_plane(&format!("volume[{i}].clip[{j}]"), *c))
             .collect::<Result<_>>()?;
         material.set_clip(clip);
+        if let Some(c) = &v.crop {
+            material.set_crop(Some(self.crop(&key("crop"), c)?));
+        }
+        if let Some(s) = v.clip_sphere {
+            let k = key("clip_sphere");
+            let center = self.vec3(&k, [s[0], s[1], s[2]])?;
+            let sphere = ClipSphere::new(center, s[3]).map_err(|_| {
+                self.err(
+                    &k,
+                    format!("expected [cx, cy, cz, r] with r > 0, got r = {}", s[3]),
+                )
+            })?;
+            material.set_clip_sphere(Some(sphere));
+        }
         Ok(material)
+    }
+
+    /// A crop box: its planes and region mode (`subvolume` unless named).
+    fn crop(&self, key: &str, c: &CropDesc) -> Result<Crop> {
+        let min = self.vec3(&format!("{key}.min"), c.min)?;
+        let max = self.vec3(&format!("{key}.max"), c.max)?;
+        let regions = match &c.regions {
+            None => CropRegions::default(),
+            Some(name) => CropRegions::parse(name).ok_or_else(|| {
+                let names: Vec<&str> = CropRegions::NAMES.iter().map(|(n, _)| *n).collect();
+                self.err(
+                    format!("{key}.regions"),
+                    format!("unknown regions `{name}` (use {})", names.join(", ")),
+                )
+            })?,
+        };
+        Crop::new(min, max, regions).map_err(|e| self.err(key, e.to_string()))
     }
 
     /// The voxels of a file and their lattice.

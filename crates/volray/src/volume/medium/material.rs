@@ -1,5 +1,6 @@
 //! What a volume's samples do with light: the shading model and its parameters, checked when set.
 
+use super::cut::{ClipSphere, Crop};
 use super::mode::VolumeMode;
 use super::shading::{Albedo, PhongParams, ScatterParams, ShadowMethod, VolumeShading};
 use crate::color::Rgb;
@@ -96,6 +97,8 @@ pub struct VolumeMaterial {
     phong: PhongParams,
     termination: f32,
     clip: Vec<ClipPlane>,
+    crop: Option<Crop>,
+    clip_sphere: Option<ClipSphere>,
     absorption: Rgb,
     /// `None`: a light grid of the volume's default resolution.
     shadows: Option<ShadowMethod>,
@@ -121,6 +124,8 @@ impl VolumeMaterial {
             phong: PhongParams::default(),
             termination: DEFAULT_TERMINATION,
             clip: Vec::new(),
+            crop: None,
+            clip_sphere: None,
             absorption: Rgb::ONE,
             shadows: None,
             scatter: ScatterParams::default(),
@@ -149,6 +154,26 @@ impl VolumeMaterial {
     #[must_use]
     pub fn clip(&self) -> &[ClipPlane] {
         &self.clip
+    }
+
+    /// The crop box, if any.
+    #[must_use]
+    pub fn crop(&self) -> Option<&Crop> {
+        self.crop.as_ref()
+    }
+
+    /// The clip sphere, if any.
+    #[must_use]
+    pub fn clip_sphere(&self) -> Option<&ClipSphere> {
+        self.clip_sphere.as_ref()
+    }
+
+    /// True when a crop box or a clip sphere cuts the volume (so a ray's kept part may be
+    /// several pieces).
+    #[must_use]
+    #[inline]
+    pub fn has_cuts(&self) -> bool {
+        self.crop.is_some() || self.clip_sphere.is_some()
     }
 
     /// Per-channel multiplier of the attenuation for light passing through (shadow rays and
@@ -246,6 +271,16 @@ impl VolumeMaterial {
     /// Sets the cut-away half-spaces (each valid by construction).
     pub fn set_clip(&mut self, clip: Vec<ClipPlane>) {
         self.clip = clip;
+    }
+
+    /// Sets (or removes) the crop box (valid by construction).
+    pub fn set_crop(&mut self, crop: Option<Crop>) {
+        self.crop = crop;
+    }
+
+    /// Sets (or removes) the clip sphere (valid by construction).
+    pub fn set_clip_sphere(&mut self, sphere: Option<ClipSphere>) {
+        self.clip_sphere = sphere;
     }
 
     /// Sets the per-channel attenuation multiplier of light passing through; errors unless
