@@ -81,7 +81,8 @@ pub struct RenderArgs {
     /// No progress bar and no report.
     #[arg(short, long)]
     pub quiet: bool,
-    /// Samples per pixel of a path-traced scene (overrides the scene's `[path] spp`).
+    /// Samples per pixel (overrides the scene's `[image] spp`, or a path-traced scene's
+    /// `[path] spp`).
     #[arg(long)]
     pub spp: Option<u32>,
     /// Path-traced scenes: write the image after every pass (1, 2, 4, ... samples per pixel)

@@ -108,11 +108,11 @@ pub fn render_loaded(
         args.width.unwrap_or(scene.width()),
         args.height.unwrap_or(scene.height()),
     )?;
-    // (Ray-cast scenes take one sample per pixel; --spp applies to path tracing.)
-    if let Some(spp) = args.spp
-        && let Some(path) = loaded.scene.path_settings_mut()
-    {
-        path.spp = spp;
+    if let Some(spp) = args.spp {
+        match loaded.scene.path_settings_mut() {
+            Some(path) => path.spp = spp,
+            None => loaded.scene.set_spp(spp)?,
+        }
     }
     volray::io::memory::check_image_size(loaded.scene.width(), loaded.scene.height())?;
     if let Some(warning) = long_render(&loaded.scene) {

@@ -83,6 +83,8 @@ pub struct Scene {
     pub(crate) integrator: Integrator,
     /// The film's channels besides colour.
     pub(crate) channels: Channels,
+    /// Camera samples per pixel of a ray-cast render (path tracing takes its own).
+    pub(crate) spp: u32,
     /// The hierarchy over the objects' parts, built from `objects` when the scene is built.
     pub(crate) surfaces: SurfaceIndex,
 }
@@ -271,6 +273,12 @@ impl SceneBuilder {
         self
     }
 
+    /// Camera samples per pixel of a ray-cast render (1 unless told; see [`Scene::spp`]).
+    pub fn spp(mut self, spp: u32) -> Self {
+        self.scene.spp = spp;
+        self
+    }
+
     /// How the scene is rendered (ray casting unless told).
     pub fn integrator(mut self, integrator: Integrator) -> Self {
         self.scene.integrator = integrator;
@@ -388,6 +396,7 @@ impl Scene {
                 environment: Environment::Constant(Rgb::ZERO),
                 integrator: Integrator::RayCast,
                 channels: Channels::default(),
+                spp: 1,
                 surfaces: SurfaceIndex::default(),
             },
             environment_set: false,
@@ -400,6 +409,7 @@ impl Scene {
     /// volumes under the path tracer, the others under ray casting) and at most
     /// [`MAX_MIRROR_DEPTH`] mirror bounces. Errors name the offending items.
     pub fn validate(&self) -> Result<()> {
+        check_spp(self.spp)?;
         if self.width == 0 || self.height == 0 {
             return Err(Error::Invalid(format!(
                 "image size {}x{} has no pixels",
@@ -575,6 +585,24 @@ impl Scene {
         self.channels = channels;
     }
 
+    /// Camera samples per pixel of a ray-cast render. One sample is the ray through the pixel
+    /// centre; `n > 1` are `n` rays through stratified points of the pixel (a Hammersley set,
+    /// rotated per pixel), averaged: anti-aliasing, and with jittered volumes
+    /// ([`VolumeMaterial::jitter`](crate::volume::VolumeMaterial::jitter)) the average over `n`
+    /// offsets of the sample grid. Path tracing takes its own count ([`PathSettings::spp`]).
+    #[must_use]
+    pub fn spp(&self) -> u32 {
+        self.spp
+    }
+
+    /// Sets the camera samples per pixel of a ray-cast render; errors (leaving the scene
+    /// unchanged) unless it is in `1 ..= MAX_SPP`.
+    pub fn set_spp(&mut self, spp: u32) -> Result<()> {
+        check_spp(spp)?;
+        self.spp = spp;
+        Ok(())
+    }
+
     /// Sets the image size; errors (leaving the scene unchanged) when it has no pixels.
     pub fn set_size(&mut self, width: u32, height: u32) -> Result<()> {
         if width == 0 || height == 0 {
@@ -737,5 +765,19 @@ impl Scene {
             let shape = &self.objects[o as usize].shape;
             shape.intersect_part(part as usize, ray, range).is_some()
         })
+    }
+}
+
+/// The most camera samples per pixel of a ray-cast render.
+pub const MAX_SPP: u32 = 65_536;
+
+/// Errors unless `spp` is in `1 ..= MAX_SPP`.
+fn check_spp(spp: u32) -> Result<()> {
+    if (1..=MAX_SPP).contains(&spp) {
+        Ok(())
+    } else {
+        Err(Error::Invalid(format!(
+            "samples per pixel must be 1 to {MAX_SPP}, got {spp}"
+        )))
     }
 }

@@ -36,7 +36,7 @@ pub fn first_depth(
     let mut transmittance = 1.0f32;
     for (_, volume, segment) in scene.volumes_along(*ray, Interval::new(range.min, t_end)) {
         if volume.material.mode() == VolumeMode::Isosurface {
-            if let Some((hit, _)) = find_isosurface(volume, ray, segment, accel, stats) {
+            if let Some((hit, _)) = find_isosurface(volume, ray, segment, accel, 0.0, stats) {
                 return hit.t;
             }
             continue;
@@ -68,6 +68,8 @@ fn volume_depth<T: Voxel>(
         segment,
         accel,
         avx: Avx2::detect(),
+        // The depth is taken along the pixel centre's ray, on the unjittered grid.
+        offset: 0.0,
     };
     let mut sink = DepthSink {
         volume,

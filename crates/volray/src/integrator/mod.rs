@@ -28,7 +28,7 @@ pub(crate) use raycast::march::{Composite, MarchInput};
 #[cfg(target_arch = "x86_64")]
 pub(crate) use raycast::sample_shading::shade_packet_avx2;
 pub(crate) use raycast::sample_shading::{shade_packet, shade_sample_lit};
-pub(crate) use raycast::trace::trace_layer;
+pub(crate) use raycast::trace::{Layer, trace_layer};
 
 use crate::scene::Scene;
 use crate::simd::Avx2;
@@ -45,6 +45,9 @@ pub(crate) struct TraceContext<'a> {
     pub light_grids: &'a LightGridCache,
     /// The AVX2 kernels, when the CPU has them (detected once per render).
     pub(crate) avx: Option<Avx2>,
+    /// The camera sample's jitter in `[0, 1)`: the fraction of a step by which jittered
+    /// volumes offset their sample grid along this ray (and its mirror rays).
+    pub(crate) jitter: f32,
 }
 
 impl<'a> TraceContext<'a> {
@@ -57,6 +60,7 @@ impl<'a> TraceContext<'a> {
             accel,
             light_grids,
             avx: Avx2::detect(),
+            jitter: 0.0,
         }
     }
 }

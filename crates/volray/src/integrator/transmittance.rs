@@ -58,7 +58,7 @@ pub fn volume_transmittance(
 ) -> Rgb {
     // An isosurface is an opaque surface: it blocks the light where the segment crosses it.
     if volume.material.mode() == VolumeMode::Isosurface {
-        let crossed = find_isosurface(volume, ray, segment, accel, stats).is_some();
+        let crossed = find_isosurface(volume, ray, segment, accel, 0.0, stats).is_some();
         return if crossed { Rgb::ZERO } else { Rgb::ONE };
     }
     // The march may stop once every channel is below `1 - termination`: P^a_min is the largest.
@@ -99,6 +99,8 @@ fn grey_transmittance<T: Voxel>(
         segment,
         accel,
         avx: Avx2::detect(),
+        // Shadow rays keep the fixed grid: their light is smooth enough not to ring.
+        offset: 0.0,
     };
     let mut sink = TransmittanceSink {
         volume,
@@ -221,6 +223,7 @@ mod tests {
                     segment,
                     accel,
                     avx,
+                    offset: 0.0,
                 };
                 let mut sink = TransmittanceSink {
                     volume,

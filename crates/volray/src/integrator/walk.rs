@@ -123,6 +123,9 @@ pub(super) struct Walk<'a> {
     pub accel: Accel,
     /// The AVX2 kernels, when the CPU has them.
     pub avx: Option<Avx2>,
+    /// Where the sample grid sits, as a fraction of a step in `[0, 1)`: samples at
+    /// `t = (k + offset) * world_step`. 0 but for a jittered volume ([`sample_offset`]).
+    pub offset: f32,
 }
 
 impl Walk<'_> {
@@ -246,9 +249,9 @@ impl Walk<'_> {
     fn samples<T: Voxel, S: Sink>(&self, grid: &Grid<T>, t0: f32, t1: f32, sink: &mut S) -> bool {
         let step = self.volume.world_step;
         let lattice = &self.volume.lattice;
-        let mut k = first_sample(t0, step);
+        let mut k = first_sample(t0, step, self.offset);
         loop {
-            let t = k as f32 * step;
+            let t = sample_t(k, self.offset, step);
             if t >= t1 {
                 return false;
             }
@@ -314,7 +317,8 @@ impl Walk<'_> {
         let lattice = &volume.lattice;
         let l_origin = lattice.lattice_from_world(self.ray.origin);
         let dl = lattice.lattice_step(self.ray.dir * step);
-        let mut k = first_sample(t0, step);
+        let offset = self.offset;
+        let mut k = first_sample(t0, step, offset);
         // Cell occupancy is tested when skipping is on and the bits cover this grid (they are
         // built for it, so they do; the check is what makes the unchecked test below sound).
         let skip_cells =
@@ -332,7 +336,7 @@ impl Walk<'_> {
             // (`skip_cells`); the offsets fit an i32 (`run` takes packets only then).
             let (count, visible) = unsafe {
                 locate(
-                    isa, sampler, occupancy, l_origin, dl, k, step, t1, &mut cells,
+                    isa, sampler, occupancy, l_origin, dl, k, offset, step, t1, &mut cells,
                 )
             };
             if count == 0 {
@@ -345,7 +349,8 @@ impl Walk<'_> {
                 let (lo, hi) = bricks.range_between(cells.base_of(0), cells.base_of(count - 1));
                 if !run.may_change(lo, hi) {
                     wanted = false;
-                    let t = Interval::new(k as f32 * step, (k + count as i64 - 1) as f32 * step);
+                    let last = k + count as i64 - 1;
+                    let t = Interval::new(sample_t(k, offset, step), sample_t(last, offset, step));
                     if run.skipped(lo, hi, t) {
                         break true;
                     }
@@ -369,8 +374,26 @@ impl Walk<'_> {
 
 /// Index of the first grid sample at or after `t`.
 #[inline]
-pub(super) fn first_sample(t: f32, step: f32) -> i64 {
-    (t / step).ceil() as i64
+pub(super) fn first_sample(t: f32, step: f32, offset: f32) -> i64 {
+    (t / step - offset).ceil() as i64
+}
+
+/// The ray distance of grid sample `k`: `(k + offset) * step` (with offset 0 exactly
+/// `k * step`).
+#[inline(always)]
+pub(super) fn sample_t(k: i64, offset: f32, step: f32) -> f32 {
+    (k as f32 + offset) * step
+}
+
+/// The sample-grid offset of a walk through `volume` for a camera sample whose jitter is
+/// `jitter` (in `[0, 1)`): the jitter for a volume that asks for it, else 0.
+#[inline]
+pub(crate) fn sample_offset(volume: &Volume, jitter: f32) -> f32 {
+    if volume.material.jitter() {
+        jitter
+    } else {
+        0.0
+    }
 }
 
 /// One packet's lanes before `t_end` (their count) and cells, and whether any of those cells
@@ -389,11 +412,12 @@ unsafe fn locate<'id, T: Voxel, I: Isa>(
     l_origin: Vec3,
     dl: Vec3,
     k: i64,
+    offset: f32,
     step: f32,
     t_end: f32,
     cells: &mut CellPacket<'id>,
 ) -> (usize, bool) {
-    let (count, l) = packet_positions(isa, l_origin, dl, k, step, t_end);
+    let (count, l) = packet_positions(isa, l_origin, dl, k, offset, step, t_end);
     if count == 0 {
         return (0, false);
     }
@@ -407,16 +431,18 @@ unsafe fn locate<'id, T: Voxel, I: Isa>(
     (count, visible)
 }
 
-/// The lattice positions `l_origin + (k + i) * dl` of a packet's lanes and how many of them
-/// lie before `t_end` (`t = (k + i) * step` grows with `i`, so those are a prefix): the lane
-/// indices as one broadcast and add, the count as a compare and the population count of its
-/// sign bits, written once over [`F32x8`].
+/// The lattice positions `l_origin + (k + i + offset) * dl` of a packet's lanes and how many
+/// of them lie before `t_end` (`t = (k + i + offset) * step` grows with `i`, so those are a
+/// prefix): the lane indices as one broadcast and add, the count as a compare and the
+/// population count of its sign bits, written once over [`F32x8`]. Adding an offset of 0
+/// changes no bit.
 #[inline(always)]
 fn packet_positions<I: Isa>(
     isa: I,
     l_origin: Vec3,
     dl: Vec3,
     k: i64,
+    offset: f32,
     step: f32,
     t_end: f32,
 ) -> (usize, [F32x8<I>; 3]) {
@@ -425,7 +451,7 @@ fn packet_positions<I: Isa>(
         isa.lanes(k as f32) + F32x8::load(isa, &OFFSETS)
     } else {
         F32x8::load(isa, &lane_indices(k))
-    };
+    } + isa.lanes(offset);
     let before = (kf * isa.lanes(step)).lt(isa.lanes(t_end));
     let count = before.sign_bits().count_ones() as usize;
     let l = [
@@ -472,8 +498,8 @@ mod tests {
             let step = 0.37;
             let t0 = k as f32 * step;
             for t_end in [t0 - 1.0, t0 + 0.1, t0 + 1.2, t0 + 2.9, t0 + 100.0] {
-                let (n, p) = packet_positions(Portable, origin, dl, k, step, t_end);
-                let (m, x) = packet_positions(token, origin, dl, k, step, t_end);
+                let (n, p) = packet_positions(Portable, origin, dl, k, 0.0, step, t_end);
+                let (m, x) = packet_positions(token, origin, dl, k, 0.0, step, t_end);
                 let p = p.map(|r| r.to_array());
                 assert_eq!((n, p), (m, x.map(|r| r.to_array())), "k {k}, t_end {t_end}");
                 // The positions are the lanes' `origin + (k + i) * dl`, and the count those

@@ -81,6 +81,7 @@ pub struct ImageDesc {
     pub srgb: Option<bool>,
     pub alpha: Option<bool>,
     pub depth: Option<bool>,
+    pub spp: Option<i64>,
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
@@ -229,6 +230,7 @@ pub struct VolumeDesc {
     pub shininess: Option<f32>,
     pub clip: Option<Vec<[f32; 4]>>,
     pub crop: Option<CropDesc>,
+    pub jitter: Option<bool>,
     pub clip_sphere: Option<[f32; 4]>,
     pub absorption: Option<Vec3Desc>,
     pub shadows: Option<ShadowsDesc>,

@@ -14,9 +14,10 @@ use crate::color::Rgb;
 use crate::error::{Error, Result};
 use crate::image::{BandMut, Image};
 use crate::integrator::{
-    Accel, LightGrid, LightGridCache, RayStats, TraceContext, fill_slice, first_depth, trace_layer,
+    Accel, Layer, LightGrid, LightGridCache, RayStats, TraceContext, fill_slice, first_depth,
+    trace_layer,
 };
-use crate::math::{Aabb, Interval};
+use crate::math::{Aabb, Interval, Rng};
 use crate::scene::Scene;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -243,8 +244,8 @@ pub fn render_into(
 }
 
 /// Renders the rows `y0..` of one band into `band` (row-major, full width), tile by tile
-/// from left to right. One ray through each pixel centre; its depth, when the film keeps it,
-/// along the same ray.
+/// from left to right. The scene's samples per pixel for each pixel ([`pixel_layer`]); its
+/// depth, when the film keeps it, along the ray through the pixel centre.
 fn render_band(ctx: &TraceContext, camera: &Camera, y0: u32, band: BandMut) -> RayStats {
     let scene = ctx.scene;
     let mut stats = RayStats::default();
@@ -293,21 +294,84 @@ fn render_band(ctx: &TraceContext, camera: &Camera, y0: u32, band: BandMut) -> R
         for dy in 0..rows {
             let y = y0 + dy;
             for x in x0..x1 {
-                // The ray through the pixel centre, formed as the culling test forms its rays.
-                let ray = tile.ray(camera, x as f32 + 0.5, y as f32 + 0.5);
                 let i = (dy * width + x) as usize;
-                let layer = trace_layer(ctx, &ray, Interval::POSITIVE, 0, &mut stats);
+                let layer = pixel_layer(ctx, camera, &tile, x, y, &mut stats);
                 match alpha.as_deref_mut() {
                     Some(alpha) => (pixels[i], alpha[i]) = (layer.color, layer.alpha),
                     None => pixels[i] = layer.over(scene.background),
                 }
                 if let Some(depth) = depth.as_deref_mut() {
+                    // The depth is along the pixel centre's ray, formed as the culling test
+                    // forms its rays.
+                    let ray = tile.ray(camera, x as f32 + 0.5, y as f32 + 0.5);
                     depth[i] = first_depth(scene, &ray, Interval::POSITIVE, ctx.accel, &mut stats);
                 }
             }
         }
     }
     stats
+}
+
+/// What pixel `(x, y)` sees: with one sample per pixel the layer along the ray through its
+/// centre (the volumes' jitter drawn per pixel); with `n`, the mean layer of `n` rays through
+/// the points of a Hammersley set (`i / n`, the base-2 radical inverse of `i`) rotated by a
+/// per-pixel random shift, each with its jitter from the base-3 radical inverse, also shifted:
+/// stratified in the pixel and in the offsets of the sample grid. The random shifts come from
+/// the pixel's index alone, so the image does not depend on the thread count.
+fn pixel_layer(
+    ctx: &TraceContext,
+    camera: &Camera,
+    tile: &Tile,
+    x: u32,
+    y: u32,
+    stats: &mut RayStats,
+) -> Layer {
+    let scene = ctx.scene;
+    let pixel = u64::from(y) * u64::from(scene.width) + u64::from(x);
+    let mut rng = Rng::for_sample(RAYCAST_SEED, pixel, 0);
+    let n = scene.spp;
+    if n == 1 {
+        let ctx = TraceContext {
+            jitter: rng.uniform(),
+            ..*ctx
+        };
+        let ray = tile.ray(camera, x as f32 + 0.5, y as f32 + 0.5);
+        return trace_layer(&ctx, &ray, Interval::POSITIVE, 0, stats);
+    }
+    let shift = [rng.uniform(), rng.uniform(), rng.uniform()];
+    let (mut color, mut alpha) = (Rgb::ZERO, 0.0f32);
+    for s in 0..n {
+        let point = [
+            s as f32 / n as f32,
+            radical_inverse(2, s),
+            radical_inverse(3, s),
+        ];
+        let [dx, dy, jitter] = [0, 1, 2].map(|a| (point[a] + shift[a]).fract());
+        let ctx = TraceContext { jitter, ..*ctx };
+        let ray = tile.ray(camera, x as f32 + dx, y as f32 + dy);
+        let layer = trace_layer(&ctx, &ray, Interval::POSITIVE, 0, stats);
+        color += layer.color;
+        alpha += layer.alpha;
+    }
+    let scale = 1.0 / n as f32;
+    Layer {
+        color: color * scale,
+        alpha: alpha * scale,
+    }
+}
+
+/// The seed of the ray caster's per-pixel random shifts.
+const RAYCAST_SEED: u64 = 0x5eed_ca57;
+
+/// The radical inverse of `i` in `base`: its digits mirrored about the radix point, in `[0, 1)`.
+fn radical_inverse(base: u32, mut i: u32) -> f32 {
+    let (mut inverse, mut scale) = (0.0f64, 1.0f64 / f64::from(base));
+    while i > 0 {
+        inverse += f64::from(i % base) * scale;
+        i /= base;
+        scale /= f64::from(base);
+    }
+    (inverse as f32).min(1.0 - f32::EPSILON / 2.0)
 }
 
 /// Builds the light grids `cache` lacks (or holds for other inputs), one z-slice per task.

@@ -9,7 +9,7 @@ use super::packet_composite::{LaneSums, composite_packet, mask_visible};
 use super::ray_lights::RayLights;
 #[cfg(target_arch = "x86_64")]
 use crate::integrator::shade_packet_avx2;
-use crate::integrator::walk::{PacketRun, Sink, Skip, Walk};
+use crate::integrator::walk::{PacketRun, Sink, Skip, Walk, sample_offset, sample_t};
 use crate::integrator::{RayStats, shade_packet};
 use crate::light::Light;
 use crate::math::{Ray, Vec3};
@@ -35,6 +35,7 @@ pub fn march(input: &MarchInput, acc: &mut Composite, stats: &mut RayStats) -> b
         segment: input.segment,
         accel: input.ctx.accel,
         avx: input.ctx.avx,
+        offset: sample_offset(input.volume, input.ctx.jitter),
     };
     composite_walk(&walk, input, acc, stats)
 }
@@ -199,8 +200,9 @@ impl<const LIT: bool> PacketRun for CompositeRun<'_, LIT> {
             let mut p = [[0.0f32; LANES]; 3];
             if self.needs_positions {
                 let step = volume.world_step;
+                let offset = sample_offset(volume, input.ctx.jitter);
                 for i in 0..LANES {
-                    let t = (k + i as i64) as f32 * step;
+                    let t = sample_t(k + i as i64, offset, step);
                     for axis in 0..3 {
                         p[axis][i] = ray.origin[axis] + t * ray.dir[axis];
                     }
@@ -292,6 +294,7 @@ mod tests {
                 segment: input.segment,
                 accel: Accel::ALL,
                 avx,
+                offset: 0.0,
             };
             composite_walk(&walk, input, acc, stats);
         }

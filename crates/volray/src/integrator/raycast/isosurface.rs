@@ -10,7 +10,7 @@
 //! macrocell's side then stands for the samples it did not take).
 
 use crate::geometry::Hit;
-use crate::integrator::walk::{PacketRun, Sink, Skip, Walk};
+use crate::integrator::walk::{PacketRun, Sink, Skip, Walk, sample_offset, sample_t};
 use crate::integrator::{Accel, RayStats};
 use crate::math::{Interval, Ray, Vec3};
 use crate::simd::{Avx2, Isa};
@@ -33,6 +33,7 @@ pub fn find_isosurface(
     ray: &Ray,
     segment: Interval,
     accel: Accel,
+    jitter: f32,
     stats: &mut RayStats,
 ) -> Option<(Hit, usize)> {
     let isos = volume.material.isosurfaces();
@@ -45,11 +46,13 @@ pub fn find_isosurface(
         segment,
         accel,
         avx: Avx2::detect(),
+        offset: sample_offset(volume, jitter),
     };
     with_grid!(&volume.data, grid => {
         let mut sink = IsoSink {
             isos,
             step: volume.world_step,
+            offset: walk.offset,
             ray,
             previous: None,
             bracket: None,
@@ -139,6 +142,8 @@ fn crossed(isos: &[IsoSurface], a: f32, b: f32) -> Option<usize> {
 struct IsoSink<'a> {
     isos: &'a [IsoSurface],
     step: f32,
+    /// The walk's sample-grid offset.
+    offset: f32,
     ray: &'a Ray,
     previous: Option<(f32, f32)>,
     bracket: Option<(f32, f32, usize)>,
@@ -225,7 +230,7 @@ impl PacketRun for &mut IsoSink<'_> {
         count: usize,
     ) -> bool {
         for (i, &v) in values[..count].iter().enumerate() {
-            let t = (k + i as i64) as f32 * self.step;
+            let t = sample_t(k + i as i64, self.offset, self.step);
             if self.take(t, v) {
                 return true;
             }

@@ -6,7 +6,7 @@
 
 use super::march::{Composite, MarchInput};
 use crate::integrator::RayStats;
-use crate::integrator::walk::{PacketRun, Sink, Skip, Walk};
+use crate::integrator::walk::{PacketRun, Sink, Skip, Walk, sample_offset};
 use crate::math::Vec3;
 use crate::simd::Isa;
 use crate::volume::{CellPacket, CellSampler, Grid, LANES, VolumeMode, Voxel};
@@ -22,6 +22,7 @@ pub fn project(input: &MarchInput, acc: &mut Composite, stats: &mut RayStats) ->
         segment: input.segment,
         accel: input.ctx.accel,
         avx: input.ctx.avx,
+        offset: sample_offset(volume, input.ctx.jitter),
     };
     let Some(projection) = Projection::of(volume.material.mode()) else {
         return false;

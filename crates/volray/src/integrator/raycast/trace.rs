@@ -123,7 +123,7 @@ fn composite_volumes<'s>(
     let scene = ctx.scene;
     for (volume_index, volume, segment) in scene.volumes_along(*ray, range) {
         if volume.material.mode() == VolumeMode::Isosurface {
-            let found = find_isosurface(volume, ray, segment, ctx.accel, stats);
+            let found = find_isosurface(volume, ray, segment, ctx.accel, ctx.jitter, stats);
             if let Some((hit, iso)) = found {
                 let material = volume.material.isosurfaces()[iso].material;
                 return VolumeEnd::Surface(hit, &scene.materials[material]);

@@ -13,7 +13,9 @@ use crate::image::Channels;
 use crate::light::Light;
 use crate::material::{Material, SurfaceModel};
 use crate::math::{Aabb, Vec3};
-use crate::scene::{DEFAULT_AMBIENT, DEFAULT_MAX_DEPTH, Integrator, Object, Scene, SurfaceIndex};
+use crate::scene::{
+    DEFAULT_AMBIENT, DEFAULT_MAX_DEPTH, Integrator, MAX_SPP, Object, Scene, SurfaceIndex,
+};
 use crate::volume::VolumeShading;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -227,17 +229,31 @@ impl Builder<'_> {
                 alpha: image.alpha.unwrap_or(false),
                 depth: image.depth.unwrap_or(false),
             },
+            spp: 1,
             surfaces: SurfaceIndex::default(),
         };
         // A scene file's integrator follows its volumes: scattering volumes are path traced.
-        let path = self.path_settings(file.path.as_ref())?;
+        let mut path = self.path_settings(file.path.as_ref())?;
+        let image_spp = self.image_spp(image.spp)?;
         let mut scene = scene;
         if scene
             .volumes
             .iter()
             .any(|v| v.material().shading() == VolumeShading::Scatter)
         {
+            // `[image] spp` counts the path tracer's samples too, said once.
+            if let Some(spp) = image_spp {
+                if file.path.as_ref().is_some_and(|p| p.spp.is_some()) {
+                    return Err(self.err(
+                        "image.spp",
+                        "a path-traced scene takes its samples per pixel once:                          `[image] spp` or `[path] spp`, not both",
+                    ));
+                }
+                path.spp = spp;
+            }
             scene.integrator = Integrator::PathTrace(path);
+        } else {
+            scene.spp = image_spp.unwrap_or(1);
         }
         scene
             .validate()
@@ -250,6 +266,18 @@ impl Builder<'_> {
             data_files,
             warnings,
         })
+    }
+
+    /// `[image] spp`, checked: 1 to [`MAX_SPP`].
+    fn image_spp(&self, spp: Option<i64>) -> Result<Option<u32>> {
+        match spp {
+            None => Ok(None),
+            Some(n) if (1..=i64::from(MAX_SPP)).contains(&n) => Ok(Some(n as u32)),
+            Some(n) => Err(self.err(
+                "image.spp",
+                format!("samples per pixel must be 1 to {MAX_SPP}, got {n}"),
+            )),
+        }
     }
 
     fn vec3(&self, key: &str, v: Vec3Desc) -> Result<Vec3> {

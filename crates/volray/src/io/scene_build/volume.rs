@@ -216,6 +216,7 @@ impl Builder<'_> {
             .map(|(j, c)| self.clip_plane(&format!("volume[{i}].clip[{j}]"), *c))
             .collect::<Result<_>>()?;
         material.set_clip(clip);
+        material.set_jitter(v.jitter.unwrap_or(false));
         if let Some(c) = &v.crop {
             material.set_crop(Some(self.crop(&key("crop"), c)?));
         }

@@ -99,6 +99,7 @@ pub struct VolumeMaterial {
     clip: Vec<ClipPlane>,
     crop: Option<Crop>,
     clip_sphere: Option<ClipSphere>,
+    jitter: bool,
     absorption: Rgb,
     /// `None`: a light grid of the volume's default resolution.
     shadows: Option<ShadowMethod>,
@@ -126,6 +127,7 @@ impl VolumeMaterial {
             clip: Vec::new(),
             crop: None,
             clip_sphere: None,
+            jitter: false,
             absorption: Rgb::ONE,
             shadows: None,
             scatter: ScatterParams::default(),
@@ -154,6 +156,14 @@ impl VolumeMaterial {
     #[must_use]
     pub fn clip(&self) -> &[ClipPlane] {
         &self.clip
+    }
+
+    /// True when each camera sample offsets the volume's sample grid by its own fraction of a
+    /// step (against the rings of a fixed grid; see the render's `spp`).
+    #[must_use]
+    #[inline]
+    pub fn jitter(&self) -> bool {
+        self.jitter
     }
 
     /// The crop box, if any.
@@ -271,6 +281,11 @@ impl VolumeMaterial {
     /// Sets the cut-away half-spaces (each valid by construction).
     pub fn set_clip(&mut self, clip: Vec<ClipPlane>) {
         self.clip = clip;
+    }
+
+    /// Turns the jittered sample grid on or off.
+    pub fn set_jitter(&mut self, jitter: bool) {
+        self.jitter = jitter;
     }
 
     /// Sets (or removes) the crop box (valid by construction).
