@@ -43,6 +43,7 @@ fn iso_volume(bounds: Aabb, n: usize, iso: f32, f: impl Fn(Vec3) -> f32) -> Volu
         .set_isosurfaces(vec![IsoSurface {
             value: iso,
             material: 0,
+            opacity: 1.0,
         }])
         .unwrap();
     Volume::new(
@@ -205,7 +206,8 @@ fn bad_isosurface_keys_name_their_key() {
         loaded.scene.volumes()[0].material().isosurfaces(),
         [IsoSurface {
             value: 0.0,
-            material: 1
+            material: 1,
+            opacity: 1.0,
         }]
     );
     for (volume, expect) in [
@@ -229,6 +231,18 @@ fn bad_isosurface_keys_name_their_key() {
         (
             "mode = \"isosurface\"\niso = [0.0, 0.1]\niso_material = [\"bone\"]",
             "volume[0].iso_material: 1 materials for 2",
+        ),
+        (
+            "mode = \"isosurface\"\niso = [0.0, 0.1]\niso_opacity = [0.5]",
+            "volume[0].iso_opacity: 1 opacities for 2",
+        ),
+        (
+            "mode = \"isosurface\"\niso = [0.0]\niso_opacity = [1.5]",
+            "volume[0].iso_opacity[0]: must be in (0, 1]",
+        ),
+        (
+            "iso_opacity = [0.5]",
+            "volume[0].iso_opacity: does not apply",
         ),
     ] {
         let err = volray::io::scene_from_text(path, &scene(volume))
@@ -265,4 +279,80 @@ fn skipping_macrocells_without_an_iso_value_changes_nothing_but_the_sample_count
             slow.rays.volume_samples
         );
     }
+}
+
+/// Two nested spheres of the distance field `|p|`: a translucent shell at 0.6 (opacity 0.4,
+/// material 1) around an opaque core at 0.3 (material 2), unlit but for the ambient light, so
+/// each surface shows its diffuse colour flat.
+fn nested_spheres(camera: Camera, size: u32) -> Scene {
+    let mut volume = iso_volume(Aabb::new(Vec3::splat(-1.0), Vec3::ONE), 65, 0.6, |p| {
+        p.length()
+    });
+    let surfaces = [(0.6, 1, 0.4), (0.3, 2, 1.0)].map(|(value, material, opacity)| IsoSurface {
+        value,
+        material,
+        opacity,
+    });
+    volume
+        .material_mut()
+        .set_isosurfaces(surfaces.to_vec())
+        .unwrap();
+    Scene::builder(camera, size, size)
+        .ambient(Rgb::ONE)
+        .material(Material::lambert(Rgb::new(0.5, 0.5, 0.5)))
+        .material(Material::lambert(Rgb::new(1.0, 0.0, 0.0)))
+        .material(Material::lambert(Rgb::new(0.0, 0.0, 1.0)))
+        .volume(volume)
+        .build()
+        .unwrap()
+}
+
+#[test]
+fn translucent_isosurfaces_composite_front_to_back_and_pass_light() {
+    let camera =
+        Camera::orthographic(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 2.0, 2.0).unwrap();
+    let scene = nested_spheres(camera, 33);
+    let image = render_with(&scene, 2, Accel::ALL);
+    let at = |x: usize, y: usize| image.pixels()[y * 33 + x];
+    // Through the centre: the shell's front (0.4 red), then the opaque blue core behind it.
+    let centre = at(16, 16);
+    assert!(
+        (centre - Vec3::new(0.4, 0.0, 0.6)).abs().max_element() < 1e-3,
+        "{centre}"
+    );
+    // Through the shell only (0.45 from the axis): its front and its back, over black.
+    let shell = at(16 + 7, 16);
+    assert!(
+        (shell - Vec3::new(0.64, 0.0, 0.0)).abs().max_element() < 1e-3,
+        "{shell}"
+    );
+    // Outside the shell: the background.
+    assert_eq!(at(1, 1), Vec3::ZERO);
+    let reference = render_with(&scene, 1, Accel::REFERENCE);
+    let worst = image
+        .pixels()
+        .iter()
+        .zip(reference.pixels())
+        .map(|(a, b)| (*a - *b).abs().max_element())
+        .fold(0.0, f32::max);
+    assert!(worst <= 1.0 / 255.0, "fast and reference differ by {worst}");
+    assert_eq!(
+        render_with(&scene, 1, Accel::ALL),
+        image,
+        "thread counts differ"
+    );
+    // Light through the shell alone keeps (1 - 0.4)^2; through the core, none.
+    let mut stats = volray::integrator::RayStats::default();
+    let range = volray::math::Interval::new(0.0, 10.0);
+    let up = |x: f32| volray::math::Ray::new(Vec3::new(x, 0.0, -3.0), Vec3::Z);
+    let through = |x: f32, stats: &mut _| {
+        volray::integrator::transmittance(&scene, &up(x), range, Accel::ALL, stats)
+    };
+    let t_shell = through(0.45, &mut stats);
+    assert!(
+        (t_shell - Rgb::splat(0.36)).abs().max_element() < 1e-5,
+        "{t_shell}"
+    );
+    assert_eq!(through(0.0, &mut stats), Rgb::ZERO);
+    assert_eq!(through(0.9, &mut stats), Rgb::ONE);
 }

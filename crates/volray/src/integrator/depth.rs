@@ -6,7 +6,7 @@
 //! grid and with the same skipping as the picture's rays, so the depth is where the picture's
 //! rays pass the threshold, and the colour loop pays nothing for it when no depth is asked.
 
-use super::raycast::isosurface::find_isosurface;
+use super::raycast::isosurface::for_each_crossing;
 use super::walk::{PacketRun, Sink, Skip, Walk};
 use super::{Accel, RayStats};
 use crate::math::{Interval, Ray, Vec3};
@@ -36,8 +36,17 @@ pub fn first_depth(
     let mut transmittance = 1.0f32;
     for (_, volume, segment) in scene.volumes_along(*ray, Interval::new(range.min, t_end)) {
         if volume.material.mode() == VolumeMode::Isosurface {
-            if let Some((hit, _)) = find_isosurface(volume, ray, segment, accel, 0.0, stats) {
-                return hit.t;
+            // Each surface crossed keeps `1 - opacity` of the transmittance.
+            let mut found = None;
+            for_each_crossing(volume, ray, segment, accel, 0.0, stats, |hit, iso, _| {
+                transmittance *= 1.0 - iso.opacity;
+                if transmittance <= 1.0 - DEPTH_OPACITY {
+                    found = Some(hit.t);
+                }
+                found.is_none()
+            });
+            if let Some(t) = found {
+                return t;
             }
             continue;
         }

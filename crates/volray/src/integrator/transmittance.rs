@@ -4,7 +4,7 @@
 //! iterator to skip empty space, and the same early out: a ray stops once less than
 //! `1 - termination` of the light is left, and then counts as fully blocked.
 
-use super::raycast::isosurface::find_isosurface;
+use super::raycast::isosurface::for_each_crossing;
 use super::walk::{PacketRun, Sink, Skip, Walk};
 use super::{Accel, RayStats};
 use crate::color::Rgb;
@@ -56,10 +56,15 @@ pub fn volume_transmittance(
     accel: Accel,
     stats: &mut RayStats,
 ) -> Rgb {
-    // An isosurface is an opaque surface: it blocks the light where the segment crosses it.
+    // An opaque isosurface blocks the light where the segment crosses it; a translucent one
+    // passes `1 - opacity` of it.
     if volume.material.mode() == VolumeMode::Isosurface {
-        let crossed = find_isosurface(volume, ray, segment, accel, 0.0, stats).is_some();
-        return if crossed { Rgb::ZERO } else { Rgb::ONE };
+        let mut passed = 1.0f32;
+        for_each_crossing(volume, ray, segment, accel, 0.0, stats, |_, iso, _| {
+            passed *= 1.0 - iso.opacity;
+            passed > 0.0
+        });
+        return Rgb::splat(passed);
     }
     // The march may stop once every channel is below `1 - termination`: P^a_min is the largest.
     let a_min = volume.material.absorption().min_element();

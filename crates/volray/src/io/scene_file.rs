@@ -223,6 +223,7 @@ pub struct VolumeDesc {
     pub mode: Option<String>,
     pub iso: Option<Vec<f32>>,
     pub iso_material: Option<Vec<String>>,
+    pub iso_opacity: Option<Vec<f32>>,
     pub termination: Option<f32>,
     pub ambient: Option<f32>,
     pub diffuse: Option<f32>,

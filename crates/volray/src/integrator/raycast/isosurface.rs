@@ -24,16 +24,50 @@ const REFINEMENTS: usize = 40;
 /// The refined crossing lies within this fraction of a step of the root.
 const ROOT_TOLERANCE: f32 = 1e-5;
 
-/// The first isosurface crossing of `volume` along `segment` of `ray`: the hit (geometric and
-/// shading normal the unit gradient, pointing towards larger values) and the index of the
-/// iso-value crossed in the volume's [`isosurfaces`](crate::volume::VolumeMaterial::isosurfaces).
-#[must_use]
-pub fn find_isosurface(
+/// The most crossings [`for_each_crossing`] visits along one segment: far more nested
+/// surfaces than a picture shows, and a bound on the work of a ray that meets a noisy field.
+const MAX_CROSSINGS: usize = 1024;
+
+/// Calls `f` with each isosurface crossing along `segment`, front to back, while it returns
+/// true: the hit and the isosurface crossed. After a crossing the search goes on from the hit
+/// (seeded with its iso-value, so the surface just found is not found again).
+pub(crate) fn for_each_crossing(
     volume: &Volume,
     ray: &Ray,
     segment: Interval,
     accel: Accel,
     jitter: f32,
+    stats: &mut RayStats,
+    mut f: impl FnMut(Hit, &IsoSurface, &mut RayStats) -> bool,
+) {
+    let isos = volume.material.isosurfaces();
+    let mut from = None;
+    let mut rest = segment;
+    for _ in 0..MAX_CROSSINGS {
+        let Some((hit, iso)) = next_isosurface(volume, ray, rest, accel, jitter, from, stats)
+        else {
+            return;
+        };
+        // A search must move on; one that found its own start again would loop.
+        if from.is_some_and(|(t, _)| hit.t <= t) || !f(hit, &isos[iso], stats) {
+            return;
+        }
+        from = Some((hit.t, isos[iso].value));
+        rest = Interval::new(hit.t, segment.max);
+    }
+}
+
+/// The first isosurface crossing of `volume` along `segment` of `ray`: the hit (geometric and
+/// shading normal the unit gradient, pointing towards larger values) and the index of the
+/// iso-value crossed in the volume's [`isosurfaces`](crate::volume::VolumeMaterial::isosurfaces).
+/// A previous crossing `from` (its `t` and value) seeds the search as its last sample.
+fn next_isosurface(
+    volume: &Volume,
+    ray: &Ray,
+    segment: Interval,
+    accel: Accel,
+    jitter: f32,
+    from: Option<(f32, f32)>,
     stats: &mut RayStats,
 ) -> Option<(Hit, usize)> {
     let isos = volume.material.isosurfaces();
@@ -54,7 +88,7 @@ pub fn find_isosurface(
             step: volume.world_step,
             offset: walk.offset,
             ray,
-            previous: None,
+            previous: from,
             bracket: None,
             samples: 0,
         };
@@ -262,7 +296,11 @@ mod tests {
         let iso = |values: &[f32]| -> Vec<IsoSurface> {
             values
                 .iter()
-                .map(|&value| IsoSurface { value, material: 0 })
+                .map(|&value| IsoSurface {
+                    value,
+                    material: 0,
+                    opacity: 1.0,
+                })
                 .collect()
         };
         assert_eq!(crossed(&iso(&[0.5]), 0.2, 0.7), Some(0));

@@ -1,7 +1,7 @@
 //! Radiance along a ray: volumes in front of the nearest surface, composited in order, then the
 //! surface (or the background) seen through them.
 
-use super::isosurface::find_isosurface;
+use super::isosurface::for_each_crossing;
 use super::projection::project;
 use crate::color::Rgb;
 use crate::geometry::Hit;
@@ -123,10 +123,36 @@ fn composite_volumes<'s>(
     let scene = ctx.scene;
     for (volume_index, volume, segment) in scene.volumes_along(*ray, range) {
         if volume.material.mode() == VolumeMode::Isosurface {
-            let found = find_isosurface(volume, ray, segment, ctx.accel, ctx.jitter, stats);
-            if let Some((hit, iso)) = found {
-                let material = volume.material.isosurfaces()[iso].material;
-                return VolumeEnd::Surface(hit, &scene.materials[material]);
+            // Opaque surfaces end the ray; translucent ones are shaded (local light, no mirror
+            // image) and composited like a sample, and the search goes on behind them.
+            let mut end = None;
+            let termination = volume.material.termination();
+            for_each_crossing(
+                volume,
+                ray,
+                segment,
+                ctx.accel,
+                ctx.jitter,
+                stats,
+                |hit, iso, stats| {
+                    let material = &scene.materials[iso.material];
+                    if iso.opacity >= 1.0 {
+                        end = Some(VolumeEnd::Surface(hit, material));
+                        return false;
+                    }
+                    acc.add(
+                        shade_local(ctx, &hit, material, ray.dir, stats),
+                        iso.opacity,
+                    );
+                    if acc.opacity > termination {
+                        end = Some(VolumeEnd::Terminated);
+                        return false;
+                    }
+                    true
+                },
+            );
+            if let Some(end) = end {
+                return end;
             }
             continue;
         }

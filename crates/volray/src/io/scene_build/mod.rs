@@ -370,6 +370,11 @@ impl Builder<'_> {
             v.iso_material.is_some() && !iso_mode,
             what,
         )?;
+        self.unused(
+            &key("iso_opacity"),
+            v.iso_opacity.is_some() && !iso_mode,
+            what,
+        )?;
         if !iso_mode {
             return Ok(());
         }
@@ -398,6 +403,17 @@ impl Builder<'_> {
                 format!("{} materials for {} iso-values", names.len(), values.len()),
             ));
         }
+        let opacities = v.iso_opacity.as_deref().unwrap_or(&[]);
+        if v.iso_opacity.is_some() && opacities.len() != values.len() {
+            return Err(self.err(
+                key("iso_opacity"),
+                format!(
+                    "{} opacities for {} iso-values",
+                    opacities.len(),
+                    values.len()
+                ),
+            ));
+        }
         let mut surfaces = Vec::with_capacity(values.len());
         for (k, &value) in values.iter().enumerate() {
             let material = self.material_index(
@@ -405,7 +421,18 @@ impl Builder<'_> {
                 names.get(k),
                 materials,
             )?;
-            surfaces.push(crate::volume::IsoSurface { value, material });
+            let opacity = opacities.get(k).copied().unwrap_or(1.0);
+            if !(opacity > 0.0 && opacity <= 1.0) {
+                return Err(self.err(
+                    format!("volume[{i}].iso_opacity[{k}]"),
+                    format!("must be in (0, 1], got {opacity}"),
+                ));
+            }
+            surfaces.push(crate::volume::IsoSurface {
+                value,
+                material,
+                opacity,
+            });
         }
         volume
             .material_mut()

@@ -68,6 +68,10 @@ pub struct IsoSurface {
     pub value: f32,
     /// The surface material's index in the scene.
     pub material: usize,
+    /// The surface's opacity in `(0, 1]`: 1 is opaque (the ray ends there); below 1 the
+    /// shaded surface is composited front to back and the ray goes on to the surfaces behind,
+    /// and light passing through keeps `1 - opacity`.
+    pub opacity: f32,
 }
 
 /// How a volume's samples are lit, and what the marchers may assume of it.
@@ -231,6 +235,15 @@ impl VolumeMaterial {
             return Err(Error::Invalid(format!(
                 "iso-value {} is not finite",
                 bad.value
+            )));
+        }
+        if let Some(bad) = isosurfaces
+            .iter()
+            .find(|s| !(s.opacity > 0.0 && s.opacity <= 1.0))
+        {
+            return Err(Error::Invalid(format!(
+                "an isosurface's opacity must be in (0, 1], got {}",
+                bad.opacity
             )));
         }
         self.isosurfaces = isosurfaces;
