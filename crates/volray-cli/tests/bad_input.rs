@@ -173,6 +173,44 @@ fn bad_values_name_their_key() {
 }
 
 #[test]
+fn bad_modes_crops_and_sample_counts_name_their_key() {
+    let volume = |line: &str| {
+        GOOD_SCENE.replace("colormap = \"grey\"", &format!("colormap = \"grey\"\n{line}"))
+    };
+    let cases: [(&str, String, &[&str]); 6] = [
+        ("mode", volume("mode = \"xray\""), &["volume[0].mode", "xray"]),
+        (
+            "iso-range",
+            volume("mode = \"isosurface\"\niso = [9.0]"),
+            &["volume[0].iso[0]", "outside the data's range"],
+        ),
+        (
+            "iso-empty",
+            volume("mode = \"isosurface\"\niso = []"),
+            &["volume[0].iso", "at least one"],
+        ),
+        (
+            "crop",
+            volume("crop = { min = [1.0, 0.0, 0.0], max = [0.0, 1.0, 1.0] }"),
+            &["volume[0].crop", "above its max x"],
+        ),
+        (
+            "sphere",
+            volume("clip_sphere = [0.0, 0.0, 0.0, 0.0]"),
+            &["volume[0].clip_sphere", "r > 0"],
+        ),
+        (
+            "spp",
+            GOOD_SCENE.replace("height = 16", "height = 16\nspp = -2"),
+            &["image.spp", "got -2"],
+        ),
+    ];
+    for (name, text, expect) in cases {
+        assert_refused(name, &text, |_| {}, expect);
+    }
+}
+
+#[test]
 fn overlapping_volumes_are_refused() {
     let text = format!(
         "{GOOD_SCENE}\n[[volume]]\ndata = \"v.raw\"\ndims = [4, 4, 4]\ntype = \"u8\"\ncolormap = \"grey\"\ncenter = [0.2, 0.0, 0.0]\n"
