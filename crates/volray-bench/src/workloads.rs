@@ -17,13 +17,14 @@ use volray::scene::Scene;
 use volray::volume::procedural::marschner_lobb_u8;
 use volray::volume::{Lattice, StepSize, Volume, VoxelType};
 
-const WORKLOADS: [&str; 8] = [
+const WORKLOADS: [&str; 9] = [
     "mlobb",
     "mlobb-unshaded",
     "mlobb-iso",
     "cthead",
     "cthead-mip",
     "cthead-iso",
+    "cthead-tricubic",
     "mr-mip",
     "heptane",
 ];

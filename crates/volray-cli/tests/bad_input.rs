@@ -175,10 +175,17 @@ fn bad_values_name_their_key() {
 #[test]
 fn bad_modes_crops_and_sample_counts_name_their_key() {
     let volume = |line: &str| {
-        GOOD_SCENE.replace("colormap = \"grey\"", &format!("colormap = \"grey\"\n{line}"))
+        GOOD_SCENE.replace(
+            "colormap = \"grey\"",
+            &format!("colormap = \"grey\"\n{line}"),
+        )
     };
     let cases: [(&str, String, &[&str]); 6] = [
-        ("mode", volume("mode = \"xray\""), &["volume[0].mode", "xray"]),
+        (
+            "mode",
+            volume("mode = \"xray\""),
+            &["volume[0].mode", "xray"],
+        ),
         (
             "iso-range",
             volume("mode = \"isosurface\"\niso = [9.0]"),

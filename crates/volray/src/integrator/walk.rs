@@ -12,7 +12,7 @@ use super::Accel;
 use crate::math::{Interval, Ray, Vec3};
 use crate::simd::{Avx2, F32x8, Isa, Portable};
 use crate::volume::{
-    CellOccupancy, CellPacket, CellSampler, Grid, LANES, MacrocellIter, Volume, Voxel,
+    CellOccupancy, CellPacket, CellSampler, Filter, Grid, LANES, MacrocellIter, Volume, Voxel,
     for_each_active_run, sampler,
 };
 
@@ -171,9 +171,11 @@ impl Walk<'_> {
         sink: &mut S,
     ) -> bool {
         let volume = self.volume;
-        // Packets index voxels with i32 lanes; larger lattices (over 2^31 voxels) take the
-        // reference kernels.
-        let packets = self.accel.fast_sampling && sampler.packets_fit_i32();
+        // Packets index voxels with i32 lanes and reconstruct trilinearly; larger lattices
+        // (over 2^31 voxels) and the other filters take the reference kernels.
+        let packets = self.accel.fast_sampling
+            && sampler.packets_fit_i32()
+            && volume.material.filter() == Filter::Trilinear;
         let skip = self.skip(sink);
         let run = |t0: f32, t1: f32, sink: &mut S| {
             if packets {
@@ -249,6 +251,7 @@ impl Walk<'_> {
     fn samples<T: Voxel, S: Sink>(&self, grid: &Grid<T>, t0: f32, t1: f32, sink: &mut S) -> bool {
         let step = self.volume.world_step;
         let lattice = &self.volume.lattice;
+        let filter = self.volume.material.filter();
         let mut k = first_sample(t0, step, self.offset);
         loop {
             let t = sample_t(k, self.offset, step);
@@ -258,7 +261,7 @@ impl Walk<'_> {
             k += 1;
             let p = self.ray.at(t);
             let l = lattice.lattice_from_world(p);
-            if sink.sample(grid, p, l, sampler::trilinear(grid, l)) {
+            if sink.sample(grid, p, l, sampler::reconstruct(grid, l, filter)) {
                 return true;
             }
         }

@@ -232,6 +232,7 @@ pub struct VolumeDesc {
     pub clip: Option<Vec<[f32; 4]>>,
     pub crop: Option<CropDesc>,
     pub jitter: Option<bool>,
+    pub filter: Option<String>,
     pub clip_sphere: Option<[f32; 4]>,
     pub absorption: Option<Vec3Desc>,
     pub shadows: Option<ShadowsDesc>,

@@ -34,4 +34,5 @@ pub(crate) use medium::phase::HenyeyGreenstein;
 pub use medium::shading::{Albedo, PhongParams, ScatterParams, ShadowMethod, VolumeShading};
 pub(crate) use sample::cell_sampler::{CellPacket, CellSampler, LANES};
 pub use sample::sampler;
+pub use sample::sampler::Filter;
 pub use sampled::{MAX_SAMPLES_PER_RAY, StepSize, Volume, default_light_grid};

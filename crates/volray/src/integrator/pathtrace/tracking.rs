@@ -10,19 +10,23 @@ use crate::color::Rgb;
 use crate::integrator::RayStats;
 use crate::math::{Interval, Ray, Rng, Vec3};
 use crate::scene::MajorantKind;
-use crate::volume::{CellSampler, MacrocellIter, Volume};
+use crate::volume::{CellSampler, Filter, MacrocellIter, Volume, sampler};
 use crate::with_grid;
 
 /// Extinction `sigma_t` and transfer-function colour of a medium at world point `p`: the
-/// trilinear value (the cell sampler's, equal to the reference sampler's up to rounding)
-/// through the exact transfer function, times `density_scale`.
+/// value reconstructed with the volume's filter (trilinear: the cell sampler's, equal to the
+/// reference sampler's up to rounding) through the exact transfer function, times
+/// `density_scale`.
 #[must_use]
 pub fn medium_at(volume: &Volume, p: Vec3) -> (f32, Rgb) {
     let l = volume.lattice.lattice_from_world(p);
     let cellsize = volume.lattice.cellsize();
-    let value = with_grid!(&volume.data, g => {
-        CellSampler::with(g, cellsize, |cells| cells.value(&cells.cell(l)))
-    });
+    let value = match volume.material.filter() {
+        Filter::Trilinear => with_grid!(&volume.data, g => {
+            CellSampler::with(g, cellsize, |cells| cells.value(&cells.cell(l)))
+        }),
+        filter => with_grid!(&volume.data, g => sampler::reconstruct(g, l, filter)),
+    };
     if !value.is_finite() {
         // Non-finite voxels (and samples next to them) are no medium.
         return (0.0, Rgb::ZERO);

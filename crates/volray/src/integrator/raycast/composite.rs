@@ -110,7 +110,9 @@ impl<const LIT: bool> Sink for CompositeSink<'_, LIT> {
         }
         let shaded = if LIT {
             let lattice = &volume.lattice;
-            let g = lattice.world_from_local(sampler::gradient(grid, l, lattice.cellsize()));
+            let filter = volume.material.filter();
+            let g = sampler::reconstruct_gradient(grid, l, lattice.cellsize(), filter);
+            let g = lattice.world_from_local(g);
             self.input.shade(color, g, p, self.stats)
         } else {
             color

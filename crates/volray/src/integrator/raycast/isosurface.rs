@@ -98,12 +98,14 @@ fn next_isosurface(
         let lattice = &volume.lattice;
         // The field along the ray in lattice coordinates: one transform, then a line.
         let (l0, dl) = (lattice.lattice_from_world(ray.origin), lattice.lattice_step(ray.dir));
-        let value = |t: f32| sampler::trilinear(grid, l0 + dl * t);
+        let filter = volume.material.filter();
+        let value = |t: f32| sampler::reconstruct(grid, l0 + dl * t, filter);
         let tol = ROOT_TOLERANCE * volume.world_step;
         let t = refine(value, t0, t1, isos[iso].value, tol);
         let point = ray.at(t);
         let l = lattice.lattice_from_world(point);
-        let g = lattice.world_from_local(sampler::gradient(grid, l, lattice.cellsize()));
+        let g = sampler::reconstruct_gradient(grid, l, lattice.cellsize(), filter);
+        let g = lattice.world_from_local(g);
         let normal = g.try_normalize().unwrap_or(-ray.dir);
         Some((Hit::flat(t, point, normal), iso))
     })

@@ -12,7 +12,7 @@ use crate::io::scene_file::*;
 use crate::io::volume_file::{RawLayout, ReadOptions, read_volume};
 use crate::math::{Aabb, Mat3, Vec3};
 use crate::volume::{
-    Albedo, ClipPlane, ClipSphere, Crop, CropRegions, Lattice, PhongParams, ScatterParams,
+    Albedo, ClipPlane, ClipSphere, Crop, CropRegions, Filter, Lattice, PhongParams, ScatterParams,
     ShadowMethod, StepSize, TransferFunction, Transform, Volume, VolumeMaterial, VolumeMode,
     VolumeShading, VoxelData, VoxelType, hypertexture::Hypertexture, preset,
 };
@@ -217,6 +217,16 @@ impl Builder<'_> {
             .collect::<Result<_>>()?;
         material.set_clip(clip);
         material.set_jitter(v.jitter.unwrap_or(false));
+        if let Some(name) = &v.filter {
+            let filter = Filter::parse(name).ok_or_else(|| {
+                let names: Vec<&str> = Filter::NAMES.iter().map(|(n, _)| *n).collect();
+                self.err(
+                    key("filter"),
+                    format!("unknown filter `{name}` (use {})", names.join(", ")),
+                )
+            })?;
+            material.set_filter(filter);
+        }
         if let Some(c) = &v.crop {
             material.set_crop(Some(self.crop(&key("crop"), c)?));
         }

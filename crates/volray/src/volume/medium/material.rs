@@ -6,6 +6,7 @@ use super::shading::{Albedo, PhongParams, ScatterParams, ShadowMethod, VolumeSha
 use crate::color::Rgb;
 use crate::error::{Error, Result};
 use crate::math::Vec3;
+use crate::volume::Filter;
 
 /// The opacity at which a march stops unless a volume says otherwise (in code and in scene
 /// files).
@@ -104,6 +105,7 @@ pub struct VolumeMaterial {
     crop: Option<Crop>,
     clip_sphere: Option<ClipSphere>,
     jitter: bool,
+    filter: Filter,
     absorption: Rgb,
     /// `None`: a light grid of the volume's default resolution.
     shadows: Option<ShadowMethod>,
@@ -132,6 +134,7 @@ impl VolumeMaterial {
             crop: None,
             clip_sphere: None,
             jitter: false,
+            filter: Filter::Trilinear,
             absorption: Rgb::ONE,
             shadows: None,
             scatter: ScatterParams::default(),
@@ -168,6 +171,13 @@ impl VolumeMaterial {
     #[inline]
     pub fn jitter(&self) -> bool {
         self.jitter
+    }
+
+    /// How values between lattice points are reconstructed.
+    #[must_use]
+    #[inline]
+    pub fn filter(&self) -> Filter {
+        self.filter
     }
 
     /// The crop box, if any.
@@ -294,6 +304,11 @@ impl VolumeMaterial {
     /// Sets the cut-away half-spaces (each valid by construction).
     pub fn set_clip(&mut self, clip: Vec<ClipPlane>) {
         self.clip = clip;
+    }
+
+    /// Sets the reconstruction filter (any filter is valid).
+    pub fn set_filter(&mut self, filter: Filter) {
+        self.filter = filter;
     }
 
     /// Turns the jittered sample grid on or off.
