@@ -34,6 +34,8 @@ fn shipped_examples_render_with_content() {
         "eroded-cube",
         "fireball",
         "cloud-puff",
+        "head-fence",
+        "eroded-cube-jitter",
     ] {
         let pixels = render_example_64(name);
         assert!(spread(&pixels) > 0.2, "{name} looks blank");
@@ -78,4 +80,32 @@ fn documentation_scenes_render_with_content() {
         }
     }
     assert_eq!(count, 4, "docs/scenes should hold the four building blocks");
+}
+
+#[test]
+#[ignore = "needs ../shared"]
+fn mode_pictures_render_with_content() {
+    // The pictures of docs/modes.md that read ../shared/data.
+    shared_data();
+    let scenes = [
+        "docs/scenes/shared/engine-isosurfaces.toml",
+        "bench/mr-mip.toml",
+        "bench/cthead-mip.toml",
+        "bench/cthead-iso.toml",
+    ];
+    for (i, scene) in scenes.iter().enumerate() {
+        let out = scratch(&format!("mode-{i}")).join("out.pfm");
+        let run = render_to(
+            &repo().join(scene),
+            &out,
+            &["--width", "64", "--height", "64", "-q"],
+        );
+        assert!(
+            run.status.success(),
+            "{scene}: {}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let (_, _, pixels) = read_pfm(&out);
+        assert!(spread(&pixels) > 0.2, "{scene} looks blank");
+    }
 }

@@ -117,9 +117,12 @@ impl<'a> Sink for DepthSink<'a> {
     }
 
     #[inline]
-    fn sample<T: Voxel>(&mut self, _: &Grid<T>, p: Vec3, _: Vec3, value: f32) -> bool {
+    fn sample<T: Voxel>(&mut self, grid: &Grid<T>, p: Vec3, l: Vec3, value: f32) -> bool {
         self.stats.volume_samples += 1;
-        self.p *= 1.0 - self.volume.rescaled.lookup(value).1;
+        let alpha = self.volume.rescaled.lookup(value).1;
+        if alpha > 0.0 {
+            self.p *= 1.0 - alpha * self.volume.gradient_factor(grid, l);
+        }
         if self.p <= THRESHOLD {
             self.t = Some((p - self.ray.origin).dot(self.ray.dir));
             return true;

@@ -141,9 +141,12 @@ impl Sink for TransmittanceSink<'_> {
     }
 
     #[inline]
-    fn sample<T: Voxel>(&mut self, _: &Grid<T>, _: Vec3, _: Vec3, value: f32) -> bool {
+    fn sample<T: Voxel>(&mut self, grid: &Grid<T>, _: Vec3, l: Vec3, value: f32) -> bool {
         self.stats.shadow_samples += 1;
-        self.p *= 1.0 - self.volume.rescaled.lookup(value).1;
+        let alpha = self.volume.rescaled.lookup(value).1;
+        if alpha > 0.0 {
+            self.p *= 1.0 - alpha * self.volume.gradient_factor(grid, l);
+        }
         self.p <= self.cutoff
     }
 

@@ -12,7 +12,7 @@ use super::Accel;
 use crate::math::{Interval, Ray, Vec3};
 use crate::simd::{Avx2, F32x8, Isa, Portable};
 use crate::volume::{
-    CellOccupancy, CellPacket, CellSampler, Filter, Grid, LANES, MacrocellIter, Volume, Voxel,
+    CellOccupancy, CellPacket, CellSampler, Grid, LANES, MacrocellIter, Volume, Voxel,
     for_each_active_run, sampler,
 };
 
@@ -171,11 +171,12 @@ impl Walk<'_> {
         sink: &mut S,
     ) -> bool {
         let volume = self.volume;
-        // Packets index voxels with i32 lanes and reconstruct trilinearly; larger lattices
-        // (over 2^31 voxels) and the other filters take the reference kernels.
+        // Packets index voxels with i32 lanes and reconstruct trilinear values only; larger
+        // lattices (over 2^31 voxels), the other filters and gradient opacity take the
+        // reference kernels.
         let packets = self.accel.fast_sampling
             && sampler.packets_fit_i32()
-            && volume.material.filter() == Filter::Trilinear;
+            && !volume.material.needs_reference_kernels();
         let skip = self.skip(sink);
         let run = |t0: f32, t1: f32, sink: &mut S| {
             if packets {

@@ -233,6 +233,7 @@ pub struct VolumeDesc {
     pub crop: Option<CropDesc>,
     pub jitter: Option<bool>,
     pub filter: Option<String>,
+    pub gradient_opacity: Option<Vec<[f32; 2]>>,
     pub clip_sphere: Option<[f32; 4]>,
     pub absorption: Option<Vec3Desc>,
     pub shadows: Option<ShadowsDesc>,

@@ -1,11 +1,12 @@
 //! A sampled volume: lattice data in a box, its transfer function and how it is marched.
 
 use super::{
-    CellOccupancy, KeptPieces, Lattice, MACROCELL_CELLS, MacrocellGrid, RangeBricks,
-    RescaledTransfer, ShadowMethod, TransferFunction, TransferTable, VolumeMaterial, VoxelData,
+    CellOccupancy, Grid, KeptPieces, Lattice, MACROCELL_CELLS, MacrocellGrid, RangeBricks,
+    RescaledTransfer, ShadowMethod, TransferFunction, TransferTable, VolumeMaterial, Voxel,
+    VoxelData, sampler,
 };
 use crate::error::{Error, Result};
-use crate::math::{Aabb, Interval, Ray};
+use crate::math::{Aabb, Interval, Ray, Vec3};
 use std::sync::OnceLock;
 
 /// How the marching step is chosen.
@@ -235,6 +236,19 @@ impl Volume {
         }
         let local = self.lattice.local_ray(ray);
         KeptPieces::cut(ray, &local, segment, m.crop(), m.clip_sphere())
+    }
+
+    /// The factor of the gradient opacity curve for a reference sample at lattice coordinates
+    /// `l` of `grid` (this volume's data): 1 without a curve.
+    #[must_use]
+    #[inline]
+    pub(crate) fn gradient_factor<T: Voxel>(&self, grid: &Grid<T>, l: Vec3) -> f32 {
+        let Some(curve) = self.material.gradient_opacity() else {
+            return 1.0;
+        };
+        let lattice = &self.lattice;
+        let g = sampler::reconstruct_gradient(grid, l, lattice.cellsize(), self.material.filter());
+        curve.at(lattice.world_from_local(g).length())
     }
 
     /// The value ranges of the volume's bricks, built by the first caller (the data never

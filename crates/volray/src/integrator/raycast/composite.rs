@@ -108,14 +108,21 @@ impl<const LIT: bool> Sink for CompositeSink<'_, LIT> {
         if alpha == 0.0 {
             return false;
         }
-        let shaded = if LIT {
+        let needs_gradient = LIT || volume.material.gradient_opacity().is_some();
+        let g = needs_gradient.then(|| {
             let lattice = &volume.lattice;
             let filter = volume.material.filter();
             let g = sampler::reconstruct_gradient(grid, l, lattice.cellsize(), filter);
-            let g = lattice.world_from_local(g);
-            self.input.shade(color, g, p, self.stats)
-        } else {
-            color
+            lattice.world_from_local(g)
+        });
+        // The gradient opacity curve scales the sample's opacity by its gradient magnitude.
+        let alpha = match (volume.material.gradient_opacity(), g) {
+            (Some(curve), Some(g)) => alpha * curve.at(g.length()),
+            _ => alpha,
+        };
+        let shaded = match g {
+            Some(g) if LIT => self.input.shade(color, g, p, self.stats),
+            _ => color,
         };
         self.acc.add(shaded, alpha);
         self.acc.opacity > volume.material.termination()

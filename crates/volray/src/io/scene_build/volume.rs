@@ -12,9 +12,10 @@ use crate::io::scene_file::*;
 use crate::io::volume_file::{RawLayout, ReadOptions, read_volume};
 use crate::math::{Aabb, Mat3, Vec3};
 use crate::volume::{
-    Albedo, ClipPlane, ClipSphere, Crop, CropRegions, Filter, Lattice, PhongParams, ScatterParams,
-    ShadowMethod, StepSize, TransferFunction, Transform, Volume, VolumeMaterial, VolumeMode,
-    VolumeShading, VoxelData, VoxelType, hypertexture::Hypertexture, preset,
+    Albedo, ClipPlane, ClipSphere, Crop, CropRegions, Filter, GradientOpacity, Lattice,
+    PhongParams, ScatterParams, ShadowMethod, StepSize, TransferFunction, Transform, Volume,
+    VolumeMaterial, VolumeMode, VolumeShading, VoxelData, VoxelType, hypertexture::Hypertexture,
+    preset,
 };
 
 /// The attenuation per world unit at the top of the default opacity ramp of a ParaView colour
@@ -217,6 +218,19 @@ impl Builder<'_> {
             .collect::<Result<_>>()?;
         material.set_clip(clip);
         material.set_jitter(v.jitter.unwrap_or(false));
+        if let Some(points) = &v.gradient_opacity {
+            let k = key("gradient_opacity");
+            let composite = material.mode() == VolumeMode::Composite;
+            if !composite || shading == VolumeShading::Scatter {
+                return Err(self.err(
+                    k,
+                    "gradient opacity scales the samples of a ray-cast `composite` volume;                      this volume is a projection, an isosurface or scattering",
+                ));
+            }
+            let curve = GradientOpacity::new(points.iter().map(|p| (p[0], p[1])).collect())
+                .map_err(|e| self.err(&k, e.to_string()))?;
+            material.set_gradient_opacity(Some(curve));
+        }
         if let Some(name) = &v.filter {
             let filter = Filter::parse(name).ok_or_else(|| {
                 let names: Vec<&str> = Filter::NAMES.iter().map(|(n, _)| *n).collect();

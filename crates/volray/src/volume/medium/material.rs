@@ -6,7 +6,7 @@ use super::shading::{Albedo, PhongParams, ScatterParams, ShadowMethod, VolumeSha
 use crate::color::Rgb;
 use crate::error::{Error, Result};
 use crate::math::Vec3;
-use crate::volume::Filter;
+use crate::volume::{Filter, GradientOpacity};
 
 /// The opacity at which a march stops unless a volume says otherwise (in code and in scene
 /// files).
@@ -106,6 +106,7 @@ pub struct VolumeMaterial {
     clip_sphere: Option<ClipSphere>,
     jitter: bool,
     filter: Filter,
+    gradient_opacity: Option<GradientOpacity>,
     absorption: Rgb,
     /// `None`: a light grid of the volume's default resolution.
     shadows: Option<ShadowMethod>,
@@ -135,6 +136,7 @@ impl VolumeMaterial {
             clip_sphere: None,
             jitter: false,
             filter: Filter::Trilinear,
+            gradient_opacity: None,
             absorption: Rgb::ONE,
             shadows: None,
             scatter: ScatterParams::default(),
@@ -178,6 +180,22 @@ impl VolumeMaterial {
     #[inline]
     pub fn filter(&self) -> Filter {
         self.filter
+    }
+
+    /// The gradient opacity curve, if any: each sample's opacity times its factor of the
+    /// gradient magnitude (for the camera's rays, shadow rays, light grids and depth; such a
+    /// volume takes the reference kernels).
+    #[must_use]
+    pub fn gradient_opacity(&self) -> Option<&GradientOpacity> {
+        self.gradient_opacity.as_ref()
+    }
+
+    /// True when the walk must take the reference kernels: a filter other than trilinear, or
+    /// a gradient opacity curve (the packets reconstruct trilinear values without gradients).
+    #[must_use]
+    #[inline]
+    pub fn needs_reference_kernels(&self) -> bool {
+        self.filter != Filter::Trilinear || self.gradient_opacity.is_some()
     }
 
     /// The crop box, if any.
@@ -309,6 +327,11 @@ impl VolumeMaterial {
     /// Sets the reconstruction filter (any filter is valid).
     pub fn set_filter(&mut self, filter: Filter) {
         self.filter = filter;
+    }
+
+    /// Sets (or removes) the gradient opacity curve (valid by construction).
+    pub fn set_gradient_opacity(&mut self, curve: Option<GradientOpacity>) {
+        self.gradient_opacity = curve;
     }
 
     /// Turns the jittered sample grid on or off.
