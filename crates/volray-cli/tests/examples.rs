@@ -89,6 +89,7 @@ fn mode_pictures_render_with_content() {
     shared_data();
     let scenes = [
         "docs/scenes/shared/engine-isosurfaces.toml",
+        "docs/scenes/shared/cthead-capped.toml",
         "bench/mr-mip.toml",
         "bench/cthead-mip.toml",
         "bench/cthead-iso.toml",

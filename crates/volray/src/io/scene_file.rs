@@ -234,6 +234,7 @@ pub struct VolumeDesc {
     pub jitter: Option<bool>,
     pub filter: Option<String>,
     pub gradient_opacity: Option<Vec<[f32; 2]>>,
+    pub cap: Option<bool>,
     pub clip_sphere: Option<[f32; 4]>,
     pub absorption: Option<Vec3Desc>,
     pub shadows: Option<ShadowsDesc>,

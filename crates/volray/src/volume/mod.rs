@@ -26,7 +26,7 @@ pub use data::lattice::Lattice;
 pub use data::stats::VolumeStats;
 pub use data::transform::Transform;
 pub use data::{hypertexture, procedural};
-pub use medium::cut::{ClipSphere, Crop, CropRegions, KeptPieces};
+pub use medium::cut::{ClipSphere, Crop, CropRegions, CutSurface, KeptPieces};
 pub use medium::material::{
     ClipPlane, DEFAULT_TERMINATION, IsoSurface, MAX_LIGHT_GRID_AXIS, VolumeMaterial,
 };

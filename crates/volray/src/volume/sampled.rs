@@ -1,9 +1,9 @@
 //! A sampled volume: lattice data in a box, its transfer function and how it is marched.
 
 use super::{
-    CellOccupancy, Grid, KeptPieces, Lattice, MACROCELL_CELLS, MacrocellGrid, RangeBricks,
-    RescaledTransfer, ShadowMethod, TransferFunction, TransferTable, VolumeMaterial, Voxel,
-    VoxelData, sampler,
+    CellOccupancy, ClipPlane, CutSurface, Grid, KeptPieces, Lattice, MACROCELL_CELLS,
+    MacrocellGrid, RangeBricks, RescaledTransfer, ShadowMethod, TransferFunction, TransferTable,
+    VolumeMaterial, Voxel, VoxelData, sampler,
 };
 use crate::error::{Error, Result};
 use crate::math::{Aabb, Interval, Ray, Vec3};
@@ -236,6 +236,47 @@ impl Volume {
         }
         let local = self.lattice.local_ray(ray);
         KeptPieces::cut(ray, &local, segment, m.crop(), m.clip_sphere())
+    }
+
+    /// The normal (world frame, either orientation) of the cut surface where a kept piece of
+    /// `ray` begins at `t`: the clip plane it entered through (`surface` `None`), a crop
+    /// plane's axis, or the clip sphere. `None` when the piece begins at the box or at the
+    /// ray's start, where there is no cut face.
+    #[must_use]
+    pub(crate) fn cut_normal(
+        &self,
+        ray: &Ray,
+        range: Interval,
+        t: f32,
+        surface: Option<CutSurface>,
+    ) -> Option<Vec3> {
+        let m = &self.material;
+        match surface {
+            Some(CutSurface::CropPlane(axis)) => {
+                let mut n = Vec3::ZERO;
+                n[axis] = 1.0;
+                Some(self.lattice.world_from_local(n))
+            }
+            Some(CutSurface::Sphere) => m.clip_sphere().map(|s| ray.at(t) - s.center()),
+            None => {
+                // A clip plane cut the segment's start when the box alone starts it earlier.
+                let lattice = &self.lattice;
+                let box_entry = lattice
+                    .local_bounds()
+                    .clip(&lattice.local_ray(ray), range)
+                    .min;
+                if t <= box_entry.max(range.min) {
+                    return None;
+                }
+                let crossing =
+                    |c: &ClipPlane| (c.d() - c.normal().dot(ray.origin)) / c.normal().dot(ray.dir);
+                m.clip()
+                    .iter()
+                    .filter(|c| c.normal().dot(ray.dir) < 0.0)
+                    .min_by(|a, b| (crossing(a) - t).abs().total_cmp(&(crossing(b) - t).abs()))
+                    .map(ClipPlane::normal)
+            }
+        }
     }
 
     /// The factor of the gradient opacity curve for a reference sample at lattice coordinates

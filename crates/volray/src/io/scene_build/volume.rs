@@ -255,6 +255,23 @@ impl Builder<'_> {
             })?;
             material.set_clip_sphere(Some(sphere));
         }
+        if v.cap == Some(true) {
+            let k = key("cap");
+            if material.mode() != VolumeMode::Composite || shading == VolumeShading::Scatter {
+                return Err(self.err(
+                    k,
+                    "caps are drawn on ray-cast `composite` volumes; this volume is a \
+                     projection, an isosurface or scattering",
+                ));
+            }
+            if material.clip().is_empty() && !material.has_cuts() {
+                return Err(self.err(
+                    k,
+                    "nothing is cut away to cap: give `clip`, `crop` or `clip_sphere`",
+                ));
+            }
+            material.set_cap(true);
+        }
         Ok(material)
     }
 

@@ -207,6 +207,15 @@ impl ClipSphere {
     }
 }
 
+/// The surface that cut a ray's segment where a kept piece begins: what a cap is drawn on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CutSurface {
+    /// A crop plane normal to the volume's local axis `0`, `1` or `2`.
+    CropPlane(usize),
+    /// The clip sphere.
+    Sphere,
+}
+
 /// The most pieces a ray's segment can split into: six crop planes and two sphere crossings
 /// cut it at most eight times.
 const MAX_PIECES: usize = 9;
@@ -216,6 +225,8 @@ const MAX_PIECES: usize = 9;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct KeptPieces {
     pieces: [Interval; MAX_PIECES],
+    /// The cut each piece begins at (`None`: it begins where the segment does).
+    starts: [Option<CutSurface>; MAX_PIECES],
     count: usize,
 }
 
@@ -225,6 +236,7 @@ impl KeptPieces {
     pub fn whole(segment: Interval) -> Self {
         let mut kept = KeptPieces {
             pieces: [Interval::EMPTY; MAX_PIECES],
+            starts: [None; MAX_PIECES],
             count: 0,
         };
         if !segment.is_empty() {
@@ -248,11 +260,11 @@ impl KeptPieces {
         if segment.is_empty() {
             return kept;
         }
-        let mut cuts = [0.0f32; MAX_PIECES - 1];
+        let mut cuts = [(0.0f32, CutSurface::Sphere); MAX_PIECES - 1];
         let mut n = 0;
-        let mut add = |t: f32| {
+        let mut add = |t: f32, surface: CutSurface| {
             if segment.min < t && t < segment.max && n < cuts.len() {
-                cuts[n] = t;
+                cuts[n] = (t, surface);
                 n += 1;
             }
         };
@@ -260,38 +272,52 @@ impl KeptPieces {
             for axis in 0..3 {
                 if local.dir[axis] != 0.0 {
                     for plane in [c.min[axis], c.max[axis]] {
-                        add((plane - local.origin[axis]) / local.dir[axis]);
+                        let t = (plane - local.origin[axis]) / local.dir[axis];
+                        add(t, CutSurface::CropPlane(axis));
                     }
                 }
             }
         }
         if let Some((t0, t1)) = sphere.and_then(|s| s.crossings(ray)) {
-            add(t0);
-            add(t1);
+            add(t0, CutSurface::Sphere);
+            add(t1, CutSurface::Sphere);
         }
         let cuts = &mut cuts[..n];
-        cuts.sort_unstable_by(f32::total_cmp);
+        cuts.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
         let keeps = |t: f32| {
             crop.is_none_or(|c| c.keeps(local.at(t))) && sphere.is_none_or(|s| s.keeps(ray.at(t)))
         };
-        let mut start = segment.min;
-        for end in cuts.iter().copied().chain([segment.max]) {
+        let (mut start, mut surface) = (segment.min, None);
+        for (end, next) in cuts
+            .iter()
+            .map(|&(t, s)| (t, Some(s)))
+            .chain([(segment.max, None)])
+        {
             if end > start && keeps(0.5 * (start + end)) {
-                kept.push(Interval::new(start, end));
+                kept.push(Interval::new(start, end), surface);
             }
-            start = end;
+            (start, surface) = (end, next);
         }
         kept
     }
 
-    /// Appends `piece`, merging it with the last piece when they touch.
-    fn push(&mut self, piece: Interval) {
+    /// Appends `piece` (beginning at the cut `start`), merging it with the last piece when
+    /// they touch.
+    fn push(&mut self, piece: Interval, start: Option<CutSurface>) {
         if self.count > 0 && self.pieces[self.count - 1].max == piece.min {
             self.pieces[self.count - 1].max = piece.max;
         } else if self.count < MAX_PIECES {
             self.pieces[self.count] = piece;
+            self.starts[self.count] = start;
             self.count += 1;
         }
+    }
+
+    /// The cut each piece begins at, in the order of [`KeptPieces::as_slice`] (`None`: where
+    /// the segment begins).
+    #[must_use]
+    pub fn starts(&self) -> &[Option<CutSurface>] {
+        &self.starts[..self.count]
     }
 
     /// The pieces.
@@ -366,6 +392,12 @@ mod tests {
             both.as_slice(),
             &[Interval::new(1.5, 1.75), Interval::new(2.25, 2.5)]
         );
+        // Each piece knows the cut it begins at.
+        assert_eq!(
+            both.starts(),
+            &[Some(CutSurface::CropPlane(0)), Some(CutSurface::Sphere)]
+        );
+        assert_eq!(ends.starts(), &[None, Some(CutSurface::CropPlane(0))]);
         // Nothing kept, and an empty segment.
         let corners = crop(CropRegions::InvertedFence);
         assert!(

@@ -107,6 +107,7 @@ pub struct VolumeMaterial {
     jitter: bool,
     filter: Filter,
     gradient_opacity: Option<GradientOpacity>,
+    cap: bool,
     absorption: Rgb,
     /// `None`: a light grid of the volume's default resolution.
     shadows: Option<ShadowMethod>,
@@ -137,6 +138,7 @@ impl VolumeMaterial {
             jitter: false,
             filter: Filter::Trilinear,
             gradient_opacity: None,
+            cap: false,
             absorption: Rgb::ONE,
             shadows: None,
             scatter: ScatterParams::default(),
@@ -196,6 +198,14 @@ impl VolumeMaterial {
     #[inline]
     pub fn needs_reference_kernels(&self) -> bool {
         self.filter != Filter::Trilinear || self.gradient_opacity.is_some()
+    }
+
+    /// True when the cut faces (clip planes, crop faces, the clip sphere) are drawn as
+    /// surfaces where they cut the material (see `cap` in docs/scene-format.md).
+    #[must_use]
+    #[inline]
+    pub fn cap(&self) -> bool {
+        self.cap
     }
 
     /// The crop box, if any.
@@ -332,6 +342,11 @@ impl VolumeMaterial {
     /// Sets (or removes) the gradient opacity curve (valid by construction).
     pub fn set_gradient_opacity(&mut self, curve: Option<GradientOpacity>) {
         self.gradient_opacity = curve;
+    }
+
+    /// Turns the drawing of cut faces on or off.
+    pub fn set_cap(&mut self, cap: bool) {
+        self.cap = cap;
     }
 
     /// Turns the jittered sample grid on or off.
