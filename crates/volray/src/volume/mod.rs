@@ -8,6 +8,7 @@ mod accel;
 mod classify;
 mod data;
 mod medium;
+mod names;
 mod sample;
 mod sampled;
 

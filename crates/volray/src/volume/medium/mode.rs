@@ -50,19 +50,13 @@ impl VolumeMode {
     /// The mode of a scene-file name.
     #[must_use]
     pub fn parse(name: &str) -> Option<Self> {
-        Self::NAMES
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|&(_, m)| m)
+        crate::volume::names::parse(&Self::NAMES, name)
     }
 
     /// The mode's name in scene files.
     #[must_use]
     pub fn name(self) -> &'static str {
-        Self::NAMES
-            .iter()
-            .find(|(_, m)| *m == self)
-            .map_or("composite", |&(n, _)| n)
+        crate::volume::names::name_of(&Self::NAMES, self, "composite")
     }
 
     /// True for the projections (one value per ray).

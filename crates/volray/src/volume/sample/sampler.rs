@@ -129,19 +129,13 @@ impl Filter {
     /// The filter of a scene-file name.
     #[must_use]
     pub fn parse(name: &str) -> Option<Self> {
-        Self::NAMES
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|&(_, f)| f)
+        crate::volume::names::parse(&Self::NAMES, name)
     }
 
     /// The filter's name in scene files.
     #[must_use]
     pub fn name(self) -> &'static str {
-        Self::NAMES
-            .iter()
-            .find(|(_, f)| *f == self)
-            .map_or("trilinear", |(n, _)| n)
+        crate::volume::names::name_of(&Self::NAMES, self, "trilinear")
     }
 }
 
