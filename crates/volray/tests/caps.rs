@@ -3,7 +3,7 @@
 //! uncapped volume shows behind it; scene-file errors.
 
 mod common;
-use common::repo;
+use common::{render_image, repo};
 use volray::camera::Camera;
 use volray::color::Rgb;
 use volray::environment::Environment;
@@ -11,7 +11,6 @@ use volray::image::Image;
 use volray::integrator::Accel;
 use volray::light::Light;
 use volray::math::{Aabb, Vec3};
-use volray::render::{RenderOptions, render};
 use volray::scene::Scene;
 use volray::volume::{
     ClipPlane, ClipSphere, ControlPoint, Crop, CropRegions, Grid, Lattice, PhongParams, StepSize,
@@ -77,16 +76,7 @@ fn cube(shading: VolumeShading, cap: bool, cut: impl Fn(&mut VolumeMaterial)) ->
 }
 
 fn render_with(scene: &Scene, threads: usize) -> Image {
-    render(
-        scene,
-        RenderOptions {
-            threads,
-            accel: Accel::ALL,
-        },
-        &|_, _| {},
-    )
-    .unwrap()
-    .0
+    render_image(scene, threads, Accel::ALL)
 }
 
 /// Checks every pixel: `capped = alpha * lit + (1 - alpha) * uncapped`.

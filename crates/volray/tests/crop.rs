@@ -3,14 +3,13 @@
 //! removes nothing, thread counts and the fast path, and scene-file errors.
 
 mod common;
-use common::repo;
+use common::{render_image, repo};
 use volray::camera::Camera;
 use volray::color::Rgb;
 use volray::environment::Environment;
 use volray::image::Image;
 use volray::integrator::Accel;
 use volray::math::{Aabb, Vec3};
-use volray::render::{RenderOptions, render};
 use volray::scene::Scene;
 use volray::volume::{
     ClipSphere, ControlPoint, Crop, CropRegions, Grid, Lattice, StepSize, TransferFunction, Volume,
@@ -77,12 +76,6 @@ fn view(volume: Volume) -> Scene {
         .unwrap()
 }
 
-fn render_with(scene: &Scene, threads: usize, accel: Accel) -> Image {
-    render(scene, RenderOptions { threads, accel }, &|_, _| {})
-        .unwrap()
-        .0
-}
-
 /// Mean absolute difference per channel.
 fn mean_error(a: &Image, b: &Image) -> f32 {
     let sum: f32 = a
@@ -114,14 +107,14 @@ fn every_crop_mode_matches_its_masked_data_and_no_other() {
         .iter()
         .map(|&m| {
             let c = crop(m);
-            render_with(&view(volume(|p| c.keeps(p), emission())), 2, Accel::ALL)
+            render_image(&view(volume(|p| c.keeps(p), emission())), 2, Accel::ALL)
         })
         .collect();
     for (i, &mode) in MODES.iter().enumerate() {
         let mut material = emission();
         material.set_crop(Some(crop(mode)));
         let scene = view(volume(|_| true, material));
-        let cropped = render_with(&scene, 2, Accel::ALL);
+        let cropped = render_image(&scene, 2, Accel::ALL);
         // Masking differs from cropping only in the cells that straddle a crop plane (their
         // samples blend kept voxels with the zeros).
         let own = mean_error(&cropped, &masked[i]);
@@ -137,7 +130,7 @@ fn every_crop_mode_matches_its_masked_data_and_no_other() {
                 );
             }
         }
-        let reference = render_with(&scene, 1, Accel::REFERENCE);
+        let reference = render_image(&scene, 1, Accel::REFERENCE);
         let worst = cropped
             .pixels()
             .iter()
@@ -150,7 +143,7 @@ fn every_crop_mode_matches_its_masked_data_and_no_other() {
             mode.name()
         );
         assert_eq!(
-            render_with(&scene, 1, Accel::ALL),
+            render_image(&scene, 1, Accel::ALL),
             cropped,
             "{}: threads",
             mode.name()
@@ -163,13 +156,13 @@ fn a_clip_sphere_cuts_away_its_inside_and_a_cut_outside_the_box_changes_nothing(
     let sphere = ClipSphere::new(Vec3::new(1.0, 0.75, 1.0), 1.0).unwrap();
     let mut material = emission();
     material.set_clip_sphere(Some(sphere));
-    let clipped = render_with(&view(volume(|_| true, material)), 2, Accel::ALL);
-    let masked = render_with(
+    let clipped = render_image(&view(volume(|_| true, material)), 2, Accel::ALL);
+    let masked = render_image(
         &view(volume(|p| sphere.keeps(p), emission())),
         2,
         Accel::ALL,
     );
-    let plain = render_with(&view(volume(|_| true, emission())), 2, Accel::ALL);
+    let plain = render_image(&view(volume(|_| true, emission())), 2, Accel::ALL);
     let own = mean_error(&clipped, &masked);
     let cut = mean_error(&clipped, &plain);
     assert!(
@@ -181,7 +174,7 @@ fn a_clip_sphere_cuts_away_its_inside_and_a_cut_outside_the_box_changes_nothing(
     material.set_clip_sphere(Some(ClipSphere::new(Vec3::splat(9.0), 1.0).unwrap()));
     let subvolume = Crop::new(Vec3::splat(-2.0), Vec3::splat(2.0), CropRegions::Subvolume);
     material.set_crop(Some(subvolume.unwrap()));
-    let uncut = render_with(&view(volume(|_| true, material)), 2, Accel::ALL);
+    let uncut = render_image(&view(volume(|_| true, material)), 2, Accel::ALL);
     assert_eq!(uncut, plain);
 }
 

@@ -4,14 +4,12 @@
 //! scene-file errors.
 
 mod common;
-use common::repo;
+use common::{render_image, repo};
 use volray::camera::Camera;
 use volray::color::Rgb;
 use volray::environment::Environment;
-use volray::image::Image;
 use volray::integrator::Accel;
 use volray::math::{Aabb, Vec3};
-use volray::render::{RenderOptions, render};
 use volray::scene::Scene;
 use volray::volume::{
     ControlPoint, Filter, Grid, Lattice, StepSize, TransferFunction, Volume, VolumeMaterial,
@@ -69,12 +67,6 @@ fn mip(filter: Filter, top: f32, f: impl Fn(f32, f32, f32) -> f32) -> Scene {
         .unwrap()
 }
 
-fn render_with(scene: &Scene, threads: usize, accel: Accel) -> Image {
-    render(scene, RenderOptions { threads, accel }, &|_, _| {})
-        .unwrap()
-        .0
-}
-
 /// The world point under pixel `(x, y)` of [`mip`]'s camera.
 fn under(x: usize, y: usize) -> (f32, f32) {
     (
@@ -89,7 +81,7 @@ fn nearest_projects_the_nearest_points_column() {
     // column's maximum.
     let f = |x: f32, y: f32, z: f32| ((x * 3.0 + y * 7.0) % 11.0) + 0.3 * (z - 5.0).abs();
     let scene = mip(Filter::Nearest, 20.0, f);
-    let image = render_with(&scene, 2, Accel::ALL);
+    let image = render_image(&scene, 2, Accel::ALL);
     for y in 0..22 {
         for x in 0..22 {
             let (wx, wy) = under(x, y);
@@ -100,8 +92,8 @@ fn nearest_projects_the_nearest_points_column() {
             assert!((got - column).abs() < 1e-3, "({x}, {y}): {got} vs {column}");
         }
     }
-    assert_eq!(render_with(&scene, 1, Accel::ALL), image);
-    assert_eq!(render_with(&scene, 2, Accel::REFERENCE), image);
+    assert_eq!(render_image(&scene, 1, Accel::ALL), image);
+    assert_eq!(render_image(&scene, 2, Accel::REFERENCE), image);
 }
 
 #[test]
@@ -110,8 +102,8 @@ fn the_tricubic_bspline_projects_samples_of_x_squared_to_x_squared_plus_a_third(
     // B-spline gives x^2 + 1/3 between the points, trilinear interpolation
     // x^2 + t (1 - t) with t the offset in the cell.
     let scene = mip(Filter::Tricubic, 121.0, |x, _, _| x * x);
-    let image = render_with(&scene, 2, Accel::ALL);
-    let linear = render_with(
+    let image = render_image(&scene, 2, Accel::ALL);
+    let linear = render_image(
         &mip(Filter::Trilinear, 121.0, |x, _, _| x * x),
         2,
         Accel::ALL,
@@ -135,13 +127,13 @@ fn the_tricubic_bspline_projects_samples_of_x_squared_to_x_squared_plus_a_third(
             );
         }
     }
-    assert_eq!(render_with(&scene, 1, Accel::ALL), image);
+    assert_eq!(render_image(&scene, 1, Accel::ALL), image);
     // Range skipping stays exact: the B-spline's values lie within its points' range.
     let unskipped = Accel {
         empty_space_skipping: false,
         ..Accel::ALL
     };
-    assert_eq!(render_with(&scene, 2, unskipped), image);
+    assert_eq!(render_image(&scene, 2, unskipped), image);
 }
 
 #[test]

@@ -2,10 +2,12 @@
 //! field against the analytic sphere, shadows on a floor like an opaque sphere's, the fast path
 //! against the reference path, thread counts, and scene-file errors.
 
+mod common;
+use common::render_image;
 use volray::camera::Camera;
 use volray::color::Rgb;
 use volray::geometry::Shape;
-use volray::image::{Channels, Image};
+use volray::image::Channels;
 use volray::integrator::Accel;
 use volray::light::Light;
 use volray::material::Material;
@@ -57,12 +59,6 @@ fn iso_volume(bounds: Aabb, n: usize, iso: f32, f: impl Fn(Vec3) -> f32) -> Volu
     .with_material(material)
 }
 
-fn render_with(scene: &Scene, threads: usize, accel: Accel) -> Image {
-    render(scene, RenderOptions { threads, accel }, &|_, _| {})
-        .unwrap()
-        .0
-}
-
 #[test]
 fn the_surface_of_a_linear_field_is_at_its_exact_root() {
     // value = x over [0, 1]^3 on 17 points (cells of 1/16), iso 0.3, seen along +x from
@@ -86,7 +82,7 @@ fn the_surface_of_a_linear_field_is_at_its_exact_root() {
         .build()
         .unwrap();
     for accel in [Accel::REFERENCE, Accel::ALL] {
-        let film = render_with(&scene, 1, accel);
+        let film = render_image(&scene, 1, accel);
         for (d, a) in film.depth().unwrap().iter().zip(film.alpha().unwrap()) {
             assert_eq!(*a, 1.0);
             assert!((d - 5.3).abs() < 1e-4 / 16.0 + 1e-6, "{accel:?}: depth {d}");
@@ -133,7 +129,7 @@ fn sphere_scene(iso: bool, floor: bool, light_dir: Vec3) -> Scene {
 #[test]
 fn a_distance_field_sphere_shades_like_the_analytic_sphere() {
     let scene = sphere_scene(true, false, -Vec3::Z);
-    let film = render_with(&scene, 2, Accel::ALL);
+    let film = render_image(&scene, 2, Accel::ALL);
     let mut compared = 0;
     for y in 0..48u32 {
         for x in 0..48u32 {
@@ -160,8 +156,8 @@ fn a_distance_field_sphere_shades_like_the_analytic_sphere() {
 #[test]
 fn an_isosurface_casts_the_shadow_of_an_opaque_sphere_and_matches_the_reference_path() {
     let light = Vec3::new(0.4, 0.2, -1.0);
-    let iso = render_with(&sphere_scene(true, true, light), 2, Accel::ALL);
-    let sphere = render_with(&sphere_scene(false, true, light), 2, Accel::ALL);
+    let iso = render_image(&sphere_scene(true, true, light), 2, Accel::ALL);
+    let sphere = render_image(&sphere_scene(false, true, light), 2, Accel::ALL);
     // Floor pixels (the sphere's silhouette aside) are lit or shadowed alike.
     let differ = iso
         .pixels()
@@ -175,7 +171,7 @@ fn an_isosurface_casts_the_shadow_of_an_opaque_sphere_and_matches_the_reference_
         shadowed > 50,
         "the sphere casts no shadow ({shadowed} pixels)"
     );
-    let reference = render_with(&sphere_scene(true, true, light), 1, Accel::REFERENCE);
+    let reference = render_image(&sphere_scene(true, true, light), 1, Accel::REFERENCE);
     let worst = iso
         .pixels()
         .iter()
@@ -184,7 +180,7 @@ fn an_isosurface_casts_the_shadow_of_an_opaque_sphere_and_matches_the_reference_
         .fold(0.0, f32::max);
     assert!(worst <= 1.0 / 255.0, "fast and reference differ by {worst}");
     assert_eq!(
-        render_with(&sphere_scene(true, true, light), 1, Accel::ALL),
+        render_image(&sphere_scene(true, true, light), 1, Accel::ALL),
         iso
     );
 }
@@ -312,7 +308,7 @@ fn translucent_isosurfaces_composite_front_to_back_and_pass_light() {
     let camera =
         Camera::orthographic(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 2.0, 2.0).unwrap();
     let scene = nested_spheres(camera, 33);
-    let image = render_with(&scene, 2, Accel::ALL);
+    let image = render_image(&scene, 2, Accel::ALL);
     let at = |x: usize, y: usize| image.pixels()[y * 33 + x];
     // Through the centre: the shell's front (0.4 red), then the opaque blue core behind it.
     let centre = at(16, 16);
@@ -328,7 +324,7 @@ fn translucent_isosurfaces_composite_front_to_back_and_pass_light() {
     );
     // Outside the shell: the background.
     assert_eq!(at(1, 1), Vec3::ZERO);
-    let reference = render_with(&scene, 1, Accel::REFERENCE);
+    let reference = render_image(&scene, 1, Accel::REFERENCE);
     let worst = image
         .pixels()
         .iter()
@@ -337,7 +333,7 @@ fn translucent_isosurfaces_composite_front_to_back_and_pass_light() {
         .fold(0.0, f32::max);
     assert!(worst <= 1.0 / 255.0, "fast and reference differ by {worst}");
     assert_eq!(
-        render_with(&scene, 1, Accel::ALL),
+        render_image(&scene, 1, Accel::ALL),
         image,
         "thread counts differ"
     );

@@ -3,7 +3,7 @@
 //! jitter (the exact image is even), the mean kept, thread counts, and scene-file errors.
 
 mod common;
-use common::repo;
+use common::{render_image, repo};
 use volray::camera::Camera;
 use volray::color::Rgb;
 use volray::geometry::Shape;
@@ -11,7 +11,6 @@ use volray::image::Image;
 use volray::integrator::Accel;
 use volray::material::Material;
 use volray::math::{Aabb, Vec3};
-use volray::render::{RenderOptions, render};
 use volray::scene::{Object, Scene};
 use volray::volume::{
     ControlPoint, Grid, Lattice, StepSize, TransferFunction, Volume, VolumeMaterial, VolumeShading,
@@ -19,16 +18,7 @@ use volray::volume::{
 };
 
 fn render_with(scene: &Scene, threads: usize) -> Image {
-    render(
-        scene,
-        RenderOptions {
-            threads,
-            accel: Accel::ALL,
-        },
-        &|_, _| {},
-    )
-    .unwrap()
-    .0
+    render_image(scene, threads, Accel::ALL)
 }
 
 /// The mean of every channel of every pixel.

@@ -325,10 +325,11 @@ impl Walk<'_> {
         let mut k = first_sample(t0, step, offset);
         // Cell occupancy is tested when skipping is on and the bits cover this grid (they are
         // built for it, so they do; the check is what makes the unchecked test below sound).
+        let skip = self.skip(sink);
         let skip_cells =
-            self.skip(sink) == Skip::Transparent && volume.occupancy.covers(sampler.voxel_count());
+            skip == Skip::Transparent && volume.occupancy.covers(sampler.voxel_count());
         let occupancy = skip_cells.then_some(&volume.occupancy);
-        let bricks = (self.skip(sink) == Skip::Range).then(|| volume.range_bricks());
+        let bricks = (skip == Skip::Range).then(|| volume.range_bricks());
         let mut run = sink.begin_run(t0);
         // One packet for the whole run: each iteration replaces its cells and then its corners.
         let mut cells = CellPacket::default();

@@ -5,9 +5,12 @@ use std::path::{Path, PathBuf};
 use volray::camera::Camera;
 use volray::color::Rgb;
 use volray::environment::Environment;
+use volray::image::Image;
+use volray::integrator::Accel;
 use volray::light::Light;
 use volray::material::Material;
 use volray::math::{Aabb, Vec3};
+use volray::render::{RenderOptions, render};
 use volray::scene::{Object, Scene};
 use volray::volume::{
     ControlPoint, Grid, Lattice, StepSize, TransferFunction, Volume, VolumeMaterial, VolumeShading,
@@ -59,6 +62,13 @@ pub fn ortho_scene(
         .max_depth(0)
         .build()
         .unwrap()
+}
+
+/// The image of `scene` rendered with `threads` and `accel` (no progress reports).
+pub fn render_image(scene: &Scene, threads: usize, accel: Accel) -> Image {
+    render(scene, RenderOptions { threads, accel }, &|_, _| {})
+        .unwrap()
+        .0
 }
 
 /// The repository root.

@@ -1,8 +1,10 @@
 //! Ray casting: the Whitted-style tracer (`trace`), the composite sink and the march it drives
 //! (`composite`, `march`, with the packet compositing of `packet_composite`), sample shading
-//! (`sample_shading`, and `ray_lights` for the headlight), and light grids for self-shadowing
-//! (`light_grid`).
+//! (`sample_shading`, and `ray_lights` for the headlight), light grids for self-shadowing
+//! (`light_grid`), and the other modes' sinks: projections (`projection`), isosurfaces
+//! (`isosurface`) and the caps of cut faces (`cap`).
 
+pub(super) mod cap;
 pub(super) mod composite;
 pub(super) mod isosurface;
 pub(super) mod light_grid;

@@ -1,6 +1,7 @@
 //! Radiance along a ray: volumes in front of the nearest surface, composited in order, then the
 //! surface (or the background) seen through them.
 
+use super::cap::march_capped;
 use super::isosurface::for_each_crossing;
 use super::projection::project;
 use crate::color::Rgb;
@@ -9,8 +10,7 @@ use crate::integrator::surface::{reflect, shade_local};
 use crate::integrator::{Composite, MarchInput, RayStats, TraceContext, march};
 use crate::material::Material;
 use crate::math::{Interval, Ray, spawn_ray};
-use crate::volume::{VolumeMode, sampler};
-use crate::with_grid;
+use crate::volume::VolumeMode;
 
 /// What a ray sees before the background: colour premultiplied by the coverage `alpha`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -110,56 +110,6 @@ enum VolumeEnd<'s> {
     Surface(Hit, &'s Material),
     /// The ray passed through every volume.
     Through,
-}
-
-/// [`march`] piece by piece through what the cuts keep, drawing the cut face where each piece
-/// begins at a cut: a surface of the colormap's colour at the value there, lit with the
-/// volume's shading model and the cut's normal, of opacity `mu(v) / mu_max` (opaque where the
-/// transfer function is at its most opaque, fading with the material's attenuation). True
-/// when the ray terminated.
-fn march_capped(
-    input: &MarchInput,
-    range: Interval,
-    acc: &mut Composite,
-    stats: &mut RayStats,
-) -> bool {
-    let (volume, ray) = (input.volume, input.ray);
-    let mu_max = volume.transfer.max_attenuation(f32::MIN, f32::MAX);
-    let kept = volume.kept_pieces(ray, input.segment);
-    for (&piece, &start) in kept.as_slice().iter().zip(kept.starts()) {
-        if let Some(normal) = volume.cut_normal(ray, range, piece.min, start)
-            && mu_max > 0.0
-        {
-            let p = ray.at(piece.min);
-            let l = volume.lattice.lattice_from_world(p);
-            let filter = volume.material.filter();
-            let value = with_grid!(&volume.data, g => sampler::reconstruct(g, l, filter));
-            let (color, mu) = volume.transfer.lookup(value);
-            let alpha = (mu / mu_max).clamp(0.0, 1.0);
-            if alpha > 0.0 {
-                let shaded = if volume.material.shading().is_lit() {
-                    input.shade(color, normal, p, stats)
-                } else {
-                    color
-                };
-                acc.add(shaded, alpha);
-                if acc.opacity > volume.material.termination() {
-                    return true;
-                }
-            }
-        }
-        if march(
-            &MarchInput {
-                segment: piece,
-                ..*input
-            },
-            acc,
-            stats,
-        ) {
-            return true;
-        }
-    }
-    false
 }
 
 /// Marches every volume the ray crosses within `range`, front to back
