@@ -218,11 +218,16 @@ fn bad_modes_crops_and_sample_counts_name_their_key() {
 }
 
 #[test]
-fn overlapping_volumes_are_refused() {
+fn overlapping_projections_are_refused() {
     let text = format!(
-        "{GOOD_SCENE}\n[[volume]]\ndata = \"v.raw\"\ndims = [4, 4, 4]\ntype = \"u8\"\ncolormap = \"grey\"\ncenter = [0.2, 0.0, 0.0]\n"
+        "{GOOD_SCENE}\n[[volume]]\ndata = \"v.raw\"\ndims = [4, 4, 4]\ntype = \"u8\"\ncolormap = \"grey\"\ncenter = [0.2, 0.0, 0.0]\nmode = \"mip\"\n"
     );
-    assert_refused("overlap", &text, |_| {}, &["overlap"]);
+    assert_refused(
+        "overlap",
+        &text,
+        |_| {},
+        &["volume 1 overlaps volume 0", "mip"],
+    );
 }
 
 #[test]

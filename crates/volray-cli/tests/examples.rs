@@ -36,6 +36,7 @@ fn shipped_examples_render_with_content() {
         "cloud-puff",
         "head-fence",
         "eroded-cube-jitter",
+        "head-overlay",
     ] {
         let pixels = render_example_64(name);
         assert!(spread(&pixels) > 0.2, "{name} looks blank");

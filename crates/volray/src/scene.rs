@@ -73,7 +73,7 @@ pub struct Scene {
     pub(crate) materials: Vec<Material>,
     /// Opaque surfaces.
     pub(crate) objects: Vec<Object>,
-    /// Sampled volumes; their boxes do not overlap.
+    /// Sampled volumes; where their boxes overlap they blend (see `integrator::overlap`).
     pub(crate) volumes: Vec<Volume>,
     /// Maximum number of mirror bounces (ray casting).
     pub(crate) max_depth: u32,
@@ -404,8 +404,8 @@ impl Scene {
     }
 
     /// Checks the invariants the integrator relies on: an image with pixels, material indices
-    /// in range, volume boxes that do not overlap
-    /// (touching faces are fine), volumes whose shading the integrator renders (scattering
+    /// in range, overlapping volumes that can blend (both in `composite` mode, neither
+    /// capped), volumes whose shading the integrator renders (scattering
     /// volumes under the path tracer, the others under ray casting) and at most
     /// [`MAX_MIRROR_DEPTH`] mirror bounces. Errors name the offending items.
     pub fn validate(&self) -> Result<()> {
@@ -484,16 +484,40 @@ impl Scene {
         if self.path_settings().is_some_and(|p| p.spp == 0) {
             return Err(Error::Invalid("the path tracer needs spp >= 1".into()));
         }
-        for (i, a) in self.volumes.iter().enumerate() {
-            for (j, b) in self.volumes.iter().enumerate().skip(i + 1) {
-                if a.bounds().overlaps(&b.bounds()) {
+        for (i, j) in self.overlapping_volumes() {
+            for k in [i, j] {
+                let m = &self.volumes[k].material;
+                if m.mode() != VolumeMode::Composite || m.cap() {
+                    let other = if k == i { j } else { i };
                     return Err(Error::Invalid(format!(
-                        "volume {i} and volume {j} overlap; overlapping volume boxes are not supported yet"
+                        "volume {k} overlaps volume {other} and is {}; overlapping volumes \
+                         blend in `composite` mode without `cap`",
+                        if m.cap() {
+                            "capped".to_string()
+                        } else {
+                            format!("in `{}` mode", m.mode().name())
+                        }
                     )));
                 }
             }
         }
         Ok(())
+    }
+
+    /// The pairs `(i, j)`, `i < j`, of volumes whose boxes overlap (touching faces do not).
+    pub(crate) fn overlapping_volumes(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        let volumes = &self.volumes;
+        (0..volumes.len()).flat_map(move |i| {
+            (i + 1..volumes.len())
+                .filter(move |&j| volumes[i].bounds().overlaps(&volumes[j].bounds()))
+                .map(move |j| (i, j))
+        })
+    }
+
+    /// True when the boxes of two volumes overlap, so rays may need the overlap spans.
+    #[must_use]
+    pub(crate) fn has_overlapping_volumes(&self) -> bool {
+        self.overlapping_volumes().next().is_some()
     }
 
     /// The camera (its aspect ratio is reset to the image's when rendering).
@@ -544,14 +568,14 @@ impl Scene {
         &self.objects
     }
 
-    /// The sampled volumes, whose boxes do not overlap.
+    /// The sampled volumes.
     #[must_use]
     pub fn volumes(&self) -> &[Volume] {
         &self.volumes
     }
 
     /// The volumes, to change through their own checked setters (classification, material);
-    /// what they must agree on (the integrator, no overlap) is checked again when rendering.
+    /// what they must agree on (the integrator, the modes of overlapping volumes) is checked again when rendering.
     pub fn volumes_mut(&mut self) -> &mut [Volume] {
         &mut self.volumes
     }
@@ -686,16 +710,20 @@ impl Scene {
         }
     }
 
-    /// The volumes `ray` crosses within `range`, nearest first, each with its index and its
-    /// segment (clipped to the box and clip planes). Volume boxes do not overlap, so the
-    /// segments are disjoint and entry order is front-to-back order. Each step is a linear scan:
-    /// no allocation per ray, and scenes hold few volumes.
+    /// The volumes `ray` crosses within `range`, nearest entry first (ties in scene order),
+    /// each with its index and its segment (clipped to the box and clip planes). Where no boxes
+    /// overlap the segments are disjoint and entry order is front-to-back order; where they
+    /// do, the integrators split the segments into spans
+    /// (see [`integrator::overlap`](crate::integrator)). Each step is a linear scan: no
+    /// allocation per ray, and scenes hold few volumes.
     pub fn volumes_along(
         &self,
         ray: Ray,
         range: Interval,
     ) -> impl Iterator<Item = (usize, &Volume, Interval)> {
-        let mut after = f32::NEG_INFINITY;
+        // The last volume returned, as (entry, index): the next one comes after it in that order.
+        let mut after = (f32::NEG_INFINITY, 0usize);
+        let mut first = true;
         // Each volume comes at most once (entries strictly increase), so once all have come
         // there is nothing to scan for (a one-volume scene's ray is then clipped once).
         let mut returned = 0;
@@ -708,9 +736,10 @@ impl Scene {
                 .iter()
                 .enumerate()
                 .map(|(i, v)| (i, v, v.ray_interval(&ray, range)))
-                .filter(|(_, _, seg)| !seg.is_empty() && seg.min > after)
-                .min_by(|a, b| a.2.min.total_cmp(&b.2.min))?;
-            after = segment.min;
+                .filter(|(i, _, seg)| !seg.is_empty() && (first || (seg.min, *i) > after))
+                .min_by(|a, b| a.2.min.total_cmp(&b.2.min).then(a.0.cmp(&b.0)))?;
+            after = (segment.min, index);
+            first = false;
             returned += 1;
             Some((index, volume, segment))
         })

@@ -105,15 +105,3 @@ fn early_termination_stops_at_the_threshold() {
     let got = centre_pixel(&scene(vec![v], vec![]));
     assert!((got - Rgb::ONE).abs().max_element() < 2e-3, "{got}");
 }
-
-#[test]
-fn overlapping_volumes_are_refused() {
-    let a = constant_volume(slab(0.0, 1.0), Rgb::ONE, 1.0);
-    let b = constant_volume(slab(0.5, 1.5), Rgb::ONE, 1.0);
-    let camera = *scene(vec![], vec![]).camera();
-    let err = Scene::builder(camera, 4, 4)
-        .volumes([a, b])
-        .build()
-        .unwrap_err();
-    assert!(err.to_string().contains("overlap"), "{err}");
-}

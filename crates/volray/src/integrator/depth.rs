@@ -6,6 +6,7 @@
 //! grid and with the same skipping as the picture's rays, so the depth is where the picture's
 //! rays pass the threshold, and the colour loop pays nothing for it when no depth is asked.
 
+use super::overlap::{Member, Span, for_each_sample, span_grid, spans};
 use super::raycast::isosurface::for_each_crossing;
 use super::walk::{PacketRun, Sink, Skip, Walk};
 use super::{Accel, RayStats};
@@ -34,30 +35,84 @@ pub fn first_depth(
     let t_end = surface.map_or(range.max, |(hit, _)| hit.t);
     // The transmittance left: the opacity reaches the threshold when it falls to `1 - 0.5`.
     let mut transmittance = 1.0f32;
-    for (_, volume, segment) in scene.volumes_along(*ray, Interval::new(range.min, t_end)) {
-        if volume.material.mode() == VolumeMode::Isosurface {
-            // Each surface crossed keeps `1 - opacity` of the transmittance.
-            let mut found = None;
-            for_each_crossing(volume, ray, segment, accel, 0.0, stats, |hit, iso, _| {
-                transmittance *= 1.0 - iso.opacity;
-                if transmittance <= 1.0 - DEPTH_OPACITY {
-                    found = Some(hit.t);
+    let range = Interval::new(range.min, t_end);
+    let found = if scene.has_overlapping_volumes() {
+        spans(scene, ray, range)
+            .iter()
+            .find_map(|span| match span.members[..] {
+                [index] => {
+                    let volume = &scene.volumes()[index];
+                    segment_depth(volume, ray, span.range, accel, &mut transmittance, stats)
                 }
-                found.is_none()
-            });
-            if let Some(t) = found {
-                return t;
+                _ => blend_depth(scene, ray, span, &mut transmittance, stats),
+            })
+    } else {
+        scene
+            .volumes_along(*ray, range)
+            .find_map(|(_, volume, segment)| {
+                segment_depth(volume, ray, segment, accel, &mut transmittance, stats)
+            })
+    };
+    found.unwrap_or_else(|| surface.map_or(f32::INFINITY, |(hit, _)| hit.t))
+}
+
+/// The depth within one volume's `segment`, if the transmittance falls to the threshold there.
+fn segment_depth(
+    volume: &Volume,
+    ray: &Ray,
+    segment: Interval,
+    accel: Accel,
+    transmittance: &mut f32,
+    stats: &mut RayStats,
+) -> Option<f32> {
+    if volume.material.mode() == VolumeMode::Isosurface {
+        // Each surface crossed keeps `1 - opacity` of the transmittance.
+        let mut found = None;
+        for_each_crossing(volume, ray, segment, accel, 0.0, stats, |hit, iso, _| {
+            *transmittance *= 1.0 - iso.opacity;
+            if *transmittance <= 1.0 - DEPTH_OPACITY {
+                found = Some(hit.t);
             }
-            continue;
-        }
-        let found = with_grid!(&volume.data, grid => {
-            volume_depth(volume, grid, ray, segment, accel, &mut transmittance, stats)
+            found.is_none()
         });
-        if let Some(t) = found {
-            return t;
-        }
+        return found;
     }
-    surface.map_or(f32::INFINITY, |(hit, _)| hit.t)
+    with_grid!(&volume.data, grid => {
+        volume_depth(volume, grid, ray, segment, accel, transmittance, stats)
+    })
+}
+
+/// The depth within a span where volumes overlap: their extinctions add at each sample.
+fn blend_depth(
+    scene: &Scene,
+    ray: &Ray,
+    span: &Span,
+    transmittance: &mut f32,
+    stats: &mut RayStats,
+) -> Option<f32> {
+    let mut members: Vec<Member> = span
+        .members
+        .iter()
+        .map(|&i| Member::new(scene, i, ray, span.range))
+        .collect();
+    let (step, _) = span_grid(&members, 0.0);
+    let mut found = None;
+    for_each_sample(span.range, step, 0.0, |t| {
+        let p = ray.at(t);
+        let mut sigma_t = 0.0;
+        for member in &mut members {
+            if member.keeps(t) {
+                stats.volume_samples += 1;
+                sigma_t += member.sample(p).map_or(0.0, |s| s.sigma);
+            }
+        }
+        *transmittance *= (-sigma_t * step).exp();
+        if *transmittance <= 1.0 - DEPTH_OPACITY {
+            found = Some(t);
+        }
+        found.is_some()
+    });
+    found
 }
 
 /// Walks one volume's `segment`, multiplying `transmittance` by `1 - alpha` per sample; the

@@ -5,6 +5,7 @@
 //! shading with shadow rays (`surface`).
 
 mod depth;
+mod overlap;
 mod pathtrace;
 mod raycast;
 mod surface;

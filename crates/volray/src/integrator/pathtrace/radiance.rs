@@ -97,8 +97,14 @@ pub fn path_radiance(
     (radiance, false)
 }
 
-/// The nearest real collision in a scattering volume before `t_end`: volumes in entry order
-/// (boxes do not overlap, so that is front to back), delta tracking through each.
+/// The nearest real collision in a scattering volume before `t_end`: delta tracking through
+/// each volume in entry order, up to the nearest collision found so far.
+///
+/// Where boxes overlap this is the mixture of media exactly: the first collision of the
+/// summed extinction `sigma_t = sum_i sigma_i` is the nearest of independent collisions in
+/// each volume (the probability of none before `t` is the product of the volumes'
+/// transmittances), and it lies in volume `i` with probability `sigma_i / sigma_t`. Where they
+/// do not, the first volume with a collision ends the search, as the next one starts behind it.
 fn medium_collision<'s>(
     scene: &'s Scene,
     ray: &Ray,
@@ -106,11 +112,22 @@ fn medium_collision<'s>(
     rng: &mut Rng,
     stats: &mut RayStats,
 ) -> Option<(&'s Volume, Collision)> {
-    scene
-        .volumes_along(*ray, Interval::new(0.0, t_end))
-        .find_map(|(_, volume, segment)| {
-            delta_track(volume, ray, segment, path_majorant(scene), rng, stats).map(|c| (volume, c))
-        })
+    let mut nearest: Option<(&'s Volume, Collision)> = None;
+    for (_, volume, segment) in scene.volumes_along(*ray, Interval::new(0.0, t_end)) {
+        let end = nearest.map_or(segment.max, |(_, c)| c.t.min(segment.max));
+        if segment.min >= end {
+            if nearest.is_some() {
+                // Entries only grow: no later volume can collide before the nearest.
+                break;
+            }
+            continue;
+        }
+        let segment = Interval::new(segment.min, end);
+        if let Some(c) = delta_track(volume, ray, segment, path_majorant(scene), rng, stats) {
+            nearest = Some((volume, c));
+        }
+    }
+    nearest
 }
 
 /// Transmittance along `ray` up to `distance`: zero behind an opaque surface, otherwise the

@@ -2,8 +2,10 @@
 //! (`composite`, `march`, with the packet compositing of `packet_composite`), sample shading
 //! (`sample_shading`, and `ray_lights` for the headlight), light grids for self-shadowing
 //! (`light_grid`), and the other modes' sinks: projections (`projection`), isosurfaces
-//! (`isosurface`) and the caps of cut faces (`cap`).
+//! (`isosurface`), the caps of cut faces (`cap`) and the spans where volumes overlap
+//! (`blend`).
 
+pub(super) mod blend;
 pub(super) mod cap;
 pub(super) mod composite;
 pub(super) mod isosurface;

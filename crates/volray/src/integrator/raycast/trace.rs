@@ -1,16 +1,18 @@
 //! Radiance along a ray: volumes in front of the nearest surface, composited in order, then the
 //! surface (or the background) seen through them.
 
+use super::blend::composite_blend;
 use super::cap::march_capped;
 use super::isosurface::for_each_crossing;
 use super::projection::project;
 use crate::color::Rgb;
 use crate::geometry::Hit;
+use crate::integrator::overlap::spans;
 use crate::integrator::surface::{reflect, shade_local};
 use crate::integrator::{Composite, MarchInput, RayStats, TraceContext, march};
 use crate::material::Material;
 use crate::math::{Interval, Ray, spawn_ray};
-use crate::volume::VolumeMode;
+use crate::volume::{Volume, VolumeMode};
 
 /// What a ray sees before the background: colour premultiplied by the coverage `alpha`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -114,6 +116,8 @@ enum VolumeEnd<'s> {
 
 /// Marches every volume the ray crosses within `range`, front to back
 /// ([`Scene::volumes_along`](crate::scene::Scene::volumes_along)), up to the first isosurface.
+/// Where volume boxes overlap, the ray is split into spans: those inside one volume are that
+/// volume's march, those inside several are blended ([`composite_blend`]).
 fn composite_volumes<'s>(
     ctx: &TraceContext<'s>,
     ray: &Ray,
@@ -122,58 +126,84 @@ fn composite_volumes<'s>(
     stats: &mut RayStats,
 ) -> VolumeEnd<'s> {
     let scene = ctx.scene;
-    for (volume_index, volume, segment) in scene.volumes_along(*ray, range) {
-        if volume.material.mode() == VolumeMode::Isosurface {
-            // Opaque surfaces end the ray; translucent ones are shaded (local light, no mirror
-            // image) and composited like a sample, and the search goes on behind them.
-            let mut end = None;
-            let termination = volume.material.termination();
-            for_each_crossing(
-                volume,
-                ray,
-                segment,
-                ctx.accel,
-                ctx.jitter,
-                stats,
-                |hit, iso, stats| {
-                    let material = &scene.materials[iso.material];
-                    if iso.opacity >= 1.0 {
-                        end = Some(VolumeEnd::Surface(hit, material));
-                        return false;
-                    }
-                    acc.add(
-                        shade_local(ctx, &hit, material, ray.dir, stats),
-                        iso.opacity,
-                    );
-                    if acc.opacity > termination {
-                        end = Some(VolumeEnd::Terminated);
-                        return false;
-                    }
-                    true
-                },
-            );
+    if scene.has_overlapping_volumes() {
+        for span in spans(scene, ray, range) {
+            let end = match span.members[..] {
+                [index] => {
+                    let volume = &scene.volumes()[index];
+                    composite_volume(ctx, ray, range, (index, volume, span.range), acc, stats)
+                }
+                _ => composite_blend(ctx, ray, &span, acc, stats).then_some(VolumeEnd::Terminated),
+            };
             if let Some(end) = end {
                 return end;
             }
-            continue;
         }
-        let input = MarchInput {
-            volume,
-            volume_index,
-            ray,
-            segment,
-            ctx,
-        };
-        let stopped = if volume.material.mode().is_projection() {
-            project(&input, acc, stats)
-        } else if volume.material.cap() {
-            march_capped(&input, range, acc, stats)
-        } else {
-            march(&input, acc, stats)
-        };
-        if stopped {
-            return VolumeEnd::Terminated;
+        return VolumeEnd::Through;
+    }
+    for segment in scene.volumes_along(*ray, range) {
+        if let Some(end) = composite_volume(ctx, ray, range, segment, acc, stats) {
+            return end;
         }
     }
     VolumeEnd::Through
+}
+
+/// Marches one volume's `segment` of the ray (`range` is the whole trace's), by its mode;
+/// `Some` when the ray ends there.
+fn composite_volume<'s>(
+    ctx: &TraceContext<'s>,
+    ray: &Ray,
+    range: Interval,
+    (volume_index, volume, segment): (usize, &'s Volume, Interval),
+    acc: &mut Composite,
+    stats: &mut RayStats,
+) -> Option<VolumeEnd<'s>> {
+    let scene = ctx.scene;
+    if volume.material.mode() == VolumeMode::Isosurface {
+        // Opaque surfaces end the ray; translucent ones are shaded (local light, no mirror
+        // image) and composited like a sample, and the search goes on behind them.
+        let mut end = None;
+        let termination = volume.material.termination();
+        for_each_crossing(
+            volume,
+            ray,
+            segment,
+            ctx.accel,
+            ctx.jitter,
+            stats,
+            |hit, iso, stats| {
+                let material = &scene.materials[iso.material];
+                if iso.opacity >= 1.0 {
+                    end = Some(VolumeEnd::Surface(hit, material));
+                    return false;
+                }
+                acc.add(
+                    shade_local(ctx, &hit, material, ray.dir, stats),
+                    iso.opacity,
+                );
+                if acc.opacity > termination {
+                    end = Some(VolumeEnd::Terminated);
+                    return false;
+                }
+                true
+            },
+        );
+        return end;
+    }
+    let input = MarchInput {
+        volume,
+        volume_index,
+        ray,
+        segment,
+        ctx,
+    };
+    let stopped = if volume.material.mode().is_projection() {
+        project(&input, acc, stats)
+    } else if volume.material.cap() {
+        march_capped(&input, range, acc, stats)
+    } else {
+        march(&input, acc, stats)
+    };
+    stopped.then_some(VolumeEnd::Terminated)
 }
