@@ -7,7 +7,7 @@ use std::path::PathBuf;
 #[derive(Debug, Args)]
 pub struct BenchArgs {
     /// Workloads to run: mlobb, mlobb-unshaded, mlobb-iso, cthead, cthead-mip, cthead-iso,
-    /// cthead-tricubic, mr-mip, heptane (default: all).
+    /// cthead-tricubic, cthead-preintegrated, mr-mip, heptane (default: all).
     pub workloads: Vec<String>,
     /// Timed frames per workload, after one warm-up frame.
     #[arg(long, default_value_t = 7)]

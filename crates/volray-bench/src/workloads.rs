@@ -17,7 +17,7 @@ use volray::scene::Scene;
 use volray::volume::procedural::marschner_lobb_u8;
 use volray::volume::{Lattice, StepSize, Volume, VoxelType};
 
-const WORKLOADS: [&str; 9] = [
+const WORKLOADS: [&str; 10] = [
     "mlobb",
     "mlobb-unshaded",
     "mlobb-iso",
@@ -25,6 +25,7 @@ const WORKLOADS: [&str; 9] = [
     "cthead-mip",
     "cthead-iso",
     "cthead-tricubic",
+    "cthead-preintegrated",
     "mr-mip",
     "heptane",
 ];

@@ -180,7 +180,12 @@ fn bad_modes_crops_and_sample_counts_name_their_key() {
             &format!("colormap = \"grey\"\n{line}"),
         )
     };
-    let cases: [(&str, String, &[&str]); 6] = [
+    let cases: [(&str, String, &[&str]); 7] = [
+        (
+            "preintegrated-mip",
+            volume("mode = \"mip\"\npreintegrated = true"),
+            &["volume[0].preintegrated", "composite"],
+        ),
         (
             "mode",
             volume("mode = \"xray\""),

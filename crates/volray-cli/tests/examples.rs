@@ -37,6 +37,7 @@ fn shipped_examples_render_with_content() {
         "head-fence",
         "eroded-cube-jitter",
         "head-overlay",
+        "shells-preintegrated",
     ] {
         let pixels = render_example_64(name);
         assert!(spread(&pixels) > 0.2, "{name} looks blank");

@@ -25,6 +25,14 @@ pub(super) enum Skip {
     /// it maps to zero opacity, and packets whose cells its table cannot see. Exact for a sink
     /// that ignores zero-opacity samples (compositing, absorption).
     Transparent,
+    /// The same space, for a sink whose samples stand for the segment from the sample before
+    /// (pre-integrated classification): each run of macrocells is widened by one sample at
+    /// each end, so that its first sample gives the front value of the next and its last one
+    /// closes the segment that leaves the run, and runs that then touch are merged; no packet
+    /// is left out inside a run. Exact: the values at both ends of a segment outside the
+    /// widened runs lie in the padded ranges of transparent macrocells that meet, whose union
+    /// is a transparent interval, so the segment's values are transparent too.
+    TransparentSegments,
     /// Macrocells whose value range cannot change the sink's answer ([`Sink::may_change`],
     /// asked as the walk reaches each macrocell, since the answer changes along the ray: a
     /// running maximum only grows).
@@ -67,8 +75,9 @@ pub(super) trait Sink {
         false
     }
 
-    /// The walk jumps over cut-away space (a crop region or the clip sphere) to the next kept
-    /// piece: the next sample does not continue the last one.
+    /// The next sample does not continue the last one: the walk jumps over cut-away space (a
+    /// crop region or the clip sphere) to the next kept piece, or over skipped space to the
+    /// next run of [`Skip::TransparentSegments`].
     #[inline]
     fn cut(&mut self) {}
 }
@@ -194,8 +203,55 @@ impl Walk<'_> {
                 self.segment,
                 |o| run(o.min, o.max, sink),
             ),
+            Skip::TransparentSegments => self.widened_runs(sink, run),
             Skip::Range => self.range_runs(sink, run),
         }
+    }
+
+    /// [`Skip::TransparentSegments`]: the active runs, each widened by one step at both ends
+    /// (within the segment) and merged where they then touch; the sink hears
+    /// [`Sink::cut`] before each, as its first sample does not continue the last one taken.
+    #[inline(always)]
+    fn widened_runs<S: Sink>(
+        &self,
+        sink: &mut S,
+        mut run: impl FnMut(f32, f32, &mut S) -> bool,
+    ) -> bool {
+        let volume = self.volume;
+        let step = volume.world_step;
+        let segment = self.segment;
+        let mut pending: Option<Interval> = None;
+        let mut flush = |p: Interval, sink: &mut S| {
+            sink.cut();
+            run(p.min, p.max, sink)
+        };
+        let stopped = for_each_active_run(
+            &volume.macrocells,
+            &volume.lattice,
+            self.ray,
+            segment,
+            |o| {
+                let wide = Interval::new(
+                    (o.min - step).max(segment.min),
+                    (o.max + step).min(segment.max),
+                );
+                match pending {
+                    Some(p) if wide.min <= p.max => {
+                        pending = Some(Interval::new(p.min, wide.max));
+                        false
+                    }
+                    Some(p) => {
+                        pending = Some(wide);
+                        flush(p, sink)
+                    }
+                    None => {
+                        pending = Some(wide);
+                        false
+                    }
+                }
+            },
+        );
+        stopped || pending.is_some_and(|p| flush(p, sink))
     }
 
     /// [`Skip::Range`]: the macrocells along the segment, each skipped when the sink says
@@ -326,8 +382,14 @@ impl Walk<'_> {
         // Cell occupancy is tested when skipping is on and the bits cover this grid (they are
         // built for it, so they do; the check is what makes the unchecked test below sound).
         let skip = self.skip(sink);
-        let skip_cells =
-            skip == Skip::Transparent && volume.occupancy.covers(sampler.voxel_count());
+        // Segments (pre-integration) skip a packet of unoccupied cells when the sample before
+        // it lies in an unoccupied cell too, and only at steps of at most one cell per axis:
+        // consecutive samples then lie in cells that share a corner, so the values of each
+        // segment lie in the union of two transparent cell ranges that meet, a transparent
+        // interval. Longer steps can leap over an occupied cell between two samples.
+        let segments = skip == Skip::TransparentSegments;
+        let skip_cells = (skip == Skip::Transparent || (segments && dl.abs().max_element() <= 1.0))
+            && volume.occupancy.covers(sampler.voxel_count());
         let occupancy = skip_cells.then_some(&volume.occupancy);
         let bricks = (skip == Skip::Range).then(|| volume.range_bricks());
         let mut run = sink.begin_run(t0);
@@ -339,9 +401,10 @@ impl Walk<'_> {
             // not counted as taken.
             // SAFETY: the occupancy bits, when given, cover the sampler's voxels
             // (`skip_cells`); the offsets fit an i32 (`run` takes packets only then).
+            let before = segments.then(|| l_origin + dl * ((k - 1) as f32 + offset));
             let (count, visible) = unsafe {
                 locate(
-                    isa, sampler, occupancy, l_origin, dl, k, offset, step, t1, &mut cells,
+                    isa, sampler, occupancy, before, l_origin, dl, k, offset, step, t1, &mut cells,
                 )
             };
             if count == 0 {
@@ -402,8 +465,9 @@ pub(crate) fn sample_offset(volume: &Volume, jitter: f32) -> f32 {
 }
 
 /// One packet's lanes before `t_end` (their count) and cells, and whether any of those cells
-/// is occupied (always true without `occupancy`). The cells' fractions are filled only when
-/// it is (the positions stay in registers between the steps).
+/// is occupied (always true without `occupancy`), or the cell of the sample before them, at
+/// lattice position `before`, when given. The cells' fractions are filled only when it is
+/// (the positions stay in registers between the steps).
 ///
 /// # Safety
 /// `occupancy`, when given, must cover the sampler's voxels; the sampler's offsets must fit an
@@ -414,6 +478,7 @@ unsafe fn locate<'id, T: Voxel, I: Isa>(
     isa: I,
     sampler: &CellSampler<'_, 'id, T>,
     occupancy: Option<&CellOccupancy>,
+    before: Option<Vec3>,
     l_origin: Vec3,
     dl: Vec3,
     k: i64,
@@ -429,7 +494,10 @@ unsafe fn locate<'id, T: Voxel, I: Isa>(
     let located = sampler.cell_offsets(isa, l, cells);
     // SAFETY: the offsets are cells of `sampler`, below its voxel count, which the bits cover
     // (and fit an i32, as the caller guarantees).
-    let visible = occupancy.is_none_or(|o| unsafe { o.any_occupied(cells.offsets(), count) });
+    let visible = occupancy.is_none_or(|o| {
+        let any = unsafe { o.any_occupied(cells.offsets(), count) };
+        any || before.is_some_and(|l| o.is_occupied(sampler.cell(l).offset()))
+    });
     if visible {
         sampler.fractions(located, cells);
     }

@@ -232,6 +232,7 @@ pub struct VolumeDesc {
     pub clip: Option<Vec<[f32; 4]>>,
     pub crop: Option<CropDesc>,
     pub jitter: Option<bool>,
+    pub preintegrated: Option<bool>,
     pub filter: Option<String>,
     pub gradient_opacity: Option<Vec<[f32; 2]>>,
     pub cap: Option<bool>,

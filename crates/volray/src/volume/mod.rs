@@ -17,6 +17,7 @@ pub(crate) use accel::intervals::{MacrocellIter, for_each_active_run};
 pub(crate) use accel::macrocell::{MACROCELL_CELLS, MacrocellGrid};
 pub(crate) use accel::occupancy::CellOccupancy;
 pub use classify::gradient_opacity::GradientOpacity;
+pub use classify::preintegrated::{PREINTEGRATED_SIZE, PreintegratedTable};
 pub use classify::presets::{PRESET_NAMES, preset};
 pub(crate) use classify::transfer::RescaledTransfer;
 pub use classify::transfer::{ControlPoint, TransferError, TransferFunction};

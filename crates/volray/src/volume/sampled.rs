@@ -2,8 +2,8 @@
 
 use super::{
     CellOccupancy, ClipPlane, CutSurface, Grid, KeptPieces, Lattice, MACROCELL_CELLS,
-    MacrocellGrid, RangeBricks, RescaledTransfer, ShadowMethod, TransferFunction, TransferTable,
-    VolumeMaterial, Voxel, VoxelData, sampler,
+    MacrocellGrid, PreintegratedTable, RangeBricks, RescaledTransfer, ShadowMethod,
+    TransferFunction, TransferTable, VolumeMaterial, Voxel, VoxelData, sampler,
 };
 use crate::error::{Error, Result};
 use crate::math::{Aabb, Interval, Ray, Vec3};
@@ -80,6 +80,10 @@ pub struct Volume {
     /// Value ranges of small blocks of cells, for the modes that skip by value range; built
     /// on first use (a composited volume never needs them).
     pub(crate) bricks: OnceLock<RangeBricks>,
+    /// The pre-integrated segment table for this step, built on first use (only volumes
+    /// whose material asks for pre-integration need it) and dropped when the transfer
+    /// function or the density changes.
+    pub(crate) preintegrated: OnceLock<PreintegratedTable>,
 }
 
 impl Volume {
@@ -125,6 +129,7 @@ impl Volume {
             macrocells,
             occupancy,
             bricks: OnceLock::new(),
+            preintegrated: OnceLock::new(),
         })
     }
 
@@ -215,6 +220,7 @@ impl Volume {
         self.macrocells
             .update_majorants(&self.transfer, self.density_scale);
         self.occupancy = CellOccupancy::build(&self.data, &self.table);
+        self.preintegrated = OnceLock::new();
         Ok(())
     }
 
@@ -290,6 +296,16 @@ impl Volume {
         let lattice = &self.lattice;
         let g = sampler::reconstruct_gradient(grid, l, lattice.cellsize(), self.material.filter());
         curve.at(lattice.world_from_local(g).length())
+    }
+
+    /// The pre-integrated segment table of the transfer function for this volume's step and
+    /// density, built by the first caller.
+    #[must_use]
+    pub fn preintegrated_table(&self) -> &PreintegratedTable {
+        self.preintegrated.get_or_init(|| {
+            let scale = self.density_scale * self.world_step;
+            PreintegratedTable::new(&self.transfer, scale, &self.table)
+        })
     }
 
     /// The value ranges of the volume's bricks, built by the first caller (the data never

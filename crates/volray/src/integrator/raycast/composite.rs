@@ -9,12 +9,14 @@ use super::packet_composite::{LaneSums, composite_packet, mask_visible};
 use super::ray_lights::RayLights;
 #[cfg(target_arch = "x86_64")]
 use crate::integrator::shade_packet_avx2;
-use crate::integrator::walk::{PacketRun, Sink, Skip, Walk, sample_offset, sample_t};
+use crate::integrator::walk::{PacketRun, Sink, Skip, Walk, first_sample, sample_offset, sample_t};
 use crate::integrator::{RayStats, shade_packet};
 use crate::light::Light;
 use crate::math::{Ray, Vec3};
 use crate::simd::Isa;
-use crate::volume::{CellPacket, CellSampler, Grid, LANES, Volume, VolumeShading, Voxel, sampler};
+use crate::volume::{
+    CellPacket, CellSampler, Grid, LANES, PreintegratedTable, Volume, VolumeShading, Voxel, sampler,
+};
 use crate::with_grid;
 
 /// Marches `input.segment`, compositing into `acc`. Returns true when the opacity passed the
@@ -47,19 +49,23 @@ fn composite_walk(
     acc: &mut Composite,
     stats: &mut RayStats,
 ) -> bool {
+    let material = &input.volume.material;
     with_grid!(&input.volume.data, grid => {
-        if input.volume.material.shading().is_lit() {
-            walk.run(grid, &mut CompositeSink::<true>::new(input, acc, stats))
-        } else {
-            walk.run(grid, &mut CompositeSink::<false>::new(input, acc, stats))
+        match (material.shading().is_lit(), material.preintegrated()) {
+            (true, false) => walk.run(grid, &mut CompositeSink::<true, false>::new(input, acc, stats)),
+            (false, false) => walk.run(grid, &mut CompositeSink::<false, false>::new(input, acc, stats)),
+            (true, true) => walk.run(grid, &mut CompositeSink::<true, true>::new(input, acc, stats)),
+            (false, true) => walk.run(grid, &mut CompositeSink::<false, true>::new(input, acc, stats)),
         }
     })
 }
 
 /// Composites the samples of one march into `acc`. `LIT`: the volume is lit, so samples get
 /// gradients and shading (lit and unlit volumes get walks of their own: the unlit one then
-/// carries none of the shading's values and keeps no corners for gradients).
-pub(super) struct CompositeSink<'a, const LIT: bool> {
+/// carries none of the shading's values and keeps no corners for gradients). `PRE`:
+/// pre-integrated classification, each sample the segment from the sample before it (the
+/// first sample of a run, with no sample before it, the segment of its own value).
+pub(super) struct CompositeSink<'a, const LIT: bool, const PRE: bool> {
     input: &'a MarchInput<'a>,
     acc: &'a mut Composite,
     stats: &'a mut RayStats,
@@ -68,9 +74,11 @@ pub(super) struct CompositeSink<'a, const LIT: bool> {
     /// The lights as the current run's samples see them, when they differ from the scene's
     /// (a headlight becomes a light along the ray).
     along: Option<RayLights>,
+    /// `PRE`: the value of the last reference sample, the front of the next one's segment.
+    front: Option<f32>,
 }
 
-impl<'a, const LIT: bool> CompositeSink<'a, LIT> {
+impl<'a, const LIT: bool, const PRE: bool> CompositeSink<'a, LIT, PRE> {
     /// The sink of `input`'s march, compositing into `acc` and counting into `stats`.
     pub(super) fn new(
         input: &'a MarchInput<'a>,
@@ -84,27 +92,45 @@ impl<'a, const LIT: bool> CompositeSink<'a, LIT> {
             stats,
             sums: LaneSums::default(),
             along: None,
+            front: None,
         }
     }
 }
 
-impl<const LIT: bool> Sink for CompositeSink<'_, LIT> {
+impl<const LIT: bool, const PRE: bool> Sink for CompositeSink<'_, LIT, PRE> {
     type Run<'r>
-        = CompositeRun<'r, LIT>
+        = CompositeRun<'r, LIT, PRE>
     where
         Self: 'r;
 
-    /// Transparent samples add nothing "under" the composite.
+    /// Transparent samples add nothing "under" the composite; pre-integrated samples need
+    /// their neighbours at the ends of each run.
     #[inline]
     fn skip(&self) -> Skip {
-        Skip::Transparent
+        if PRE {
+            Skip::TransparentSegments
+        } else {
+            Skip::Transparent
+        }
+    }
+
+    #[inline]
+    fn cut(&mut self) {
+        self.front = None;
     }
 
     #[inline]
     fn sample<T: Voxel>(&mut self, grid: &Grid<T>, p: Vec3, l: Vec3, value: f32) -> bool {
         let volume = self.input.volume;
         self.stats.volume_samples += 1;
-        let (color, alpha) = volume.rescaled.lookup(value);
+        let (color, alpha) = if PRE {
+            let front = self.front.replace(value).unwrap_or(value);
+            volume
+                .preintegrated_table()
+                .lookup_visible(&volume.table, front, value)
+        } else {
+            volume.rescaled.lookup(value)
+        };
         if alpha == 0.0 {
             return false;
         }
@@ -129,7 +155,7 @@ impl<const LIT: bool> Sink for CompositeSink<'_, LIT> {
     }
 
     #[inline(always)]
-    fn begin_run(&mut self, t0: f32) -> CompositeRun<'_, LIT> {
+    fn begin_run(&mut self, t0: f32) -> CompositeRun<'_, LIT, PRE> {
         let input = self.input;
         let volume = input.volume;
         let scene_lights = &input.ctx.scene.lights;
@@ -152,6 +178,13 @@ impl<const LIT: bool> Sink for CompositeSink<'_, LIT> {
             stats: *self.stats,
             out: (&mut *self.acc, &mut *self.stats),
             needs_positions,
+            preintegrated: PRE.then(|| volume.preintegrated_table()),
+            front: None,
+            first: first_sample(
+                t0,
+                volume.world_step,
+                sample_offset(volume, input.ctx.jitter),
+            ),
             // Kept in memory (loaded and stored by visible packets only): held in registers
             // through the loop, the sums made the compiler spill the packet's other values.
             sums: std::hint::black_box(&mut self.sums),
@@ -162,7 +195,7 @@ impl<const LIT: bool> Sink for CompositeSink<'_, LIT> {
 /// The composite sink over one run of packets. `volume`, `ray` and `lights` repeat what
 /// `input` leads to, taken once per run so that the packet loop does not follow the pointers
 /// for each packet.
-pub(super) struct CompositeRun<'r, const LIT: bool> {
+pub(super) struct CompositeRun<'r, const LIT: bool, const PRE: bool> {
     input: &'r MarchInput<'r>,
     /// The compositing state and the counters over the run, as values: the loop then keeps them
     /// in registers, and no store to them can alias what the loop reads through pointers (the
@@ -175,12 +208,20 @@ pub(super) struct CompositeRun<'r, const LIT: bool> {
     /// The lights as this run's samples see them.
     lights: &'r [Light],
     needs_positions: bool,
+    /// `PRE`: the volume's pre-integrated table.
+    preintegrated: Option<&'r PreintegratedTable>,
+    /// `PRE`: the last sample of the packet before and its value, the front of the next
+    /// packet's first segment when that packet follows it.
+    front: Option<(i64, f32)>,
+    /// `PRE`: the run's first sample, whose segment is its own value's (no sample of the
+    /// run before it).
+    first: i64,
     /// Colour sums per lane, added into `acc` when the run ends (or before a packet is
     /// composited lane by lane at termination).
     sums: &'r mut LaneSums,
 }
 
-impl<const LIT: bool> PacketRun for CompositeRun<'_, LIT> {
+impl<const LIT: bool, const PRE: bool> PacketRun for CompositeRun<'_, LIT, PRE> {
     /// Table lookups for the whole packet as vector code; a packet with no visible sample
     /// costs nothing more. Otherwise the packet is shaded at once (when the volume is lit) and
     /// composited by [`composite_packet`], which stops at the same sample as the scalar loop.
@@ -195,7 +236,26 @@ impl<const LIT: bool> PacketRun for CompositeRun<'_, LIT> {
         count: usize,
     ) -> bool {
         let (input, volume, ray) = (self.input, self.volume, self.ray);
-        let (mut color, mut alpha) = volume.table.lookup_lanes(isa, values);
+        let (mut color, mut alpha) = match self.preintegrated {
+            Some(table) if PRE => {
+                // Lane i's segment runs from sample i - 1: for lane 0 the packet before's last,
+                // or, after packets the walk left out, that sample reconstructed here.
+                let mut front = [0.0f32; LANES];
+                front[0] = match self.front {
+                    Some((last, v)) if last == k - 1 => v,
+                    _ if k == self.first => values[0],
+                    _ => {
+                        let offset = sample_offset(volume, input.ctx.jitter);
+                        let p = ray.at(sample_t(k - 1, offset, volume.world_step));
+                        sampler.value(&sampler.cell(volume.lattice.lattice_from_world(p)))
+                    }
+                };
+                front[1..].copy_from_slice(&values[..LANES - 1]);
+                self.front = Some((k + count as i64 - 1, values[count - 1]));
+                table.lookup_lanes(isa, &volume.table, &front, values)
+            }
+            _ => volume.table.lookup_lanes(isa, values),
+        };
         if !mask_visible(isa, &mut alpha, count) {
             self.stats.volume_samples += count as u64;
             return false;
@@ -312,14 +372,20 @@ mod tests {
 
     /// The portable sample loop (what CPUs without AVX2 run, which renders on an AVX2 CPU never
     /// reach) and the AVX2 loop give the same bits, counts included, ray by ray, on shipped
-    /// scenes with u16, u8 and f32 voxels, lit and unlit.
+    /// scenes with u16, u8 and f32 voxels, lit and unlit, plain and pre-integrated.
     #[test]
     fn portable_and_avx2_marchers_agree_bit_for_bit() {
         #[cfg(target_arch = "x86_64")]
         if let Some(token) = Avx2::detect() {
             let examples = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples");
             let mut marched = 0;
-            for name in ["head", "hydrogen", "eroded-cube", "fireball"] {
+            for name in [
+                "head",
+                "hydrogen",
+                "eroded-cube",
+                "fireball",
+                "shells-preintegrated",
+            ] {
                 let scene = crate::io::load_scene(&examples.join(format!("{name}.toml")))
                     .unwrap()
                     .scene;

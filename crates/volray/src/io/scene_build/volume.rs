@@ -218,13 +218,24 @@ impl Builder<'_> {
             .collect::<Result<_>>()?;
         material.set_clip(clip);
         material.set_jitter(v.jitter.unwrap_or(false));
+        if v.preintegrated == Some(true) {
+            if material.mode() != VolumeMode::Composite || shading == VolumeShading::Scatter {
+                return Err(self.err(
+                    key("preintegrated"),
+                    "pre-integration classifies the segments of a ray-cast `composite` volume; \
+                     this volume is a projection, an isosurface or scattering",
+                ));
+            }
+            material.set_preintegrated(true);
+        }
         if let Some(points) = &v.gradient_opacity {
             let k = key("gradient_opacity");
             let composite = material.mode() == VolumeMode::Composite;
             if !composite || shading == VolumeShading::Scatter {
                 return Err(self.err(
                     k,
-                    "gradient opacity scales the samples of a ray-cast `composite` volume;                      this volume is a projection, an isosurface or scattering",
+                    "gradient opacity scales the samples of a ray-cast `composite` volume; \
+                     this volume is a projection, an isosurface or scattering",
                 ));
             }
             let curve = GradientOpacity::new(points.iter().map(|p| (p[0], p[1])).collect())

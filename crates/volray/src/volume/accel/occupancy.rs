@@ -23,7 +23,6 @@ impl CellOccupancy {
     }
 
     /// True when the cell starting at voxel offset `offset` may hold a visible sample.
-    #[cfg(test)]
     #[must_use]
     #[inline(always)]
     pub fn is_occupied(&self, offset: usize) -> bool {

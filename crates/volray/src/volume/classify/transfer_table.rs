@@ -221,10 +221,18 @@ impl TransferTable {
 
     /// True when [`TransferTable::lookup`] gives zero opacity for every value in `[lo, hi]`:
     /// the same entries as [`TransferTable::max_alpha`], counted in constant time.
-    #[cfg(test)]
+    #[inline(always)]
     pub fn is_transparent(&self, lo: f32, hi: f32) -> bool {
         let (i0, i1) = self.entries_touched(lo, hi);
         self.entries_transparent(i0 as u32, i1 as u32)
+    }
+
+    /// True when [`TransferTable::lookup`] gives a non-zero opacity for every value in
+    /// `[lo, hi]`: every entry it can read is visible.
+    #[must_use]
+    pub fn all_visible(&self, lo: f32, hi: f32) -> bool {
+        let (i0, i1) = self.entries_touched(lo, hi);
+        (self.visible_before[i1 + 1] - self.visible_before[i0]) as usize == i1 - i0 + 1
     }
 
     /// [`TransferTable::is_transparent`] for many ranges `[lo[i], hi[i]]` at once, into

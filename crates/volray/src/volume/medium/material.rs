@@ -105,6 +105,7 @@ pub struct VolumeMaterial {
     crop: Option<Crop>,
     clip_sphere: Option<ClipSphere>,
     jitter: bool,
+    preintegrated: bool,
     filter: Filter,
     gradient_opacity: Option<GradientOpacity>,
     cap: bool,
@@ -136,6 +137,7 @@ impl VolumeMaterial {
             crop: None,
             clip_sphere: None,
             jitter: false,
+            preintegrated: false,
             filter: Filter::Trilinear,
             gradient_opacity: None,
             cap: false,
@@ -175,6 +177,15 @@ impl VolumeMaterial {
     #[inline]
     pub fn jitter(&self) -> bool {
         self.jitter
+    }
+
+    /// True when composited samples take pre-integrated classification: each sample stands
+    /// for the segment from the sample before it, its colour and opacity looked up over
+    /// (front value, back value) (see `PreintegratedTable`).
+    #[must_use]
+    #[inline]
+    pub fn preintegrated(&self) -> bool {
+        self.preintegrated
     }
 
     /// How values between lattice points are reconstructed.
@@ -347,6 +358,11 @@ impl VolumeMaterial {
     /// Turns the drawing of cut faces on or off.
     pub fn set_cap(&mut self, cap: bool) {
         self.cap = cap;
+    }
+
+    /// Turns pre-integrated classification on or off (composite mode; other modes ignore it).
+    pub fn set_preintegrated(&mut self, preintegrated: bool) {
+        self.preintegrated = preintegrated;
     }
 
     /// Turns the jittered sample grid on or off.

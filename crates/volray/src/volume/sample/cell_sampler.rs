@@ -98,6 +98,15 @@ pub struct Cell<'id> {
     frac: Vec3,
 }
 
+impl Cell<'_> {
+    /// The voxel offset of the cell's first corner (what the occupancy bits index).
+    #[must_use]
+    #[inline(always)]
+    pub fn offset(&self) -> usize {
+        self.offset
+    }
+}
+
 impl<'a, T: Voxel> CellSampler<'a, '_, T> {
     /// Calls `f` with a sampler for `grid` whose cells are `cellsize` world units, under a
     /// brand of its own.
