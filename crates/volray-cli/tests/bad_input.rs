@@ -180,7 +180,12 @@ fn bad_modes_crops_and_sample_counts_name_their_key() {
             &format!("colormap = \"grey\"\n{line}"),
         )
     };
-    let cases: [(&str, String, &[&str]); 7] = [
+    let cases: [(&str, String, &[&str]); 8] = [
+        (
+            "iso-normal",
+            volume("mode = \"isosurface\"\niso = [7.0]\niso_normal = \"flat\""),
+            &["volume[0].iso_normal", "flat"],
+        ),
         (
             "preintegrated-mip",
             volume("mode = \"mip\"\npreintegrated = true"),

@@ -2,7 +2,7 @@
 //! channel, and empty-space skipping exact up to float rounding.
 
 mod common;
-use common::{repo, shared_data};
+use common::{max_difference, repo, shared_data};
 use volray::image::Image;
 use volray::integrator::Accel;
 use volray::io::colormap::read_colormap;
@@ -17,15 +17,6 @@ fn render_with(scene: &Scene, accel: Accel) -> Image {
     render(scene, RenderOptions { threads: 2, accel }, &|_, _| {})
         .unwrap()
         .0
-}
-
-/// Largest per-channel difference of two images.
-fn max_diff(a: &Image, b: &Image) -> f32 {
-    a.pixels()
-        .iter()
-        .zip(b.pixels())
-        .map(|(p, q)| (*p - *q).abs().max_element())
-        .fold(0.0, f32::max)
 }
 
 fn assert_fast_paths_match(name: &str, scene: &Scene) {
@@ -57,14 +48,14 @@ fn assert_fast_paths_match(name: &str, scene: &Scene) {
         ),
     ];
     for (label, accel) in variants {
-        let d = max_diff(&reference, &render_with(scene, accel));
+        let d = max_difference(&reference, &render_with(scene, accel));
         assert!(
             d <= 1.0 / 255.0,
             "{name}, {label}: differs from the reference by {d}"
         );
     }
     // Skipping only leaves out samples of zero opacity: on or off, the same image up to rounding.
-    let skip_reference = max_diff(
+    let skip_reference = max_difference(
         &reference,
         &render_with(
             scene,
@@ -78,7 +69,7 @@ fn assert_fast_paths_match(name: &str, scene: &Scene) {
         skip_reference <= 1e-5,
         "{name}: skipping changed the reference path by {skip_reference}"
     );
-    let skip_fast = max_diff(
+    let skip_fast = max_difference(
         &render_with(
             scene,
             Accel {

@@ -15,8 +15,8 @@ use volray::math::{Aabb, Vec3};
 use volray::render::{RenderOptions, render};
 use volray::scene::{Object, Scene};
 use volray::volume::{
-    ControlPoint, Grid, IsoSurface, Lattice, StepSize, TransferFunction, Volume, VolumeMaterial,
-    VolumeMode, VolumeShading, VoxelData,
+    ControlPoint, Grid, IsoNormal, IsoSurface, Lattice, StepSize, TransferFunction, Volume,
+    VolumeMaterial, VolumeMode, VolumeShading, VoxelData,
 };
 
 /// A volume of `f` sampled on an `n`^3 lattice over `bounds`, showing the isosurface `iso` with
@@ -90,6 +90,49 @@ fn the_surface_of_a_linear_field_is_at_its_exact_root() {
     }
 }
 
+/// On a linear field the analytic normal is the field's direction exactly, whatever the
+/// cell; the smooth one too away from the boundary (central differences of a linear field).
+#[test]
+fn the_analytic_normal_of_a_linear_field_is_its_direction() {
+    let a = Vec3::new(0.8, 0.5, 0.33);
+    let volume = iso_volume(Aabb::new(Vec3::ZERO, Vec3::ONE), 9, 0.8, |p| a.dot(p));
+    let camera = Camera::orthographic(
+        Vec3::new(-4.0, 0.5, 0.5),
+        Vec3::new(0.0, 0.5, 0.5),
+        Vec3::Z,
+        0.6,
+        1.0,
+    )
+    .unwrap();
+    // A light along the normal (from the camera's side): every hit shows n . l = 1 with a
+    // white Lambert material.
+    let mut scene = Scene::builder(camera, 8, 8)
+        .ambient(Rgb::ZERO)
+        .material(Material::lambert(Rgb::ONE))
+        .light(Light::Directional {
+            direction: a.normalize(),
+            color: Rgb::ONE,
+        })
+        .volume(volume)
+        .build()
+        .unwrap();
+    scene.volumes_mut()[0]
+        .material_mut()
+        .set_iso_normal(IsoNormal::Analytic);
+    let film = render_image(&scene, 1, Accel::ALL);
+    let mut hits = 0;
+    for y in 0..8 {
+        for x in 0..8 {
+            let v = film.get(x, y).x;
+            if v > 0.0 {
+                assert!((v - 1.0).abs() < 1e-5, "({x}, {y}): {v}");
+                hits += 1;
+            }
+        }
+    }
+    assert!(hits > 40, "{hits}");
+}
+
 /// A sphere of radius 0.6 as the isosurface of its distance field on a 64^3 lattice, seen
 /// straight down -z, lit by a directional light along the view.
 fn sphere_scene(iso: bool, floor: bool, light_dir: Vec3) -> Scene {
@@ -126,10 +169,28 @@ fn sphere_scene(iso: bool, floor: bool, light_dir: Vec3) -> Scene {
     builder.build().unwrap()
 }
 
+/// With either normal: the smooth blend of central differences, or the analytic gradient of
+/// the trilinear field in the hit's cell (exact for the trilinear field, less close to the
+/// sphere the samples come from).
 #[test]
 fn a_distance_field_sphere_shades_like_the_analytic_sphere() {
-    let scene = sphere_scene(true, false, -Vec3::Z);
-    let film = render_image(&scene, 2, Accel::ALL);
+    for normal in [IsoNormal::Smooth, IsoNormal::Analytic] {
+        let mut scene = sphere_scene(true, false, -Vec3::Z);
+        scene.volumes_mut()[0].material_mut().set_iso_normal(normal);
+        sphere_shading_matches(&scene, normal);
+    }
+}
+
+fn sphere_shading_matches(scene: &Scene, normal: IsoNormal) {
+    let film = render_image(scene, 2, Accel::ALL);
+    // The smooth normal is within 1e-2 of the sphere's (largest error 0.0016); the analytic
+    // gradient of the trilinear field is the exact normal of that field, whose facets tilt
+    // from the sphere's by up to 0.02 at 64^3.
+    let tolerance = match normal {
+        IsoNormal::Smooth => 1e-2,
+        IsoNormal::Analytic => 3e-2,
+    };
+    let mut worst = 0.0f32;
     let mut compared = 0;
     for y in 0..48u32 {
         for x in 0..48u32 {
@@ -140,9 +201,10 @@ fn a_distance_field_sphere_shades_like_the_analytic_sphere() {
             if r2 < 0.9 {
                 // n . l of the sphere at this pixel.
                 let want = (1.0 - r2).sqrt();
+                worst = worst.max((got - want).abs());
                 assert!(
-                    (got - want).abs() < 1e-2,
-                    "pixel ({x}, {y}): {got} vs {want}"
+                    (got - want).abs() < tolerance,
+                    "{normal:?}: pixel ({x}, {y}): {got} vs {want}"
                 );
                 compared += 1;
             } else if r2 > 1.1 {

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{constant_volume, ortho_scene, render_image, slab};
+use common::{constant_volume, max_difference, ortho_scene, render_image, slab};
 use volray::camera::Camera;
 use volray::color::Rgb;
 use volray::environment::Environment;
@@ -80,16 +80,6 @@ fn lit_scene(volumes: Vec<Volume>) -> Scene {
         .volumes(volumes)
         .build()
         .unwrap()
-}
-
-fn max_difference(a: &Image, b: &Image) -> f32 {
-    let mut worst = 0.0f32;
-    for y in 0..a.height() {
-        for x in 0..a.width() {
-            worst = worst.max((a.get(x, y) - b.get(x, y)).abs().max_element());
-        }
-    }
-    worst
 }
 
 fn mean(image: &Image) -> Rgb {

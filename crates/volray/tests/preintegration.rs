@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::render_image;
+use common::{max_difference, render_image};
 use volray::camera::Camera;
 use volray::color::Rgb;
 use volray::image::Image;
@@ -84,16 +84,6 @@ fn rmse(a: &Image, b: &Image) -> f32 {
         }
     }
     (sum / (3 * a.width() * a.height()) as f64).sqrt() as f32
-}
-
-fn max_difference(a: &Image, b: &Image) -> f32 {
-    let mut worst = 0.0f32;
-    for y in 0..a.height() {
-        for x in 0..a.width() {
-            worst = worst.max((a.get(x, y) - b.get(x, y)).abs().max_element());
-        }
-    }
-    worst
 }
 
 /// At two cells per step, pre-integration is at least 3x closer (RMSE) to the picture at an

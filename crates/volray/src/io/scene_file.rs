@@ -224,6 +224,7 @@ pub struct VolumeDesc {
     pub iso: Option<Vec<f32>>,
     pub iso_material: Option<Vec<String>>,
     pub iso_opacity: Option<Vec<f32>>,
+    pub iso_normal: Option<String>,
     pub termination: Option<f32>,
     pub ambient: Option<f32>,
     pub diffuse: Option<f32>,

@@ -29,6 +29,7 @@ pub use data::stats::VolumeStats;
 pub use data::transform::Transform;
 pub use data::{hypertexture, procedural};
 pub use medium::cut::{ClipSphere, Crop, CropRegions, CutSurface, KeptPieces};
+pub use medium::iso_normal::IsoNormal;
 pub use medium::material::{
     ClipPlane, DEFAULT_TERMINATION, IsoSurface, MAX_LIGHT_GRID_AXIS, VolumeMaterial,
 };

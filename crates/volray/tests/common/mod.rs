@@ -71,6 +71,15 @@ pub fn render_image(scene: &Scene, threads: usize, accel: Accel) -> Image {
         .0
 }
 
+/// Largest per-channel difference of two images of the same size.
+pub fn max_difference(a: &Image, b: &Image) -> f32 {
+    a.pixels()
+        .iter()
+        .zip(b.pixels())
+        .map(|(p, q)| (*p - *q).abs().max_element())
+        .fold(0.0, f32::max)
+}
+
 /// The repository root.
 pub fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")

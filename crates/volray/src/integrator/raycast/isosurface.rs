@@ -14,7 +14,9 @@ use crate::integrator::walk::{PacketRun, Sink, Skip, Walk, sample_offset, sample
 use crate::integrator::{Accel, RayStats};
 use crate::math::{Interval, Ray, Vec3};
 use crate::simd::{Avx2, Isa};
-use crate::volume::{CellPacket, CellSampler, Grid, IsoSurface, LANES, Volume, Voxel, sampler};
+use crate::volume::{
+    CellPacket, CellSampler, Filter, Grid, IsoNormal, IsoSurface, LANES, Volume, Voxel, sampler,
+};
 use crate::with_grid;
 
 /// The most refinement steps of a bracketed crossing (enough for bisection alone, which the
@@ -104,7 +106,12 @@ fn next_isosurface(
         let t = refine(value, t0, t1, isos[iso].value, tol);
         let point = ray.at(t);
         let l = lattice.lattice_from_world(point);
-        let g = sampler::reconstruct_gradient(grid, l, lattice.cellsize(), filter);
+        let g = match (volume.material.iso_normal(), filter) {
+            (IsoNormal::Analytic, Filter::Trilinear | Filter::Nearest) => {
+                sampler::trilinear_gradient(grid, l, lattice.cellsize())
+            }
+            _ => sampler::reconstruct_gradient(grid, l, lattice.cellsize(), filter),
+        };
         let g = lattice.world_from_local(g);
         let normal = g.try_normalize().unwrap_or(-ray.dir);
         Some((Hit::flat(t, point, normal), iso))

@@ -375,8 +375,24 @@ impl Builder<'_> {
             v.iso_opacity.is_some() && !iso_mode,
             what,
         )?;
+        self.unused(
+            &key("iso_normal"),
+            v.iso_normal.is_some() && !iso_mode,
+            what,
+        )?;
         if !iso_mode {
             return Ok(());
+        }
+        if let Some(name) = &v.iso_normal {
+            use crate::volume::IsoNormal;
+            let normal = IsoNormal::parse(name).ok_or_else(|| {
+                let names: Vec<&str> = IsoNormal::NAMES.iter().map(|(n, _)| *n).collect();
+                self.err(
+                    key("iso_normal"),
+                    format!("unknown normal `{name}` (use {})", names.join(", ")),
+                )
+            })?;
+            volume.material_mut().set_iso_normal(normal);
         }
         let values = v.iso.as_deref().unwrap_or(&[]);
         if values.is_empty() {

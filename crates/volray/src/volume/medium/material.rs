@@ -1,6 +1,7 @@
 //! What a volume's samples do with light: the shading model and its parameters, checked when set.
 
 use super::cut::{ClipSphere, Crop};
+use super::iso_normal::IsoNormal;
 use super::mode::VolumeMode;
 use super::shading::{Albedo, PhongParams, ScatterParams, ShadowMethod, VolumeShading};
 use crate::color::Rgb;
@@ -99,6 +100,7 @@ pub struct VolumeMaterial {
     shading: VolumeShading,
     mode: VolumeMode,
     isosurfaces: Vec<IsoSurface>,
+    iso_normal: IsoNormal,
     phong: PhongParams,
     termination: f32,
     clip: Vec<ClipPlane>,
@@ -138,6 +140,7 @@ impl VolumeMaterial {
             clip_sphere: None,
             jitter: false,
             preintegrated: false,
+            iso_normal: IsoNormal::Smooth,
             filter: Filter::Trilinear,
             gradient_opacity: None,
             cap: false,
@@ -358,6 +361,17 @@ impl VolumeMaterial {
     /// Turns the drawing of cut faces on or off.
     pub fn set_cap(&mut self, cap: bool) {
         self.cap = cap;
+    }
+
+    /// Which normal shades the isosurfaces.
+    #[must_use]
+    pub fn iso_normal(&self) -> IsoNormal {
+        self.iso_normal
+    }
+
+    /// Chooses the normal that shades the isosurfaces.
+    pub fn set_iso_normal(&mut self, normal: IsoNormal) {
+        self.iso_normal = normal;
     }
 
     /// Turns pre-integrated classification on or off (composite mode; other modes ignore it).

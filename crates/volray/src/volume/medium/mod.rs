@@ -4,6 +4,7 @@
 //! function of a scattering medium ([`phase`]).
 
 pub(super) mod cut;
+pub(super) mod iso_normal;
 pub(super) mod material;
 pub(super) mod mode;
 pub(super) mod phase;

@@ -167,6 +167,36 @@ pub fn reconstruct_gradient<T: Voxel>(
     }
 }
 
+/// The analytic gradient (value per world unit) of the trilinear interpolant at lattice
+/// coordinates `l`: the derivative of [`trilinear`] inside the cell holding `l` (exact, and
+/// discontinuous across cell faces, where [`gradient`] blends).
+#[must_use]
+pub fn trilinear_gradient<T: Voxel>(grid: &Grid<T>, l: Vec3, cellsize: Vec3) -> Vec3 {
+    let [nx, ny, nz] = grid.dims();
+    let (x, fx) = cell(l.x, nx);
+    let (y, fy) = cell(l.y, ny);
+    let (z, fz) = cell(l.z, nz);
+    let c = [0, 1].map(|dz| [0, 1].map(|dy| [0, 1].map(|dx| grid.at(x + dx, y + dy, z + dz))));
+    let lerp = |a: f32, b: f32, t: f32| a * (1.0 - t) + b * t;
+    // Each derivative is the difference across its axis, blended over the other two.
+    let dx = lerp(
+        lerp(c[0][0][1] - c[0][0][0], c[0][1][1] - c[0][1][0], fy),
+        lerp(c[1][0][1] - c[1][0][0], c[1][1][1] - c[1][1][0], fy),
+        fz,
+    );
+    let dy = lerp(
+        lerp(c[0][1][0] - c[0][0][0], c[0][1][1] - c[0][0][1], fx),
+        lerp(c[1][1][0] - c[1][0][0], c[1][1][1] - c[1][0][1], fx),
+        fz,
+    );
+    let dz = lerp(
+        lerp(c[1][0][0] - c[0][0][0], c[1][0][1] - c[0][0][1], fx),
+        lerp(c[1][1][0] - c[0][1][0], c[1][1][1] - c[0][1][1], fx),
+        fy,
+    );
+    Vec3::new(dx, dy, dz) / cellsize
+}
+
 /// The value of the lattice point nearest to `l` (clamped to the lattice).
 #[must_use]
 pub fn nearest<T: Voxel>(grid: &Grid<T>, l: Vec3) -> f32 {
@@ -283,6 +313,27 @@ mod tests {
             assert!((v - (a.dot(l) + b)).abs() < 1e-4, "{l}: {v}");
             let grad = tricubic_gradient(&g, l, cellsize);
             assert!((grad - a / cellsize).abs().max_element() < 1e-4, "{grad}");
+        }
+        // The trilinear interpolant's own derivative matches its finite differences inside a
+        // cell (any field: it is the derivative of what `trilinear` computes).
+        let curved = grid_of([9, 9, 9], |x, y, z| {
+            (0.7 * x).sin() * (0.4 * y).cos() + 0.05 * z * z
+        });
+        for _ in 0..200 {
+            let l = Vec3::new(1.2 + 5.0 * next(), 1.2 + 5.0 * next(), 1.2 + 5.0 * next());
+            // Keep the differences inside one cell.
+            let l = l.floor() + (l - l.floor()).clamp(Vec3::splat(0.1), Vec3::splat(0.9));
+            let h = 1e-2;
+            let fd = Vec3::new(
+                trilinear(&curved, l + Vec3::X * h) - trilinear(&curved, l - Vec3::X * h),
+                trilinear(&curved, l + Vec3::Y * h) - trilinear(&curved, l - Vec3::Y * h),
+                trilinear(&curved, l + Vec3::Z * h) - trilinear(&curved, l - Vec3::Z * h),
+            ) / (2.0 * h);
+            let grad = trilinear_gradient(&curved, l, Vec3::splat(2.0));
+            assert!(
+                (grad * 2.0 - fd).abs().max_element() < 2e-3,
+                "{grad} vs {fd}"
+            );
         }
         // On a curved field the analytic gradient matches central differences of the value.
         let g = grid_of([9, 9, 9], |x, y, z| {
