@@ -147,3 +147,43 @@ fn a_constant_field_looks_the_same_preintegrated() {
     assert!(d < 1e-5, "{d}");
     assert!(pre.get(24, 24).max_element() > 0.3);
 }
+
+/// Shadow rays classify segments too: through the shells at two cells per step, the
+/// pre-integrated transmittance is closer to the transmittance at an eighth of a cell than
+/// plain sampling's, over a fan of rays, and the fast path agrees with the reference path.
+#[test]
+fn preintegrated_shadow_rays_keep_thin_shells() {
+    let transmittances = |volume: Volume, accel: Accel| {
+        let scene = scene(volume);
+        (0..64)
+            .map(|i| {
+                let a = i as f32 / 64.0 * std::f32::consts::TAU;
+                let origin = Vec3::new(0.05 * a.cos(), 0.05 * a.sin(), 0.0);
+                let dir = Vec3::new(a.cos(), 0.3 * (3.0 * a).sin(), a.sin()).normalize();
+                let ray = volray::math::Ray::new(origin, dir);
+                let mut stats = volray::integrator::RayStats::default();
+                let range = volray::math::Interval::new(0.0, 3.0);
+                volray::integrator::transmittance(&scene, &ray, range, accel, &mut stats).x
+            })
+            .collect::<Vec<f32>>()
+    };
+    let shading = VolumeShading::Emission;
+    let fine = transmittances(shells(0.125, false, shading), Accel::ALL);
+    let plain = transmittances(shells(2.0, false, shading), Accel::ALL);
+    let pre = transmittances(shells(2.0, true, shading), Accel::ALL);
+    let pre_reference = transmittances(shells(2.0, true, shading), Accel::REFERENCE);
+    let error = |t: &[f32]| {
+        let sum: f32 = t.iter().zip(&fine).map(|(a, b)| (a - b) * (a - b)).sum();
+        (sum / t.len() as f32).sqrt()
+    };
+    let (e_plain, e_pre) = (error(&plain), error(&pre));
+    assert!(
+        3.0 * e_pre <= e_plain,
+        "plain {e_plain}, pre-integrated {e_pre}"
+    );
+    // The shells do block light: the fine transmittance is well below 1.
+    assert!(fine.iter().all(|t| *t < 0.7), "{fine:?}");
+    for (a, b) in pre.iter().zip(&pre_reference) {
+        assert!((a - b).abs() <= 2e-3, "{a} vs {b}");
+    }
+}

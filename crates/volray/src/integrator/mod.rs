@@ -8,6 +8,7 @@ mod depth;
 mod overlap;
 mod pathtrace;
 mod raycast;
+mod segments;
 mod surface;
 mod transmittance;
 mod walk;

@@ -5,6 +5,7 @@
 //! `1 - termination` of the light is left, and then counts as fully blocked.
 
 use super::raycast::isosurface::for_each_crossing;
+use super::segments::{PacketFronts, SampleFront};
 use super::walk::{PacketRun, Sink, Skip, Walk};
 use super::{Accel, RayStats};
 use crate::color::Rgb;
@@ -12,7 +13,7 @@ use crate::math::{Interval, Ray, Vec3};
 use crate::scene::Scene;
 use crate::simd::{Avx2, Isa};
 use crate::volume::VolumeMode;
-use crate::volume::{CellPacket, CellSampler, Grid, LANES, Volume, Voxel};
+use crate::volume::{CellPacket, CellSampler, Grid, LANES, PreintegratedTable, Volume, Voxel};
 use crate::with_grid;
 
 /// Per-channel transmittance along `ray` over `range`: zero when an opaque surface lies in the
@@ -109,9 +110,11 @@ fn grey_transmittance<T: Voxel>(
     };
     let mut sink = TransmittanceSink {
         volume,
+        ray,
         cutoff,
         p: 1.0,
         stats,
+        front: SampleFront::default(),
     };
     walk.run(grid, &mut sink);
     sink.p
@@ -120,12 +123,16 @@ fn grey_transmittance<T: Voxel>(
 /// The transmittance sink: multiplies `p` by `1 - alpha` of each sample (the exact transfer
 /// function for reference samples, the table for packets) and stops the walk once `p` falls to
 /// `cutoff`. `p` only falls, so checking the cutoff after each packet stops at the same answer
-/// (zero) as checking after each sample.
+/// (zero) as checking after each sample. A pre-integrated volume's samples are segments, as
+/// for camera rays (the segment from the sample before, on the shadow ray's grid).
 struct TransmittanceSink<'a> {
     volume: &'a Volume,
+    ray: &'a Ray,
     cutoff: f32,
     p: f32,
     stats: &'a mut RayStats,
+    /// The front of the next reference sample's segment (pre-integrated volumes).
+    front: SampleFront,
 }
 
 impl Sink for TransmittanceSink<'_> {
@@ -137,13 +144,29 @@ impl Sink for TransmittanceSink<'_> {
     /// Transparent samples leave the transmittance as it is.
     #[inline]
     fn skip(&self) -> Skip {
-        Skip::Transparent
+        if self.volume.material.preintegrated() {
+            Skip::TransparentSegments
+        } else {
+            Skip::Transparent
+        }
+    }
+
+    #[inline]
+    fn cut(&mut self) {
+        self.front.reset();
     }
 
     #[inline]
     fn sample<T: Voxel>(&mut self, grid: &Grid<T>, _: Vec3, l: Vec3, value: f32) -> bool {
         self.stats.shadow_samples += 1;
-        let alpha = self.volume.rescaled.lookup(value).1;
+        let volume = self.volume;
+        let alpha = if volume.material.preintegrated() {
+            let front = self.front.next(value);
+            let table = volume.preintegrated_table();
+            table.lookup_visible(&volume.table, front, value).1
+        } else {
+            volume.rescaled.lookup(value).1
+        };
         if alpha > 0.0 {
             self.p *= 1.0 - alpha * self.volume.gradient_factor(grid, l);
         }
@@ -151,9 +174,17 @@ impl Sink for TransmittanceSink<'_> {
     }
 
     #[inline(always)]
-    fn begin_run(&mut self, _: f32) -> TransmittanceRun<'_> {
+    fn begin_run(&mut self, t0: f32) -> TransmittanceRun<'_> {
+        let volume = self.volume;
         TransmittanceRun {
-            volume: self.volume,
+            volume,
+            ray: self.ray,
+            preintegrated: volume.material.preintegrated().then(|| {
+                (
+                    volume.preintegrated_table(),
+                    PacketFronts::new(volume, t0, 0.0),
+                )
+            }),
             cutoff: self.cutoff,
             p: self.p,
             shadow_samples: self.stats.shadow_samples,
@@ -166,6 +197,9 @@ impl Sink for TransmittanceSink<'_> {
 /// (kept in registers by the loop), written back when the run ends.
 struct TransmittanceRun<'r> {
     volume: &'r Volume,
+    ray: &'r Ray,
+    /// A pre-integrated volume's table and the fronts of the run's segments.
+    preintegrated: Option<(&'r PreintegratedTable, PacketFronts)>,
     cutoff: f32,
     p: f32,
     shadow_samples: u64,
@@ -177,13 +211,20 @@ impl PacketRun for TransmittanceRun<'_> {
     fn packet<'id, T: Voxel, I: Isa>(
         &mut self,
         isa: I,
-        _: &CellSampler<'_, 'id, T>,
+        sampler: &CellSampler<'_, 'id, T>,
         _: &CellPacket<'id>,
         values: &[f32; LANES],
-        _: i64,
+        k: i64,
         count: usize,
     ) -> bool {
-        let alpha = self.volume.table.lookup_lanes(isa, values).1;
+        let volume = self.volume;
+        let alpha = match &mut self.preintegrated {
+            Some((table, fronts)) => {
+                let front = fronts.packet(volume, self.ray, sampler, values, k, count);
+                table.lookup_lanes(isa, &volume.table, &front, values).1
+            }
+            None => volume.table.lookup_lanes(isa, values).1,
+        };
         let mut pass = 1.0f32;
         for (i, a) in alpha.iter().enumerate() {
             pass *= if i < count { 1.0 - a } else { 1.0 };
@@ -235,9 +276,11 @@ mod tests {
                 };
                 let mut sink = TransmittanceSink {
                     volume,
+                    ray: &ray,
                     cutoff: 0.0,
                     p: 1.0,
                     stats: &mut stats,
+                    front: SampleFront::default(),
                 };
                 with_grid!(&volume.data, grid => walk.run(grid, &mut sink));
                 (sink.p, stats)

@@ -7,9 +7,10 @@
 use super::march::{Composite, MarchInput};
 use super::packet_composite::{LaneSums, composite_packet, mask_visible};
 use super::ray_lights::RayLights;
+use crate::integrator::segments::{PacketFronts, SampleFront};
 #[cfg(target_arch = "x86_64")]
 use crate::integrator::shade_packet_avx2;
-use crate::integrator::walk::{PacketRun, Sink, Skip, Walk, first_sample, sample_offset, sample_t};
+use crate::integrator::walk::{PacketRun, Sink, Skip, Walk, sample_offset, sample_t};
 use crate::integrator::{RayStats, shade_packet};
 use crate::light::Light;
 use crate::math::{Ray, Vec3};
@@ -74,8 +75,8 @@ pub(super) struct CompositeSink<'a, const LIT: bool, const PRE: bool> {
     /// The lights as the current run's samples see them, when they differ from the scene's
     /// (a headlight becomes a light along the ray).
     along: Option<RayLights>,
-    /// `PRE`: the value of the last reference sample, the front of the next one's segment.
-    front: Option<f32>,
+    /// `PRE`: the front of the next reference sample's segment.
+    front: SampleFront,
 }
 
 impl<'a, const LIT: bool, const PRE: bool> CompositeSink<'a, LIT, PRE> {
@@ -92,7 +93,7 @@ impl<'a, const LIT: bool, const PRE: bool> CompositeSink<'a, LIT, PRE> {
             stats,
             sums: LaneSums::default(),
             along: None,
-            front: None,
+            front: SampleFront::default(),
         }
     }
 }
@@ -116,7 +117,7 @@ impl<const LIT: bool, const PRE: bool> Sink for CompositeSink<'_, LIT, PRE> {
 
     #[inline]
     fn cut(&mut self) {
-        self.front = None;
+        self.front.reset();
     }
 
     #[inline]
@@ -124,7 +125,7 @@ impl<const LIT: bool, const PRE: bool> Sink for CompositeSink<'_, LIT, PRE> {
         let volume = self.input.volume;
         self.stats.volume_samples += 1;
         let (color, alpha) = if PRE {
-            let front = self.front.replace(value).unwrap_or(value);
+            let front = self.front.next(value);
             volume
                 .preintegrated_table()
                 .lookup_visible(&volume.table, front, value)
@@ -179,12 +180,7 @@ impl<const LIT: bool, const PRE: bool> Sink for CompositeSink<'_, LIT, PRE> {
             out: (&mut *self.acc, &mut *self.stats),
             needs_positions,
             preintegrated: PRE.then(|| volume.preintegrated_table()),
-            front: None,
-            first: first_sample(
-                t0,
-                volume.world_step,
-                sample_offset(volume, input.ctx.jitter),
-            ),
+            fronts: PacketFronts::new(volume, t0, sample_offset(volume, input.ctx.jitter)),
             // Kept in memory (loaded and stored by visible packets only): held in registers
             // through the loop, the sums made the compiler spill the packet's other values.
             sums: std::hint::black_box(&mut self.sums),
@@ -210,12 +206,8 @@ pub(super) struct CompositeRun<'r, const LIT: bool, const PRE: bool> {
     needs_positions: bool,
     /// `PRE`: the volume's pre-integrated table.
     preintegrated: Option<&'r PreintegratedTable>,
-    /// `PRE`: the last sample of the packet before and its value, the front of the next
-    /// packet's first segment when that packet follows it.
-    front: Option<(i64, f32)>,
-    /// `PRE`: the run's first sample, whose segment is its own value's (no sample of the
-    /// run before it).
-    first: i64,
+    /// `PRE`: the fronts of the packets' segments.
+    fronts: PacketFronts,
     /// Colour sums per lane, added into `acc` when the run ends (or before a packet is
     /// composited lane by lane at termination).
     sums: &'r mut LaneSums,
@@ -238,20 +230,7 @@ impl<const LIT: bool, const PRE: bool> PacketRun for CompositeRun<'_, LIT, PRE> 
         let (input, volume, ray) = (self.input, self.volume, self.ray);
         let (mut color, mut alpha) = match self.preintegrated {
             Some(table) if PRE => {
-                // Lane i's segment runs from sample i - 1: for lane 0 the packet before's last,
-                // or, after packets the walk left out, that sample reconstructed here.
-                let mut front = [0.0f32; LANES];
-                front[0] = match self.front {
-                    Some((last, v)) if last == k - 1 => v,
-                    _ if k == self.first => values[0],
-                    _ => {
-                        let offset = sample_offset(volume, input.ctx.jitter);
-                        let p = ray.at(sample_t(k - 1, offset, volume.world_step));
-                        sampler.value(&sampler.cell(volume.lattice.lattice_from_world(p)))
-                    }
-                };
-                front[1..].copy_from_slice(&values[..LANES - 1]);
-                self.front = Some((k + count as i64 - 1, values[count - 1]));
+                let front = self.fronts.packet(volume, ray, sampler, values, k, count);
                 table.lookup_lanes(isa, &volume.table, &front, values)
             }
             _ => volume.table.lookup_lanes(isa, values),

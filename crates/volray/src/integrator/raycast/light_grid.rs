@@ -210,11 +210,12 @@ fn fingerprint(scene: &Scene, v: usize, l: usize, dims: [usize; 3], accel: Accel
     .hash(&mut h);
     for volume in &scene.volumes {
         format!(
-            "{:?}{:?}{}{}{}{:?}{:?}{:?}{:?}",
+            "{:?}{:?}{}{}{}{}{:?}{:?}{:?}{:?}",
             volume.lattice,
             volume.transfer,
             volume.density_scale,
             volume.world_step,
+            volume.material.preintegrated(),
             volume.material.termination(),
             volume.material.clip(),
             volume.material.absorption(),

@@ -1,0 +1,80 @@
+//! The front values of pre-integrated segments: a pre-integrated sample stands for the segment
+//! from the sample before it, so each sink that classifies segments needs that sample's value
+//! (see [`Skip::TransparentSegments`](super::walk::Skip)). Within a run it is the value of the
+//! last sample taken; a run's first sample, with nothing before it in the run, takes its own
+//! value (its segment lies in transparent space, or starts the kept piece); after packets the
+//! walk left out, the sample before is reconstructed.
+
+use super::walk::{first_sample, sample_t};
+use crate::math::Ray;
+use crate::volume::{CellSampler, LANES, Volume, Voxel};
+
+/// The fronts of one run of packets.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct PacketFronts {
+    /// The last sample of the packet before and its value.
+    last: Option<(i64, f32)>,
+    /// The run's first sample.
+    first: i64,
+    /// The run's sample-grid offset.
+    offset: f32,
+}
+
+impl PacketFronts {
+    /// The fronts of a run of `volume`'s samples from `t0`, on the grid of `offset`.
+    #[inline]
+    pub(super) fn new(volume: &Volume, t0: f32, offset: f32) -> Self {
+        PacketFronts {
+            last: None,
+            first: first_sample(t0, volume.world_step, offset),
+            offset,
+        }
+    }
+
+    /// The front values of the packet of samples `k .. k + count` with `values`: lane `i`'s
+    /// is sample `k + i - 1`'s.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn packet<'id, T: Voxel>(
+        &mut self,
+        volume: &Volume,
+        ray: &Ray,
+        sampler: &CellSampler<'_, 'id, T>,
+        values: &[f32; LANES],
+        k: i64,
+        count: usize,
+    ) -> [f32; LANES] {
+        let mut front = [0.0f32; LANES];
+        front[0] = match self.last {
+            Some((last, v)) if last == k - 1 => v,
+            _ if k == self.first => values[0],
+            _ => {
+                let p = ray.at(sample_t(k - 1, self.offset, volume.world_step));
+                sampler.value(&sampler.cell(volume.lattice.lattice_from_world(p)))
+            }
+        };
+        front[1..].copy_from_slice(&values[..LANES - 1]);
+        self.last = Some((k + count as i64 - 1, values[count - 1]));
+        front
+    }
+}
+
+/// The front of the reference path's next sample: the last value taken, until the walk
+/// says the next sample does not continue it.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct SampleFront(Option<f32>);
+
+impl SampleFront {
+    /// The front of a sample of `value` (its own value after a break), which becomes the
+    /// next one's.
+    #[inline]
+    pub(super) fn next(&mut self, value: f32) -> f32 {
+        self.0.replace(value).unwrap_or(value)
+    }
+
+    /// The next sample does not continue the last one.
+    #[inline]
+    pub(super) fn reset(&mut self) {
+        self.0 = None;
+    }
+}
