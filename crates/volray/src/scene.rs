@@ -713,9 +713,9 @@ impl Scene {
     /// The volumes `ray` crosses within `range`, nearest entry first (ties in scene order),
     /// each with its index and its segment (clipped to the box and clip planes). Where no boxes
     /// overlap the segments are disjoint and entry order is front-to-back order; where they
-    /// do, the integrators split the segments into spans
-    /// (see [`integrator::overlap`](crate::integrator)). Each step is a linear scan: no
-    /// allocation per ray, and scenes hold few volumes.
+    /// do, the integrators split the segments into spans inside the same set of boxes, and
+    /// blend the volumes there. Each step is a linear scan: no allocation per ray, and scenes
+    /// hold few volumes.
     pub fn volumes_along(
         &self,
         ray: Ray,
