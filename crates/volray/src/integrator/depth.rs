@@ -90,11 +90,7 @@ fn blend_depth(
     transmittance: &mut f32,
     stats: &mut RayStats,
 ) -> Option<f32> {
-    let mut members: Vec<Member> = span
-        .members
-        .iter()
-        .map(|&i| Member::new(scene, i, ray, span.range))
-        .collect();
+    let mut members = Member::of_span(scene, ray, span);
     let (step, _) = span_grid(&members, 0.0);
     let mut found = None;
     for_each_sample(span.range, step, 0.0, |t| {

@@ -66,7 +66,7 @@ pub(crate) struct Member<'a> {
 
 impl<'a> Member<'a> {
     /// Volume `index` of `scene` over `span` of `ray`.
-    pub(crate) fn new(scene: &'a Scene, index: usize, ray: &Ray, span: Interval) -> Self {
+    fn new(scene: &'a Scene, index: usize, ray: &Ray, span: Interval) -> Self {
         let volume = &scene.volumes()[index];
         Member {
             index,
@@ -74,6 +74,14 @@ impl<'a> Member<'a> {
             pieces: volume.kept_pieces(ray, span),
             next: 0,
         }
+    }
+
+    /// The members of `span` of `ray`, in entry order.
+    pub(crate) fn of_span(scene: &'a Scene, ray: &Ray, span: &Span) -> Vec<Self> {
+        span.members
+            .iter()
+            .map(|&i| Member::new(scene, i, ray, span.range))
+            .collect()
     }
 
     /// True when the volume's cuts keep the sample at `t`; samples come in increasing `t`.

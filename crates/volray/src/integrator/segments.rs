@@ -5,9 +5,21 @@
 //! value (its segment lies in transparent space, or starts the kept piece); after packets the
 //! walk left out, the sample before is reconstructed.
 
-use super::walk::{first_sample, sample_t};
+use super::walk::{Skip, first_sample, sample_t};
+use crate::color::Rgb;
 use crate::math::Ray;
 use crate::volume::{CellSampler, LANES, Volume, Voxel};
+
+/// What a sink that absorbs (compositing, transmittance) may skip: transparent space, as
+/// segments when its samples are pre-integrated.
+#[inline]
+pub(super) fn transparent_skip(preintegrated: bool) -> Skip {
+    if preintegrated {
+        Skip::TransparentSegments
+    } else {
+        Skip::Transparent
+    }
+}
 
 /// The fronts of one run of packets.
 #[derive(Clone, Copy, Debug)]
@@ -76,5 +88,25 @@ impl SampleFront {
     #[inline]
     pub(super) fn reset(&mut self) {
         self.0 = None;
+    }
+
+    /// Colour and per-step opacity of `volume`'s reference sample of `value`: the segment
+    /// from the sample before when `preintegrated`, else the sample alone (the exact
+    /// rescaled transfer function).
+    #[inline]
+    pub(super) fn classify(
+        &mut self,
+        volume: &Volume,
+        preintegrated: bool,
+        value: f32,
+    ) -> (Rgb, f32) {
+        if preintegrated {
+            let front = self.next(value);
+            volume
+                .preintegrated_table()
+                .lookup_visible(&volume.table, front, value)
+        } else {
+            volume.rescaled.lookup(value)
+        }
     }
 }

@@ -5,7 +5,7 @@
 //! `1 - termination` of the light is left, and then counts as fully blocked.
 
 use super::raycast::isosurface::for_each_crossing;
-use super::segments::{PacketFronts, SampleFront};
+use super::segments::{PacketFronts, SampleFront, transparent_skip};
 use super::walk::{PacketRun, Sink, Skip, Walk};
 use super::{Accel, RayStats};
 use crate::color::Rgb;
@@ -144,11 +144,7 @@ impl Sink for TransmittanceSink<'_> {
     /// Transparent samples leave the transmittance as it is.
     #[inline]
     fn skip(&self) -> Skip {
-        if self.volume.material.preintegrated() {
-            Skip::TransparentSegments
-        } else {
-            Skip::Transparent
-        }
+        transparent_skip(self.volume.material.preintegrated())
     }
 
     #[inline]
@@ -160,13 +156,10 @@ impl Sink for TransmittanceSink<'_> {
     fn sample<T: Voxel>(&mut self, grid: &Grid<T>, _: Vec3, l: Vec3, value: f32) -> bool {
         self.stats.shadow_samples += 1;
         let volume = self.volume;
-        let alpha = if volume.material.preintegrated() {
-            let front = self.front.next(value);
-            let table = volume.preintegrated_table();
-            table.lookup_visible(&volume.table, front, value).1
-        } else {
-            volume.rescaled.lookup(value).1
-        };
+        let alpha = self
+            .front
+            .classify(volume, volume.material.preintegrated(), value)
+            .1;
         if alpha > 0.0 {
             self.p *= 1.0 - alpha * self.volume.gradient_factor(grid, l);
         }

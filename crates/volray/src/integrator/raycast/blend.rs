@@ -20,11 +20,7 @@ pub(super) fn composite_blend(
     stats: &mut RayStats,
 ) -> bool {
     let scene = ctx.scene;
-    let mut members: Vec<Member> = span
-        .members
-        .iter()
-        .map(|&i| Member::new(scene, i, ray, span.range))
-        .collect();
+    let mut members = Member::of_span(scene, ray, span);
     let (step, offset) = span_grid(&members, ctx.jitter);
     let termination = members
         .iter()

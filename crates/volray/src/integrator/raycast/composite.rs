@@ -7,7 +7,7 @@
 use super::march::{Composite, MarchInput};
 use super::packet_composite::{LaneSums, composite_packet, mask_visible};
 use super::ray_lights::RayLights;
-use crate::integrator::segments::{PacketFronts, SampleFront};
+use crate::integrator::segments::{PacketFronts, SampleFront, transparent_skip};
 #[cfg(target_arch = "x86_64")]
 use crate::integrator::shade_packet_avx2;
 use crate::integrator::walk::{PacketRun, Sink, Skip, Walk, sample_offset, sample_t};
@@ -108,11 +108,7 @@ impl<const LIT: bool, const PRE: bool> Sink for CompositeSink<'_, LIT, PRE> {
     /// their neighbours at the ends of each run.
     #[inline]
     fn skip(&self) -> Skip {
-        if PRE {
-            Skip::TransparentSegments
-        } else {
-            Skip::Transparent
-        }
+        transparent_skip(PRE)
     }
 
     #[inline]
@@ -124,14 +120,7 @@ impl<const LIT: bool, const PRE: bool> Sink for CompositeSink<'_, LIT, PRE> {
     fn sample<T: Voxel>(&mut self, grid: &Grid<T>, p: Vec3, l: Vec3, value: f32) -> bool {
         let volume = self.input.volume;
         self.stats.volume_samples += 1;
-        let (color, alpha) = if PRE {
-            let front = self.front.next(value);
-            volume
-                .preintegrated_table()
-                .lookup_visible(&volume.table, front, value)
-        } else {
-            volume.rescaled.lookup(value)
-        };
+        let (color, alpha) = self.front.classify(volume, PRE, value);
         if alpha == 0.0 {
             return false;
         }
