@@ -40,5 +40,5 @@ pub(crate) mod xml;
 
 pub use atomic::write_atomically;
 #[cfg(feature = "scene-files")]
-pub use scene_build::{load_scene, scene_from_text};
+pub use scene_build::{load_scene, scene_from_text, scene_from_text_with};
 pub use volume_file::{LoadedVolume, RawLayout, ReadOptions, load_volume, read_volume};

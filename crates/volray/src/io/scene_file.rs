@@ -213,7 +213,7 @@ pub struct VolumeDesc {
     pub center: Option<Vec3Desc>,
     pub size: Option<f32>,
     pub scale: Option<f32>,
-    pub colormap: String,
+    pub colormap: ColormapDesc,
     pub opacity: Option<Vec<[f32; 2]>>,
     pub range: Option<[f32; 2]>,
     pub density_scale: Option<f32>,
@@ -246,6 +246,15 @@ pub struct VolumeDesc {
     pub emission: Option<f32>,
     pub placement: Option<PlacementDesc>,
     pub transform: Option<TransformDesc>,
+}
+
+/// `colormap = "grey"` (a preset, `paraview:NAME`, `slicer:NAME` or a colormap file) or
+/// `colormap = [[value, r, g, b, attenuation], ...]`, the control points written inline.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+pub enum ColormapDesc {
+    Name(String),
+    Points(Vec<[f32; 5]>),
 }
 
 /// `crop = { min = [..], max = [..], regions = ".." }`.

@@ -3,6 +3,7 @@
 
 use super::scene_file::*;
 
+mod inputs;
 mod path_settings;
 mod volume;
 use crate::camera::Camera;
@@ -17,6 +18,7 @@ use crate::scene::{
     DEFAULT_AMBIENT, DEFAULT_MAX_DEPTH, Integrator, MAX_SPP, Object, Scene, SurfaceIndex,
 };
 use crate::volume::VolumeShading;
+pub use inputs::SceneInputs;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -115,10 +117,17 @@ pub fn load_scene(path: &Path) -> Result<LoadedScene> {
 /// # Ok::<(), volray::Error>(())
 /// ```
 pub fn scene_from_text(path: &Path, text: &str) -> Result<LoadedScene> {
+    scene_from_text_with(path, text, &SceneInputs::new())
+}
+
+/// [`scene_from_text`] with volumes in memory: a `data` key naming one of `inputs` takes it
+/// from there instead of reading a file (see [`SceneInputs`]).
+pub fn scene_from_text_with(path: &Path, text: &str, inputs: &SceneInputs) -> Result<LoadedScene> {
     let file = parse_scene(path, text)?;
     Builder {
         path,
         dir: path.parent().unwrap_or(Path::new("")),
+        inputs,
     }
     .build(file)
 }
@@ -145,6 +154,7 @@ pub const MAX_COORDINATE: f32 = 1e9;
 struct Builder<'a> {
     path: &'a Path,
     dir: &'a Path,
+    inputs: &'a SceneInputs,
 }
 
 impl Builder<'_> {
@@ -203,7 +213,9 @@ impl Builder<'_> {
         let mut volumes = Vec::new();
         let mut warnings = mesh_warnings;
         for (i, v) in file.volume.iter().enumerate() {
-            if let Some(data) = &v.data {
+            if let Some(data) = &v.data
+                && self.inputs.get(data).is_none()
+            {
                 data_files.push(self.resolve(data));
             }
             let (mut volume, read) = self.volume(i, v)?;

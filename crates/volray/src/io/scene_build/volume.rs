@@ -12,10 +12,10 @@ use crate::io::scene_file::*;
 use crate::io::volume_file::{RawLayout, ReadOptions, read_volume};
 use crate::math::{Aabb, Mat3, Vec3};
 use crate::volume::{
-    Albedo, ClipPlane, ClipSphere, Crop, CropRegions, Filter, GradientOpacity, Lattice,
-    PhongParams, ScatterParams, ShadowMethod, StepSize, TransferFunction, Transform, Volume,
-    VolumeMaterial, VolumeMode, VolumeShading, VoxelData, VoxelType, hypertexture::Hypertexture,
-    preset,
+    Albedo, ClipPlane, ClipSphere, ControlPoint, Crop, CropRegions, Filter, GradientOpacity,
+    Lattice, PhongParams, ScatterParams, ShadowMethod, StepSize, TransferFunction, Transform,
+    Volume, VolumeMaterial, VolumeMode, VolumeShading, VoxelData, VoxelType,
+    hypertexture::Hypertexture, preset,
 };
 
 /// The attenuation per world unit at the top of the default opacity ramp of a ParaView colour
@@ -66,7 +66,11 @@ impl Builder<'_> {
         let ratio = lattice.cellsize() / file_spacing;
         let world_per_file_unit = (ratio.x * ratio.y * ratio.z).cbrt();
         let range = data.value_range().unwrap_or((0.0, 1.0));
-        let slicer = self.slicer_preset(i, &v.colormap)?;
+        let name = match &v.colormap {
+            ColormapDesc::Name(name) => name.as_str(),
+            ColormapDesc::Points(_) => "",
+        };
+        let slicer = self.slicer_preset(i, name)?;
         let transfer = match &slicer {
             Some(p) => {
                 if !p.gradient_opacity_is_one() {
@@ -79,7 +83,7 @@ impl Builder<'_> {
                 p.transfer_function(world_per_file_unit)
                     .map_err(|e| self.err(key("colormap"), e.to_string()))?
             }
-            None => match v.colormap.strip_prefix("paraview:") {
+            None => match name.strip_prefix("paraview:") {
                 Some(name) => {
                     let span = match v.range {
                         None => range,
@@ -319,12 +323,29 @@ impl Builder<'_> {
             self.unused(&key(k), given, "a volume read from a file")?;
         }
         let data_path = self.resolve(file);
-        let options = ReadOptions {
-            raw: self.raw_layout(i, v)?,
-            array: v.array.clone(),
-            series: v.series.clone(),
+        let mut loaded = match self.inputs.get(file) {
+            Some(held) => {
+                for (k, given) in [
+                    ("dims", v.dims.is_some()),
+                    ("type", v.voxel_type.is_some()),
+                    ("endian", v.endian.is_some()),
+                    ("offset", v.offset.is_some()),
+                    ("array", v.array.is_some()),
+                    ("series", v.series.is_some()),
+                ] {
+                    self.unused(&key(k), given, "a volume held in memory")?;
+                }
+                held.clone()
+            }
+            None => {
+                let options = ReadOptions {
+                    raw: self.raw_layout(i, v)?,
+                    array: v.array.clone(),
+                    series: v.series.clone(),
+                };
+                read_volume(&data_path, &options)?
+            }
         };
-        let mut loaded = read_volume(&data_path, &options)?;
         warnings.extend(
             loaded
                 .warnings
@@ -674,7 +695,16 @@ impl Builder<'_> {
         ))
     }
 
-    fn transfer(&self, i: usize, colormap: &str, range: (f32, f32)) -> Result<TransferFunction> {
+    fn transfer(
+        &self,
+        i: usize,
+        colormap: &ColormapDesc,
+        range: (f32, f32),
+    ) -> Result<TransferFunction> {
+        let colormap = match colormap {
+            ColormapDesc::Name(name) => name.as_str(),
+            ColormapDesc::Points(points) => return self.inline_transfer(i, points),
+        };
         if colormap.contains(['/', '.', '\\']) {
             return read_colormap(&self.resolve(colormap));
         }
@@ -698,6 +728,20 @@ impl Builder<'_> {
                 ),
             )
         })
+    }
+
+    /// `colormap = [[value, r, g, b, attenuation], ...]`: the points of a colormap file, inline.
+    fn inline_transfer(&self, i: usize, points: &[[f32; 5]]) -> Result<TransferFunction> {
+        let key = format!("volume[{i}].colormap");
+        let points = points
+            .iter()
+            .map(|&[value, r, g, b, attenuation]| ControlPoint {
+                value,
+                color: crate::color::Rgb::new(r, g, b),
+                attenuation,
+            })
+            .collect();
+        TransferFunction::new(points).map_err(|e| self.err(key, e.to_string()))
     }
 
     fn clip_plane(&self, key: &str, c: [f32; 4]) -> Result<ClipPlane> {

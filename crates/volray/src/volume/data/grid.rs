@@ -1,6 +1,8 @@
 //! Voxel storage: a dense x-fastest array in the file's native type.
 
+use super::storage::{Storage, VoxelBuffer};
 use crate::error::{Error, Result};
+use std::sync::Arc;
 
 /// The voxel types volray reads; a closed set. Named by [`VoxelType::name`] in scene files
 /// (deserialized from those names) and on the command line ([`std::str::FromStr`]).
@@ -192,16 +194,55 @@ impl_narrow_voxel!(u8 => U8, u16 => U16, i16 => I16, f32 => F32);
 /// assert!(Grid::new([1, 3, 2], vec![0u8; 6]).is_err(), "every axis needs 2 points");
 /// # Ok::<(), volray::Error>(())
 /// ```
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct Grid<T> {
     dims: [usize; 3],
-    data: Vec<T>,
+    data: Storage<T>,
+}
+
+impl<T: Voxel + PartialEq> PartialEq for Grid<T> {
+    fn eq(&self, other: &Self) -> bool {
+        self.dims == other.dims && self.data() == other.data()
+    }
 }
 
 impl<T: Voxel> Grid<T> {
     /// A grid of `dims` over `data`; errors unless every axis has at least 2 points (a
     /// trilinear cell needs two on each axis) and `data.len()` is the voxel count.
     pub fn new(dims: [usize; 3], data: Vec<T>) -> Result<Self> {
+        Self::check(dims, data.len())?;
+        Ok(Grid {
+            dims,
+            data: Storage::Owned(data),
+        })
+    }
+
+    /// A grid of `dims` reading `buffer`'s voxels in place, without a copy; the same checks
+    /// as [`Grid::new`]. Changing the grid in place ([`Grid::flip`]) copies the voxels first.
+    pub fn shared(dims: [usize; 3], buffer: Arc<dyn VoxelBuffer<T>>) -> Result<Self> {
+        Self::check(dims, buffer.voxels().len())?;
+        Ok(Grid {
+            dims,
+            data: Storage::Shared(buffer),
+        })
+    }
+
+    /// The voxels as a vector, x fastest: the grid's own, moved out, or a copy of lent ones.
+    #[must_use]
+    pub fn into_vec(self) -> Vec<T> {
+        match self.data {
+            Storage::Owned(v) => v,
+            Storage::Shared(b) => b.voxels().to_vec(),
+        }
+    }
+
+    /// Whether the voxels are lent by a [`VoxelBuffer`] rather than owned.
+    #[must_use]
+    pub fn is_shared(&self) -> bool {
+        self.data.is_shared()
+    }
+
+    fn check(dims: [usize; 3], len: usize) -> Result<()> {
         if dims.iter().any(|&n| n < 2) {
             return Err(Error::Invalid(format!(
                 "a grid of {}x{}x{} voxels: every axis needs at least 2 voxels",
@@ -209,16 +250,13 @@ impl<T: Voxel> Grid<T> {
             )));
         }
         let count = dims.iter().try_fold(1usize, |acc, &n| acc.checked_mul(n));
-        if count != Some(data.len()) {
+        if count != Some(len) {
             return Err(Error::Invalid(format!(
-                "grid of {}x{}x{} needs that many voxels, got {}",
-                dims[0],
-                dims[1],
-                dims[2],
-                data.len()
+                "grid of {}x{}x{} needs that many voxels, got {len}",
+                dims[0], dims[1], dims[2],
             )));
         }
-        Ok(Grid { dims, data })
+        Ok(())
     }
 
     /// Voxels per axis.
@@ -230,14 +268,16 @@ impl<T: Voxel> Grid<T> {
     /// The raw voxels, x fastest.
     #[must_use]
     pub fn data(&self) -> &[T] {
-        &self.data
+        self.data.as_slice()
     }
 
     /// Mirrors the grid along `axis` (0 = x, 1 = y, 2 = z) in place: index `i` becomes
-    /// `n - 1 - i`. In place, so flipping a large volume needs no second copy.
+    /// `n - 1 - i`. In place, so flipping a large volume needs no second copy (lent voxels are
+    /// copied once, never written).
     pub fn flip(&mut self, axis: usize) {
         let [nx, ny, nz] = self.dims;
         let n = self.dims[axis];
+        let data = self.data.make_mut();
         for z in 0..nz {
             for y in 0..ny {
                 for x in 0..nx {
@@ -248,7 +288,7 @@ impl<T: Voxel> Grid<T> {
                         other[0] + nx * (other[1] + ny * other[2]),
                     );
                     if i < j {
-                        self.data.swap(i, j);
+                        data.swap(i, j);
                     }
                 }
             }
@@ -259,7 +299,7 @@ impl<T: Voxel> Grid<T> {
     #[must_use]
     #[inline]
     pub fn at(&self, x: usize, y: usize, z: usize) -> f32 {
-        self.data[x + self.dims[0] * (y + self.dims[1] * z)].to_f32()
+        self.data()[x + self.dims[0] * (y + self.dims[1] * z)].to_f32()
     }
 }
 

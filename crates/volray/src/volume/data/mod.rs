@@ -7,4 +7,5 @@ pub mod hypertexture;
 pub(super) mod lattice;
 pub mod procedural;
 pub(super) mod stats;
+pub(super) mod storage;
 pub(super) mod transform;
