@@ -1,0 +1,287 @@
+//! A scene built once and rendered many times: the GIL released while rendering, Ctrl-C and
+//! progress reported from the calling thread.
+
+use crate::errors::{bad_argument, to_py};
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::prelude::*;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc;
+use std::time::Duration;
+use volray::camera::Camera;
+use volray::image::Image;
+use volray::integrator::LightGridCache;
+use volray::io::scene_build::LoadedScene;
+use volray::math::Vec3;
+use volray::render::{Cancel, RenderOptions, render_into};
+
+/// How often the calling thread wakes during a render to look for Ctrl-C and report progress.
+const POLL: Duration = Duration::from_millis(50);
+
+/// A camera given by Python: (kind, eye, lookat, up, fov in degrees or orthographic height).
+pub type CameraArg = (String, [f32; 3], [f32; 3], [f32; 3], f32);
+
+/// A scene ready to render, with the light grids kept between its renders.
+#[pyclass(frozen, module = "volray._native")]
+pub struct Built {
+    inner: Mutex<Inner>,
+    warnings: Vec<String>,
+    bounds: Option<([f32; 3], [f32; 3])>,
+    srgb: bool,
+}
+
+struct Inner {
+    loaded: LoadedScene,
+    cache: LightGridCache,
+}
+
+impl Built {
+    pub fn new(mut loaded: LoadedScene) -> Self {
+        let warnings = std::mem::take(&mut loaded.warnings);
+        let bounds = loaded
+            .scene
+            .volumes()
+            .iter()
+            .map(|v| v.bounds())
+            .reduce(|a, b| volray::math::Aabb::new(a.min.min(b.min), a.max.max(b.max)))
+            .map(|b| (b.min.to_array(), b.max.to_array()));
+        Built {
+            srgb: loaded.srgb,
+            inner: Mutex::new(Inner {
+                loaded,
+                cache: LightGridCache::new(),
+            }),
+            warnings,
+            bounds,
+        }
+    }
+}
+
+/// `camera` as the scene file's `[camera]` table builds it, for an image of `aspect`.
+fn camera(py: Python<'_>, c: &CameraArg, aspect: f32) -> PyResult<Camera> {
+    let (kind, eye, lookat, up, size) = c;
+    let (eye, lookat, up) = (
+        Vec3::from_array(*eye),
+        Vec3::from_array(*lookat),
+        Vec3::from_array(*up),
+    );
+    let camera = match kind.as_str() {
+        "perspective" => {
+            if !(*size > 0.0 && *size < 180.0) {
+                return Err(bad_argument(
+                    py,
+                    "camera.fov",
+                    format!("must be between 0 and 180 degrees, got {size}"),
+                ));
+            }
+            Camera::perspective(eye, lookat, up, *size, aspect)
+        }
+        "orthographic" => {
+            if !(*size > 0.0 && size.is_finite()) {
+                return Err(bad_argument(py, "camera.height", "must be positive"));
+            }
+            Camera::orthographic(eye, lookat, up, *size, aspect)
+        }
+        other => {
+            return Err(bad_argument(
+                py,
+                "camera.kind",
+                format!("`{other}` is neither perspective nor orthographic"),
+            ));
+        }
+    };
+    camera.ok_or_else(|| {
+        bad_argument(
+            py,
+            "camera",
+            "eye and lookat must differ and up must not be along the view",
+        )
+    })
+}
+
+#[pymethods]
+impl Built {
+    /// What the scene asks for that will not show as its author likely meant.
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.warnings.clone()
+    }
+
+    /// The world box around every volume, `(min, max)`, or `None` without volumes.
+    #[getter]
+    fn bounds(&self) -> Option<([f32; 3], [f32; 3])> {
+        self.bounds
+    }
+
+    /// `[image] srgb` of the scene.
+    #[getter]
+    fn srgb(&self) -> bool {
+        self.srgb
+    }
+
+    /// Renders at `width` x `height` into a new `(height, width, 4)` float32 array of linear
+    /// RGBA, releasing the GIL meanwhile.
+    #[pyo3(signature = (width, height, spp=None, threads=None, progress=None, camera=None, orbit=0.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn render<'py>(
+        &self,
+        py: Python<'py>,
+        width: u32,
+        height: u32,
+        spp: Option<u32>,
+        threads: Option<usize>,
+        progress: Option<Bound<'py, PyAny>>,
+        camera: Option<CameraArg>,
+        orbit: f32,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        if width == 0 || height == 0 {
+            return Err(bad_argument(
+                py,
+                "width",
+                "width and height must be at least 1",
+            ));
+        }
+        if spp == Some(0) {
+            return Err(bad_argument(py, "spp", "must be at least 1"));
+        }
+        if threads == Some(0) {
+            return Err(bad_argument(
+                py,
+                "threads",
+                "must be at least 1 (None: every core)",
+            ));
+        }
+        let mut guard = self.inner.lock().map_err(|_| {
+            bad_argument(py, "scene", "a render of it failed inside; build it anew")
+        })?;
+        let Inner { loaded, cache } = &mut *guard;
+        let scene = &mut loaded.scene;
+        volray::io::memory::check_image_size(width, height).map_err(|e| to_py(py, e))?;
+        scene.set_size(width, height).map_err(|e| to_py(py, e))?;
+        if let Some(spp) = spp {
+            match scene.path_settings_mut() {
+                Some(path) => path.spp = spp,
+                None => scene.set_spp(spp).map_err(|e| to_py(py, e))?,
+            }
+        }
+        if let Some(c) = &camera {
+            scene.set_camera(self::camera(py, c, width as f32 / height as f32)?);
+        }
+        let base = *scene.camera();
+        if orbit != 0.0 {
+            scene.set_camera(base.orbited(orbit));
+        }
+        let options = RenderOptions {
+            threads: threads.unwrap_or(0),
+            ..RenderOptions::default()
+        };
+        let mut image = Image::with_channels(width, height, scene.channels());
+        let result = run(py, scene, options, cache, &mut image, progress.as_ref());
+        scene.set_camera(base);
+        result?;
+        image_to_numpy(py, &image)
+    }
+}
+
+/// Renders on a worker thread while the calling thread, the GIL released, wakes every
+/// [`POLL`] to report progress and look for a pending signal (Ctrl-C), which cancels the
+/// render: the bands in flight finish and the signal's exception is raised.
+fn run(
+    py: Python<'_>,
+    scene: &volray::scene::Scene,
+    options: RenderOptions,
+    cache: &mut LightGridCache,
+    image: &mut Image,
+    progress: Option<&Bound<'_, PyAny>>,
+) -> PyResult<()> {
+    let cancel = Cancel::new();
+    // Bands done and bands in all, packed as two u32 halves so one load reads both.
+    let done = AtomicU64::new(0);
+    let (tx, rx) = mpsc::channel::<()>();
+    // `detach` needs what it borrows to be `Sync`; only this thread ever locks it.
+    let rx = Mutex::new(rx);
+    let report = |d: usize, t: usize| {
+        done.store(
+            ((d as u64) << 32) | (t as u64 & 0xffff_ffff),
+            Ordering::Relaxed,
+        );
+    };
+    std::thread::scope(|s| {
+        let worker = s.spawn(|| {
+            let result = render_into(
+                scene,
+                options,
+                cache,
+                image,
+                &report,
+                &mut |_, _| Ok(()),
+                &cancel,
+            );
+            let _ = tx.send(());
+            result
+        });
+        let mut reported = 0u64;
+        let mut failure: Option<PyErr> = None;
+        loop {
+            let finished = py.detach(|| {
+                rx.lock()
+                    .map(|r| r.recv_timeout(POLL).is_ok())
+                    .unwrap_or(true)
+            });
+            if failure.is_none() {
+                let now = done.load(Ordering::Relaxed);
+                if let Some(callback) = progress
+                    && now != reported
+                    && !finished
+                {
+                    reported = now;
+                    let (d, t) = ((now >> 32) as f64, (now & 0xffff_ffff) as f64);
+                    if let Err(e) = callback.call1((d / t.max(1.0),)) {
+                        failure = Some(e);
+                    }
+                }
+                if failure.is_none()
+                    && let Err(e) = py.check_signals()
+                {
+                    failure = Some(e);
+                }
+                if failure.is_some() {
+                    cancel.cancel();
+                }
+            }
+            if finished {
+                break;
+            }
+        }
+        let result = py.detach(|| worker.join());
+        if let Some(e) = failure {
+            return Err(e);
+        }
+        match result {
+            Ok(Ok(_stats)) => {
+                if let Some(callback) = progress {
+                    callback.call1((1.0f64,))?;
+                }
+                Ok(())
+            }
+            Ok(Err(e)) => Err(to_py(py, e)),
+            Err(_) => Err(bad_argument(
+                py,
+                "render",
+                "the render stopped on an internal error",
+            )),
+        }
+    })
+}
+
+/// `(height, width, 4)` float32: linear RGB (premultiplied when the film keeps alpha) and the
+/// coverage, 1 where the film keeps none.
+fn image_to_numpy<'py>(py: Python<'py>, image: &Image) -> PyResult<Bound<'py, PyAny>> {
+    let (w, h) = (image.width() as usize, image.height() as usize);
+    let mut out = Vec::with_capacity(w * h * 4);
+    let alpha = image.alpha();
+    for (i, c) in image.pixels().iter().enumerate() {
+        out.extend_from_slice(&[c.x, c.y, c.z, alpha.map_or(1.0, |a| a[i])]);
+    }
+    Ok(PyArray1::from_vec(py, out).reshape([h, w, 4])?.into_any())
+}
