@@ -8,18 +8,13 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc;
 use std::time::Duration;
-use volray::camera::Camera;
 use volray::image::Image;
 use volray::integrator::LightGridCache;
 use volray::io::scene_build::LoadedScene;
-use volray::math::Vec3;
 use volray::render::{Cancel, RenderOptions, render_into};
 
 /// How often the calling thread wakes during a render to look for Ctrl-C and report progress.
 const POLL: Duration = Duration::from_millis(50);
-
-/// A camera given by Python: (kind, eye, lookat, up, fov in degrees or orthographic height).
-pub type CameraArg = (String, [f32; 3], [f32; 3], [f32; 3], f32);
 
 /// A scene ready to render, with the light grids kept between its renders.
 #[pyclass(frozen, module = "volray._native")]
@@ -33,6 +28,8 @@ pub struct Built {
 struct Inner {
     loaded: LoadedScene,
     cache: LightGridCache,
+    /// Seconds the library's `render_into` took in the last render.
+    last_seconds: f64,
 }
 
 impl Built {
@@ -50,53 +47,12 @@ impl Built {
             inner: Mutex::new(Inner {
                 loaded,
                 cache: LightGridCache::new(),
+                last_seconds: 0.0,
             }),
             warnings,
             bounds,
         }
     }
-}
-
-/// `camera` as the scene file's `[camera]` table builds it, for an image of `aspect`.
-fn camera(py: Python<'_>, c: &CameraArg, aspect: f32) -> PyResult<Camera> {
-    let (kind, eye, lookat, up, size) = c;
-    let (eye, lookat, up) = (
-        Vec3::from_array(*eye),
-        Vec3::from_array(*lookat),
-        Vec3::from_array(*up),
-    );
-    let camera = match kind.as_str() {
-        "perspective" => {
-            if !(*size > 0.0 && *size < 180.0) {
-                return Err(bad_argument(
-                    py,
-                    "camera.fov",
-                    format!("must be between 0 and 180 degrees, got {size}"),
-                ));
-            }
-            Camera::perspective(eye, lookat, up, *size, aspect)
-        }
-        "orthographic" => {
-            if !(*size > 0.0 && size.is_finite()) {
-                return Err(bad_argument(py, "camera.height", "must be positive"));
-            }
-            Camera::orthographic(eye, lookat, up, *size, aspect)
-        }
-        other => {
-            return Err(bad_argument(
-                py,
-                "camera.kind",
-                format!("`{other}` is neither perspective nor orthographic"),
-            ));
-        }
-    };
-    camera.ok_or_else(|| {
-        bad_argument(
-            py,
-            "camera",
-            "eye and lookat must differ and up must not be along the view",
-        )
-    })
 }
 
 #[pymethods]
@@ -113,6 +69,13 @@ impl Built {
         self.bounds
     }
 
+    /// Seconds the library spent rendering in the last render (without the time this module
+    /// spends around it), for measuring the cost of the Python call.
+    #[getter]
+    fn last_render_seconds(&self) -> f64 {
+        self.inner.lock().map_or(0.0, |i| i.last_seconds)
+    }
+
     /// `[image] srgb` of the scene.
     #[getter]
     fn srgb(&self) -> bool {
@@ -120,8 +83,9 @@ impl Built {
     }
 
     /// Renders at `width` x `height` into a new `(height, width, 4)` float32 array of linear
-    /// RGBA, releasing the GIL meanwhile.
-    #[pyo3(signature = (width, height, spp=None, threads=None, progress=None, camera=None, orbit=0.0))]
+    /// RGBA, releasing the GIL meanwhile; `orbit` turns the camera about its up direction by
+    /// that many degrees for this render, as `volray render --orbit` does.
+    #[pyo3(signature = (width, height, spp=None, threads=None, progress=None, orbit=0.0))]
     #[allow(clippy::too_many_arguments)]
     fn render<'py>(
         &self,
@@ -131,7 +95,6 @@ impl Built {
         spp: Option<u32>,
         threads: Option<usize>,
         progress: Option<Bound<'py, PyAny>>,
-        camera: Option<CameraArg>,
         orbit: f32,
     ) -> PyResult<Bound<'py, PyAny>> {
         if width == 0 || height == 0 {
@@ -154,7 +117,11 @@ impl Built {
         let mut guard = self.inner.lock().map_err(|_| {
             bad_argument(py, "scene", "a render of it failed inside; build it anew")
         })?;
-        let Inner { loaded, cache } = &mut *guard;
+        let Inner {
+            loaded,
+            cache,
+            last_seconds,
+        } = &mut *guard;
         let scene = &mut loaded.scene;
         volray::io::memory::check_image_size(width, height).map_err(|e| to_py(py, e))?;
         scene.set_size(width, height).map_err(|e| to_py(py, e))?;
@@ -163,9 +130,6 @@ impl Built {
                 Some(path) => path.spp = spp,
                 None => scene.set_spp(spp).map_err(|e| to_py(py, e))?,
             }
-        }
-        if let Some(c) = &camera {
-            scene.set_camera(self::camera(py, c, width as f32 / height as f32)?);
         }
         let base = *scene.camera();
         if orbit != 0.0 {
@@ -178,7 +142,7 @@ impl Built {
         let mut image = Image::with_channels(width, height, scene.channels());
         let result = run(py, scene, options, cache, &mut image, progress.as_ref());
         scene.set_camera(base);
-        result?;
+        *last_seconds = result?;
         image_to_numpy(py, &image)
     }
 }
@@ -193,7 +157,7 @@ fn run(
     cache: &mut LightGridCache,
     image: &mut Image,
     progress: Option<&Bound<'_, PyAny>>,
-) -> PyResult<()> {
+) -> PyResult<f64> {
     let cancel = Cancel::new();
     // Bands done and bands in all, packed as two u32 halves so one load reads both.
     let done = AtomicU64::new(0);
@@ -208,6 +172,7 @@ fn run(
     };
     std::thread::scope(|s| {
         let worker = s.spawn(|| {
+            let start = std::time::Instant::now();
             let result = render_into(
                 scene,
                 options,
@@ -217,8 +182,9 @@ fn run(
                 &mut |_, _| Ok(()),
                 &cancel,
             );
+            let seconds = start.elapsed().as_secs_f64();
             let _ = tx.send(());
-            result
+            result.map(|_| seconds)
         });
         let mut reported = 0u64;
         let mut failure: Option<PyErr> = None;
@@ -258,11 +224,11 @@ fn run(
             return Err(e);
         }
         match result {
-            Ok(Ok(_stats)) => {
+            Ok(Ok(seconds)) => {
                 if let Some(callback) = progress {
                     callback.call1((1.0f64,))?;
                 }
-                Ok(())
+                Ok(seconds)
             }
             Ok(Err(e)) => Err(to_py(py, e)),
             Err(_) => Err(bad_argument(

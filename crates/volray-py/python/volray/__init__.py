@@ -14,6 +14,7 @@ and ``Scene.to_toml`` saves a scene that ``volray render`` turns into the same i
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 from typing import Any, Callable, Dict, Iterator, List, Optional, Sequence, Tuple, Union
@@ -145,6 +146,17 @@ class TransferFunction:
                 )
         if len(table) == 0:
             raise VolrayValueError("from_points: a transfer function needs at least one point")
+        if not np.all(np.isfinite(table)):
+            raise VolrayValueError("from_points: colormap: every number must be finite")
+        if np.any(table[:, 1:] < 0):
+            raise VolrayValueError("from_points: colormap: colour and attenuation must not be negative")
+        steps = np.diff(table[:, 0])
+        if np.any(steps <= 0):
+            i = int(np.argmax(steps <= 0)) + 1
+            raise VolrayValueError(
+                f"from_points: colormap: values must increase strictly: {table[i, 0]} after "
+                f"{table[i - 1, 0]} (point {i})"
+            )
         return cls([[float(x) for x in row] for row in table])
 
     @classmethod
@@ -194,10 +206,15 @@ def _transfer(value: Any) -> TransferFunction:
         return TransferFunction("grey")
     if isinstance(value, TransferFunction):
         return value
-    if isinstance(value, str):
-        if value in presets():
-            return TransferFunction.preset(value)
-        return TransferFunction.from_file(value)
+    if isinstance(value, (str, os.PathLike)):
+        name = os.fspath(value)
+        if name in presets():
+            return TransferFunction.preset(name)
+        if not any(c in name for c in "/.\\"):
+            raise VolrayValueError(
+                f"transfer: `{name}` is neither a preset (volray.presets()) nor a file name"
+            )
+        return TransferFunction.from_file(name)
     return TransferFunction.from_points(value)
 
 
@@ -209,6 +226,12 @@ def _check_volume_keys(settings: Dict[str, Any], transfer: TransferFunction) -> 
         raise VolrayValueError(
             f"Volume: unknown setting `{unknown[0]}` (settings: {', '.join(SETTINGS)})"
         )
+    materials = settings.get("iso_material")
+    if materials is not None and (
+        not isinstance(materials, (list, tuple)) or not all(isinstance(m, str) for m in materials)
+    ):
+        raise VolrayValueError("Volume: iso_material: expected a list of material names")
+    # Materials are the scene's: their names are checked when the scene is built.
     keys = {k: v for k, v in settings.items() if k != "iso_material" and v is not None}
     keys.update(transfer._keys())
     keys["data"] = "check.npy"
@@ -247,9 +270,10 @@ class Volume:
     ``Volume(array, spacing, origin, order, transfer, **settings)``: ``array`` is 3D. With
     ``order="zyx"`` (numpy's, napari's and scikit-image's; the default) its last axis is x; with
     ``order="xyz"`` (nibabel's) its first. A C-contiguous ``zyx`` array (or Fortran-contiguous
-    ``xyz`` one) of a dtype in :data:`VOXEL_DTYPES` is read in place, no copy: the volume keeps
-    the array alive, and changes to it show in the next render after :meth:`modified`. Any other
-    array is copied once (to float32 if its dtype is not a voxel type).
+    ``xyz`` one) of a dtype in :data:`VOXEL_DTYPES`, aligned and in native byte order, is read in
+    place, no copy: the volume keeps the array alive; after changing it in place call
+    :meth:`modified`. Any other array is copied once (to float32 if its dtype is not a voxel
+    type). Do not write to the array while a render runs.
 
     ``spacing`` and ``origin`` are per array axis, in the array's order (napari's ``scale`` and
     ``translate``): voxel ``index`` is at world ``origin + index * spacing``. ``transfer`` is a
@@ -430,8 +454,10 @@ class Volume:
         return lo, hi
 
     def modified(self) -> None:
-        """Says the array changed in place: the next render reads it anew (as VTK's
-        ``Modified()``). Without it, a scene rendered before reuses what it built."""
+        """Says the array changed in place (as VTK's ``Modified()``): the next render
+        rebuilds what volray derives from the voxels (value range, empty-space skipping).
+        Renders read the array's memory itself, so without this call they see the new values
+        through stale derived structures, which may skip what became visible."""
         object.__setattr__(self, "_generation", self._generation + 1)
 
     # Scene-file form ----------------------------------------------------------------
@@ -564,10 +590,6 @@ class Camera:
         else:
             keys["height"] = self.height
         return keys
-
-    def _arg(self) -> Tuple[str, Vec3, Vec3, Vec3, float]:
-        size = self.fov if self.kind == "perspective" else float(self.height)  # type: ignore[arg-type]
-        return (self.kind, self.eye, self.lookat, self.up, size)
 
     def __repr__(self) -> str:
         return f"Camera(eye={self.eye}, lookat={self.lookat}, up={self.up}, fov={self.fov})"
@@ -717,18 +739,17 @@ class Scene:
         except FileNotFoundError:
             raise VolrayFileNotFoundError(f"{path}: scene file not found") from None
         table = _native.loads_toml(text, path)
-        # Checks the whole file now, with the CLI's messages.
-        built = _native.build(text, path, {})
         scene = cls.__new__(cls)
         scene._table = table
-        scene._text = text
+        scene._path = path
         scene._base = os.path.dirname(path)
-        scene._built = (("file", text), built)
+        scene._built = None
         scene._loaded = True
         scene.volumes = []
         image = table.get("image", {})
         scene.size = (image.get("width", 512), image.get("height", 512))
         scene.camera = _camera_from_keys(table.get("camera"))
+        scene.build()  # checks the whole file now, with the CLI's messages
         return scene
 
     # The scene-file form ---------------------------------------------------------------
@@ -739,7 +760,7 @@ class Scene:
     def to_dict(self, relative_to: Optional[str] = None, camera: Optional[Camera] = None) -> Dict[str, Any]:
         """The scene as the tables of a scene file."""
         if self._is_file():
-            table = dict(self._table)
+            table = copy.deepcopy(self._table)
             if camera is not None:
                 table["camera"] = camera._keys()
             return table
@@ -750,7 +771,7 @@ class Scene:
             image["srgb"] = False
         if self.alpha:
             image["alpha"] = True
-        camera = camera or self.camera or self._placeholder_camera()
+        camera = camera or self.framed_camera()
         table: Dict[str, Any] = {
             "image": image,
             "camera": camera._keys(),
@@ -769,9 +790,6 @@ class Scene:
             table["path"] = dict(self.path)
         return {k: v for k, v in table.items() if v != []}
 
-    def _placeholder_camera(self) -> Camera:
-        return Camera((0.0, 0.0, 1.0), (0.0, 0.0, 0.0))
-
     def _inputs(self) -> Dict[str, Tuple[np.ndarray, Any]]:
         inputs = {}
         for i, v in enumerate(self.volumes):
@@ -785,23 +803,29 @@ class Scene:
         until the scene's settings or a volume's :meth:`Volume.modified` change it. Renders
         build as needed; call this to pay the cost up front."""
         if self._is_file():
-            return self._built[1]  # type: ignore[index]
-        text = _native.dumps_toml(self.to_dict(camera=self._placeholder_camera()))
+            text = _native.dumps_toml(self.to_dict(camera=self.camera))
+            path = self._path
+        else:
+            text = _native.dumps_toml(self.to_dict())
+            path = os.path.join(self._base, "scene.toml")
         key = (text, tuple((id(v._voxels), v._generation) for v in self.volumes))
         if self._built is not None and self._built[0] == key:
             return self._built[1]
-        built = _native.build(text, os.path.join(self._base, "scene.toml"), self._inputs())
+        built = _native.build(text, path, self._inputs())
         self._built = (key, built)
         return built
 
     def framed_camera(self) -> Camera:
-        """The camera a render uses: the scene's, or one framing every volume."""
+        """The camera a render uses: the scene's, or one framing every volume's box (before
+        any ``transform``)."""
         if self.camera is not None:
             return self.camera
-        bounds = self.build().bounds
-        if bounds is None:
+        if not self.volumes:
             return Camera((0.0, -4.0, 1.0), (0.0, 0.0, 0.0), (0.0, 0.0, 1.0))
-        return Camera.frame(bounds)
+        boxes = [v.bounds for v in self.volumes]
+        lo = np.min([b[0] for b in boxes], axis=0)
+        hi = np.max([b[1] for b in boxes], axis=0)
+        return Camera.frame((tuple(lo), tuple(hi)))
 
     @property
     def warnings(self) -> List[str]:
@@ -813,20 +837,22 @@ class Scene:
         volume beside it as ``<stem>.volume<i>.npy``, so that ``volray render path`` renders the
         same image as :meth:`render`."""
         if path is None:
-            return _native.dumps_toml(self.to_dict(camera=self.framed_camera()))
+            return _native.dumps_toml(self.to_dict())
         path = os.path.abspath(os.fspath(path))
         folder = os.path.dirname(path)
         stem = os.path.splitext(os.path.basename(path))[0]
         if self._is_file():
-            table = self.to_dict()
-            for v in table.get("volume", []):
-                for k in ("data", "colormap"):
-                    if isinstance(v.get(k), str) and os.path.exists(os.path.join(self._base, v[k])):
-                        v[k] = _relative(os.path.join(self._base, v[k]), folder)
+            table = self.to_dict(camera=self.camera)
+            parts = table.get("volume", []) + table.get("object", [])
+            for part in parts:
+                for k in ("data", "colormap", "file"):
+                    name = part.get(k)
+                    if isinstance(name, str) and os.path.exists(os.path.join(self._base, name)):
+                        part[k] = _relative(os.path.join(self._base, name), folder)
             text = _native.dumps_toml(table)
             _write_text(path, text)
             return text
-        table = self.to_dict(relative_to=folder, camera=self.framed_camera())
+        table = self.to_dict(relative_to=folder)
         for i, v in enumerate(self.volumes):
             if v._file is None and v._voxels is not None:
                 name = f"{stem}.volume{i}.npy"
@@ -861,11 +887,8 @@ class Scene:
                 raise VolrayValueError(f"{name}: expected a positive integer, got {value!r}")
         if progress is not None and not callable(progress):
             raise VolrayValueError(f"progress: expected a callable, got {type(progress).__name__}")
-        built = self.build()
-        camera = None if self._is_file() and self.camera is None else self.framed_camera()
-        return built.render(
-            int(width), int(height), spp=spp, threads=threads, progress=progress,
-            camera=None if camera is None else camera._arg(), orbit=float(orbit),
+        return self.build().render(
+            int(width), int(height), spp=spp, threads=threads, progress=progress, orbit=float(orbit)
         )
 
     def __repr__(self) -> str:
