@@ -298,3 +298,18 @@ def test_every_setting_name_is_a_scene_key():
         with pytest.raises(ValueError) as raised:
             volray.Volume(blob(8), **{key: object()})
         assert "unknown setting" not in str(raised.value), key
+
+
+def test_the_readme_head_built_from_numpy_equals_the_cli_render(tmp_path, volray_cli):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("quickstart", REPO / "examples/python/quickstart.py")
+    quickstart = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(quickstart)
+    scene = quickstart.head_scene((96, 80))
+    image = scene.render()
+    cli = cli_render(
+        volray_cli, REPO / "examples/head.toml", tmp_path / "head.pfm", "--width", "96", "--height", "80"
+    )
+    assert np.abs(cli - image[..., :3]).max() <= 1e-6
+    assert image[..., :3].std() > 0.02, "not a flat image"

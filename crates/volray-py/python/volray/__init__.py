@@ -276,7 +276,10 @@ class Volume:
     type). Do not write to the array while a render runs.
 
     ``spacing`` and ``origin`` are per array axis, in the array's order (napari's ``scale`` and
-    ``translate``): voxel ``index`` is at world ``origin + index * spacing``. ``transfer`` is a
+    ``translate``): voxel ``index`` is at world ``origin + index * spacing`` (spacing in the
+    units the transfer function's attenuation is per). Or, as a scene file places a volume,
+    ``center`` with ``size`` (the longest side; default 1) or ``scale`` (times the physical
+    size): the box keeps the aspect of ``(shape - 1) * spacing``. ``transfer`` is a
     :class:`TransferFunction`, a preset name, a colormap file or ``(value, r, g, b, attenuation)``
     rows; the default is the ``grey`` ramp over the data's range. ``settings`` are the scene-file
     keys of ``docs/scene-format.md`` (``shading="phong"``, ``mode="mip"``, ``clip=[...]``), also
@@ -287,9 +290,13 @@ class Volume:
         self,
         array: Any,
         spacing: Sequence[float] = (1.0, 1.0, 1.0),
-        origin: Sequence[float] = (0.0, 0.0, 0.0),
+        origin: Optional[Sequence[float]] = None,
         order: str = "zyx",
         transfer: Any = None,
+        *,
+        center: Optional[Sequence[float]] = None,
+        size: Optional[float] = None,
+        scale: Optional[float] = None,
         **settings: Any,
     ) -> None:
         if order not in ("zyx", "xyz"):
@@ -302,7 +309,15 @@ class Volume:
         if min(source.shape) < 2:
             raise VolrayValueError(f"array: shape {source.shape}: every axis needs at least 2 voxels")
         spacing = _vec3("spacing", spacing)
-        origin = _vec3("origin", origin)
+        fitted = center is not None or size is not None or scale is not None
+        if fitted and origin is not None:
+            raise VolrayValueError("origin: give origin, or center with size or scale, not both")
+        if size is not None and scale is not None:
+            raise VolrayValueError("scale: give size or scale, not both")
+        for name, value in (("size", size), ("scale", scale)):
+            if value is not None and not (isinstance(value, (int, float)) and value > 0 and math.isfinite(value)):
+                raise VolrayValueError(f"{name}: must be a positive number, got {value!r}")
+        origin = _vec3("origin", (0.0, 0.0, 0.0) if origin is None else origin)
         if min(spacing) <= 0 or not all(math.isfinite(s) for s in spacing):
             raise VolrayValueError(f"spacing: must be positive and finite, got {spacing}")
         if not all(math.isfinite(o) for o in origin):
@@ -321,7 +336,16 @@ class Volume:
         object.__setattr__(self, "_origin", origin)  # x, y, z
         object.__setattr__(self, "_file", None)
         object.__setattr__(self, "_meta", None)
-        object.__setattr__(self, "_extra", {})
+        extra: Dict[str, Any] = {}
+        if fitted:
+            # The scene file's fitted placement: centred on `center`, the longest side `size`
+            # (default 1) or every side `scale` times its physical length.
+            extra["center"] = list(_vec3("center", (0.0, 0.0, 0.0) if center is None else center))
+            if size is not None:
+                extra["size"] = float(size)
+            if scale is not None:
+                extra["scale"] = float(scale)
+        object.__setattr__(self, "_extra", extra)
         object.__setattr__(self, "_generation", 0)
         self._init_settings(transfer, settings)
 
@@ -449,8 +473,15 @@ class Volume:
         if self._voxels is None:
             return tuple(self._extra["min"]), tuple(self._extra["max"])
         n = self.shape_xyz
+        physical = [(k - 1) * s for k, s in zip(n, self._spacing)]
+        if "center" in self._extra:
+            factor = self._extra.get("scale") or self._extra.get("size", 1.0) / max(physical)
+            c = self._extra["center"]
+            lo = tuple(ci - 0.5 * p * factor for ci, p in zip(c, physical))
+            hi = tuple(ci + 0.5 * p * factor for ci, p in zip(c, physical))
+            return lo, hi
         lo = self._origin
-        hi = tuple(o + (k - 1) * s for o, k, s in zip(self._origin, n, self._spacing))
+        hi = tuple(o + p for o, p in zip(self._origin, physical))
         return lo, hi
 
     def modified(self) -> None:
@@ -470,11 +501,12 @@ class Volume:
                 path = _relative(path, relative_to)
             keys["data"] = path
         elif self._voxels is not None:
-            lo, hi = self.bounds
             keys["data"] = name
             keys["spacing"] = list(self._spacing)
-            keys["min"] = list(lo)
-            keys["max"] = list(hi)
+            if "center" not in self._extra:
+                lo, hi = self.bounds
+                keys["min"] = list(lo)
+                keys["max"] = list(hi)
         keys.update(self._extra)
         keys.update(self._transfer._keys(relative_to))
         keys.update({k: v for k, v in self._settings.items() if v is not None})
