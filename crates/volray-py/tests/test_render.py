@@ -313,3 +313,34 @@ def test_the_readme_head_built_from_numpy_equals_the_cli_render(tmp_path, volray
     )
     assert np.abs(cli - image[..., :3]).max() <= 1e-6
     assert image[..., :3].std() > 0.02, "not a flat image"
+
+
+def test_presets_of_every_family_and_hypertextures_render():
+    field = blob(24)
+    for transfer, values in (
+        (volray.TransferFunction.preset("fire"), field),
+        (volray.TransferFunction.preset("paraview:Viridis", range=(0, 1), opacity=[(0, 0), (1, 8)]), field),
+        # Slicer's presets are in absolute values (MR intensities here), per millimetre.
+        (volray.TransferFunction.preset("slicer:MR-Default"), field * 500),
+    ):
+        image = volray.Scene([volray.Volume(values, transfer=transfer)], size=(24, 24)).render()
+        assert image[..., :3].max() > 0.01, transfer
+    puff = volray.Volume.hypertexture(
+        "smoothstep(0, 0.1, sphere(0.7))", transfer=[(0, 0, 0, 0, 0), (1, 1, 1, 1, 10)], resolution=(24, 24, 24)
+    )
+    image = volray.Scene([puff], size=(24, 24)).render()
+    assert image[12, 12, :3].max() > 0.1 and image[0, 0, :3].max() == 0.0
+
+
+def test_a_loaded_scene_takes_a_new_camera():
+    scene = volray.Scene.load(REPO / "examples" / "hydrogen.toml")
+    before = scene.render(24, 24)
+    scene.camera = volray.Camera((0.0, 0.0, 3.0), (0.0, 0.0, 0.0))
+    assert np.abs(scene.render(24, 24) - before).max() > 0.05
+
+
+def test_write_orbit_writes_a_movie(tmp_path):
+    pytest.importorskip("imageio", reason="write_orbit needs imageio (pip install imageio)")
+    scene = phong_scene(blob(16))
+    volray.write_orbit(scene, tmp_path / "turn.gif", n=3, width=24, height=20)
+    assert (tmp_path / "turn.gif").read_bytes().startswith(b"GIF")

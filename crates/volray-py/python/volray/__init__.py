@@ -88,7 +88,7 @@ VOXEL_DTYPES = ("uint8", "int8", "uint16", "int16", "uint32", "int32", "float32"
 
 def presets() -> List[str]:
     """The names :meth:`TransferFunction.preset` takes: volray's own (``grey``, ``ct-bone``,
-    ...), 3D Slicer's (``slicer:CT-Bone``) and ParaView's (``paraview:Viridis (matplotlib)``)."""
+    ...), 3D Slicer's (``slicer:CT-Bone``) and ParaView's (``paraview:Viridis``)."""
     return list(_native.presets())
 
 
@@ -671,7 +671,7 @@ class Material:
 
 class Surface:
     """A surface object: ``Surface.sphere(center, radius)``, ``.plane(point, normal)``,
-    ``.box(min, max)``, ``.mesh(file)`` (OBJ, PLY, STL), or ``Surface(kind, **keys)`` with the
+    ``.box(min, max)``, ``.mesh(file)`` (OBJ, PLY), or ``Surface(kind, **keys)`` with the
     keys of a scene file's ``[[object]]``; ``material`` names a :class:`Material`."""
 
     def __init__(self, kind: str, material: Optional[str] = None, **keys: Any) -> None:
@@ -697,7 +697,7 @@ class Surface:
 
     @classmethod
     def mesh(cls, file: Union[str, os.PathLike], material: Optional[str] = None, **keys: Any) -> "Surface":
-        """A triangle mesh file (OBJ, PLY, STL), with ``coordinates`` and ``transform`` keys."""
+        """A triangle mesh file (OBJ, PLY), with ``coordinates`` and ``transform`` keys."""
         return cls("mesh", material, file=os.path.abspath(os.fspath(file)), **keys)
 
     def _keys(self, relative_to: Optional[str] = None) -> Dict[str, Any]:
