@@ -4,9 +4,9 @@
 use crate::errors::{bad_argument, to_py};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc;
+use std::sync::{Mutex, TryLockError};
 use std::time::Duration;
 use volray::image::Image;
 use volray::integrator::LightGridCache;
@@ -20,6 +20,9 @@ const POLL: Duration = Duration::from_millis(50);
 #[pyclass(frozen, module = "volray._native")]
 pub struct Built {
     inner: Mutex<Inner>,
+    /// Seconds the library's `render_into` took in the last render, as f64 bits (outside the
+    /// lock, so reading it never waits for a render).
+    last_seconds: AtomicU64,
     warnings: Vec<String>,
     bounds: Option<([f32; 3], [f32; 3])>,
     srgb: bool,
@@ -28,8 +31,6 @@ pub struct Built {
 struct Inner {
     loaded: LoadedScene,
     cache: LightGridCache,
-    /// Seconds the library's `render_into` took in the last render.
-    last_seconds: f64,
 }
 
 impl Built {
@@ -47,8 +48,8 @@ impl Built {
             inner: Mutex::new(Inner {
                 loaded,
                 cache: LightGridCache::new(),
-                last_seconds: 0.0,
             }),
+            last_seconds: AtomicU64::new(0),
             warnings,
             bounds,
         }
@@ -73,7 +74,7 @@ impl Built {
     /// spends around it), for measuring the cost of the Python call.
     #[getter]
     fn last_render_seconds(&self) -> f64 {
-        self.inner.lock().map_or(0.0, |i| i.last_seconds)
+        f64::from_bits(self.last_seconds.load(Ordering::Relaxed))
     }
 
     /// `[image] srgb` of the scene.
@@ -114,14 +115,8 @@ impl Built {
                 "must be at least 1 (None: every core)",
             ));
         }
-        let mut guard = self.inner.lock().map_err(|_| {
-            bad_argument(py, "scene", "a render of it failed inside; build it anew")
-        })?;
-        let Inner {
-            loaded,
-            cache,
-            last_seconds,
-        } = &mut *guard;
+        let mut guard = lock_detached(py, &self.inner)?;
+        let Inner { loaded, cache } = &mut *guard;
         let scene = &mut loaded.scene;
         volray::io::memory::check_image_size(width, height).map_err(|e| to_py(py, e))?;
         scene.set_size(width, height).map_err(|e| to_py(py, e))?;
@@ -142,8 +137,33 @@ impl Built {
         let mut image = Image::with_channels(width, height, scene.channels());
         let result = run(py, scene, options, cache, &mut image, progress.as_ref());
         scene.set_camera(base);
-        *last_seconds = result?;
+        self.last_seconds
+            .store(result?.to_bits(), Ordering::Relaxed);
         image_to_numpy(py, &image)
+    }
+}
+
+/// Locks `inner`, waiting with the GIL released: a render of the same scene in another Python
+/// thread holds the lock while it needs the GIL now and then, so waiting with the GIL held
+/// would deadlock the two.
+fn lock_detached<'a>(
+    py: Python<'_>,
+    inner: &'a Mutex<Inner>,
+) -> PyResult<std::sync::MutexGuard<'a, Inner>> {
+    loop {
+        match inner.try_lock() {
+            Ok(guard) => return Ok(guard),
+            Err(TryLockError::WouldBlock) => {
+                py.detach(|| std::thread::sleep(Duration::from_millis(1)))
+            }
+            Err(TryLockError::Poisoned(_)) => {
+                return Err(bad_argument(
+                    py,
+                    "scene",
+                    "a render of it failed inside; build it anew",
+                ));
+            }
+        }
     }
 }
 

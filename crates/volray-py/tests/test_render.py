@@ -344,3 +344,19 @@ def test_write_orbit_writes_a_movie(tmp_path):
     scene = phong_scene(blob(16))
     volray.write_orbit(scene, tmp_path / "turn.gif", n=3, width=24, height=20)
     assert (tmp_path / "turn.gif").read_bytes().startswith(b"GIF")
+
+
+def test_two_threads_rendering_one_scene_both_finish_with_the_same_image():
+    scene = phong_scene(blob(24))
+    results = [None, None]
+
+    def render(i):
+        results[i] = scene.render(96, 80)
+
+    workers = [threading.Thread(target=render, args=(i,), daemon=True) for i in range(2)]
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join(timeout=60)
+    assert not any(w.is_alive() for w in workers), "deadlocked"
+    assert np.array_equal(results[0], results[1])
