@@ -360,3 +360,21 @@ def test_two_threads_rendering_one_scene_both_finish_with_the_same_image():
         w.join(timeout=60)
     assert not any(w.is_alive() for w in workers), "deadlocked"
     assert np.array_equal(results[0], results[1])
+
+
+SHARED = REPO.parent / "shared" / "data"
+
+
+@pytest.mark.skipif(not (SHARED / "dicom_ct_series").is_dir(), reason="needs ../shared/data (CI has it)")
+def test_a_dicom_folder_loads_in_hounsfield_units_and_renders_as_the_cli(tmp_path, volray_cli):
+    volume = volray.load(SHARED / "dicom_ct_series", "slicer:CT-Bone", shading="phong")
+    assert volume.array.shape == (28, 512, 512)
+    assert int(volume.array.min()) == -1024 and int(volume.array.max()) == 782
+    lo, hi = volume.bounds
+    assert abs((hi[2] - lo[2]) - 27 * 5.0) < 1e-3, "27 gaps of 5 mm"
+    scene = volray.Scene([volume], size=(40, 32))
+    image = scene.render()
+    assert image[..., :3].max() > 0.05
+    scene.to_toml(tmp_path / "ct.toml")
+    cli = cli_render(volray_cli, tmp_path / "ct.toml", tmp_path / "ct.pfm")
+    assert np.abs(cli - image[..., :3]).max() <= 1e-6
