@@ -194,6 +194,10 @@ def test_one_and_two_threads_give_the_same_bytes():
         (lambda: volray.Scene([volray.Volume(blob(8))], camera=volray.Camera((1, 1, 1), (1, 1, 1))).render(8, 8), "camera"),
         (lambda: list(volray.orbit(phong_scene(blob(8)), 0)), "n"),
         (lambda: volray.to_srgb8(np.zeros((4, 4, 3), np.float32)), "image"),
+        (lambda: volray.Scene([volray.Volume(blob(8))], lights=[volray.Light("spot")]).render(8, 8), "light[0].kind"),
+        (lambda: volray.Scene([volray.Volume(blob(8))], surfaces=[volray.Surface.sphere((0, 0, 0), 1, "nope")]).render(8, 8), "object[0].material"),
+        (lambda: volray.Scene([volray.Volume(blob(8), iso_material=["gold"], mode="isosurface", iso=[0.5])]).render(8, 8), "iso_material"),
+        (lambda: volray.Scene([volray.Volume(blob(8))], path={"spp": 0}).render(8, 8), "path.spp"),
     ],
 )
 def test_every_bad_argument_raises_naming_it(make, names):

@@ -264,6 +264,31 @@ def _located(message: str, text: str) -> str:
     return message
 
 
+def _key_of_line(message: str, label: str, text: str) -> str:
+    """A parse error `label:LINE: ...` about generated scene text, with the line replaced by
+    the key it holds (`light[0].kind`), which is what the caller wrote."""
+    head, _, rest = message.partition(": ")
+    number = head[len(label) + 1 :] if head.startswith(label + ":") else ""
+    if not number.isdigit():
+        return message
+    lines = text.splitlines()
+    line = int(number)
+    if not 0 < line <= len(lines):
+        return message
+    key = lines[line - 1].split("=")[0].strip()
+    counts: Dict[str, int] = {}
+    table = ""
+    for raw in lines[:line]:
+        stripped = raw.strip()
+        if stripped.startswith("[["):
+            table = stripped.strip("[]")
+            counts[table] = counts.get(table, 0) + 1
+            table = f"{table}[{counts[table] - 1}]"
+        elif stripped.startswith("["):
+            table = stripped.strip("[]")
+    return f"{label}: {table + '.' if table else ''}{key}: {rest}"
+
+
 class Volume:
     """A volume: voxels on a box-bounded lattice, a transfer function and settings.
 
@@ -839,11 +864,18 @@ class Scene:
             path = self._path
         else:
             text = _native.dumps_toml(self.to_dict())
-            path = os.path.join(self._base, "scene.toml")
+            # Files are named by absolute paths and arrays by their input names, so the path
+            # only names the scene in errors.
+            path = "Scene"
         key = (text, tuple((id(v._voxels), v._generation) for v in self.volumes))
         if self._built is not None and self._built[0] == key:
             return self._built[1]
-        built = _native.build(text, path, self._inputs())
+        try:
+            built = _native.build(text, path, self._inputs())
+        except VolrayError as e:
+            if self._is_file():
+                raise
+            raise type(e)(_key_of_line(str(e), "Scene", text)) from None
         self._built = (key, built)
         return built
 
