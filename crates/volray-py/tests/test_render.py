@@ -382,3 +382,11 @@ def test_a_dicom_folder_loads_in_hounsfield_units_and_renders_as_the_cli(tmp_pat
     scene.to_toml(tmp_path / "ct.toml")
     cli = cli_render(volray_cli, tmp_path / "ct.toml", tmp_path / "ct.pfm")
     assert np.abs(cli - image[..., :3]).max() <= 1e-6
+
+
+def test_an_invisible_volume_warns_as_the_cli_does():
+    invisible = [(0.0, 1.0, 1.0, 1.0, 0.0), (1.0, 1.0, 1.0, 1.0, 0.0)]
+    scene = volray.Scene([volray.Volume(blob(8), transfer=invisible)], size=(8, 8))
+    with pytest.warns(volray.VolrayWarning, match="zero opacity"):
+        scene.render()
+    assert any("zero opacity" in w for w in scene.warnings)

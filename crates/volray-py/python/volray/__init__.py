@@ -17,12 +17,13 @@ from __future__ import annotations
 import copy
 import math
 import os
+import warnings as _warnings
 from typing import Any, Callable, Dict, Iterator, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
 from . import _native
-from ._errors import VolrayError, VolrayFileNotFoundError, VolrayValueError
+from ._errors import VolrayError, VolrayFileNotFoundError, VolrayValueError, VolrayWarning
 
 __all__ = [
     "Camera",
@@ -34,6 +35,7 @@ __all__ = [
     "TransferFunction",
     "Volume",
     "VolrayError",
+    "VolrayWarning",
     "load",
     "orbit",
     "presets",
@@ -876,6 +878,8 @@ class Scene:
             if self._is_file():
                 raise
             raise type(e)(_key_of_line(str(e), "Scene", text)) from None
+        for message in built.warnings:
+            _warnings.warn(message, VolrayWarning, stacklevel=3)
         self._built = (key, built)
         return built
 

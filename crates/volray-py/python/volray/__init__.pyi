@@ -9,6 +9,7 @@ import numpy.typing as npt
 from ._errors import VolrayError as VolrayError
 from ._errors import VolrayFileNotFoundError as VolrayFileNotFoundError
 from ._errors import VolrayValueError as VolrayValueError
+from ._errors import VolrayWarning as VolrayWarning
 
 __version__: str
 Vec3 = Tuple[float, float, float]

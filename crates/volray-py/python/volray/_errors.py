@@ -12,3 +12,8 @@ class VolrayValueError(VolrayError, ValueError):
 
 class VolrayFileNotFoundError(VolrayError, FileNotFoundError):
     """A file or folder that does not exist; the message names it."""
+
+
+class VolrayWarning(UserWarning):
+    """What a scene asks for that will not show as its author likely meant (a colormap that
+    makes a volume invisible, NaN voxels): the warnings ``volray render`` prints."""
