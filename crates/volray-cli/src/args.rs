@@ -2,6 +2,7 @@
 
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
+use volray::io::image_out::PngCompression;
 use volray::io::raw::Endian;
 use volray::io::{RawLayout, ReadOptions};
 use volray::volume::VoxelType;
@@ -173,7 +174,8 @@ impl ViewMode {
     }
 }
 
-/// The channels for compositing, besides the scene's `[image] alpha` and `depth`.
+/// How the image is written: the channels for compositing, besides the scene's
+/// `[image] alpha` and `depth`, and the PNG compression.
 #[derive(Clone, Debug, Default, Args)]
 pub struct Layers {
     /// Leave the background out and write the coverage as alpha (PNG: straight alpha;
@@ -185,6 +187,18 @@ pub struct Layers {
     /// meets nothing.
     #[arg(long, value_name = "FILE")]
     pub depth: Option<PathBuf>,
+    /// PNG compression: `fast` (the default: about a millisecond at 512x512), `balanced`
+    /// (zlib's usual level, some 20x the time for a smaller file) or `smallest`. The pixels
+    /// are the same.
+    #[arg(long, value_name = "LEVEL", default_value = "fast", value_parser = parse_png_compression)]
+    pub png_compression: PngCompression,
+}
+
+fn parse_png_compression(text: &str) -> Result<PngCompression, String> {
+    PngCompression::parse(text).ok_or_else(|| {
+        let names: Vec<&str> = PngCompression::NAMES.iter().map(|(n, _)| *n).collect();
+        format!("unknown level `{text}` (use {})", names.join(", "))
+    })
 }
 
 #[derive(Debug, Args)]

@@ -10,7 +10,7 @@ use std::time::Instant;
 use volray::image::Channels;
 use volray::integrator::LightGridCache;
 use volray::io::atomic::check_writable;
-use volray::io::image_out::{ImageFormat, write_depth, write_image};
+use volray::io::image_out::{ImageFormat, write_depth, write_image_with};
 use volray::io::load_scene;
 use volray::io::scene_build::LoadedScene;
 use volray::render::{RenderOptions, render_progressive};
@@ -134,7 +134,7 @@ pub fn render_loaded(
         &|d, t| progress.update(d, t),
         &mut |partial, _spp| {
             if args.progressive {
-                write_image(output, partial, srgb)?;
+                write_image_with(output, partial, srgb, args.layers.png_compression)?;
             }
             Ok(())
         },
@@ -149,7 +149,7 @@ pub fn render_loaded(
         );
     }
     let post_start = Instant::now();
-    write_image(output, &image, loaded.srgb)?;
+    write_image_with(output, &image, loaded.srgb, args.layers.png_compression)?;
     if let Some(depth) = &args.layers.depth {
         write_depth(depth, &image)?;
     }
@@ -216,7 +216,12 @@ fn render_orbit(
             &|d, t| progress.update(done_before(t) + d, t * frames as usize),
             &mut |_, _| Ok(()),
         )?;
-        write_image(&frame_path(output, i), &image, srgb)?;
+        write_image_with(
+            &frame_path(output, i),
+            &image,
+            srgb,
+            args.layers.png_compression,
+        )?;
         if let Some(depth) = &args.layers.depth {
             write_depth(&frame_path(depth, i), &image)?;
         }

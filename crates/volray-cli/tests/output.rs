@@ -312,3 +312,76 @@ fn a_channel_the_output_cannot_store_is_refused_before_rendering() {
     assert!(film.alpha().is_none());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The pixels of a PNG file, and its size in bytes.
+fn png_pixels(path: &Path) -> (Vec<u8>, usize) {
+    let bytes = std::fs::read(path).unwrap();
+    let decoder = png::Decoder::new(std::io::Cursor::new(bytes.clone()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut pixels = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut pixels).unwrap();
+    pixels.truncate(info.buffer_size());
+    (pixels, bytes.len())
+}
+
+#[test]
+fn every_png_compression_level_writes_the_same_pixels() {
+    let dir = scratch("png-levels");
+    let scene = repo().join("examples/hydrogen.toml");
+    let mut results = Vec::new();
+    for level in ["fast", "balanced", "smallest"] {
+        let out = dir.join(format!("{level}.png"));
+        let run = render_to(
+            &scene,
+            &out,
+            &[
+                "--width",
+                "96",
+                "--height",
+                "96",
+                "--quiet",
+                "--png-compression",
+                level,
+            ],
+        );
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        results.push(png_pixels(&out));
+    }
+    let default = dir.join("default.png");
+    assert!(
+        render_to(
+            &scene,
+            &default,
+            &["--width", "96", "--height", "96", "--quiet"]
+        )
+        .status
+        .success()
+    );
+    assert_eq!(
+        std::fs::read(&default).unwrap(),
+        std::fs::read(dir.join("fast.png")).unwrap()
+    );
+    assert!(
+        results.iter().all(|(p, _)| *p == results[0].0),
+        "the same pixels"
+    );
+    assert!(results[0].0.iter().any(|&v| v > 40), "not a black image");
+    assert!(
+        results[2].1 <= results[1].1 && results[1].1 <= results[0].1,
+        "sizes {:?}",
+        results.iter().map(|r| r.1).collect::<Vec<_>>()
+    );
+
+    let bad = render_to(&scene, &dir.join("x.png"), &["--png-compression", "zip"]);
+    assert_eq!(bad.status.code(), Some(2));
+    let message = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        message.contains("zip") && message.contains("smallest"),
+        "{message}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -205,6 +205,8 @@ fn encode_png<'py>(
         let mut encoder = png::Encoder::new(&mut out, w as u32, h as u32);
         encoder.set_color(png::ColorType::Rgba);
         encoder.set_depth(png::BitDepth::Eight);
+        // As `volray render` writes PNG by default: about a millisecond at 512x512.
+        encoder.set_compression(png::Compression::Fast);
         let mut writer = encoder
             .write_header()
             .map_err(|e| bad_argument(py, "image", e))?;

@@ -8,6 +8,47 @@ use crate::image::{Channels, Image};
 use std::io::Write;
 use std::path::Path;
 
+/// How hard PNG output is compressed: a speed against file size choice that never changes
+/// the pixels. Measured on 512x512 renders (`docs/performance.md`): `Fast` encodes in about a
+/// millisecond, 20 to 25 times faster than `Balanced`, for files 6 to 50% larger; `Smallest`
+/// takes 2.5 to 3.5 times `Balanced` for 1 to 5% less.
+///
+/// ```
+/// use volray::io::image_out::PngCompression;
+///
+/// assert_eq!(PngCompression::default(), PngCompression::Fast);
+/// assert_eq!(PngCompression::parse("smallest"), Some(PngCompression::Smallest));
+/// assert_eq!(PngCompression::parse("zip"), None);
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PngCompression {
+    /// A deflate tuned for images (fdeflate): as fast as writing the bytes, the default.
+    #[default]
+    Fast,
+    /// zlib's usual level: a render's time or more to encode.
+    Balanced,
+    /// The smallest file the encoder makes, slowest.
+    Smallest,
+}
+
+impl PngCompression {
+    /// The names and levels, as the command line and docs spell them.
+    pub const NAMES: [(&'static str, PngCompression); 3] = [
+        ("fast", PngCompression::Fast),
+        ("balanced", PngCompression::Balanced),
+        ("smallest", PngCompression::Smallest),
+    ];
+
+    /// The level named `name`.
+    #[must_use]
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::NAMES
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, c)| *c)
+    }
+}
+
 /// Image file formats volray writes.
 ///
 /// ```
@@ -69,16 +110,21 @@ impl ImageFormat {
 /// OpenEXR (linear float; `srgb` ignored by both). A film's depth is written only by OpenEXR.
 /// Errors when the format cannot store the film's alpha ([`ImageFormat::check_channels`]).
 pub fn write_image(path: &Path, image: &Image, srgb: bool) -> Result<()> {
+    write_image_with(path, image, srgb, PngCompression::default())
+}
+
+/// [`write_image`] with PNG files compressed at `png` (other formats ignore it).
+pub fn write_image_with(path: &Path, image: &Image, srgb: bool, png: PngCompression) -> Result<()> {
     let format = ImageFormat::from_path(path)?;
     format.check_channels(path, image.channels())?;
     match format {
         #[cfg(feature = "formats")]
-        ImageFormat::Png => write_png(path, image, srgb),
+        ImageFormat::Png => write_png(path, image, srgb, png),
         #[cfg(feature = "formats")]
         ImageFormat::Exr => write_exr(path, image, true),
         #[cfg(not(feature = "formats"))]
         ImageFormat::Png | ImageFormat::Exr => {
-            let _ = srgb;
+            let _ = (srgb, png);
             Err(without_formats(path))
         }
         ImageFormat::Pfm => write_pfm(path, image),
@@ -233,7 +279,7 @@ pub fn read_exr(path: &Path) -> Result<Image> {
 }
 
 #[cfg(feature = "formats")]
-fn write_png(path: &Path, image: &Image, srgb: bool) -> Result<()> {
+fn write_png(path: &Path, image: &Image, srgb: bool, level: PngCompression) -> Result<()> {
     let alpha = image.alpha().is_some();
     let bytes = if alpha {
         image.to_rgba8(srgb)
@@ -248,6 +294,11 @@ fn write_png(path: &Path, image: &Image, srgb: bool) -> Result<()> {
             png::ColorType::Rgb
         });
         encoder.set_depth(png::BitDepth::Eight);
+        encoder.set_compression(match level {
+            PngCompression::Fast => png::Compression::Fast,
+            PngCompression::Balanced => png::Compression::Balanced,
+            PngCompression::Smallest => png::Compression::High,
+        });
         if srgb {
             encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
         }
