@@ -42,9 +42,85 @@ pub fn quantize_u8(v: f32) -> u8 {
     (v.clamp(0.0, 1.0) * 255.0 + 0.5) as u8
 }
 
+/// `quantize_u8(srgb_encode(linear))`, the 8-bit sRGB code of a linear channel, without the
+/// power function: the code is the number of the 255 thresholds (the smallest linear value of
+/// each code from 1 to 255, found once by bisection on the function itself) at or below
+/// `linear`, eight comparisons. The same byte for every input, NaN (code 0) included.
+///
+/// ```
+/// use volray::color::{quantize_u8, srgb8, srgb_encode};
+///
+/// for v in [0.0, 0.001, 0.2, 0.5, 0.999, 1.0, 7.0, -1.0, f32::NAN] {
+///     assert_eq!(srgb8(v), quantize_u8(srgb_encode(v)));
+/// }
+/// ```
+#[must_use]
+#[inline]
+pub fn srgb8(linear: f32) -> u8 {
+    let thresholds = SRGB8_THRESHOLDS.get_or_init(srgb8_thresholds);
+    // Comparisons with NaN are false, so NaN counts no threshold: code 0, as the formula.
+    thresholds.partition_point(|&t| t <= linear) as u8
+}
+
+static SRGB8_THRESHOLDS: std::sync::OnceLock<[f32; 255]> = std::sync::OnceLock::new();
+
+/// For each code `k` in 1..=255, the smallest float in `[0, 1]` whose code is at least `k`:
+/// a bisection over the bit patterns of non-negative floats, which order as the floats do.
+fn srgb8_thresholds() -> [f32; 255] {
+    let code = |bits: u32| quantize_u8(srgb_encode(f32::from_bits(bits)));
+    let mut out = [0.0; 255];
+    for (i, t) in out.iter_mut().enumerate() {
+        let k = i as u8 + 1;
+        let (mut lo, mut hi) = (0u32, 1.0f32.to_bits());
+        while lo < hi {
+            let mid = lo + (hi - lo) / 2;
+            if code(mid) >= k {
+                hi = mid;
+            } else {
+                lo = mid + 1;
+            }
+        }
+        *t = f32::from_bits(lo);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn srgb8_equals_the_formula_at_every_threshold_and_between() {
+        let direct = |v: f32| quantize_u8(srgb_encode(v));
+        let thresholds = SRGB8_THRESHOLDS.get_or_init(srgb8_thresholds);
+        for (i, &t) in thresholds.iter().enumerate() {
+            let bits = t.to_bits();
+            // Around each threshold, a thousand floats either side: where a non-monotone
+            // rounding of the power function would show.
+            for b in bits.saturating_sub(1000)..=bits + 1000 {
+                let v = f32::from_bits(b);
+                assert_eq!(srgb8(v), direct(v), "code {} near {t:e}: {v:e}", i + 1);
+            }
+        }
+        let mut x = 0x9e37_79b9u32;
+        for _ in 0..2_000_000 {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            let v = (x >> 8) as f32 / (1u32 << 24) as f32 * 1.2 - 0.1;
+            assert_eq!(srgb8(v), direct(v), "{v:e}");
+        }
+        for v in [
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::MAX,
+            -0.0,
+            1e-45,
+        ] {
+            assert_eq!(srgb8(v), direct(v), "{v:e}");
+        }
+    }
 
     #[test]
     fn srgb_round_trips_and_hits_known_points() {

@@ -1,7 +1,7 @@
 //! Layer 1: the film, a width x height array of linear RGB pixels with optional alpha and
 //! depth channels, and its 8-bit encoding.
 
-use crate::color::{Rgb, quantize_u8, srgb_encode};
+use crate::color::{Rgb, quantize_u8, srgb8};
 
 /// A rendered image in linear RGB. Row 0 is the top row.
 ///
@@ -268,6 +268,6 @@ impl Image {
 
 /// One colour as 8-bit RGB: sRGB-encoded when `srgb`, else linear, clamped to `[0, 1]`.
 fn encode_rgb8(c: Rgb, srgb: bool) -> [u8; 3] {
-    let v = |v: f32| quantize_u8(if srgb { srgb_encode(v) } else { v });
+    let v = |v: f32| if srgb { srgb8(v) } else { quantize_u8(v) };
     [v(c.x), v(c.y), v(c.z)]
 }
