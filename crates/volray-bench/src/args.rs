@@ -49,6 +49,11 @@ pub struct BenchArgs {
     /// triangles through the scene's bounding volume hierarchy.
     #[arg(long)]
     pub meshes: bool,
+    /// Instead of the workloads: a naive scalar ray caster (one ray and one sample at a time,
+    /// trilinear, table lookup, front-to-back, no skipping) against volray's render of the
+    /// Marschner-Lobb workloads, one thread: samples per second of each and their ratio.
+    #[arg(long)]
+    pub scalar: bool,
 }
 
 /// The analytic volumes `volray generate` writes.

@@ -18,6 +18,7 @@ macro_rules! outln {
 mod args;
 mod meshes;
 mod noise;
+mod scalar;
 mod scatter;
 mod shadows;
 mod workloads;

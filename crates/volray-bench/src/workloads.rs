@@ -80,6 +80,9 @@ pub fn run(args: BenchArgs) -> Result<()> {
     if args.noise {
         return crate::noise::noise();
     }
+    if args.scalar {
+        return crate::scalar::run(&args.bench_dir, args.frames);
+    }
     let names: Vec<String> = if args.workloads.is_empty() {
         WORKLOADS.iter().map(|s| s.to_string()).collect()
     } else {
