@@ -275,22 +275,19 @@ impl<T: Voxel> Grid<T> {
     /// `n - 1 - i`. In place, so flipping a large volume needs no second copy (lent voxels are
     /// copied once, never written).
     pub fn flip(&mut self, axis: usize) {
-        let [nx, ny, nz] = self.dims;
+        // The grid is blocks of `n` runs of `inner` voxels (the axes below `axis`, x fastest);
+        // mirroring swaps run `k` with run `n - 1 - k` of every block, whole runs at a time.
+        let inner: usize = self.dims[..axis].iter().product();
         let n = self.dims[axis];
         let data = self.data.make_mut();
-        for z in 0..nz {
-            for y in 0..ny {
-                for x in 0..nx {
-                    let mut other = [x, y, z];
-                    other[axis] = n - 1 - other[axis];
-                    let (i, j) = (
-                        x + nx * (y + ny * z),
-                        other[0] + nx * (other[1] + ny * other[2]),
-                    );
-                    if i < j {
-                        data.swap(i, j);
-                    }
-                }
+        if inner == 1 {
+            data.chunks_exact_mut(n).for_each(<[T]>::reverse);
+            return;
+        }
+        for block in data.chunks_exact_mut(n * inner) {
+            for k in 0..n / 2 {
+                let (front, back) = block.split_at_mut((n - 1 - k) * inner);
+                front[k * inner..(k + 1) * inner].swap_with_slice(&mut back[..inner]);
             }
         }
     }
@@ -402,17 +399,29 @@ mod tests {
 
     #[test]
     fn flip_mirrors_one_axis() {
-        let g = Grid::new([2, 3, 2], (0u8..12).collect()).unwrap();
-        for axis in 0..3 {
-            let mut f = g.clone();
-            f.flip(axis);
-            for (x, y, z) in [(0, 0, 0), (1, 2, 1), (0, 1, 1), (1, 1, 0)] {
-                let mut src = [x, y, z];
-                src[axis] = g.dims()[axis] - 1 - src[axis];
-                assert_eq!(f.at(x, y, z), g.at(src[0], src[1], src[2]));
+        // Odd and even extents, so the middle run stays and every other pair swaps.
+        for dims in [[2, 3, 2], [3, 5, 4], [5, 2, 3], [4, 4, 7]] {
+            let count = dims.iter().product::<usize>();
+            let g = Grid::new(dims, (0..count).map(|i| i as u16).collect()).unwrap();
+            for axis in 0..3 {
+                let mut f = g.clone();
+                f.flip(axis);
+                for z in 0..dims[2] {
+                    for y in 0..dims[1] {
+                        for x in 0..dims[0] {
+                            let mut src = [x, y, z];
+                            src[axis] = dims[axis] - 1 - src[axis];
+                            assert_eq!(
+                                f.at(x, y, z),
+                                g.at(src[0], src[1], src[2]),
+                                "{dims:?} {axis}"
+                            );
+                        }
+                    }
+                }
+                f.flip(axis);
+                assert_eq!(f, g);
             }
-            f.flip(axis);
-            assert_eq!(f, g);
         }
     }
 
