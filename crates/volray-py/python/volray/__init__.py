@@ -220,9 +220,12 @@ def _transfer(value: Any) -> TransferFunction:
     return TransferFunction.from_points(value)
 
 
-def _check_volume_keys(settings: Dict[str, Any], transfer: TransferFunction) -> None:
+def _check_volume_keys(
+    settings: Dict[str, Any], transfer: TransferFunction, procedural: Optional[Dict[str, Any]] = None
+) -> None:
     """Builds a tiny scene with these settings so that a bad one raises now, naming its key,
-    rather than at the first render."""
+    rather than at the first render: over a 2^3 array, or for a hypertexture (`procedural`, its
+    density and box keys) its expression baked at 2^3."""
     unknown = sorted(set(settings) - set(SETTINGS))
     if unknown:
         raise VolrayValueError(
@@ -236,7 +239,11 @@ def _check_volume_keys(settings: Dict[str, Any], transfer: TransferFunction) -> 
     # Materials are the scene's: their names are checked when the scene is built.
     keys = {k: v for k, v in settings.items() if k != "iso_material" and v is not None}
     keys.update(transfer._keys())
-    keys["data"] = "check.npy"
+    if procedural is None:
+        keys["data"] = "check.npy"
+    else:
+        keys.update(procedural)
+        keys["resolution"] = [2, 2, 2]
     text = _native.dumps_toml(
         {
             "image": {"width": 1, "height": 1},
@@ -437,7 +444,9 @@ class Volume:
             extra["seed"] = int(seed)
         object.__setattr__(self, "_extra", extra)
         object.__setattr__(self, "_generation", 0)
-        object.__setattr__(self, "_transfer", _transfer(transfer))
+        transfer = _transfer(transfer)
+        _check_volume_keys(settings, transfer, extra)
+        object.__setattr__(self, "_transfer", transfer)
         object.__setattr__(self, "_settings", dict(settings))
         return self
 
@@ -451,8 +460,7 @@ class Volume:
     def __setattr__(self, name: str, value: Any) -> None:
         if name == "transfer":
             transfer = _transfer(value)
-            if self._voxels is not None:
-                _check_volume_keys(self._settings, transfer)
+            _check_volume_keys(self._settings, transfer, self._procedural())
             object.__setattr__(self, "_transfer", transfer)
             return
         if name not in SETTINGS:
@@ -464,9 +472,12 @@ class Volume:
             settings.pop(name, None)
         else:
             settings[name] = value
-        if self._voxels is not None:
-            _check_volume_keys(settings, self._transfer)
+        _check_volume_keys(settings, self._transfer, self._procedural())
         object.__setattr__(self, "_settings", settings)
+
+    def _procedural(self) -> Optional[Dict[str, Any]]:
+        """A hypertexture's density and box keys, `None` for voxels."""
+        return self._extra if self._voxels is None and self._file is None else None
 
     @property
     def transfer(self) -> TransferFunction:
