@@ -24,8 +24,6 @@ pub struct Built {
     /// lock, so reading it never waits for a render).
     last_seconds: AtomicU64,
     warnings: Vec<String>,
-    bounds: Option<([f32; 3], [f32; 3])>,
-    srgb: bool,
 }
 
 struct Inner {
@@ -36,22 +34,13 @@ struct Inner {
 impl Built {
     pub fn new(mut loaded: LoadedScene) -> Self {
         let warnings = std::mem::take(&mut loaded.warnings);
-        let bounds = loaded
-            .scene
-            .volumes()
-            .iter()
-            .map(|v| v.bounds())
-            .reduce(|a, b| volray::math::Aabb::new(a.min.min(b.min), a.max.max(b.max)))
-            .map(|b| (b.min.to_array(), b.max.to_array()));
         Built {
-            srgb: loaded.srgb,
             inner: Mutex::new(Inner {
                 loaded,
                 cache: LightGridCache::new(),
             }),
             last_seconds: AtomicU64::new(0),
             warnings,
-            bounds,
         }
     }
 }
@@ -64,23 +53,11 @@ impl Built {
         self.warnings.clone()
     }
 
-    /// The world box around every volume, `(min, max)`, or `None` without volumes.
-    #[getter]
-    fn bounds(&self) -> Option<([f32; 3], [f32; 3])> {
-        self.bounds
-    }
-
     /// Seconds the library spent rendering in the last render (without the time this module
     /// spends around it), for measuring the cost of the Python call.
     #[getter]
     fn last_render_seconds(&self) -> f64 {
         f64::from_bits(self.last_seconds.load(Ordering::Relaxed))
-    }
-
-    /// `[image] srgb` of the scene.
-    #[getter]
-    fn srgb(&self) -> bool {
-        self.srgb
     }
 
     /// Renders at `width` x `height` into a new `(height, width, 4)` float32 array of linear

@@ -260,17 +260,10 @@ def _check_volume_keys(
 
 
 def _located(message: str, text: str) -> str:
-    """A message about the probe scene, as about the argument: `Volume: shading: ...` (a
-    parse error names the line of the probe's text, here turned into its key)."""
-    if message.startswith("Volume: volume[0]."):
-        return "Volume: " + message[len("Volume: volume[0].") :]
-    head, _, rest = message.partition(": ")
-    if head.startswith("Volume:") and head[len("Volume:") :].isdigit():
-        lines = text.splitlines()
-        line = int(head[len("Volume:") :])
-        key = lines[line - 1].split("=")[0].strip() if 0 < line <= len(lines) else "?"
-        return f"Volume: {key}: {rest}"
-    return message
+    """A message about the probe scene, as about the argument: `Volume: shading: ...`."""
+    message = _key_of_line(message, "Volume", text)
+    prefix = "Volume: volume[0]."
+    return "Volume: " + message[len(prefix) :] if message.startswith(prefix) else message
 
 
 def _key_of_line(message: str, label: str, text: str) -> str:

@@ -30,6 +30,19 @@ pub const DEFAULT_RESOLUTION: usize = 128;
 /// precision, where spacings near 1e-38 underflow.
 const MIN_SPACING: f32 = 1e-30;
 
+/// The keys that tell a file's reader what the file leaves open (a raw layout, a VTK array, a
+/// DICOM series), and whether each is given: refused for volumes no reader reads.
+fn reader_keys(v: &VolumeDesc) -> [(&'static str, bool); 6] {
+    [
+        ("dims", v.dims.is_some()),
+        ("type", v.voxel_type.is_some()),
+        ("endian", v.endian.is_some()),
+        ("offset", v.offset.is_some()),
+        ("array", v.array.is_some()),
+        ("series", v.series.is_some()),
+    ]
+}
+
 impl Builder<'_> {
     /// The volume of table `i`, with what its file's reader reported.
     pub(super) fn volume(&self, i: usize, v: &VolumeDesc) -> Result<(Volume, Vec<String>)> {
@@ -325,14 +338,7 @@ impl Builder<'_> {
         let data_path = self.resolve(file);
         let mut loaded = match self.inputs.get(file) {
             Some(held) => {
-                for (k, given) in [
-                    ("dims", v.dims.is_some()),
-                    ("type", v.voxel_type.is_some()),
-                    ("endian", v.endian.is_some()),
-                    ("offset", v.offset.is_some()),
-                    ("array", v.array.is_some()),
-                    ("series", v.series.is_some()),
-                ] {
+                for (k, given) in reader_keys(v) {
                     self.unused(&key(k), given, "a volume held in memory")?;
                 }
                 held.clone()
@@ -428,17 +434,11 @@ impl Builder<'_> {
         expression: &str,
     ) -> Result<(VoxelData, Lattice)> {
         let key = |k: &str| format!("volume[{i}].{k}");
-        for (k, given) in [
-            ("dims", v.dims.is_some()),
-            ("type", v.voxel_type.is_some()),
-            ("endian", v.endian.is_some()),
-            ("offset", v.offset.is_some()),
-            ("array", v.array.is_some()),
-            ("series", v.series.is_some()),
+        for (k, given) in reader_keys(v).into_iter().chain([
             ("spacing", v.spacing.is_some()),
             ("flip", v.flip.is_some()),
             ("placement", v.placement == Some(PlacementDesc::File)),
-        ] {
+        ]) {
             self.unused(&key(k), given, "a procedural volume (density = ...)")?;
         }
         let dims = v.resolution.unwrap_or([DEFAULT_RESOLUTION; 3]);
