@@ -2,7 +2,9 @@
 //! function can see. The data part (ranges) is built once per volume; the transfer-function part
 //! (the `active` mask) is cheap and rebuilt when the transfer function changes.
 
-use crate::volume::{Grid, RescaledTransfer, TransferFunction, TransferTable, Voxel, VoxelData};
+use crate::volume::{
+    Grid, Narrow, RescaledTransfer, TransferFunction, TransferTable, Voxel, VoxelData,
+};
 use crate::with_grid;
 
 /// Lattice cells per macrocell edge, chosen by measurement (see docs/performance.md).
@@ -233,11 +235,9 @@ fn chebyshev_clearance(set: &[bool], dims: [usize; 3]) -> Vec<u8> {
 }
 
 /// The value range of every macrocell of `cells` cells per edge, padded by `pad` voxels on
-/// every side and widened for rounding, in two separable passes per layer of
-/// macrocells: first the range of each voxel row's x-span, then the ranges of those row
-/// results over each macrocell's y- and z-span. One layer's row results (the slices its z-span
-/// covers) are kept at a time, so the extra memory is a few hundred KiB, and each voxel is read
-/// about `(B + 3) / B` times instead of `((B + 3) / B)^3`.
+/// every side and widened for rounding: integer voxels in their own type (compiled for AVX2
+/// where the CPU has it), others as floats. Both read each voxel a few times, not the
+/// `((B + 3) / B)^3` of a triple loop per macrocell.
 pub(super) fn ranges<T: Voxel>(
     grid: &Grid<T>,
     cells: usize,
@@ -245,16 +245,136 @@ pub(super) fn ranges<T: Voxel>(
     pad: usize,
 ) -> Vec<(f32, f32)> {
     let n = grid.dims();
+    match T::narrow(grid.data()) {
+        Narrow::U8(v) => integer_ranges(v, n, cells, dims, pad),
+        Narrow::U16(v) => integer_ranges(v, n, cells, dims, pad),
+        Narrow::I16(v) => integer_ranges(v, n, cells, dims, pad),
+        Narrow::F32(_) | Narrow::Other => float_ranges(grid.data(), n, cells, dims, pad),
+    }
+}
+
+/// [`ranges`] of integer voxels, compiled for AVX2 where the CPU has it (the same source, so
+/// the same ranges; 16-bit minima are single instructions there).
+fn integer_ranges<V: Voxel + Ord>(
+    data: &[V],
+    n: [usize; 3],
+    cells: usize,
+    dims: [usize; 3],
+    pad: usize,
+) -> Vec<(f32, f32)> {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(avx) = crate::simd::Avx2::detect() {
+        // SAFETY: the token proves the CPU has the function's feature.
+        return unsafe { integer_ranges_avx2(avx, data, n, cells, dims, pad) };
+    }
+    integer_ranges_in(data, n, cells, dims, pad)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn integer_ranges_avx2<V: Voxel + Ord>(
+    _: crate::simd::Avx2,
+    data: &[V],
+    n: [usize; 3],
+    cells: usize,
+    dims: [usize; 3],
+    pad: usize,
+) -> Vec<(f32, f32)> {
+    integer_ranges_in(data, n, cells, dims, pad)
+}
+
+/// The least and greatest of `values`, `None` when there are none. Folds rather than
+/// `Iterator::min`, whose "first of equals" rule keeps the loop from vectorizing.
+#[inline(always)]
+pub(super) fn min_max<V: Ord + Copy>(values: &[V]) -> Option<(V, V)> {
+    let &first = values.first()?;
+    let lo = values.iter().fold(first, |m, &v| m.min(v));
+    let hi = values.iter().fold(first, |m, &v| m.max(v));
+    Some((lo, hi))
+}
+
+/// The voxel indices macrocell `m` spans along an axis of `n` voxels: its `cells` cells'
+/// corners and `pad` more on each side, clipped to the lattice (never empty).
+fn span(m: usize, cells: usize, pad: usize, n: usize) -> std::ops::RangeInclusive<usize> {
+    let lo = (m * cells).saturating_sub(pad);
+    let hi = ((m + 1) * cells + pad).min(n - 1);
+    lo..=hi
+}
+
+/// A voxel range widened by a relative 1e-5 for the interpolation's rounding; an empty range
+/// (no finite voxel) stays empty, since padding it would make it NaN.
+fn widened((lo, hi): (f32, f32)) -> (f32, f32) {
+    if lo > hi {
+        return (f32::INFINITY, f32::NEG_INFINITY);
+    }
+    let pad = 1e-5 * lo.abs().max(hi.abs()).max(1.0);
+    (lo - pad, hi + pad)
+}
+
+/// [`ranges`] of integer voxels: for each row of macrocells `(j, k)`, the voxel rows of its y-
+/// and z-spans are folded into one row of minima and one of maxima, element by element over
+/// whole rows (which vectorizes), and each macrocell takes the range of its x-span of those.
+/// Each voxel is read about `((B + 3) / B)^2` times.
+#[inline(always)]
+fn integer_ranges_in<V: Voxel + Ord>(
+    data: &[V],
+    n: [usize; 3],
+    cells: usize,
+    dims: [usize; 3],
+    pad: usize,
+) -> Vec<(f32, f32)> {
     let (nx, ny) = (n[0], n[1]);
-    let data = grid.data();
-    let span = |m: usize, axis: usize| {
-        let lo = (m * cells).saturating_sub(pad);
-        let hi = ((m + 1) * cells + pad).min(n[axis] - 1);
-        lo..=hi
-    };
-    // f32::min/max skip NaN, so NaN voxels do not widen (or poison) a range.
-    let fold = |acc: (f32, f32), v: f32| (acc.0.min(v), acc.1.max(v));
+    let mut out = Vec::with_capacity(dims.iter().product());
+    let (mut lo, mut hi) = (data[..nx].to_vec(), data[..nx].to_vec());
+    for k in 0..dims[2] {
+        for j in 0..dims[1] {
+            let starts = span(k, cells, pad, n[2])
+                .flat_map(|z| span(j, cells, pad, ny).map(move |y| (z * ny + y) * nx));
+            for (r, start) in starts.enumerate() {
+                let row = &data[start..][..nx];
+                if r == 0 {
+                    lo.copy_from_slice(row);
+                    hi.copy_from_slice(row);
+                    continue;
+                }
+                for (l, &v) in lo.iter_mut().zip(row) {
+                    *l = (*l).min(v);
+                }
+                for (h, &v) in hi.iter_mut().zip(row) {
+                    *h = (*h).max(v);
+                }
+            }
+            for i in 0..dims[0] {
+                let xs = span(i, cells, pad, nx);
+                let l = lo[xs.clone()]
+                    .iter()
+                    .fold(lo[*xs.start()], |m, &v| m.min(v));
+                let h = hi[xs.clone()]
+                    .iter()
+                    .fold(hi[*xs.start()], |m, &v| m.max(v));
+                out.push(widened((l.to_f32(), h.to_f32())));
+            }
+        }
+    }
+    out
+}
+
+/// [`ranges`] of voxels taken as floats, in two separable passes per layer of macrocells: first
+/// the range of each voxel row's x-span, then the ranges of those row results over each
+/// macrocell's y- and z-span. One layer's row results (the slices its z-span covers) are kept
+/// at a time, so the extra memory is a few hundred KiB. `f32::min`/`max` skip NaN, so NaN
+/// voxels do not widen (or poison) a range.
+fn float_ranges<V: Voxel>(
+    data: &[V],
+    n: [usize; 3],
+    cells: usize,
+    dims: [usize; 3],
+    pad: usize,
+) -> Vec<(f32, f32)> {
+    let (nx, ny) = (n[0], n[1]);
+    let span = |m: usize, axis: usize| span(m, cells, pad, n[axis]);
     let empty = (f32::INFINITY, f32::NEG_INFINITY);
+    let fold = |acc: (f32, f32), (lo, hi): (f32, f32)| (acc.0.min(lo), acc.1.max(hi));
     let mut out = Vec::with_capacity(dims.iter().product());
     let mut rows: Vec<(f32, f32)> = Vec::new();
     for k in 0..dims[2] {
@@ -264,7 +384,8 @@ pub(super) fn ranges<T: Voxel>(
             for y in 0..ny {
                 let row = &data[(z * ny + y) * nx..][..nx];
                 for i in 0..dims[0] {
-                    rows.push(row[span(i, 0)].iter().map(|v| v.to_f32()).fold(empty, fold));
+                    let values = row[span(i, 0)].iter().map(|v| v.to_f32());
+                    rows.push(values.fold(empty, |acc, v| fold(acc, (v, v))));
                 }
             }
         }
@@ -273,18 +394,10 @@ pub(super) fn ranges<T: Voxel>(
                 let mut range = empty;
                 for zi in 0..zs.clone().count() {
                     for y in span(j, 1) {
-                        let (lo, hi) = rows[(zi * ny + y) * dims[0] + i];
-                        range = (range.0.min(lo), range.1.max(hi));
+                        range = fold(range, rows[(zi * ny + y) * dims[0] + i]);
                     }
                 }
-                let (lo, hi) = range;
-                if lo > hi {
-                    // No finite voxel: the range stays empty (padding it would make it NaN).
-                    out.push(empty);
-                    continue;
-                }
-                let pad = 1e-5 * lo.abs().max(hi.abs()).max(1.0);
-                out.push((lo - pad, hi + pad));
+                out.push(widened(range));
             }
         }
     }
@@ -336,6 +449,54 @@ mod tests {
             let m = MacrocellGrid::build(&VoxelData::F32(grid.clone()), cells);
             let expected = brute_force(&grid, cells, m.dims());
             assert_eq!(m.ranges, expected, "cells {cells}");
+        }
+    }
+
+    #[test]
+    fn integer_ranges_equal_the_brute_force_ones() {
+        // Rows longer than a vector of 16-bit lanes, and axes that are no multiple of the
+        // macrocell: each integer type's pass against the triple loop over the same values.
+        let dims = [37, 11, 20];
+        let count: usize = dims.iter().product();
+        let values: Vec<i32> = (0..count).map(|i| ((i * 7919) % 1013) as i32).collect();
+        let as_float = |v: &[i32], shift: i32| {
+            Grid::new(dims, v.iter().map(|&x| (x + shift) as f32).collect()).unwrap()
+        };
+        let narrow: Vec<u8> = values.iter().map(|&v| (v / 4) as u8).collect();
+        let narrow_values: Vec<i32> = narrow.iter().map(|&v| i32::from(v)).collect();
+        let grids = [
+            (
+                VoxelData::U8(Grid::new(dims, narrow).unwrap()),
+                as_float(&narrow_values, 0),
+            ),
+            (
+                VoxelData::U16(
+                    Grid::new(dims, values.iter().map(|&v| v as u16).collect()).unwrap(),
+                ),
+                as_float(&values, 0),
+            ),
+            (
+                VoxelData::I16(
+                    Grid::new(dims, values.iter().map(|&v| (v - 600) as i16).collect()).unwrap(),
+                ),
+                as_float(&values, -600),
+            ),
+        ];
+        for (data, float) in &grids {
+            for cells in [1, 4, 16] {
+                let m = MacrocellGrid::build(data, cells);
+                let expected = brute_force(float, cells, m.dims());
+                assert_eq!(m.ranges, expected, "cells {cells}");
+                // The baseline instantiation too (the dispatch takes AVX2 where it can).
+                let (n, d) = (data.dims(), m.dims());
+                let portable = match data {
+                    VoxelData::U8(g) => integer_ranges_in(g.data(), n, cells, d, 1),
+                    VoxelData::U16(g) => integer_ranges_in(g.data(), n, cells, d, 1),
+                    VoxelData::I16(g) => integer_ranges_in(g.data(), n, cells, d, 1),
+                    _ => unreachable!("the grids above are 8- and 16-bit"),
+                };
+                assert_eq!(portable, expected, "cells {cells}");
+            }
         }
     }
 

@@ -5,6 +5,7 @@
 //! its cell's 8 corners, so their range (widened for rounding as the macrocells are) bounds it.
 //! Depends on the data and the transfer function; rebuilt with the activity mask.
 
+use super::macrocell::min_max;
 use crate::volume::{Grid, LANES, Narrow, TransferTable, Voxel, VoxelData};
 use crate::with_grid;
 
@@ -146,7 +147,11 @@ fn rows_of_cells<V: Copy>(
 /// [`build`] for 8- and 16-bit integer voxels, all in integers: the table entries each value
 /// can reach are looked up once per value present (`index(v)` maps a voxel to 0..2^bits,
 /// `first` is the value of index 0), with the widening of the largest magnitude in the data
-/// (at least the float path's), and each cell is a min and max of 8 voxels and two lookups.
+/// (at least the float path's), and each cell is a min and max of 8 voxels and one lookup.
+///
+/// The 8 voxels' range is formed in two vectorizable passes per slab of cells: the range of
+/// each 2x2 block `(x, x + 1) x (z, z + 1)` of every voxel row, then of two such blocks of
+/// neighbouring rows; each block serves the two cell rows beside it.
 fn build_integer<V: Voxel + Ord>(
     data: &[V],
     dims: [usize; 3],
@@ -154,7 +159,39 @@ fn build_integer<V: Voxel + Ord>(
     index: impl Fn(V) -> usize,
     first: f32,
 ) -> CellOccupancy {
-    let (Some(&lo_all), Some(&hi_all)) = (data.iter().min(), data.iter().max()) else {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(avx) = crate::simd::Avx2::detect() {
+        // SAFETY: the token proves the CPU has the function's feature.
+        return unsafe { build_integer_avx2(avx, data, dims, table, index, first) };
+    }
+    build_integer_in(data, dims, table, index, first)
+}
+
+/// [`build_integer`] compiled for AVX2 (the same source, so the same bits): 16-bit minima and
+/// maxima are single instructions there, where the x86-64 baseline has them only for bytes
+/// and signed words.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn build_integer_avx2<V: Voxel + Ord>(
+    _: crate::simd::Avx2,
+    data: &[V],
+    dims: [usize; 3],
+    table: &TransferTable,
+    index: impl Fn(V) -> usize,
+    first: f32,
+) -> CellOccupancy {
+    build_integer_in(data, dims, table, index, first)
+}
+
+#[inline(always)]
+fn build_integer_in<V: Voxel + Ord>(
+    data: &[V],
+    [nx, ny, nz]: [usize; 3],
+    table: &TransferTable,
+    index: impl Fn(V) -> usize,
+    first: f32,
+) -> CellOccupancy {
+    let Some((lo_all, hi_all)) = min_max(data) else {
         return CellOccupancy { bits: Vec::new() };
     };
     // Tables over the values present only (a u16 CT uses a few thousand of 65536).
@@ -167,24 +204,90 @@ fn build_integer<V: Voxel + Ord>(
     let last_entry: Vec<u32> = (i_lo..=i_hi)
         .map(|i| table.last_entry(value_of(i) + pad))
         .collect();
-    let mut lo = vec![lo_all; dims[0] - 1];
-    let mut hi = vec![lo_all; dims[0] - 1];
-    rows_of_cells(data, dims, |rows, occupied| {
-        // The ranges first, in a loop of its own so it vectorizes; then the lookups.
-        for x in 0..lo.len() {
-            let (mut l, mut h) = (hi_all, lo_all);
-            for r in &rows {
-                l = l.min(r[x]).min(r[x + 1]);
-                h = h.max(r[x]).max(r[x + 1]);
+    let reach = transparent_reach(&first_entry, &last_entry, table);
+    let cells_x = nx - 1;
+    let mut bits = vec![0u64; data.len().div_ceil(64)];
+    let mut lo = vec![hi_all; ny * cells_x];
+    let mut hi = vec![lo_all; ny * cells_x];
+    let row = |y: usize, z: usize| &data[(z * ny + y) * nx..][..nx];
+    let (mut l, mut h) = ([lo_all; 64], [lo_all; 64]);
+    for z in 0..nz - 1 {
+        for y in 0..ny {
+            let (a, b) = (row(y, z), row(y, z + 1));
+            // Equal lengths throughout, so the loops carry no bounds checks and vectorize.
+            let (a0, a1, b0, b1) = (&a[..cells_x], &a[1..], &b[..cells_x], &b[1..]);
+            let lo_row = &mut lo[y * cells_x..][..cells_x];
+            for (x, out) in lo_row.iter_mut().enumerate() {
+                *out = a0[x].min(a1[x]).min(b0[x].min(b1[x]));
             }
-            (lo[x], hi[x]) = (l, h);
+            let hi_row = &mut hi[y * cells_x..][..cells_x];
+            for (x, out) in hi_row.iter_mut().enumerate() {
+                *out = a0[x].max(a1[x]).max(b0[x].max(b1[x]));
+            }
         }
-        for (x, o) in occupied.iter_mut().enumerate() {
-            let i1 = last_entry[index(hi[x]) - i_lo];
-            let i0 = first_entry[index(lo[x]) - i_lo].min(i1);
-            *o = !table.entries_transparent(i0, i1);
+        for y in 0..ny - 1 {
+            let base = (z * ny + y) * nx;
+            for x0 in (0..cells_x).step_by(64) {
+                let n = 64.min(cells_x - x0);
+                let (lo0, lo1) = (
+                    &lo[y * cells_x + x0..][..n],
+                    &lo[(y + 1) * cells_x + x0..][..n],
+                );
+                let (hi0, hi1) = (
+                    &hi[y * cells_x + x0..][..n],
+                    &hi[(y + 1) * cells_x + x0..][..n],
+                );
+                for j in 0..n {
+                    (l[j], h[j]) = (lo0[j].min(lo1[j]), hi0[j].max(hi1[j]));
+                }
+                // A run of cells whose joint range is clear is clear cell by cell (each
+                // cell's range lies inside it): air and background cost no lookups.
+                if let (Some((l_min, _)), Some((_, h_max))) = (min_max(&l[..n]), min_max(&h[..n]))
+                    && reach[index(h_max) - i_lo] as usize <= index(l_min) - i_lo
+                {
+                    continue;
+                }
+                let mut word = 0u64;
+                for j in 0..n {
+                    let occupied = reach[index(h[j]) - i_lo] as usize > index(l[j]) - i_lo;
+                    word |= u64::from(occupied) << j;
+                }
+                or_bits(&mut bits, base + x0, word);
+            }
         }
-    })
+    }
+    CellOccupancy { bits }
+}
+
+/// For each value index `h` (counted from the lowest value present), the lowest index `l` such
+/// that no table entry a sample with a value in `[l, h]` can read is visible; `h + 1` when `h`
+/// itself is visible. A cell whose voxels range over `[l, h]` is then clear exactly when
+/// `l >= reach[h]`: widening `[l, h]` only adds entries, so the clear `l` of one `h` are an
+/// interval ending at `h`, and those of `h` are clear for `h - 1` too (the reach never falls,
+/// which the walk below relies on).
+fn transparent_reach(first: &[u32], last: &[u32], table: &TransferTable) -> Vec<u32> {
+    let clear = |l: usize, h: usize| table.entries_transparent(first[l].min(last[h]), last[h]);
+    let mut reach = Vec::with_capacity(last.len());
+    let mut l = 0;
+    for h in 0..last.len() {
+        while l <= h && !clear(l, h) {
+            l += 1;
+        }
+        reach.push(l as u32);
+    }
+    reach
+}
+
+/// ORs the bits of `word` into `bits` starting at bit `at` (the bits past the end of `bits`
+/// are zero by construction: they stand for cells past the lattice).
+fn or_bits(bits: &mut [u64], at: usize, word: u64) {
+    let (k, r) = (at >> 6, at & 63);
+    bits[k] |= word << r;
+    if r != 0
+        && let Some(next) = bits.get_mut(k + 1)
+    {
+        *next |= word >> (64 - r);
+    }
 }
 
 #[cfg(test)]
@@ -290,6 +393,71 @@ mod tests {
             CellOccupancy::build(&VoxelData::F32(signed_float), &shifted_table)
         );
         assert!(fast.occupied_fraction(count) > 0.05 && fast.occupied_fraction(count) < 0.95);
+    }
+
+    #[test]
+    fn integer_build_equals_the_float_build_on_rough_data() {
+        // Rows longer than a word of bits (words split across rows), values over a wide range
+        // with rough neighbours, and tables with several visible bands, clear edges and a
+        // visible end: the integer build's one-lookup test against the float path's.
+        let dims = [131, 6, 5];
+        let count: usize = dims.iter().product();
+        let mut state = 0x2545_f491_u32;
+        let mut next = move || {
+            state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            state >> 16
+        };
+        let raw: Vec<u16> = (0..count)
+            .map(|i| ((next() % 900) + (i % 7) as u32 * 10) as u16)
+            .collect();
+        let tables = [
+            vec![
+                (0.0, 0.0),
+                (300.0, 0.0),
+                (301.0, 2.0),
+                (302.0, 0.0),
+                (960.0, 0.0),
+            ],
+            vec![
+                (0.0, 1.0),
+                (100.0, 0.0),
+                (500.0, 0.0),
+                (600.0, 3.0),
+                (700.0, 0.0),
+                (960.0, 4.0),
+            ],
+            vec![(0.0, 0.0), (940.0, 0.0), (959.0, 1.0)],
+        ];
+        for points in &tables {
+            let table = TransferTable::new(&white_transfer(points).rescale(0.5));
+            let float = Grid::new(dims, raw.iter().map(|&v| f32::from(v)).collect()).unwrap();
+            let float = CellOccupancy::build(&VoxelData::F32(float), &table);
+            let wide = Grid::new(dims, raw.clone()).unwrap();
+            assert_eq!(CellOccupancy::build(&VoxelData::U16(wide), &table), float);
+            // The baseline instantiation too (the dispatch takes AVX2 where the CPU has it).
+            let portable = build_integer_in(&raw, dims, &table, |x| x as usize, 0.0);
+            assert_eq!(portable, float);
+            // Of the cells (the bits of the last row, column and slice start none).
+            let fraction = float.occupied_fraction(130 * 5 * 4);
+            assert!(fraction > 0.0 && fraction < 1.0, "{fraction}");
+        }
+        let bytes: Vec<u8> = raw.iter().map(|&v| (v / 4) as u8).collect();
+        let table = TransferTable::new(
+            &white_transfer(&[
+                (0.0, 0.0),
+                (80.0, 0.0),
+                (81.0, 1.0),
+                (82.0, 0.0),
+                (255.0, 0.0),
+            ])
+            .rescale(0.5),
+        );
+        let float = Grid::new(dims, bytes.iter().map(|&v| f32::from(v)).collect()).unwrap();
+        let narrow = Grid::new(dims, bytes).unwrap();
+        assert_eq!(
+            CellOccupancy::build(&VoxelData::U8(narrow), &table),
+            CellOccupancy::build(&VoxelData::F32(float), &table)
+        );
     }
 
     fn cell_offset(l: Vec3, dims: [usize; 3]) -> usize {
