@@ -327,14 +327,22 @@ fn check_light(light: &Light) -> Result<()> {
 ///
 /// // One bound per volume: more null collisions, the same expected image.
 /// let global = PathSettings { majorant: MajorantKind::Global, ..PathSettings::default() };
-/// assert_eq!(PathSettings::default().majorant, MajorantKind::Local);
+/// assert_eq!(PathSettings::default().majorant, MajorantKind::Auto);
 /// assert_ne!(global, PathSettings::default());
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MajorantKind {
-    /// Per macrocell, from its value range (the default: fewer null collisions).
+    /// Chosen per volume by the expected work of a tracking call (the default): local
+    /// majorants per macrocell (of the volume's grid, or of one coarsened by 2, 4, ...) where
+    /// the null collisions they save cost more than walking the macrocells, else one global
+    /// majorant (a dense or homogeneous medium). [`Volume::tracking_macrocell_cells`] tells
+    /// which.
+    ///
+    /// [`Volume::tracking_macrocell_cells`]: crate::volume::Volume::tracking_macrocell_cells
+    Auto,
+    /// Per macrocell of the volume's grid, from its value range, always (for comparison).
     Local,
-    /// One per volume, the largest local one (for comparison).
+    /// One per volume, the largest local one, always (for comparison).
     Global,
 }
 
@@ -364,7 +372,7 @@ impl Default for PathSettings {
             spp: 16,
             max_depth: 64,
             seed: 0,
-            majorant: MajorantKind::Local,
+            majorant: MajorantKind::Auto,
         }
     }
 }

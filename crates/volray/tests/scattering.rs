@@ -74,7 +74,11 @@ fn delta_and_ratio_tracking_are_unbiased() {
         let segment = volray::math::Interval::new(0.0, (b - a).length());
         let want = (-optical_depth(a, b)).exp();
         let mut nulls = Vec::new();
-        for kind in [MajorantKind::Local, MajorantKind::Global] {
+        for kind in [
+            MajorantKind::Local,
+            MajorantKind::Global,
+            MajorantKind::Auto,
+        ] {
             let mut rng = Rng::new(11, 3);
             let mut stats = RayStats::default();
             // Delta tracking: the fraction of walks that leave without a real collision.
@@ -108,6 +112,9 @@ fn delta_and_ratio_tracking_are_unbiased() {
             nulls[0] < nulls[1],
             "local majorants should need fewer: {nulls:?}"
         );
+        // The cost model's choice is one of the two (here the global majorant: the ramp's
+        // macrocells span most of its range, so walking them costs more than it saves).
+        assert!(nulls[2] == nulls[0] || nulls[2] == nulls[1], "{nulls:?}");
     }
 }
 

@@ -51,6 +51,7 @@ pub struct EnvironmentDesc {
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "lowercase")]
 pub enum MajorantDesc {
+    Auto,
     Local,
     Global,
 }

@@ -16,6 +16,7 @@ pub(crate) use accel::bricks::RangeBricks;
 pub(crate) use accel::intervals::{MacrocellIter, for_each_active_run};
 pub(crate) use accel::macrocell::{MACROCELL_CELLS, MacrocellGrid};
 pub(crate) use accel::occupancy::CellOccupancy;
+pub(crate) use accel::tracking_grid::{TrackingGrid, TrackingScale};
 pub use classify::gradient_opacity::GradientOpacity;
 pub use classify::preintegrated::{PREINTEGRATED_SIZE, PreintegratedTable};
 pub use classify::presets::{PRESET_NAMES, preset};

@@ -2,8 +2,8 @@
 
 use super::{
     CellOccupancy, ClipPlane, CutSurface, Grid, KeptPieces, Lattice, MACROCELL_CELLS,
-    MacrocellGrid, PreintegratedTable, RangeBricks, RescaledTransfer, ShadowMethod,
-    TransferFunction, TransferTable, VolumeMaterial, Voxel, VoxelData, sampler,
+    MacrocellGrid, PreintegratedTable, RangeBricks, RescaledTransfer, ShadowMethod, TrackingGrid,
+    TrackingScale, TransferFunction, TransferTable, VolumeMaterial, Voxel, VoxelData, sampler,
 };
 use crate::error::{Error, Result};
 use crate::math::{Aabb, Interval, Ray, Vec3};
@@ -77,6 +77,9 @@ pub struct Volume {
     pub(crate) macrocells: MacrocellGrid,
     /// Which single cells the table can see (the fast path's finest skipping).
     pub(crate) occupancy: CellOccupancy,
+    /// The majorants delta and ratio tracking walk with local majorants (chosen from the
+    /// macrocells' majorants; renewed with them).
+    pub(crate) tracking: TrackingGrid,
     /// Value ranges of small blocks of cells, for the modes that skip by value range; built
     /// on first use (a composited volume never needs them).
     pub(crate) bricks: OnceLock<RangeBricks>,
@@ -117,6 +120,12 @@ impl Volume {
         macrocells.update_active(&rescaled, &table);
         macrocells.update_majorants(&transfer, density_scale);
         let occupancy = CellOccupancy::build(&data, &table);
+        let tracking = TrackingGrid::choose(
+            &macrocells,
+            &transfer,
+            density_scale,
+            tracking_scale(&lattice),
+        );
         Ok(Volume {
             lattice,
             data,
@@ -128,6 +137,7 @@ impl Volume {
             table,
             macrocells,
             occupancy,
+            tracking,
             bricks: OnceLock::new(),
             preintegrated: OnceLock::new(),
         })
@@ -221,7 +231,33 @@ impl Volume {
             .update_majorants(&self.transfer, self.density_scale);
         self.occupancy = CellOccupancy::build(&self.data, &self.table);
         self.preintegrated = OnceLock::new();
+        self.choose_tracking();
         Ok(())
+    }
+
+    /// Renews the tracking majorants' choice after the macrocells' majorants changed.
+    fn choose_tracking(&mut self) {
+        let scale = tracking_scale(&self.lattice);
+        self.tracking =
+            TrackingGrid::choose(&self.macrocells, &self.transfer, self.density_scale, scale);
+    }
+
+    /// The macrocell edge, in lattice cells, of the local majorants that delta and ratio
+    /// tracking walk (`[path] majorant = "auto"`, the default), or `None` when one global majorant is
+    /// expected to cost less (a dense or homogeneous medium, where crossing macrocells costs
+    /// more than the null collisions it saves).
+    #[must_use]
+    pub fn tracking_macrocell_cells(&self) -> Option<usize> {
+        self.tracking_grid().map(MacrocellGrid::cells)
+    }
+
+    /// The grid of local majorants tracking walks, `None` for one global majorant.
+    pub(crate) fn tracking_grid(&self) -> Option<&MacrocellGrid> {
+        match &self.tracking {
+            TrackingGrid::Macrocells => Some(&self.macrocells),
+            TrackingGrid::Coarse(grid) => Some(grid),
+            TrackingGrid::Global => None,
+        }
     }
 
     /// Rebuilds the macrocell grid with `cells` lattice cells per macrocell edge.
@@ -230,6 +266,7 @@ impl Volume {
         self.macrocells.update_active(&self.rescaled, &self.table);
         self.macrocells
             .update_majorants(&self.transfer, self.density_scale);
+        self.choose_tracking();
     }
 
     /// The parts of `segment` (from [`Volume::ray_interval`]) that the crop box and the clip
@@ -405,4 +442,20 @@ pub fn default_light_grid(dims: [usize; 3]) -> [usize; 3] {
     let longest = dims.iter().copied().max().unwrap_or(2).saturating_sub(1);
     let s = (longest as f32 / 64.0).max(2.0);
     dims.map(|n| (((n.saturating_sub(1)) as f32 / s).ceil() as usize + 1).max(2))
+}
+
+/// The lattice's measures the tracking cost model needs, in world units.
+fn tracking_scale(lattice: &Lattice) -> TrackingScale {
+    let c = lattice.cellsize();
+    let e = lattice.local_bounds().extent();
+    let faces = e.x * e.y + e.y * e.z + e.z * e.x;
+    TrackingScale {
+        cells: lattice.dims().map(|n| n - 1),
+        cellsize: (c.x + c.y + c.z) / 3.0,
+        chord: if faces > 0.0 {
+            2.0 * e.x * e.y * e.z / faces
+        } else {
+            0.0
+        },
+    }
 }

@@ -213,5 +213,5 @@ fn cosine_direction(n: Vec3, rng: &mut Rng) -> Vec3 {
 fn path_majorant(scene: &Scene) -> MajorantKind {
     scene
         .path_settings()
-        .map_or(MajorantKind::Local, |p| p.majorant)
+        .map_or(MajorantKind::Auto, |p| p.majorant)
 }

@@ -72,8 +72,9 @@ pub struct Collision {
 }
 
 /// Calls `f(span, majorant)` for consecutive pieces of `segment` that the crop box and clip
-/// sphere keep, front to back, until it returns false: one piece per macrocell with its local
-/// majorant, or each kept piece with the volume's global majorant. Cut-away space holds no
+/// sphere keep, front to back, until it returns false: one piece per macrocell of the volume's
+/// tracking grid with its local majorant, or each kept piece with the volume's global majorant
+/// (asked for, or chosen as the cheaper). Cut-away space holds no
 /// medium, so no collision is drawn there.
 fn for_each_span(
     volume: &Volume,
@@ -82,15 +83,19 @@ fn for_each_span(
     kind: MajorantKind,
     mut f: impl FnMut(Interval, f32) -> bool,
 ) {
-    let m = &volume.macrocells;
+    let grid = match kind {
+        MajorantKind::Auto => volume.tracking_grid(),
+        MajorantKind::Local => Some(&volume.macrocells),
+        MajorantKind::Global => None,
+    };
     for &piece in volume.kept_pieces(ray, segment).as_slice() {
-        match kind {
-            MajorantKind::Global => {
-                if !f(piece, m.global_majorant()) {
+        match grid {
+            None => {
+                if !f(piece, volume.macrocells.global_majorant()) {
                     return;
                 }
             }
-            MajorantKind::Local => {
+            Some(m) => {
                 for span in MacrocellIter::new(m, &volume.lattice, ray, piece) {
                     if !f(span.t, m.majorant(span.index)) {
                         return;

@@ -81,6 +81,7 @@ impl Builder<'_> {
             seed: p.seed.unwrap_or(d.seed),
             majorant: match p.majorant {
                 None => d.majorant,
+                Some(MajorantDesc::Auto) => MajorantKind::Auto,
                 Some(MajorantDesc::Local) => MajorantKind::Local,
                 Some(MajorantDesc::Global) => MajorantKind::Global,
             },

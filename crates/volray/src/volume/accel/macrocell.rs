@@ -150,6 +150,61 @@ impl MacrocellGrid {
         self.global_majorant = self.majorants.iter().copied().fold(0.0, f32::max);
     }
 
+    /// The grid of macrocells `factor` times larger per edge (at least 1), each with the union
+    /// of its children's ranges (which bound every sample in it, as theirs do), every
+    /// macrocell active, and no majorants until [`MacrocellGrid::update_majorants`].
+    #[must_use]
+    pub fn coarsened(&self, factor: usize) -> MacrocellGrid {
+        let factor = factor.max(1);
+        let dims = self.dims.map(|d| d.div_ceil(factor));
+        let mut ranges = vec![(f32::INFINITY, f32::NEG_INFINITY); dims.iter().product()];
+        for k in 0..self.dims[2] {
+            for j in 0..self.dims[1] {
+                for i in 0..self.dims[0] {
+                    let (lo, hi) = self.ranges[self.index(i, j, k)];
+                    let parent = i / factor + dims[0] * (j / factor + dims[1] * (k / factor));
+                    let range = &mut ranges[parent];
+                    *range = (range.0.min(lo), range.1.max(hi));
+                }
+            }
+        }
+        let count = ranges.len();
+        let mut grid = MacrocellGrid {
+            cells: self.cells * factor,
+            dims,
+            ranges,
+            clearance: Vec::new(),
+            majorants: vec![f32::INFINITY; count],
+            global_majorant: f32::INFINITY,
+        };
+        grid.set_mask(&vec![true; count]);
+        grid
+    }
+
+    /// The mean of the local majorants over a lattice of `cells` cells per axis, each
+    /// macrocell weighted by the cells it covers (those on the far faces may be partial).
+    #[must_use]
+    pub fn mean_majorant(&self, cells: [usize; 3]) -> f32 {
+        let covered = |m: usize, axis: usize| {
+            (cells[axis].saturating_sub(m * self.cells)).min(self.cells) as f64
+        };
+        let (mut sum, mut total) = (0.0f64, 0.0f64);
+        for k in 0..self.dims[2] {
+            for j in 0..self.dims[1] {
+                for i in 0..self.dims[0] {
+                    let w = covered(i, 0) * covered(j, 1) * covered(k, 2);
+                    sum += w * f64::from(self.majorants[self.index(i, j, k)]);
+                    total += w;
+                }
+            }
+        }
+        if total > 0.0 {
+            (sum / total) as f32
+        } else {
+            0.0
+        }
+    }
+
     /// Fraction of macrocells that are active.
     #[must_use]
     pub fn active_fraction(&self) -> f32 {
@@ -449,6 +504,29 @@ mod tests {
             let m = MacrocellGrid::build(&VoxelData::F32(grid.clone()), cells);
             let expected = brute_force(&grid, cells, m.dims());
             assert_eq!(m.ranges, expected, "cells {cells}");
+        }
+    }
+
+    #[test]
+    fn coarsened_ranges_hold_their_children() {
+        let dims = [40, 23, 35];
+        let count: usize = dims.iter().product();
+        let data: Vec<f32> = (0..count).map(|i| ((i * 7919) % 1013) as f32).collect();
+        let fine = MacrocellGrid::build(&VoxelData::F32(Grid::new(dims, data).unwrap()), 4);
+        for factor in [2, 3, 8] {
+            let coarse = fine.coarsened(factor);
+            assert_eq!(coarse.cells(), 4 * factor);
+            assert_eq!(coarse.dims(), dims.map(|n| (n - 1).div_ceil(4 * factor)));
+            for k in 0..fine.dims()[2] {
+                for j in 0..fine.dims()[1] {
+                    for i in 0..fine.dims()[0] {
+                        let (lo, hi) = fine.range(fine.index(i, j, k));
+                        let parent = coarse.index(i / factor, j / factor, k / factor);
+                        let (c_lo, c_hi) = coarse.range(parent);
+                        assert!(c_lo <= lo && hi <= c_hi, "factor {factor} ({i}, {j}, {k})");
+                    }
+                }
+            }
         }
     }
 
