@@ -61,6 +61,8 @@ pub struct BenchArgs {
 pub enum Generator {
     /// The Marschner-Lobb signal (f_M = 6, alpha = 0.25) on [-1,1]^3, u8.
     MarschnerLobb,
+    /// The smooth dense field of bench/dense.toml on [-1,1]^3, f32 in [0, 1].
+    DenseField,
 }
 
 /// What `volray generate` writes, and where.

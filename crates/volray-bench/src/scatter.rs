@@ -99,7 +99,7 @@ pub(crate) fn write_media(dir: &Path) -> Result<()> {
 
 /// A smooth dense field on `n^3` points of `[-1, 1]^3`, values in `[0, 1]`: a product of
 /// sines of a few periods across the box, so every 16^3 macrocell spans most of the range.
-fn dense_field(n: usize) -> Result<Grid<f32>> {
+pub(crate) fn dense_field(n: usize) -> Result<Grid<f32>> {
     use std::f64::consts::PI;
     let coord = |i: usize| -1.0 + 2.0 * i as f64 / (n - 1) as f64;
     let mut values = Vec::with_capacity(n * n * n);

@@ -15,7 +15,7 @@ use volray::math::{Aabb, Vec3};
 use volray::render::{RenderOptions, RenderStats, render};
 use volray::scene::Scene;
 use volray::volume::procedural::marschner_lobb_u8;
-use volray::volume::{Lattice, StepSize, Volume, VoxelType};
+use volray::volume::{Lattice, StepSize, Volume, VoxelData, VoxelType};
 
 const WORKLOADS: [&str; 10] = [
     "mlobb",
@@ -37,12 +37,21 @@ pub fn generate(args: GenerateArgs) -> Result<()> {
         bail!("--size must be at least 2 points per axis, got {n}");
     }
     // The whole volume is held before it is written: refuse what cannot be held, first.
-    checked_volume_bytes(&args.output, [n as u64; 3], VoxelType::U8)?;
+    let voxel = match args.what {
+        Generator::MarschnerLobb => VoxelType::U8,
+        Generator::DenseField => VoxelType::F32,
+    };
+    checked_volume_bytes(&args.output, [n as u64; 3], voxel)?;
     check_writable(&args.output)?;
     match args.what {
         Generator::MarschnerLobb => {
             write_nrrd(&args.output, &marschner_lobb_u8(args.size), Vec3::ONE)?
         }
+        Generator::DenseField => write_nrrd(
+            &args.output,
+            &VoxelData::F32(crate::scatter::dense_field(n)?),
+            Vec3::ONE,
+        )?,
     }
     Ok(())
 }
