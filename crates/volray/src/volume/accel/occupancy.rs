@@ -206,9 +206,13 @@ fn build_integer_in<V: Voxel + Ord>(
         .collect();
     let reach = transparent_reach(&first_entry, &last_entry, table);
     let cells_x = nx - 1;
+    // Rows of block ranges padded to whole words of cells with the empty range (`hi_all`,
+    // `lo_all`), neutral in the minima and maxima below: every chunk is 64 cells, so its loops
+    // have a fixed length and vectorize whole; the padding's bits are masked off.
+    let stride = cells_x.next_multiple_of(64);
     let mut bits = vec![0u64; data.len().div_ceil(64)];
-    let mut lo = vec![hi_all; ny * cells_x];
-    let mut hi = vec![lo_all; ny * cells_x];
+    let mut lo = vec![hi_all; ny * stride];
+    let mut hi = vec![lo_all; ny * stride];
     let row = |y: usize, z: usize| &data[(z * ny + y) * nx..][..nx];
     let (mut l, mut h) = ([lo_all; 64], [lo_all; 64]);
     for z in 0..nz - 1 {
@@ -216,11 +220,11 @@ fn build_integer_in<V: Voxel + Ord>(
             let (a, b) = (row(y, z), row(y, z + 1));
             // Equal lengths throughout, so the loops carry no bounds checks and vectorize.
             let (a0, a1, b0, b1) = (&a[..cells_x], &a[1..], &b[..cells_x], &b[1..]);
-            let lo_row = &mut lo[y * cells_x..][..cells_x];
+            let lo_row = &mut lo[y * stride..][..cells_x];
             for (x, out) in lo_row.iter_mut().enumerate() {
                 *out = a0[x].min(a1[x]).min(b0[x].min(b1[x]));
             }
-            let hi_row = &mut hi[y * cells_x..][..cells_x];
+            let hi_row = &mut hi[y * stride..][..cells_x];
             for (x, out) in hi_row.iter_mut().enumerate() {
                 *out = a0[x].max(a1[x]).max(b0[x].max(b1[x]));
             }
@@ -228,31 +232,32 @@ fn build_integer_in<V: Voxel + Ord>(
         for y in 0..ny - 1 {
             let base = (z * ny + y) * nx;
             for x0 in (0..cells_x).step_by(64) {
-                let n = 64.min(cells_x - x0);
                 let (lo0, lo1) = (
-                    &lo[y * cells_x + x0..][..n],
-                    &lo[(y + 1) * cells_x + x0..][..n],
+                    &lo[y * stride + x0..][..64],
+                    &lo[(y + 1) * stride + x0..][..64],
                 );
                 let (hi0, hi1) = (
-                    &hi[y * cells_x + x0..][..n],
-                    &hi[(y + 1) * cells_x + x0..][..n],
+                    &hi[y * stride + x0..][..64],
+                    &hi[(y + 1) * stride + x0..][..64],
                 );
-                for j in 0..n {
+                for j in 0..64 {
                     (l[j], h[j]) = (lo0[j].min(lo1[j]), hi0[j].max(hi1[j]));
                 }
                 // A run of cells whose joint range is clear is clear cell by cell (each
                 // cell's range lies inside it): air and background cost no lookups.
-                if let (Some((l_min, _)), Some((_, h_max))) = (min_max(&l[..n]), min_max(&h[..n]))
-                    && reach[index(h_max) - i_lo] as usize <= index(l_min) - i_lo
-                {
+                let l_min = l.iter().fold(hi_all, |m, &v| m.min(v));
+                let h_max = h.iter().fold(lo_all, |m, &v| m.max(v));
+                if l_min > h_max || reach[index(h_max) - i_lo] as usize <= index(l_min) - i_lo {
                     continue;
                 }
                 let mut word = 0u64;
-                for j in 0..n {
+                for j in 0..64 {
                     let occupied = reach[index(h[j]) - i_lo] as usize > index(l[j]) - i_lo;
                     word |= u64::from(occupied) << j;
                 }
-                or_bits(&mut bits, base + x0, word);
+                let n = 64.min(cells_x - x0);
+                let mask = if n == 64 { u64::MAX } else { (1u64 << n) - 1 };
+                or_bits(&mut bits, base + x0, word & mask);
             }
         }
     }
