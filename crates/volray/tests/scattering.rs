@@ -259,3 +259,38 @@ fn path_traced_images_do_not_depend_on_the_thread_count() {
     let (two, _) = render_threads(&s, 2);
     assert_eq!(one.pixels(), two.pixels());
 }
+
+#[test]
+fn scene_files_name_the_majorant_and_auto_is_the_default() {
+    let path = std::path::Path::new("majorant.toml");
+    let majorant = |line: &str| {
+        let text = format!(
+            "[image]\nwidth = 8\nheight = 8\n\n\
+             [camera]\nkind = \"perspective\"\neye = [0.0, 0.0, 3.0]\nlookat = [0.0, 0.0, 0.0]\n\
+             up = [0.0, 1.0, 0.0]\n\n\
+             [path]\nspp = 1\n{line}\n\n\
+             [[volume]]\ndensity = \"1\"\nresolution = [4, 4, 4]\nshading = \"scatter\"\n\
+             colormap = [[0.0, 1.0, 1.0, 1.0, 0.0], [1.0, 1.0, 1.0, 1.0, 1.0]]\n"
+        );
+        volray::io::scene_from_text(path, &text).map(|s| s.scene.path_settings().unwrap().majorant)
+    };
+    assert_eq!(majorant("").unwrap(), MajorantKind::Auto);
+    assert_eq!(majorant("majorant = \"auto\"").unwrap(), MajorantKind::Auto);
+    assert_eq!(
+        majorant("majorant = \"local\"").unwrap(),
+        MajorantKind::Local
+    );
+    assert_eq!(
+        majorant("majorant = \"global\"").unwrap(),
+        MajorantKind::Global
+    );
+    // Refused with the line and the choices.
+    let err = majorant("majorant = \"nearest\"")
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        err.contains("majorant.toml:13") && err.contains("`auto`"),
+        "{err}"
+    );
+}
