@@ -334,9 +334,9 @@ fn check_light(light: &Light) -> Result<()> {
 pub enum MajorantKind {
     /// Chosen per volume by the expected work of a tracking call (the default): local
     /// majorants per macrocell (of the volume's grid, or of one coarsened by 2, 4, ...) where
-    /// the null collisions they save cost more than walking the macrocells, else one global
-    /// majorant (a dense or homogeneous medium). [`Volume::tracking_macrocell_cells`] tells
-    /// which.
+    /// the null collisions they save outweigh the cost of walking the macrocells, else one
+    /// global majorant (a dense or homogeneous medium). [`Volume::tracking_macrocell_cells`]
+    /// tells which.
     ///
     /// [`Volume::tracking_macrocell_cells`]: crate::volume::Volume::tracking_macrocell_cells
     Auto,

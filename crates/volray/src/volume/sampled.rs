@@ -77,8 +77,8 @@ pub struct Volume {
     pub(crate) macrocells: MacrocellGrid,
     /// Which single cells the table can see (the fast path's finest skipping).
     pub(crate) occupancy: CellOccupancy,
-    /// The majorants delta and ratio tracking walk with local majorants (chosen from the
-    /// macrocells' majorants; renewed with them).
+    /// The majorants delta and ratio tracking walk under `MajorantKind::Auto` (chosen from
+    /// the macrocells' majorants, renewed with them).
     pub(crate) tracking: TrackingGrid,
     /// Value ranges of small blocks of cells, for the modes that skip by value range; built
     /// on first use (a composited volume never needs them).
@@ -243,9 +243,9 @@ impl Volume {
     }
 
     /// The macrocell edge, in lattice cells, of the local majorants that delta and ratio
-    /// tracking walk (`[path] majorant = "auto"`, the default), or `None` when one global majorant is
-    /// expected to cost less (a dense or homogeneous medium, where crossing macrocells costs
-    /// more than the null collisions it saves).
+    /// tracking walk under `[path] majorant = "auto"` (the default), or `None` when one
+    /// global majorant is expected to cost less (a dense or homogeneous medium, where
+    /// walking the macrocells costs more than the null collisions it saves).
     #[must_use]
     pub fn tracking_macrocell_cells(&self) -> Option<usize> {
         self.tracking_grid().map(MacrocellGrid::cells)

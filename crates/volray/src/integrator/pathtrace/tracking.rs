@@ -72,10 +72,10 @@ pub struct Collision {
 }
 
 /// Calls `f(span, majorant)` for consecutive pieces of `segment` that the crop box and clip
-/// sphere keep, front to back, until it returns false: one piece per macrocell of the volume's
-/// tracking grid with its local majorant, or each kept piece with the volume's global majorant
-/// (asked for, or chosen as the cheaper). Cut-away space holds no
-/// medium, so no collision is drawn there.
+/// sphere keep, front to back, until it returns false: one piece per macrocell (of the
+/// volume's own grid for `Local`, of the grid `Auto` chose) with its local majorant, or each
+/// kept piece with the volume's global majorant (`Global`, or `Auto`'s choice). Cut-away
+/// space holds no medium, so no collision is drawn there.
 fn for_each_span(
     volume: &Volume,
     ray: &Ray,
