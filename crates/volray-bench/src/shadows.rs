@@ -65,10 +65,15 @@ pub fn shadows(args: &BenchArgs) -> Result<()> {
         if matches!(method, ShadowMethod::Grid { .. }) && shading == VolumeShading::PhongShadowed {
             grid_ms = ms;
         }
+        // The variants before the light grid's have nothing to compare with yet.
+        let ratio = if grid_ms.is_nan() {
+            "-".to_string()
+        } else {
+            format!("{:.2}x", ms / grid_ms)
+        };
         outln!(
-            "{label:<28} {ms:>10.1} {:>16} {:>9.2}x",
-            stats.rays.shadow_samples,
-            ms / grid_ms
+            "{label:<28} {ms:>10.1} {:>16} {ratio:>10}",
+            stats.rays.shadow_samples
         )?;
     }
     outln!(
