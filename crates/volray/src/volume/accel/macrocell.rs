@@ -299,30 +299,29 @@ pub(super) fn ranges<T: Voxel>(
     dims: [usize; 3],
     pad: usize,
 ) -> Vec<(f32, f32)> {
-    let n = grid.dims();
+    let blocks = Blocks {
+        lattice: grid.dims(),
+        cells,
+        dims,
+        pad,
+    };
     match T::narrow(grid.data()) {
-        Narrow::U8(v) => integer_ranges(v, n, cells, dims, pad),
-        Narrow::U16(v) => integer_ranges(v, n, cells, dims, pad),
-        Narrow::I16(v) => integer_ranges(v, n, cells, dims, pad),
-        Narrow::F32(_) | Narrow::Other => float_ranges(grid.data(), n, cells, dims, pad),
+        Narrow::U8(v) => integer_ranges(v, blocks),
+        Narrow::U16(v) => integer_ranges(v, blocks),
+        Narrow::I16(v) => integer_ranges(v, blocks),
+        Narrow::F32(_) | Narrow::Other => float_ranges(grid.data(), blocks),
     }
 }
 
 /// [`ranges`] of integer voxels, compiled for AVX2 where the CPU has it (the same source, so
 /// the same ranges; 16-bit minima are single instructions there).
-fn integer_ranges<V: Voxel + Ord>(
-    data: &[V],
-    n: [usize; 3],
-    cells: usize,
-    dims: [usize; 3],
-    pad: usize,
-) -> Vec<(f32, f32)> {
+fn integer_ranges<V: Voxel + Ord>(data: &[V], blocks: Blocks) -> Vec<(f32, f32)> {
     #[cfg(target_arch = "x86_64")]
     if let Some(avx) = crate::simd::Avx2::detect() {
         // SAFETY: the token proves the CPU has the function's feature.
-        return unsafe { integer_ranges_avx2(avx, data, n, cells, dims, pad) };
+        return unsafe { integer_ranges_avx2(avx, data, blocks) };
     }
-    integer_ranges_in(data, n, cells, dims, pad)
+    integer_ranges_in(data, blocks)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -330,12 +329,9 @@ fn integer_ranges<V: Voxel + Ord>(
 fn integer_ranges_avx2<V: Voxel + Ord>(
     _: crate::simd::Avx2,
     data: &[V],
-    n: [usize; 3],
-    cells: usize,
-    dims: [usize; 3],
-    pad: usize,
+    blocks: Blocks,
 ) -> Vec<(f32, f32)> {
-    integer_ranges_in(data, n, cells, dims, pad)
+    integer_ranges_in(data, blocks)
 }
 
 /// The least and greatest of `values`, `None` when there are none. Folds rather than
@@ -348,12 +344,25 @@ pub(super) fn min_max<V: Ord + Copy>(values: &[V]) -> Option<(V, V)> {
     Some((lo, hi))
 }
 
-/// The voxel indices macrocell `m` spans along an axis of `n` voxels: its `cells` cells'
-/// corners and `pad` more on each side, clipped to the lattice (never empty).
-fn span(m: usize, cells: usize, pad: usize, n: usize) -> std::ops::RangeInclusive<usize> {
-    let lo = (m * cells).saturating_sub(pad);
-    let hi = ((m + 1) * cells + pad).min(n - 1);
-    lo..=hi
+/// A grid of blocks over a lattice, as [`ranges`] takes them: `cells` cells per block edge,
+/// `dims` blocks per axis, each block's voxels padded by `pad` on every side.
+#[derive(Clone, Copy, Debug)]
+struct Blocks {
+    /// Voxels per axis of the lattice.
+    lattice: [usize; 3],
+    cells: usize,
+    dims: [usize; 3],
+    pad: usize,
+}
+
+impl Blocks {
+    /// The voxel indices block `m` spans along `axis`: its cells' corners and `pad` more on
+    /// each side, clipped to the lattice (never empty).
+    fn span(self, m: usize, axis: usize) -> std::ops::RangeInclusive<usize> {
+        let lo = (m * self.cells).saturating_sub(self.pad);
+        let hi = ((m + 1) * self.cells + self.pad).min(self.lattice[axis] - 1);
+        lo..=hi
+    }
 }
 
 /// A voxel range widened by a relative 1e-5 for the interpolation's rounding; an empty range
@@ -371,20 +380,16 @@ fn widened((lo, hi): (f32, f32)) -> (f32, f32) {
 /// whole rows (which vectorizes), and each macrocell takes the range of its x-span of those.
 /// Each voxel is read about `((B + 3) / B)^2` times.
 #[inline(always)]
-fn integer_ranges_in<V: Voxel + Ord>(
-    data: &[V],
-    n: [usize; 3],
-    cells: usize,
-    dims: [usize; 3],
-    pad: usize,
-) -> Vec<(f32, f32)> {
-    let (nx, ny) = (n[0], n[1]);
+fn integer_ranges_in<V: Voxel + Ord>(data: &[V], blocks: Blocks) -> Vec<(f32, f32)> {
+    let [nx, ny, _] = blocks.lattice;
+    let dims = blocks.dims;
     let mut out = Vec::with_capacity(dims.iter().product());
     let (mut lo, mut hi) = (data[..nx].to_vec(), data[..nx].to_vec());
     for k in 0..dims[2] {
         for j in 0..dims[1] {
-            let starts = span(k, cells, pad, n[2])
-                .flat_map(|z| span(j, cells, pad, ny).map(move |y| (z * ny + y) * nx));
+            let starts = blocks
+                .span(k, 2)
+                .flat_map(|z| blocks.span(j, 1).map(move |y| (z * ny + y) * nx));
             for (r, start) in starts.enumerate() {
                 let row = &data[start..][..nx];
                 if r == 0 {
@@ -400,7 +405,7 @@ fn integer_ranges_in<V: Voxel + Ord>(
                 }
             }
             for i in 0..dims[0] {
-                let xs = span(i, cells, pad, nx);
+                let xs = blocks.span(i, 0);
                 let l = lo[xs.clone()]
                     .iter()
                     .fold(lo[*xs.start()], |m, &v| m.min(v));
@@ -419,15 +424,9 @@ fn integer_ranges_in<V: Voxel + Ord>(
 /// macrocell's y- and z-span. One layer's row results (the slices its z-span covers) are kept
 /// at a time, so the extra memory is a few hundred KiB. `f32::min`/`max` skip NaN, so NaN
 /// voxels do not widen (or poison) a range.
-fn float_ranges<V: Voxel>(
-    data: &[V],
-    n: [usize; 3],
-    cells: usize,
-    dims: [usize; 3],
-    pad: usize,
-) -> Vec<(f32, f32)> {
-    let (nx, ny) = (n[0], n[1]);
-    let span = |m: usize, axis: usize| span(m, cells, pad, n[axis]);
+fn float_ranges<V: Voxel>(data: &[V], blocks: Blocks) -> Vec<(f32, f32)> {
+    let [nx, ny, _] = blocks.lattice;
+    let (dims, span) = (blocks.dims, |m: usize, axis: usize| blocks.span(m, axis));
     let empty = (f32::INFINITY, f32::NEG_INFINITY);
     let fold = |acc: (f32, f32), (lo, hi): (f32, f32)| (acc.0.min(lo), acc.1.max(hi));
     let mut out = Vec::with_capacity(dims.iter().product());
@@ -566,11 +565,16 @@ mod tests {
                 let expected = brute_force(float, cells, m.dims());
                 assert_eq!(m.ranges, expected, "cells {cells}");
                 // The baseline instantiation too (the dispatch takes AVX2 where it can).
-                let (n, d) = (data.dims(), m.dims());
+                let blocks = Blocks {
+                    lattice: data.dims(),
+                    cells,
+                    dims: m.dims(),
+                    pad: 1,
+                };
                 let portable = match data {
-                    VoxelData::U8(g) => integer_ranges_in(g.data(), n, cells, d, 1),
-                    VoxelData::U16(g) => integer_ranges_in(g.data(), n, cells, d, 1),
-                    VoxelData::I16(g) => integer_ranges_in(g.data(), n, cells, d, 1),
+                    VoxelData::U8(g) => integer_ranges_in(g.data(), blocks),
+                    VoxelData::U16(g) => integer_ranges_in(g.data(), blocks),
+                    VoxelData::I16(g) => integer_ranges_in(g.data(), blocks),
                     _ => unreachable!("the grids above are 8- and 16-bit"),
                 };
                 assert_eq!(portable, expected, "cells {cells}");
