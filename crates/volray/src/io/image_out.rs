@@ -280,34 +280,56 @@ pub fn read_exr(path: &Path) -> Result<Image> {
 
 #[cfg(feature = "formats")]
 fn write_png(path: &Path, image: &Image, srgb: bool, level: PngCompression) -> Result<()> {
+    write_atomically(path, |w| png_stream(w, image, srgb, level))
+}
+
+/// Encodes `image` as PNG into `w`, as [`write_image`] writes a `.png` file (sRGB-encoded when
+/// `srgb`, RGBA with straight alpha when the film keeps alpha), compressed at `level`: for a
+/// front end that sends images rather than writing them (a viewer's frames).
+#[cfg(feature = "formats")]
+pub fn encode_png(
+    w: impl Write,
+    image: &Image,
+    srgb: bool,
+    level: PngCompression,
+) -> std::io::Result<()> {
+    png_stream(w, image, srgb, level)
+}
+
+/// The PNG stream of `image` (see [`encode_png`]); errors are the writer's or the encoder's.
+#[cfg(feature = "formats")]
+fn png_stream(
+    w: impl Write,
+    image: &Image,
+    srgb: bool,
+    level: PngCompression,
+) -> std::io::Result<()> {
     let alpha = image.alpha().is_some();
     let bytes = if alpha {
         image.to_rgba8(srgb)
     } else {
         image.to_rgb8(srgb)
     };
-    write_atomically(path, |w| {
-        let mut encoder = png::Encoder::new(w, image.width(), image.height());
-        encoder.set_color(if alpha {
-            png::ColorType::Rgba
-        } else {
-            png::ColorType::Rgb
-        });
-        encoder.set_depth(png::BitDepth::Eight);
-        encoder.set_compression(match level {
-            PngCompression::Fast => png::Compression::Fast,
-            PngCompression::Balanced => png::Compression::Balanced,
-            PngCompression::Smallest => png::Compression::High,
-        });
-        if srgb {
-            encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-        }
-        let mut writer = encoder.write_header().map_err(std::io::Error::other)?;
-        writer
-            .write_image_data(&bytes)
-            .map_err(std::io::Error::other)?;
-        writer.finish().map_err(std::io::Error::other)
-    })
+    let mut encoder = png::Encoder::new(w, image.width(), image.height());
+    encoder.set_color(if alpha {
+        png::ColorType::Rgba
+    } else {
+        png::ColorType::Rgb
+    });
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder.set_compression(match level {
+        PngCompression::Fast => png::Compression::Fast,
+        PngCompression::Balanced => png::Compression::Balanced,
+        PngCompression::Smallest => png::Compression::High,
+    });
+    if srgb {
+        encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+    }
+    let mut writer = encoder.write_header().map_err(std::io::Error::other)?;
+    writer
+        .write_image_data(&bytes)
+        .map_err(std::io::Error::other)?;
+    writer.finish().map_err(std::io::Error::other)
 }
 
 /// PFM: header `PF\n<w> <h>\n-1.0\n` (negative scale = little-endian), then rows bottom to top.

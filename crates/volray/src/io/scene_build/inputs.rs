@@ -1,7 +1,9 @@
 //! Volumes a program holds in memory, which a scene's `data` keys name as if they were files.
 
+use crate::error::Result;
 use crate::io::volume_file::LoadedVolume;
 use std::collections::HashMap;
+use std::path::Path;
 
 /// Volumes in memory, each under the name a scene's `data` key gives it. A `data` name found
 /// here is taken from memory, not read; every other name is a file as usual. A front end that
@@ -26,7 +28,16 @@ use std::collections::HashMap;
 /// ```
 #[derive(Clone, Debug, Default)]
 pub struct SceneInputs {
-    volumes: HashMap<String, LoadedVolume>,
+    volumes: HashMap<String, Held>,
+}
+
+/// A volume in memory, and whether it was read from its file with the scene's own reader keys
+/// ([`SceneInputs::read`]), which the scene may then keep, or handed over by a program, where
+/// reader keys would describe nothing.
+#[derive(Clone, Debug)]
+struct Held {
+    volume: LoadedVolume,
+    read_with_keys: bool,
 }
 
 impl SceneInputs {
@@ -36,14 +47,60 @@ impl SceneInputs {
         SceneInputs::default()
     }
 
+    /// Reads every volume file the scene `text` (as if read from `path`) names, once, with the
+    /// reader keys its tables give, its voxels shared ([`VoxelData::into_shared`]): scenes built
+    /// from variants of the text (another camera, colormap or step) with these inputs then read
+    /// no file and copy no voxels. For a program that rebuilds one scene many times, such as an
+    /// interactive viewer. Errors as building the scene would for its files.
+    ///
+    /// [`VoxelData::into_shared`]: crate::volume::VoxelData::into_shared
+    pub fn read(path: &Path, text: &str) -> Result<Self> {
+        let file = super::parse_scene(path, text)?;
+        let builder = super::Builder {
+            path,
+            dir: path.parent().unwrap_or(Path::new("")),
+            inputs: &SceneInputs::new(),
+        };
+        let mut inputs = SceneInputs::new();
+        for (i, v) in file.volume.iter().enumerate() {
+            let Some(name) = &v.data else { continue };
+            if inputs.volumes.contains_key(name) {
+                continue;
+            }
+            let mut volume = builder.read_data(i, v, name)?;
+            volume.data = volume.data.into_shared();
+            inputs.volumes.insert(
+                name.clone(),
+                Held {
+                    volume,
+                    read_with_keys: true,
+                },
+            );
+        }
+        Ok(inputs)
+    }
+
     /// Puts `volume` under `name`, replacing a volume of that name.
     pub fn insert(&mut self, name: impl Into<String>, volume: LoadedVolume) {
-        self.volumes.insert(name.into(), volume);
+        self.volumes.insert(
+            name.into(),
+            Held {
+                volume,
+                read_with_keys: false,
+            },
+        );
     }
 
     /// The volume named `name`, if one is held.
     #[must_use]
     pub fn get(&self, name: &str) -> Option<&LoadedVolume> {
-        self.volumes.get(name)
+        self.volumes.get(name).map(|h| &h.volume)
+    }
+
+    /// The volume named `name` and whether it was read with the scene's reader keys.
+    pub(super) fn held(&self, name: &str) -> Option<(&LoadedVolume, bool)> {
+        self.volumes
+            .get(name)
+            .map(|h| (&h.volume, h.read_with_keys))
     }
 }

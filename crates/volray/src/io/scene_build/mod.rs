@@ -132,6 +132,62 @@ pub fn scene_from_text_with(path: &Path, text: &str, inputs: &SceneInputs) -> Re
     .build(file)
 }
 
+/// Gives `scene`, built from a variant of `text`, the image size, camera and lights that `text`
+/// (as if read from `path`) builds, building nothing else: for a front end that moves the
+/// camera of a scene it built once (a headlight follows the eye, so the lights are rebuilt
+/// too). The rest of `text` must build what `scene` holds; only its light count is checked.
+///
+/// ```
+/// use std::path::Path;
+/// use volray::io::scene_build::apply_view;
+/// use volray::io::scene_from_text;
+///
+/// let scene = |eye: &str| format!("[image]\nwidth = 8\nheight = 4\n[camera]\nkind = \"perspective\"\n\
+///     eye = {eye}\nlookat = [0.0, 0.0, 0.0]\n[[light]]\nkind = \"headlight\"\n");
+/// let path = Path::new("view.toml");
+/// let mut moved = scene_from_text(path, &scene("[0.0, 0.0, 3.0]"))?.scene;
+/// apply_view(&mut moved, path, &scene("[3.0, 0.0, 0.0]"))?;
+/// let built = scene_from_text(path, &scene("[3.0, 0.0, 0.0]"))?.scene;
+/// assert_eq!(format!("{:?}", moved.camera()), format!("{:?}", built.camera()));
+/// assert_eq!(moved.lights(), built.lights());
+/// # Ok::<(), volray::Error>(())
+/// ```
+pub fn apply_view(scene: &mut Scene, path: &Path, text: &str) -> Result<()> {
+    let file = parse_scene(path, text)?;
+    let builder = Builder {
+        path,
+        dir: path.parent().unwrap_or(Path::new("")),
+        inputs: &SceneInputs::new(),
+    };
+    let image = &file.image;
+    if image.width == 0 || image.height == 0 {
+        return Err(builder.err("image.width", "width and height must be at least 1"));
+    }
+    super::memory::check_image_size(image.width, image.height)
+        .map_err(|e| builder.err("image.width", e.to_string()))?;
+    let camera = builder.camera(&file.camera, image.width as f32 / image.height as f32)?;
+    let lights: Vec<Light> = file
+        .light
+        .iter()
+        .enumerate()
+        .map(|(i, l)| builder.light(i, l, camera.eye()))
+        .collect::<Result<_>>()?;
+    if lights.len() != scene.lights().len() {
+        return Err(builder.err(
+            "light",
+            format!(
+                "{} lights where the built scene has {}",
+                lights.len(),
+                scene.lights().len()
+            ),
+        ));
+    }
+    scene.set_size(image.width, image.height)?;
+    scene.set_camera(camera);
+    scene.lights_mut().copy_from_slice(&lights);
+    Ok(())
+}
+
 /// Parses scene TOML; `path` only names the source in errors.
 pub fn parse_scene(path: &Path, text: &str) -> Result<SceneFile> {
     toml::from_str(text).map_err(|e| {

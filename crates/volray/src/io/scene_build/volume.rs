@@ -9,7 +9,7 @@ use crate::io::presets::paraview::find_color_map;
 use crate::io::presets::slicer::{SlicerPreset, shipped_presets};
 use crate::io::raw::Endian;
 use crate::io::scene_file::*;
-use crate::io::volume_file::{RawLayout, ReadOptions, read_volume};
+use crate::io::volume_file::{LoadedVolume, RawLayout, ReadOptions, read_volume};
 use crate::math::{Aabb, Mat3, Vec3};
 use crate::volume::{
     Albedo, ClipPlane, ClipSphere, ControlPoint, Crop, CropRegions, Filter, GradientOpacity,
@@ -320,6 +320,16 @@ impl Builder<'_> {
         Crop::new(min, max, regions).map_err(|e| self.err(key, e.to_string()))
     }
 
+    /// Reads the file `file` of volume table `i` with the reader keys the table gives.
+    pub(super) fn read_data(&self, i: usize, v: &VolumeDesc, file: &str) -> Result<LoadedVolume> {
+        let options = ReadOptions {
+            raw: self.raw_layout(i, v)?,
+            array: v.array.clone(),
+            series: v.series.clone(),
+        };
+        read_volume(&self.resolve(file), &options)
+    }
+
     /// The voxels of a file and their lattice.
     fn sampled_data(
         &self,
@@ -336,21 +346,16 @@ impl Builder<'_> {
             self.unused(&key(k), given, "a volume read from a file")?;
         }
         let data_path = self.resolve(file);
-        let mut loaded = match self.inputs.get(file) {
-            Some(held) => {
-                for (k, given) in reader_keys(v) {
-                    self.unused(&key(k), given, "a volume held in memory")?;
+        let mut loaded = match self.inputs.held(file) {
+            Some((held, read_with_keys)) => {
+                if !read_with_keys {
+                    for (k, given) in reader_keys(v) {
+                        self.unused(&key(k), given, "a volume held in memory")?;
+                    }
                 }
                 held.clone()
             }
-            None => {
-                let options = ReadOptions {
-                    raw: self.raw_layout(i, v)?,
-                    array: v.array.clone(),
-                    series: v.series.clone(),
-                };
-                read_volume(&data_path, &options)?
-            }
+            None => self.read_data(i, v, file)?,
         };
         warnings.extend(
             loaded

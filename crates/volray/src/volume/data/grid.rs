@@ -236,6 +236,17 @@ impl<T: Voxel> Grid<T> {
         }
     }
 
+    /// The same grid with its voxels shared: owned voxels move (without a copy) behind a
+    /// reference count, so that clones of the grid, and volumes built from them, read one copy.
+    /// For a program that builds many scenes over the same data (an interactive viewer).
+    #[must_use]
+    pub fn into_shared(self) -> Self {
+        Grid {
+            dims: self.dims,
+            data: self.data.into_shared(),
+        }
+    }
+
     /// Whether the voxels are lent by a [`VoxelBuffer`] rather than owned.
     #[must_use]
     pub fn is_shared(&self) -> bool {
@@ -374,6 +385,31 @@ impl VoxelData {
     /// Mirrors the data along `axis` (0 = x, 1 = y, 2 = z) in place.
     pub fn flip(&mut self, axis: usize) {
         with_grid!(self, g => g.flip(axis))
+    }
+
+    /// The same voxels, shared among clones ([`Grid::into_shared`]).
+    ///
+    /// ```
+    /// use volray::volume::{Grid, VoxelData};
+    ///
+    /// let data = VoxelData::U8(Grid::new([2, 2, 2], vec![7; 8])?).into_shared();
+    /// let copy = data.clone();
+    /// let (VoxelData::U8(a), VoxelData::U8(b)) = (&data, &copy) else { unreachable!() };
+    /// assert_eq!(a.data().as_ptr(), b.data().as_ptr(), "one copy of the voxels");
+    /// # Ok::<(), volray::Error>(())
+    /// ```
+    #[must_use]
+    pub fn into_shared(self) -> Self {
+        match self {
+            VoxelData::U8(g) => VoxelData::U8(g.into_shared()),
+            VoxelData::I8(g) => VoxelData::I8(g.into_shared()),
+            VoxelData::U16(g) => VoxelData::U16(g.into_shared()),
+            VoxelData::I16(g) => VoxelData::I16(g.into_shared()),
+            VoxelData::U32(g) => VoxelData::U32(g.into_shared()),
+            VoxelData::I32(g) => VoxelData::I32(g.into_shared()),
+            VoxelData::F32(g) => VoxelData::F32(g.into_shared()),
+            VoxelData::F64(g) => VoxelData::F64(g.into_shared()),
+        }
     }
 
     /// The value at a lattice index, as f32.

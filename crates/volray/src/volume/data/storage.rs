@@ -58,8 +58,35 @@ impl<T: Copy> Storage<T> {
         }
     }
 
+    /// The same voxels behind a shared pointer: owned ones are moved (not copied) into a
+    /// buffer that clones of the storage then share.
+    pub(super) fn into_shared(self) -> Self
+    where
+        T: Send + Sync + 'static,
+    {
+        match self {
+            Storage::Owned(v) => Storage::Shared(Arc::new(SharedVec(v))),
+            shared @ Storage::Shared(_) => shared,
+        }
+    }
+
     pub(super) fn is_shared(&self) -> bool {
         matches!(self, Storage::Shared(_))
+    }
+}
+
+/// Voxels a grid gave up to be shared among its clones.
+struct SharedVec<T>(Vec<T>);
+
+impl<T: Send + Sync> VoxelBuffer<T> for SharedVec<T> {
+    fn voxels(&self) -> &[T] {
+        &self.0
+    }
+}
+
+impl<T> fmt::Debug for SharedVec<T> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "SharedVec({} voxels)", self.0.len())
     }
 }
 
