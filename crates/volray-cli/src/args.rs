@@ -54,6 +54,8 @@ pub enum Command {
     Info(InfoArgs),
     /// Render a volume file in one command: framed, lit and classified from its values.
     View(ViewArgs),
+    /// Serve an interactive viewer of a scene or a volume file to a web browser.
+    Serve(ServeArgs),
     /// Time the benchmark workloads of bench/ (fast path and reference path in one run).
     Bench(volray_bench::BenchArgs),
     /// Write an analytic test volume to a NRRD file.
@@ -141,6 +143,36 @@ pub struct ViewArgs {
     /// No progress bar and no report.
     #[arg(short, long)]
     pub quiet: bool,
+}
+
+#[derive(Debug, Args)]
+pub struct ServeArgs {
+    /// A scene file (.toml), or a volume file framed as `volray view` frames it (with the
+    /// reader options below).
+    #[command(flatten)]
+    pub source: VolumeSource,
+    /// Volume files: the transfer function (as `volray view --preset`).
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// Volume files: how the volume shows at first (as `volray view --mode`).
+    #[arg(long, value_enum, default_value_t = ViewMode::Composite)]
+    pub mode: ViewMode,
+    /// The port to listen on (0: any free port).
+    #[arg(long, default_value_t = 8000)]
+    pub port: u16,
+    /// The address to listen on. Any address but a loopback one (127.0.0.1, ::1) makes the
+    /// server require the token it prints on every request.
+    #[arg(long, default_value = "127.0.0.1")]
+    pub host: std::net::IpAddr,
+    /// Open the page in the default web browser.
+    #[arg(long)]
+    pub open: bool,
+    /// Worker threads per render (default: one per logical CPU).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Pages (browser tabs) served at once; more are refused until one closes.
+    #[arg(long, default_value_t = volray_serve::DEFAULT_MAX_SESSIONS)]
+    pub max_pages: usize,
 }
 
 /// The rendering modes `volray view` offers (a volume's `mode` in scene files).

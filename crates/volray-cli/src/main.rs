@@ -15,6 +15,7 @@ mod info;
 mod progress;
 mod render;
 mod report;
+mod serve;
 mod view;
 
 use clap::Parser;
@@ -28,6 +29,7 @@ fn main() -> ExitCode {
         args::Command::Render(a) => render::run(a),
         args::Command::Info(a) => info::run(a),
         args::Command::View(a) => view::run(a),
+        args::Command::Serve(a) => serve::run(a),
         args::Command::Bench(a) => volray_bench::run(a),
         args::Command::Generate(a) => volray_bench::generate(a),
     };

@@ -191,7 +191,7 @@ fn vec3(v: Vec3) -> String {
 }
 
 /// The scene that frames, lights and classifies `loaded` as `args` ask.
-fn scene_text(args: &ViewArgs, loaded: &LoadedVolume) -> Result<String> {
+pub fn scene_text(args: &ViewArgs, loaded: &LoadedVolume) -> Result<String> {
     let lattice = loaded
         .file_lattice()
         .with_context(|| format!("{}: cannot place the volume", args.source.file.display()))?;
