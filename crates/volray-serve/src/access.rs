@@ -174,11 +174,19 @@ mod tests {
             Err(Refusal::Token)
         );
         assert_eq!(
-            access.check(&headers(std::slice::from_ref(&host)), Some("token=abc124"), false),
+            access.check(
+                &headers(std::slice::from_ref(&host)),
+                Some("token=abc124"),
+                false
+            ),
             Err(Refusal::Token)
         );
         assert_eq!(
-            access.check(&headers(std::slice::from_ref(&host)), Some("x=1&token=abc123"), false),
+            access.check(
+                &headers(std::slice::from_ref(&host)),
+                Some("x=1&token=abc123"),
+                false
+            ),
             Ok(())
         );
         let cookie = (header::COOKIE, "a=b; volray_token=abc123");

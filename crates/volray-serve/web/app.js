@@ -180,7 +180,7 @@ async function onFrame(buffer) {
   statusLine.classList.remove("error");
   statusLine.textContent =
     `${header.quality} ${header.width}×${header.height} · render ${header.render_ms.toFixed(1)} ms · ` +
-    `encode ${header.encode_ms.toFixed(1)} ms · ${msps.toFixed(1)} M samples/s` +
+    `encode ${header.encode_ms.toFixed(1)} ms` + (msps > 0 ? ` · ${msps.toFixed(1)} M samples/s` : "") +
     (header.spp > 1 ? ` · ${header.spp} spp` : "");
 }
 
