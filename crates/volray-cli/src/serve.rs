@@ -2,7 +2,7 @@
 //! file is framed, lit and classified as `volray view` would, and that scene is served.
 
 use crate::args::{Layers, ServeArgs, ViewArgs};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use std::path::PathBuf;
 use volray_serve::{Ready, ServeOptions};
 
@@ -13,7 +13,7 @@ pub fn run(args: ServeArgs) -> Result<()> {
         .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
     let (scene_path, scene_text) = if is_scene {
         let text = std::fs::read_to_string(&file)
-            .with_context(|| format!("{}: cannot read the scene file", file.display()))?;
+            .map_err(|e| anyhow::anyhow!("{}: cannot read the scene file: {e}", file.display()))?;
         (file.clone(), text)
     } else {
         let options = args.source.read_options()?;

@@ -56,8 +56,9 @@ pub struct Document {
 
 impl Document {
     /// Reads the scene `text` as if read from `path`, with its volumes; errors as
-    /// `volray render` would for the same file.
-    pub fn open(path: &Path, text: &str) -> Result<(Self, Hello)> {
+    /// `volray render` would for the same file. Returns the document, what the page learns
+    /// on connecting, and the scene's warnings.
+    pub fn open(path: &Path, text: &str) -> Result<(Self, Hello, Vec<String>)> {
         parse_scene(path, text)?;
         let path = std::path::absolute(path)
             .with_context(|| format!("{}: cannot find its folder", path.display()))?;
@@ -81,7 +82,7 @@ impl Document {
             bounds,
         };
         let hello = document.hello(&loaded);
-        Ok((document, hello))
+        Ok((document, hello, loaded.warnings))
     }
 
     /// The scene file's path.
@@ -449,7 +450,8 @@ mod tests {
     fn head() -> (Document, Hello) {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/head.toml");
         let text = std::fs::read_to_string(&path).unwrap();
-        Document::open(&path, &text).unwrap()
+        let (doc, hello, _) = Document::open(&path, &text).unwrap();
+        (doc, hello)
     }
 
     fn view(hello: &Hello) -> ViewRequest {

@@ -78,8 +78,7 @@ struct App {
 /// Reads the scene, binds, calls `ready` and serves until the process ends. Errors before
 /// serving (a scene that does not build, a port in use) are returned.
 pub fn serve(options: ServeOptions, ready: impl FnOnce(&Ready)) -> Result<()> {
-    let (document, hello) = Document::open(&options.scene_path, &options.scene_text)?;
-    let warnings = document.build(&toml_text(&document, &hello)?)?.warnings;
+    let (document, hello, warnings) = Document::open(&options.scene_path, &options.scene_text)?;
     let hello = serde_json::to_string(&protocol::ServerMessage::Hello(Box::new(hello)))?;
     let loopback = options.host.is_loopback();
     let access = Access {
@@ -107,7 +106,9 @@ pub fn serve(options: ServeOptions, ready: impl FnOnce(&Ready)) -> Result<()> {
     runtime.block_on(async move {
         let listener = tokio::net::TcpListener::bind((options.host, options.port))
             .await
-            .with_context(|| format!("cannot listen on {}:{}", options.host, options.port))?;
+            .map_err(|e| {
+                anyhow::anyhow!("cannot listen on {}:{}: {e}", options.host, options.port)
+            })?;
         let addr = listener.local_addr()?;
         let shown = match addr {
             SocketAddr::V6(a) => format!("[{}]:{}", a.ip(), a.port()),
@@ -125,22 +126,6 @@ pub fn serve(options: ServeOptions, ready: impl FnOnce(&Ready)) -> Result<()> {
         axum::serve(listener, router(app)).await?;
         Ok(())
     })
-}
-
-/// The text of the scene as opened (its own camera and size), to build it once for warnings.
-fn toml_text(document: &Document, hello: &protocol::Hello) -> Result<String> {
-    let view = protocol::ViewRequest {
-        seq: 0,
-        interactive: false,
-        width: hello.width,
-        height: hello.height,
-        camera: hello.camera,
-        volume: protocol::VolumeState::default(),
-    };
-    document
-        .text(&view, document::Quality::Final)
-        .map(|t| t.text)
-        .map_err(anyhow::Error::msg)
 }
 
 fn router(app: App) -> Router {

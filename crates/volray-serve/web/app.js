@@ -65,7 +65,9 @@ function onText(m) {
       editor.setPoints(m.colormap);
       return sendView(false);
     case "scene": return download(m.text);
-    case "error": return showError(m.message);
+    case "error":
+      stats.lastError = m;
+      return showError(m.message);
   }
 }
 
@@ -95,6 +97,7 @@ function start(hello) {
     $("transfer").hidden = true;
     $("render").hidden = true;
   }
+  $("shadows").disabled = $("shading").value !== "phong-shadowed";
   bindControls();
   bindPointer();
   new ResizeObserver(() => sendView(false)).observe($("view"));
@@ -117,6 +120,11 @@ function view() {
     if (colormap) volume.colormap = colormap;
     for (const [key, id] of [["mode", "mode"], ["shading", "shading"], ["shadows", "shadows"]]) {
       if ($(id).dataset.touched) volume[key] = $(id).value;
+    }
+    // Shadow rays belong to shadowed Phong only: with another shading the scene's own key
+    // (if any) is dropped rather than refused.
+    if ($("shading").value !== "phong-shadowed") {
+      if ($("shadows").dataset.touched || $("shading").dataset.touched) volume.shadows = "default";
     }
     if ($("step").dataset.touched) volume.step = Number($("step").value);
     if ($("clip-axis").dataset.touched) {
@@ -186,7 +194,11 @@ async function onFrame(buffer) {
 
 function bindControls() {
   for (const id of ["mode", "shading", "shadows", "clip-axis"]) {
-    $(id).addEventListener("change", () => { $(id).dataset.touched = "1"; sendView(false); });
+    $(id).addEventListener("change", () => {
+      $(id).dataset.touched = "1";
+      $("shadows").disabled = $("shading").value !== "phong-shadowed";
+      sendView(false);
+    });
   }
   $("step").addEventListener("input", () => {
     $("step").dataset.touched = "1";

@@ -111,9 +111,15 @@ def context(browser):
 
 
 def wait_final(page, after_seq=0, timeout=30000):
+    """Waits for a final frame of a view newer than `after_seq`; fails at once with the
+    server's message when it reports an error for such a view instead."""
     page.wait_for_function(
-        f"window.volray.lastFinal && window.volray.lastFinal.seq > {after_seq}", timeout=timeout
+        f"""window.volray && ((window.volray.lastFinal && window.volray.lastFinal.seq > {after_seq})
+            || (window.volray.lastError && window.volray.lastError.seq > {after_seq}))""",
+        timeout=timeout,
     )
+    error = page.evaluate("window.volray.lastError")
+    assert not (error and error["seq"] > after_seq), f"the server reported: {error}"
     return page.evaluate("window.volray.lastFinal.seq")
 
 

@@ -213,3 +213,47 @@ def test_interaction_figures_on_the_ct_head(serve, context, tmp_path):
     (REPO / "target").mkdir(exist_ok=True)
     (REPO / "target" / "viewer-figures.json").write_text(json.dumps(figures, indent=1))
     assert during > 0 and latencies
+
+
+def test_a_volume_file_is_framed_as_volray_view_frames_it(serve, context):
+    server = serve(REPO / "examples" / "data" / "hydrogen.nrrd")
+    page = open_page(context, server)
+    wait_final(page)
+    hello = page.evaluate("window.volray.hello")
+    assert hello["volume"]["histogram"] and hello["camera"]["fov"] == 30
+    grey = canvas_pixels(page)["data"][0::4]
+    assert statistics.pstdev(grey) > 5, "the framed volume shows"
+
+
+def test_a_preset_replaces_the_points_and_the_picture(serve, context):
+    server = serve(HEAD)
+    page = open_page(context, server)
+    seq = wait_final(page)
+    before = canvas_pixels(page)
+    points = page.evaluate("window.volray.editor.points")
+    page.select_option("#preset", "ct-bone-hu")
+    seq = wait_final(page, seq)
+    assert page.evaluate("window.volray.editor.points") != points
+    assert mean_difference(before, canvas_pixels(page)) > 0.2
+
+
+def test_every_control_renders_a_final_frame(serve, context):
+    server = serve(HEAD)
+    page = open_page(context, server)
+    seq = wait_final(page)
+    pictures = [canvas_pixels(page)]
+    steps = [("#shadows", "exact"), ("#clip-axis", "z"), ("#step", "1.5"), ("#shading", "emission"),
+             ("#mode", "average"), ("#mode", "composite"), ("#shading", "scatter")]
+    for control, value in steps:
+        if control == "#step":
+            # The step of a path-traced volume is unused (tracking samples free flights), so
+            # it is changed while the volume is ray cast.
+            page.locator(control).fill(value)
+            page.locator(control).dispatch_event("change")
+        else:
+            page.select_option(control, value)
+        seq = wait_final(page, seq, timeout=60000)
+        pictures.append(canvas_pixels(page))
+    assert page.evaluate("window.volray.errors") == []
+    for (control, value), a, b in zip(steps, pictures, pictures[1:]):
+        assert mean_difference(a, b) > 0.05, f"{control} = {value}"
