@@ -20,7 +20,7 @@ const stats = (window.volray = {
   finals: 0,
   last: null,
   lastFinal: null, // { seq, png: Uint8Array }
-  latencies: [], // ms from a view's sending to its first frame
+  latencies: [], // ms from the first input a view carries to the view's first frame
   draftMs: [], // render times of the drafts
   errors: [],
   closed: null,
@@ -138,14 +138,15 @@ function view() {
 function sendView(interactive) {
   if (!socket || socket.readyState !== WebSocket.OPEN || !camera) return;
   const queued = pendingSend !== null;
-  pendingSend = { interactive };
+  // Latency counts from the first input the view carries, not from its sending.
+  pendingSend = { interactive, since: queued ? pendingSend.since : performance.now() };
   if (queued) return;
   requestAnimationFrame(() => {
-    const { interactive: i } = pendingSend;
+    const { interactive: i, since } = pendingSend;
     pendingSend = null;
     seq += 1;
     stats.seq = seq;
-    sentAt.set(seq, performance.now());
+    sentAt.set(seq, since);
     socket.send(JSON.stringify({ type: "view", seq, interactive: i, ...view() }));
   });
 }
@@ -158,7 +159,10 @@ async function onFrame(buffer) {
   if (header.seq < firstSeen) return;
   if (header.seq > firstSeen) {
     firstSeen = header.seq;
-    const t = sentAt.get(header.seq);
+    // The oldest input this frame answers: views that a newer one replaced before they were
+    // rendered count from their own input, so the figure is what the user waited.
+    let t;
+    for (const [k, since] of sentAt) if (k <= header.seq && (t === undefined || since < t)) t = since;
     if (t !== undefined) stats.latencies.push(performance.now() - t);
     for (const k of sentAt.keys()) if (k <= header.seq) sentAt.delete(k);
   }
