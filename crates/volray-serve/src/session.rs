@@ -242,19 +242,20 @@ impl Worker {
 
     /// The draft frame of `view`, then (unless interactive) its final frame or passes.
     fn view(&mut self, view: &ViewRequest, cancel: &Cancel) -> Result<(), Stop> {
-        let started = Instant::now();
-        self.frame(view, Quality::Draft(self.draft_divisor), cancel)?;
-        self.adapt_draft(started.elapsed());
+        let took = self.frame(view, Quality::Draft(self.draft_divisor), cancel)?;
+        self.adapt_draft(took);
         if view.interactive || !self.start_refining() {
             return Ok(());
         }
         let result = self.frame(view, Quality::Final, cancel);
         lock(&self.shared.0).refining = false;
-        result
+        result.map(|_| ())
     }
 
-    /// Coarser drafts when one took longer than [`DRAFT_BUDGET`], finer ones again when one
-    /// took under a third of it: a drag stays fluid on a slow machine or a heavy scene.
+    /// Coarser drafts when one took longer than [`DRAFT_BUDGET`] to render and encode, finer
+    /// ones again when one took under a third of it: a drag stays fluid on a slow machine or a
+    /// heavy scene. Building the scene anew (a changed setting) is not counted: a smaller
+    /// image would not shorten it.
     fn adapt_draft(&mut self, took: Duration) {
         if took > DRAFT_BUDGET {
             self.draft_divisor = (self.draft_divisor + 1).min(MAX_DRAFT_DIVISOR);
@@ -274,7 +275,13 @@ impl Worker {
         true
     }
 
-    fn frame(&mut self, view: &ViewRequest, quality: Quality, cancel: &Cancel) -> Result<(), Stop> {
+    /// Renders and sends one frame of `view`; returns the time its render and encoding took.
+    fn frame(
+        &mut self,
+        view: &ViewRequest,
+        quality: Quality,
+        cancel: &Cancel,
+    ) -> Result<Duration, Stop> {
         if cancel.is_cancelled() {
             return Err(Stop::Cancelled);
         }
@@ -364,9 +371,11 @@ impl Worker {
             encoding,
             header(seq, kind, start, &stats, spp),
         );
+        let took = start.elapsed();
         counters.frames.fetch_add(1, Ordering::Relaxed);
         out.blocking_send(Outgoing::Frame(frame))
-            .map_err(|_| Stop::Closed)
+            .map_err(|_| Stop::Closed)?;
+        Ok(took)
     }
 }
 
