@@ -257,3 +257,42 @@ def test_every_control_renders_a_final_frame(serve, context):
     assert page.evaluate("window.volray.errors") == []
     for (control, value), a, b in zip(steps, pictures, pictures[1:]):
         assert mean_difference(a, b) > 0.05, f"{control} = {value}"
+
+
+def test_touch_orbits_with_one_finger_and_zooms_with_two(serve, browser):
+    server = serve(HEAD)
+    context = browser.new_context(viewport={"width": 852, "height": 540}, bypass_csp=True, has_touch=True)
+    try:
+        page = context.new_page()
+        page.goto(server.url)
+        seq = wait_final(page)
+        cdp = context.new_cdp_session(page)
+        box = page.locator("#view").bounding_box()
+        x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+
+        def touch(kind, points):
+            cdp.send("Input.dispatchTouchEvent",
+                     {"type": kind, "touchPoints": [{"x": px, "y": py, "id": i} for i, (px, py) in enumerate(points)]})
+
+        eye = page.evaluate("window.volray.camera.eye")
+        touch("touchStart", [(x, y)])
+        for k in range(1, 8):
+            touch("touchMove", [(x + 15 * k, y)])
+            page.wait_for_timeout(16)
+        touch("touchEnd", [])
+        seq = wait_final(page, seq)
+        turned = page.evaluate("window.volray.camera.eye")
+        assert turned != eye
+
+        distance = "Math.hypot(...window.volray.camera.eye.map((e, i) => e - window.volray.camera.lookat[i]))"
+        before = page.evaluate(distance)
+        touch("touchStart", [(x - 20, y), (x + 20, y)])
+        for k in range(1, 8):
+            touch("touchMove", [(x - 20 - 10 * k, y), (x + 20 + 10 * k, y)])
+            page.wait_for_timeout(16)
+        touch("touchEnd", [])
+        wait_final(page, seq)
+        # Fingers spread apart: the camera comes closer.
+        assert page.evaluate(distance) < before * 0.8
+    finally:
+        context.close()
