@@ -26,6 +26,7 @@ pub(crate) use classify::transfer_table::TransferTable;
 pub(crate) use data::grid::Narrow;
 pub use data::grid::{Grid, Voxel, VoxelData, VoxelType};
 pub use data::lattice::Lattice;
+pub use data::split::{CellBox, KdSplit};
 pub use data::stats::VolumeStats;
 pub use data::storage::VoxelBuffer;
 pub use data::transform::Transform;

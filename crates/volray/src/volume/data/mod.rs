@@ -6,6 +6,7 @@ pub(super) mod grid;
 pub mod hypertexture;
 pub(super) mod lattice;
 pub mod procedural;
+pub(super) mod split;
 pub(super) mod stats;
 pub(super) mod storage;
 pub(super) mod transform;
