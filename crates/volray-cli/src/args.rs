@@ -99,6 +99,15 @@ pub struct RenderArgs {
     pub orbit: Option<u32>,
 }
 
+/// `volray view`'s framing when not told otherwise (also `volray serve FILE`'s).
+pub const DEFAULT_AZIMUTH: f32 = 30.0;
+/// See [`DEFAULT_AZIMUTH`].
+pub const DEFAULT_ELEVATION: f32 = 15.0;
+/// See [`DEFAULT_AZIMUTH`].
+pub const DEFAULT_ZOOM: f32 = 1.0;
+/// See [`DEFAULT_AZIMUTH`].
+pub const DEFAULT_SIZE: u32 = 512;
+
 #[derive(Debug, Args)]
 pub struct ViewArgs {
     #[command(flatten)]
@@ -120,16 +129,16 @@ pub struct ViewArgs {
     #[command(flatten)]
     pub layers: Layers,
     /// Degrees the camera turns about the volume's up axis from the front view.
-    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = DEFAULT_AZIMUTH, allow_negative_numbers = true)]
     pub azimuth: f32,
     /// Degrees the camera rises above the volume's horizontal plane.
-    #[arg(long, default_value_t = 15.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = DEFAULT_ELEVATION, allow_negative_numbers = true)]
     pub elevation: f32,
     /// Magnification: 2 brings the camera twice as close as the framing of the whole volume.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = DEFAULT_ZOOM)]
     pub zoom: f32,
     /// Image width and height in pixels.
-    #[arg(long, default_value_t = 512)]
+    #[arg(long, default_value_t = DEFAULT_SIZE)]
     pub size: u32,
     /// Write the scene used to this TOML file, to refine it by hand and `volray render` it.
     #[arg(long)]
@@ -171,7 +180,7 @@ pub struct ServeArgs {
     #[arg(long)]
     pub threads: Option<usize>,
     /// Pages (browser tabs) served at once; more are refused until one closes.
-    #[arg(long, default_value_t = volray_serve::DEFAULT_MAX_SESSIONS)]
+    #[arg(long, default_value_t = volray_serve::DEFAULT_MAX_PAGES)]
     pub max_pages: usize,
 }
 

@@ -1,7 +1,9 @@
 //! `volray serve SCENE | FILE`: the browser viewer. A scene file is served as written; a volume
 //! file is framed, lit and classified as `volray view` would, and that scene is served.
 
-use crate::args::{Layers, ServeArgs, ViewArgs};
+use crate::args::{
+    DEFAULT_AZIMUTH, DEFAULT_ELEVATION, DEFAULT_SIZE, DEFAULT_ZOOM, Layers, ServeArgs, ViewArgs,
+};
 use anyhow::Result;
 use std::path::PathBuf;
 use volray_serve::{Ready, ServeOptions};
@@ -24,10 +26,10 @@ pub fn run(args: ServeArgs) -> Result<()> {
             mode: args.mode,
             output: None,
             layers: Layers::default(),
-            azimuth: 30.0,
-            elevation: 15.0,
-            zoom: 1.0,
-            size: 512,
+            azimuth: DEFAULT_AZIMUTH,
+            elevation: DEFAULT_ELEVATION,
+            zoom: DEFAULT_ZOOM,
+            size: DEFAULT_SIZE,
             save_scene: None,
             orbit: None,
             threads: args.threads,
@@ -46,7 +48,7 @@ pub fn run(args: ServeArgs) -> Result<()> {
             host: args.host,
             port: args.port,
             threads: args.threads.unwrap_or(0),
-            max_sessions: args.max_pages,
+            max_pages: args.max_pages,
         },
         |ready: &Ready| {
             for warning in &ready.warnings {

@@ -220,15 +220,7 @@ fn encode_png<'py>(
 /// The names a `colormap` may give: volray's presets, then `slicer:` and `paraview:` ones.
 #[pyfunction]
 fn presets() -> Vec<String> {
-    let mut names: Vec<String> = volray::volume::PRESET_NAMES
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    let (slicer, _) = volray::io::presets::slicer::shipped_presets();
-    names.extend(slicer.into_iter().map(|p| format!("slicer:{}", p.name)));
-    let (paraview, _) = volray::io::presets::paraview::shipped_color_maps();
-    names.extend(paraview.into_iter().map(|m| format!("paraview:{}", m.name)));
-    names
+    volray::io::presets::names()
 }
 
 /// Whether `array`'s memory is what a volume built from it reads: the data address.

@@ -65,7 +65,7 @@ impl Document {
         let dir = path.parent().unwrap_or(Path::new("/")).to_path_buf();
         let mut base: Table =
             toml::from_str(text).map_err(|e| anyhow!("{}: {}", path.display(), e.message()))?;
-        let presets = preset_names();
+        let presets = volray::io::presets::names();
         absolute_paths(&mut base, &dir, &presets);
         let text = toml::to_string(&base)?;
         let inputs = SceneInputs::read(&path, &text)?;
@@ -131,10 +131,7 @@ impl Document {
     /// The first volume's table with the view's settings.
     fn set_volume(&self, t: &mut Table, view: &ViewRequest) -> Result<(), String> {
         let state = &view.volume;
-        let Some(Value::Array(volumes)) = t.get_mut("volume") else {
-            return Ok(());
-        };
-        let Some(Value::Table(v)) = volumes.first_mut() else {
+        let Some(v) = first_volume(t) else {
             return Ok(());
         };
         if let Some(points) = &state.colormap {
@@ -206,12 +203,7 @@ impl Document {
             return Err(format!("preset {name:?}: not one of volray's presets"));
         }
         let mut t = self.base.clone();
-        let Some(Value::Array(volumes)) = t.get_mut("volume") else {
-            return Err("the scene has no volume".into());
-        };
-        let Some(Value::Table(v)) = volumes.first_mut() else {
-            return Err("the scene has no volume".into());
-        };
+        let v = first_volume(&mut t).ok_or("the scene has no volume")?;
         v.insert("colormap".into(), Value::String(name.into()));
         if !name.starts_with("paraview:") {
             v.remove("opacity");
@@ -310,17 +302,12 @@ fn control_points(scene: &Scene) -> Vec<[f32; 5]> {
     })
 }
 
-/// The names a `colormap` may give: volray's presets, then the shipped Slicer and ParaView ones.
-pub fn preset_names() -> Vec<String> {
-    let mut names: Vec<String> = volray::volume::PRESET_NAMES
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    let (slicer, _) = volray::io::presets::slicer::shipped_presets();
-    names.extend(slicer.into_iter().map(|p| format!("slicer:{}", p.name)));
-    let (paraview, _) = volray::io::presets::paraview::shipped_color_maps();
-    names.extend(paraview.into_iter().map(|m| format!("paraview:{}", m.name)));
-    names
+/// The first `[[volume]]` table of a scene, if it has one.
+fn first_volume(t: &mut Table) -> Option<&mut Table> {
+    t.get_mut("volume")?
+        .as_array_mut()?
+        .first_mut()?
+        .as_table_mut()
 }
 
 /// The sub-table `key` of `t`, made when missing.

@@ -77,10 +77,3 @@ pub fn encode_frame(image: &Image, srgb: bool, encoding: Encoding, header: Heade
     frame.extend_from_slice(&body);
     frame
 }
-
-/// Splits a frame into its header and image bytes (for tests and tools reading frames).
-pub fn split_frame(frame: &[u8]) -> Option<(serde_json::Value, &[u8])> {
-    let len = u32::from_le_bytes(frame.get(..4)?.try_into().ok()?) as usize;
-    let json = frame.get(4..4usize.checked_add(len)?)?;
-    Some((serde_json::from_slice(json).ok()?, &frame[4 + len..]))
-}

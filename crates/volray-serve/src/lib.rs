@@ -34,7 +34,7 @@ use tokio::sync::mpsc;
 
 /// The pages open at once, beyond which a new WebSocket is refused (503): each holds its own
 /// built scenes and render worker.
-pub const DEFAULT_MAX_SESSIONS: usize = 16;
+pub const DEFAULT_MAX_PAGES: usize = 16;
 
 /// What to serve and where.
 #[derive(Clone, Debug)]
@@ -50,7 +50,7 @@ pub struct ServeOptions {
     /// Threads per render (0: one per logical CPU).
     pub threads: usize,
     /// Pages open at once.
-    pub max_sessions: usize,
+    pub max_pages: usize,
 }
 
 /// Where the server listens, for the front end to print.
@@ -69,8 +69,8 @@ struct App {
     document: Arc<Document>,
     hello: Arc<str>,
     access: Arc<Access>,
-    sessions: Arc<AtomicUsize>,
-    max_sessions: usize,
+    pages: Arc<AtomicUsize>,
+    max_pages: usize,
     threads: usize,
     counters: Arc<Counters>,
 }
@@ -93,8 +93,8 @@ pub fn serve(options: ServeOptions, ready: impl FnOnce(&Ready)) -> Result<()> {
         document: Arc::new(document),
         hello: hello.into(),
         access: Arc::new(access),
-        sessions: Arc::new(AtomicUsize::new(0)),
-        max_sessions: options.max_sessions.max(1),
+        pages: Arc::new(AtomicUsize::new(0)),
+        max_pages: options.max_pages.max(1),
         threads: options.threads,
         counters: Arc::default(),
     };
@@ -193,7 +193,7 @@ async fn status(State(app): State<App>) -> Response {
     let c = &app.counters;
     let load = |a: &std::sync::atomic::AtomicU64| a.load(Ordering::Relaxed);
     let body = serde_json::json!({
-        "pages": app.sessions.load(Ordering::SeqCst),
+        "pages": app.pages.load(Ordering::SeqCst),
         "rendering": load(&c.rendering),
         "renders": load(&c.started),
         "cancelled": load(&c.cancelled),
@@ -229,11 +229,11 @@ impl Drop for Open {
 }
 
 async fn websocket(State(app): State<App>, upgrade: WebSocketUpgrade) -> Response {
-    let (open, count) = Open::enter(app.sessions.clone());
-    if count > app.max_sessions {
+    let (open, count) = Open::enter(app.pages.clone());
+    if count > app.max_pages {
         return (
             StatusCode::SERVICE_UNAVAILABLE,
-            format!("{} pages are open: close one", app.max_sessions),
+            format!("{} pages are open: close one", app.max_pages),
         )
             .into_response();
     }

@@ -123,6 +123,17 @@ def wait_final(page, after_seq=0, timeout=30000):
     return page.evaluate("window.volray.lastFinal.seq")
 
 
+def drag(page, points):
+    """Presses the mouse at the first of `points`, moves through the rest a frame (16 ms)
+    apart, and lets go."""
+    page.mouse.move(*points[0])
+    page.mouse.down()
+    for p in points[1:]:
+        page.mouse.move(*p)
+        page.wait_for_timeout(16)
+    page.mouse.up()
+
+
 def canvas_pixels(page):
     """Every fourth pixel of the view as RGBA bytes, and the view's size."""
     return page.evaluate(

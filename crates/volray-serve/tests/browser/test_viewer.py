@@ -8,7 +8,7 @@ import time
 import pytest
 import math
 
-from conftest import REPO, SHARED, canvas_pixels, volray_binary, wait_final
+from conftest import REPO, SHARED, canvas_pixels, drag, volray_binary, wait_final
 
 HEAD = REPO / "examples" / "head.toml"
 
@@ -40,12 +40,7 @@ def test_a_drag_turns_the_camera_and_changes_the_picture(serve, context):
     eye = page.evaluate("window.volray.camera.eye")
     box = page.locator("#view").bounding_box()
     x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
-    page.mouse.move(x, y)
-    page.mouse.down()
-    for i in range(1, 11):
-        page.mouse.move(x + 12 * i, y + 3 * i)
-        page.wait_for_timeout(16)
-    page.mouse.up()
+    drag(page, [(x + 12 * i, y + 3 * i) for i in range(11)])
     wait_final(page, seq)
     after = canvas_pixels(page)
     assert page.evaluate("window.volray.camera.eye") != eye
@@ -64,12 +59,8 @@ def test_moving_an_opacity_point_changes_the_picture(serve, context):
     i = max(range(len(points)), key=lambda k: points[k][4])
     hx, hy = handles[i]
     tf = page.locator("#tf").bounding_box()
-    page.mouse.move(hx, hy)
-    page.mouse.down()
-    for k in range(1, 6):
-        page.mouse.move(hx, hy + (tf["y"] + tf["height"] - 20 - hy) * k / 5)
-        page.wait_for_timeout(16)
-    page.mouse.up()
+    bottom = tf["y"] + tf["height"] - 20
+    drag(page, [(hx, hy + (bottom - hy) * k / 5) for k in range(6)])
     wait_final(page, seq)
     moved = page.evaluate("window.volray.editor.points")
     assert min(p[4] for p in moved) < points[i][4] * 0.2
