@@ -142,6 +142,19 @@ impl Camera {
         self.frame.eye
     }
 
+    /// The viewing direction (unit length): the centre ray's, and every ray's when
+    /// orthographic.
+    #[must_use]
+    pub fn forward(&self) -> Vec3 {
+        self.frame.forward
+    }
+
+    /// True for an orthographic camera, whose rays are parallel.
+    #[must_use]
+    pub fn is_orthographic(&self) -> bool {
+        matches!(self.projection, Projection::Orthographic { .. })
+    }
+
     /// The ray through the film point `(u, v)`, both in `[-1, 1]`, `u` to the right and `v` up.
     #[must_use]
     pub fn ray(&self, u: f32, v: f32) -> Ray {

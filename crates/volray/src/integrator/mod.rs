@@ -30,7 +30,7 @@ pub(crate) use raycast::march::{Composite, MarchInput};
 #[cfg(target_arch = "x86_64")]
 pub(crate) use raycast::sample_shading::shade_packet_avx2;
 pub(crate) use raycast::sample_shading::{shade_packet, shade_sample_lit};
-pub(crate) use raycast::trace::{Layer, trace_layer};
+pub(crate) use raycast::trace::{Layer, trace_layer_from};
 
 use crate::scene::Scene;
 use crate::simd::Avx2;

@@ -97,7 +97,7 @@ impl<'a> Member<'a> {
     /// extinction (see the module notes), or `None` where it is transparent.
     pub(crate) fn sample(&self, p: Vec3) -> Option<MemberSample> {
         let volume = self.volume;
-        let l = volume.lattice.lattice_from_world(p);
+        let l = volume.lattice_coords(p);
         let filter = volume.material.filter();
         let (value, factor) = with_grid!(&volume.data, grid => {
             let value = sampler::reconstruct(grid, l, filter);

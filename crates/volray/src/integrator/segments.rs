@@ -62,7 +62,7 @@ impl PacketFronts {
             _ if k == self.first => values[0],
             _ => {
                 let p = ray.at(sample_t(k - 1, self.offset, volume.world_step));
-                sampler.value(&sampler.cell(volume.lattice.lattice_from_world(p)))
+                sampler.value(&sampler.cell(volume.lattice_coords(p)))
             }
         };
         front[1..].copy_from_slice(&values[..LANES - 1]);

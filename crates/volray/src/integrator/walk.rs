@@ -307,7 +307,6 @@ impl Walk<'_> {
     /// with the plain trilinear sampler.
     fn samples<T: Voxel, S: Sink>(&self, grid: &Grid<T>, t0: f32, t1: f32, sink: &mut S) -> bool {
         let step = self.volume.world_step;
-        let lattice = &self.volume.lattice;
         let filter = self.volume.material.filter();
         let mut k = first_sample(t0, step, self.offset);
         loop {
@@ -317,7 +316,7 @@ impl Walk<'_> {
             }
             k += 1;
             let p = self.ray.at(t);
-            let l = lattice.lattice_from_world(p);
+            let l = self.volume.lattice_coords(p);
             if sink.sample(grid, p, l, sampler::reconstruct(grid, l, filter)) {
                 return true;
             }
@@ -374,9 +373,11 @@ impl Walk<'_> {
     ) -> bool {
         let volume = self.volume;
         let step = volume.world_step;
-        let lattice = &volume.lattice;
-        let l_origin = lattice.lattice_from_world(self.ray.origin);
-        let dl = lattice.lattice_step(self.ray.dir * step);
+        // Positions in the whole lattice's coordinates, then moved into a brick's own
+        // (`BrickFrame`: exact, so a brick samples what the whole volume does).
+        let (frame, shift) = volume.sample_frame();
+        let l_origin = frame.lattice_from_world(self.ray.origin);
+        let dl = volume.lattice.lattice_step(self.ray.dir * step);
         let offset = self.offset;
         let mut k = first_sample(t0, step, offset);
         // Cell occupancy is tested when skipping is on and the bits cover this grid (they are
@@ -401,10 +402,19 @@ impl Walk<'_> {
             // not counted as taken.
             // SAFETY: the occupancy bits, when given, cover the sampler's voxels
             // (`skip_cells`); the offsets fit an i32 (`run` takes packets only then).
-            let before = segments.then(|| l_origin + dl * ((k - 1) as f32 + offset));
+            let before = segments.then(|| l_origin + dl * ((k - 1) as f32 + offset) - shift);
             let (count, visible) = unsafe {
                 locate(
-                    isa, sampler, occupancy, before, l_origin, dl, k, offset, step, t1, &mut cells,
+                    isa,
+                    sampler,
+                    occupancy,
+                    before,
+                    (l_origin, dl, shift),
+                    k,
+                    offset,
+                    step,
+                    t1,
+                    &mut cells,
                 )
             };
             if count == 0 {
@@ -466,7 +476,8 @@ pub(crate) fn sample_offset(volume: &Volume, jitter: f32) -> f32 {
 
 /// One packet's lanes before `t_end` (their count) and cells, and whether any of those cells
 /// is occupied (always true without `occupancy`), or the cell of the sample before them, at
-/// lattice position `before`, when given. The cells' fractions are filled only when it is
+/// lattice position `before`, when given. The positions are `l_origin + (k + i + offset) *
+/// dl - shift` (a brick's shift, zero for a whole volume: subtracting zero changes no bit). The cells' fractions are filled only when it is
 /// (the positions stay in registers between the steps).
 ///
 /// # Safety
@@ -479,8 +490,7 @@ unsafe fn locate<'id, T: Voxel, I: Isa>(
     sampler: &CellSampler<'_, 'id, T>,
     occupancy: Option<&CellOccupancy>,
     before: Option<Vec3>,
-    l_origin: Vec3,
-    dl: Vec3,
+    (l_origin, dl, shift): (Vec3, Vec3, Vec3),
     k: i64,
     offset: f32,
     step: f32,
@@ -488,6 +498,11 @@ unsafe fn locate<'id, T: Voxel, I: Isa>(
     cells: &mut CellPacket<'id>,
 ) -> (usize, bool) {
     let (count, l) = packet_positions(isa, l_origin, dl, k, offset, step, t_end);
+    let l = [
+        l[0] - isa.lanes(shift.x),
+        l[1] - isa.lanes(shift.y),
+        l[2] - isa.lanes(shift.z),
+    ];
     if count == 0 {
         return (0, false);
     }

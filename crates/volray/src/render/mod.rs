@@ -15,7 +15,7 @@ use crate::error::{Error, Result};
 use crate::image::{BandMut, Image};
 use crate::integrator::{
     Accel, Layer, LightGrid, LightGridCache, RayStats, TraceContext, fill_slice, first_depth,
-    trace_layer,
+    trace_layer_from,
 };
 use crate::math::{Aabb, Interval, Rng};
 use crate::scene::Scene;
@@ -25,6 +25,7 @@ use tile_cull::{Tile, tile_misses};
 
 mod cancel;
 mod passes;
+pub mod sort_last;
 mod tile_cull;
 
 pub use cancel::Cancel;
@@ -295,7 +296,7 @@ fn render_band(ctx: &TraceContext, camera: &Camera, y0: u32, band: BandMut) -> R
             let y = y0 + dy;
             for x in x0..x1 {
                 let i = (dy * width + x) as usize;
-                let layer = pixel_layer(ctx, camera, &tile, x, y, &mut stats);
+                let layer = pixel_layer(ctx, camera, &tile, x, y, 0.0, &mut stats);
                 match alpha.as_deref_mut() {
                     Some(alpha) => (pixels[i], alpha[i]) = (layer.color, layer.alpha),
                     None => pixels[i] = layer.over(scene.background),
@@ -318,12 +319,14 @@ fn render_band(ctx: &TraceContext, camera: &Camera, y0: u32, band: BandMut) -> R
 /// per-pixel random shift, each with its jitter from the base-3 radical inverse, also shifted:
 /// stratified in the pixel and in the offsets of the sample grid. The random shifts come from
 /// the pixel's index alone, so the image does not depend on the thread count.
+#[allow(clippy::too_many_arguments)]
 fn pixel_layer(
     ctx: &TraceContext,
     camera: &Camera,
     tile: &Tile,
     x: u32,
     y: u32,
+    front: f32,
     stats: &mut RayStats,
 ) -> Layer {
     let scene = ctx.scene;
@@ -336,7 +339,7 @@ fn pixel_layer(
             ..*ctx
         };
         let ray = tile.ray(camera, x as f32 + 0.5, y as f32 + 0.5);
-        return trace_layer(&ctx, &ray, Interval::POSITIVE, 0, stats);
+        return trace_layer_from(&ctx, &ray, Interval::POSITIVE, 0, stats, front);
     }
     let shift = [rng.uniform(), rng.uniform(), rng.uniform()];
     let (mut color, mut alpha) = (Rgb::ZERO, 0.0f32);
@@ -349,7 +352,7 @@ fn pixel_layer(
         let [dx, dy, jitter] = [0, 1, 2].map(|a| (point[a] + shift[a]).fract());
         let ctx = TraceContext { jitter, ..*ctx };
         let ray = tile.ray(camera, x as f32 + dx, y as f32 + dy);
-        let layer = trace_layer(&ctx, &ray, Interval::POSITIVE, 0, stats);
+        let layer = trace_layer_from(&ctx, &ray, Interval::POSITIVE, 0, stats, front);
         color += layer.color;
         alpha += layer.alpha;
     }
@@ -358,6 +361,62 @@ fn pixel_layer(
         color: color * scale,
         alpha: alpha * scale,
     }
+}
+
+/// The layers of `pixels` (row-major indices into the scene's image), each seen behind a
+/// front of opacity `front` accumulated before the ray's start ([`trace_layer_from`]): the
+/// same rays, jitter and samples as [`render`], for a ray caster that composites the front
+/// itself. Ray casting only (a path-traced scene is refused).
+pub(crate) fn render_pixels_behind(
+    scene: &Scene,
+    options: RenderOptions,
+    pixels: &[(u32, f32)],
+) -> Result<(Vec<Layer>, RayStats)> {
+    scene.validate()?;
+    if scene.is_path_traced() {
+        return Err(Error::Invalid(
+            "pixels behind a front are ray cast; this scene is path traced".into(),
+        ));
+    }
+    let (width, height) = (scene.width, scene.height);
+    let camera = scene.camera.with_aspect(width as f32 / height as f32);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.threads)
+        .build()
+        .map_err(|e| Error::Invalid(format!("cannot start render threads: {e}")))?;
+    let cache = LightGridCache::new();
+    let ctx = TraceContext::new(scene, options.accel, &cache);
+    let tile = Tile {
+        x0: 0,
+        x1: width,
+        y0: 0,
+        y1: height,
+        width,
+        height,
+    };
+    let chunks: Vec<(Vec<Layer>, RayStats)> = pool.install(|| {
+        pixels
+            .par_chunks(64)
+            .map(|chunk| {
+                let mut stats = RayStats::default();
+                let layers = chunk
+                    .iter()
+                    .map(|&(i, front)| {
+                        let (x, y) = (i % width, i / width);
+                        pixel_layer(&ctx, &camera, &tile, x, y, front, &mut stats)
+                    })
+                    .collect();
+                (layers, stats)
+            })
+            .collect()
+    });
+    let mut layers = Vec::with_capacity(pixels.len());
+    let mut stats = RayStats::default();
+    for (l, s) in chunks {
+        layers.extend(l);
+        stats += s;
+    }
+    Ok((layers, stats))
 }
 
 /// The seed of the ray caster's per-pixel random shifts.

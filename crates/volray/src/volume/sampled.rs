@@ -1,7 +1,7 @@
 //! A sampled volume: lattice data in a box, its transfer function and how it is marched.
 
 use super::{
-    CellOccupancy, ClipPlane, CutSurface, Grid, KeptPieces, Lattice, MACROCELL_CELLS,
+    CellBox, CellOccupancy, ClipPlane, CutSurface, Grid, KeptPieces, Lattice, MACROCELL_CELLS,
     MacrocellGrid, PreintegratedTable, RangeBricks, RescaledTransfer, ShadowMethod, TrackingGrid,
     TrackingScale, TransferFunction, TransferTable, VolumeMaterial, Voxel, VoxelData, sampler,
 };
@@ -87,6 +87,26 @@ pub struct Volume {
     /// whose material asks for pre-integration need it) and dropped when the transfer
     /// function or the density changes.
     pub(crate) preintegrated: OnceLock<PreintegratedTable>,
+    /// Where this volume sits in the volume it is a brick of ([`Volume::brick`]); `None` for
+    /// a whole volume.
+    pub(crate) brick: Option<BrickFrame>,
+}
+
+/// A brick's place in the whole volume it was cut from, for sort-last rendering: the walk
+/// computes sample positions in the whole lattice's coordinates and then subtracts `offset`,
+/// the brick's first lattice point. A coordinate `x >= 0` minus an integer `n <= x` below
+/// 2^24 is exact in floating point (the difference is a multiple of `x`'s unit in the last
+/// place and no larger than `x`), so the brick reads the very cells, fractions and values the
+/// whole volume does, and the ray's part in the brick is clipped to the box of cells it owns,
+/// whose inner faces bricks that meet share bit for bit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct BrickFrame {
+    /// The whole volume's lattice.
+    whole: Lattice,
+    /// The brick's first lattice point in the whole lattice.
+    offset: Vec3,
+    /// The box of the cells the brick owns, in the lattice's frame.
+    owned: Aabb,
 }
 
 impl Volume {
@@ -140,7 +160,88 @@ impl Volume {
             tracking,
             bricks: OnceLock::new(),
             preintegrated: OnceLock::new(),
+            brick: None,
         })
+    }
+
+    /// The brick of this volume that owns `cells` (of the whole lattice), for sort-last
+    /// rendering: a copy of the lattice points its cells and `ghost` more layers around them
+    /// read (1 for gradients), with the same classification, step and material. Its samples
+    /// are the whole volume's samples in those cells, value for value, and a ray's march
+    /// through it covers exactly the part of the ray in the owned cells (half-open at the far
+    /// face), so the bricks of a [`KdSplit`](super::KdSplit) composited in visibility order
+    /// give the whole volume's march. Errors when `cells` leaves the lattice.
+    pub fn brick(&self, cells: &CellBox, ghost: usize) -> Result<Volume> {
+        if self.brick.is_some() {
+            return Err(Error::Invalid("a brick cannot be split again".into()));
+        }
+        let dims = self.lattice.dims();
+        if (0..3).any(|a| cells.lo[a] >= cells.hi[a] || cells.hi[a] + 1 > dims[a]) {
+            return Err(Error::Invalid(format!(
+                "cells {:?} .. {:?} are not a box of the {}x{}x{} lattice's cells",
+                cells.lo, cells.hi, dims[0], dims[1], dims[2]
+            )));
+        }
+        let (lo, hi) = cells.points(dims, ghost);
+        let window_dims = std::array::from_fn(|a| hi[a] - lo[a]);
+        let lattice = self
+            .lattice
+            .window(lo, window_dims)
+            .ok_or_else(|| Error::Invalid(format!("no lattice window at {lo:?}")))?;
+        let data = self.data.window(lo, window_dims)?;
+        let mut volume = Volume::new(
+            lattice,
+            data,
+            self.transfer.clone(),
+            StepSize::World(self.world_step),
+            self.density_scale,
+        )?
+        .with_material(self.material.clone());
+        if self.macrocells.cells() != MACROCELL_CELLS {
+            volume.set_macrocell_size(self.macrocells.cells());
+        }
+        let last: [usize; 3] = std::array::from_fn(|a| cells.hi[a]);
+        volume.brick = Some(BrickFrame {
+            whole: self.lattice,
+            offset: Vec3::new(lo[0] as f32, lo[1] as f32, lo[2] as f32),
+            owned: self.lattice.local_box_of_points(cells.lo, last),
+        });
+        Ok(volume)
+    }
+
+    /// The box a ray marches in, in the lattice's frame: the lattice's, or the cells a brick
+    /// owns.
+    #[inline]
+    fn owned_bounds(&self) -> Aabb {
+        self.brick
+            .as_ref()
+            .map_or(self.lattice.local_bounds(), |b| b.owned)
+    }
+
+    /// Whether this volume is a brick of a larger one ([`Volume::brick`]).
+    #[must_use]
+    pub fn is_brick(&self) -> bool {
+        self.brick.is_some()
+    }
+
+    /// The lattice sample positions are computed in and what is then subtracted from them:
+    /// the volume's own lattice and zero, or for a brick the whole lattice and the brick's
+    /// first point ([`BrickFrame`]).
+    #[inline]
+    pub(crate) fn sample_frame(&self) -> (&Lattice, Vec3) {
+        match &self.brick {
+            None => (&self.lattice, Vec3::ZERO),
+            Some(b) => (&b.whole, b.offset),
+        }
+    }
+
+    /// Continuous coordinates of the world point `p` in this volume's data (of a brick, in
+    /// its own voxels, equal bit for bit to the whole volume's minus the brick's offset).
+    #[must_use]
+    #[inline]
+    pub(crate) fn lattice_coords(&self, p: Vec3) -> Vec3 {
+        let (lattice, offset) = self.sample_frame();
+        lattice.lattice_from_world(p) - offset
     }
 
     /// This volume lit by `material`.
@@ -304,10 +405,7 @@ impl Volume {
             None => {
                 // A clip plane cut the segment's start when the box alone starts it earlier.
                 let lattice = &self.lattice;
-                let box_entry = lattice
-                    .local_bounds()
-                    .clip(&lattice.local_ray(ray), range)
-                    .min;
+                let box_entry = self.owned_bounds().clip(&lattice.local_ray(ray), range).min;
                 if t <= box_entry.max(range.min) {
                     return None;
                 }
@@ -362,7 +460,7 @@ impl Volume {
     #[must_use]
     pub fn ray_interval(&self, ray: &Ray, range: Interval) -> Interval {
         let lattice = &self.lattice;
-        let mut out = lattice.local_bounds().clip(&lattice.local_ray(ray), range);
+        let mut out = self.owned_bounds().clip(&lattice.local_ray(ray), range);
         for plane in self.material.clip() {
             if out.is_empty() {
                 break;

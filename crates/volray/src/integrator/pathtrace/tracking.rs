@@ -19,7 +19,7 @@ use crate::with_grid;
 /// `density_scale`.
 #[must_use]
 pub fn medium_at(volume: &Volume, p: Vec3) -> (f32, Rgb) {
-    let l = volume.lattice.lattice_from_world(p);
+    let l = volume.lattice_coords(p);
     let cellsize = volume.lattice.cellsize();
     let value = match volume.material.filter() {
         Filter::Trilinear => with_grid!(&volume.data, g => {

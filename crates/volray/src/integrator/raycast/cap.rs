@@ -26,7 +26,7 @@ pub(super) fn march_capped(
             && mu_max > 0.0
         {
             let p = ray.at(piece.min);
-            let l = volume.lattice.lattice_from_world(p);
+            let l = volume.lattice_coords(p);
             let filter = volume.material.filter();
             let value = with_grid!(&volume.data, g => sampler::reconstruct(g, l, filter));
             let (color, mu) = volume.transfer.lookup(value);

@@ -62,11 +62,29 @@ pub fn trace_layer(
     depth: u32,
     stats: &mut RayStats,
 ) -> Layer {
+    trace_layer_from(ctx, ray, range, depth, stats, 0.0)
+}
+
+/// [`trace_layer`] behind a front of opacity `front` that the caller composites itself (the
+/// volume bricks of other processes in sort-last rendering): samples are weighted and the ray
+/// terminates as if that opacity had been accumulated before `range`. The layer's colour holds
+/// only what is seen here, its alpha the total opacity (front included).
+pub(crate) fn trace_layer_from(
+    ctx: &TraceContext,
+    ray: &Ray,
+    range: Interval,
+    depth: u32,
+    stats: &mut RayStats,
+    front: f32,
+) -> Layer {
     let scene = ctx.scene;
     stats.rays += 1;
     let mut surface = scene.intersect_surfaces(ray, range);
     let t_end = surface.map_or(range.max, |(hit, _)| hit.t);
-    let mut acc = Composite::default();
+    let mut acc = Composite {
+        color: Rgb::ZERO,
+        opacity: front,
+    };
     match composite_volumes(ctx, ray, Interval::new(range.min, t_end), &mut acc, stats) {
         VolumeEnd::Terminated => {
             return Layer {

@@ -309,6 +309,26 @@ impl<T: Voxel> Grid<T> {
     pub fn at(&self, x: usize, y: usize, z: usize) -> f32 {
         self.data()[x + self.dims[0] * (y + self.dims[1] * z)].to_f32()
     }
+
+    /// A copy of the `dims` voxels from index `lo` on (a brick of a larger grid); errors when
+    /// the window leaves the grid or is thinner than 2 voxels on an axis.
+    pub fn window(&self, lo: [usize; 3], dims: [usize; 3]) -> Result<Self> {
+        if (0..3).any(|a| lo[a] + dims[a] > self.dims[a]) {
+            return Err(Error::Invalid(format!(
+                "a window of {}x{}x{} voxels at {lo:?} leaves the {}x{}x{} grid",
+                dims[0], dims[1], dims[2], self.dims[0], self.dims[1], self.dims[2]
+            )));
+        }
+        let src = self.data();
+        let mut out = Vec::with_capacity(dims.iter().product());
+        for z in lo[2]..lo[2] + dims[2] {
+            for y in lo[1]..lo[1] + dims[1] {
+                let row = lo[0] + self.dims[0] * (y + self.dims[1] * z);
+                out.extend_from_slice(&src[row..row + dims[0]]);
+            }
+        }
+        Grid::new(dims, out)
+    }
 }
 
 /// Voxel data in its native type; a closed set dispatched with [`with_grid!`](crate::with_grid).
@@ -416,6 +436,20 @@ impl VoxelData {
     #[must_use]
     pub fn at(&self, x: usize, y: usize, z: usize) -> f32 {
         with_grid!(self, g => g.at(x, y, z))
+    }
+
+    /// A copy of the `dims` voxels from index `lo` on ([`Grid::window`]).
+    pub fn window(&self, lo: [usize; 3], dims: [usize; 3]) -> Result<Self> {
+        Ok(match self {
+            VoxelData::U8(g) => VoxelData::U8(g.window(lo, dims)?),
+            VoxelData::I8(g) => VoxelData::I8(g.window(lo, dims)?),
+            VoxelData::U16(g) => VoxelData::U16(g.window(lo, dims)?),
+            VoxelData::I16(g) => VoxelData::I16(g.window(lo, dims)?),
+            VoxelData::U32(g) => VoxelData::U32(g.window(lo, dims)?),
+            VoxelData::I32(g) => VoxelData::I32(g.window(lo, dims)?),
+            VoxelData::F32(g) => VoxelData::F32(g.window(lo, dims)?),
+            VoxelData::F64(g) => VoxelData::F64(g.window(lo, dims)?),
+        })
     }
 
     /// Smallest and largest finite value (NaN voxels are ignored); `None` if there is none.

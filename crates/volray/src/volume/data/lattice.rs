@@ -132,6 +132,50 @@ impl Lattice {
         Lattice::from_axes(self.dims, origin, axes)
     }
 
+    /// The lattice of the `dims` points starting at point `lo` of this one: the same frame and
+    /// spacing bit for bit (so steps and gradients computed in either agree exactly), only its
+    /// box moved. `None` when the window leaves the lattice or has fewer than 2 points on an
+    /// axis.
+    #[must_use]
+    pub fn window(&self, lo: [usize; 3], dims: [usize; 3]) -> Option<Self> {
+        let fits = (0..3).all(|a| dims[a] >= 2 && lo[a] + dims[a] <= self.dims[a]);
+        if !fits {
+            return None;
+        }
+        let hi = std::array::from_fn(|a| lo[a] + dims[a] - 1);
+        let local = self.local_box_of_points(lo, hi);
+        let bounds = match self.rotation {
+            None => local,
+            Some(r) => world_box(r, local),
+        };
+        Some(Lattice {
+            dims,
+            cellsize: self.cellsize,
+            local,
+            rotation: self.rotation,
+            bounds,
+        })
+    }
+
+    /// The box in the lattice's frame from point `lo` to point `hi` (inclusive). A face on
+    /// the lattice's own face is that face exactly, and an inner face `i` is always
+    /// `local.min + i * cellsize`, so boxes that meet share the face's coordinate bit for bit.
+    #[must_use]
+    pub(crate) fn local_box_of_points(&self, lo: [usize; 3], hi: [usize; 3]) -> Aabb {
+        let face = |a: usize, i: usize| {
+            if i == 0 {
+                self.local.min[a]
+            } else if i + 1 == self.dims[a] {
+                self.local.max[a]
+            } else {
+                self.local.min[a] + i as f32 * self.cellsize[a]
+            }
+        };
+        let min = Vec3::new(face(0, lo[0]), face(1, lo[1]), face(2, lo[2]));
+        let max = Vec3::new(face(0, hi[0]), face(1, hi[1]), face(2, hi[2]));
+        Aabb::new(min, max)
+    }
+
     /// The world box around the lattice (the lattice's own box when it is axis-aligned).
     #[must_use]
     pub fn bounds(&self) -> Aabb {

@@ -1,0 +1,101 @@
+//! How the processes of a sort-last render talk: a [`Comm`] sends byte messages between
+//! ranks. MPI implements it in the `volray` binary (feature `mpi`); [`LocalComm`] runs the
+//! same algorithms between threads of one process, for tests and for simulating a cluster.
+
+use crate::error::{Error, Result};
+use std::sync::Mutex;
+use std::sync::mpsc::{Receiver, Sender, channel};
+
+/// A group of `size` ranks exchanging byte messages. Between two ranks, messages arrive in the
+/// order they were sent (MPI's non-overtaking rule).
+pub trait Comm {
+    /// This process's rank, `0 .. size`.
+    fn rank(&self) -> usize;
+
+    /// The number of ranks.
+    fn size(&self) -> usize;
+
+    /// Sends each `(to, bytes)` without waiting for it to be received, then receives one
+    /// message from each rank of `from`, in that order. Sends never wait for the peer's
+    /// receive, so ranks may exchange with each other in the same call without deadlock.
+    fn exchange(&self, sends: &[(usize, &[u8])], from: &[usize]) -> Result<Vec<Vec<u8>>>;
+}
+
+/// A rank of a group of threads in one process: unbounded channels, one per ordered pair.
+#[derive(Debug)]
+pub struct LocalComm {
+    rank: usize,
+    /// `to[r]` sends to rank `r`.
+    to: Vec<Sender<Vec<u8>>>,
+    /// `from[r]` receives what rank `r` sent to this one.
+    from: Vec<Mutex<Receiver<Vec<u8>>>>,
+}
+
+impl LocalComm {
+    /// The `n` ranks of a new group, to be moved into `n` threads.
+    ///
+    /// ```
+    /// use volray::render::sort_last::{Comm, LocalComm};
+    ///
+    /// let [a, b]: [LocalComm; 2] = LocalComm::group(2).try_into().unwrap();
+    /// let other = std::thread::spawn(move || b.exchange(&[(0, b"from 1")], &[0]).unwrap());
+    /// let got = a.exchange(&[(1, b"from 0")], &[1])?;
+    /// assert_eq!(got, vec![b"from 1".to_vec()]);
+    /// assert_eq!(other.join().unwrap(), vec![b"from 0".to_vec()]);
+    /// # Ok::<(), volray::Error>(())
+    /// ```
+    #[must_use]
+    pub fn group(n: usize) -> Vec<LocalComm> {
+        // channels[from][to]
+        let mut senders: Vec<Vec<Sender<Vec<u8>>>> = Vec::with_capacity(n);
+        let mut receivers: Vec<Vec<Option<Receiver<Vec<u8>>>>> =
+            (0..n).map(|_| (0..n).map(|_| None).collect()).collect();
+        for from in 0..n {
+            let mut row = Vec::with_capacity(n);
+            for inbox in receivers.iter_mut() {
+                let (tx, rx) = channel();
+                row.push(tx);
+                inbox[from] = Some(rx);
+            }
+            senders.push(row);
+        }
+        senders
+            .into_iter()
+            .zip(receivers)
+            .enumerate()
+            .map(|(rank, (to, from))| LocalComm {
+                rank,
+                to,
+                from: from
+                    .into_iter()
+                    .map(|r| Mutex::new(r.expect("every pair has a channel")))
+                    .collect(),
+            })
+            .collect()
+    }
+}
+
+impl Comm for LocalComm {
+    fn rank(&self) -> usize {
+        self.rank
+    }
+
+    fn size(&self) -> usize {
+        self.to.len()
+    }
+
+    fn exchange(&self, sends: &[(usize, &[u8])], from: &[usize]) -> Result<Vec<Vec<u8>>> {
+        let gone = |r: usize| Error::Invalid(format!("rank {r} of the local group has stopped"));
+        for &(to, bytes) in sends {
+            let tx = self.to.get(to).ok_or_else(|| gone(to))?;
+            tx.send(bytes.to_vec()).map_err(|_| gone(to))?;
+        }
+        from.iter()
+            .map(|&r| {
+                let rx = self.from.get(r).ok_or_else(|| gone(r))?;
+                let rx = rx.lock().map_err(|_| gone(r))?;
+                rx.recv().map_err(|_| gone(r))
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,314 @@
+//! Sort-last rendering: a volume split into bricks over several ranks (processes under MPI,
+//! or threads), each rendering its brick's partial image on the same global sample grid as
+//! one process, composited in visibility order (radix-k) and gathered to rank 0.
+//!
+//! The result equals one process's image: each brick samples exactly the whole volume's
+//! samples in the cells it owns ([`Volume::brick`]), the bricks of a [`KdSplit`] composited
+//! front to back from the eye are one march, and early termination is kept exact in two
+//! steps: every rank first renders its brick as if nothing lay in front, the ranks then learn
+//! per pixel the transmittance of the bricks in front of theirs (an exclusive product scan),
+//! and the rank in whose brick a pixel's ray terminates renders that pixel again behind its
+//! true front, so it stops at the very sample one process stops at, and the bricks behind
+//! count for nothing there.
+//!
+//! What can be split today: one volume, composited (any unshadowed shading: emission,
+//! Lambert, Phong, with cut-aways, crops and clip planes), ray cast at one sample per pixel,
+//! without surfaces, shadows or a depth channel. [`check_scene`] names what a scene asks for
+//! beyond that.
+
+mod comm;
+mod partial;
+mod radix_k;
+
+pub use comm::{Comm, LocalComm};
+pub use partial::PartialImage;
+pub use radix_k::{Traffic, composite, final_range, front_transmittance, gather, radices};
+
+use super::{RenderOptions, RenderStats, render_into, render_pixels_behind};
+use crate::camera::Camera;
+use crate::color::Rgb;
+use crate::error::{Error, Result};
+use crate::image::{Channels, Image};
+use crate::integrator::LightGridCache;
+use crate::render::Cancel;
+use crate::scene::Scene;
+use crate::volume::{KdSplit, Lattice, VolumeMode, VolumeShading};
+use std::time::{Duration, Instant};
+
+/// Ghost layers of lattice points around a brick's cells: one for the central differences of
+/// gradients at the cells' corners, one more for samples that rounding puts just outside the
+/// owned box.
+pub const GHOST_LAYERS: usize = 2;
+
+/// What one rank of a sort-last render did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RankReport {
+    /// The rank.
+    pub rank: usize,
+    /// Its brick's place in the front-to-back order.
+    pub position: usize,
+    /// Time rendering its brick (both steps).
+    pub render: Duration,
+    /// Time in the transmittance scan, compositing and the gather.
+    pub composite: Duration,
+    /// Pixels rendered again behind their front (where the ray terminates in this brick).
+    pub pixels_again: u64,
+    /// Bytes and messages exchanged.
+    pub traffic: Traffic,
+    /// The brick's render counters.
+    pub stats: RenderStats,
+}
+
+/// Why `scene` cannot be rendered sort-last yet, naming what it asks for; `Ok` when it can.
+pub fn check_scene(scene: &Scene) -> Result<()> {
+    let refuse = |what: &str| {
+        Err(Error::Invalid(format!(
+            "{what}: not yet rendered split over ranks (one composited volume without \
+             shadows or surfaces, ray cast at one sample per pixel, can be)"
+        )))
+    };
+    match scene.volumes().len() {
+        1 => {}
+        0 => return refuse("a scene without volumes"),
+        n => return refuse(&format!("a scene of {n} volumes")),
+    }
+    if !scene.objects().is_empty() {
+        return refuse("surfaces");
+    }
+    if scene.is_path_traced() {
+        return refuse("path tracing");
+    }
+    if scene.spp() != 1 {
+        return refuse(&format!("{} samples per pixel", scene.spp()));
+    }
+    if scene.channels().depth {
+        return refuse("a depth channel");
+    }
+    let material = scene.volumes()[0].material();
+    match material.mode() {
+        VolumeMode::Composite => {}
+        VolumeMode::Mip | VolumeMode::Minip | VolumeMode::Average | VolumeMode::Isosurface => {
+            return refuse(&format!("volume mode {:?}", material.mode()));
+        }
+    }
+    match material.shading() {
+        VolumeShading::Emission | VolumeShading::Lambert | VolumeShading::Phong => {}
+        VolumeShading::PhongShadowed | VolumeShading::Scatter => {
+            return refuse(&format!("shading {:?}", material.shading()));
+        }
+    }
+    if material.preintegrated() {
+        return refuse("pre-integrated classification");
+    }
+    Ok(())
+}
+
+/// The bricks' front-to-back order for `camera` (brick indices of `split`, a split of
+/// `lattice`'s cells): from the eye, or for an orthographic camera from a point far behind it
+/// along its rays, where every cut's near side is the side the rays come from.
+#[must_use]
+pub fn visibility_order(split: &KdSplit, lattice: &Lattice, camera: &Camera) -> Vec<usize> {
+    let eye = lattice.lattice_from_world(camera.eye());
+    let point = if camera.is_orthographic() {
+        let away = lattice.lattice_from_world(camera.eye() - camera.forward())
+            - lattice.lattice_from_world(camera.eye());
+        let size: usize = lattice.dims().iter().sum();
+        eye + away.normalize_or_zero() * (16.0 * size as f32 + 1.0)
+    } else {
+        eye
+    };
+    split.front_to_back(point)
+}
+
+/// Renders this rank's part of a sort-last image: `scene` holds this rank's brick of the
+/// volume (brick `comm.rank()` of `split`, made by [`Volume::brick`](crate::volume::Volume::brick)
+/// with [`GHOST_LAYERS`]), `whole` is the whole volume's lattice. Every rank calls it; rank 0
+/// returns the image (with the scene's channels), the others `None`.
+pub fn render_brick(
+    comm: &dyn Comm,
+    scene: &mut Scene,
+    split: &KdSplit,
+    whole: &Lattice,
+    options: RenderOptions,
+) -> Result<(Option<Image>, RankReport)> {
+    check_scene(scene)?;
+    let (rank, n) = (comm.rank(), comm.size());
+    if split.bricks().len() != n {
+        return Err(Error::Invalid(format!(
+            "{} bricks for {n} ranks",
+            split.bricks().len()
+        )));
+    }
+    let order = visibility_order(split, whole, scene.camera());
+    let mut position_of = vec![0; n];
+    for (p, &b) in order.iter().enumerate() {
+        position_of[b] = p;
+    }
+    let position = position_of[rank];
+    let mut report = RankReport {
+        rank,
+        position,
+        ..RankReport::default()
+    };
+
+    let started = Instant::now();
+    let (mut partial, stats) = render_partial(scene, options)?;
+    report.stats = stats;
+    report.render += started.elapsed();
+
+    let started = Instant::now();
+    let (front, traffic) = front_transmittance(comm, &partial.transmittance, position, &order)?;
+    report.traffic += traffic;
+    report.composite += started.elapsed();
+
+    let started = Instant::now();
+    report.pixels_again = render_again(scene, options, &mut partial, &front)?;
+    report.render += started.elapsed();
+
+    let started = Instant::now();
+    let (_, traffic) = composite(comm, &mut partial, position, &order)?;
+    report.traffic += traffic;
+    let (whole_image, traffic) = gather(comm, partial, &position_of)?;
+    report.traffic += traffic;
+    report.composite += started.elapsed();
+    let image = whole_image.map(|p| finish(scene, &p));
+    Ok((image, report))
+}
+
+/// The brick's partial image as if nothing lay in front: the film's colour and coverage.
+fn render_partial(
+    scene: &mut Scene,
+    options: RenderOptions,
+) -> Result<(PartialImage, RenderStats)> {
+    let channels = scene.channels();
+    scene.set_channels(Channels {
+        alpha: true,
+        depth: false,
+    });
+    let mut image = Image::with_channels(scene.width(), scene.height(), scene.channels());
+    let rendered = render_into(
+        scene,
+        options,
+        &mut LightGridCache::new(),
+        &mut image,
+        &|_, _| {},
+        &mut |_, _| Ok(()),
+        &Cancel::new(),
+    );
+    scene.set_channels(channels);
+    let stats = rendered?;
+    let alpha = image.alpha().unwrap_or(&[]);
+    let partial = PartialImage {
+        color: image.pixels().to_vec(),
+        transmittance: alpha.iter().map(|a| 1.0 - a).collect(),
+    };
+    Ok((partial, stats))
+}
+
+/// Renders again, behind their front, the pixels whose ray terminates in this brick (the
+/// front's opacity at most the termination, front and brick together past it), and empties
+/// those already terminated in front; returns how many were rendered again.
+fn render_again(
+    scene: &Scene,
+    options: RenderOptions,
+    partial: &mut PartialImage,
+    front: &[f32],
+) -> Result<u64> {
+    let termination = scene.volumes()[0].material().termination();
+    let mut again = Vec::new();
+    for (i, (&tf, t)) in front.iter().zip(&mut partial.transmittance).enumerate() {
+        if 1.0 - tf > termination {
+            (partial.color[i], *t) = (Rgb::ZERO, 1.0);
+        } else if 1.0 - tf * *t > termination {
+            again.push((i as u32, 1.0 - tf));
+        }
+    }
+    let (layers, _) = render_pixels_behind(scene, options, &again)?;
+    for (&(i, _), layer) in again.iter().zip(&layers) {
+        let (i, tf) = (i as usize, front[i as usize]);
+        // The layer's colour is weighted by the front's transmittance; its alpha is the total
+        // opacity, 1 where the ray terminated.
+        partial.color[i] = layer.color * (1.0 / tf);
+        partial.transmittance[i] = if layer.alpha >= 1.0 {
+            0.0
+        } else {
+            ((1.0 - layer.alpha) / tf).clamp(0.0, 1.0)
+        };
+    }
+    Ok(again.len() as u64)
+}
+
+/// The composited image as the film keeps it: over the background, or with its coverage.
+fn finish(scene: &Scene, partial: &PartialImage) -> Image {
+    let channels = scene.channels();
+    let mut image = Image::with_channels(scene.width(), scene.height(), channels);
+    let background = scene.background();
+    for (i, px) in image.pixels_mut().iter_mut().enumerate() {
+        let (c, t) = (partial.color[i], partial.transmittance[i]);
+        *px = if channels.alpha || t == 0.0 {
+            c
+        } else {
+            c + background * t
+        };
+    }
+    if let Some(alpha) = image.alpha_mut() {
+        for (a, t) in alpha.iter_mut().zip(&partial.transmittance) {
+            *a = 1.0 - t;
+        }
+    }
+    image.replace_non_finite();
+    image
+}
+
+/// Renders `scene` sort-last over `ranks` threads of this process ([`LocalComm`]), each
+/// holding one brick of its volume: the distributed algorithm without MPI, to test it and to
+/// see what a split costs. Returns the image and each rank's report.
+pub fn render_local(
+    scene: &Scene,
+    ranks: usize,
+    options: RenderOptions,
+) -> Result<(Image, Vec<RankReport>)> {
+    check_scene(scene)?;
+    let whole = &scene.volumes()[0];
+    let lattice = *whole.lattice();
+    let split = KdSplit::new(lattice.dims(), ranks)?;
+    let per_rank = RenderOptions {
+        threads: options.threads.max(1).div_ceil(ranks).max(1),
+        ..options
+    };
+    // One copy of the scene without its volume, then each rank's with its brick.
+    let mut template = scene.clone();
+    template.volumes.clear();
+    let mut scenes = Vec::with_capacity(ranks);
+    for cells in split.bricks() {
+        let mut s = template.clone();
+        s.volumes.push(whole.brick(cells, GHOST_LAYERS)?);
+        scenes.push(s);
+    }
+    let results: Vec<Result<(Option<Image>, RankReport)>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = LocalComm::group(ranks)
+            .into_iter()
+            .zip(scenes)
+            .map(|(comm, mut s)| {
+                let (split, lattice) = (&split, &lattice);
+                scope.spawn(move || render_brick(&comm, &mut s, split, lattice, per_rank))
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err(Error::Invalid("a rank's thread panicked".into())))
+            })
+            .collect()
+    });
+    let mut image = None;
+    let mut reports = Vec::with_capacity(ranks);
+    for r in results {
+        let (img, report) = r?;
+        image = image.or(img);
+        reports.push(report);
+    }
+    let image = image.ok_or_else(|| Error::Invalid("rank 0 returned no image".into()))?;
+    Ok((image, reports))
+}
