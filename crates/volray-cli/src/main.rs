@@ -11,6 +11,8 @@ macro_rules! outln {
 }
 
 mod args;
+#[cfg(feature = "mpi")]
+mod distributed;
 mod info;
 mod progress;
 mod render;
@@ -25,7 +27,22 @@ fn main() -> ExitCode {
     let cli = args::Cli::parse();
     remove_unfinished_files_on_signals();
     volray::io::memory::set_memory_limit(cli.max_memory);
-    let result = match cli.command {
+    // Under an MPI launcher with several ranks, `render` renders split over them (MPI is
+    // finalized when `mpi` drops, after the exit code is known).
+    #[cfg(feature = "mpi")]
+    let mpi = matches!(cli.command, args::Command::Render(_))
+        .then(distributed::start)
+        .flatten();
+    #[cfg(feature = "mpi")]
+    let command = match (cli.command, &mpi) {
+        (args::Command::Render(a), Some((_universe, comm))) => {
+            return exit_code(distributed::run(a, comm));
+        }
+        (command, _) => command,
+    };
+    #[cfg(not(feature = "mpi"))]
+    let command = cli.command;
+    let result = match command {
         args::Command::Render(a) => render::run(a),
         args::Command::Info(a) => info::run(a),
         args::Command::View(a) => view::run(a),
@@ -33,7 +50,25 @@ fn main() -> ExitCode {
         args::Command::Bench(a) => volray_bench::run(a),
         args::Command::Generate(a) => volray_bench::generate(a),
     };
+    exit_code(result)
+}
+
+/// An error already told to the user (by another MPI rank): exit 2 without a second message.
+#[derive(Debug)]
+pub struct AlreadyReported;
+
+impl std::fmt::Display for AlreadyReported {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("reported by another rank")
+    }
+}
+
+impl std::error::Error for AlreadyReported {}
+
+/// The process's exit code for a command's result, printing the error if there is one.
+fn exit_code(result: anyhow::Result<()>) -> ExitCode {
     match result {
+        Err(e) if e.downcast_ref::<AlreadyReported>().is_some() => ExitCode::from(2),
         Ok(()) => ExitCode::SUCCESS,
         // The reader of the output went away (a closed pipe): nothing is lost that anyone reads.
         Err(e)

@@ -254,7 +254,7 @@ fn render_orbit(
 }
 
 /// `<scene stem>.png` in the current folder.
-fn default_output(scene: &std::path::Path) -> PathBuf {
+pub fn default_output(scene: &std::path::Path) -> PathBuf {
     let stem = scene
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())

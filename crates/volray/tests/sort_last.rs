@@ -134,7 +134,9 @@ fn shipped_emission_examples_split_equal_one_process() {
         let mut scene = load_scene(&repo().join("examples").join(name))
             .unwrap()
             .scene;
-        scene.set_size(128, 128).unwrap();
+        // At this size a ray of the hydrogen view meets a cut where `t / step` and
+        // `k * step` round apart, which once counted a sample in two bricks.
+        scene.set_size(160, 160).unwrap();
         assert_split_renders_match(name, &scene, Accel::ALL, 1e-5);
     }
 }

@@ -450,10 +450,27 @@ impl Walk<'_> {
     }
 }
 
-/// Index of the first grid sample at or after `t`.
+/// Index of the first grid sample at or after `t`: the first `k` whose [`sample_t`] is not
+/// below `t`. The quotient `t / step` rounds either way, so the index is settled against the
+/// product that ends a piece (`sample_t(k) < t_end`): pieces of a ray that meet at `t` (runs,
+/// or the bricks of a split volume) then share no sample and miss none.
 #[inline]
 pub(super) fn first_sample(t: f32, step: f32, offset: f32) -> i64 {
-    (t / step - offset).ceil() as i64
+    let mut k = (t / step - offset).ceil() as i64;
+    if !t.is_finite() {
+        return k;
+    }
+    // A step or two at most: the quotient is within an ulp or so of the index.
+    for _ in 0..4 {
+        if sample_t(k, offset, step) < t {
+            k += 1;
+        } else if sample_t(k - 1, offset, step) >= t {
+            k -= 1;
+        } else {
+            break;
+        }
+    }
+    k
 }
 
 /// The ray distance of grid sample `k`: `(k + offset) * step` (with offset 0 exactly
@@ -575,6 +592,29 @@ fn lane_indices(k: i64) -> [f32; LANES] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn first_sample_is_the_first_index_whose_product_is_not_below_t() {
+        let mut rng = crate::math::Rng::for_sample(7, 0, 0);
+        for _ in 0..200_000 {
+            let step = 0.01 + rng.uniform() * 2.0;
+            let t = (rng.uniform() - 0.2) * 4000.0;
+            let offset = if rng.uniform() < 0.5 {
+                0.0
+            } else {
+                rng.uniform()
+            };
+            // Some t exactly on the grid, where rounding decides.
+            let t = if rng.uniform() < 0.3 {
+                sample_t((t / step) as i64, offset, step)
+            } else {
+                t
+            };
+            let k = first_sample(t, step, offset);
+            assert!(sample_t(k, offset, step) >= t, "t {t} step {step} k {k}");
+            assert!(sample_t(k - 1, offset, step) < t, "t {t} step {step} k {k}");
+        }
+    }
 
     #[test]
     fn avx2_packet_positions_equal_the_portable_ones_bit_for_bit() {

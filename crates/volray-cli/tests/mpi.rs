@@ -1,0 +1,175 @@
+//! `mpirun -np N volray render` (the binary built with `--features mpi`) writes the image one
+//! process writes: within 1e-5 per channel in PFM and 1/255 in PNG, for 1, 2, 3, 4 and 8
+//! ranks (`mpirun --oversubscribe`, so 8 ranks run on 2 cores). `.ci/run` installs OpenMPI and
+//! runs these; without the feature they are one ignored test that says so.
+
+mod common;
+
+#[cfg(not(feature = "mpi"))]
+#[test]
+#[ignore = "needs the binary built with --features mpi and mpirun (OpenMPI): .ci/run runs it"]
+fn split_renders_over_mpi_ranks_equal_one_process() {}
+
+#[cfg(feature = "mpi")]
+mod with_mpi {
+    use super::common::{read_pfm, repo, scratch, volray};
+    use std::path::Path;
+    use std::process::{Command, Output};
+
+    /// `mpirun --oversubscribe -np N volray ARGS`, allowed to run as root (CI containers) and
+    /// kept to shared memory between the ranks of this one machine.
+    fn mpirun(n: usize, args: &[&str]) -> Output {
+        Command::new("mpirun")
+            .args(["--oversubscribe", "-np", &n.to_string()])
+            .arg(env!("CARGO_BIN_EXE_volray"))
+            .args(args)
+            .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+            .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+            .env("OMPI_MCA_btl", "self,vader")
+            .env("OMPI_MCA_btl_vader_single_copy_mechanism", "none")
+            .env("OMPI_MCA_rmaps_base_oversubscribe", "1")
+            .output()
+            .expect("mpirun runs (install openmpi-bin)")
+    }
+
+    fn ok(out: &Output, what: &str) {
+        assert!(
+            out.status.success(),
+            "{what}: {}\n{}",
+            String::from_utf8_lossy(&out.stderr),
+            String::from_utf8_lossy(&out.stdout)
+        );
+    }
+
+    fn max_difference(a: &[[f32; 3]], b: &[[f32; 3]]) -> f32 {
+        assert_eq!(a.len(), b.len());
+        a.iter()
+            .zip(b)
+            .flat_map(|(p, q)| (0..3).map(move |c| (p[c] - q[c]).abs()))
+            .fold(0.0, f32::max)
+    }
+
+    fn png_bytes(path: &Path) -> Vec<u8> {
+        let decoder =
+            png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+        let mut reader = decoder.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        buf.truncate(info.buffer_size());
+        buf
+    }
+
+    /// One process's render of `scene` against `mpirun -np N` for every rank count, in PFM and
+    /// PNG.
+    fn assert_ranks_match(name: &str, scene: &Path, size: &str) {
+        let dir = scratch(&format!("mpi-{name}"));
+        let scene = scene.to_str().unwrap();
+        let common = ["--width", size, "--height", size];
+        let one_pfm = dir.join("one.pfm");
+        let one_png = dir.join("one.png");
+        for out in [&one_pfm, &one_png] {
+            let mut args = vec!["render", scene, "-q", "-o", out.to_str().unwrap()];
+            args.extend_from_slice(&common);
+            ok(&volray(&args), &format!("{name}: one process"));
+        }
+        let (_, _, one) = read_pfm(&one_pfm);
+        let brightest = one.iter().flatten().fold(0.0f32, |m, &v| m.max(v));
+        assert!(brightest > 0.1, "{name}: the image is nearly black");
+        let one_png = png_bytes(&one_png);
+        for n in [1, 2, 3, 4, 8] {
+            let pfm = dir.join(format!("ranks-{n}.pfm"));
+            let png = dir.join(format!("ranks-{n}.png"));
+            for out in [&pfm, &png] {
+                let mut args = vec!["render", scene, "-o", out.to_str().unwrap()];
+                args.extend_from_slice(&common);
+                let run = mpirun(n, &args);
+                ok(&run, &format!("{name}: {n} ranks"));
+                let stdout = String::from_utf8_lossy(&run.stdout);
+                if n > 1 {
+                    // Rank 0 alone reports, with a line per rank.
+                    assert_eq!(
+                        stdout.matches("volray render report").count(),
+                        1,
+                        "{stdout}"
+                    );
+                    assert!(
+                        stdout.contains(&format!("ranks           {n} ")),
+                        "{stdout}"
+                    );
+                }
+            }
+            let (_, _, split) = read_pfm(&pfm);
+            let d = max_difference(&one, &split);
+            assert!(d <= 1e-5, "{name}, {n} ranks: PFM differs by {d}");
+            let split_png = png_bytes(&png);
+            let d8 = one_png
+                .iter()
+                .zip(&split_png)
+                .map(|(a, b)| a.abs_diff(*b))
+                .max()
+                .unwrap_or(0);
+            assert!(d8 <= 1, "{name}, {n} ranks: PNG differs by {d8}/255");
+        }
+    }
+
+    #[test]
+    fn emission_examples_over_mpi_ranks_equal_one_process() {
+        for name in ["hydrogen", "fireball"] {
+            let scene = repo().join("examples").join(format!("{name}.toml"));
+            assert_ranks_match(name, &scene, "160");
+        }
+    }
+
+    #[test]
+    fn marschner_lobb_over_mpi_ranks_equals_one_process() {
+        // The bench scene (Phong headlight, VTK's termination) on a generated 96^3 lattice.
+        let dir = scratch("mpi-mlobb-scene");
+        let data = dir.join("mlobb.nrrd");
+        let generate = [
+            "generate",
+            "marschner-lobb",
+            "--size",
+            "96",
+            "-o",
+            data.to_str().unwrap(),
+        ];
+        ok(&volray(&generate), "generate");
+        let text = std::fs::read_to_string(repo().join("bench/mlobb.toml"))
+            .unwrap()
+            .replace("data/mlobb_256.nrrd", "mlobb.nrrd");
+        std::fs::copy(
+            repo().join("bench/mlobb.colormap.txt"),
+            dir.join("mlobb.colormap.txt"),
+        )
+        .unwrap();
+        std::fs::write(dir.join("scene.toml"), text).unwrap();
+        assert_ranks_match("mlobb", &dir.join("scene.toml"), "128");
+    }
+
+    #[test]
+    fn a_scene_beyond_the_split_is_refused_once_with_exit_2() {
+        let scene = repo().join("examples/head.toml");
+        let out = scratch("mpi-refused").join("head.png");
+        let run = mpirun(
+            3,
+            &[
+                "render",
+                scene.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+            ],
+        );
+        assert!(!run.status.success());
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(
+            stderr.matches("volray: error:").count(),
+            1,
+            "one rank tells: {stderr}"
+        );
+        assert!(
+            stderr.contains("not yet rendered split over ranks"),
+            "{stderr}"
+        );
+        assert!(!out.exists(), "nothing written");
+    }
+}
