@@ -154,3 +154,24 @@ fn scenes_beyond_one_composited_volume_are_refused_by_name() {
         .to_string();
     assert!(err.contains("not yet rendered split over ranks"), "{err}");
 }
+
+#[test]
+fn cut_away_volumes_split_equal_one_process() {
+    use volray::volume::{ClipPlane, ClipSphere, Crop, CropRegions};
+    // A clip plane through the middle, a corner cropped away and a sphere carved out: their
+    // faces cross the bricks' faces, and the cut surfaces are capped.
+    let mut scene = marschner_lobb(VolumeShading::Phong, 0.9922, perspective());
+    let material = scene.volumes_mut()[0].material_mut();
+    let n = Vec3::new(1.0, 1.0, 0.3).normalize();
+    material.set_clip(vec![ClipPlane::new(n, n.dot(Vec3::splat(140.0))).unwrap()]);
+    let crop = Crop::new(
+        Vec3::splat(-1.0),
+        Vec3::new(180.0, 170.0, 200.0),
+        CropRegions::Subvolume,
+    );
+    material.set_crop(Some(crop.unwrap()));
+    material.set_clip_sphere(Some(
+        ClipSphere::new(Vec3::new(90.0, 120.0, 200.0), 60.0).unwrap(),
+    ));
+    assert_split_renders_match("cut away", &scene, Accel::ALL, 1e-5);
+}

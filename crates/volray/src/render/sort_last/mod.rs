@@ -3,13 +3,13 @@
 //! one process, composited in visibility order (radix-k) and gathered to rank 0.
 //!
 //! The result equals one process's image: each brick samples exactly the whole volume's
-//! samples in the cells it owns ([`Volume::brick`]), the bricks of a [`KdSplit`] composited
-//! front to back from the eye are one march, and early termination is kept exact in two
-//! steps: every rank first renders its brick as if nothing lay in front, the ranks then learn
-//! per pixel the transmittance of the bricks in front of theirs (an exclusive product scan),
-//! and the rank in whose brick a pixel's ray terminates renders that pixel again behind its
-//! true front, so it stops at the very sample one process stops at, and the bricks behind
-//! count for nothing there.
+//! samples in the cells it owns ([`Volume::brick`](crate::volume::Volume::brick)), the bricks
+//! of a [`KdSplit`] composited front to back from the eye are one march, and early termination
+//! is kept exact in two steps: every rank first renders its brick as if nothing lay in front,
+//! the ranks then learn per pixel the transmittance of the bricks in front of theirs (an
+//! exclusive product scan), and the rank in whose brick a pixel's ray terminates renders that
+//! pixel again behind its true front, so it stops at the very sample one process stops at,
+//! and the bricks behind count for nothing there.
 //!
 //! What can be split today: one volume, composited (any unshadowed shading: emission,
 //! Lambert, Phong, with cut-aways, crops and clip planes), ray cast at one sample per pixel,
@@ -121,8 +121,9 @@ pub fn visibility_order(split: &KdSplit, lattice: &Lattice, camera: &Camera) -> 
 }
 
 /// Renders this rank's part of a sort-last image: `scene` holds this rank's brick of the
-/// volume (brick `comm.rank()` of `split`, made by [`Volume::brick`](crate::volume::Volume::brick)
-/// with [`GHOST_LAYERS`]), `whole` is the whole volume's lattice. Every rank calls it; rank 0
+/// volume (brick `comm.rank()` of `split`, made by
+/// [`Volume::brick`](crate::volume::Volume::brick) with [`GHOST_LAYERS`]), `whole` is the whole
+/// volume's lattice. Every rank calls it; rank 0
 /// returns the image (with the scene's channels), the others `None`.
 pub fn render_brick(
     comm: &dyn Comm,
