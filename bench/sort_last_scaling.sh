@@ -2,8 +2,9 @@
 # Sort-last scaling on this machine: bench/mlobb-1024.toml (1 GiB of voxels) rendered by
 # `mpirun -np N volray render` for N = 1, 2, 4, 8, each rank with its share of the cores, and
 # by one process without MPI. Prints each run's report (frame time, per-rank render and
-# compositing time, bytes exchanged, peak memory). Needs the binary built with
-# `cargo build --release --features mpi` and OpenMPI's mpirun.
+# compositing time, bytes exchanged, peak memory). Ranks are not bound to cores: Open MPI binds
+# one or two ranks to a core each, which would leave the threads of `-np 1` one core. Needs the
+# binary built with `cargo build --release --features mpi` and Open MPI's mpirun.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=target/release/volray
@@ -22,6 +23,6 @@ echo "== one process, $cores threads"
 for n in 1 2 4 8; do
   threads=$(( cores / n > 0 ? cores / n : 1 ))
   echo "== mpirun -np $n, $threads thread(s) a rank"
-  mpirun --oversubscribe -np "$n" "$bin" render bench/mlobb-1024.toml -o "$out/ranks-$n.png" \
+  mpirun --oversubscribe --bind-to none -np "$n" "$bin" render bench/mlobb-1024.toml -o "$out/ranks-$n.png" \
     --threads "$threads"
 done
