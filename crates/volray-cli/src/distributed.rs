@@ -73,29 +73,12 @@ pub fn start() -> Option<(mpi::environment::Universe, MpiComm)> {
 /// rendering (the scene, the split) are printed once, by the lowest rank that met one, and
 /// every rank exits with 2; an error while the ranks exchange aborts them all with code 2.
 pub fn run(args: RenderArgs, comm: &MpiComm) -> Result<()> {
+    if let Some(frames) = args.orbit {
+        return run_orbit(&args, comm, frames);
+    }
     let rank = comm.rank();
     let start = Instant::now();
-    let prepared = prepare(&args, comm);
-    // Every rank learns whether some rank failed, and which is the lowest.
-    let failed_rank = if prepared.is_err() {
-        rank as i32
-    } else {
-        i32::MAX
-    };
-    let mut lowest = i32::MAX;
-    comm.world.all_reduce_into(
-        &failed_rank,
-        &mut lowest,
-        mpi::collective::SystemOperation::min(),
-    );
-    let (mut prepared, output) = match prepared {
-        Ok(p) => p,
-        Err(e) if lowest == rank as i32 => return Err(e),
-        Err(_) => return Err(AlreadyReported.into()),
-    };
-    if lowest != i32::MAX {
-        return Err(AlreadyReported.into());
-    }
+    let (mut prepared, output) = agree(comm, prepare(&args, comm))?;
     let load_time = start.elapsed();
     let options = RenderOptions {
         threads: args.threads.unwrap_or(0),
@@ -148,15 +131,7 @@ struct Prepared {
 
 /// Reads the scene, applies the command line, splits the volume and keeps this rank's brick.
 fn prepare(args: &RenderArgs, comm: &MpiComm) -> Result<(Prepared, PathBuf)> {
-    let output = args
-        .output
-        .clone()
-        .unwrap_or_else(|| crate::render::default_output(&args.scene));
-    if comm.rank() == 0 {
-        crate::render::check_outputs(&output, &args.layers)?;
-    }
     for (given, what) in [
-        (args.orbit.is_some(), "--orbit"),
         (args.progressive, "--progressive"),
         (args.layers.depth.is_some(), "--depth"),
     ] {
@@ -164,31 +139,8 @@ fn prepare(args: &RenderArgs, comm: &MpiComm) -> Result<(Prepared, PathBuf)> {
             bail!("{what} is not yet rendered split over MPI ranks");
         }
     }
-    if args.threads == Some(0) {
-        bail!("--threads must be at least 1");
-    }
-    let mut loaded = load_scene(&args.scene)?;
-    if comm.rank() == 0 {
-        for warning in &loaded.warnings {
-            eprintln!("volray: warning: {warning}");
-        }
-    }
-    let format = ImageFormat::from_path(&output)?;
+    let (mut loaded, output) = load(args, comm, false)?;
     let scene = &mut loaded.scene;
-    let channels = volray::image::Channels {
-        alpha: scene.channels().alpha || args.layers.alpha,
-        depth: scene.channels().depth,
-    };
-    format.check_channels(&output, channels)?;
-    scene.set_channels(channels);
-    scene.set_size(
-        args.width.unwrap_or(scene.width()),
-        args.height.unwrap_or(scene.height()),
-    )?;
-    if let Some(spp) = args.spp {
-        scene.set_spp(spp)?;
-    }
-    volray::io::memory::check_image_size(scene.width(), scene.height())?;
     check_scene(scene)?;
     let whole = *scene.volumes()[0].lattice();
     let split = KdSplit::new(whole.dims(), comm.size())?;
@@ -203,6 +155,171 @@ fn prepare(args: &RenderArgs, comm: &MpiComm) -> Result<(Prepared, PathBuf)> {
         },
         output,
     ))
+}
+
+/// Reads the scene and applies the command line (size, samples, channels); rank 0 first checks
+/// that the outputs can be written (with the turntable's GIF for `orbit`).
+fn load(
+    args: &RenderArgs,
+    comm: &MpiComm,
+    orbit: bool,
+) -> Result<(volray::io::scene_build::LoadedScene, PathBuf)> {
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| crate::render::default_output(&args.scene));
+    if comm.rank() == 0 {
+        crate::render::check_outputs(&output, &args.layers)?;
+        if orbit {
+            volray::io::atomic::check_writable(&output.with_extension("gif"))?;
+        }
+    }
+    if args.threads == Some(0) {
+        bail!("--threads must be at least 1");
+    }
+    if args.orbit == Some(0) {
+        bail!("--orbit must be at least 1 frame");
+    }
+    if args.width == Some(0) || args.height == Some(0) {
+        bail!("--width and --height must be at least 1");
+    }
+    let mut loaded = load_scene(&args.scene)?;
+    if comm.rank() == 0 {
+        for warning in &loaded.warnings {
+            eprintln!("volray: warning: {warning}");
+        }
+    }
+    let format = ImageFormat::from_path(&output)?;
+    let scene = &mut loaded.scene;
+    let channels = volray::image::Channels {
+        alpha: scene.channels().alpha || args.layers.alpha,
+        depth: scene.channels().depth || args.layers.depth.is_some(),
+    };
+    format.check_channels(&output, channels)?;
+    scene.set_channels(channels);
+    scene.set_size(
+        args.width.unwrap_or(scene.width()),
+        args.height.unwrap_or(scene.height()),
+    )?;
+    if let Some(spp) = args.spp {
+        match scene.path_settings_mut() {
+            Some(path) => path.spp = spp,
+            None => scene.set_spp(spp)?,
+        }
+    }
+    volray::io::memory::check_image_size(scene.width(), scene.height())?;
+    Ok((loaded, output))
+}
+
+/// Every rank's `result` of a step before any exchange: when some rank failed, the lowest
+/// such rank returns its error (printed once) and the others [`AlreadyReported`], so every
+/// rank exits with 2 and none waits for a failed one.
+fn agree<T>(comm: &MpiComm, result: Result<T>) -> Result<T> {
+    let rank = comm.rank() as i32;
+    let failed = if result.is_err() { rank } else { i32::MAX };
+    let mut lowest = i32::MAX;
+    comm.world.all_reduce_into(
+        &failed,
+        &mut lowest,
+        mpi::collective::SystemOperation::min(),
+    );
+    match result {
+        Err(e) if lowest == rank => Err(e),
+        Err(_) => Err(AlreadyReported.into()),
+        Ok(_) if lowest != i32::MAX => Err(AlreadyReported.into()),
+        Ok(v) => Ok(v),
+    }
+}
+
+/// `--orbit N` over ranks, image-parallel: every rank holds the whole scene and renders the
+/// frames `rank, rank + size, ...`, writing each frame's files; rank 0 gathers the 8-bit
+/// frames and writes the GIF. The frames are the bytes one process writes (renders are
+/// deterministic).
+fn run_orbit(args: &RenderArgs, comm: &MpiComm, frames: u32) -> Result<()> {
+    let (rank, size) = (comm.rank(), comm.size());
+    let start = Instant::now();
+    let (mut loaded, output) = agree(comm, load(args, comm, true))?;
+    let gif_path = output.with_extension("gif");
+    let srgb = loaded.srgb;
+    let scene = &mut loaded.scene;
+    let base = *scene.camera();
+    let (width, height) = (scene.width(), scene.height());
+    let options = RenderOptions {
+        threads: args.threads.unwrap_or(0),
+        ..RenderOptions::default()
+    };
+    let mut cache = volray::integrator::LightGridCache::new();
+    let mut mine = Vec::new();
+    for i in (rank as u32..frames).step_by(size) {
+        scene.set_camera(base.orbited(360.0 * i as f32 / frames as f32));
+        let frame = render_frame(scene, options, &mut cache, args, (&output, i), srgb);
+        match frame {
+            Ok(rgb) => mine.extend_from_slice(&rgb),
+            Err(e) => {
+                eprintln!("volray: error (rank {rank}, frame {i}): {e}");
+                comm.world.abort(2);
+            }
+        }
+    }
+    // Rank r's message holds its frames in order: frame i is number i / size of rank i % size.
+    let received = if rank == 0 {
+        let from: Vec<usize> = (1..size).collect();
+        comm.exchange(&[], &from)
+    } else {
+        comm.exchange(&[(0, &mine)], &[])
+    };
+    let Ok(received) = received else {
+        comm.world.abort(2);
+    };
+    if rank != 0 {
+        return Ok(());
+    }
+    let messages: Vec<&[u8]> = std::iter::once(&mine[..])
+        .chain(received.iter().map(Vec::as_slice))
+        .collect();
+    let frame_bytes = width as usize * height as usize * 3;
+    let mut gif_frames = Vec::with_capacity(frames as usize);
+    for i in 0..frames as usize {
+        let at = (i / size) * frame_bytes;
+        let Some(rgb) = messages[i % size].get(at..at + frame_bytes) else {
+            bail!("rank {} sent no frame {i}", i % size);
+        };
+        gif_frames.push(rgb.to_vec());
+    }
+    crate::render::write_gif(&gif_path, width, height, &gif_frames)?;
+    if !args.quiet {
+        let seconds = start.elapsed().as_secs_f64();
+        writeln!(
+            std::io::stdout().lock(),
+            "volray orbit: {frames} frames of {width}x{height} over {size} ranks in {seconds:.2} s \
+             ({:.2} s a frame): {} .. {}, {}",
+            seconds / f64::from(frames),
+            crate::render::frame_path(&output, 0).display(),
+            crate::render::frame_path(&output, frames - 1).display(),
+            gif_path.display()
+        )?;
+    }
+    Ok(())
+}
+
+/// Renders frame `i` of a turntable and writes its files beside `output`; returns its 8-bit
+/// pixels for the GIF.
+fn render_frame(
+    scene: &volray::scene::Scene,
+    options: RenderOptions,
+    cache: &mut volray::integrator::LightGridCache,
+    args: &RenderArgs,
+    (output, i): (&std::path::Path, u32),
+    srgb: bool,
+) -> Result<Vec<u8>> {
+    let (image, _) =
+        volray::render::render_progressive(scene, options, cache, &|_, _| {}, &mut |_, _| Ok(()))?;
+    let path = crate::render::frame_path(output, i);
+    write_image_with(&path, &image, srgb, args.layers.png_compression)?;
+    if let Some(depth) = &args.layers.depth {
+        volray::io::image_out::write_depth(&crate::render::frame_path(depth, i), &image)?;
+    }
+    Ok(image.to_rgb8(srgb))
 }
 
 /// What rank 0 reports of each rank.

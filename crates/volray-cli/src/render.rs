@@ -173,7 +173,7 @@ pub fn render_loaded(
 }
 
 /// The image of frame `i` of a turntable written to `output`: `OUT-000.png` beside it.
-fn frame_path(output: &std::path::Path, i: u32) -> PathBuf {
+pub fn frame_path(output: &std::path::Path, i: u32) -> PathBuf {
     let stem = output.file_stem().unwrap_or_default().to_string_lossy();
     let ext = output.extension().unwrap_or_default().to_string_lossy();
     output.with_file_name(format!("{stem}-{i:03}.{ext}"))
@@ -228,17 +228,7 @@ fn render_orbit(
         gif_frames.push(image.to_rgb8(srgb));
     }
     progress.finish();
-    volray::io::write_atomically(&gif_path, |w| {
-        let to_io = |e: gif::EncodingError| std::io::Error::other(e.to_string());
-        let mut encoder = gif::Encoder::new(w, width as u16, height as u16, &[]).map_err(to_io)?;
-        encoder.set_repeat(gif::Repeat::Infinite).map_err(to_io)?;
-        for rgb in &gif_frames {
-            let mut frame = gif::Frame::from_rgb_speed(width as u16, height as u16, rgb, 10);
-            frame.delay = 4;
-            encoder.write_frame(&frame).map_err(to_io)?;
-        }
-        Ok(())
-    })?;
+    write_gif(&gif_path, width, height, &gif_frames)?;
     if !args.quiet {
         let seconds = start.elapsed().as_secs_f64();
         writeln!(
@@ -250,6 +240,26 @@ fn render_orbit(
             gif_path.display()
         )?;
     }
+    Ok(())
+}
+
+/// Writes `frames` (8-bit RGB, `width x height`, at most 65535 on a side) as an animated GIF at
+/// `path`: 25 frames a second, looping.
+pub fn write_gif(path: &Path, width: u32, height: u32, frames: &[Vec<u8>]) -> Result<()> {
+    if width > u32::from(u16::MAX) || height > u32::from(u16::MAX) {
+        bail!("a GIF holds at most 65535x65535 pixels");
+    }
+    volray::io::write_atomically(path, |w| {
+        let to_io = |e: gif::EncodingError| std::io::Error::other(e.to_string());
+        let mut encoder = gif::Encoder::new(w, width as u16, height as u16, &[]).map_err(to_io)?;
+        encoder.set_repeat(gif::Repeat::Infinite).map_err(to_io)?;
+        for rgb in frames {
+            let mut frame = gif::Frame::from_rgb_speed(width as u16, height as u16, rgb, 10);
+            frame.delay = 4;
+            encoder.write_frame(&frame).map_err(to_io)?;
+        }
+        Ok(())
+    })?;
     Ok(())
 }
 

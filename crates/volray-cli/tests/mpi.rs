@@ -147,6 +147,34 @@ mod with_mpi {
     }
 
     #[test]
+    fn orbit_frames_shared_over_ranks_are_one_process_frames() {
+        // Image-parallel: each rank renders every third frame of the whole scene (here the
+        // CT head with its shadows and floor, which the split does not take yet).
+        let scene = repo().join("examples/head.toml");
+        let scene = scene.to_str().unwrap();
+        let dir = scratch("mpi-orbit");
+        let (one, split) = (dir.join("one.png"), dir.join("split.png"));
+        let size = ["--width", "48", "--height", "40", "--orbit", "5", "-q"];
+        let mut args = vec!["render", scene, "-o", one.to_str().unwrap()];
+        args.extend_from_slice(&size);
+        ok(&volray(&args), "one process");
+        let mut args = vec!["render", scene, "-o", split.to_str().unwrap()];
+        args.extend_from_slice(&size);
+        ok(&mpirun(3, &args), "3 ranks");
+        for i in 0..5 {
+            let a = png_bytes(&dir.join(format!("one-{i:03}.png")));
+            let b = png_bytes(&dir.join(format!("split-{i:03}.png")));
+            assert_eq!(a, b, "frame {i}");
+        }
+        let gif = |p: &str| std::fs::read(dir.join(p)).unwrap();
+        assert_eq!(
+            gif("one.gif"),
+            gif("split.gif"),
+            "the GIFs are the same bytes"
+        );
+    }
+
+    #[test]
     fn a_scene_beyond_the_split_is_refused_once_with_exit_2() {
         let scene = repo().join("examples/head.toml");
         let out = scratch("mpi-refused").join("head.png");

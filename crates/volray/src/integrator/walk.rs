@@ -457,7 +457,8 @@ impl Walk<'_> {
 #[inline]
 pub(super) fn first_sample(t: f32, step: f32, offset: f32) -> i64 {
     let mut k = (t / step - offset).ceil() as i64;
-    if !t.is_finite() {
+    // Past 2^40 the index saturates or the grid's spacing is below a float's: no settling.
+    if !t.is_finite() || k.unsigned_abs() > 1 << 40 {
         return k;
     }
     // A step or two at most: the quotient is within an ulp or so of the index.
@@ -494,8 +495,9 @@ pub(crate) fn sample_offset(volume: &Volume, jitter: f32) -> f32 {
 /// One packet's lanes before `t_end` (their count) and cells, and whether any of those cells
 /// is occupied (always true without `occupancy`), or the cell of the sample before them, at
 /// lattice position `before`, when given. The positions are `l_origin + (k + i + offset) *
-/// dl - shift` (a brick's shift, zero for a whole volume: subtracting zero changes no bit). The cells' fractions are filled only when it is
-/// (the positions stay in registers between the steps).
+/// dl - shift` (a brick's shift, zero for a whole volume: subtracting zero changes no bit).
+/// The cells' fractions are filled only when it is (the positions stay in registers between
+/// the steps).
 ///
 /// # Safety
 /// `occupancy`, when given, must cover the sampler's voxels; the sampler's offsets must fit an

@@ -166,7 +166,8 @@ impl Volume {
 
     /// The brick of this volume that owns `cells` (of the whole lattice), for sort-last
     /// rendering: a copy of the lattice points its cells and `ghost` more layers around them
-    /// read (1 for gradients), with the same classification, step and material. Its samples
+    /// read ([`GHOST_LAYERS`](crate::render::sort_last::GHOST_LAYERS) for gradients and
+    /// rounding at the faces), with the same classification, step and material. Its samples
     /// are the whole volume's samples in those cells, value for value, and a ray's march
     /// through it covers exactly the part of the ray in the owned cells (half-open at the far
     /// face), so the bricks of a [`KdSplit`](super::KdSplit) composited in visibility order

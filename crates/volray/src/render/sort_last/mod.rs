@@ -273,8 +273,13 @@ pub fn render_local(
     let whole = &scene.volumes()[0];
     let lattice = *whole.lattice();
     let split = KdSplit::new(lattice.dims(), ranks)?;
+    // The threads are shared among the ranks (0: every logical CPU).
+    let threads = match options.threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    };
     let per_rank = RenderOptions {
-        threads: options.threads.max(1).div_ceil(ranks).max(1),
+        threads: threads.div_ceil(ranks).max(1),
         ..options
     };
     // One copy of the scene without its volume, then each rank's with its brick.

@@ -313,7 +313,11 @@ impl<T: Voxel> Grid<T> {
     /// A copy of the `dims` voxels from index `lo` on (a brick of a larger grid); errors when
     /// the window leaves the grid or is thinner than 2 voxels on an axis.
     pub fn window(&self, lo: [usize; 3], dims: [usize; 3]) -> Result<Self> {
-        if (0..3).any(|a| lo[a] + dims[a] > self.dims[a]) {
+        if (0..3).any(|a| {
+            lo[a]
+                .checked_add(dims[a])
+                .is_none_or(|end| end > self.dims[a])
+        }) {
             return Err(Error::Invalid(format!(
                 "a window of {}x{}x{} voxels at {lo:?} leaves the {}x{}x{} grid",
                 dims[0], dims[1], dims[2], self.dims[0], self.dims[1], self.dims[2]
