@@ -175,3 +175,23 @@ fn cut_away_volumes_split_equal_one_process() {
     ));
     assert_split_renders_match("cut away", &scene, Accel::ALL, 1e-5);
 }
+
+#[test]
+fn rays_lying_in_a_cut_plane_are_marched_once() {
+    // An orthographic view along z whose middle column of rays lies exactly in the x cut of
+    // two bricks: slab clipping alone keeps those rays in both.
+    let probe = marschner_lobb(VolumeShading::Emission, 0.999, perspective());
+    let lattice = *probe.volumes()[0].lattice();
+    let split = volray::volume::KdSplit::new(lattice.dims(), 2).unwrap();
+    let cut = split.bricks()[0].hi[0];
+    assert_eq!(split.bricks()[1].lo[0], cut);
+    let x = cut as f32 * lattice.cellsize().x;
+    let eye = Vec3::new(x, 127.5, 700.0);
+    let camera = Camera::orthographic(eye, Vec3::new(x, 127.5, 0.0), Vec3::Y, 150.0, 1.0).unwrap();
+    let mut scene = marschner_lobb(VolumeShading::Emission, 0.999, camera);
+    // An odd width puts the middle column's ray through the eye exactly; a thin medium keeps
+    // the rays from terminating, which would hide a second march.
+    scene.set_size(97, 41).unwrap();
+    scene.volumes_mut()[0].set_density_scale(0.02).unwrap();
+    assert_split_renders_match("rays in the cut plane", &scene, Accel::ALL, 1e-5);
+}

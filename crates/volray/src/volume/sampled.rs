@@ -109,6 +109,21 @@ pub(crate) struct BrickFrame {
     owned: Aabb,
 }
 
+impl BrickFrame {
+    /// True when `local` (a ray in the lattice's frame) runs inside the far face of the owned
+    /// box on an axis it is parallel to, where that face is shared with the next brick: slab
+    /// clipping keeps such a ray in both bricks, and the brick beyond owns it (the box is
+    /// half-open at inner far faces, as the march is in `t`).
+    fn on_inner_far_face(&self, local: &Ray) -> bool {
+        let whole = self.whole.local_bounds();
+        (0..3).any(|a| {
+            local.dir[a].abs() < f32::MIN_POSITIVE
+                && local.origin[a] == self.owned.max[a]
+                && self.owned.max[a] != whole.max[a]
+        })
+    }
+}
+
 impl Volume {
     /// The volume of `data` on `lattice` with `transfer`; the per-step opacities are computed
     /// here (the "rescale" step). Errors when the data's dims are not the lattice's, when the
@@ -461,7 +476,13 @@ impl Volume {
     #[must_use]
     pub fn ray_interval(&self, ray: &Ray, range: Interval) -> Interval {
         let lattice = &self.lattice;
-        let mut out = self.owned_bounds().clip(&lattice.local_ray(ray), range);
+        let local = lattice.local_ray(ray);
+        let mut out = self.owned_bounds().clip(&local, range);
+        if let Some(brick) = &self.brick
+            && brick.on_inner_far_face(&local)
+        {
+            return Interval::EMPTY;
+        }
         for plane in self.material.clip() {
             if out.is_empty() {
                 break;
