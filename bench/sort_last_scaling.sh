@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Sort-last scaling on this machine: bench/mlobb-1024.toml (1 GiB of voxels) rendered by
+# Sort-last scaling on the machine it runs on: bench/mlobb-1024.toml (1 GiB of voxels) rendered by
 # `mpirun -np N volray render` for N = 1, 2, 4, 8, each rank with its share of the cores, and
 # by one process without MPI. Prints each run's report (frame time, per-rank render and
 # compositing time, bytes exchanged, peak memory). Ranks are not bound to cores: Open MPI binds
