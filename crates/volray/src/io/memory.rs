@@ -210,14 +210,30 @@ fn check_budget(bytes: u64, what: impl FnOnce() -> String) -> std::result::Resul
 /// beyond the [`memory_budget`]. `path` names the file in the error.
 pub fn checked_volume_bytes(path: &Path, dims: [u64; 3], voxel_type: VoxelType) -> Result<usize> {
     let desc = || format!("{}x{}x{} {}", dims[0], dims[1], dims[2], voxel_type.name());
-    let bytes = dims
-        .iter()
-        .try_fold(1u64, |acc, &n| acc.checked_mul(n))
-        .and_then(|count| count.checked_mul(voxel_type.size() as u64))
-        .ok_or_else(|| Error::data(path, format!("dims {}: the voxel count overflows", desc())))?;
+    let bytes = volume_bytes(path, dims, voxel_type)?;
     check_budget(bytes, || format!("dims {} need", desc())).map_err(|m| Error::data(path, m))?;
     usize::try_from(bytes)
         .map_err(|_| Error::data(path, format!("dims {} do not fit in memory", desc())))
+}
+
+/// Bytes of a `dims` array of `voxel_type`, refusing a voxel count that overflows (but not a
+/// size beyond the budget: for a file of which only a window is read).
+pub fn volume_bytes(path: &Path, dims: [u64; 3], voxel_type: VoxelType) -> Result<u64> {
+    dims.iter()
+        .try_fold(1u64, |acc, &n| acc.checked_mul(n))
+        .and_then(|count| count.checked_mul(voxel_type.size() as u64))
+        .ok_or_else(|| {
+            Error::data(
+                path,
+                format!(
+                    "dims {}x{}x{} {}: the voxel count overflows",
+                    dims[0],
+                    dims[1],
+                    dims[2],
+                    voxel_type.name()
+                ),
+            )
+        })
 }
 
 /// Refuses an allocation of `bytes` read from the header of the file at `path` beyond the

@@ -36,6 +36,7 @@ pub mod volume_file;
 pub mod vti;
 #[cfg(feature = "formats")]
 pub mod vtk_legacy;
+pub mod window;
 pub(crate) mod xml;
 
 pub use atomic::write_atomically;

@@ -7,10 +7,13 @@
 //! folder), `line skip`, `byte skip`. Other fields (`kinds`, `units`, ...) and `key:=value`
 //! pairs are accepted and ignored.
 
-use super::memory::checked_volume_bytes;
+use super::memory::{checked_volume_bytes, volume_bytes};
 use super::raw::Endian;
-use super::stream::{Compression, open_regular_file, read_ascii_values, read_payload, skip};
+use super::stream::{
+    Compression, open_regular_file, read_ascii_values, read_payload, read_payload_window, skip,
+};
 use super::volume_file::{FilePlacement, LoadedVolume};
+use super::window::{BrickOf, VoxelWindow, read_window_seeking};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::volume::{VoxelData, VoxelType};
@@ -63,8 +66,16 @@ pub(crate) enum Encoding {
 /// Reads a `.nrrd` or `.nhdr` file: voxels, spacing and placement. The data is streamed (raw
 /// and gzip) into the voxel array, so memory peaks near the voxels' size, not a multiple of it.
 pub fn read_nrrd(path: &Path) -> Result<LoadedVolume> {
+    read_nrrd_brick(path, None)
+}
+
+/// [`read_nrrd`] of one brick of the volume ([`BrickOf`]; all of it for `None`): raw data,
+/// attached or in a detached data file, is read by seeking to the brick's rows, compressed
+/// data decompressed in order and the rest dropped. The [`LoadedVolume`] holds the brick's
+/// voxels and says where they lie in the whole.
+pub fn read_nrrd_brick(path: &Path, brick: Option<&BrickOf>) -> Result<LoadedVolume> {
     let (file, len) = open_regular_file(path)?;
-    read_nrrd_stream(path, BufReader::new(file), Some(len))
+    read_nrrd_stream(path, BufReader::new(file), Some(len), brick)
 }
 
 /// [`read_nrrd`] from a stream (a network socket, an archive member, bytes in memory): the
@@ -85,17 +96,32 @@ pub fn read_nrrd(path: &Path) -> Result<LoadedVolume> {
 /// # Ok::<(), volray::Error>(())
 /// ```
 pub fn read_nrrd_from(path: &Path, reader: impl BufRead) -> Result<LoadedVolume> {
-    read_nrrd_stream(path, reader, None)
+    read_nrrd_stream(path, reader, None, None)
 }
 
 /// [`read_nrrd_from`] where the length of the stream may be known (a file), which bounds the
 /// skips of attached data.
-fn read_nrrd_stream(path: &Path, reader: impl BufRead, len: Option<u64>) -> Result<LoadedVolume> {
+fn read_nrrd_stream(
+    path: &Path,
+    reader: impl BufRead,
+    len: Option<u64>,
+    brick: Option<&BrickOf>,
+) -> Result<LoadedVolume> {
     let mut reader = reader;
-    let header_text = read_header(path, &mut reader)?;
+    let (header_text, header_len) = read_header(path, &mut reader)?;
     let header = parse_header(path, &header_text)?;
-    let data_bytes =
-        checked_volume_bytes(path, header.dims.map(|n| n as u64), header.voxel_type)? as u64;
+    let window = match brick {
+        Some(b) => b
+            .file_window(header.dims)
+            .map_err(|e| Error::data(path, e.to_string()))?,
+        None => VoxelWindow::whole(header.dims),
+    };
+    let whole = window.is_whole(header.dims);
+    let data_bytes = if whole {
+        checked_volume_bytes(path, header.dims.map(|n| n as u64), header.voxel_type)? as u64
+    } else {
+        volume_bytes(path, header.dims.map(|n| n as u64), header.voxel_type)?
+    };
     let (data_path, mut data, data_len): (PathBuf, Box<dyn BufRead>, Option<u64>) =
         match &header.data_file {
             Some(file) => {
@@ -133,9 +159,58 @@ fn read_nrrd_stream(path: &Path, reader: impl BufRead, len: Option<u64>) -> Resu
             format!("byte skip {byte_skip} lies past the end of the data file ({len} bytes)"),
         ));
     }
-    skip(&data_path, &mut data, header.line_skip, byte_skip)?;
     let endian = header.endian.unwrap_or(Endian::Little);
+    // Raw data in a file, at a known byte: seek to the window's rows.
+    if !whole
+        && header.encoding == Encoding::Raw
+        && header.line_skip == 0
+        && let Some(len) = data_len
+    {
+        let start = byte_skip
+            + if header.data_file.is_some() {
+                0
+            } else {
+                header_len
+            };
+        if len.saturating_sub(start) < data_bytes {
+            return Err(Error::data(
+                &data_path,
+                format!(
+                    "truncated: the data need {data_bytes} bytes from byte {start}, the file has {len}"
+                ),
+            ));
+        }
+        drop(data);
+        let (mut file, _) = open_regular_file(&data_path)?;
+        let voxels = read_window_seeking(
+            &data_path,
+            &mut file,
+            start,
+            header.dims,
+            window,
+            header.voxel_type,
+            endian,
+        )?;
+        return Ok(placed_window(voxels, &header, header.dims, window));
+    }
+    skip(&data_path, &mut data, header.line_skip, byte_skip)?;
     let voxels = match header.encoding {
+        Encoding::Raw | Encoding::Gzip if !whole => {
+            let compression = if header.encoding == Encoding::Gzip {
+                Compression::Gzip
+            } else {
+                Compression::None
+            };
+            read_payload_window(
+                &data_path,
+                &mut data,
+                compression,
+                header.dims,
+                window,
+                header.voxel_type,
+                endian,
+            )?
+        }
         Encoding::Raw | Encoding::Gzip => {
             let compression = if header.encoding == Encoding::Gzip {
                 Compression::Gzip
@@ -151,13 +226,22 @@ fn read_nrrd_stream(path: &Path, reader: impl BufRead, len: Option<u64>) -> Resu
                 endian,
             )?
         }
-        Encoding::Ascii => read_ascii_values(&data_path, header.dims, &mut data)?,
+        Encoding::Ascii => {
+            let all = read_ascii_values(&data_path, header.dims, &mut data)?;
+            all.window(window.lo, window.dims)?
+        }
     };
-    Ok(LoadedVolume::placed(
-        voxels,
-        header.spacing,
-        header.placement,
-    ))
+    Ok(placed_window(voxels, &header, header.dims, window))
+}
+
+/// The voxels of `window` of a grid of `dims`, with the header's spacing and placement.
+fn placed_window(
+    voxels: VoxelData,
+    header: &NrrdHeader,
+    dims: [usize; 3],
+    window: VoxelWindow,
+) -> LoadedVolume {
+    LoadedVolume::placed(voxels, header.spacing, header.placement).in_whole(dims, window.lo)
 }
 
 /// Longest header accepted: a binary file mistaken for NRRD fails fast instead of being read
@@ -166,9 +250,11 @@ const MAX_HEADER: usize = 1 << 20;
 
 /// The header lines up to (not including) the blank line that ends it, or to the end of the file
 /// for a detached header. Leaves `reader` at the first data byte.
-fn read_header(path: &Path, reader: &mut impl BufRead) -> Result<String> {
+fn read_header(path: &Path, reader: &mut impl BufRead) -> Result<(String, u64)> {
     let mut text = String::new();
     let mut line = Vec::new();
+    // Bytes read, the blank line included: where attached data starts.
+    let mut consumed = 0u64;
     loop {
         line.clear();
         // Bounded before the line is read: a file without newlines must not be read whole.
@@ -185,8 +271,9 @@ fn read_header(path: &Path, reader: &mut impl BufRead) -> Result<String> {
                 message: "not a NRRD file (no NRRD000x magic)".into(),
             });
         }
+        consumed += n as u64;
         if n == 0 || line == b"\n" || line == b"\r\n" {
-            return Ok(text);
+            return Ok((text, consumed));
         }
         let s = std::str::from_utf8(&line).map_err(|_| Error::Parse {
             path: path.into(),
@@ -617,5 +704,77 @@ mod tests {
         let f = b"NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\nencoding: ascii\n\n1 2 3 4 5 6 7 8";
         let data = read_nrrd(&write("t8.nrrd", f)).unwrap().data;
         assert_eq!(data.at(1, 1, 1), 8.0);
+    }
+
+    #[test]
+    fn a_brick_read_by_seeking_or_streaming_equals_the_whole_volume_cut() {
+        let dims = [9, 7, 6];
+        let values: Vec<u16> = (0..9 * 7 * 6).map(|i| (i * 37 % 1009) as u16).collect();
+        let payload: Vec<u8> = values.iter().flat_map(|v| v.to_be_bytes()).collect();
+        let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        std::io::Write::write_all(&mut gz, &payload).unwrap();
+        write("w.raw.gz", &gz.finish().unwrap());
+        let mut skipped = vec![0u8; 5];
+        skipped.extend_from_slice(&payload);
+        write("w.raw", &skipped);
+        let header = |encoding: &str, tail: &str| {
+            format!(
+                "NRRD0004\ntype: uint16\ndimension: 3\nsizes: 9 7 6\nendian: big\n\
+                 encoding: {encoding}\n{tail}"
+            )
+        };
+        let mut attached = header("raw", "\n").into_bytes();
+        attached.extend_from_slice(&payload);
+        let files = [
+            write("w-attached.nrrd", &attached),
+            write(
+                "w-detached.nhdr",
+                header("raw", "byte skip: 5\ndata file: w.raw\n").as_bytes(),
+            ),
+            write(
+                "w-gzip.nhdr",
+                header("gzip", "data file: w.raw.gz\n").as_bytes(),
+            ),
+        ];
+        for file in &files {
+            let whole = read_nrrd(file).unwrap();
+            assert_eq!(whole.data.dims(), dims);
+            for (ranks, flip) in [
+                (2, [false; 3]),
+                (3, [true, false, true]),
+                (5, [false, true, false]),
+            ] {
+                for rank in 0..ranks {
+                    let brick = BrickOf {
+                        rank,
+                        ranks,
+                        ghost: 2,
+                        flip,
+                    };
+                    let window = brick.file_window(dims).unwrap();
+                    let read = read_nrrd_brick(file, Some(&brick)).unwrap();
+                    assert_eq!(
+                        (read.whole_dims, read.window_lo),
+                        (dims, window.lo),
+                        "{}",
+                        file.display()
+                    );
+                    let cut = whole.data.window(window.lo, window.dims).unwrap();
+                    assert_eq!(read.data, cut, "{} rank {rank} of {ranks}", file.display());
+                }
+            }
+        }
+        // Attached raw data shorter than the header says is truncated, for a brick too.
+        let short = write("w-short.nrrd", &attached[..attached.len() - 3]);
+        let brick = BrickOf {
+            rank: 0,
+            ranks: 2,
+            ghost: 2,
+            flip: [false; 3],
+        };
+        let e = read_nrrd_brick(&short, Some(&brick))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("truncated"), "{e}");
     }
 }

@@ -1,6 +1,7 @@
 //! Headerless ("raw") voxel files and the byte decoding shared by all readers.
 
-use super::memory::checked_volume_bytes;
+use super::memory::{checked_volume_bytes, volume_bytes};
+use super::window::{VoxelWindow, read_window_seeking};
 use crate::error::{Error, Result};
 use crate::volume::{Grid, VoxelData, VoxelType};
 use std::io::{Read, Seek, SeekFrom};
@@ -154,11 +155,33 @@ pub fn read_raw(
     endian: Endian,
     offset: u64,
 ) -> Result<VoxelData> {
-    let bytes = checked_volume_bytes(path, dims.map(|n| n as u64), voxel_type)?;
+    read_raw_window(
+        path,
+        dims,
+        voxel_type,
+        endian,
+        offset,
+        VoxelWindow::whole(dims),
+    )
+}
+
+/// [`read_raw`] of the voxels in `window` only, read by seeking past the rest: memory holds
+/// the window. The file is checked as for the whole grid.
+pub fn read_raw_window(
+    path: &Path,
+    dims: [usize; 3],
+    voxel_type: VoxelType,
+    endian: Endian,
+    offset: u64,
+    window: VoxelWindow,
+) -> Result<VoxelData> {
+    let needed = volume_bytes(path, dims.map(|n| n as u64), voxel_type)?;
+    if window.is_whole(dims) {
+        checked_volume_bytes(path, dims.map(|n| n as u64), voxel_type)?;
+    }
     let mut file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let len = file.metadata().map_err(|e| Error::io(path, e))?.len();
     let available = len.saturating_sub(offset);
-    let needed = bytes as u64;
     let desc = format!("{}x{}x{} {}", dims[0], dims[1], dims[2], voxel_type.name());
     if available < needed {
         return Err(Error::data(
@@ -175,6 +198,9 @@ pub fn read_raw(
                 "dims {desc} need {needed} bytes after offset {offset}, the file has {available}: check dims, type and offset"
             ),
         ));
+    }
+    if !window.is_whole(dims) {
+        return read_window_seeking(path, &mut file, offset, dims, window, voxel_type, endian);
     }
     file.seek(SeekFrom::Start(offset))
         .map_err(|e| Error::io(path, e))?;

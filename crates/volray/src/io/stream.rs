@@ -3,6 +3,7 @@
 //! ascii voxel values streamed into the voxel array.
 
 use super::raw::{Endian, read_voxels};
+use super::window::{VoxelWindow, read_window_streaming};
 use crate::error::{Error, Result};
 use crate::volume::{Grid, VoxelData, VoxelType};
 use std::io::{BufRead, Read};
@@ -137,6 +138,42 @@ pub(crate) fn read_payload(
             endian,
         )
         .map_err(corrupt),
+    }
+}
+
+/// [`read_payload`] of the voxels in `window` of the grid of `dims`: the data decoded in
+/// order, the voxels outside the window dropped, nothing read past its last row.
+pub(crate) fn read_payload_window(
+    path: &Path,
+    data: &mut dyn BufRead,
+    compression: Compression,
+    dims: [usize; 3],
+    window: VoxelWindow,
+    voxel_type: VoxelType,
+    endian: Endian,
+) -> Result<VoxelData> {
+    let corrupt = |e: Error| match e {
+        Error::Io { source, .. } => {
+            Error::data(path, format!("compressed data is corrupt: {source}"))
+        }
+        other => other,
+    };
+    let read = |reader: &mut dyn Read| {
+        read_window_streaming(path, reader, dims, window, voxel_type, endian)
+    };
+    match compression {
+        Compression::None => read(data),
+        Compression::Gzip => read(&mut flate2::bufread::GzDecoder::new(data)).map_err(corrupt),
+        Compression::Zlib => read(&mut flate2::bufread::ZlibDecoder::new(data)).map_err(corrupt),
+        Compression::Detect => {
+            let head = data.fill_buf().map_err(|e| Error::io(path, e))?;
+            let compression = if head.starts_with(&[0x1f, 0x8b]) {
+                Compression::Gzip
+            } else {
+                Compression::Zlib
+            };
+            read_payload_window(path, data, compression, dims, window, voxel_type, endian)
+        }
     }
 }
 

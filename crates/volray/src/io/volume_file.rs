@@ -9,12 +9,13 @@ use super::nifti::read_nifti;
 #[cfg(feature = "formats")]
 use super::npy::read_npy;
 #[cfg(feature = "formats")]
-use super::nrrd::read_nrrd;
-use super::raw::{Endian, read_raw};
+use super::nrrd::read_nrrd_brick;
+use super::raw::{Endian, read_raw_window};
 #[cfg(feature = "formats")]
 use super::vti::read_vti;
 #[cfg(feature = "formats")]
 use super::vtk_legacy::read_vtk_legacy;
+use super::window::{BrickOf, VoxelWindow};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::volume::{Lattice, VoxelData, VoxelType};
@@ -68,6 +69,10 @@ pub struct ReadOptions {
     /// The DICOM series (SeriesInstanceUID or SeriesNumber) among several in a folder; the
     /// largest when `None`.
     pub series: Option<String>,
+    /// One brick of the volume to read instead of all of it: raw and NRRD files seek to its
+    /// rows, compressed NRRD data is streamed and the rest dropped; the other formats are read
+    /// whole, then cut.
+    pub brick: Option<BrickOf>,
 }
 
 /// A volume read from a file.
@@ -98,6 +103,11 @@ pub struct LoadedVolume {
     /// What the reader noticed in the file and worked around, for the user to know: uneven
     /// slice gaps, a gantry tilt, other series left out.
     pub warnings: Vec<String>,
+    /// The voxels of the whole grid in the file; `data` holds a window of them when a brick
+    /// was read ([`ReadOptions::brick`]).
+    pub whole_dims: [usize; 3],
+    /// Where `data`'s first voxel lies in the whole grid (zero when it is the whole).
+    pub window_lo: [usize; 3],
 }
 
 impl LoadedVolume {
@@ -115,6 +125,8 @@ impl LoadedVolume {
         placement: Option<FilePlacement>,
     ) -> Self {
         LoadedVolume {
+            whole_dims: data.dims(),
+            window_lo: [0; 3],
             data,
             spacing,
             placement,
@@ -123,7 +135,32 @@ impl LoadedVolume {
         }
     }
 
-    /// The lattice where the file puts it: its placement, or else voxel 0 at the world origin
+    /// The same, its voxels being the window at `lo` of a grid of `whole_dims`.
+    #[must_use]
+    pub fn in_whole(mut self, whole_dims: [usize; 3], lo: [usize; 3]) -> Self {
+        self.whole_dims = whole_dims;
+        self.window_lo = lo;
+        self
+    }
+
+    /// Whether `data` is a window of a larger grid.
+    #[must_use]
+    pub fn is_window(&self) -> bool {
+        self.whole_dims != self.data.dims()
+    }
+
+    /// The window `window` of the voxels, cut in memory (for readers that read the whole).
+    /// Errors when `data` is already a window or `window` leaves it.
+    pub fn cut(self, window: VoxelWindow) -> Result<Self> {
+        if self.is_window() {
+            return Err(Error::Invalid("a window cannot be cut again".into()));
+        }
+        let whole = self.data.dims();
+        let data = self.data.window(window.lo, window.dims)?;
+        Ok(LoadedVolume { data, ..self }.in_whole(whole, window.lo))
+    }
+
+    /// The lattice of the whole grid where the file puts it: its placement, or else voxel 0 at the world origin
     /// with the file's spacing (1 when it has none) along the world axes. Errors when the
     /// header's axes are not orthogonal (a sheared lattice).
     pub fn file_lattice(&self) -> Result<Lattice> {
@@ -134,7 +171,7 @@ impl LoadedVolume {
                 axes: [Vec3::X * s.x, Vec3::Y * s.y, Vec3::Z * s.z],
             }
         });
-        Lattice::from_axes(self.data.dims(), placement.origin, placement.axes)
+        Lattice::from_axes(self.whole_dims, placement.origin, placement.axes)
     }
 }
 
@@ -295,7 +332,8 @@ pub fn read_volume(path: &Path, options: &ReadOptions) -> Result<LoadedVolume> {
                 "`dims`, `type`, `endian`, `offset` and `array` do not apply to a DICOM series",
             ));
         }
-        return super::dicom::read_dicom(path, options.series.as_deref());
+        let loaded = super::dicom::read_dicom(path, options.series.as_deref())?;
+        return cut_to_brick(path, loaded, options.brick.as_ref());
     }
     if options.series.is_some() {
         return Err(Error::data(
@@ -320,9 +358,15 @@ pub fn read_volume(path: &Path, options: &ReadOptions) -> Result<LoadedVolume> {
         return Err(Error::data(path, format!("{what}; {READS}")));
     }
     let loaded = match (format, raw) {
-        (VolumeFormat::Raw, Some(l)) => LoadedVolume::bare(
-            read_raw(path, l.dims, l.voxel_type, l.endian, l.offset).map_err(in_file(path))?,
-        ),
+        (VolumeFormat::Raw, Some(l)) => {
+            let window = match &options.brick {
+                Some(b) => b.file_window(l.dims).map_err(in_file(path))?,
+                None => VoxelWindow::whole(l.dims),
+            };
+            let data = read_raw_window(path, l.dims, l.voxel_type, l.endian, l.offset, window)
+                .map_err(in_file(path))?;
+            LoadedVolume::bare(data).in_whole(l.dims, window.lo)
+        }
         (VolumeFormat::Raw, None) => {
             if let Some(what) = foreign_format(path) {
                 return Err(Error::data(path, format!("this is {what}; {READS}")));
@@ -340,7 +384,9 @@ pub fn read_volume(path: &Path, options: &ReadOptions) -> Result<LoadedVolume> {
             ));
         }
         #[cfg(feature = "formats")]
-        (VolumeFormat::Nrrd, None) => read_nrrd(path).map_err(in_file(path))?,
+        (VolumeFormat::Nrrd, None) => {
+            read_nrrd_brick(path, options.brick.as_ref()).map_err(in_file(path))?
+        }
         #[cfg(feature = "formats")]
         (VolumeFormat::Nifti, None) => read_nifti(path).map_err(in_file(path))?,
         #[cfg(feature = "formats")]
@@ -373,7 +419,26 @@ pub fn read_volume(path: &Path, options: &ReadOptions) -> Result<LoadedVolume> {
             ));
         }
     };
-    Ok(loaded)
+    cut_to_brick(path, loaded, options.brick.as_ref())
+}
+
+/// The brick of a volume its reader read whole (and the volume as it is when its reader
+/// read the brick, or no brick is asked for).
+fn cut_to_brick(
+    path: &Path,
+    loaded: LoadedVolume,
+    brick: Option<&BrickOf>,
+) -> Result<LoadedVolume> {
+    match brick {
+        Some(b) if !loaded.is_window() => {
+            let window = b.file_window(loaded.whole_dims).map_err(in_file(path))?;
+            if window.is_whole(loaded.whole_dims) {
+                return Ok(loaded);
+            }
+            loaded.cut(window).map_err(in_file(path))
+        }
+        _ => Ok(loaded),
+    }
 }
 
 /// Names `path` in an error that a reader's storage step returned without it (such as a grid

@@ -200,13 +200,11 @@ impl Volume {
         }
         let (lo, hi) = cells.points(dims, ghost);
         let window_dims = std::array::from_fn(|a| hi[a] - lo[a]);
-        let lattice = self
-            .lattice
-            .window(lo, window_dims)
-            .ok_or_else(|| Error::Invalid(format!("no lattice window at {lo:?}")))?;
         let data = self.data.window(lo, window_dims)?;
-        let mut volume = Volume::new(
-            lattice,
+        let mut volume = Volume::brick_of(
+            self.lattice,
+            cells,
+            lo,
             data,
             self.transfer.clone(),
             StepSize::World(self.world_step),
@@ -216,11 +214,59 @@ impl Volume {
         if self.macrocells.cells() != MACROCELL_CELLS {
             volume.set_macrocell_size(self.macrocells.cells());
         }
-        let last: [usize; 3] = std::array::from_fn(|a| cells.hi[a]);
+        Ok(volume)
+    }
+
+    /// The brick that owns `cells` of a volume on the lattice `whole`, built from the lattice
+    /// points it reads (`data`, the window at `lo` of the whole volume's points, as a reader
+    /// returns it for [`BrickOf`](crate::io::window::BrickOf)): the same as [`Volume::new`]
+    /// of the whole volume, then [`Volume::brick`], without the whole volume in memory. The
+    /// step is measured on the whole lattice, so every brick samples at the whole volume's
+    /// positions. Errors as [`Volume::new`] does, and when the window does not hold the cells
+    /// and their corners.
+    pub fn brick_of(
+        whole: Lattice,
+        cells: &CellBox,
+        lo: [usize; 3],
+        data: VoxelData,
+        transfer: TransferFunction,
+        step: StepSize,
+        density_scale: f32,
+    ) -> Result<Volume> {
+        let window_dims = data.dims();
+        let holds = (0..3).all(|a| {
+            lo[a] <= cells.lo[a]
+                && cells.lo[a] < cells.hi[a]
+                && cells.hi[a] < lo[a] + window_dims[a]
+                && lo[a] + window_dims[a] <= whole.dims()[a]
+        });
+        if !holds {
+            return Err(Error::Invalid(format!(
+                "a window of {window_dims:?} points at {lo:?} does not hold cells {:?} .. {:?} \
+                 of the {:?} lattice",
+                cells.lo,
+                cells.hi,
+                whole.dims()
+            )));
+        }
+        let lattice = whole
+            .window(lo, window_dims)
+            .ok_or_else(|| Error::Invalid(format!("no lattice window at {lo:?}")))?;
+        let world_step = match step {
+            StepSize::Cells(c) => c * whole.cellsize().length() / 3f32.sqrt(),
+            StepSize::World(w) => w,
+        };
+        let mut volume = Volume::new(
+            lattice,
+            data,
+            transfer,
+            StepSize::World(world_step),
+            density_scale,
+        )?;
         volume.brick = Some(BrickFrame {
-            whole: self.lattice,
+            whole,
             offset: Vec3::new(lo[0] as f32, lo[1] as f32, lo[2] as f32),
-            owned: self.lattice.local_box_of_points(cells.lo, last),
+            owned: whole.local_box_of_points(cells.lo, cells.hi),
         });
         Ok(volume)
     }
@@ -238,6 +284,12 @@ impl Volume {
     #[must_use]
     pub fn is_brick(&self) -> bool {
         self.brick.is_some()
+    }
+
+    /// The lattice of the whole volume: of which a brick holds a window, or this volume's own.
+    #[must_use]
+    pub fn whole_lattice(&self) -> &Lattice {
+        self.brick.as_ref().map_or(&self.lattice, |b| &b.whole)
     }
 
     /// The lattice sample positions are computed in and what is then subtracted from them:

@@ -60,6 +60,7 @@ impl SceneInputs {
             path,
             dir: path.parent().unwrap_or(Path::new("")),
             inputs: &SceneInputs::new(),
+            options: &super::BuildOptions::default(),
         };
         let mut inputs = SceneInputs::new();
         for (i, v) in file.volume.iter().enumerate() {

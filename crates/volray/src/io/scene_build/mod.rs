@@ -52,6 +52,46 @@ pub struct LoadedScene {
     /// What the scene asks for that will not show as the author likely meant, one sentence
     /// each naming its key (a volume its colormap makes invisible); for a front end to print.
     pub warnings: Vec<String>,
+    /// The value range of each volume's voxels as built (a brick's, for
+    /// [`BuildOptions::brick`]), in scene order.
+    pub value_ranges: Vec<ValueRange>,
+}
+
+/// The finite values of one volume's voxels, and whether its classification spans them.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ValueRange {
+    /// Smallest and largest finite value; `None` when there is none.
+    pub values: Option<(f32, f32)>,
+    /// Whether the transfer function was fitted to the data's range (a named preset, a
+    /// ParaView map without `range`): then a brick's classification needs the whole volume's
+    /// range ([`BuildOptions::value_ranges`]) to equal the whole volume's.
+    pub classifies: bool,
+}
+
+/// How [`load_scene_with`] builds a scene beyond what its file says: as one rank of a
+/// sort-last render.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct BuildOptions {
+    /// Build only this brick of each volume, reading only its voxels where the format allows
+    /// ([`ReadOptions::brick`](crate::io::ReadOptions::brick)); every other part of the scene
+    /// is built whole.
+    pub brick: Option<BrickPart>,
+    /// The value range of each volume's whole data, in scene order, for classifications fitted
+    /// to it; `None` takes each volume's own voxels (a brick's when built).
+    pub value_ranges: Option<Vec<Option<(f32, f32)>>>,
+}
+
+/// Brick `rank` of the k-d split ([`KdSplit`](crate::volume::KdSplit)) of a volume's lattice
+/// into `ranks` bricks, with `ghost` layers of points around its cells
+/// ([`GHOST_LAYERS`](crate::render::sort_last::GHOST_LAYERS) for sort-last rendering).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BrickPart {
+    /// The brick, `0..ranks`.
+    pub rank: usize,
+    /// Bricks in the split.
+    pub ranks: usize,
+    /// Layers of lattice points around the brick's cells.
+    pub ghost: usize,
 }
 
 /// A warning when some voxels of volume `i` are NaN or infinite: they are transparent (no
@@ -98,8 +138,21 @@ fn invisible(i: usize, volume: &crate::volume::Volume) -> Option<String> {
 
 /// Reads and builds the scene file at `path`.
 pub fn load_scene(path: &Path) -> Result<LoadedScene> {
+    load_scene_with(path, &BuildOptions::default())
+}
+
+/// [`load_scene`] as `options` say: for one rank of a sort-last render, its brick of each
+/// volume.
+pub fn load_scene_with(path: &Path, options: &BuildOptions) -> Result<LoadedScene> {
     let text = crate::io::text::read_text(path, "scene file")?;
-    scene_from_text(path, &text)
+    let file = parse_scene(path, &text)?;
+    Builder {
+        path,
+        dir: path.parent().unwrap_or(Path::new("")),
+        inputs: &SceneInputs::new(),
+        options,
+    }
+    .build(file)
 }
 
 /// Builds the scene `text` as if read from `path`: files it names are found relative to
@@ -128,6 +181,7 @@ pub fn scene_from_text_with(path: &Path, text: &str, inputs: &SceneInputs) -> Re
         path,
         dir: path.parent().unwrap_or(Path::new("")),
         inputs,
+        options: &BuildOptions::default(),
     }
     .build(file)
 }
@@ -158,6 +212,7 @@ pub fn apply_view(scene: &mut Scene, path: &Path, text: &str) -> Result<()> {
         path,
         dir: path.parent().unwrap_or(Path::new("")),
         inputs: &SceneInputs::new(),
+        options: &BuildOptions::default(),
     };
     let image = &file.image;
     if image.width == 0 || image.height == 0 {
@@ -211,6 +266,7 @@ struct Builder<'a> {
     path: &'a Path,
     dir: &'a Path,
     inputs: &'a SceneInputs,
+    options: &'a BuildOptions,
 }
 
 impl Builder<'_> {
@@ -268,13 +324,15 @@ impl Builder<'_> {
         let mut data_files = mesh_files;
         let mut volumes = Vec::new();
         let mut warnings = mesh_warnings;
+        let mut value_ranges = Vec::with_capacity(file.volume.len());
         for (i, v) in file.volume.iter().enumerate() {
             if let Some(data) = &v.data
                 && self.inputs.get(data).is_none()
             {
                 data_files.push(self.resolve(data));
             }
-            let (mut volume, read) = self.volume(i, v)?;
+            let (mut volume, read, range) = self.volume(i, v)?;
+            value_ranges.push(range);
             self.isosurfaces(i, v, &mut volume, &file.material)?;
             warnings.extend(read);
             warnings.extend(invisible(i, &volume).or_else(|| non_finite(i, &volume)));
@@ -333,6 +391,7 @@ impl Builder<'_> {
             data_load_time: started.elapsed(),
             data_files,
             warnings,
+            value_ranges,
         })
     }
 

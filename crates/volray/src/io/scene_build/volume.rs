@@ -1,5 +1,6 @@
 //! Building `[[volume]]` tables: data, placement, transfer function, sampling and shading.
 
+use super::ValueRange;
 use super::{Builder, DEFAULT_CELL_STEP};
 use crate::error::{Error, Result};
 use crate::io::colormap::read_colormap;
@@ -10,6 +11,7 @@ use crate::io::presets::slicer::{SlicerPreset, shipped_presets};
 use crate::io::raw::Endian;
 use crate::io::scene_file::*;
 use crate::io::volume_file::{LoadedVolume, RawLayout, ReadOptions, read_volume};
+use crate::io::window::BrickOf;
 use crate::math::{Aabb, Mat3, Vec3};
 use crate::volume::{
     Albedo, ClipPlane, ClipSphere, ControlPoint, Crop, CropRegions, Filter, GradientOpacity,
@@ -45,17 +47,22 @@ fn reader_keys(v: &VolumeDesc) -> [(&'static str, bool); 6] {
 
 impl Builder<'_> {
     /// The volume of table `i`, with what its file's reader reported.
-    pub(super) fn volume(&self, i: usize, v: &VolumeDesc) -> Result<(Volume, Vec<String>)> {
+    pub(super) fn volume(
+        &self,
+        i: usize,
+        v: &VolumeDesc,
+    ) -> Result<(Volume, Vec<String>, ValueRange)> {
         let key = |k: &str| format!("volume[{i}].{k}");
         let mut warnings = Vec::new();
         // The spacing in the file's own units (millimetres for medical images), against which
-        // the final lattice's cells give the scale at which presets per millimetre apply.
-        let (data, lattice, file_spacing) = match (&v.data, &v.density) {
+        // the final lattice's cells give the scale at which presets per millimetre apply; and
+        // where the data lies in the lattice when it is a brick's window of it.
+        let (data, lattice, file_spacing, window_lo) = match (&v.data, &v.density) {
             (Some(file), None) => self.sampled_data(i, v, file, &mut warnings)?,
             (None, Some(expression)) => {
                 let (data, lattice) = self.procedural_data(i, v, expression)?;
                 let cells = lattice.cellsize();
-                (data, lattice, cells)
+                (data, lattice, cells, None)
             }
             (Some(_), Some(_)) => {
                 return Err(self.err(
@@ -78,12 +85,24 @@ impl Builder<'_> {
         };
         let ratio = lattice.cellsize() / file_spacing;
         let world_per_file_unit = (ratio.x * ratio.y * ratio.z).cbrt();
-        let range = data.value_range().unwrap_or((0.0, 1.0));
+        let values = data.value_range();
+        let range = match &self.options.value_ranges {
+            Some(ranges) => ranges.get(i).copied().flatten(),
+            None => values,
+        }
+        .unwrap_or((0.0, 1.0));
         let name = match &v.colormap {
             ColormapDesc::Name(name) => name.as_str(),
             ColormapDesc::Points(_) => "",
         };
         let slicer = self.slicer_preset(i, name)?;
+        let classifies = slicer.is_none()
+            && match name.strip_prefix("paraview:") {
+                Some(_) => v.range.is_none(),
+                None => {
+                    matches!(&v.colormap, ColormapDesc::Name(n) if !n.contains(['/', '.', '\\']))
+                }
+            };
         let transfer = match &slicer {
             Some(p) => {
                 if !p.gradient_opacity_is_one() {
@@ -137,10 +156,35 @@ impl Builder<'_> {
         } else {
             "cell_step"
         });
-        let volume = Volume::new(lattice, data, transfer, step, density_scale)
-            .map_err(|e| self.err(step_key, e.to_string()))?;
+        let brick = self.options.brick.map(|b| {
+            let of = BrickOf {
+                rank: b.rank,
+                ranks: b.ranks,
+                ghost: b.ghost,
+                flip: [false; 3],
+            };
+            (of, b.ghost)
+        });
+        let volume = match (brick, window_lo) {
+            (Some((of, _)), Some(lo)) => {
+                let cells = of
+                    .cells(lattice.dims())
+                    .map_err(|e| self.err(key("data"), e.to_string()))?;
+                Volume::brick_of(lattice, &cells, lo, data, transfer, step, density_scale)
+            }
+            _ => Volume::new(lattice, data, transfer, step, density_scale),
+        }
+        .map_err(|e| self.err(step_key, e.to_string()))?;
         let material = self.material(i, v, slicer.as_ref())?;
-        Ok((volume.with_material(material), warnings))
+        let mut volume = volume.with_material(material);
+        // A volume built whole (a procedural one) is cut to its brick here.
+        if let (Some((of, ghost)), None) = (brick, window_lo) {
+            let cells = of
+                .cells(volume.lattice().dims())
+                .map_err(|e| self.err(key("data"), e.to_string()))?;
+            volume = volume.brick(&cells, ghost)?;
+        }
+        Ok((volume, warnings, ValueRange { values, classifies }))
     }
 
     /// How the volume is lit: `shading` and the keys of its model. Keys left out keep
@@ -326,8 +370,20 @@ impl Builder<'_> {
             raw: self.raw_layout(i, v)?,
             array: v.array.clone(),
             series: v.series.clone(),
+            brick: self.brick_of(v),
         };
         read_volume(&self.resolve(file), &options)
+    }
+
+    /// The brick of volume table `v` to read, as the build options ask: in the file's order,
+    /// mirrored on the axes `flip` names.
+    fn brick_of(&self, v: &VolumeDesc) -> Option<BrickOf> {
+        self.options.brick.map(|b| BrickOf {
+            rank: b.rank,
+            ranks: b.ranks,
+            ghost: b.ghost,
+            flip: v.flip.unwrap_or_default(),
+        })
     }
 
     /// The voxels of a file and their lattice.
@@ -337,7 +393,7 @@ impl Builder<'_> {
         v: &VolumeDesc,
         file: &str,
         warnings: &mut Vec<String>,
-    ) -> Result<(VoxelData, Lattice, Vec3)> {
+    ) -> Result<(VoxelData, Lattice, Vec3, Option<[usize; 3]>)> {
         let key = |k: &str| format!("volume[{i}].{k}");
         for (k, given) in [
             ("resolution", v.resolution.is_some()),
@@ -353,7 +409,15 @@ impl Builder<'_> {
                         self.unused(&key(k), given, "a volume held in memory")?;
                     }
                 }
-                held.clone()
+                match self.brick_of(v) {
+                    Some(b) => {
+                        let window = b
+                            .file_window(held.data.dims())
+                            .map_err(|e| self.err(key("data"), e.to_string()))?;
+                        held.clone().cut(window)?
+                    }
+                    None => held.clone(),
+                }
             }
             None => self.read_data(i, v, file)?,
         };
@@ -363,15 +427,20 @@ impl Builder<'_> {
                 .iter()
                 .map(|w| format!("volume[{i}]: {}: {w}", data_path.display())),
         );
-        for (axis, _) in v
-            .flip
-            .unwrap_or_default()
-            .iter()
-            .enumerate()
-            .filter(|(_, f)| **f)
-        {
+        let flip = v.flip.unwrap_or_default();
+        for (axis, _) in flip.iter().enumerate().filter(|(_, f)| **f) {
             loaded.data.flip(axis);
         }
+        // A brick's window, where it lies in the lattice (mirrored with the data).
+        let whole = loaded.whole_dims;
+        let window_lo = loaded.is_window().then(|| {
+            crate::io::window::VoxelWindow {
+                lo: loaded.window_lo,
+                dims: loaded.data.dims(),
+            }
+            .mirrored(whole, flip)
+            .lo
+        });
         if v.placement == Some(PlacementDesc::File) {
             let centred = v.center.is_some() || v.size.is_some() || v.scale.is_some();
             let boxed = v.min.is_some() || v.max.is_some();
@@ -387,10 +456,10 @@ impl Builder<'_> {
                 .file_lattice()
                 .map_err(|e| self.err(key("placement"), format!("{}: {e}", file)))?;
             let spacing = lattice.cellsize();
-            return Ok((loaded.data, lattice, spacing));
+            return Ok((loaded.data, lattice, spacing, window_lo));
         }
         // Grids have at least 2 points on every axis (`Grid::new` refuses fewer).
-        let dims = loaded.data.dims();
+        let dims = whole;
         let spacing = match v.spacing {
             Some(s) => {
                 let s = self.vec3(&key("spacing"), s)?;
@@ -408,7 +477,12 @@ impl Builder<'_> {
             None => loaded.spacing.unwrap_or(Vec3::ONE),
         };
         let bounds = self.placement(i, v, dims, spacing)?;
-        Ok((loaded.data, self.lattice(i, bounds, dims)?, spacing))
+        Ok((
+            loaded.data,
+            self.lattice(i, bounds, dims)?,
+            spacing,
+            window_lo,
+        ))
     }
 
     /// The axis-aligned lattice of `dims` points spanning `bounds`.

@@ -291,6 +291,26 @@ pub fn render_local(
         s.volumes.push(whole.brick(cells, GHOST_LAYERS)?);
         scenes.push(s);
     }
+    render_bricks_local(scenes, per_rank)
+}
+
+/// Renders sort-last over threads of this process, one a rank, from each rank's scene holding
+/// its brick (`scenes[r]` with brick `r` of the k-d split of the volume's whole lattice into
+/// `scenes.len()`, as [`Volume::brick`](crate::volume::Volume::brick) or a scene built with
+/// [`BuildOptions::brick`](crate::io::scene_build::BuildOptions::brick) makes it); each rank
+/// renders with `options`. Returns the image and each rank's report.
+pub fn render_bricks_local(
+    scenes: Vec<Scene>,
+    options: RenderOptions,
+) -> Result<(Image, Vec<RankReport>)> {
+    let ranks = scenes.len();
+    let Some(first) = scenes.first() else {
+        return Err(Error::Invalid("no ranks to render over".into()));
+    };
+    check_scene(first)?;
+    let lattice = *first.volumes()[0].whole_lattice();
+    let split = KdSplit::new(lattice.dims(), ranks)?;
+    let per_rank = options;
     let results: Vec<Result<(Option<Image>, RankReport)>> = std::thread::scope(|scope| {
         let handles: Vec<_> = LocalComm::group(ranks)
             .into_iter()
