@@ -195,3 +195,118 @@ fn rays_lying_in_a_cut_plane_are_marched_once() {
     scene.volumes_mut()[0].set_density_scale(0.02).unwrap();
     assert_split_renders_match("rays in the cut plane", &scene, Accel::ALL, 1e-5);
 }
+
+/// Each rank's scene built with only its brick of each volume read, the value range agreed
+/// over the ranks as the MPI front end does: the smallest low and largest high of the bricks',
+/// the scenes built again with it when a classification spans the range.
+fn brick_scenes(path: &std::path::Path, ranks: usize) -> Vec<Scene> {
+    use volray::io::scene_build::{BrickPart, BuildOptions, load_scene_with};
+    use volray::render::sort_last::GHOST_LAYERS;
+    let build = |rank, value_ranges| {
+        let options = BuildOptions {
+            brick: Some(BrickPart {
+                rank,
+                ranks,
+                ghost: GHOST_LAYERS,
+            }),
+            value_ranges,
+        };
+        load_scene_with(path, &options).unwrap()
+    };
+    let first: Vec<_> = (0..ranks).map(|r| build(r, None)).collect();
+    let volumes = first[0].value_ranges.len();
+    let agreed: Vec<Option<(f32, f32)>> = (0..volumes)
+        .map(|v| {
+            first
+                .iter()
+                .filter_map(|l| l.value_ranges[v].values)
+                .reduce(|a, b| (a.0.min(b.0), a.1.max(b.1)))
+        })
+        .collect();
+    let classifies = first.iter().any(|l| l.value_ranges.iter().any(|r| r.classifies));
+    if !classifies {
+        return first.into_iter().map(|l| l.scene).collect();
+    }
+    (0..ranks)
+        .map(|r| build(r, Some(agreed.clone())).scene)
+        .collect()
+}
+
+#[test]
+fn bricks_read_from_raw_and_nrrd_files_render_as_the_whole_volume() {
+    use volray::io::scene_build::load_scene_with;
+    use volray::render::sort_last::{GHOST_LAYERS, render_bricks_local};
+    use volray::volume::{Grid, KdSplit, VoxelData};
+    let dir = std::env::temp_dir().join(format!("volray-bricks-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // Marschner-Lobb as u16 (values 0 .. 63750, so a preset over the data's range differs
+    // per brick unless the range is agreed), on a lattice of unequal sides.
+    let ml = marschner_lobb_u8(41).window([0, 2, 5], [41, 37, 33]).unwrap();
+    let VoxelData::U8(grid) = &ml else {
+        panic!("u8")
+    };
+    let values: Vec<u16> = grid.data().iter().map(|&v| u16::from(v) * 250).collect();
+    let data = VoxelData::U16(Grid::new([41, 37, 33], values.clone()).unwrap());
+    let be: Vec<u8> = values.iter().flat_map(|v| v.to_be_bytes()).collect();
+    std::fs::write(dir.join("ml.raw"), &be).unwrap();
+    volray::io::nrrd::write_nrrd(&dir.join("ml.nrrd"), &data, Vec3::new(1.0, 1.2, 0.9)).unwrap();
+    let view = "[image]\nwidth = 72\nheight = 60\n[camera]\nkind = \"perspective\"\n\
+                eye = [1.3, 0.8, 1.5]\nlookat = [0.0, 0.0, 0.0]\nfov = 40.0\n\
+                [[light]]\nkind = \"headlight\"\n";
+    let scenes = [
+        (
+            "raw, flipped on x and z, a preset over the data's range",
+            "[[volume]]\ndata = \"ml.raw\"\ndims = [41, 37, 33]\ntype = \"u16\"\n\
+             endian = \"big\"\nflip = [true, false, true]\ncolormap = \"fire\"\n\
+             shading = \"phong\"\n",
+        ),
+        (
+            "NRRD placed by its header, flipped on y, a colormap file",
+            "[[volume]]\ndata = \"ml.nrrd\"\nflip = [false, true, false]\n\
+             colormap = [[0.0, 0.0, 0.0, 0.0, 0.0], [20000.0, 1.0, 0.6, 0.2, 4.0], \
+             [63750.0, 0.9, 0.9, 1.0, 20.0]]\nshading = \"lambert\"\n",
+        ),
+    ];
+    for (name, volume) in scenes {
+        let path = dir.join("scene.toml");
+        std::fs::write(&path, format!("{view}{volume}")).unwrap();
+        let whole = load_scene(&path).unwrap().scene;
+        let one = single(&whole, Accel::ALL);
+        let brightest = one.pixels().iter().map(|p| p.max_element()).fold(0.0, f32::max);
+        assert!(brightest > 0.1, "{name}: the image is nearly black");
+        for ranks in [2, 3, 4, 8] {
+            let scenes = brick_scenes(&path, ranks);
+            // Each brick read from the file is the whole volume's brick, voxel for voxel.
+            let split = KdSplit::new(whole.volumes()[0].lattice().dims(), ranks).unwrap();
+            for (rank, s) in scenes.iter().enumerate() {
+                let expected = whole.volumes()[0]
+                    .brick(&split.bricks()[rank], GHOST_LAYERS)
+                    .unwrap();
+                let got = &s.volumes()[0];
+                assert_eq!(got.data(), expected.data(), "{name}: rank {rank} of {ranks}");
+                assert_eq!(got.lattice(), expected.lattice(), "{name}: rank {rank}");
+                assert_eq!(got.whole_lattice(), whole.volumes()[0].lattice());
+            }
+            let (image, _) = render_bricks_local(scenes, options(Accel::ALL)).unwrap();
+            let d = max_difference(&one, &image);
+            assert!(d <= 1e-5, "{name}, {ranks} ranks: differs by {d}");
+        }
+        // The preset spans the whole volume's range only when the ranks agree on it.
+        if name.starts_with("raw") {
+            use volray::io::scene_build::{BrickPart, BuildOptions};
+            let alone = BuildOptions {
+                brick: Some(BrickPart {
+                    rank: 0,
+                    ranks: 8,
+                    ghost: GHOST_LAYERS,
+                }),
+                value_ranges: None,
+            };
+            let loaded = load_scene_with(&path, &alone).unwrap();
+            assert!(loaded.value_ranges[0].classifies);
+            let brick_range = loaded.value_ranges[0].values.unwrap();
+            assert!(brick_range != whole.volumes()[0].data().value_range().unwrap());
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
