@@ -297,6 +297,7 @@ impl VolumeSource {
             raw,
             array: self.array.clone(),
             series: self.series.clone(),
+            ..ReadOptions::default()
         })
     }
 }

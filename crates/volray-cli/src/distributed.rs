@@ -11,7 +11,7 @@ use std::io::Write as _;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use volray::io::image_out::{ImageFormat, write_image_with};
-use volray::io::load_scene;
+use volray::io::scene_build::{BrickPart, BuildOptions, load_scene_with};
 use volray::render::RenderOptions;
 use volray::render::sort_last::{
     Comm, GHOST_LAYERS, RankReport, check_scene, radices, render_brick,
@@ -78,7 +78,7 @@ pub fn run(args: RenderArgs, comm: &MpiComm) -> Result<()> {
     }
     let rank = comm.rank();
     let start = Instant::now();
-    let (mut prepared, output) = agree(comm, prepare(&args, comm))?;
+    let (mut prepared, output) = prepare_agreed(&args, comm)?;
     let load_time = start.elapsed();
     let options = RenderOptions {
         threads: args.threads.unwrap_or(0),
@@ -129,8 +129,11 @@ struct Prepared {
     whole: volray::volume::Lattice,
 }
 
-/// Reads the scene, applies the command line, splits the volume and keeps this rank's brick.
-fn prepare(args: &RenderArgs, comm: &MpiComm) -> Result<(Prepared, PathBuf)> {
+/// Reads the scene with this rank's brick of its volume and applies the command line.
+fn prepare(
+    args: &RenderArgs,
+    comm: &MpiComm,
+) -> Result<(volray::io::scene_build::LoadedScene, PathBuf)> {
     for (given, what) in [
         (args.progressive, "--progressive"),
         (args.layers.depth.is_some(), "--depth"),
@@ -139,14 +142,65 @@ fn prepare(args: &RenderArgs, comm: &MpiComm) -> Result<(Prepared, PathBuf)> {
             bail!("{what} is not yet rendered split over MPI ranks");
         }
     }
-    let (mut loaded, output) = load(args, comm, false)?;
-    let scene = &mut loaded.scene;
-    check_scene(scene)?;
-    let whole = *scene.volumes()[0].lattice();
+    let (loaded, output) = load(args, comm, false, &brick_options(comm, None))?;
+    check_scene(&loaded.scene)?;
+    Ok((loaded, output))
+}
+
+/// What this rank builds: its brick of each volume, classified over `value_ranges`.
+fn brick_options(comm: &MpiComm, value_ranges: Option<Vec<Option<(f32, f32)>>>) -> BuildOptions {
+    BuildOptions {
+        brick: Some(BrickPart {
+            rank: comm.rank(),
+            ranks: comm.size(),
+            ghost: GHOST_LAYERS,
+        }),
+        value_ranges,
+    }
+}
+
+/// Every rank's scene with its brick, classified as the whole volume is: after a first build,
+/// the ranks agree on each volume's value range (the lowest low and the highest high of their
+/// bricks'), and where a classification spans the range and a rank's brick range differs, that
+/// rank builds its scene again with the whole range.
+fn prepare_agreed(args: &RenderArgs, comm: &MpiComm) -> Result<(Prepared, PathBuf)> {
+    let (loaded, output) = agree(comm, prepare(args, comm))?;
+    let ranges = &loaded.value_ranges;
+    let lows: Vec<f32> = ranges
+        .iter()
+        .map(|r| r.values.map_or(f32::INFINITY, |v| v.0))
+        .collect();
+    let highs: Vec<f32> = ranges
+        .iter()
+        .map(|r| r.values.map_or(f32::NEG_INFINITY, |v| v.1))
+        .collect();
+    let (mut low, mut high) = (lows.clone(), highs.clone());
+    comm.world.all_reduce_into(
+        &lows[..],
+        &mut low[..],
+        mpi::collective::SystemOperation::min(),
+    );
+    comm.world.all_reduce_into(
+        &highs[..],
+        &mut high[..],
+        mpi::collective::SystemOperation::max(),
+    );
+    let agreed: Vec<Option<(f32, f32)>> = low
+        .iter()
+        .zip(&high)
+        .map(|(&l, &h)| (l <= h).then_some((l, h)))
+        .collect();
+    let differs = ranges
+        .iter()
+        .zip(&agreed)
+        .any(|(r, a)| r.classifies && r.values != *a);
+    let loaded = if differs {
+        agree(comm, rebuild(args, comm, agreed))?
+    } else {
+        agree(comm, Ok(loaded))?
+    };
+    let whole = *loaded.scene.volumes()[0].whole_lattice();
     let split = KdSplit::new(whole.dims(), comm.size())?;
-    let brick = scene.volumes()[0].brick(&split.bricks()[comm.rank()], GHOST_LAYERS)?;
-    // The whole volume goes here: the rank keeps only its brick.
-    scene.volumes_mut()[0] = brick;
     Ok((
         Prepared {
             loaded,
@@ -157,12 +211,23 @@ fn prepare(args: &RenderArgs, comm: &MpiComm) -> Result<(Prepared, PathBuf)> {
     ))
 }
 
+/// This rank's scene built again, its volumes classified over the agreed `value_ranges`.
+fn rebuild(
+    args: &RenderArgs,
+    comm: &MpiComm,
+    value_ranges: Vec<Option<(f32, f32)>>,
+) -> Result<volray::io::scene_build::LoadedScene> {
+    let (loaded, _) = load(args, comm, false, &brick_options(comm, Some(value_ranges)))?;
+    Ok(loaded)
+}
+
 /// Reads the scene and applies the command line (size, samples, channels); rank 0 first checks
 /// that the outputs can be written (with the turntable's GIF for `orbit`).
 fn load(
     args: &RenderArgs,
     comm: &MpiComm,
     orbit: bool,
+    build: &BuildOptions,
 ) -> Result<(volray::io::scene_build::LoadedScene, PathBuf)> {
     let output = args
         .output
@@ -183,8 +248,8 @@ fn load(
     if args.width == Some(0) || args.height == Some(0) {
         bail!("--width and --height must be at least 1");
     }
-    let mut loaded = load_scene(&args.scene)?;
-    if comm.rank() == 0 {
+    let mut loaded = load_scene_with(&args.scene, build)?;
+    if comm.rank() == 0 && build.value_ranges.is_none() {
         for warning in &loaded.warnings {
             eprintln!("volray: warning: {warning}");
         }
@@ -238,7 +303,7 @@ fn agree<T>(comm: &MpiComm, result: Result<T>) -> Result<T> {
 fn run_orbit(args: &RenderArgs, comm: &MpiComm, frames: u32) -> Result<()> {
     let (rank, size) = (comm.rank(), comm.size());
     let start = Instant::now();
-    let (mut loaded, output) = agree(comm, load(args, comm, true))?;
+    let (mut loaded, output) = agree(comm, load(args, comm, true, &BuildOptions::default()))?;
     let gif_path = output.with_extension("gif");
     let srgb = loaded.srgb;
     let scene = &mut loaded.scene;

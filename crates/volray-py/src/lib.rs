@@ -100,7 +100,12 @@ fn read_volume<'py>(
         (Some(_), None) => return Err(bad_argument(py, "type", "a raw file needs dims and type")),
         (None, Some(_)) => return Err(bad_argument(py, "dims", "a raw file needs dims and type")),
     };
-    let options = ReadOptions { raw, array, series };
+    let options = ReadOptions {
+        raw,
+        array,
+        series,
+        ..ReadOptions::default()
+    };
     let loaded = py
         .detach(|| read_file(&path, &options))
         .map_err(|e| to_py(py, e))?;

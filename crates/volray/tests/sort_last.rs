@@ -178,20 +178,26 @@ fn cut_away_volumes_split_equal_one_process() {
 
 #[test]
 fn rays_lying_in_a_cut_plane_are_marched_once() {
-    // An orthographic view along z whose middle column of rays lies exactly in the x cut of
-    // two bricks: slab clipping alone keeps those rays in both.
+    // An orthographic view along the cut plane of two bricks whose middle row of rays lies
+    // exactly in it: slab clipping alone keeps those rays in both.
     let probe = marschner_lobb(VolumeShading::Emission, 0.999, perspective());
     let lattice = *probe.volumes()[0].lattice();
     let split = volray::volume::KdSplit::new(lattice.dims(), 2).unwrap();
-    let cut = split.bricks()[0].hi[0];
-    assert_eq!(split.bricks()[1].lo[0], cut);
-    let x = cut as f32 * lattice.cellsize().x;
-    let eye = Vec3::new(x, 127.5, 700.0);
-    let camera = Camera::orthographic(eye, Vec3::new(x, 127.5, 0.0), Vec3::Y, 150.0, 1.0).unwrap();
+    let [below, above] = [split.bricks()[0], split.bricks()[1]];
+    let axis = (0..3).find(|&a| above.lo[a] > 0).unwrap();
+    assert_eq!(below.hi[axis], above.lo[axis]);
+    let unit = |a: usize| Vec3::from_array(std::array::from_fn(|i| f32::from(i == a)));
+    // The eye looks along the next axis and rows of the image run along the one after, so
+    // the middle row lies in the plane.
+    let (view, up) = (unit((axis + 1) % 3), unit(axis));
+    let centre = Vec3::splat(127.5) * (Vec3::ONE - unit(axis))
+        + unit(axis) * (above.lo[axis] as f32 * lattice.cellsize()[axis]);
+    let eye = centre + view * 700.0;
+    let camera = Camera::orthographic(eye, centre, up, 150.0, 1.0).unwrap();
     let mut scene = marschner_lobb(VolumeShading::Emission, 0.999, camera);
-    // An odd width puts the middle column's ray through the eye exactly; a thin medium keeps
+    // An odd height puts the middle row's rays through the eye exactly; a thin medium keeps
     // the rays from terminating, which would hide a second march.
-    scene.set_size(97, 41).unwrap();
+    scene.set_size(41, 97).unwrap();
     scene.volumes_mut()[0].set_density_scale(0.02).unwrap();
     assert_split_renders_match("rays in the cut plane", &scene, Accel::ALL, 1e-5);
 }
@@ -223,7 +229,9 @@ fn brick_scenes(path: &std::path::Path, ranks: usize) -> Vec<Scene> {
                 .reduce(|a, b| (a.0.min(b.0), a.1.max(b.1)))
         })
         .collect();
-    let classifies = first.iter().any(|l| l.value_ranges.iter().any(|r| r.classifies));
+    let classifies = first
+        .iter()
+        .any(|l| l.value_ranges.iter().any(|r| r.classifies));
     if !classifies {
         return first.into_iter().map(|l| l.scene).collect();
     }
@@ -241,7 +249,9 @@ fn bricks_read_from_raw_and_nrrd_files_render_as_the_whole_volume() {
     std::fs::create_dir_all(&dir).unwrap();
     // Marschner-Lobb as u16 (values 0 .. 63750, so a preset over the data's range differs
     // per brick unless the range is agreed), on a lattice of unequal sides.
-    let ml = marschner_lobb_u8(41).window([0, 2, 5], [41, 37, 33]).unwrap();
+    let ml = marschner_lobb_u8(41)
+        .window([0, 2, 5], [41, 37, 33])
+        .unwrap();
     let VoxelData::U8(grid) = &ml else {
         panic!("u8")
     };
@@ -272,7 +282,11 @@ fn bricks_read_from_raw_and_nrrd_files_render_as_the_whole_volume() {
         std::fs::write(&path, format!("{view}{volume}")).unwrap();
         let whole = load_scene(&path).unwrap().scene;
         let one = single(&whole, Accel::ALL);
-        let brightest = one.pixels().iter().map(|p| p.max_element()).fold(0.0, f32::max);
+        let brightest = one
+            .pixels()
+            .iter()
+            .map(|p| p.max_element())
+            .fold(0.0, f32::max);
         assert!(brightest > 0.1, "{name}: the image is nearly black");
         for ranks in [2, 3, 4, 8] {
             let scenes = brick_scenes(&path, ranks);
@@ -283,7 +297,11 @@ fn bricks_read_from_raw_and_nrrd_files_render_as_the_whole_volume() {
                     .brick(&split.bricks()[rank], GHOST_LAYERS)
                     .unwrap();
                 let got = &s.volumes()[0];
-                assert_eq!(got.data(), expected.data(), "{name}: rank {rank} of {ranks}");
+                assert_eq!(
+                    got.data(),
+                    expected.data(),
+                    "{name}: rank {rank} of {ranks}"
+                );
                 assert_eq!(got.lattice(), expected.lattice(), "{name}: rank {rank}");
                 assert_eq!(got.whole_lattice(), whole.volumes()[0].lattice());
             }

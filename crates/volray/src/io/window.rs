@@ -132,16 +132,24 @@ trait RowSource {
     fn read_at(&mut self, offset: u64, buf: &mut [u8]) -> std::io::Result<()>;
 }
 
-/// A file read by seeking: rows outside the window are never read.
+/// A file read by seeking: rows far outside the window are never read. Reads go through a
+/// buffer of [`RUN_BYTES`], so rows a short gap apart (a window cut across x) cost one read
+/// of the span, not a system call each.
 struct Seeking<'a> {
-    file: &'a mut std::fs::File,
-    start: u64,
+    file: std::io::BufReader<&'a mut std::fs::File>,
+    /// The file offset the reader is at.
+    position: u64,
 }
 
 impl RowSource for Seeking<'_> {
     fn read_at(&mut self, offset: u64, buf: &mut [u8]) -> std::io::Result<()> {
-        self.file.seek(SeekFrom::Start(self.start + offset))?;
-        self.file.read_exact(buf)
+        // Offsets only grow, and what lies in the buffer is kept by a relative seek.
+        let gap = offset - self.position;
+        let gap = i64::try_from(gap).map_err(|_| std::io::ErrorKind::InvalidInput)?;
+        self.file.seek_relative(gap)?;
+        self.file.read_exact(buf)?;
+        self.position = offset + buf.len() as u64;
+        Ok(())
     }
 }
 
@@ -175,7 +183,12 @@ pub(crate) fn read_window_seeking(
     voxel_type: VoxelType,
     endian: Endian,
 ) -> Result<VoxelData> {
-    let mut source = Seeking { file, start };
+    file.seek(SeekFrom::Start(start))
+        .map_err(|e| Error::io(path, e))?;
+    let mut source = Seeking {
+        file: std::io::BufReader::with_capacity(RUN_BYTES, file),
+        position: 0,
+    };
     read_window(path, &mut source, dims, window, voxel_type, endian)
 }
 

@@ -72,9 +72,9 @@ pub struct KdSplit {
 
 impl KdSplit {
     /// Splits the cells of a lattice of `dims` points into `n` bricks: each cut halves a box's
-    /// brick count (the larger half below for odd counts) across its longest axis, at the cell
-    /// that divides its cells in the same proportion. Errors when `n` is 0 or exceeds the cells
-    /// along the axes the cuts could use.
+    /// brick count (the larger half below for odd counts) across its longest axis (the
+    /// slowest-varying of equal ones), at the cell that divides its cells in the same
+    /// proportion. Errors when `n` is 0 or exceeds the cells along the axes the cuts could use.
     pub fn new(dims: [usize; 3], n: usize) -> Result<Self> {
         if dims.iter().any(|&d| d < 2) {
             return Err(Error::Invalid(format!(
@@ -109,9 +109,9 @@ impl KdSplit {
             return Ok(node);
         }
         let extent = |a: usize| cells.hi[a] - cells.lo[a];
-        let axis = (0..3)
-            .max_by_key(|&a| (extent(a), std::cmp::Reverse(a)))
-            .unwrap_or(0);
+        // Of equal extents the slowest-varying axis (z before y before x): the bricks of a
+        // file are then runs of whole rows, read without seeking between them.
+        let axis = (0..3).max_by_key(|&a| (extent(a), a)).unwrap_or(0);
         let below_n = n.div_ceil(2);
         // The cut that gives the lower part its share of the cells, rounded, with at least one
         // layer of cells on each side.
