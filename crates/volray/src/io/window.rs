@@ -319,7 +319,7 @@ mod tests {
 
     fn grid_bytes(dims: [usize; 3]) -> (Vec<u16>, Vec<u8>) {
         let values: Vec<u16> = (0..dims.iter().product::<usize>())
-            .map(|i| (i * 2654435761usize >> 9) as u16)
+            .map(|i| ((i * 2654435761usize) >> 9) as u16)
             .collect();
         let bytes = values.iter().flat_map(|v| v.to_be_bytes()).collect();
         (values, bytes)
