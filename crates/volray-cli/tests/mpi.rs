@@ -49,6 +49,10 @@ mod with_mpi {
             .fold(0.0, f32::max)
     }
 
+    fn strs(v: &[String]) -> Vec<&str> {
+        v.iter().map(String::as_str).collect()
+    }
+
     fn png_bytes(path: &Path) -> Vec<u8> {
         let decoder =
             png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
@@ -144,6 +148,51 @@ mod with_mpi {
         .unwrap();
         std::fs::write(dir.join("scene.toml"), text).unwrap();
         assert_ranks_match("mlobb", &dir.join("scene.toml"), "128");
+    }
+
+    #[test]
+    fn a_volume_too_large_for_one_process_renders_over_four_ranks() {
+        // 384^3 u8 (54 MiB) under a 48 MiB limit: one process refuses it before allocating;
+        // four ranks each read a quarter of the file and render the image one process
+        // without the limit renders.
+        let dir = scratch("mpi-max-memory");
+        let data = dir.join("mlobb.nrrd");
+        let size = ["--size", "384", "-o", data.to_str().unwrap()];
+        let mut generate = vec!["generate", "marschner-lobb"];
+        generate.extend_from_slice(&size);
+        ok(&volray(&generate), "generate");
+        let text = std::fs::read_to_string(repo().join("bench/mlobb.toml"))
+            .unwrap()
+            .replace("data/mlobb_256.nrrd", "mlobb.nrrd");
+        std::fs::copy(
+            repo().join("bench/mlobb.colormap.txt"),
+            dir.join("mlobb.colormap.txt"),
+        )
+        .unwrap();
+        let scene = dir.join("scene.toml");
+        std::fs::write(&scene, text).unwrap();
+        let scene = scene.to_str().unwrap();
+        let image = ["--width", "96", "--height", "96", "-q"];
+        let render = |limit: Option<&str>, out: &Path| {
+            let mut args = limit.map_or(vec![], |l| vec!["--max-memory", l]);
+            args.extend_from_slice(&["render", scene, "-o", out.to_str().unwrap()]);
+            args.extend_from_slice(&image);
+            args.into_iter().map(str::to_owned).collect::<Vec<_>>()
+        };
+        let refused = dir.join("refused.png");
+        let out = volray(&strs(&render(Some("48M"), &refused)));
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{stderr}");
+        assert!(stderr.contains("need 54.0 MiB"), "{stderr}");
+        assert!(!refused.exists(), "nothing written");
+        let one = dir.join("one.png");
+        ok(&volray(&strs(&render(None, &one))), "one process, no limit");
+        let four = dir.join("four.png");
+        ok(&mpirun(4, &strs(&render(Some("48M"), &four))), "4 ranks");
+        let (a, b) = (png_bytes(&one), png_bytes(&four));
+        assert!(a.iter().any(|&v| v > 25), "the image is nearly black");
+        let worst = a.iter().zip(&b).map(|(p, q)| p.abs_diff(*q)).max();
+        assert!(worst <= Some(1), "4 ranks differ by {worst:?}/255");
     }
 
     #[test]
