@@ -124,43 +124,16 @@ mod with_mpi {
         }
     }
 
-    #[test]
-    fn marschner_lobb_over_mpi_ranks_equals_one_process() {
-        // The bench scene (Phong headlight, VTK's termination) on a generated 96^3 lattice.
-        let dir = scratch("mpi-mlobb-scene");
+    /// The bench scene (Phong headlight, VTK's termination) on a generated `size`^3 lattice,
+    /// with `extra` TOML appended, in a new directory `name`; returns the scene's path.
+    fn mlobb_scene(name: &str, size: usize, extra: &str) -> std::path::PathBuf {
+        let dir = scratch(name);
         let data = dir.join("mlobb.nrrd");
-        let generate = [
-            "generate",
-            "marschner-lobb",
-            "--size",
-            "96",
-            "-o",
-            data.to_str().unwrap(),
-        ];
-        ok(&volray(&generate), "generate");
-        let text = std::fs::read_to_string(repo().join("bench/mlobb.toml"))
-            .unwrap()
-            .replace("data/mlobb_256.nrrd", "mlobb.nrrd");
-        std::fs::copy(
-            repo().join("bench/mlobb.colormap.txt"),
-            dir.join("mlobb.colormap.txt"),
-        )
-        .unwrap();
-        std::fs::write(dir.join("scene.toml"), text).unwrap();
-        assert_ranks_match("mlobb", &dir.join("scene.toml"), "128");
-    }
-
-    #[test]
-    fn a_volume_too_large_for_one_process_renders_over_four_ranks() {
-        // 384^3 u8 (54 MiB) under a 48 MiB limit: one process refuses it before allocating;
-        // four ranks each read a quarter of the file and render the image one process
-        // without the limit renders.
-        let dir = scratch("mpi-max-memory");
-        let data = dir.join("mlobb.nrrd");
-        let size = ["--size", "384", "-o", data.to_str().unwrap()];
-        let mut generate = vec!["generate", "marschner-lobb"];
-        generate.extend_from_slice(&size);
-        ok(&volray(&generate), "generate");
+        let size = size.to_string();
+        let generate = ["generate", "marschner-lobb", "--size", &size, "-o"];
+        let mut args = generate.to_vec();
+        args.push(data.to_str().unwrap());
+        ok(&volray(&args), "generate");
         let text = std::fs::read_to_string(repo().join("bench/mlobb.toml"))
             .unwrap()
             .replace("data/mlobb_256.nrrd", "mlobb.nrrd");
@@ -170,7 +143,61 @@ mod with_mpi {
         )
         .unwrap();
         let scene = dir.join("scene.toml");
-        std::fs::write(&scene, text).unwrap();
+        std::fs::write(&scene, text + extra).unwrap();
+        scene
+    }
+
+    #[test]
+    fn marschner_lobb_over_mpi_ranks_equals_one_process() {
+        let scene = mlobb_scene("mpi-mlobb-scene", 96, "");
+        assert_ranks_match("mlobb", &scene, "128");
+    }
+
+    #[test]
+    fn opaque_surfaces_over_mpi_ranks_equal_one_process() {
+        // A sphere through the volume's box and a floor below it, lit through the volume by
+        // a light above: the shadow rays cross the bricks of several ranks.
+        let surfaces = r#"
+[[light]]
+kind = "point"
+position = [60.0, 200.0, 900.0]
+color = [0.9, 0.9, 0.9]
+
+[[material]]
+name = "blue"
+kind = "phong"
+diffuse = [0.15, 0.3, 0.8]
+specular = [0.5, 0.5, 0.5]
+shininess = 40
+
+[[material]]
+name = "floor"
+kind = "lambert"
+diffuse = [0.6, 0.6, 0.6]
+
+[[object]]
+kind = "sphere"
+material = "blue"
+center = [250.0, 160.0, 110.0]
+radius = 55.0
+
+[[object]]
+kind = "plane"
+material = "floor"
+point = [0.0, 0.0, -30.0]
+normal = [0.0, 0.0, 1.0]
+"#;
+        let scene = mlobb_scene("mpi-surfaces-scene", 96, surfaces);
+        assert_ranks_match("surfaces", &scene, "128");
+    }
+
+    #[test]
+    fn a_volume_too_large_for_one_process_renders_over_four_ranks() {
+        // 384^3 u8 (54 MiB) under a 48 MiB limit: one process refuses it before allocating;
+        // four ranks each read a quarter of the file and render the image one process
+        // without the limit renders.
+        let scene = mlobb_scene("mpi-max-memory", 384, "");
+        let dir = scene.parent().unwrap().to_path_buf();
         let scene = scene.to_str().unwrap();
         let image = ["--width", "96", "--height", "96", "-q"];
         let render = |limit: Option<&str>, out: &Path| {

@@ -141,13 +141,110 @@ fn shipped_emission_examples_split_equal_one_process() {
     }
 }
 
+/// The Marschner-Lobb volume with opaque surfaces: a sphere through a face of its box, a
+/// smaller one inside it and a floor below, lit by a light above (whose shadows the volume
+/// grades on the floor and spheres) and a second one at the eye.
+fn marschner_lobb_with_surfaces() -> Scene {
+    use volray::color::Rgb;
+    use volray::geometry::Shape;
+    use volray::material::{Material, SurfaceModel};
+    use volray::scene::Object;
+    let camera = perspective();
+    let scene = marschner_lobb(VolumeShading::Phong, 0.9922, camera);
+    let blue = Material {
+        diffuse: Rgb::new(0.15, 0.3, 0.8),
+        model: SurfaceModel::Phong {
+            specular: Rgb::splat(0.5),
+            shininess: 40.0,
+        },
+        reflect: 0.0,
+    };
+    let floor = Material::lambert(Rgb::splat(0.6));
+    let objects = [
+        (Vec3::new(250.0, 160.0, 110.0), 55.0, 0),
+        (Vec3::new(127.5, 127.5, 127.5), 35.0, 1),
+    ]
+    .map(|(center, radius, material)| Object {
+        shape: Shape::Sphere { center, radius },
+        material,
+    });
+    let plane = Object {
+        shape: Shape::Plane {
+            point: Vec3::new(0.0, 0.0, -30.0),
+            normal: Vec3::Z,
+        },
+        material: 1,
+    };
+    let volume = scene.volumes()[0].clone();
+    Scene::builder(camera, 96, 80)
+        .ambient(Rgb::splat(0.1))
+        .light(volray::light::Light::Point {
+            position: Vec3::new(60.0, 200.0, 900.0),
+            color: Rgb::splat(0.9),
+        })
+        .light(volray::light::Light::Point {
+            position: camera.eye(),
+            color: Rgb::splat(0.3),
+        })
+        .materials([blue, floor])
+        .objects(objects.into_iter().chain([plane]))
+        .volume(volume)
+        .build()
+        .unwrap()
+}
+
+#[test]
+fn opaque_surfaces_in_and_through_a_split_volume_equal_one_process() {
+    let scene = marschner_lobb_with_surfaces();
+    assert!(check_scene(&scene).is_ok());
+    // The volume's shadows fall on the surfaces: they are part of what the split must match.
+    let mut clear = scene.clone();
+    clear.volumes_mut()[0].set_density_scale(1e-6).unwrap();
+    let shadowed = max_difference(&single(&scene, Accel::ALL), &single(&clear, Accel::ALL));
+    assert!(shadowed > 0.1, "the volume casts no shadow ({shadowed})");
+    for accel in [Accel::ALL, Accel::REFERENCE] {
+        assert_split_renders_match("surfaces", &scene, accel, 1e-5);
+    }
+}
+
+#[test]
+#[ignore = "needs NumPy (examples/isosurface.py makes the mesh)"]
+fn the_shipped_mesh_in_a_volume_splits_as_one_process() {
+    // The bone mesh of the CT head inside the translucent skin, over a floor the head
+    // shadows: 221k triangles replicated on every rank.
+    let dir = std::env::temp_dir().join(format!("volray-sort-last-mesh-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mesh = dir.join("head-bone.obj");
+    let status = std::process::Command::new("python3")
+        .arg(repo().join("examples/isosurface.py"))
+        .arg("-o")
+        .arg(&mesh)
+        .status()
+        .expect("python3 runs");
+    assert!(status.success(), "examples/isosurface.py failed");
+    let path = repo().join("examples/mesh-in-volume.toml");
+    let text = std::fs::read_to_string(&path).unwrap().replace(
+        "file = \"data/head-bone.obj\"",
+        &format!("file = {:?}", mesh.to_str().unwrap()),
+    );
+    let mut scene = volray::io::scene_from_text(&path, &text).unwrap().scene;
+    scene.set_size(120, 120).unwrap();
+    assert_split_renders_match("mesh-in-volume", &scene, Accel::ALL, 1e-5);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn scenes_beyond_one_composited_volume_are_refused_by_name() {
     let mut scene = load_scene(&repo().join("examples/head.toml"))
         .unwrap()
         .scene;
     let err = check_scene(&scene).unwrap_err().to_string();
-    assert!(err.contains("surfaces"), "{err}");
+    assert!(err.starts_with("shading PhongShadowed"), "{err}");
+    let mirror = load_scene(&repo().join("examples/spheres-in-volume.toml"))
+        .unwrap()
+        .scene;
+    let err = check_scene(&mirror).unwrap_err().to_string();
+    assert!(err.starts_with("mirror surfaces"), "{err}");
     scene.set_spp(4).unwrap();
     let err = render_local(&scene, 2, options(Accel::ALL))
         .unwrap_err()

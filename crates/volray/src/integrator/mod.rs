@@ -31,6 +31,8 @@ pub(crate) use raycast::march::{Composite, MarchInput};
 pub(crate) use raycast::sample_shading::shade_packet_avx2;
 pub(crate) use raycast::sample_shading::{shade_packet, shade_sample_lit};
 pub(crate) use raycast::trace::{Layer, trace_layer_from};
+pub(crate) use surface::shade_local_with;
+pub(crate) use transmittance::{grey_volume_transmittance, light_passed};
 
 use crate::scene::Scene;
 use crate::simd::Avx2;
@@ -50,6 +52,19 @@ pub(crate) struct TraceContext<'a> {
     /// The camera sample's jitter in `[0, 1)`: the fraction of a step by which jittered
     /// volumes offset their sample grid along this ray (and its mirror rays).
     pub(crate) jitter: f32,
+    /// What a ray does at the nearest opaque surface.
+    pub(crate) surfaces: SurfaceEnd,
+}
+
+/// What the ray caster does at the nearest opaque surface a ray meets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum SurfaceEnd {
+    /// Shades it (with what its mirror sees) as the colour behind the volumes in front.
+    Shade,
+    /// Only ends the volumes' march there: the layer is what lies in front of the surface, and
+    /// the caller adds the surface behind it (sort-last rendering, where the light reaching a
+    /// surface crosses the bricks of every rank).
+    Defer,
 }
 
 impl<'a> TraceContext<'a> {
@@ -63,6 +78,7 @@ impl<'a> TraceContext<'a> {
             light_grids,
             avx: Avx2::detect(),
             jitter: 0.0,
+            surfaces: SurfaceEnd::Shade,
         }
     }
 }

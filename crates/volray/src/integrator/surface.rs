@@ -18,6 +18,28 @@ pub fn shade_local(
     ray_dir: Vec3,
     stats: &mut RayStats,
 ) -> Rgb {
+    let accel = ctx.accel;
+    shade_local_with(
+        ctx,
+        hit,
+        material,
+        ray_dir,
+        stats,
+        |_, ray, range, stats| transmittance(ctx.scene, ray, range, accel, stats),
+    )
+}
+
+/// [`shade_local`] with the light that reaches the hit along each shadow ray given by
+/// `visible(light_index, shadow_ray, range, stats)`: the scene's transmittance there, or
+/// (sort-last rendering) one brick's part of it, or the product the ranks agreed on.
+pub(crate) fn shade_local_with(
+    ctx: &TraceContext,
+    hit: &Hit,
+    material: &Material,
+    ray_dir: Vec3,
+    stats: &mut RayStats,
+    mut visible: impl FnMut(usize, &Ray, Interval, &mut RayStats) -> Rgb,
+) -> Rgb {
     let scene = ctx.scene;
     let to_viewer = -ray_dir;
     // The side the viewer is on follows the geometric normal; the shading normal lies on the
@@ -28,7 +50,7 @@ pub fn shade_local(
         hit.shading_normal
     };
     let mut color = scene.ambient * material.diffuse;
-    for light in &scene.lights {
+    for (index, light) in scene.lights.iter().enumerate() {
         let Some(ls) = light.sample(hit.point) else {
             continue;
         };
@@ -37,13 +59,7 @@ pub fn shade_local(
             continue;
         }
         let (shadow_ray, remaining) = shadow_ray(hit, &ls);
-        let visible = transmittance(
-            scene,
-            &shadow_ray,
-            Interval::new(0.0, remaining),
-            ctx.accel,
-            stats,
-        );
+        let visible = visible(index, &shadow_ray, Interval::new(0.0, remaining), stats);
         if visible == Rgb::ZERO {
             continue;
         }

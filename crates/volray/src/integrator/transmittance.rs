@@ -67,24 +67,54 @@ pub fn volume_transmittance(
         });
         return Rgb::splat(passed);
     }
-    // The march may stop once every channel is below `1 - termination`: P^a_min is the largest.
+    let p = grey_volume_transmittance(volume, ray, segment, accel, stats);
+    light_passed(volume, p)
+}
+
+/// The grey transmittance `P = prod (1 - alpha_k)` of a composited volume along `segment`;
+/// the march stops once `P` falls to the cutoff below which [`light_passed`] passes nothing,
+/// so a stopped march's `P` may be larger than the product of all samples, but not above the
+/// cutoff. The `P` of consecutive parts of a segment (the bricks of a split volume) multiply
+/// to the whole segment's, and their product falls to the cutoff exactly when the whole
+/// segment's march would stop.
+#[must_use]
+pub(crate) fn grey_volume_transmittance(
+    volume: &Volume,
+    ray: &Ray,
+    segment: Interval,
+    accel: Accel,
+    stats: &mut RayStats,
+) -> f32 {
+    let cutoff = grey_cutoff(volume);
+    with_grid!(&volume.data, grid => grey_transmittance(volume, grid, ray, segment, cutoff, accel, stats))
+}
+
+/// The grey transmittance at or below which every channel passes less than
+/// `1 - termination`: `P^a_min` is the largest channel.
+fn grey_cutoff(volume: &Volume) -> f32 {
     let a_min = volume.material.absorption().min_element();
-    let cutoff = if a_min > 0.0 {
+    if a_min > 0.0 {
         (1.0 - volume.material.termination()).powf(1.0 / a_min)
     } else {
         0.0
-    };
-    let p = with_grid!(&volume.data, grid => grey_transmittance(volume, grid, ray, segment, cutoff, accel, stats));
-    if p <= cutoff {
+    }
+}
+
+/// The light each channel passes through a volume of grey transmittance `p`: `p^a_c`, and
+/// nothing at or below the cutoff (the shadow ray's early out).
+#[must_use]
+pub(crate) fn light_passed(volume: &Volume, p: f32) -> Rgb {
+    if p <= grey_cutoff(volume) {
         return Rgb::ZERO;
     }
-    if volume.material.absorption() == Rgb::ONE {
+    let absorption = volume.material.absorption();
+    if absorption == Rgb::ONE {
         Rgb::splat(p)
     } else {
         Rgb::new(
-            p.powf(volume.material.absorption().x),
-            p.powf(volume.material.absorption().y),
-            p.powf(volume.material.absorption().z),
+            p.powf(absorption.x),
+            p.powf(absorption.y),
+            p.powf(absorption.z),
         )
     }
 }

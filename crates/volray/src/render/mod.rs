@@ -14,8 +14,8 @@ use crate::color::Rgb;
 use crate::error::{Error, Result};
 use crate::image::{BandMut, Image};
 use crate::integrator::{
-    Accel, Layer, LightGrid, LightGridCache, RayStats, TraceContext, fill_slice, first_depth,
-    trace_layer_from,
+    Accel, Layer, LightGrid, LightGridCache, RayStats, SurfaceEnd, TraceContext, fill_slice,
+    first_depth, trace_layer_from,
 };
 use crate::math::{Aabb, Interval, Rng};
 use crate::scene::Scene;
@@ -170,6 +170,25 @@ pub fn render_into(
     on_pass: &mut dyn FnMut(&Image, u32) -> Result<()>,
     cancel: &Cancel,
 ) -> Result<RenderStats> {
+    let surfaces = SurfaceEnd::Shade;
+    render_into_with(
+        scene, options, cache, image, progress, on_pass, cancel, surfaces,
+    )
+}
+
+/// [`render_into`], the ray caster doing `surfaces` at the nearest surface (sort-last
+/// rendering defers them).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn render_into_with(
+    scene: &Scene,
+    options: RenderOptions,
+    cache: &mut LightGridCache,
+    image: &mut Image,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    on_pass: &mut dyn FnMut(&Image, u32) -> Result<()>,
+    cancel: &Cancel,
+    surfaces: SurfaceEnd,
+) -> Result<RenderStats> {
     scene.validate()?;
     let (width, height) = (scene.width, scene.height);
     if (image.width(), image.height()) != (width, height) {
@@ -201,7 +220,10 @@ pub fn render_into(
         .build()
         .map_err(|e| Error::Invalid(format!("cannot start render threads: {e}")))?;
     let grid_stats = pool.install(|| build_light_grids(scene, options.accel, cache))?;
-    let ctx = TraceContext::new(scene, options.accel, cache);
+    let ctx = TraceContext {
+        surfaces,
+        ..TraceContext::new(scene, options.accel, cache)
+    };
     if scene.is_path_traced() {
         let (rays, non_finite_pixels) =
             passes::render_paths(&pool, &ctx, &camera, image, progress, on_pass, cancel)?;
@@ -371,6 +393,7 @@ pub(crate) fn render_pixels_behind(
     scene: &Scene,
     options: RenderOptions,
     pixels: &[(u32, f32)],
+    surfaces: SurfaceEnd,
 ) -> Result<(Vec<Layer>, RayStats)> {
     scene.validate()?;
     if scene.is_path_traced() {
@@ -385,7 +408,10 @@ pub(crate) fn render_pixels_behind(
         .build()
         .map_err(|e| Error::Invalid(format!("cannot start render threads: {e}")))?;
     let cache = LightGridCache::new();
-    let ctx = TraceContext::new(scene, options.accel, &cache);
+    let ctx = TraceContext {
+        surfaces,
+        ..TraceContext::new(scene, options.accel, &cache)
+    };
     let tile = Tile {
         x0: 0,
         x1: width,

@@ -9,7 +9,7 @@ use crate::color::Rgb;
 use crate::geometry::Hit;
 use crate::integrator::overlap::spans;
 use crate::integrator::surface::{reflect, shade_local};
-use crate::integrator::{Composite, MarchInput, RayStats, TraceContext, march};
+use crate::integrator::{Composite, MarchInput, RayStats, SurfaceEnd, TraceContext, march};
 use crate::material::Material;
 use crate::math::{Interval, Ray, spawn_ray};
 use crate::volume::{Volume, VolumeMode};
@@ -94,6 +94,8 @@ pub(crate) fn trace_layer_from(
         }
         // An isosurface in front of every other surface.
         VolumeEnd::Surface(hit, material) => surface = Some((hit, material)),
+        // The caller adds the surface, if any, behind what lies in front of it.
+        VolumeEnd::Through if ctx.surfaces == SurfaceEnd::Defer => surface = None,
         VolumeEnd::Through => {}
     }
     let Some((hit, material)) = surface else {

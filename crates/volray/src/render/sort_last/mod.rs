@@ -11,25 +11,31 @@
 //! pixel again behind its true front, so it stops at the very sample one process stops at,
 //! and the bricks behind count for nothing there.
 //!
-//! What can be split today: one volume, composited (any unshadowed shading: emission,
-//! Lambert, Phong, with cut-aways, crops and clip planes), ray cast at one sample per pixel,
-//! without surfaces, shadows or a depth channel. [`check_scene`] names what a scene asks for
-//! beyond that.
+//! Opaque surfaces are held by every rank: they end each brick's march, and once the bricks
+//! are composited each rank shades the surfaces of the pixels it finished, with the light
+//! that crosses every brick to reach them (the bricks' shadow-ray transmittances multiplied
+//! over the ranks).
+//!
+//! What can be split today: one volume, composited (emission, Lambert or Phong shading, with
+//! cut-aways, crops and clip planes), with opaque surfaces that are not mirrors, ray cast at
+//! one sample per pixel, without self-shadowing or a depth channel. [`check_scene`] names
+//! what a scene asks for beyond that.
 
 mod comm;
 mod partial;
 mod radix_k;
+mod surfaces;
 
 pub use comm::{Comm, LocalComm};
 pub use partial::PartialImage;
 pub use radix_k::{Traffic, composite, final_range, front_transmittance, gather, radices};
 
-use super::{RenderOptions, RenderStats, render_into, render_pixels_behind};
+use super::{RenderOptions, RenderStats, render_into_with, render_pixels_behind};
 use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::error::{Error, Result};
 use crate::image::{Channels, Image};
-use crate::integrator::LightGridCache;
+use crate::integrator::{LightGridCache, SurfaceEnd};
 use crate::render::Cancel;
 use crate::scene::Scene;
 use crate::volume::{KdSplit, Lattice, VolumeMode, VolumeShading};
@@ -64,7 +70,7 @@ pub fn check_scene(scene: &Scene) -> Result<()> {
     let refuse = |what: &str| {
         Err(Error::Invalid(format!(
             "{what}: not yet rendered split over ranks (one composited volume without \
-             shadows or surfaces, ray cast at one sample per pixel, can be)"
+             self-shadowing, with opaque surfaces, ray cast at one sample per pixel, can be)"
         )))
     };
     match scene.volumes().len() {
@@ -72,8 +78,8 @@ pub fn check_scene(scene: &Scene) -> Result<()> {
         0 => return refuse("a scene without volumes"),
         n => return refuse(&format!("a scene of {n} volumes")),
     }
-    if !scene.objects().is_empty() {
-        return refuse("surfaces");
+    if scene.max_depth() > 0 && scene.materials().iter().any(|m| m.reflect > 0.0) {
+        return refuse("mirror surfaces (a material with reflect > 0)");
     }
     if scene.is_path_traced() {
         return refuse("path tracing");
@@ -155,6 +161,16 @@ pub fn render_brick(
     let started = Instant::now();
     let (mut partial, stats) = render_partial(scene, options)?;
     report.stats = stats;
+    // The light reaching each surface hit through this brick, before the brick is needed
+    // by nobody else.
+    let has_surfaces = !scene.objects().is_empty();
+    let shadows = if has_surfaces {
+        let (factors, rays) = surfaces::brick_transmittances(scene, options)?;
+        report.stats.rays += rays;
+        Some(factors)
+    } else {
+        None
+    };
     report.render += started.elapsed();
 
     let started = Instant::now();
@@ -167,8 +183,22 @@ pub fn render_brick(
     report.render += started.elapsed();
 
     let started = Instant::now();
-    let (_, traffic) = composite(comm, &mut partial, position, &order)?;
+    let (finished, traffic) = composite(comm, &mut partial, position, &order)?;
     report.traffic += traffic;
+    if let Some(factors) = shadows {
+        // The surfaces of this rank's finished pixels, behind the composited volume.
+        let lights = scene.lights().len();
+        let (products, traffic) = surfaces::product_scatter(comm, &factors, lights, &position_of)?;
+        report.traffic += traffic;
+        report.composite += started.elapsed();
+        let shading = Instant::now();
+        let rays = surfaces::lay_surfaces(scene, options, finished, &products, &mut partial)?;
+        report.stats.rays += rays;
+        report.render += shading.elapsed();
+    } else {
+        report.composite += started.elapsed();
+    }
+    let started = Instant::now();
     let (whole_image, traffic) = gather(comm, partial, &position_of)?;
     report.traffic += traffic;
     report.composite += started.elapsed();
@@ -187,7 +217,7 @@ fn render_partial(
         depth: false,
     });
     let mut image = Image::with_channels(scene.width(), scene.height(), scene.channels());
-    let rendered = render_into(
+    let rendered = render_into_with(
         scene,
         options,
         &mut LightGridCache::new(),
@@ -195,6 +225,7 @@ fn render_partial(
         &|_, _| {},
         &mut |_, _| Ok(()),
         &Cancel::new(),
+        SurfaceEnd::Defer,
     );
     scene.set_channels(channels);
     let stats = rendered?;
@@ -224,7 +255,7 @@ fn render_again(
             again.push((i as u32, 1.0 - tf));
         }
     }
-    let (layers, _) = render_pixels_behind(scene, options, &again)?;
+    let (layers, _) = render_pixels_behind(scene, options, &again, SurfaceEnd::Defer)?;
     for (&(i, _), layer) in again.iter().zip(&layers) {
         let (i, tf) = (i as usize, front[i as usize]);
         // The layer's colour is weighted by the front's transmittance; its alpha is the total

@@ -1,0 +1,233 @@
+//! Opaque surfaces in a sort-last render. Every rank holds all of the scene's surfaces, and a
+//! brick's march ends at the nearest one, which its partial image leaves out
+//! ([`SurfaceEnd::Defer`]). The light that reaches a surface hit crosses the bricks of
+//! several ranks, so shading waits for all of them: each rank finds its brick's grey
+//! transmittance along every shadow ray ([`brick_transmittances`]), the ranks multiply these
+//! per pixel and light, each receiving the products of the pixels it finishes
+//! ([`product_scatter`]), and each rank shades the surfaces of those pixels and lays them
+//! behind the composited volumes ([`lay_surfaces`]), as one process lays the exit colour
+//! behind the volumes in front of it.
+//!
+//! The products are one process's shadow rays: the bricks' segments of a shadow ray are its
+//! whole segment cut at the bricks' faces, sampled on the ray's one grid, and a product falls
+//! to the early-out cutoff exactly when one process's march would stop.
+
+use super::radix_k::Traffic;
+use super::{Comm, PartialImage, final_range};
+use crate::color::Rgb;
+use crate::error::{Error, Result};
+use crate::geometry::Hit;
+use crate::integrator::{
+    LightGridCache, RayStats, TraceContext, grey_volume_transmittance, light_passed,
+    shade_local_with,
+};
+use crate::material::Material;
+use crate::math::{Interval, Ray};
+use crate::render::RenderOptions;
+use crate::render::tile_cull::Tile;
+use crate::scene::Scene;
+use rayon::prelude::*;
+use std::ops::Range;
+
+/// The ray through pixel `i`'s centre (the render loop's ray at one sample per pixel) and the
+/// nearest surface it meets.
+fn pixel_hit<'s>(scene: &'s Scene, tile: &Tile, i: usize) -> Option<(Ray, Hit, &'s Material)> {
+    let camera = scene
+        .camera()
+        .with_aspect(tile.width as f32 / tile.height as f32);
+    let (x, y) = (i as u32 % tile.width, i as u32 / tile.width);
+    let ray = tile.ray(&camera, x as f32 + 0.5, y as f32 + 0.5);
+    let (hit, material) = scene.intersect_surfaces(&ray, Interval::POSITIVE)?;
+    Some((ray, hit, material))
+}
+
+/// The whole image as one tile.
+fn image_tile(scene: &Scene) -> Tile {
+    let (width, height) = (scene.width(), scene.height());
+    Tile {
+        x0: 0,
+        x1: width,
+        y0: 0,
+        y1: height,
+        width,
+        height,
+    }
+}
+
+fn thread_pool(options: RenderOptions) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(options.threads)
+        .build()
+        .map_err(|e| Error::Invalid(format!("cannot start render threads: {e}")))
+}
+
+/// Per pixel and light (pixel-major, `lights` values a pixel), the grey transmittance of this
+/// rank's brick (the scene's one volume) along the shadow ray from the pixel's surface hit
+/// towards the light: 0 where a surface blocks the light, 1 where the pixel has no surface,
+/// the light does not reach the hit's lit side, or the ray misses the brick.
+pub(super) fn brick_transmittances(
+    scene: &Scene,
+    options: RenderOptions,
+) -> Result<(Vec<f32>, RayStats)> {
+    let lights = scene.lights().len();
+    let tile = image_tile(scene);
+    let pixels = tile.width as usize * tile.height as usize;
+    let mut factors = vec![1.0f32; pixels * lights];
+    if lights == 0 {
+        return Ok((factors, RayStats::default()));
+    }
+    let cache = LightGridCache::new();
+    let ctx = TraceContext::new(scene, options.accel, &cache);
+    let volume = &scene.volumes()[0];
+    let row = tile.width as usize * lights;
+    let stats = thread_pool(options)?.install(|| {
+        factors
+            .par_chunks_mut(row)
+            .enumerate()
+            .map(|(y, out)| {
+                let mut stats = RayStats::default();
+                for x in 0..tile.width as usize {
+                    let i = y * tile.width as usize + x;
+                    let Some((ray, hit, material)) = pixel_hit(scene, &tile, i) else {
+                        continue;
+                    };
+                    let out = &mut out[x * lights..(x + 1) * lights];
+                    let mut shadow = |light: usize, shadow: &Ray, range: Interval, s: &mut _| {
+                        out[light] = if scene.occluded(shadow, range) {
+                            0.0
+                        } else {
+                            let segment = volume.ray_interval(shadow, range);
+                            if segment.is_empty() {
+                                1.0
+                            } else {
+                                grey_volume_transmittance(volume, shadow, segment, ctx.accel, s)
+                            }
+                        };
+                        Rgb::ONE
+                    };
+                    shade_local_with(&ctx, &hit, material, ray.dir, &mut stats, &mut shadow);
+                }
+                stats
+            })
+            .reduce(RayStats::default, |mut a, b| {
+                a += b;
+                a
+            })
+    });
+    Ok((factors, stats))
+}
+
+/// The products over all ranks of `factors` (`per_pixel` values a pixel of an image of
+/// `pixels`), for the pixels this rank finishes ([`final_range`] at its position,
+/// `position_of[r]` being rank `r`'s): every rank sends each other rank its factors of that
+/// rank's pixels. The factors are multiplied in rank order, so the products do not depend on
+/// the order messages arrive in.
+pub(super) fn product_scatter(
+    comm: &dyn Comm,
+    factors: &[f32],
+    per_pixel: usize,
+    position_of: &[usize],
+) -> Result<(Vec<f32>, Traffic)> {
+    let (rank, n) = (comm.rank(), comm.size());
+    let pixels = factors.len().checked_div(per_pixel).unwrap_or(0);
+    let values = |r: usize| {
+        let range = final_range(position_of[r], n, pixels);
+        range.start * per_pixel..range.end * per_pixel
+    };
+    let bytes: Vec<Vec<u8>> = (0..n)
+        .map(|r| {
+            if r == rank {
+                Vec::new()
+            } else {
+                factors[values(r)]
+                    .iter()
+                    .flat_map(|v| v.to_le_bytes())
+                    .collect()
+            }
+        })
+        .collect();
+    let others: Vec<usize> = (0..n).filter(|&r| r != rank).collect();
+    let sends: Vec<(usize, &[u8])> = others.iter().map(|&r| (r, &bytes[r][..])).collect();
+    let received = comm.exchange(&sends, &others)?;
+    let mine = values(rank);
+    let mut traffic = Traffic {
+        messages: others.len() as u64,
+        ..Traffic::default()
+    };
+    for (_, b) in &sends {
+        traffic.bytes_sent += b.len() as u64;
+    }
+    let mut products = vec![1.0f32; mine.len()];
+    let mut received = received.into_iter();
+    for r in 0..n {
+        let from_r: Vec<f32> = if r == rank {
+            factors[mine.clone()].to_vec()
+        } else {
+            let b = received.next().unwrap_or_default();
+            traffic.bytes_received += b.len() as u64;
+            if b.len() != mine.len() * 4 {
+                return Err(Error::Invalid(format!(
+                    "rank {r} sent {} bytes of shadow factors; {} were expected",
+                    b.len(),
+                    mine.len() * 4
+                )));
+            }
+            b.chunks_exact(4)
+                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+                .collect()
+        };
+        for (p, f) in products.iter_mut().zip(from_r) {
+            *p *= f;
+        }
+    }
+    Ok((products, traffic))
+}
+
+/// Shades the surfaces of the pixels `range` (those this rank finished compositing, in
+/// `partial`) with the light `products` let through (per pixel of the range and light) and
+/// lays each behind the volumes in front of it; a pixel whose ray terminated in a volume
+/// shows no surface.
+pub(super) fn lay_surfaces(
+    scene: &Scene,
+    options: RenderOptions,
+    range: Range<usize>,
+    products: &[f32],
+    partial: &mut PartialImage,
+) -> Result<RayStats> {
+    let lights = scene.lights().len();
+    let tile = image_tile(scene);
+    let cache = LightGridCache::new();
+    let ctx = TraceContext::new(scene, options.accel, &cache);
+    let volume = &scene.volumes()[0];
+    let start = range.start;
+    let color = &mut partial.color[range.clone()];
+    let transmittance = &mut partial.transmittance[range];
+    let stats = thread_pool(options)?.install(|| {
+        color
+            .par_iter_mut()
+            .zip(transmittance.par_iter_mut())
+            .enumerate()
+            .map(|(k, (c, t))| {
+                let mut stats = RayStats::default();
+                if *t == 0.0 {
+                    return stats;
+                }
+                let Some((ray, hit, material)) = pixel_hit(scene, &tile, start + k) else {
+                    return stats;
+                };
+                let passed = &products[k * lights..(k + 1) * lights];
+                let mut shadow = |light: usize, _: &Ray, _: Interval, _: &mut _| {
+                    light_passed(volume, passed[light])
+                };
+                let surface =
+                    shade_local_with(&ctx, &hit, material, ray.dir, &mut stats, &mut shadow);
+                (*c, *t) = (*c + surface * *t, 0.0);
+                stats
+            })
+            .reduce(RayStats::default, |mut a, b| {
+                a += b;
+                a
+            })
+    });
+    Ok(stats)
+}
