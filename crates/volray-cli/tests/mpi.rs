@@ -117,8 +117,9 @@ mod with_mpi {
     }
 
     #[test]
-    fn emission_examples_over_mpi_ranks_equal_one_process() {
-        for name in ["hydrogen", "fireball"] {
+    fn shipped_examples_over_mpi_ranks_equal_one_process() {
+        // The emission fields, and the CT head with its light grid, cut-away and floor.
+        for name in ["hydrogen", "fireball", "head"] {
             let scene = repo().join("examples").join(format!("{name}.toml"));
             assert_ranks_match(name, &scene, "160");
         }
@@ -225,7 +226,7 @@ normal = [0.0, 0.0, 1.0]
     #[test]
     fn orbit_frames_shared_over_ranks_are_one_process_frames() {
         // Image-parallel: each rank renders every third frame of the whole scene (here the
-        // CT head with its shadows and floor, which the split does not take yet).
+        // CT head with its shadows and floor).
         let scene = repo().join("examples/head.toml");
         let scene = scene.to_str().unwrap();
         let dir = scratch("mpi-orbit");
@@ -252,7 +253,7 @@ normal = [0.0, 0.0, 1.0]
 
     #[test]
     fn a_scene_beyond_the_split_is_refused_once_with_exit_2() {
-        let scene = repo().join("examples/head.toml");
+        let scene = repo().join("examples/head-overlay.toml");
         let out = scratch("mpi-refused").join("head.png");
         let run = mpirun(
             3,

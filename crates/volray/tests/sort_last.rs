@@ -235,21 +235,48 @@ fn the_shipped_mesh_in_a_volume_splits_as_one_process() {
 
 #[test]
 fn scenes_beyond_one_composited_volume_are_refused_by_name() {
-    let mut scene = load_scene(&repo().join("examples/head.toml"))
-        .unwrap()
-        .scene;
+    let load = |name: &str| {
+        load_scene(&repo().join("examples").join(name))
+            .unwrap()
+            .scene
+    };
+    for (name, refused) in [
+        ("head-overlay.toml", "a scene of 2 volumes"),
+        ("spheres-in-volume.toml", "mirror surfaces"),
+        ("cloud.toml", "path tracing"),
+    ] {
+        let err = check_scene(&load(name)).unwrap_err().to_string();
+        assert!(err.starts_with(refused), "{name}: {err}");
+    }
+    let mut scene = load("head.toml");
+    scene.volumes_mut()[0]
+        .material_mut()
+        .set_shadows(volray::volume::ShadowMethod::Exact)
+        .unwrap();
     let err = check_scene(&scene).unwrap_err().to_string();
-    assert!(err.starts_with("shading PhongShadowed"), "{err}");
-    let mirror = load_scene(&repo().join("examples/spheres-in-volume.toml"))
-        .unwrap()
-        .scene;
-    let err = check_scene(&mirror).unwrap_err().to_string();
-    assert!(err.starts_with("mirror surfaces"), "{err}");
+    assert!(
+        err.starts_with("self-shadowing by exact shadow rays"),
+        "{err}"
+    );
+    let mut scene = load("head.toml");
     scene.set_spp(4).unwrap();
     let err = render_local(&scene, 2, options(Accel::ALL))
         .unwrap_err()
         .to_string();
     assert!(err.contains("not yet rendered split over ranks"), "{err}");
+}
+
+#[test]
+fn the_shipped_ct_head_with_its_shadows_and_floor_splits_as_one_process() {
+    // Self-shadowed through a light grid, cut away by a clip plane (head) or cropped (fence),
+    // over a floor it shadows.
+    for name in ["head.toml", "head-fence.toml"] {
+        let mut scene = load_scene(&repo().join("examples").join(name))
+            .unwrap()
+            .scene;
+        scene.set_size(120, 100).unwrap();
+        assert_split_renders_match(name, &scene, Accel::ALL, 1e-5);
+    }
 }
 
 #[test]

@@ -25,7 +25,9 @@ pub use depth::{DEPTH_OPACITY, first_depth};
 // (the accelerations in `Accel`, the counters in `RayStats`).
 pub(crate) use pathtrace::radiance::path_radiance;
 pub(crate) use raycast::composite::march;
-pub(crate) use raycast::light_grid::{LightGrid, fill_slice, light_visibility};
+pub(crate) use raycast::light_grid::{
+    GridJob, LightGrid, fill_slice, grid_point, light_visibility, light_visibility_with,
+};
 pub(crate) use raycast::march::{Composite, MarchInput};
 #[cfg(target_arch = "x86_64")]
 pub(crate) use raycast::sample_shading::shade_packet_avx2;

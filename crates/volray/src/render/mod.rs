@@ -388,10 +388,12 @@ fn pixel_layer(
 /// The layers of `pixels` (row-major indices into the scene's image), each seen behind a
 /// front of opacity `front` accumulated before the ray's start ([`trace_layer_from`]): the
 /// same rays, jitter and samples as [`render`], for a ray caster that composites the front
-/// itself. Ray casting only (a path-traced scene is refused).
+/// itself, with the light grids in `cache` (none built here). Ray casting only (a
+/// path-traced scene is refused).
 pub(crate) fn render_pixels_behind(
     scene: &Scene,
     options: RenderOptions,
+    cache: &LightGridCache,
     pixels: &[(u32, f32)],
     surfaces: SurfaceEnd,
 ) -> Result<(Vec<Layer>, RayStats)> {
@@ -407,10 +409,9 @@ pub(crate) fn render_pixels_behind(
         .num_threads(options.threads)
         .build()
         .map_err(|e| Error::Invalid(format!("cannot start render threads: {e}")))?;
-    let cache = LightGridCache::new();
     let ctx = TraceContext {
         surfaces,
-        ..TraceContext::new(scene, options.accel, &cache)
+        ..TraceContext::new(scene, options.accel, cache)
     };
     let tile = Tile {
         x0: 0,
@@ -474,7 +475,7 @@ fn build_light_grids(scene: &Scene, accel: Accel, cache: &mut LightGridCache) ->
         format!("{} light grid(s) of the shadowed volumes need", jobs.len())
     })?;
     for job in jobs {
-        let mut grid = LightGrid::new(scene.volumes[job.volume].bounds(), job.dims);
+        let mut grid = LightGrid::new(scene.volumes[job.volume].light_grid_bounds(), job.dims);
         let slice_stats: Vec<RayStats> = grid
             .slices_mut()
             .collect::<Vec<_>>()

@@ -334,8 +334,9 @@ impl Volume {
     /// [`default_light_grid`] points when it names none.
     #[must_use]
     pub fn shadow_method(&self) -> ShadowMethod {
+        // A brick's grid is the whole volume's, so its points are those of one process.
         self.material.shadows().unwrap_or(ShadowMethod::Grid {
-            dims: default_light_grid(self.lattice.dims()),
+            dims: default_light_grid(self.whole_lattice().dims()),
         })
     }
 
@@ -521,6 +522,13 @@ impl Volume {
     #[must_use]
     pub fn bounds(&self) -> Aabb {
         self.lattice.bounds()
+    }
+
+    /// The box its light grids span: the whole volume's, for a brick too, so that a brick's
+    /// grid points are the whole volume's.
+    #[must_use]
+    pub fn light_grid_bounds(&self) -> Aabb {
+        self.whole_lattice().bounds()
     }
 
     /// The part of `range` where the ray is inside the box and on the kept side of every clip

@@ -25,14 +25,26 @@ pub fn light_visibility(
     accel: Accel,
     stats: &mut RayStats,
 ) -> Rgb {
+    light_visibility_with(light, q, start, |ray, range| {
+        transmittance(scene, ray, range, accel, stats)
+    })
+}
+
+/// [`light_visibility`] with the transmittance along the shadow ray and its range given by
+/// `passed` (sort-last rendering: one brick's part of it, or the product over the ranks).
+pub(crate) fn light_visibility_with(
+    light: &Light,
+    q: Vec3,
+    start: f32,
+    passed: impl FnOnce(&Ray, Interval) -> Rgb,
+) -> Rgb {
     let Some(ls) = light.sample(q) else {
         return Rgb::ZERO;
     };
     if start >= ls.distance {
         return Rgb::ONE;
     }
-    let ray = Ray::new(q, ls.wi);
-    transmittance(scene, &ray, Interval::new(start, ls.distance), accel, stats)
+    passed(&Ray::new(q, ls.wi), Interval::new(start, ls.distance))
 }
 
 /// The transmittance towards one light at the points of a grid spanning a volume's box.
@@ -93,7 +105,7 @@ impl LightGrid {
 }
 
 /// Point `index` of a grid of `dims` points spanning `bounds` (corners included).
-fn grid_point(bounds: Aabb, dims: [usize; 3], index: [usize; 3]) -> Vec3 {
+pub(crate) fn grid_point(bounds: Aabb, dims: [usize; 3], index: [usize; 3]) -> Vec3 {
     let f = Vec3::new(
         index[0] as f32 / (dims[0] - 1) as f32,
         index[1] as f32 / (dims[1] - 1) as f32,
@@ -242,7 +254,7 @@ pub fn fill_slice(
     let volume = &scene.volumes[job.volume];
     let light = &scene.lights[job.light];
     let start = 0.5 * volume.world_step;
-    let (bounds, dims) = (volume.bounds(), job.dims);
+    let (bounds, dims) = (volume.light_grid_bounds(), job.dims);
     let cell = (bounds.max - bounds.min)
         / Vec3::new(
             (dims[0] - 1) as f32,

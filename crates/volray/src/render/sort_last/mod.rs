@@ -22,6 +22,7 @@
 //! what a scene asks for beyond that.
 
 mod comm;
+mod light_grids;
 mod partial;
 mod radix_k;
 mod surfaces;
@@ -38,7 +39,7 @@ use crate::image::{Channels, Image};
 use crate::integrator::{LightGridCache, SurfaceEnd};
 use crate::render::Cancel;
 use crate::scene::Scene;
-use crate::volume::{KdSplit, Lattice, VolumeMode, VolumeShading};
+use crate::volume::{KdSplit, Lattice, ShadowMethod, VolumeMode, VolumeShading};
 use std::time::{Duration, Instant};
 
 /// Ghost layers of lattice points around a brick's cells: one for the central differences of
@@ -99,7 +100,12 @@ pub fn check_scene(scene: &Scene) -> Result<()> {
     }
     match material.shading() {
         VolumeShading::Emission | VolumeShading::Lambert | VolumeShading::Phong => {}
-        VolumeShading::PhongShadowed | VolumeShading::Scatter => {
+        VolumeShading::PhongShadowed => {
+            if let ShadowMethod::Exact = scene.volumes()[0].shadow_method() {
+                return refuse("self-shadowing by exact shadow rays (light grids can be)");
+            }
+        }
+        VolumeShading::Scatter => {
             return refuse(&format!("shading {:?}", material.shading()));
         }
     }
@@ -158,9 +164,16 @@ pub fn render_brick(
         ..RankReport::default()
     };
 
+    // Self-shadowing: the light grids, whose shadow rays cross every brick.
     let started = Instant::now();
-    let (mut partial, stats) = render_partial(scene, options)?;
+    let (grids, traffic, rays) = light_grids::share_light_grids(comm, scene, options)?;
+    report.traffic += traffic;
+    report.composite += started.elapsed();
+
+    let started = Instant::now();
+    let (mut partial, stats) = render_partial(scene, options, &grids)?;
     report.stats = stats;
+    report.stats.rays += rays;
     // The light reaching each surface hit through this brick, before the brick is needed
     // by nobody else.
     let has_surfaces = !scene.objects().is_empty();
@@ -179,7 +192,7 @@ pub fn render_brick(
     report.composite += started.elapsed();
 
     let started = Instant::now();
-    report.pixels_again = render_again(scene, options, &mut partial, &front)?;
+    report.pixels_again = render_again(scene, options, &grids, &mut partial, &front)?;
     report.render += started.elapsed();
 
     let started = Instant::now();
@@ -210,6 +223,7 @@ pub fn render_brick(
 fn render_partial(
     scene: &mut Scene,
     options: RenderOptions,
+    grids: &LightGridCache,
 ) -> Result<(PartialImage, RenderStats)> {
     let channels = scene.channels();
     scene.set_channels(Channels {
@@ -220,7 +234,7 @@ fn render_partial(
     let rendered = render_into_with(
         scene,
         options,
-        &mut LightGridCache::new(),
+        &mut grids.clone(),
         &mut image,
         &|_, _| {},
         &mut |_, _| Ok(()),
@@ -243,6 +257,7 @@ fn render_partial(
 fn render_again(
     scene: &Scene,
     options: RenderOptions,
+    grids: &LightGridCache,
     partial: &mut PartialImage,
     front: &[f32],
 ) -> Result<u64> {
@@ -255,7 +270,7 @@ fn render_again(
             again.push((i as u32, 1.0 - tf));
         }
     }
-    let (layers, _) = render_pixels_behind(scene, options, &again, SurfaceEnd::Defer)?;
+    let (layers, _) = render_pixels_behind(scene, options, grids, &again, SurfaceEnd::Defer)?;
     for (&(i, _), layer) in again.iter().zip(&layers) {
         let (i, tf) = (i as usize, front[i as usize]);
         // The layer's colour is weighted by the front's transmittance; its alpha is the total
