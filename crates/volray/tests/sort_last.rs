@@ -234,6 +234,16 @@ fn the_shipped_mesh_in_a_volume_splits_as_one_process() {
 }
 
 #[test]
+#[ignore = "needs ../shared/data (the full-resolution CT head)"]
+fn the_full_ct_head_example_splits_as_one_process() {
+    let mut scene = load_scene(&repo().join("examples/cthead.toml"))
+        .unwrap()
+        .scene;
+    scene.set_size(160, 128).unwrap();
+    assert_split_renders_match("cthead.toml", &scene, Accel::ALL, 1e-5);
+}
+
+#[test]
 fn scenes_beyond_one_composited_volume_are_refused_by_name() {
     let load = |name: &str| {
         load_scene(&repo().join("examples").join(name))
@@ -267,10 +277,10 @@ fn scenes_beyond_one_composited_volume_are_refused_by_name() {
 }
 
 #[test]
-fn the_shipped_ct_head_with_its_shadows_and_floor_splits_as_one_process() {
-    // Self-shadowed through a light grid, cut away by a clip plane (head) or cropped (fence),
-    // over a floor it shadows.
-    for name in ["head.toml", "head-fence.toml"] {
+fn the_shipped_self_shadowed_examples_split_as_one_process() {
+    // Self-shadowed through a light grid over a floor they shadow: the CT head cut away by a
+    // clip plane (head) or cropped (fence), and the procedural eroded cube.
+    for name in ["head.toml", "head-fence.toml", "eroded-cube.toml"] {
         let mut scene = load_scene(&repo().join("examples").join(name))
             .unwrap()
             .scene;

@@ -70,8 +70,8 @@ pub struct RankReport {
 pub fn check_scene(scene: &Scene) -> Result<()> {
     let refuse = |what: &str| {
         Err(Error::Invalid(format!(
-            "{what}: not yet rendered split over ranks (one composited volume without \
-             self-shadowing, with opaque surfaces, ray cast at one sample per pixel, can be)"
+            "{what}: not yet rendered split over ranks (one composited volume, with opaque surfaces \
+             and light-grid shadows, ray cast at one sample per pixel, can be)"
         )))
     };
     match scene.volumes().len() {
