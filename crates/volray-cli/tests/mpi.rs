@@ -118,8 +118,9 @@ mod with_mpi {
 
     #[test]
     fn shipped_examples_over_mpi_ranks_equal_one_process() {
-        // The emission fields, and the CT head with its light grid, cut-away and floor.
-        for name in ["hydrogen", "fireball", "head"] {
+        // The emission fields, the CT head with its light grid, cut-away and floor, and the
+        // spheres (a mirror among them) inside a volume.
+        for name in ["hydrogen", "fireball", "head", "spheres-in-volume"] {
             let scene = repo().join("examples").join(format!("{name}.toml"));
             assert_ranks_match(name, &scene, "160");
         }

@@ -130,7 +130,7 @@ fn orthographic_views_along_the_cuts_split_exactly() {
 
 #[test]
 fn shipped_emission_examples_split_equal_one_process() {
-    for name in ["hydrogen.toml", "fireball.toml"] {
+    for name in ["hydrogen.toml", "fireball.toml", "spheres-in-volume.toml"] {
         let mut scene = load_scene(&repo().join("examples").join(name))
             .unwrap()
             .scene;
@@ -145,6 +145,11 @@ fn shipped_emission_examples_split_equal_one_process() {
 /// smaller one inside it and a floor below, lit by a light above (whose shadows the volume
 /// grades on the floor and spheres) and a second one at the eye.
 fn marschner_lobb_with_surfaces() -> Scene {
+    marschner_lobb_with_surfaces_reflecting(0.0)
+}
+
+/// [`marschner_lobb_with_surfaces`] with spheres that mirror `reflect` of what they see.
+fn marschner_lobb_with_surfaces_reflecting(reflect: f32) -> Scene {
     use volray::color::Rgb;
     use volray::geometry::Shape;
     use volray::material::{Material, SurfaceModel};
@@ -157,12 +162,12 @@ fn marschner_lobb_with_surfaces() -> Scene {
             specular: Rgb::splat(0.5),
             shininess: 40.0,
         },
-        reflect: 0.0,
+        reflect,
     };
     let floor = Material::lambert(Rgb::splat(0.6));
     let objects = [
         (Vec3::new(250.0, 160.0, 110.0), 55.0, 0),
-        (Vec3::new(127.5, 127.5, 127.5), 35.0, 1),
+        (Vec3::new(127.5, 127.5, 127.5), 35.0, 0),
     ]
     .map(|(center, radius, material)| Object {
         shape: Shape::Sphere { center, radius },
@@ -204,6 +209,20 @@ fn opaque_surfaces_in_and_through_a_split_volume_equal_one_process() {
     assert!(shadowed > 0.1, "the volume casts no shadow ({shadowed})");
     for accel in [Accel::ALL, Accel::REFERENCE] {
         assert_split_renders_match("surfaces", &scene, accel, 1e-5);
+    }
+}
+
+#[test]
+fn mirrors_in_and_through_a_split_volume_equal_one_process() {
+    // The spheres' mirror rays start inside the volume and meet the bricks in their own
+    // order; many terminate in the dense signal, where a brick marches them again behind
+    // their front.
+    let scene = marschner_lobb_with_surfaces_reflecting(0.6);
+    let matte = marschner_lobb_with_surfaces_reflecting(0.0);
+    let mirrored = max_difference(&single(&scene, Accel::ALL), &single(&matte, Accel::ALL));
+    assert!(mirrored > 0.1, "the mirrors show nothing ({mirrored})");
+    for accel in [Accel::ALL, Accel::REFERENCE] {
+        assert_split_renders_match("mirrors", &scene, accel, 1e-5);
     }
 }
 
@@ -252,7 +271,6 @@ fn scenes_beyond_one_composited_volume_are_refused_by_name() {
     };
     for (name, refused) in [
         ("head-overlay.toml", "a scene of 2 volumes"),
-        ("spheres-in-volume.toml", "mirror surfaces"),
         ("cloud.toml", "path tracing"),
     ] {
         let err = check_scene(&load(name)).unwrap_err().to_string();

@@ -33,7 +33,7 @@ pub(crate) use raycast::march::{Composite, MarchInput};
 pub(crate) use raycast::sample_shading::shade_packet_avx2;
 pub(crate) use raycast::sample_shading::{shade_packet, shade_sample_lit};
 pub(crate) use raycast::trace::{Layer, trace_layer_from};
-pub(crate) use surface::shade_local_with;
+pub(crate) use surface::{reflect, shade_local_with};
 pub(crate) use transmittance::{grey_volume_transmittance, light_passed};
 
 use crate::scene::Scene;

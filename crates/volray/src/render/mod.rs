@@ -357,7 +357,7 @@ fn pixel_layer(
     let n = scene.spp;
     if n == 1 {
         let ctx = TraceContext {
-            jitter: rng.uniform(),
+            jitter: pixel_jitter(pixel),
             ..*ctx
         };
         let ray = tile.ray(camera, x as f32 + 0.5, y as f32 + 0.5);
@@ -448,6 +448,12 @@ pub(crate) fn render_pixels_behind(
 
 /// The seed of the ray caster's per-pixel random shifts.
 const RAYCAST_SEED: u64 = 0x5eed_ca57;
+
+/// The offset of pixel `pixel`'s sample grid (as a fraction of a step) at one sample per
+/// pixel, for its ray and its mirror rays: the first number of the pixel's random stream.
+pub(crate) fn pixel_jitter(pixel: u64) -> f32 {
+    Rng::for_sample(RAYCAST_SEED, pixel, 0).uniform()
+}
 
 /// The radical inverse of `i` in `base`: its digits mirrored about the radix point, in `[0, 1)`.
 fn radical_inverse(base: u32, mut i: u32) -> f32 {

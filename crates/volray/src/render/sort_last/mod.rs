@@ -16,13 +16,14 @@
 //! that crosses every brick to reach them (the bricks' shadow-ray transmittances multiplied
 //! over the ranks).
 //!
-//! What can be split today: one volume, composited (emission, Lambert or Phong shading, with
-//! cut-aways, crops and clip planes), with opaque surfaces that are not mirrors, ray cast at
-//! one sample per pixel, without self-shadowing or a depth channel. [`check_scene`] names
-//! what a scene asks for beyond that.
+//! What can be split today: one volume, composited (emission, Lambert or Phong shading,
+//! self-shadowed through light grids, with cut-aways, crops and clip planes), with opaque
+//! and mirror surfaces, ray cast at one sample per pixel, without a depth channel.
+//! [`check_scene`] names what a scene asks for beyond that.
 
 mod comm;
 mod light_grids;
+mod mirrors;
 mod partial;
 mod radix_k;
 mod surfaces;
@@ -78,9 +79,6 @@ pub fn check_scene(scene: &Scene) -> Result<()> {
         1 => {}
         0 => return refuse("a scene without volumes"),
         n => return refuse(&format!("a scene of {n} volumes")),
-    }
-    if scene.max_depth() > 0 && scene.materials().iter().any(|m| m.reflect > 0.0) {
-        return refuse("mirror surfaces (a material with reflect > 0)");
     }
     if scene.is_path_traced() {
         return refuse("path tracing");
@@ -203,9 +201,29 @@ pub fn render_brick(
         let lights = scene.lights().len();
         let (products, traffic) = surfaces::product_scatter(comm, &factors, lights, &position_of)?;
         report.traffic += traffic;
+        let has_mirrors =
+            scene.max_depth() > 0 && scene.materials().iter().any(|m| m.reflect > 0.0);
+        let seen = if has_mirrors {
+            let bricks = (split, whole);
+            let (seen, traffic, rays) = mirrors::mirror_colors(
+                comm,
+                scene,
+                options,
+                &grids,
+                bricks,
+                &position_of,
+                finished.clone(),
+            )?;
+            report.traffic += traffic;
+            report.stats.rays += rays;
+            seen
+        } else {
+            vec![None; finished.len()]
+        };
         report.composite += started.elapsed();
         let shading = Instant::now();
-        let rays = surfaces::lay_surfaces(scene, options, finished, &products, &mut partial)?;
+        let rays =
+            surfaces::lay_surfaces(scene, options, finished, &products, &seen, &mut partial)?;
         report.stats.rays += rays;
         report.render += shading.elapsed();
     } else {

@@ -31,7 +31,11 @@ use std::ops::Range;
 
 /// The ray through pixel `i`'s centre (the render loop's ray at one sample per pixel) and the
 /// nearest surface it meets.
-fn pixel_hit<'s>(scene: &'s Scene, tile: &Tile, i: usize) -> Option<(Ray, Hit, &'s Material)> {
+pub(super) fn pixel_hit<'s>(
+    scene: &'s Scene,
+    tile: &Tile,
+    i: usize,
+) -> Option<(Ray, Hit, &'s Material)> {
     let camera = scene
         .camera()
         .with_aspect(tile.width as f32 / tile.height as f32);
@@ -42,7 +46,7 @@ fn pixel_hit<'s>(scene: &'s Scene, tile: &Tile, i: usize) -> Option<(Ray, Hit, &
 }
 
 /// The whole image as one tile.
-fn image_tile(scene: &Scene) -> Tile {
+pub(super) fn image_tile(scene: &Scene) -> Tile {
     let (width, height) = (scene.width(), scene.height());
     Tile {
         x0: 0,
@@ -54,7 +58,7 @@ fn image_tile(scene: &Scene) -> Tile {
     }
 }
 
-fn thread_pool(options: RenderOptions) -> Result<rayon::ThreadPool> {
+pub(super) fn thread_pool(options: RenderOptions) -> Result<rayon::ThreadPool> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(options.threads)
         .build()
@@ -78,7 +82,6 @@ pub(super) fn brick_transmittances(
     }
     let cache = LightGridCache::new();
     let ctx = TraceContext::new(scene, options.accel, &cache);
-    let volume = &scene.volumes()[0];
     let row = tile.width as usize * lights;
     let stats = thread_pool(options)?.install(|| {
         factors
@@ -92,20 +95,7 @@ pub(super) fn brick_transmittances(
                         continue;
                     };
                     let out = &mut out[x * lights..(x + 1) * lights];
-                    let mut shadow = |light: usize, shadow: &Ray, range: Interval, s: &mut _| {
-                        out[light] = if scene.occluded(shadow, range) {
-                            0.0
-                        } else {
-                            let segment = volume.ray_interval(shadow, range);
-                            if segment.is_empty() {
-                                1.0
-                            } else {
-                                grey_volume_transmittance(volume, shadow, segment, ctx.accel, s)
-                            }
-                        };
-                        Rgb::ONE
-                    };
-                    shade_local_with(&ctx, &hit, material, ray.dir, &mut stats, &mut shadow);
+                    hit_factors(&ctx, (&ray, &hit, material), out, &mut stats);
                 }
                 stats
             })
@@ -115,6 +105,48 @@ pub(super) fn brick_transmittances(
             })
     });
     Ok((factors, stats))
+}
+
+/// Into `out` (one value a light), this rank's brick's grey transmittance along the shadow
+/// ray from the surface hit `hit` of `ray` towards each light one process's shading sends one
+/// to: 0 where a surface blocks the light, 1 where the ray misses the brick; lights it sends
+/// none to are left as they are.
+pub(super) fn hit_factors(
+    ctx: &TraceContext,
+    (ray, hit, material): (&Ray, &Hit, &Material),
+    out: &mut [f32],
+    stats: &mut RayStats,
+) {
+    let scene = ctx.scene;
+    let volume = &scene.volumes()[0];
+    let mut shadow = |light: usize, shadow: &Ray, range: Interval, s: &mut _| {
+        out[light] = if scene.occluded(shadow, range) {
+            0.0
+        } else {
+            let segment = volume.ray_interval(shadow, range);
+            if segment.is_empty() {
+                1.0
+            } else {
+                grey_volume_transmittance(volume, shadow, segment, ctx.accel, s)
+            }
+        };
+        Rgb::ONE
+    };
+    shade_local_with(ctx, hit, material, ray.dir, stats, &mut shadow);
+}
+
+/// The local colour one process's shading gives `hit` (of `ray`) with the light `passed`
+/// lets through (the products of the bricks' factors, one a light).
+pub(super) fn shade_hit(
+    ctx: &TraceContext,
+    (ray, hit, material): (&Ray, &Hit, &Material),
+    passed: &[f32],
+    stats: &mut RayStats,
+) -> Rgb {
+    let volume = &ctx.scene.volumes()[0];
+    let mut shadow =
+        |light: usize, _: &Ray, _: Interval, _: &mut _| light_passed(volume, passed[light]);
+    shade_local_with(ctx, hit, material, ray.dir, stats, &mut shadow)
 }
 
 /// The products over all ranks of `factors` (`per_pixel` values a pixel of an image of
@@ -184,21 +216,21 @@ pub(super) fn product_scatter(
 }
 
 /// Shades the surfaces of the pixels `range` (those this rank finished compositing, in
-/// `partial`) with the light `products` let through (per pixel of the range and light) and
-/// lays each behind the volumes in front of it; a pixel whose ray terminated in a volume
-/// shows no surface.
+/// `partial`) with the light `products` let through (per pixel of the range and light), and
+/// what a mirror's ray sees (`mirrors`, per pixel of the range), and lays each behind the
+/// volumes in front of it; a pixel whose ray terminated in a volume shows no surface.
 pub(super) fn lay_surfaces(
     scene: &Scene,
     options: RenderOptions,
     range: Range<usize>,
     products: &[f32],
+    mirrors: &[Option<Rgb>],
     partial: &mut PartialImage,
 ) -> Result<RayStats> {
     let lights = scene.lights().len();
     let tile = image_tile(scene);
     let cache = LightGridCache::new();
     let ctx = TraceContext::new(scene, options.accel, &cache);
-    let volume = &scene.volumes()[0];
     let start = range.start;
     let color = &mut partial.color[range.clone()];
     let transmittance = &mut partial.transmittance[range];
@@ -216,11 +248,12 @@ pub(super) fn lay_surfaces(
                     return stats;
                 };
                 let passed = &products[k * lights..(k + 1) * lights];
-                let mut shadow = |light: usize, _: &Ray, _: Interval, _: &mut _| {
-                    light_passed(volume, passed[light])
+                let local = shade_hit(&ctx, (&ray, &hit, material), passed, &mut stats);
+                // A mirror adds what its ray sees (`super::mirrors`).
+                let surface = match mirrors[k] {
+                    Some(seen) => local * (1.0 - material.reflect) + seen * material.reflect,
+                    None => local,
                 };
-                let surface =
-                    shade_local_with(&ctx, &hit, material, ray.dir, &mut stats, &mut shadow);
                 (*c, *t) = (*c + surface * *t, 0.0);
                 stats
             })
