@@ -215,10 +215,7 @@ pub(crate) fn render_into_with(
         )));
     }
     let camera = scene.camera.with_aspect(width as f32 / height as f32);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.threads)
-        .build()
-        .map_err(|e| Error::Invalid(format!("cannot start render threads: {e}")))?;
+    let pool = thread_pool(options.threads)?;
     let grid_stats = pool.install(|| build_light_grids(scene, options.accel, cache))?;
     let ctx = TraceContext {
         surfaces,
@@ -405,22 +402,12 @@ pub(crate) fn render_pixels_behind(
     }
     let (width, height) = (scene.width, scene.height);
     let camera = scene.camera.with_aspect(width as f32 / height as f32);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.threads)
-        .build()
-        .map_err(|e| Error::Invalid(format!("cannot start render threads: {e}")))?;
+    let pool = thread_pool(options.threads)?;
     let ctx = TraceContext {
         surfaces,
         ..TraceContext::new(scene, options.accel, cache)
     };
-    let tile = Tile {
-        x0: 0,
-        x1: width,
-        y0: 0,
-        y1: height,
-        width,
-        height,
-    };
+    let tile = Tile::whole(width, height);
     let chunks: Vec<(Vec<Layer>, RayStats)> = pool.install(|| {
         pixels
             .par_chunks(64)
@@ -444,6 +431,14 @@ pub(crate) fn render_pixels_behind(
         stats += s;
     }
     Ok((layers, stats))
+}
+
+/// A pool of `threads` render threads (0: one per logical CPU).
+pub(crate) fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Invalid(format!("cannot start render threads: {e}")))
 }
 
 /// The seed of the ray caster's per-pixel random shifts.

@@ -18,6 +18,18 @@ pub(super) struct Tile {
 }
 
 impl Tile {
+    /// The whole `width x height` image as one tile.
+    pub fn whole(width: u32, height: u32) -> Self {
+        Tile {
+            x0: 0,
+            x1: width,
+            y0: 0,
+            y1: height,
+            width,
+            height,
+        }
+    }
+
     /// The ray through the image point `(px, py)` (pixel units, y down): the render loop's
     /// rays through pixel centres, and the culling test's corner rays.
     pub fn ray(&self, camera: &Camera, px: f32, py: f32) -> Ray {

@@ -11,14 +11,15 @@
 
 use super::radix_k::Traffic;
 use super::surfaces::product_scatter;
+use super::wire::{from_bytes, to_bytes};
 use super::{Comm, final_range};
 use crate::color::Rgb;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::integrator::{
     GridJob, LightGrid, LightGridCache, RayStats, grey_volume_transmittance, grid_point,
     light_passed, light_visibility_with,
 };
-use crate::render::RenderOptions;
+use crate::render::{RenderOptions, thread_pool};
 use crate::scene::Scene;
 use rayon::prelude::*;
 
@@ -41,10 +42,7 @@ pub(super) fn share_light_grids(
     crate::io::memory::check_working_memory(bytes, || {
         format!("{} light grid(s) of the shadowed volume need", jobs.len())
     })?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.threads)
-        .build()
-        .map_err(|e| Error::Invalid(format!("cannot start render threads: {e}")))?;
+    let pool = thread_pool(options.threads)?;
     for job in jobs {
         let (factors, rays) = pool.install(|| brick_factors(scene, job, options));
         stats += rays;
@@ -124,7 +122,7 @@ pub(super) fn all_reduce_product(comm: &dyn Comm, values: &[f32]) -> Result<(Vec
     let n = comm.size();
     let identity: Vec<usize> = (0..n).collect();
     let (mine, mut traffic) = product_scatter(comm, values, 1, &identity)?;
-    let bytes: Vec<u8> = mine.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let bytes = to_bytes(&mine);
     let others: Vec<usize> = (0..n).filter(|&r| r != comm.rank()).collect();
     let sends: Vec<(usize, &[u8])> = others.iter().map(|&r| (r, &bytes[..])).collect();
     let received = comm.exchange(&sends, &others)?;
@@ -139,16 +137,11 @@ pub(super) fn all_reduce_product(comm: &dyn Comm, values: &[f32]) -> Result<(Vec
         } else {
             let b = received.next().unwrap_or_default();
             traffic.bytes_received += b.len() as u64;
-            if b.len() != range.len() * 4 {
-                return Err(Error::Invalid(format!(
-                    "rank {r} sent {} bytes of light-grid products; {} were expected",
-                    b.len(),
-                    range.len() * 4
-                )));
-            }
-            b.chunks_exact(4)
-                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-                .collect()
+            from_bytes(
+                &b,
+                range.len(),
+                &format!("light-grid products from rank {r}"),
+            )?
         };
         out[range].copy_from_slice(&part);
     }

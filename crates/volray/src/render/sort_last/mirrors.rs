@@ -10,7 +10,8 @@
 //! ends of the pixel's mirror rays, deepest first, into what the pixel's mirror sees.
 
 use super::radix_k::Traffic;
-use super::surfaces::{hit_factors, image_tile, pixel_hit, shade_hit, thread_pool};
+use super::surfaces::{hit_factors, image_tile, pixel_hit, shade_hit};
+use super::wire::{from_bytes, to_bytes};
 use super::{Comm, final_range};
 use crate::color::Rgb;
 use crate::error::{Error, Result};
@@ -18,7 +19,7 @@ use crate::integrator::{
     LightGridCache, RayStats, SurfaceEnd, TraceContext, reflect, trace_layer_from,
 };
 use crate::math::{Interval, Ray, spawn_ray};
-use crate::render::{RenderOptions, pixel_jitter};
+use crate::render::{RenderOptions, pixel_jitter, thread_pool};
 use crate::scene::Scene;
 use crate::volume::{KdSplit, Lattice};
 use rayon::prelude::*;
@@ -83,7 +84,7 @@ fn brick_parts(
     let len = part_len(scene);
     let mut parts = vec![1.0f32; rays.len() * len];
     let base = TraceContext::new(scene, options.accel, grids);
-    let stats = thread_pool(options)?.install(|| {
+    let stats = thread_pool(options.threads)?.install(|| {
         parts
             .par_chunks_mut(len)
             .zip(rays.par_iter())
@@ -106,24 +107,6 @@ fn brick_parts(
             })
     });
     Ok((parts, stats))
-}
-
-fn to_bytes(values: &[f32]) -> Vec<u8> {
-    values.iter().flat_map(|v| v.to_le_bytes()).collect()
-}
-
-fn from_bytes(bytes: &[u8], expected: usize, what: &str) -> Result<Vec<f32>> {
-    if bytes.len() != expected * 4 {
-        return Err(Error::Invalid(format!(
-            "{} bytes of {what} received; {} were expected",
-            bytes.len(),
-            expected * 4
-        )));
-    }
-    Ok(bytes
-        .chunks_exact(4)
-        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-        .collect())
 }
 
 /// The state of one mirror ray's compositing at its pixel's rank.

@@ -27,6 +27,7 @@ mod mirrors;
 mod partial;
 mod radix_k;
 mod surfaces;
+mod wire;
 
 pub use comm::{Comm, LocalComm};
 pub use partial::PartialImage;

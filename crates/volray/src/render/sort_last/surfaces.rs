@@ -13,9 +13,10 @@
 //! to the early-out cutoff exactly when one process's march would stop.
 
 use super::radix_k::Traffic;
+use super::wire::{from_bytes, to_bytes};
 use super::{Comm, PartialImage, final_range};
 use crate::color::Rgb;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::geometry::Hit;
 use crate::integrator::{
     LightGridCache, RayStats, TraceContext, grey_volume_transmittance, light_passed,
@@ -23,8 +24,8 @@ use crate::integrator::{
 };
 use crate::material::Material;
 use crate::math::{Interval, Ray};
-use crate::render::RenderOptions;
 use crate::render::tile_cull::Tile;
+use crate::render::{RenderOptions, thread_pool};
 use crate::scene::Scene;
 use rayon::prelude::*;
 use std::ops::Range;
@@ -47,22 +48,7 @@ pub(super) fn pixel_hit<'s>(
 
 /// The whole image as one tile.
 pub(super) fn image_tile(scene: &Scene) -> Tile {
-    let (width, height) = (scene.width(), scene.height());
-    Tile {
-        x0: 0,
-        x1: width,
-        y0: 0,
-        y1: height,
-        width,
-        height,
-    }
-}
-
-pub(super) fn thread_pool(options: RenderOptions) -> Result<rayon::ThreadPool> {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(options.threads)
-        .build()
-        .map_err(|e| Error::Invalid(format!("cannot start render threads: {e}")))
+    Tile::whole(scene.width(), scene.height())
 }
 
 /// Per pixel and light (pixel-major, `lights` values a pixel), the grey transmittance of this
@@ -83,7 +69,7 @@ pub(super) fn brick_transmittances(
     let cache = LightGridCache::new();
     let ctx = TraceContext::new(scene, options.accel, &cache);
     let row = tile.width as usize * lights;
-    let stats = thread_pool(options)?.install(|| {
+    let stats = thread_pool(options.threads)?.install(|| {
         factors
             .par_chunks_mut(row)
             .enumerate()
@@ -171,10 +157,7 @@ pub(super) fn product_scatter(
             if r == rank {
                 Vec::new()
             } else {
-                factors[values(r)]
-                    .iter()
-                    .flat_map(|v| v.to_le_bytes())
-                    .collect()
+                to_bytes(&factors[values(r)])
             }
         })
         .collect();
@@ -197,16 +180,7 @@ pub(super) fn product_scatter(
         } else {
             let b = received.next().unwrap_or_default();
             traffic.bytes_received += b.len() as u64;
-            if b.len() != mine.len() * 4 {
-                return Err(Error::Invalid(format!(
-                    "rank {r} sent {} bytes of shadow factors; {} were expected",
-                    b.len(),
-                    mine.len() * 4
-                )));
-            }
-            b.chunks_exact(4)
-                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-                .collect()
+            from_bytes(&b, mine.len(), &format!("shadow factors from rank {r}"))?
         };
         for (p, f) in products.iter_mut().zip(from_r) {
             *p *= f;
@@ -234,7 +208,7 @@ pub(super) fn lay_surfaces(
     let start = range.start;
     let color = &mut partial.color[range.clone()];
     let transmittance = &mut partial.transmittance[range];
-    let stats = thread_pool(options)?.install(|| {
+    let stats = thread_pool(options.threads)?.install(|| {
         color
             .par_iter_mut()
             .zip(transmittance.par_iter_mut())
