@@ -8,9 +8,10 @@
 //! set, else from the qform (quaternion, offset, `pixdim` and the `qfac` sign in `pixdim[0]`),
 //! as nibabel chooses; a file with neither has none.
 
-use super::memory::checked_volume_bytes;
+use super::memory::{checked_volume_bytes, volume_bytes};
 use super::raw::{Endian, read_voxels};
 use super::volume_file::{FilePlacement, LoadedVolume};
+use super::window::{BrickOf, VoxelWindow, read_window_streaming};
 use crate::error::{Error, Result};
 use crate::math::{Mat3, Quat, Vec3};
 use crate::volume::{Grid, VoxelData, VoxelType};
@@ -20,8 +21,15 @@ use std::path::Path;
 
 /// Reads a NIfTI-1 volume: voxels, spacing and placement.
 pub fn read_nifti(path: &Path) -> Result<LoadedVolume> {
+    read_nifti_brick(path, None)
+}
+
+/// [`read_nifti`] of one brick of the volume (all of it for `None`): the voxels are streamed
+/// (decompressed for `.nii.gz`) up to the brick's last row, those outside it dropped, so
+/// memory holds only the brick.
+pub fn read_nifti_brick(path: &Path, brick: Option<&BrickOf>) -> Result<LoadedVolume> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    read_nifti_from(path, std::io::BufReader::new(file))
+    read_nifti_brick_from(path, std::io::BufReader::new(file), brick)
 }
 
 /// The bytes of a NIfTI-1 header.
@@ -40,6 +48,14 @@ const HEADER_BYTES: usize = 348;
 /// assert!(e.to_string().contains("memory.nii"), "{e}");
 /// ```
 pub fn read_nifti_from(path: &Path, reader: impl BufRead) -> Result<LoadedVolume> {
+    read_nifti_brick_from(path, reader, None)
+}
+
+fn read_nifti_brick_from(
+    path: &Path,
+    reader: impl BufRead,
+    brick: Option<&BrickOf>,
+) -> Result<LoadedVolume> {
     let mut reader = reader;
     let gzipped = reader
         .fill_buf()
@@ -68,7 +84,19 @@ pub fn read_nifti_from(path: &Path, reader: impl BufRead) -> Result<LoadedVolume
         other => Error::data(path, format!("not a readable NIfTI-1 file: {other}")),
     })?;
     let (dims, voxel_type) = check_header(path, &header)?;
-    checked_volume_bytes(path, dims.map(|n| n as u64), voxel_type)?;
+    let window = match brick {
+        Some(b) => b
+            .file_window(dims)
+            .map_err(|e| Error::data(path, e.to_string()))?,
+        None => VoxelWindow::whole(dims),
+    };
+    let whole = window.is_whole(dims);
+    // A brick's memory is checked when its window is read.
+    if whole {
+        checked_volume_bytes(path, dims.map(|n| n as u64), voxel_type)?;
+    } else {
+        volume_bytes(path, dims.map(|n| n as u64), voxel_type)?;
+    }
     let endian = match header.endianness {
         nifti::Endianness::Little => Endian::Little,
         nifti::Endianness::Big => Endian::Big,
@@ -83,7 +111,11 @@ pub fn read_nifti_from(path: &Path, reader: impl BufRead) -> Result<LoadedVolume
             "truncated: the file ends before vox_offset",
         ));
     }
-    let data = read_voxels(path, &mut reader, dims, voxel_type, endian)?;
+    let data = if whole {
+        read_voxels(path, &mut reader, dims, voxel_type, endian)?
+    } else {
+        read_window_streaming(path, &mut reader, dims, window, voxel_type, endian)?
+    };
     let spacing = Vec3::new(header.pixdim[1], header.pixdim[2], header.pixdim[3]);
     let spacing = (spacing.is_finite() && spacing.min_element() > 0.0).then_some(spacing);
     let (slope, inter) = (header.scl_slope, header.scl_inter);
@@ -94,7 +126,12 @@ pub fn read_nifti_from(path: &Path, reader: impl BufRead) -> Result<LoadedVolume
         } else {
             data
         };
-    Ok(LoadedVolume::placed(data, spacing, placement(&header)))
+    let loaded = LoadedVolume::placed(data, spacing, placement(&header));
+    Ok(if whole {
+        loaded
+    } else {
+        loaded.in_whole(dims, window.lo)
+    })
 }
 
 /// The index-to-world map of the header: the sform when `sform_code` is set, else the qform
@@ -191,6 +228,64 @@ mod tests {
         h.extend([0u8; 4]); // no extensions
         h.extend(0u8..12);
         h
+    }
+
+    #[test]
+    fn a_brick_streamed_from_plain_or_gzipped_data_equals_the_whole_volume_cut() {
+        use crate::io::window::BrickOf;
+        // 9 x 7 x 6 i16 scaled by slope 2 and intercept 1: the window is scaled as the whole.
+        let dims = [9usize, 7, 6];
+        let mut h = vec![0u8; HEADER_BYTES];
+        h[0..4].copy_from_slice(&348i32.to_le_bytes());
+        for (i, d) in [3i16, 9, 7, 6, 1, 1, 1, 1].iter().enumerate() {
+            h[40 + 2 * i..42 + 2 * i].copy_from_slice(&d.to_le_bytes());
+        }
+        h[70..72].copy_from_slice(&4i16.to_le_bytes()); // datatype: i16
+        h[72..74].copy_from_slice(&16i16.to_le_bytes()); // bitpix
+        for (i, p) in [1.0f32, 1.0, 1.0, 1.0].iter().enumerate() {
+            h[76 + 4 * i..80 + 4 * i].copy_from_slice(&p.to_le_bytes());
+        }
+        h[108..112].copy_from_slice(&352.0f32.to_le_bytes()); // vox_offset
+        h[112..116].copy_from_slice(&2.0f32.to_le_bytes()); // scl_slope
+        h[116..120].copy_from_slice(&1.0f32.to_le_bytes()); // scl_inter
+        h[344..348].copy_from_slice(b"n+1\0");
+        h.extend([0u8; 4]);
+        for i in 0..9 * 7 * 6 {
+            h.extend(((i * 37 % 1009) as i16 - 300).to_le_bytes());
+        }
+        let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        std::io::Write::write_all(&mut gz, &h).unwrap();
+        let gz = gz.finish().unwrap();
+        let path = Path::new("memory.nii");
+        for bytes in [&h[..], &gz[..]] {
+            let whole = read_nifti_from(path, bytes).unwrap();
+            assert_eq!(whole.data.dims(), dims);
+            for (ranks, flip) in [(2, [false; 3]), (3, [true, false, true]), (5, [false; 3])] {
+                for rank in 0..ranks {
+                    let brick = BrickOf {
+                        rank,
+                        ranks,
+                        ghost: 2,
+                        flip,
+                    };
+                    let window = brick.file_window(dims).unwrap();
+                    let read = read_nifti_brick_from(path, bytes, Some(&brick)).unwrap();
+                    assert_eq!((read.whole_dims, read.window_lo), (dims, window.lo));
+                    let cut = whole.data.window(window.lo, window.dims).unwrap();
+                    assert_eq!(read.data, cut, "rank {rank} of {ranks}");
+                }
+            }
+            // Cut short inside the data: an error naming the source, for a brick too.
+            let brick = BrickOf {
+                rank: 1,
+                ranks: 2,
+                ghost: 2,
+                flip: [false; 3],
+            };
+            let short = &h[..h.len() - 5];
+            let e = read_nifti_brick_from(path, short, Some(&brick)).unwrap_err();
+            assert!(e.to_string().contains("memory.nii"), "{e}");
+        }
     }
 
     #[test]

@@ -5,7 +5,7 @@ use super::metaimage::read_metaimage;
 #[cfg(feature = "formats")]
 use super::nanovdb::read_nanovdb;
 #[cfg(feature = "formats")]
-use super::nifti::read_nifti;
+use super::nifti::read_nifti_brick;
 #[cfg(feature = "formats")]
 use super::npy::read_npy;
 #[cfg(feature = "formats")]
@@ -388,7 +388,9 @@ pub fn read_volume(path: &Path, options: &ReadOptions) -> Result<LoadedVolume> {
             read_nrrd_brick(path, options.brick.as_ref()).map_err(in_file(path))?
         }
         #[cfg(feature = "formats")]
-        (VolumeFormat::Nifti, None) => read_nifti(path).map_err(in_file(path))?,
+        (VolumeFormat::Nifti, None) => {
+            read_nifti_brick(path, options.brick.as_ref()).map_err(in_file(path))?
+        }
         #[cfg(feature = "formats")]
         (VolumeFormat::MetaImage, None) => read_metaimage(path).map_err(in_file(path))?,
         #[cfg(feature = "formats")]

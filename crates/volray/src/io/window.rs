@@ -154,6 +154,8 @@ impl RowSource for Seeking<'_> {
 }
 
 /// A stream read in order: the bytes between two reads are decoded and dropped.
+// Compressed and NIfTI data only, which the `formats` feature reads.
+#[cfg_attr(not(feature = "formats"), allow(dead_code))]
 struct Streaming<'a, R: ?Sized> {
     reader: &'a mut R,
     position: u64,
@@ -194,6 +196,7 @@ pub(crate) fn read_window_seeking(
 
 /// Reads `window` of a grid of `dims` voxels from a stream in order (decompressed data),
 /// dropping the voxels outside it and stopping after its last row.
+#[cfg_attr(not(feature = "formats"), allow(dead_code))]
 pub(crate) fn read_window_streaming(
     path: &Path,
     reader: &mut (impl Read + ?Sized),
