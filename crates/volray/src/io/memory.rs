@@ -236,6 +236,23 @@ pub fn volume_bytes(path: &Path, dims: [u64; 3], voxel_type: VoxelType) -> Resul
         })
 }
 
+/// Bytes of the `dims` grid of `voxel_type` a file holds, of which `window` is read: checked
+/// against the [`memory_budget`] when the window is the whole grid, and otherwise only for
+/// overflow (the window's own memory is checked when it is read).
+pub(crate) fn file_volume_bytes(
+    path: &Path,
+    dims: [usize; 3],
+    voxel_type: VoxelType,
+    window: &super::window::VoxelWindow,
+) -> Result<u64> {
+    let dims64 = dims.map(|n| n as u64);
+    if window.is_whole(dims) {
+        Ok(checked_volume_bytes(path, dims64, voxel_type)? as u64)
+    } else {
+        volume_bytes(path, dims64, voxel_type)
+    }
+}
+
 /// Refuses an allocation of `bytes` read from the header of the file at `path` beyond the
 /// [`memory_budget`].
 pub fn check_allocation(path: &Path, bytes: u64) -> Result<()> {

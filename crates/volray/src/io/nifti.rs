@@ -8,7 +8,7 @@
 //! set, else from the qform (quaternion, offset, `pixdim` and the `qfac` sign in `pixdim[0]`),
 //! as nibabel chooses; a file with neither has none.
 
-use super::memory::{checked_volume_bytes, volume_bytes};
+use super::memory::file_volume_bytes;
 use super::raw::{Endian, read_voxels};
 use super::volume_file::{FilePlacement, LoadedVolume};
 use super::window::{BrickOf, VoxelWindow, read_window_streaming};
@@ -91,12 +91,7 @@ fn read_nifti_brick_from(
         None => VoxelWindow::whole(dims),
     };
     let whole = window.is_whole(dims);
-    // A brick's memory is checked when its window is read.
-    if whole {
-        checked_volume_bytes(path, dims.map(|n| n as u64), voxel_type)?;
-    } else {
-        volume_bytes(path, dims.map(|n| n as u64), voxel_type)?;
-    }
+    file_volume_bytes(path, dims, voxel_type, &window)?;
     let endian = match header.endianness {
         nifti::Endianness::Little => Endian::Little,
         nifti::Endianness::Big => Endian::Big,

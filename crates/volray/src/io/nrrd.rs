@@ -7,7 +7,7 @@
 //! folder), `line skip`, `byte skip`. Other fields (`kinds`, `units`, ...) and `key:=value`
 //! pairs are accepted and ignored.
 
-use super::memory::{checked_volume_bytes, volume_bytes};
+use super::memory::file_volume_bytes;
 use super::raw::Endian;
 use super::stream::{
     Compression, open_regular_file, read_ascii_values, read_payload, read_payload_window, skip,
@@ -117,11 +117,7 @@ fn read_nrrd_stream(
         None => VoxelWindow::whole(header.dims),
     };
     let whole = window.is_whole(header.dims);
-    let data_bytes = if whole {
-        checked_volume_bytes(path, header.dims.map(|n| n as u64), header.voxel_type)? as u64
-    } else {
-        volume_bytes(path, header.dims.map(|n| n as u64), header.voxel_type)?
-    };
+    let data_bytes = file_volume_bytes(path, header.dims, header.voxel_type, &window)?;
     let (data_path, mut data, data_len): (PathBuf, Box<dyn BufRead>, Option<u64>) =
         match &header.data_file {
             Some(file) => {

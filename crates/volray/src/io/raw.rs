@@ -1,6 +1,6 @@
 //! Headerless ("raw") voxel files and the byte decoding shared by all readers.
 
-use super::memory::{checked_volume_bytes, volume_bytes};
+use super::memory::{checked_volume_bytes, file_volume_bytes};
 use super::window::{VoxelWindow, read_window_seeking};
 use crate::error::{Error, Result};
 use crate::volume::{Grid, VoxelData, VoxelType};
@@ -27,6 +27,28 @@ pub enum Endian {
     /// Most significant byte first.
     Big,
 }
+
+/// A voxel type decoded from its bytes in either order.
+pub(crate) trait FromEndian: Sized {
+    /// The voxel of `bytes` (exactly its size) stored in `endian` order.
+    fn from_endian(bytes: &[u8], endian: Endian) -> Self;
+}
+
+macro_rules! from_endian {
+    ($($t:ty),*) => {$(
+        impl FromEndian for $t {
+            #[inline]
+            fn from_endian(bytes: &[u8], endian: Endian) -> Self {
+                let a = bytes.try_into().expect("voxels are cut whole");
+                match endian {
+                    Endian::Little => <$t>::from_le_bytes(a),
+                    Endian::Big => <$t>::from_be_bytes(a),
+                }
+            }
+        }
+    )*};
+}
+from_endian!(u8, i8, u16, i16, u32, i32, f32, f64);
 
 impl std::str::FromStr for Endian {
     type Err = String;
@@ -95,13 +117,11 @@ pub fn read_voxels(
                 }
                 let n = ((values.capacity().min(count) - values.len()) * N).min(buf.len());
                 reader.read_exact(&mut buf[..n]).map_err(truncated)?;
-                values.extend(buf[..n].chunks_exact(N).map(|c| {
-                    let a: [u8; N] = c.try_into().expect("chunks_exact yields N bytes");
-                    match endian {
-                        Endian::Little => <$t>::from_le_bytes(a),
-                        Endian::Big => <$t>::from_be_bytes(a),
-                    }
-                }));
+                values.extend(
+                    buf[..n]
+                        .chunks_exact(N)
+                        .map(|c| <$t>::from_endian(c, endian)),
+                );
             }
             VoxelData::$variant(Grid::new(dims, values)?)
         }};
@@ -175,10 +195,7 @@ pub fn read_raw_window(
     offset: u64,
     window: VoxelWindow,
 ) -> Result<VoxelData> {
-    let needed = volume_bytes(path, dims.map(|n| n as u64), voxel_type)?;
-    if window.is_whole(dims) {
-        checked_volume_bytes(path, dims.map(|n| n as u64), voxel_type)?;
-    }
+    let needed = file_volume_bytes(path, dims, voxel_type, &window)?;
     let mut file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let len = file.metadata().map_err(|e| Error::io(path, e))?.len();
     let available = len.saturating_sub(offset);

@@ -4,7 +4,7 @@
 //! holds the box only.
 
 use super::memory::checked_volume_bytes;
-use super::raw::Endian;
+use super::raw::{Endian, FromEndian};
 use crate::error::{Error, Result};
 use crate::volume::{CellBox, Grid, KdSplit, VoxelData, VoxelType};
 use std::io::{Read, Seek, SeekFrom};
@@ -230,11 +230,7 @@ fn read_window(
     macro_rules! typed {
         ($variant:ident, $t:ty) => {{
             let values: Vec<$t> = read_rows(path, source, dims, window, voxel_type, |b| {
-                let a = b.try_into().expect("rows are cut into whole voxels");
-                match endian {
-                    Endian::Little => <$t>::from_le_bytes(a),
-                    Endian::Big => <$t>::from_be_bytes(a),
-                }
+                <$t>::from_endian(b, endian)
             })?;
             VoxelData::$variant(Grid::new(window.dims, values)?)
         }};

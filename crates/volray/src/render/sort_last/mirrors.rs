@@ -256,9 +256,9 @@ pub(super) fn mirror_colors(
                 state.terminated = true;
             } else {
                 state.transmittance = 1.0 - v[3];
-                // Not terminated after all (rounding): the bricks behind follow as they are.
-                let rest = composite_until_termination(state, &orders[k], &of_rank, k, len, 2.0);
-                debug_assert!(rest.is_none());
+                // Not terminated after all (rounding): the bricks behind follow as they are,
+                // with no termination left to find.
+                composite_until_termination(state, &orders[k], &of_rank, k, len, f32::INFINITY);
             }
         }
     }
