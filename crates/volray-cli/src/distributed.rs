@@ -13,8 +13,9 @@ use std::time::{Duration, Instant};
 use volray::io::image_out::{ImageFormat, write_image_with};
 use volray::io::scene_build::{BrickPart, BuildOptions, load_scene_with};
 use volray::render::RenderOptions;
+use volray::render::image_parallel::render_share;
 use volray::render::sort_last::{
-    Comm, GHOST_LAYERS, RankReport, check_scene, radices, render_brick,
+    Comm, GHOST_LAYERS, RankReport, radices, render_brick, split_refusal,
 };
 use volray::volume::KdSplit;
 
@@ -69,16 +70,20 @@ pub fn start() -> Option<(mpi::environment::Universe, MpiComm)> {
     (world.size() > 1).then_some((universe, MpiComm { world }))
 }
 
-/// `volray render` as one rank of a sort-last render. Errors every rank meets before
-/// rendering (the scene, the split) are printed once, by the lowest rank that met one, and
-/// every rank exits with 2; an error while the ranks exchange aborts them all with code 2.
+/// `volray render` as one rank of a render over MPI: sort-last when the scene can be split,
+/// image-parallel (every rank holding the whole scene) when it cannot. Errors every rank meets
+/// before rendering (the scene, the split) are printed once, by the lowest rank that met one,
+/// and every rank exits with 2; an error while the ranks exchange aborts them all with code 2.
 pub fn run(args: RenderArgs, comm: &MpiComm) -> Result<()> {
     if let Some(frames) = args.orbit {
         return run_orbit(&args, comm, frames);
     }
     let rank = comm.rank();
     let start = Instant::now();
-    let (mut prepared, output) = prepare_agreed(&args, comm)?;
+    let (mut prepared, output) = match prepare_agreed(&args, comm)? {
+        Plan::Bricks(prepared, output) => (prepared, output),
+        Plan::Bands(refusal) => return run_bands(&args, comm, &refusal, start),
+    };
     let load_time = start.elapsed();
     let options = RenderOptions {
         threads: args.threads.unwrap_or(0),
@@ -116,7 +121,90 @@ pub fn run(args: RenderArgs, comm: &MpiComm) -> Result<()> {
     )?;
     let post = post_start.elapsed();
     if !args.quiet {
-        let text = report_text(&args, &output, &prepared, &all, frame_time, post);
+        let d = prepared.whole.dims();
+        let rounds: Vec<String> = radices(all.len()).iter().map(|k| k.to_string()).collect();
+        let how = Split {
+            title: "sort-last over MPI",
+            exchange: "composite",
+            ranks: format!(
+                "k-d bricks of a {}x{}x{} lattice; radix-k rounds {}",
+                d[0],
+                d[1],
+                d[2],
+                if rounds.is_empty() {
+                    "none".into()
+                } else {
+                    rounds.join(" x ")
+                }
+            ),
+        };
+        let timing = (frame_time, post);
+        let text = report_text(&args, &output, &prepared.loaded.scene, &how, &all, timing);
+        write!(std::io::stdout().lock(), "{text}")?;
+    }
+    Ok(())
+}
+
+/// How a render is split, for the report.
+struct Split {
+    title: &'static str,
+    ranks: String,
+    /// What the ranks exchange the pixels for: "composite" or "gather".
+    exchange: &'static str,
+}
+
+/// `volray render` as one rank of an image-parallel render of a scene sort-last rendering does
+/// not split (`refusal` says why): every rank reads the whole scene (within its memory
+/// budget) and renders its share of the bands of rows, which rank 0 gathers and writes.
+fn run_bands(args: &RenderArgs, comm: &MpiComm, refusal: &str, start: Instant) -> Result<()> {
+    let rank = comm.rank();
+    let loaded = load(args, comm, false, &BuildOptions::default()).map_err(|e| {
+        anyhow::anyhow!(
+            "{refusal} is not split into bricks, so every rank renders a share of the image \
+             from the whole scene, which does not fit: {e:#}"
+        )
+    });
+    let (loaded, output) = agree(comm, loaded)?;
+    let load_time = start.elapsed();
+    let options = RenderOptions {
+        threads: args.threads.unwrap_or(0),
+        ..RenderOptions::default()
+    };
+    let render_start = Instant::now();
+    let mut cache = volray::integrator::LightGridCache::new();
+    let (image, mut report) = match render_share(comm, &loaded.scene, options, &mut cache) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("volray: error (rank {rank}): {e}");
+            comm.world.abort(2);
+        }
+    };
+    let frame_time = render_start.elapsed();
+    report.stats.threads = report.stats.threads.max(1);
+    let figures = RankFigures {
+        report,
+        load: load_time,
+        peak_rss: volray::io::memory::peak_resident_bytes().unwrap_or(0),
+    };
+    let all = gather_figures(comm, &figures);
+    let Some(image) = image else { return Ok(()) };
+    let post_start = Instant::now();
+    write_image_with(&output, &image, loaded.srgb, args.layers.png_compression)?;
+    if let Some(depth) = &args.layers.depth {
+        volray::io::image_out::write_depth(depth, &image)?;
+    }
+    let post = post_start.elapsed();
+    if !args.quiet {
+        let how = Split {
+            title: "image-parallel over MPI",
+            exchange: "gather",
+            ranks: format!(
+                "bands of 16 rows dealt round-robin, every rank holding the whole scene: \
+                 {refusal} is not split into bricks"
+            ),
+        };
+        let timing = (frame_time, post);
+        let text = report_text(args, &output, &loaded.scene, &how, &all, timing);
         write!(std::io::stdout().lock(), "{text}")?;
     }
     Ok(())
@@ -129,22 +217,28 @@ struct Prepared {
     whole: volray::volume::Lattice,
 }
 
-/// Reads the scene with this rank's brick of its volume and applies the command line.
+/// How the ranks render: sort-last, each with its brick (and the output's path), or
+/// image-parallel, for the reason the scene is not split.
+enum Plan {
+    Bricks(Box<Prepared>, PathBuf),
+    Bands(String),
+}
+
+/// Reads the scene with this rank's brick of its volume and applies the command line; the
+/// scene is dropped when sort-last rendering does not split it (what it asks for beyond the
+/// split returned).
 fn prepare(
     args: &RenderArgs,
     comm: &MpiComm,
-) -> Result<(volray::io::scene_build::LoadedScene, PathBuf)> {
-    for (given, what) in [
-        (args.progressive, "--progressive"),
-        (args.layers.depth.is_some(), "--depth"),
-    ] {
-        if given {
-            bail!("{what} is not yet rendered split over MPI ranks");
-        }
+) -> Result<Result<(volray::io::scene_build::LoadedScene, PathBuf), String>> {
+    if args.progressive {
+        bail!("--progressive is not rendered over MPI ranks (the previews would be rank 0's rows)");
     }
     let (loaded, output) = load(args, comm, false, &brick_options(comm, None))?;
-    check_scene(&loaded.scene)?;
-    Ok((loaded, output))
+    Ok(match split_refusal(&loaded.scene) {
+        None => Ok((loaded, output)),
+        Some(refusal) => Err(refusal),
+    })
 }
 
 /// What this rank builds: its brick of each volume, classified over `value_ranges`.
@@ -163,8 +257,12 @@ fn brick_options(comm: &MpiComm, value_ranges: Option<Vec<Option<(f32, f32)>>>) 
 /// the ranks agree on each volume's value range (the lowest low and the highest high of their
 /// bricks'), and where a classification spans the range and a rank's brick range differs, that
 /// rank builds its scene again with the whole range.
-fn prepare_agreed(args: &RenderArgs, comm: &MpiComm) -> Result<(Prepared, PathBuf)> {
-    let (loaded, output) = agree(comm, prepare(args, comm))?;
+fn prepare_agreed(args: &RenderArgs, comm: &MpiComm) -> Result<Plan> {
+    // Every rank reads the same scene description, so all make the same plan.
+    let (loaded, output) = match agree(comm, prepare(args, comm))? {
+        Ok(brick) => brick,
+        Err(refusal) => return Ok(Plan::Bands(refusal)),
+    };
     let ranges = &loaded.value_ranges;
     let lows: Vec<f32> = ranges
         .iter()
@@ -201,14 +299,12 @@ fn prepare_agreed(args: &RenderArgs, comm: &MpiComm) -> Result<(Prepared, PathBu
     };
     let whole = *loaded.scene.volumes()[0].whole_lattice();
     let split = KdSplit::new(whole.dims(), comm.size())?;
-    Ok((
-        Prepared {
-            loaded,
-            split,
-            whole,
-        },
-        output,
-    ))
+    let prepared = Prepared {
+        loaded,
+        split,
+        whole,
+    };
+    Ok(Plan::Bricks(Box::new(prepared), output))
 }
 
 /// This rank's scene built again, its volumes classified over the agreed `value_ranges`.
@@ -475,25 +571,23 @@ fn gather_figures(comm: &MpiComm, mine: &RankFigures) -> Vec<RankFigures> {
         .collect()
 }
 
-/// The report rank 0 prints: the image, the split, and a line per rank.
+/// The report rank 0 prints: the image, how it was split, and a line per rank.
 fn report_text(
     args: &RenderArgs,
     output: &std::path::Path,
-    prepared: &Prepared,
+    s: &volray::scene::Scene,
+    how: &Split,
     all: &[RankFigures],
-    frame: Duration,
-    post: Duration,
+    (frame, post): (Duration, Duration),
 ) -> String {
-    let s = &prepared.loaded.scene;
     let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
     let samples: u64 = all.iter().map(|f| f.report.stats.rays.volume_samples).sum();
-    let rounds: Vec<String> = radices(all.len()).iter().map(|k| k.to_string()).collect();
     let mut t = String::new();
     let mut line = |l: String| {
         t.push_str(&l);
         t.push('\n');
     };
-    line("volray render report (sort-last over MPI)".into());
+    line(format!("volray render report ({})", how.title));
     line(format!("  scene           {}", args.scene.display()));
     line(format!(
         "  output          {} ({}x{})",
@@ -501,22 +595,15 @@ fn report_text(
         s.width(),
         s.height()
     ));
-    let d = prepared.whole.dims();
+    line(format!("  ranks           {} ({})", all.len(), how.ranks));
     line(format!(
-        "  ranks           {} (k-d bricks of a {}x{}x{} lattice; radix-k rounds {})",
-        all.len(),
-        d[0],
-        d[1],
-        d[2],
-        if rounds.is_empty() {
-            "none".into()
+        "  frame           {:.3} s (render, {})",
+        frame.as_secs_f64(),
+        if how.exchange == "gather" {
+            "gather"
         } else {
-            rounds.join(" x ")
+            "composite and gather"
         }
-    ));
-    line(format!(
-        "  frame           {:.3} s (render, composite and gather)",
-        frame.as_secs_f64()
     ));
     line(format!(
         "  post-process    {:.3} s (encode and write)",
@@ -526,10 +613,10 @@ fn report_text(
         "  volume samples  {samples} ({:.2} M/s over all ranks)",
         samples as f64 / frame.as_secs_f64().max(1e-9) / 1e6
     ));
-    line(
-        "  rank position  load s  render s  composite s  again px  sent MiB  recv MiB  peak RSS MiB"
-            .into(),
-    );
+    line(format!(
+        "  rank position  load s  render s  {:>11}  again px  sent MiB  recv MiB  peak RSS MiB",
+        format!("{} s", how.exchange)
+    ));
     for f in all {
         let r = &f.report;
         line(format!(

@@ -64,16 +64,20 @@ mod with_mpi {
     }
 
     /// One process's render of `scene` against `mpirun -np N` for every rank count, in PFM and
-    /// PNG.
-    fn assert_ranks_match(name: &str, scene: &Path, size: &str) {
+    /// PNG; the ranks render as `how` says ("sort-last" or "image-parallel").
+    fn assert_ranks_match(name: &str, scene: &Path, size: &str, how: &str) {
+        assert_ranks_match_with(name, scene, &["--width", size, "--height", size], how);
+    }
+
+    /// [`assert_ranks_match`] with the options `common` for every render.
+    fn assert_ranks_match_with(name: &str, scene: &Path, common: &[&str], how: &str) {
         let dir = scratch(&format!("mpi-{name}"));
         let scene = scene.to_str().unwrap();
-        let common = ["--width", size, "--height", size];
         let one_pfm = dir.join("one.pfm");
         let one_png = dir.join("one.png");
         for out in [&one_pfm, &one_png] {
             let mut args = vec!["render", scene, "-q", "-o", out.to_str().unwrap()];
-            args.extend_from_slice(&common);
+            args.extend_from_slice(common);
             ok(&volray(&args), &format!("{name}: one process"));
         }
         let (_, _, one) = read_pfm(&one_pfm);
@@ -85,7 +89,7 @@ mod with_mpi {
             let png = dir.join(format!("ranks-{n}.png"));
             for out in [&pfm, &png] {
                 let mut args = vec!["render", scene, "-o", out.to_str().unwrap()];
-                args.extend_from_slice(&common);
+                args.extend_from_slice(common);
                 let run = mpirun(n, &args);
                 ok(&run, &format!("{name}: {n} ranks"));
                 let stdout = String::from_utf8_lossy(&run.stdout);
@@ -99,6 +103,10 @@ mod with_mpi {
                     assert!(
                         stdout.contains(&format!("ranks           {n} ")),
                         "{stdout}"
+                    );
+                    assert!(
+                        stdout.contains(&format!("volray render report ({how} over MPI)")),
+                        "{name} renders {how}: {stdout}"
                     );
                 }
             }
@@ -122,7 +130,28 @@ mod with_mpi {
         // spheres (a mirror among them) inside a volume.
         for name in ["hydrogen", "fireball", "head", "spheres-in-volume"] {
             let scene = repo().join("examples").join(format!("{name}.toml"));
-            assert_ranks_match(name, &scene, "160");
+            assert_ranks_match(name, &scene, "160", "sort-last");
+        }
+    }
+
+    #[test]
+    fn examples_beyond_the_split_over_mpi_ranks_equal_one_process() {
+        // Image-parallel, every rank holding the whole scene: two volumes (the head and its
+        // hot spot), jittered samples per pixel, pre-integration, and the path-traced clouds
+        // (fewer samples per pixel than shipped, to keep the test short).
+        for (name, spp) in [
+            ("head-overlay", None),
+            ("eroded-cube-jitter", Some("4")),
+            ("shells-preintegrated", None),
+            ("cloud", Some("4")),
+            ("cloud-puff", Some("8")),
+        ] {
+            let scene = repo().join("examples").join(format!("{name}.toml"));
+            let mut common = vec!["--width", "120", "--height", "120"];
+            if let Some(spp) = spp {
+                common.extend_from_slice(&["--spp", spp]);
+            }
+            assert_ranks_match_with(name, &scene, &common, "image-parallel");
         }
     }
 
@@ -152,7 +181,7 @@ mod with_mpi {
     #[test]
     fn marschner_lobb_over_mpi_ranks_equals_one_process() {
         let scene = mlobb_scene("mpi-mlobb-scene", 96, "");
-        assert_ranks_match("mlobb", &scene, "128");
+        assert_ranks_match("mlobb", &scene, "128", "sort-last");
     }
 
     #[test]
@@ -190,7 +219,7 @@ point = [0.0, 0.0, -30.0]
 normal = [0.0, 0.0, 1.0]
 "#;
         let scene = mlobb_scene("mpi-surfaces-scene", 96, surfaces);
-        assert_ranks_match("surfaces", &scene, "128");
+        assert_ranks_match("surfaces", &scene, "128", "sort-last");
     }
 
     #[test]
@@ -253,19 +282,25 @@ normal = [0.0, 0.0, 1.0]
     }
 
     #[test]
-    fn a_scene_beyond_the_split_is_refused_once_with_exit_2() {
-        let scene = repo().join("examples/head-overlay.toml");
-        let out = scratch("mpi-refused").join("head.png");
-        let run = mpirun(
-            3,
-            &[
-                "render",
-                scene.to_str().unwrap(),
-                "-o",
-                out.to_str().unwrap(),
-            ],
-        );
-        assert!(!run.status.success());
+    fn a_scene_beyond_the_split_and_the_memory_limit_is_refused_once_with_exit_2() {
+        // A maximum intensity projection is not split into bricks; rendered image-parallel,
+        // every rank would hold the whole 54 MiB volume, beyond the 48 MiB limit.
+        let scene = mlobb_scene("mpi-refused", 384, "mode = \"mip\"\n");
+        let out = scene.with_file_name("mip.png");
+        let args = [
+            "--max-memory",
+            "48M",
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "32",
+            "--height",
+            "32",
+        ];
+        let run = mpirun(3, &args);
+        assert_eq!(run.status.code(), Some(2));
         let stderr = String::from_utf8_lossy(&run.stderr);
         assert_eq!(
             stderr.matches("volray: error:").count(),
@@ -273,7 +308,34 @@ normal = [0.0, 0.0, 1.0]
             "one rank tells: {stderr}"
         );
         assert!(
-            stderr.contains("not yet rendered split over ranks"),
+            stderr.contains("volume mode Mip is not split into bricks"),
+            "{stderr}"
+        );
+        assert!(stderr.contains("need 54.0 MiB"), "{stderr}");
+        assert!(!out.exists(), "nothing written");
+        // Without the limit the ranks share the image.
+        let run = mpirun(3, &args[2..]);
+        ok(&run, "3 ranks, no limit");
+        assert!(out.exists());
+    }
+
+    #[test]
+    fn progressive_previews_over_ranks_are_refused_with_exit_2() {
+        let scene = repo().join("examples/head.toml");
+        let out = scratch("mpi-progressive").join("head.png");
+        let args = [
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        let mut with = args.to_vec();
+        with.push("--progressive");
+        let run = mpirun(2, &with);
+        assert_eq!(run.status.code(), Some(2));
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(
+            stderr.contains("--progressive is not rendered over MPI"),
             "{stderr}"
         );
         assert!(!out.exists(), "nothing written");

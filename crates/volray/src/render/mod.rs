@@ -23,11 +23,14 @@ use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use tile_cull::{Tile, tile_misses};
 
+mod band_share;
 mod cancel;
+pub mod image_parallel;
 mod passes;
 pub mod sort_last;
 mod tile_cull;
 
+pub use band_share::BandShare;
 pub use cancel::Cancel;
 
 /// Side of a square tile in pixels.
@@ -170,14 +173,14 @@ pub fn render_into(
     on_pass: &mut dyn FnMut(&Image, u32) -> Result<()>,
     cancel: &Cancel,
 ) -> Result<RenderStats> {
-    let surfaces = SurfaceEnd::Shade;
+    let part = (SurfaceEnd::Shade, BandShare::WHOLE);
     render_into_with(
-        scene, options, cache, image, progress, on_pass, cancel, surfaces,
+        scene, options, cache, image, progress, on_pass, cancel, part,
     )
 }
 
-/// [`render_into`], the ray caster doing `surfaces` at the nearest surface (sort-last
-/// rendering defers them).
+/// [`render_into`] of the bands of rows `share` holds (the others are left as they are), the
+/// ray caster doing `surfaces` at the nearest surface (sort-last rendering defers them).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn render_into_with(
     scene: &Scene,
@@ -187,7 +190,7 @@ pub(crate) fn render_into_with(
     progress: &(dyn Fn(usize, usize) + Sync),
     on_pass: &mut dyn FnMut(&Image, u32) -> Result<()>,
     cancel: &Cancel,
-    surfaces: SurfaceEnd,
+    (surfaces, share): (SurfaceEnd, BandShare),
 ) -> Result<RenderStats> {
     scene.validate()?;
     let (width, height) = (scene.width, scene.height);
@@ -222,8 +225,9 @@ pub(crate) fn render_into_with(
         ..TraceContext::new(scene, options.accel, cache)
     };
     if scene.is_path_traced() {
-        let (rays, non_finite_pixels) =
-            passes::render_paths(&pool, &ctx, &camera, image, progress, on_pass, cancel)?;
+        let (rays, non_finite_pixels) = passes::render_paths(
+            &pool, &ctx, &camera, image, share, progress, on_pass, cancel,
+        )?;
         let stats = RenderStats {
             rays,
             threads: pool.current_num_threads(),
@@ -231,7 +235,7 @@ pub(crate) fn render_into_with(
         };
         return Ok(stats);
     }
-    let bands = height.div_ceil(TILE) as usize;
+    let bands = share.bands_of(height.div_ceil(TILE) as usize);
     let done = AtomicUsize::new(0);
     let band_stats: Vec<RayStats> = pool.install(|| {
         image
@@ -239,7 +243,7 @@ pub(crate) fn render_into_with(
             .into_par_iter()
             .enumerate()
             .map(|(band, rows)| {
-                if cancel.is_cancelled() {
+                if cancel.is_cancelled() || !share.holds(band) {
                     return RayStats::default();
                 }
                 let stats = render_band(&ctx, &camera, band as u32 * TILE, rows);

@@ -1,7 +1,7 @@
 //! Progressive rendering of path-traced scenes: passes of samples per pixel, accumulated in
 //! sample order per pixel, so the image does not depend on the thread count.
 
-use super::{Cancel, TILE};
+use super::{BandShare, Cancel, TILE};
 use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::error::{Error, Result};
@@ -27,7 +27,7 @@ fn pass_sizes(spp: u32) -> Vec<u32> {
     sizes
 }
 
-/// Renders every pass into a running sum, calling `on_pass` with the mean after each pass but
+/// Renders every pass of the bands `share` holds into a running sum, calling `on_pass` with the mean after each pass but
 /// the last; writes the mean of all samples into `image`, and returns with the ray statistics
 /// how many of its pixels were not finite (see [`Image::replace_non_finite`]; every image
 /// handed out has none). Stops between bands once `cancel` is raised.
@@ -37,6 +37,7 @@ pub(super) fn render_paths(
     ctx: &TraceContext,
     camera: &Camera,
     image: &mut Image,
+    share: BandShare,
     progress: &(dyn Fn(usize, usize) + Sync),
     on_pass: &mut dyn FnMut(&Image, u32) -> Result<()>,
     cancel: &Cancel,
@@ -44,7 +45,7 @@ pub(super) fn render_paths(
     let scene = ctx.scene;
     let (width, height) = (scene.width, scene.height);
     let mut sum = Image::with_channels(width, height, image.channels());
-    let bands = height.div_ceil(TILE) as usize;
+    let bands = share.bands_of(height.div_ceil(TILE) as usize);
     let settings = scene.path_settings().copied().unwrap_or_default();
     let sizes = pass_sizes(settings.spp);
     let total = bands * sizes.len();
@@ -57,7 +58,7 @@ pub(super) fn render_paths(
                 .into_par_iter()
                 .enumerate()
                 .map(|(band, rows)| {
-                    if cancel.is_cancelled() {
+                    if cancel.is_cancelled() || !share.holds(band) {
                         return RayStats::default();
                     }
                     let samples = first..first + count;

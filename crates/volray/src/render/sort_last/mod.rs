@@ -19,7 +19,8 @@
 //! What can be split today: one volume, composited (emission, Lambert or Phong shading,
 //! self-shadowed through light grids, with cut-aways, crops and clip planes), with opaque
 //! and mirror surfaces, ray cast at one sample per pixel, without a depth channel.
-//! [`check_scene`] names what a scene asks for beyond that.
+//! [`split_refusal`] names what a scene asks for beyond that; such a scene renders over ranks
+//! image-parallel instead ([`image_parallel`](super::image_parallel)).
 
 mod comm;
 mod light_grids;
@@ -27,13 +28,13 @@ mod mirrors;
 mod partial;
 mod radix_k;
 mod surfaces;
-mod wire;
+pub(crate) mod wire;
 
 pub use comm::{Comm, LocalComm};
 pub use partial::PartialImage;
 pub use radix_k::{Traffic, composite, final_range, front_transmittance, gather, radices};
 
-use super::{RenderOptions, RenderStats, render_into_with, render_pixels_behind};
+use super::{BandShare, RenderOptions, RenderStats, render_into_with, render_pixels_behind};
 use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::error::{Error, Result};
@@ -70,48 +71,54 @@ pub struct RankReport {
 
 /// Why `scene` cannot be rendered sort-last yet, naming what it asks for; `Ok` when it can.
 pub fn check_scene(scene: &Scene) -> Result<()> {
-    let refuse = |what: &str| {
-        Err(Error::Invalid(format!(
+    match split_refusal(scene) {
+        None => Ok(()),
+        Some(what) => Err(Error::Invalid(format!(
             "{what}: not yet rendered split over ranks (one composited volume, with opaque surfaces \
              and light-grid shadows, ray cast at one sample per pixel, can be)"
-        )))
-    };
+        ))),
+    }
+}
+
+/// What `scene` asks for that sort-last rendering does not split (`a scene of 2 volumes`,
+/// `path tracing`, ...); `None` when it can be split.
+#[must_use]
+pub fn split_refusal(scene: &Scene) -> Option<String> {
     match scene.volumes().len() {
         1 => {}
-        0 => return refuse("a scene without volumes"),
-        n => return refuse(&format!("a scene of {n} volumes")),
+        0 => return Some("a scene without volumes".into()),
+        n => return Some(format!("a scene of {n} volumes")),
     }
     if scene.is_path_traced() {
-        return refuse("path tracing");
+        return Some("path tracing".into());
     }
     if scene.spp() != 1 {
-        return refuse(&format!("{} samples per pixel", scene.spp()));
+        return Some(format!("{} samples per pixel", scene.spp()));
     }
     if scene.channels().depth {
-        return refuse("a depth channel");
+        return Some("a depth channel".into());
     }
-    let material = scene.volumes()[0].material();
+    let volume = &scene.volumes()[0];
+    let material = volume.material();
     match material.mode() {
         VolumeMode::Composite => {}
         VolumeMode::Mip | VolumeMode::Minip | VolumeMode::Average | VolumeMode::Isosurface => {
-            return refuse(&format!("volume mode {:?}", material.mode()));
+            return Some(format!("volume mode {:?}", material.mode()));
         }
     }
     match material.shading() {
         VolumeShading::Emission | VolumeShading::Lambert | VolumeShading::Phong => {}
         VolumeShading::PhongShadowed => {
-            if let ShadowMethod::Exact = scene.volumes()[0].shadow_method() {
-                return refuse("self-shadowing by exact shadow rays (light grids can be)");
+            if let ShadowMethod::Exact = volume.shadow_method() {
+                return Some("self-shadowing by exact shadow rays (light grids can be)".into());
             }
         }
-        VolumeShading::Scatter => {
-            return refuse(&format!("shading {:?}", material.shading()));
-        }
+        VolumeShading::Scatter => return Some(format!("shading {:?}", material.shading())),
     }
     if material.preintegrated() {
-        return refuse("pre-integrated classification");
+        return Some("pre-integrated classification".into());
     }
-    Ok(())
+    None
 }
 
 /// The bricks' front-to-back order for `camera` (brick indices of `split`, a split of
@@ -258,7 +265,7 @@ fn render_partial(
         &|_, _| {},
         &mut |_, _| Ok(()),
         &Cancel::new(),
-        SurfaceEnd::Defer,
+        (SurfaceEnd::Defer, BandShare::WHOLE),
     );
     scene.set_channels(channels);
     let stats = rendered?;

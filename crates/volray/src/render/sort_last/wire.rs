@@ -3,13 +3,13 @@
 use crate::error::{Error, Result};
 
 /// `values` as little-endian bytes.
-pub(super) fn to_bytes(values: &[f32]) -> Vec<u8> {
+pub(crate) fn to_bytes(values: &[f32]) -> Vec<u8> {
     values.iter().flat_map(|v| v.to_le_bytes()).collect()
 }
 
 /// The `expected` values in `bytes`; an error naming `what` when there are not exactly that
 /// many.
-pub(super) fn from_bytes(bytes: &[u8], expected: usize, what: &str) -> Result<Vec<f32>> {
+pub(crate) fn from_bytes(bytes: &[u8], expected: usize, what: &str) -> Result<Vec<f32>> {
     if bytes.len() != expected * 4 {
         return Err(Error::Invalid(format!(
             "{} bytes of {what} received; {} were expected",

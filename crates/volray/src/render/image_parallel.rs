@@ -1,0 +1,176 @@
+//! Image-parallel rendering over ranks ("replicated data"): every rank holds the whole scene
+//! and renders its [`BandShare`] of the image, and rank 0 gathers the shares. For what
+//! sort-last rendering cannot split (several volumes, path tracing, the other volume modes,
+//! pre-integration, more samples per pixel, a depth channel) when the scene fits each rank.
+//!
+//! The image is the bytes one process renders: every pixel's rays and random numbers depend on
+//! the pixel alone, not on which rank or thread traces them.
+
+use super::sort_last::wire::{from_bytes, to_bytes};
+use super::sort_last::{Comm, LocalComm, RankReport};
+use super::{BandShare, Cancel, RenderOptions, render_into_with};
+use crate::error::{Error, Result};
+use crate::image::Image;
+use crate::integrator::{LightGridCache, SurfaceEnd};
+use crate::scene::Scene;
+use std::ops::Range;
+use std::time::Instant;
+
+/// Renders this rank's share of `scene` (bands `rank, rank + size, ...`), with the light grids
+/// kept in `cache`, and gathers the shares to rank 0. Every rank calls it with the same scene;
+/// rank 0 returns the image, the others `None`. In the report, `position` is the rank and
+/// `composite` the time in the gather.
+pub fn render_share(
+    comm: &dyn Comm,
+    scene: &Scene,
+    options: RenderOptions,
+    cache: &mut LightGridCache,
+) -> Result<(Option<Image>, RankReport)> {
+    let (rank, n) = (comm.rank(), comm.size());
+    let share = BandShare::new(rank, n)?;
+    let mut report = RankReport {
+        rank,
+        position: rank,
+        ..RankReport::default()
+    };
+    let started = Instant::now();
+    let mut image = Image::with_channels(scene.width(), scene.height(), scene.channels());
+    report.stats = render_into_with(
+        scene,
+        options,
+        cache,
+        &mut image,
+        &|_, _| {},
+        &mut |_, _| Ok(()),
+        &Cancel::new(),
+        (SurfaceEnd::Shade, share),
+    )?;
+    report.render = started.elapsed();
+
+    let started = Instant::now();
+    if rank != 0 {
+        let bytes = to_bytes(&share_values(&image, share));
+        comm.exchange(&[(0, &bytes)], &[])?;
+        report.traffic.bytes_sent = bytes.len() as u64;
+        report.traffic.messages = 1;
+        report.composite = started.elapsed();
+        return Ok((None, report));
+    }
+    let from: Vec<usize> = (1..n).collect();
+    let received = comm.exchange(&[], &from)?;
+    for (&r, bytes) in from.iter().zip(&received) {
+        let share = BandShare::new(r, n)?;
+        let expected = share_len(&image, share);
+        let values = from_bytes(bytes, expected, &format!("rank {r}'s rows"))?;
+        lay_share(&mut image, share, &values);
+        report.traffic.bytes_received += bytes.len() as u64;
+    }
+    report.composite = started.elapsed();
+    Ok((Some(image), report))
+}
+
+/// Renders `scene` image-parallel over `ranks` threads of this process ([`LocalComm`]), the
+/// render threads shared among them: [`render_share`] without MPI, to test it. Returns the
+/// image and each rank's report.
+pub fn render_shared_local(
+    scene: &Scene,
+    ranks: usize,
+    options: RenderOptions,
+) -> Result<(Image, Vec<RankReport>)> {
+    if ranks == 0 {
+        return Err(Error::Invalid("no ranks to render over".into()));
+    }
+    let threads = match options.threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    };
+    let per_rank = RenderOptions {
+        threads: threads.div_ceil(ranks).max(1),
+        ..options
+    };
+    let results: Vec<Result<(Option<Image>, RankReport)>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = LocalComm::group(ranks)
+            .into_iter()
+            .map(|comm| {
+                scope
+                    .spawn(move || render_share(&comm, scene, per_rank, &mut LightGridCache::new()))
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err(Error::Invalid("a rank's thread panicked".into())))
+            })
+            .collect()
+    });
+    let mut image = None;
+    let mut reports = Vec::with_capacity(ranks);
+    for r in results {
+        let (img, report) = r?;
+        image = image.or(img);
+        reports.push(report);
+    }
+    let image = image.ok_or_else(|| Error::Invalid("rank 0 returned no image".into()))?;
+    Ok((image, reports))
+}
+
+/// The values per pixel on the wire: red, green, blue, then the alpha and the depth when the
+/// image keeps them.
+fn values_per_pixel(image: &Image) -> usize {
+    let channels = image.channels();
+    3 + usize::from(channels.alpha) + usize::from(channels.depth)
+}
+
+/// The pixel index ranges of `share`'s rows.
+fn share_spans(image: &Image, share: BandShare) -> impl Iterator<Item = Range<usize>> + use<> {
+    let width = image.width() as usize;
+    share
+        .rows(image.height())
+        .map(move |rows| rows.start as usize * width..rows.end as usize * width)
+}
+
+/// How many values `share`'s rows of `image` are on the wire.
+fn share_len(image: &Image, share: BandShare) -> usize {
+    let pixels: usize = share_spans(image, share).map(|s| s.len()).sum();
+    pixels * values_per_pixel(image)
+}
+
+/// `share`'s rows of `image`, pixel after pixel.
+fn share_values(image: &Image, share: BandShare) -> Vec<f32> {
+    let mut out = Vec::with_capacity(share_len(image, share));
+    for span in share_spans(image, share) {
+        for i in span {
+            let c = image.pixels()[i];
+            out.extend_from_slice(&[c.x, c.y, c.z]);
+            if let Some(alpha) = image.alpha() {
+                out.push(alpha[i]);
+            }
+            if let Some(depth) = image.depth() {
+                out.push(depth[i]);
+            }
+        }
+    }
+    out
+}
+
+/// Writes `values` ([`share_values`] of another rank's image) into `share`'s rows of `image`.
+fn lay_share(image: &mut Image, share: BandShare, values: &[f32]) {
+    let per = values_per_pixel(image);
+    let spans: Vec<Range<usize>> = share_spans(image, share).collect();
+    let mut pixel_values = values.chunks_exact(per);
+    for span in spans {
+        for i in span {
+            let Some(v) = pixel_values.next() else { return };
+            image.pixels_mut()[i] = crate::color::Rgb::new(v[0], v[1], v[2]);
+            let mut k = 3;
+            if let Some(alpha) = image.alpha_mut() {
+                alpha[i] = v[k];
+                k += 1;
+            }
+            if let Some(depth) = image.depth_mut() {
+                depth[i] = v[k];
+            }
+        }
+    }
+}

@@ -1,0 +1,105 @@
+//! Image-parallel rendering over ranks (every rank holds the whole scene and renders a share of
+//! the bands of rows) gives the bytes one process renders, for what sort-last rendering does not
+//! split: several volumes, more samples per pixel, pre-integration, the other volume modes,
+//! path tracing and a depth channel; for 1, 2, 3 and 8 ranks (threads of this process).
+
+mod common;
+use common::repo;
+use volray::image::{Channels, Image};
+use volray::io::load_scene;
+use volray::render::image_parallel::render_shared_local;
+use volray::render::{RenderOptions, render};
+use volray::scene::Scene;
+use volray::volume::VolumeMode;
+
+fn options() -> RenderOptions {
+    RenderOptions {
+        threads: 2,
+        ..RenderOptions::default()
+    }
+}
+
+/// The shipped example `name` at `size` pixels a side.
+fn example(name: &str, size: u32) -> Scene {
+    let mut scene = load_scene(&repo().join("examples").join(name))
+        .unwrap()
+        .scene;
+    scene.set_size(size, size).unwrap();
+    scene
+}
+
+/// Every rank count's image holds exactly one process's values, and that image is not black.
+fn assert_shares_match(name: &str, scene: &Scene) {
+    let (one, _) = render(scene, options(), &|_, _| {}).unwrap();
+    let brightest = one
+        .pixels()
+        .iter()
+        .map(|p| p.max_element())
+        .fold(0.0, f32::max);
+    assert!(brightest > 0.1, "{name}: the image is nearly black");
+    for ranks in [1, 2, 3, 8] {
+        let (shared, reports) = render_shared_local(scene, ranks, options()).unwrap();
+        assert_eq!(reports.len(), ranks);
+        assert_same(name, ranks, &one, &shared);
+        let received: u64 = reports.iter().map(|r| r.traffic.bytes_received).sum();
+        let sent: u64 = reports.iter().map(|r| r.traffic.bytes_sent).sum();
+        assert_eq!(sent, received, "{name}, {ranks} ranks: every share arrives");
+        let rays: u64 = reports.iter().map(|r| r.stats.rays.rays).sum();
+        assert!(rays > 0, "{name}, {ranks} ranks: rays were traced");
+    }
+}
+
+fn assert_same(name: &str, ranks: usize, one: &Image, shared: &Image) {
+    assert_eq!(
+        one.pixels(),
+        shared.pixels(),
+        "{name}, {ranks} ranks: colour"
+    );
+    assert_eq!(one.alpha(), shared.alpha(), "{name}, {ranks} ranks: alpha");
+    assert_eq!(
+        one.depth()
+            .map(|d| d.iter().map(|v| v.to_bits()).collect::<Vec<_>>()),
+        shared
+            .depth()
+            .map(|d| d.iter().map(|v| v.to_bits()).collect::<Vec<_>>()),
+        "{name}, {ranks} ranks: depth"
+    );
+}
+
+#[test]
+fn shipped_examples_beyond_the_split_shared_by_bands_equal_one_process() {
+    // Two overlapping volumes; 16 jittered samples per pixel; pre-integrated shells.
+    for name in [
+        "head-overlay.toml",
+        "eroded-cube-jitter.toml",
+        "shells-preintegrated.toml",
+    ] {
+        assert_shares_match(name, &example(name, 72));
+    }
+}
+
+#[test]
+fn path_traced_cloud_shared_by_bands_equals_one_process() {
+    let mut scene = example("cloud-puff.toml", 40);
+    scene.path_settings_mut().unwrap().spp = 4;
+    assert_shares_match("cloud-puff", &scene);
+}
+
+#[test]
+fn other_volume_modes_and_channels_shared_by_bands_equal_one_process() {
+    for mode in [VolumeMode::Mip, VolumeMode::Average] {
+        let mut scene = example("head.toml", 56);
+        scene.set_channels(Channels {
+            alpha: true,
+            depth: true,
+        });
+        scene.volumes_mut()[0].material_mut().set_mode(mode);
+        assert_shares_match(&format!("{mode:?}"), &scene);
+    }
+}
+
+#[test]
+fn a_share_beyond_the_rank_count_is_refused() {
+    let scene = example("head.toml", 8);
+    assert!(render_shared_local(&scene, 0, options()).is_err());
+}
