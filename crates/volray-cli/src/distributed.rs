@@ -172,7 +172,16 @@ fn run_bands(args: &RenderArgs, comm: &MpiComm, refusal: &str, start: Instant) -
     };
     let render_start = Instant::now();
     let mut cache = volray::integrator::LightGridCache::new();
-    let (image, mut report) = match render_share(comm, &loaded.scene, options, &mut cache) {
+    // With --progressive, rank 0 writes each pass's gathered image, as one process does.
+    let srgb = loaded.srgb;
+    let mut write_preview = |image: &volray::image::Image, _spp: u32| {
+        write_image_with(&output, image, srgb, args.layers.png_compression)
+    };
+    let previews = args
+        .progressive
+        .then_some(&mut write_preview as &mut dyn FnMut(&volray::image::Image, u32) -> _);
+    let rendered = render_share(comm, &loaded.scene, options, &mut cache, previews);
+    let (image, mut report) = match rendered {
         Ok(r) => r,
         Err(e) => {
             eprintln!("volray: error (rank {rank}): {e}");
@@ -226,14 +235,12 @@ enum Plan {
 
 /// Reads the scene with this rank's brick of its volume and applies the command line; the
 /// scene is dropped when sort-last rendering does not split it (what it asks for beyond the
-/// split returned).
+/// split returned). `--progressive` changes nothing in a split render: a ray-cast image takes
+/// one pass, as in one process.
 fn prepare(
     args: &RenderArgs,
     comm: &MpiComm,
 ) -> Result<Result<(volray::io::scene_build::LoadedScene, PathBuf), String>> {
-    if args.progressive {
-        bail!("--progressive is not rendered over MPI ranks (the previews would be rank 0's rows)");
-    }
     let (loaded, output) = load(args, comm, false, &brick_options(comm, None))?;
     Ok(match split_refusal(&loaded.scene) {
         None => Ok((loaded, output)),

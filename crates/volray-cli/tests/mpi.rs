@@ -320,24 +320,35 @@ normal = [0.0, 0.0, 1.0]
     }
 
     #[test]
-    fn progressive_previews_over_ranks_are_refused_with_exit_2() {
-        let scene = repo().join("examples/head.toml");
-        let out = scratch("mpi-progressive").join("head.png");
-        let args = [
-            "render",
-            scene.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-        ];
-        let mut with = args.to_vec();
-        with.push("--progressive");
-        let run = mpirun(2, &with);
-        assert_eq!(run.status.code(), Some(2));
-        let stderr = String::from_utf8_lossy(&run.stderr);
-        assert!(
-            stderr.contains("--progressive is not rendered over MPI"),
-            "{stderr}"
-        );
-        assert!(!out.exists(), "nothing written");
+    fn progressive_renders_over_ranks_end_with_one_process_image() {
+        // A path-traced cloud (image-parallel: rank 0 writes every pass's gathered image) and
+        // the CT head (split: one pass, as in one process).
+        let dir = scratch("mpi-progressive");
+        for (name, n, spp) in [("cloud-puff", 3, "4"), ("head", 2, "1")] {
+            let scene = repo().join("examples").join(format!("{name}.toml"));
+            let scene = scene.to_str().unwrap();
+            let (one, split) = (
+                dir.join(format!("{name}-1.png")),
+                dir.join(format!("{name}-n.png")),
+            );
+            let size = [
+                "--width",
+                "64",
+                "--height",
+                "64",
+                "--spp",
+                spp,
+                "--progressive",
+                "-q",
+            ];
+            let mut args = vec!["render", scene, "-o", one.to_str().unwrap()];
+            args.extend_from_slice(&size);
+            ok(&volray(&args), "one process");
+            let mut args = vec!["render", scene, "-o", split.to_str().unwrap()];
+            args.extend_from_slice(&size);
+            let run = mpirun(n, &args);
+            ok(&run, &format!("{name}: {n} ranks"));
+            assert_eq!(png_bytes(&one), png_bytes(&split), "{name}");
+        }
     }
 }

@@ -103,3 +103,58 @@ fn a_share_beyond_the_rank_count_is_refused() {
     let scene = example("head.toml", 8);
     assert!(render_shared_local(&scene, 0, options()).is_err());
 }
+
+#[test]
+fn progressive_passes_gathered_from_shares_equal_one_process_passes() {
+    use volray::integrator::LightGridCache;
+    use volray::render::image_parallel::render_share;
+    use volray::render::render_progressive;
+    use volray::render::sort_last::{Comm, LocalComm};
+    let mut scene = example("cloud-puff.toml", 24);
+    scene.path_settings_mut().unwrap().spp = 5;
+    let mut one = Vec::new();
+    let (last, _) = render_progressive(
+        &scene,
+        options(),
+        &mut LightGridCache::new(),
+        &|_, _| {},
+        &mut |image, spp| {
+            one.push((spp, image.pixels().to_vec()));
+            Ok(())
+        },
+    )
+    .unwrap();
+    // Passes of 1, 1, 2 and 1 samples: previews after the first three.
+    assert_eq!(one.iter().map(|p| p.0).collect::<Vec<_>>(), [1, 2, 4]);
+    let scene = &scene;
+    let shared: Vec<_> = std::thread::scope(|scope| {
+        let handles: Vec<_> = LocalComm::group(3)
+            .into_iter()
+            .map(|comm| {
+                scope.spawn(move || {
+                    let mut seen = Vec::new();
+                    let mut keep = |image: &Image, spp: u32| {
+                        seen.push((spp, image.pixels().to_vec()));
+                        Ok(())
+                    };
+                    let cache = &mut LightGridCache::new();
+                    let (image, _) =
+                        render_share(&comm, scene, options(), cache, Some(&mut keep)).unwrap();
+                    (comm.rank(), image, seen)
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap()).collect()
+    });
+    for (rank, image, seen) in shared {
+        if rank == 0 {
+            assert_eq!(seen, one, "rank 0 sees one process's passes");
+            assert_eq!(image.unwrap().pixels(), last.pixels());
+        } else {
+            assert!(
+                image.is_none() && seen.is_empty(),
+                "rank {rank} shows nothing"
+            );
+        }
+    }
+}

@@ -7,24 +7,30 @@
 //! the pixel alone, not on which rank or thread traces them.
 
 use super::sort_last::wire::{from_bytes, to_bytes};
-use super::sort_last::{Comm, LocalComm, RankReport};
+use super::sort_last::{Comm, LocalComm, RankReport, Traffic};
 use super::{BandShare, Cancel, RenderOptions, render_into_with};
 use crate::error::{Error, Result};
 use crate::image::Image;
 use crate::integrator::{LightGridCache, SurfaceEnd};
 use crate::scene::Scene;
 use std::ops::Range;
-use std::time::Instant;
+use std::time::{Duration, Instant};
+
+/// What is shown an image after a pass: the image so far and its samples per pixel.
+pub type ShowPass<'a> = dyn FnMut(&Image, u32) -> Result<()> + 'a;
 
 /// Renders this rank's share of `scene` (bands `rank, rank + size, ...`), with the light grids
 /// kept in `cache`, and gathers the shares to rank 0. Every rank calls it with the same scene;
-/// rank 0 returns the image, the others `None`. In the report, `position` is the rank and
-/// `composite` the time in the gather.
+/// rank 0 returns the image, the others `None`. A path-traced scene's passes are gathered too
+/// when `previews` is given: rank 0 calls it with the whole image after each pass but the last,
+/// as [`render_progressive`](super::render_progressive) calls `on_pass`. In the report,
+/// `position` is the rank and `composite` the time in the gathers.
 pub fn render_share(
     comm: &dyn Comm,
     scene: &Scene,
     options: RenderOptions,
     cache: &mut LightGridCache,
+    mut previews: Option<&mut ShowPass<'_>>,
 ) -> Result<(Option<Image>, RankReport)> {
     let (rank, n) = (comm.rank(), comm.size());
     let share = BandShare::new(rank, n)?;
@@ -35,38 +41,62 @@ pub fn render_share(
     };
     let started = Instant::now();
     let mut image = Image::with_channels(scene.width(), scene.height(), scene.channels());
+    let mut gathering = Duration::ZERO;
+    let mut preview_traffic = Traffic::default();
+    let mut on_pass = |pass: &Image, spp: u32| -> Result<()> {
+        let Some(show) = previews.as_deref_mut() else {
+            return Ok(());
+        };
+        let gather_start = Instant::now();
+        let mut preview = pass.clone();
+        preview_traffic += gather_shares(comm, &mut preview, share)?;
+        gathering += gather_start.elapsed();
+        if rank == 0 {
+            show(&preview, spp)?;
+        }
+        Ok(())
+    };
     report.stats = render_into_with(
         scene,
         options,
         cache,
         &mut image,
         &|_, _| {},
-        &mut |_, _| Ok(()),
+        &mut on_pass,
         &Cancel::new(),
         (SurfaceEnd::Shade, share),
     )?;
-    report.render = started.elapsed();
+    report.render = started.elapsed().saturating_sub(gathering);
 
     let started = Instant::now();
+    report.traffic = preview_traffic;
+    report.traffic += gather_shares(comm, &mut image, share)?;
+    report.composite = gathering + started.elapsed();
+    Ok(((rank == 0).then_some(image), report))
+}
+
+/// Sends this rank's `share` of `image` to rank 0, or at rank 0 lays every other rank's share
+/// into `image`.
+fn gather_shares(comm: &dyn Comm, image: &mut Image, share: BandShare) -> Result<Traffic> {
+    let (rank, n) = (comm.rank(), comm.size());
+    let mut traffic = Traffic::default();
     if rank != 0 {
-        let bytes = to_bytes(&share_values(&image, share));
+        let bytes = to_bytes(&share_values(image, share));
         comm.exchange(&[(0, &bytes)], &[])?;
-        report.traffic.bytes_sent = bytes.len() as u64;
-        report.traffic.messages = 1;
-        report.composite = started.elapsed();
-        return Ok((None, report));
+        traffic.bytes_sent = bytes.len() as u64;
+        traffic.messages = 1;
+        return Ok(traffic);
     }
     let from: Vec<usize> = (1..n).collect();
     let received = comm.exchange(&[], &from)?;
     for (&r, bytes) in from.iter().zip(&received) {
         let share = BandShare::new(r, n)?;
-        let expected = share_len(&image, share);
+        let expected = share_len(image, share);
         let values = from_bytes(bytes, expected, &format!("rank {r}'s rows"))?;
-        lay_share(&mut image, share, &values);
-        report.traffic.bytes_received += bytes.len() as u64;
+        lay_share(image, share, &values);
+        traffic.bytes_received += bytes.len() as u64;
     }
-    report.composite = started.elapsed();
-    Ok((Some(image), report))
+    Ok(traffic)
 }
 
 /// Renders `scene` image-parallel over `ranks` threads of this process ([`LocalComm`]), the
@@ -92,8 +122,9 @@ pub fn render_shared_local(
         let handles: Vec<_> = LocalComm::group(ranks)
             .into_iter()
             .map(|comm| {
-                scope
-                    .spawn(move || render_share(&comm, scene, per_rank, &mut LightGridCache::new()))
+                scope.spawn(move || {
+                    render_share(&comm, scene, per_rank, &mut LightGridCache::new(), None)
+                })
             })
             .collect();
         handles
