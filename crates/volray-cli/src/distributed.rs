@@ -123,19 +123,23 @@ pub fn run(args: RenderArgs, comm: &MpiComm) -> Result<()> {
     if !args.quiet {
         let d = prepared.whole.dims();
         let rounds: Vec<String> = radices(all.len()).iter().map(|k| k.to_string()).collect();
+        let projects = prepared.loaded.scene.volumes()[0]
+            .material()
+            .mode()
+            .is_projection();
+        let compositing = if projects {
+            "projections merged by a direct reduce-scatter".to_string()
+        } else if rounds.is_empty() {
+            "radix-k rounds none".into()
+        } else {
+            format!("radix-k rounds {}", rounds.join(" x "))
+        };
         let how = Split {
             title: "sort-last over MPI",
             exchange: "composite",
             ranks: format!(
-                "k-d bricks of a {}x{}x{} lattice; radix-k rounds {}",
-                d[0],
-                d[1],
-                d[2],
-                if rounds.is_empty() {
-                    "none".into()
-                } else {
-                    rounds.join(" x ")
-                }
+                "k-d bricks of a {}x{}x{} lattice; {compositing}",
+                d[0], d[1], d[2]
             ),
         };
         let timing = (frame_time, post);

@@ -182,6 +182,9 @@ mod with_mpi {
     fn marschner_lobb_over_mpi_ranks_equals_one_process() {
         let scene = mlobb_scene("mpi-mlobb-scene", 96, "");
         assert_ranks_match("mlobb", &scene, "128", "sort-last");
+        // Its maximum intensity projection: the bricks' maxima merged in any order.
+        let scene = mlobb_scene("mpi-mlobb-mip-scene", 96, "mode = \"mip\"\n");
+        assert_ranks_match("mlobb-mip", &scene, "128", "sort-last");
     }
 
     #[test]
@@ -283,9 +286,9 @@ normal = [0.0, 0.0, 1.0]
 
     #[test]
     fn a_scene_beyond_the_split_and_the_memory_limit_is_refused_once_with_exit_2() {
-        // A maximum intensity projection is not split into bricks; rendered image-parallel,
-        // every rank would hold the whole 54 MiB volume, beyond the 48 MiB limit.
-        let scene = mlobb_scene("mpi-refused", 384, "mode = \"mip\"\n");
+        // Pre-integration is not split into bricks; rendered image-parallel, every rank would
+        // hold the whole 54 MiB volume, beyond the 48 MiB limit.
+        let scene = mlobb_scene("mpi-refused", 384, "preintegrated = true\n");
         let out = scene.with_file_name("mip.png");
         let args = [
             "--max-memory",
@@ -308,7 +311,7 @@ normal = [0.0, 0.0, 1.0]
             "one rank tells: {stderr}"
         );
         assert!(
-            stderr.contains("volume mode Mip is not split into bricks"),
+            stderr.contains("pre-integrated classification is not split into bricks"),
             "{stderr}"
         );
         assert!(stderr.contains("need 54.0 MiB"), "{stderr}");

@@ -480,3 +480,41 @@ fn bricks_read_from_raw_and_nrrd_files_render_as_the_whole_volume() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn projections_split_equal_one_process() {
+    use volray::volume::{ClipPlane, ClipSphere, VolumeMode};
+    // The maximum, minimum and mean of the samples along each ray, merged over the bricks in
+    // any order; with and without a cut-away (whose kept chord each brick measures).
+    for mode in [VolumeMode::Mip, VolumeMode::Minip, VolumeMode::Average] {
+        for cut in [false, true] {
+            let mut scene = marschner_lobb(VolumeShading::Emission, 0.9922, perspective());
+            let material = scene.volumes_mut()[0].material_mut();
+            material.set_mode(mode);
+            if cut {
+                let n = Vec3::new(1.0, 1.0, 0.3).normalize();
+                material.set_clip(vec![ClipPlane::new(n, n.dot(Vec3::splat(140.0))).unwrap()]);
+                material.set_clip_sphere(Some(
+                    ClipSphere::new(Vec3::new(90.0, 120.0, 200.0), 60.0).unwrap(),
+                ));
+            }
+            let name = format!("{mode:?}, cut {cut}");
+            assert_split_renders_match(&name, &scene, Accel::ALL, 1e-5);
+        }
+    }
+    let mut scene = marschner_lobb(VolumeShading::Emission, 0.9922, perspective());
+    scene.volumes_mut()[0]
+        .material_mut()
+        .set_mode(VolumeMode::Mip);
+    assert_split_renders_match("MIP, reference path", &scene, Accel::REFERENCE, 1e-5);
+}
+
+#[test]
+fn projections_with_surfaces_are_refused_by_name() {
+    let mut scene = marschner_lobb_with_surfaces();
+    scene.volumes_mut()[0]
+        .material_mut()
+        .set_mode(volray::volume::VolumeMode::Mip);
+    let err = check_scene(&scene).unwrap_err().to_string();
+    assert!(err.starts_with("volume mode Mip with surfaces"), "{err}");
+}

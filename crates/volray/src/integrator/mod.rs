@@ -29,6 +29,7 @@ pub(crate) use raycast::light_grid::{
     GridJob, LightGrid, fill_slice, grid_point, light_visibility, light_visibility_with,
 };
 pub(crate) use raycast::march::{Composite, MarchInput};
+pub(crate) use raycast::projection::{Partial as ProjectionPartial, Projection, project_ray};
 #[cfg(target_arch = "x86_64")]
 pub(crate) use raycast::sample_shading::shade_packet_avx2;
 pub(crate) use raycast::sample_shading::{shade_packet, shade_sample_lit};

@@ -14,8 +14,8 @@ use crate::color::Rgb;
 use crate::error::{Error, Result};
 use crate::image::{BandMut, Image};
 use crate::integrator::{
-    Accel, Layer, LightGrid, LightGridCache, RayStats, SurfaceEnd, TraceContext, fill_slice,
-    first_depth, trace_layer_from,
+    Accel, Layer, LightGrid, LightGridCache, ProjectionPartial, RayStats, SurfaceEnd, TraceContext,
+    fill_slice, first_depth, project_ray, trace_layer_from,
 };
 use crate::math::{Aabb, Interval, Rng};
 use crate::scene::Scene;
@@ -435,6 +435,56 @@ pub(crate) fn render_pixels_behind(
         stats += s;
     }
     Ok((layers, stats))
+}
+
+/// Each pixel's projection of the scene's volumes before the transfer function, row-major:
+/// the ray [`render`] traces through the pixel centre, with its jitter, and no light grids
+/// (a projection is not shaded). For a scene of projecting volumes at one sample per pixel;
+/// `None` where a ray meets none.
+pub(crate) fn render_projections(
+    scene: &Scene,
+    options: RenderOptions,
+) -> Result<(Vec<Option<ProjectionPartial>>, RayStats)> {
+    scene.validate()?;
+    if scene.is_path_traced() || scene.spp != 1 {
+        return Err(Error::Invalid(
+            "projections before the transfer function are ray cast at one sample per pixel".into(),
+        ));
+    }
+    let (width, height) = (scene.width, scene.height);
+    let camera = scene.camera.with_aspect(width as f32 / height as f32);
+    let pool = thread_pool(options.threads)?;
+    let cache = LightGridCache::new();
+    let base = TraceContext::new(scene, options.accel, &cache);
+    let tile = Tile::whole(width, height);
+    let rows: Vec<(Vec<Option<ProjectionPartial>>, RayStats)> = pool.install(|| {
+        (0..height)
+            .into_par_iter()
+            .map(|y| {
+                let mut stats = RayStats::default();
+                let row = (0..width)
+                    .map(|x| {
+                        let pixel = u64::from(y) * u64::from(width) + u64::from(x);
+                        let ctx = TraceContext {
+                            jitter: pixel_jitter(pixel),
+                            ..base
+                        };
+                        let ray = tile.ray(&camera, x as f32 + 0.5, y as f32 + 0.5);
+                        stats.rays += 1;
+                        project_ray(&ctx, &ray, &mut stats)
+                    })
+                    .collect();
+                (row, stats)
+            })
+            .collect()
+    });
+    let mut partials = Vec::with_capacity(width as usize * height as usize);
+    let mut stats = RayStats::default();
+    for (row, s) in rows {
+        partials.extend(row);
+        stats += s;
+    }
+    Ok((partials, stats))
 }
 
 /// A pool of `threads` render threads (0: one per logical CPU).

@@ -5,9 +5,10 @@
 //! the transfer function sees: exact, since the range bounds every sample inside.
 
 use super::march::{Composite, MarchInput};
-use crate::integrator::RayStats;
 use crate::integrator::walk::{PacketRun, Sink, Skip, Walk, sample_offset};
+use crate::integrator::{RayStats, TraceContext};
 use crate::math::Vec3;
+use crate::math::{Interval, Ray};
 use crate::simd::Isa;
 use crate::volume::{CellPacket, CellSampler, Grid, LANES, VolumeMode, Voxel};
 use crate::with_grid;
@@ -15,6 +16,41 @@ use crate::with_grid;
 /// Projects `input.segment` of a volume in a projection mode and composites the result into
 /// `acc`. Returns true when the opacity passed the volume's termination.
 pub fn project(input: &MarchInput, acc: &mut Composite, stats: &mut RayStats) -> bool {
+    let Some(partial) = project_partial(input, stats) else {
+        return false;
+    };
+    if let Some((color, alpha)) = partial.layer(input.volume) {
+        acc.add(color, alpha);
+    }
+    acc.opacity > input.volume.material.termination()
+}
+
+/// The projection of `ray` through the scene's volumes, before the transfer function: their
+/// segments' partials merged (the scene's volumes project alike, as in a sort-last brick's
+/// scene of one volume); `None` when no volume projects.
+pub(crate) fn project_ray(ctx: &TraceContext, ray: &Ray, stats: &mut RayStats) -> Option<Partial> {
+    let mut merged: Option<Partial> = None;
+    for (volume_index, volume, segment) in ctx.scene.volumes_along(*ray, Interval::POSITIVE) {
+        let input = MarchInput {
+            volume,
+            volume_index,
+            ray,
+            segment,
+            ctx,
+        };
+        if let Some(partial) = project_partial(&input, stats) {
+            match merged.as_mut() {
+                Some(m) => m.merge(&partial),
+                None => merged = Some(partial),
+            }
+        }
+    }
+    merged
+}
+
+/// What a projection keeps of `input.segment` before the transfer function; `None` for a
+/// volume that does not project.
+pub(crate) fn project_partial(input: &MarchInput, stats: &mut RayStats) -> Option<Partial> {
     let volume = input.volume;
     let walk = Walk {
         volume,
@@ -24,24 +60,82 @@ pub fn project(input: &MarchInput, acc: &mut Composite, stats: &mut RayStats) ->
         avx: input.ctx.avx,
         offset: sample_offset(volume, input.ctx.jitter),
     };
-    let Some(projection) = Projection::of(volume.material.mode()) else {
-        return false;
-    };
+    let projection = Projection::of(volume.material.mode())?;
     let mut sink = ProjectionSink::new(projection, volume.transfer.visible_range());
     with_grid!(&volume.data, grid => walk.run(grid, &mut sink));
     stats.volume_samples += sink.count;
-    let Some(value) = sink.value() else {
-        return false;
+    let mut partial = Partial::empty(projection);
+    partial.value = match projection {
+        Projection::Max | Projection::Min => f64::from(sink.acc),
+        Projection::Mean => sink.sum,
     };
-    let (color, attenuation) = volume.transfer.lookup(value);
-    let mu = attenuation * volume.density_scale;
+    partial.summed = sink.summed;
     // The chord is what the crop box and the clip sphere keep of the segment.
-    let chord = volume.kept_pieces(input.ray, input.segment).length();
-    let alpha = 1.0 - (-mu * chord).exp();
-    if alpha > 0.0 {
-        acc.add(color, alpha);
+    partial.chord = f64::from(volume.kept_pieces(input.ray, input.segment).length());
+    Some(partial)
+}
+
+/// A projection of some segments of a ray, before the transfer function: the maximum,
+/// minimum or sum of their values, how many values the sum holds, and the length of ray they
+/// keep. Partials of disjoint segments merge into the partial of their union, in any order
+/// (sort-last rendering projects each brick's segment and merges them).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Partial {
+    pub(crate) projection: Projection,
+    /// The maximum or minimum (infinite when no value was seen), or the sum.
+    pub(crate) value: f64,
+    /// Finite values in the sum.
+    pub(crate) summed: u64,
+    /// The kept length of the segments.
+    pub(crate) chord: f64,
+}
+
+impl Partial {
+    /// The projection of no segment.
+    pub(crate) fn empty(projection: Projection) -> Self {
+        let value = match projection {
+            Projection::Max => f64::NEG_INFINITY,
+            Projection::Min => f64::INFINITY,
+            Projection::Mean => 0.0,
+        };
+        Partial {
+            projection,
+            value,
+            summed: 0,
+            chord: 0.0,
+        }
     }
-    acc.opacity > volume.material.termination()
+
+    /// Takes in the partial of another, disjoint set of segments.
+    pub(crate) fn merge(&mut self, other: &Partial) {
+        self.value = match self.projection {
+            Projection::Max => self.value.max(other.value),
+            Projection::Min => self.value.min(other.value),
+            Projection::Mean => self.value + other.value,
+        };
+        self.summed += other.summed;
+        self.chord += other.chord;
+    }
+
+    /// The projected value, if any sample had a finite one.
+    fn projected(&self) -> Option<f32> {
+        match self.projection {
+            Projection::Mean => (self.summed > 0).then(|| (self.value / self.summed as f64) as f32),
+            Projection::Max | Projection::Min => {
+                self.value.is_finite().then_some(self.value as f32)
+            }
+        }
+    }
+
+    /// The colour and opacity `volume`'s transfer function gives the projected value over the
+    /// chord; `None` where nothing shows.
+    pub(crate) fn layer(&self, volume: &crate::volume::Volume) -> Option<(crate::color::Rgb, f32)> {
+        let value = self.projected()?;
+        let (color, attenuation) = volume.transfer.lookup(value);
+        let mu = attenuation * volume.density_scale;
+        let alpha = 1.0 - (-mu * self.chord as f32).exp();
+        (alpha > 0.0).then_some((color, alpha))
+    }
 }
 
 /// What a projection keeps of the values along a ray.
@@ -69,8 +163,11 @@ impl Projection {
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct ProjectionSink {
     mode: Projection,
-    /// The maximum or minimum so far, or the sum.
+    /// The maximum or minimum so far.
     acc: f32,
+    /// The sum so far, in double precision: a sum of many samples, or of the sums of a ray's
+    /// pieces (sort-last), rounds the same either way to single precision.
+    sum: f64,
     /// Samples taken.
     count: u64,
     /// Samples in the sum (finite values).
@@ -92,19 +189,10 @@ impl ProjectionSink {
         ProjectionSink {
             mode,
             acc,
+            sum: 0.0,
             count: 0,
             summed: 0,
             visible: visible.unwrap_or((f32::INFINITY, f32::NEG_INFINITY)),
-        }
-    }
-
-    /// The projected value, if any sample had a finite one.
-    pub(crate) fn value(&self) -> Option<f32> {
-        match self.mode {
-            Projection::Mean => {
-                (self.summed > 0).then(|| (f64::from(self.acc) / self.summed as f64) as f32)
-            }
-            Projection::Max | Projection::Min => self.acc.is_finite().then_some(self.acc),
         }
     }
 
@@ -115,7 +203,7 @@ impl ProjectionSink {
             Projection::Min => self.acc = self.acc.min(value),
             Projection::Mean => {
                 if value.is_finite() {
-                    self.acc += value;
+                    self.sum += f64::from(value);
                     self.summed += 1;
                 }
             }

@@ -17,8 +17,9 @@
 //! over the ranks).
 //!
 //! What can be split today: one volume, composited (emission, Lambert or Phong shading,
-//! self-shadowed through light grids, with cut-aways, crops and clip planes), with opaque
-//! and mirror surfaces, ray cast at one sample per pixel, without a depth channel.
+//! self-shadowed through light grids, with cut-aways, crops and clip planes) with opaque
+//! and mirror surfaces, or projected (maximum, minimum or mean intensity, `projections`)
+//! without surfaces, ray cast at one sample per pixel, without a depth channel.
 //! [`split_refusal`] names what a scene asks for beyond that; such a scene renders over ranks
 //! image-parallel instead ([`image_parallel`](super::image_parallel)).
 
@@ -26,6 +27,7 @@ mod comm;
 mod light_grids;
 mod mirrors;
 mod partial;
+mod projections;
 mod radix_k;
 mod surfaces;
 pub(crate) mod wire;
@@ -102,9 +104,12 @@ pub fn split_refusal(scene: &Scene) -> Option<String> {
     let material = volume.material();
     match material.mode() {
         VolumeMode::Composite => {}
-        VolumeMode::Mip | VolumeMode::Minip | VolumeMode::Average | VolumeMode::Isosurface => {
-            return Some(format!("volume mode {:?}", material.mode()));
+        // A projection is neither shaded nor pre-integrated.
+        VolumeMode::Mip | VolumeMode::Minip | VolumeMode::Average => {
+            return (!scene.objects().is_empty())
+                .then(|| format!("volume mode {:?} with surfaces", material.mode()));
         }
+        VolumeMode::Isosurface => return Some(format!("volume mode {:?}", material.mode())),
     }
     match material.shading() {
         VolumeShading::Emission | VolumeShading::Lambert | VolumeShading::Phong => {}
@@ -169,6 +174,10 @@ pub fn render_brick(
         position,
         ..RankReport::default()
     };
+    if scene.volumes()[0].material().mode().is_projection() {
+        let whole = projections::render_projection(comm, scene, options, &mut report)?;
+        return Ok((whole.map(|p| finish(scene, &p)), report));
+    }
 
     // Self-shadowing: the light grids, whose shadow rays cross every brick.
     let started = Instant::now();
