@@ -78,7 +78,6 @@ pub fn run(args: RenderArgs, comm: &MpiComm) -> Result<()> {
     if let Some(frames) = args.orbit {
         return run_orbit(&args, comm, frames);
     }
-    let rank = comm.rank();
     let start = Instant::now();
     let (mut prepared, output) = match prepare_agreed(&args, comm)? {
         Plan::Bricks(prepared, output) => (prepared, output),
@@ -90,27 +89,11 @@ pub fn run(args: RenderArgs, comm: &MpiComm) -> Result<()> {
         ..RenderOptions::default()
     };
     let render_start = Instant::now();
-    let (image, mut report) = match render_brick(
-        comm,
-        &mut prepared.loaded.scene,
-        &prepared.split,
-        &prepared.whole,
-        options,
-    ) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("volray: error (rank {rank}): {e}");
-            comm.world.abort(2);
-        }
-    };
+    let scene = &mut prepared.loaded.scene;
+    let rendered = render_brick(comm, scene, &prepared.split, &prepared.whole, options);
+    let (image, report) = or_abort(comm, rendered);
     let frame_time = render_start.elapsed();
-    report.stats.threads = report.stats.threads.max(1);
-    let figures = RankFigures {
-        report,
-        load: load_time,
-        peak_rss: volray::io::memory::peak_resident_bytes().unwrap_or(0),
-    };
-    let all = gather_figures(comm, &figures);
+    let all = gather_figures(comm, report, load_time);
     let Some(image) = image else { return Ok(()) };
     let post_start = Instant::now();
     write_image_with(
@@ -161,7 +144,6 @@ struct Split {
 /// not split (`refusal` says why): every rank reads the whole scene (within its memory
 /// budget) and renders its share of the bands of rows, which rank 0 gathers and writes.
 fn run_bands(args: &RenderArgs, comm: &MpiComm, refusal: &str, start: Instant) -> Result<()> {
-    let rank = comm.rank();
     let loaded = load(args, comm, false, &BuildOptions::default()).map_err(|e| {
         anyhow::anyhow!(
             "{refusal} is not split into bricks, so every rank renders a share of the image \
@@ -185,21 +167,9 @@ fn run_bands(args: &RenderArgs, comm: &MpiComm, refusal: &str, start: Instant) -
         .progressive
         .then_some(&mut write_preview as &mut dyn FnMut(&volray::image::Image, u32) -> _);
     let rendered = render_share(comm, &loaded.scene, options, &mut cache, previews);
-    let (image, mut report) = match rendered {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("volray: error (rank {rank}): {e}");
-            comm.world.abort(2);
-        }
-    };
+    let (image, report) = or_abort(comm, rendered);
     let frame_time = render_start.elapsed();
-    report.stats.threads = report.stats.threads.max(1);
-    let figures = RankFigures {
-        report,
-        load: load_time,
-        peak_rss: volray::io::memory::peak_resident_bytes().unwrap_or(0),
-    };
-    let all = gather_figures(comm, &figures);
+    let all = gather_figures(comm, report, load_time);
     let Some(image) = image else { return Ok(()) };
     let post_start = Instant::now();
     write_image_with(&output, &image, loaded.srgb, args.layers.png_compression)?;
@@ -564,8 +534,28 @@ impl RankFigures {
     }
 }
 
-/// Every rank's figures at rank 0 (in rank order); empty elsewhere.
-fn gather_figures(comm: &MpiComm, mine: &RankFigures) -> Vec<RankFigures> {
+/// What a render over the ranks returned, or, on an error (which may have come while the ranks
+/// exchange, so the others may wait forever), the error printed and every rank aborted with
+/// code 2.
+fn or_abort<T>(comm: &MpiComm, result: volray::Result<T>) -> T {
+    match result {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("volray: error (rank {}): {e}", comm.rank());
+            comm.world.abort(2);
+        }
+    }
+}
+
+/// Every rank's figures at rank 0 (in rank order), this rank's from its `report`, its load
+/// time and its peak memory; empty elsewhere.
+fn gather_figures(comm: &MpiComm, mut report: RankReport, load: Duration) -> Vec<RankFigures> {
+    report.stats.threads = report.stats.threads.max(1);
+    let mine = &RankFigures {
+        report,
+        load,
+        peak_rss: volray::io::memory::peak_resident_bytes().unwrap_or(0),
+    };
     let bytes = mine.to_bytes();
     if comm.rank() != 0 {
         if comm.exchange(&[(0, &bytes)], &[]).is_err() {

@@ -6,8 +6,9 @@
 //! The image is the bytes one process renders: every pixel's rays and random numbers depend on
 //! the pixel alone, not on which rank or thread traces them.
 
+use super::sort_last::comm::on_local_ranks;
 use super::sort_last::wire::{from_bytes, to_bytes};
-use super::sort_last::{Comm, LocalComm, RankReport, Traffic};
+use super::sort_last::{Comm, RankReport, Traffic};
 use super::{BandShare, Cancel, RenderOptions, render_into_with};
 use crate::error::{Error, Result};
 use crate::image::Image;
@@ -99,9 +100,9 @@ fn gather_shares(comm: &dyn Comm, image: &mut Image, share: BandShare) -> Result
     Ok(traffic)
 }
 
-/// Renders `scene` image-parallel over `ranks` threads of this process ([`LocalComm`]), the
-/// render threads shared among them: [`render_share`] without MPI, to test it. Returns the
-/// image and each rank's report.
+/// Renders `scene` image-parallel over `ranks` threads of this process
+/// ([`LocalComm`](super::sort_last::LocalComm)), the render threads shared among them:
+/// [`render_share`] without MPI, to test it. Returns the image and each rank's report.
 pub fn render_shared_local(
     scene: &Scene,
     ranks: usize,
@@ -118,32 +119,9 @@ pub fn render_shared_local(
         threads: threads.div_ceil(ranks).max(1),
         ..options
     };
-    let results: Vec<Result<(Option<Image>, RankReport)>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = LocalComm::group(ranks)
-            .into_iter()
-            .map(|comm| {
-                scope.spawn(move || {
-                    render_share(&comm, scene, per_rank, &mut LightGridCache::new(), None)
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| {
-                h.join()
-                    .unwrap_or_else(|_| Err(Error::Invalid("a rank's thread panicked".into())))
-            })
-            .collect()
-    });
-    let mut image = None;
-    let mut reports = Vec::with_capacity(ranks);
-    for r in results {
-        let (img, report) = r?;
-        image = image.or(img);
-        reports.push(report);
-    }
-    let image = image.ok_or_else(|| Error::Invalid("rank 0 returned no image".into()))?;
-    Ok((image, reports))
+    on_local_ranks(vec![(); ranks], |comm, ()| {
+        render_share(comm, scene, per_rank, &mut LightGridCache::new(), None)
+    })
 }
 
 /// The values per pixel on the wire: red, green, blue, then the alpha and the depth when the

@@ -99,3 +99,41 @@ impl Comm for LocalComm {
             .collect()
     }
 }
+
+/// Runs `rank` on a [`LocalComm`] group of threads, one per input (each moved into its
+/// thread), and collects rank 0's image and every rank's report in rank order: the way the
+/// in-process renders (sort-last and image-parallel) run their ranks.
+pub(crate) fn on_local_ranks<T, F>(
+    inputs: Vec<T>,
+    rank: F,
+) -> Result<(crate::image::Image, Vec<super::RankReport>)>
+where
+    T: Send,
+    F: Fn(&LocalComm, T) -> Result<(Option<crate::image::Image>, super::RankReport)> + Sync,
+{
+    let ranks = inputs.len();
+    let rank = &rank;
+    let results: Vec<Result<_>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = LocalComm::group(ranks)
+            .into_iter()
+            .zip(inputs)
+            .map(|(comm, input)| scope.spawn(move || rank(&comm, input)))
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join()
+                    .unwrap_or_else(|_| Err(Error::Invalid("a rank's thread panicked".into())))
+            })
+            .collect()
+    });
+    let mut image = None;
+    let mut reports = Vec::with_capacity(ranks);
+    for r in results {
+        let (img, report) = r?;
+        image = image.or(img);
+        reports.push(report);
+    }
+    let image = image.ok_or_else(|| Error::Invalid("rank 0 returned no image".into()))?;
+    Ok((image, reports))
+}

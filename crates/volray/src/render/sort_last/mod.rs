@@ -23,7 +23,7 @@
 //! [`split_refusal`] names what a scene asks for beyond that; such a scene renders over ranks
 //! image-parallel instead ([`image_parallel`](super::image_parallel)).
 
-mod comm;
+pub(crate) mod comm;
 mod light_grids;
 mod mirrors;
 mod partial;
@@ -392,30 +392,8 @@ pub fn render_bricks_local(
     let lattice = *first.volumes()[0].whole_lattice();
     let split = KdSplit::new(lattice.dims(), ranks)?;
     let per_rank = options;
-    let results: Vec<Result<(Option<Image>, RankReport)>> = std::thread::scope(|scope| {
-        let handles: Vec<_> = LocalComm::group(ranks)
-            .into_iter()
-            .zip(scenes)
-            .map(|(comm, mut s)| {
-                let (split, lattice) = (&split, &lattice);
-                scope.spawn(move || render_brick(&comm, &mut s, split, lattice, per_rank))
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| {
-                h.join()
-                    .unwrap_or_else(|_| Err(Error::Invalid("a rank's thread panicked".into())))
-            })
-            .collect()
-    });
-    let mut image = None;
-    let mut reports = Vec::with_capacity(ranks);
-    for r in results {
-        let (img, report) = r?;
-        image = image.or(img);
-        reports.push(report);
-    }
-    let image = image.ok_or_else(|| Error::Invalid("rank 0 returned no image".into()))?;
-    Ok((image, reports))
+    let (split, lattice) = (&split, &lattice);
+    comm::on_local_ranks(scenes, |comm, mut s| {
+        render_brick(comm, &mut s, split, lattice, per_rank)
+    })
 }
