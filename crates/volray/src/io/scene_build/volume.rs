@@ -156,17 +156,13 @@ impl Builder<'_> {
         } else {
             "cell_step"
         });
-        let brick = self.options.brick.map(|b| {
-            let of = BrickOf {
-                rank: b.rank,
-                ranks: b.ranks,
-                ghost: b.ghost,
-                flip: [false; 3],
-            };
-            (of, b.ghost)
+        // The brick in the lattice's own order (the data are already flipped upright).
+        let brick = self.brick_of(v).map(|b| BrickOf {
+            flip: [false; 3],
+            ..b
         });
         let volume = match (brick, window_lo) {
-            (Some((of, _)), Some(lo)) => {
+            (Some(of), Some(lo)) => {
                 let cells = of
                     .cells(lattice.dims())
                     .map_err(|e| self.err(key("data"), e.to_string()))?;
@@ -178,11 +174,11 @@ impl Builder<'_> {
         let material = self.material(i, v, slicer.as_ref())?;
         let mut volume = volume.with_material(material);
         // A volume built whole (a procedural one) is cut to its brick here.
-        if let (Some((of, ghost)), None) = (brick, window_lo) {
+        if let (Some(of), None) = (brick, window_lo) {
             let cells = of
                 .cells(volume.lattice().dims())
                 .map_err(|e| self.err(key("data"), e.to_string()))?;
-            volume = volume.brick(&cells, ghost)?;
+            volume = volume.brick(&cells, of.ghost)?;
         }
         Ok((volume, warnings, ValueRange { values, classifies }))
     }
