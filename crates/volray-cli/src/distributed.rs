@@ -151,6 +151,7 @@ fn run_bands(args: &RenderArgs, comm: &MpiComm, refusal: &str, start: Instant) -
         )
     });
     let (loaded, output) = agree(comm, loaded)?;
+    warn(comm, &loaded.warnings);
     let load_time = start.elapsed();
     let options = RenderOptions {
         threads: args.threads.unwrap_or(0),
@@ -244,6 +245,8 @@ fn prepare_agreed(args: &RenderArgs, comm: &MpiComm) -> Result<Plan> {
         Ok(brick) => brick,
         Err(refusal) => return Ok(Plan::Bands(refusal)),
     };
+    // The data's warnings as rank 0's brick gives them.
+    warn(comm, &loaded.warnings);
     let ranges = &loaded.value_ranges;
     let lows: Vec<f32> = ranges
         .iter()
@@ -326,11 +329,6 @@ fn load(
         bail!("--width and --height must be at least 1");
     }
     let mut loaded = load_scene_with(&args.scene, build)?;
-    if comm.rank() == 0 && build.value_ranges.is_none() {
-        for warning in &loaded.warnings {
-            eprintln!("volray: warning: {warning}");
-        }
-    }
     let format = ImageFormat::from_path(&output)?;
     let scene = &mut loaded.scene;
     let channels = volray::image::Channels {
@@ -351,6 +349,15 @@ fn load(
     }
     volray::io::memory::check_image_size(scene.width(), scene.height())?;
     Ok((loaded, output))
+}
+
+/// Prints the scene's `warnings` once, at rank 0.
+fn warn(comm: &MpiComm, warnings: &[String]) {
+    if comm.rank() == 0 {
+        for warning in warnings {
+            eprintln!("volray: warning: {warning}");
+        }
+    }
 }
 
 /// Every rank's `result` of a step before any exchange: when some rank failed, the lowest
@@ -381,6 +388,7 @@ fn run_orbit(args: &RenderArgs, comm: &MpiComm, frames: u32) -> Result<()> {
     let (rank, size) = (comm.rank(), comm.size());
     let start = Instant::now();
     let (mut loaded, output) = agree(comm, load(args, comm, true, &BuildOptions::default()))?;
+    warn(comm, &loaded.warnings);
     let gif_path = output.with_extension("gif");
     let srgb = loaded.srgb;
     let scene = &mut loaded.scene;

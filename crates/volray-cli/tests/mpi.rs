@@ -354,4 +354,38 @@ normal = [0.0, 0.0, 1.0]
             assert_eq!(png_bytes(&one), png_bytes(&split), "{name}");
         }
     }
+
+    #[test]
+    fn data_warnings_are_printed_once_over_ranks() {
+        // The CT bone preset on the hydrogen field (values 0 .. 1): nothing shows, which rank
+        // 0 tells once, split into bricks (one sample per pixel) or not (two).
+        let dir = scratch("mpi-warnings");
+        let data = repo().join("examples/data/hydrogen.nrrd");
+        let scene = std::fs::read_to_string(repo().join("examples/hydrogen.toml"))
+            .unwrap()
+            .replace(
+                "data = \"data/hydrogen.nrrd\"",
+                &format!("data = {:?}", data.to_str().unwrap()),
+            );
+        let colormap = scene.lines().find(|l| l.starts_with("colormap")).unwrap();
+        let path = dir.join("bone.toml");
+        std::fs::write(&path, scene.replace(colormap, "colormap = \"ct-bone\"")).unwrap();
+        for spp in ["1", "2"] {
+            let out = dir.join(format!("bone-{spp}.png"));
+            let (path, out) = (path.to_str().unwrap(), out.to_str().unwrap());
+            let size = ["--width", "16", "--height", "16", "-q", "--spp", spp];
+            let mut args = vec!["render", path, "-o", out];
+            args.extend_from_slice(&size);
+            let run = mpirun(3, &args);
+            ok(&run, &format!("spp {spp}"));
+            let stderr = String::from_utf8_lossy(&run.stderr);
+            assert_eq!(
+                stderr
+                    .matches("volray: warning: volume[0].colormap")
+                    .count(),
+                1,
+                "spp {spp}: {stderr}"
+            );
+        }
+    }
 }
