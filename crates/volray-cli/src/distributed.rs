@@ -146,8 +146,8 @@ struct Split {
 fn run_bands(args: &RenderArgs, comm: &MpiComm, refusal: &str, start: Instant) -> Result<()> {
     let loaded = load(args, comm, false, &BuildOptions::default()).map_err(|e| {
         anyhow::anyhow!(
-            "{refusal} is not split into bricks, so every rank renders a share of the image \
-             from the whole scene, which does not fit: {e:#}"
+            "{refusal} is not split into bricks, so every rank reads the whole scene to render \
+             a share of the image: {e:#}"
         )
     });
     let (loaded, output) = agree(comm, loaded)?;
