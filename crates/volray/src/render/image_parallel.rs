@@ -6,7 +6,7 @@
 //! The image is the bytes one process renders: every pixel's rays and random numbers depend on
 //! the pixel alone, not on which rank or thread traces them.
 
-use super::sort_last::comm::on_local_ranks;
+use super::sort_last::comm::{on_local_ranks, options_per_rank};
 use super::sort_last::wire::{from_bytes, to_bytes};
 use super::sort_last::{Comm, RankReport, Traffic};
 use super::{BandShare, Cancel, RenderOptions, render_into_with};
@@ -111,14 +111,7 @@ pub fn render_shared_local(
     if ranks == 0 {
         return Err(Error::Invalid("no ranks to render over".into()));
     }
-    let threads = match options.threads {
-        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
-        n => n,
-    };
-    let per_rank = RenderOptions {
-        threads: threads.div_ceil(ranks).max(1),
-        ..options
-    };
+    let per_rank = options_per_rank(options, ranks);
     on_local_ranks(vec![(); ranks], |comm, ()| {
         render_share(comm, scene, per_rank, &mut LightGridCache::new(), None)
     })

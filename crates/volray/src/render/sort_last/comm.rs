@@ -137,3 +137,19 @@ where
     let image = image.ok_or_else(|| Error::Invalid("rank 0 returned no image".into()))?;
     Ok((image, reports))
 }
+
+/// `options` for each of `ranks` ranks run as threads of this process: the render threads
+/// (0: every logical CPU) shared among them, at least one each.
+pub(crate) fn options_per_rank(
+    options: crate::render::RenderOptions,
+    ranks: usize,
+) -> crate::render::RenderOptions {
+    let threads = match options.threads {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    };
+    crate::render::RenderOptions {
+        threads: threads.div_ceil(ranks.max(1)).max(1),
+        ..options
+    }
+}

@@ -354,15 +354,7 @@ pub fn render_local(
     let whole = &scene.volumes()[0];
     let lattice = *whole.lattice();
     let split = KdSplit::new(lattice.dims(), ranks)?;
-    // The threads are shared among the ranks (0: every logical CPU).
-    let threads = match options.threads {
-        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
-        n => n,
-    };
-    let per_rank = RenderOptions {
-        threads: threads.div_ceil(ranks).max(1),
-        ..options
-    };
+    let per_rank = comm::options_per_rank(options, ranks);
     // One copy of the scene without its volume, then each rank's with its brick.
     let mut template = scene.clone();
     template.volumes.clear();
