@@ -102,6 +102,9 @@ pub fn run(args: RenderArgs, comm: &MpiComm) -> Result<()> {
         prepared.loaded.srgb,
         args.layers.png_compression,
     )?;
+    if let Some(depth) = &args.layers.depth {
+        volray::io::image_out::write_depth(depth, &image)?;
+    }
     let post = post_start.elapsed();
     if !args.quiet {
         let d = prepared.whole.dims();

@@ -135,6 +135,54 @@ mod with_mpi {
     }
 
     #[test]
+    fn depth_images_over_mpi_ranks_equal_one_process() {
+        // The spheres inside a volume: the depth is a sphere's, the floor's or where the
+        // volume's opacity reaches one half, found in whichever brick it lies.
+        let dir = scratch("mpi-depth");
+        let scene = repo().join("examples/spheres-in-volume.toml");
+        let scene = scene.to_str().unwrap();
+        let size = ["--width", "120", "--height", "120"];
+        let render = |depth: &Path, out: &Path| {
+            let mut args = vec!["render", scene, "-o", out.to_str().unwrap()];
+            args.extend_from_slice(&size);
+            args.extend_from_slice(&["--depth", depth.to_str().unwrap()]);
+            args.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+        };
+        let (one_depth, one_image) = (dir.join("one-depth.pfm"), dir.join("one.pfm"));
+        let mut one_args = render(&one_depth, &one_image);
+        one_args.push("-q".into());
+        ok(&volray(&strs(&one_args)), "one process");
+        let one = std::fs::read(&one_depth).unwrap();
+        // A grey PFM: three header lines, then a float a pixel.
+        let header = one
+            .iter()
+            .enumerate()
+            .filter(|&(_, &b)| b == b'\n')
+            .nth(2)
+            .map(|(i, _)| i + 1)
+            .unwrap();
+        let finite = one[header..]
+            .chunks_exact(4)
+            .filter(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]).is_finite())
+            .count();
+        assert!(finite > 120 * 120 / 4, "{finite} pixels have a depth");
+        for n in [1, 2, 3, 4, 8] {
+            let (depth, image) = (dir.join(format!("depth-{n}.pfm")), dir.join("split.pfm"));
+            let run = mpirun(n, &strs(&render(&depth, &image)));
+            ok(&run, &format!("{n} ranks"));
+            let stdout = String::from_utf8_lossy(&run.stdout);
+            assert!(
+                n == 1 || stdout.contains("volray render report (sort-last over MPI)"),
+                "the depth renders sort-last: {stdout}"
+            );
+            assert!(
+                std::fs::read(&depth).unwrap() == one,
+                "{n} ranks: the depth differs"
+            );
+        }
+    }
+
+    #[test]
     fn examples_beyond_the_split_over_mpi_ranks_equal_one_process() {
         // Image-parallel, every rank holding the whole scene: two volumes (the head and its
         // hot spot), jittered samples per pixel, pre-integration, and the path-traced clouds

@@ -212,6 +212,52 @@ fn opaque_surfaces_in_and_through_a_split_volume_equal_one_process() {
     }
 }
 
+/// The depth channel of every rank count equals one process's, bit for bit, where both
+/// find the same sample, and the image shows volume, surfaces and empty space in it.
+#[test]
+fn depth_channels_of_split_volumes_equal_one_process() {
+    use volray::image::Channels;
+    let with_depth = |mut scene: Scene| {
+        scene.set_channels(Channels {
+            alpha: false,
+            depth: true,
+        });
+        scene
+    };
+    let alone = with_depth(marschner_lobb(
+        VolumeShading::Emission,
+        0.9922,
+        perspective(),
+    ));
+    let surfaces = with_depth(marschner_lobb_with_surfaces());
+    for (name, scene) in [("volume", alone), ("surfaces", surfaces)] {
+        assert!(check_scene(&scene).is_ok(), "{name}");
+        for accel in [Accel::ALL, Accel::REFERENCE] {
+            let one = single(&scene, accel);
+            let one_depth = one.depth().unwrap();
+            let finite = one_depth.iter().filter(|d| d.is_finite()).count();
+            assert!(
+                // The floor behind the spheres fills the surfaces' view.
+                finite > one_depth.len() / 4 && (name == "surfaces" || finite < one_depth.len()),
+                "{name}: {finite} of {} pixels have a depth",
+                one_depth.len()
+            );
+            for ranks in RANKS {
+                let (split, _) = render_local(&scene, ranks, options(accel)).unwrap();
+                let depth = split.depth().expect("the split image has a depth channel");
+                let differing = one_depth
+                    .iter()
+                    .zip(depth)
+                    .filter(|(a, b)| a.to_bits() != b.to_bits())
+                    .count();
+                assert_eq!(differing, 0, "{name}, {ranks} ranks, {accel:?}");
+                let d = max_difference(&one, &split);
+                assert!(d <= 1e-5, "{name}, {ranks} ranks: colour differs by {d}");
+            }
+        }
+    }
+}
+
 #[test]
 fn mirrors_in_and_through_a_split_volume_equal_one_process() {
     // The spheres' mirror rays start inside the volume and meet the bricks in their own

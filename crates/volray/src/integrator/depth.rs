@@ -36,24 +36,65 @@ pub fn first_depth(
     // The transmittance left: the opacity reaches the threshold when it falls to `1 - 0.5`.
     let mut transmittance = 1.0f32;
     let range = Interval::new(range.min, t_end);
-    let found = if scene.has_overlapping_volumes() {
+    let found = volumes_depth(scene, ray, range, accel, &mut transmittance, stats);
+    found.unwrap_or_else(|| surface.map_or(f32::INFINITY, |(hit, _)| hit.t))
+}
+
+/// The volumes' part of [`first_depth`] behind a front that lets `front` of the light through
+/// (`front` above `1 - DEPTH_OPACITY`): the `t` of the sample at which the transmittance,
+/// starting from `front`, falls to the threshold before the nearest surface in `range`, or
+/// `None` when it does not. A brick of a split volume finds with it the depth of the pixels
+/// whose threshold lies in its cells, given the transmittance of the bricks in front.
+#[must_use]
+pub fn depth_behind(
+    scene: &Scene,
+    ray: &Ray,
+    range: Interval,
+    accel: Accel,
+    front: f32,
+    stats: &mut RayStats,
+) -> Option<f32> {
+    let t_end = scene
+        .intersect_surfaces(ray, range)
+        .map_or(range.max, |(hit, _)| hit.t);
+    let mut transmittance = front;
+    volumes_depth(
+        scene,
+        ray,
+        Interval::new(range.min, t_end),
+        accel,
+        &mut transmittance,
+        stats,
+    )
+}
+
+/// Walks the volumes along `range` front to back, carrying `transmittance`; the `t` where it
+/// falls to the threshold, if it does.
+fn volumes_depth(
+    scene: &Scene,
+    ray: &Ray,
+    range: Interval,
+    accel: Accel,
+    transmittance: &mut f32,
+    stats: &mut RayStats,
+) -> Option<f32> {
+    if scene.has_overlapping_volumes() {
         spans(scene, ray, range)
             .iter()
             .find_map(|span| match span.members[..] {
                 [index] => {
                     let volume = &scene.volumes()[index];
-                    segment_depth(volume, ray, span.range, accel, &mut transmittance, stats)
+                    segment_depth(volume, ray, span.range, accel, transmittance, stats)
                 }
-                _ => blend_depth(scene, ray, span, &mut transmittance, stats),
+                _ => blend_depth(scene, ray, span, transmittance, stats),
             })
     } else {
         scene
             .volumes_along(*ray, range)
             .find_map(|(_, volume, segment)| {
-                segment_depth(volume, ray, segment, accel, &mut transmittance, stats)
+                segment_depth(volume, ray, segment, accel, transmittance, stats)
             })
-    };
-    found.unwrap_or_else(|| surface.map_or(f32::INFINITY, |(hit, _)| hit.t))
+    }
 }
 
 /// The depth within one volume's `segment`, if the transmittance falls to the threshold there.

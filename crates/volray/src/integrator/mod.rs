@@ -19,7 +19,7 @@ pub use raycast::light_grid::LightGridCache;
 pub use pathtrace::tracking::{Collision, delta_track, ratio_track};
 pub use transmittance::transmittance;
 // The depth a pixel shows (the film's depth channel).
-pub use depth::{DEPTH_OPACITY, first_depth};
+pub use depth::{DEPTH_OPACITY, depth_behind, first_depth};
 
 // The tracer's parts, for the render loop; the public interface of rendering is `render`
 // (the accelerations in `Accel`, the counters in `RayStats`).

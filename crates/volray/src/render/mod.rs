@@ -17,7 +17,7 @@ use crate::integrator::{
     Accel, Layer, LightGrid, LightGridCache, ProjectionPartial, RayStats, SurfaceEnd, TraceContext,
     fill_slice, first_depth, project_ray, trace_layer_from,
 };
-use crate::math::{Aabb, Interval, Rng};
+use crate::math::{Aabb, Interval, Ray, Rng};
 use crate::scene::Scene;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -435,6 +435,45 @@ pub(crate) fn render_pixels_behind(
         stats += s;
     }
     Ok((layers, stats))
+}
+
+/// `f` of the ray through the centre of each of `pixels` (row-major indices into the scene's
+/// image, each with a value for `f`): the ray [`render`] takes a pixel's depth along. In
+/// parallel; the results in the order of `pixels`.
+pub(crate) fn map_centre_rays<R: Send>(
+    scene: &Scene,
+    options: RenderOptions,
+    pixels: &[(u32, f32)],
+    f: impl Fn(&Ray, f32, &mut RayStats) -> R + Sync,
+) -> Result<(Vec<R>, RayStats)> {
+    let (width, height) = (scene.width, scene.height);
+    let camera = scene.camera.with_aspect(width as f32 / height as f32);
+    let pool = thread_pool(options.threads)?;
+    let tile = Tile::whole(width, height);
+    let chunks: Vec<(Vec<R>, RayStats)> = pool.install(|| {
+        pixels
+            .par_chunks(64)
+            .map(|chunk| {
+                let mut stats = RayStats::default();
+                let results = chunk
+                    .iter()
+                    .map(|&(i, value)| {
+                        let (x, y) = (i % width, i / width);
+                        let ray = tile.ray(&camera, x as f32 + 0.5, y as f32 + 0.5);
+                        f(&ray, value, &mut stats)
+                    })
+                    .collect();
+                (results, stats)
+            })
+            .collect()
+    });
+    let mut results = Vec::with_capacity(pixels.len());
+    let mut stats = RayStats::default();
+    for (r, s) in chunks {
+        results.extend(r);
+        stats += s;
+    }
+    Ok((results, stats))
 }
 
 /// Each pixel's projection of the scene's volumes before the transfer function, row-major:

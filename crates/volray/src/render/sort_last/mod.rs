@@ -18,12 +18,14 @@
 //!
 //! What can be split today: one volume, composited (emission, Lambert or Phong shading,
 //! self-shadowed through light grids, with cut-aways, crops and clip planes) with opaque
-//! and mirror surfaces, or projected (maximum, minimum or mean intensity, `projections`)
-//! without surfaces, ray cast at one sample per pixel, without a depth channel.
+//! and mirror surfaces, with or without a depth channel (`depth`), or projected (maximum,
+//! minimum or mean intensity, `projections`) without surfaces or depth, ray cast at one sample
+//! per pixel.
 //! [`split_refusal`] names what a scene asks for beyond that; such a scene renders over ranks
 //! image-parallel instead ([`image_parallel`](super::image_parallel)).
 
 pub(crate) mod comm;
+mod depth;
 mod light_grids;
 mod mirrors;
 mod partial;
@@ -97,15 +99,18 @@ pub fn split_refusal(scene: &Scene) -> Option<String> {
     if scene.spp() != 1 {
         return Some(format!("{} samples per pixel", scene.spp()));
     }
-    if scene.channels().depth {
-        return Some("a depth channel".into());
-    }
     let volume = &scene.volumes()[0];
     let material = volume.material();
     match material.mode() {
         VolumeMode::Composite => {}
         // A projection is neither shaded nor pre-integrated.
         VolumeMode::Mip | VolumeMode::Minip | VolumeMode::Average => {
+            if scene.channels().depth {
+                return Some(format!(
+                    "volume mode {:?} with a depth channel",
+                    material.mode()
+                ));
+            }
             return (!scene.objects().is_empty())
                 .then(|| format!("volume mode {:?} with surfaces", material.mode()));
         }
@@ -207,6 +212,14 @@ pub fn render_brick(
     report.composite += started.elapsed();
 
     let started = Instant::now();
+    let crossings = if scene.channels().depth {
+        let (crossings, rays) =
+            depth::brick_crossings(scene, options, &partial.transmittance, &front)?;
+        report.stats.rays += rays;
+        crossings
+    } else {
+        Vec::new()
+    };
     report.pixels_again = render_again(scene, options, &grids, &mut partial, &front)?;
     report.render += started.elapsed();
 
@@ -246,11 +259,27 @@ pub fn render_brick(
     } else {
         report.composite += started.elapsed();
     }
+    let depths = if scene.channels().depth {
+        let started = Instant::now();
+        let (depths, traffic, rays) = depth::gather_depths(comm, scene, options, &crossings)?;
+        report.traffic += traffic;
+        report.stats.rays += rays;
+        report.composite += started.elapsed();
+        depths
+    } else {
+        None
+    };
     let started = Instant::now();
     let (whole_image, traffic) = gather(comm, partial, &position_of)?;
     report.traffic += traffic;
     report.composite += started.elapsed();
-    let image = whole_image.map(|p| finish(scene, &p));
+    let image = whole_image.map(|p| {
+        let mut image = finish(scene, &p);
+        if let (Some(d), Some(depths)) = (image.depth_mut(), &depths) {
+            d.copy_from_slice(depths);
+        }
+        image
+    });
     Ok((image, report))
 }
 
