@@ -404,37 +404,16 @@ pub(crate) fn render_pixels_behind(
             "pixels behind a front are ray cast; this scene is path traced".into(),
         ));
     }
-    let (width, height) = (scene.width, scene.height);
-    let camera = scene.camera.with_aspect(width as f32 / height as f32);
-    let pool = thread_pool(options.threads)?;
     let ctx = TraceContext {
         surfaces,
         ..TraceContext::new(scene, options.accel, cache)
     };
-    let tile = Tile::whole(width, height);
-    let chunks: Vec<(Vec<Layer>, RayStats)> = pool.install(|| {
-        pixels
-            .par_chunks(64)
-            .map(|chunk| {
-                let mut stats = RayStats::default();
-                let layers = chunk
-                    .iter()
-                    .map(|&(i, front)| {
-                        let (x, y) = (i % width, i / width);
-                        pixel_layer(&ctx, &camera, &tile, x, y, front, &mut stats)
-                    })
-                    .collect();
-                (layers, stats)
-            })
-            .collect()
-    });
-    let mut layers = Vec::with_capacity(pixels.len());
-    let mut stats = RayStats::default();
-    for (l, s) in chunks {
-        layers.extend(l);
-        stats += s;
-    }
-    Ok((layers, stats))
+    map_pixels(
+        scene,
+        options,
+        pixels,
+        |camera, tile, x, y, front, stats| pixel_layer(&ctx, camera, tile, x, y, front, stats),
+    )
 }
 
 /// `f` of the ray through the centre of each of `pixels` (row-major indices into the scene's
@@ -445,6 +424,26 @@ pub(crate) fn map_centre_rays<R: Send>(
     options: RenderOptions,
     pixels: &[(u32, f32)],
     f: impl Fn(&Ray, f32, &mut RayStats) -> R + Sync,
+) -> Result<(Vec<R>, RayStats)> {
+    map_pixels(
+        scene,
+        options,
+        pixels,
+        |camera, tile, x, y, value, stats| {
+            let ray = tile.ray(camera, x as f32 + 0.5, y as f32 + 0.5);
+            f(&ray, value, stats)
+        },
+    )
+}
+
+/// `f(camera, tile, x, y, value, stats)` for each of `pixels` (row-major indices into the
+/// scene's image, each with a value), with the camera and the whole image's tile the band loop
+/// forms its rays with; in parallel, the results in the order of `pixels`.
+fn map_pixels<R: Send>(
+    scene: &Scene,
+    options: RenderOptions,
+    pixels: &[(u32, f32)],
+    f: impl Fn(&Camera, &Tile, u32, u32, f32, &mut RayStats) -> R + Sync,
 ) -> Result<(Vec<R>, RayStats)> {
     let (width, height) = (scene.width, scene.height);
     let camera = scene.camera.with_aspect(width as f32 / height as f32);
@@ -457,11 +456,7 @@ pub(crate) fn map_centre_rays<R: Send>(
                 let mut stats = RayStats::default();
                 let results = chunk
                     .iter()
-                    .map(|&(i, value)| {
-                        let (x, y) = (i % width, i / width);
-                        let ray = tile.ray(&camera, x as f32 + 0.5, y as f32 + 0.5);
-                        f(&ray, value, &mut stats)
-                    })
+                    .map(|&(i, value)| f(&camera, &tile, i % width, i / width, value, &mut stats))
                     .collect();
                 (results, stats)
             })
