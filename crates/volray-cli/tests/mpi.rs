@@ -132,6 +132,11 @@ mod with_mpi {
             let scene = repo().join("examples").join(format!("{name}.toml"));
             assert_ranks_match(name, &scene, "160", "sort-last");
         }
+        // Jittered samples, each composited over the bricks on its own (fewer samples per
+        // pixel than shipped, to keep the test short).
+        let scene = repo().join("examples/eroded-cube-jitter.toml");
+        let common = ["--width", "120", "--height", "120", "--spp", "4"];
+        assert_ranks_match_with("eroded-cube-jitter", &scene, &common, "sort-last");
     }
 
     #[test]
@@ -185,11 +190,10 @@ mod with_mpi {
     #[test]
     fn examples_beyond_the_split_over_mpi_ranks_equal_one_process() {
         // Image-parallel, every rank holding the whole scene: two volumes (the head and its
-        // hot spot), jittered samples per pixel, pre-integration, and the path-traced clouds
-        // (fewer samples per pixel than shipped, to keep the test short).
+        // hot spot), pre-integration, and the path-traced clouds (fewer samples per pixel
+        // than shipped, to keep the test short).
         for (name, spp) in [
             ("head-overlay", None),
-            ("eroded-cube-jitter", Some("4")),
             ("shells-preintegrated", None),
             ("cloud", Some("4")),
             ("cloud-puff", Some("8")),

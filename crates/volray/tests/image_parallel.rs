@@ -1,7 +1,7 @@
 //! Image-parallel rendering over ranks (every rank holds the whole scene and renders a share of
-//! the bands of rows) gives the bytes one process renders, for what sort-last rendering does not
-//! split: several volumes, more samples per pixel, pre-integration, the other volume modes,
-//! path tracing and a depth channel; for 1, 2, 3 and 8 ranks (threads of this process).
+//! the bands of rows) gives the bytes one process renders, for any scene and for what sort-last
+//! rendering does not split: several volumes, pre-integration, the other volume modes, path
+//! tracing and a depth channel; for 1, 2, 3 and 8 ranks (threads of this process).
 
 mod common;
 use common::repo;

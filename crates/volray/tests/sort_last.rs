@@ -334,21 +334,71 @@ fn scenes_beyond_one_composited_volume_are_refused_by_name() {
     );
     let mut scene = load("head.toml");
     scene.set_spp(4).unwrap();
+    scene.set_channels(volray::image::Channels {
+        alpha: false,
+        depth: true,
+    });
     let err = render_local(&scene, 2, options(Accel::ALL))
         .unwrap_err()
         .to_string();
-    assert!(err.contains("not yet rendered split over ranks"), "{err}");
+    assert!(
+        err.starts_with("4 samples per pixel with a depth channel")
+            && err.contains("not yet rendered split over ranks"),
+        "{err}"
+    );
+}
+
+#[test]
+fn several_samples_per_pixel_split_equal_one_process() {
+    use volray::volume::VolumeMode;
+    // Each sample's rays are composited through the bricks on their own, then averaged: the
+    // volume alone, with surfaces and mirrors (whose rays leave each sample's own hit), and
+    // projected, at a power of two and at a count that is not.
+    let mut mip = marschner_lobb(VolumeShading::Emission, 0.9922, perspective());
+    mip.volumes_mut()[0]
+        .material_mut()
+        .set_mode(VolumeMode::Mip);
+    let scenes = [
+        (
+            "phong",
+            marschner_lobb(VolumeShading::Phong, 0.9922, perspective()),
+        ),
+        ("mirrors", marschner_lobb_with_surfaces_reflecting(0.6)),
+        ("MIP", mip),
+    ];
+    for (name, scene) in scenes {
+        let one_sample = single(&scene, Accel::ALL);
+        for spp in [3, 4] {
+            let mut scene = scene.clone();
+            scene.set_spp(spp).unwrap();
+            assert!(check_scene(&scene).is_ok(), "{name}, {spp} spp");
+            // The samples leave the pixel centre: the image is not the one-sample image.
+            let moved = max_difference(&one_sample, &single(&scene, Accel::ALL));
+            assert!(
+                moved > 0.01,
+                "{name}, {spp} spp: as at one sample ({moved})"
+            );
+            let name = format!("{name}, {spp} samples per pixel");
+            assert_split_renders_match(&name, &scene, Accel::ALL, 1e-5);
+        }
+    }
 }
 
 #[test]
 fn the_shipped_self_shadowed_examples_split_as_one_process() {
     // Self-shadowed through a light grid over a floor they shadow: the CT head cut away by a
-    // clip plane (head) or cropped (fence), and the procedural eroded cube.
-    for name in ["head.toml", "head-fence.toml", "eroded-cube.toml"] {
+    // clip plane (head) or cropped (fence), and the procedural eroded cube, also at its
+    // shipped 16 jittered samples per pixel.
+    for (name, size) in [
+        ("head.toml", (120, 100)),
+        ("head-fence.toml", (120, 100)),
+        ("eroded-cube.toml", (120, 100)),
+        ("eroded-cube-jitter.toml", (64, 64)),
+    ] {
         let mut scene = load_scene(&repo().join("examples").join(name))
             .unwrap()
             .scene;
-        scene.set_size(120, 100).unwrap();
+        scene.set_size(size.0, size.1).unwrap();
         assert_split_renders_match(name, &scene, Accel::ALL, 1e-5);
     }
 }

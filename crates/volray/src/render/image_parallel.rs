@@ -9,7 +9,7 @@
 use super::sort_last::comm::{on_local_ranks, options_per_rank};
 use super::sort_last::wire::{from_bytes, to_bytes};
 use super::sort_last::{Comm, RankReport, Traffic};
-use super::{BandShare, Cancel, RenderOptions, render_into_with};
+use super::{BandShare, Cancel, PixelSamples, RenderOptions, render_into_with};
 use crate::error::{Error, Result};
 use crate::image::Image;
 use crate::integrator::{LightGridCache, SurfaceEnd};
@@ -65,7 +65,7 @@ pub fn render_share(
         &|_, _| {},
         &mut on_pass,
         &Cancel::new(),
-        (SurfaceEnd::Shade, share),
+        (SurfaceEnd::Shade, share, PixelSamples::All),
     )?;
     report.render = started.elapsed().saturating_sub(gathering);
 

@@ -17,7 +17,7 @@ use crate::integrator::{
     Accel, Layer, LightGrid, LightGridCache, ProjectionPartial, RayStats, SurfaceEnd, TraceContext,
     fill_slice, first_depth, project_ray, trace_layer_from,
 };
-use crate::math::{Aabb, Interval, Ray, Rng};
+use crate::math::{Aabb, Interval, Ray};
 use crate::scene::Scene;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -27,11 +27,13 @@ mod band_share;
 mod cancel;
 pub mod image_parallel;
 mod passes;
+mod pixel_samples;
 pub mod sort_last;
 mod tile_cull;
 
 pub use band_share::BandShare;
 pub use cancel::Cancel;
+use pixel_samples::{PixelSamples, pixel_sample, pixel_shift};
 
 /// Side of a square tile in pixels.
 const TILE: u32 = 16;
@@ -173,16 +175,17 @@ pub fn render_into(
     on_pass: &mut dyn FnMut(&Image, u32) -> Result<()>,
     cancel: &Cancel,
 ) -> Result<RenderStats> {
-    let part = (SurfaceEnd::Shade, BandShare::WHOLE);
+    let part = (SurfaceEnd::Shade, BandShare::WHOLE, PixelSamples::All);
     render_into_with(
         scene, options, cache, image, progress, on_pass, cancel, part,
     )
 }
 
 /// [`render_into`] of the bands of rows `share` holds (the others are left as they are), the
-/// ray caster doing `surfaces` at the nearest surface (sort-last rendering defers them).
+/// ray caster doing `surfaces` at the nearest surface (sort-last rendering defers them) and
+/// tracing `samples` of each pixel's (sort-last rendering traces one at a time).
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn render_into_with(
+fn render_into_with(
     scene: &Scene,
     options: RenderOptions,
     cache: &mut LightGridCache,
@@ -190,7 +193,7 @@ pub(crate) fn render_into_with(
     progress: &(dyn Fn(usize, usize) + Sync),
     on_pass: &mut dyn FnMut(&Image, u32) -> Result<()>,
     cancel: &Cancel,
-    (surfaces, share): (SurfaceEnd, BandShare),
+    (surfaces, share, samples): (SurfaceEnd, BandShare, PixelSamples),
 ) -> Result<RenderStats> {
     scene.validate()?;
     let (width, height) = (scene.width, scene.height);
@@ -246,7 +249,7 @@ pub(crate) fn render_into_with(
                 if cancel.is_cancelled() || !share.holds(band) {
                     return RayStats::default();
                 }
-                let stats = render_band(&ctx, &camera, band as u32 * TILE, rows);
+                let stats = render_band(&ctx, &camera, band as u32 * TILE, rows, samples);
                 progress(done.fetch_add(1, Ordering::Relaxed) + 1, bands);
                 stats
             })
@@ -268,9 +271,15 @@ pub(crate) fn render_into_with(
 }
 
 /// Renders the rows `y0..` of one band into `band` (row-major, full width), tile by tile
-/// from left to right. The scene's samples per pixel for each pixel ([`pixel_layer`]); its
-/// depth, when the film keeps it, along the ray through the pixel centre.
-fn render_band(ctx: &TraceContext, camera: &Camera, y0: u32, band: BandMut) -> RayStats {
+/// from left to right. The `samples` of each pixel's ([`pixel_layer`]); its depth, when the
+/// film keeps it, along the ray through the pixel centre.
+fn render_band(
+    ctx: &TraceContext,
+    camera: &Camera,
+    y0: u32,
+    band: BandMut,
+    samples: PixelSamples,
+) -> RayStats {
     let scene = ctx.scene;
     let mut stats = RayStats::default();
     let (width, height) = (scene.width, scene.height);
@@ -319,7 +328,8 @@ fn render_band(ctx: &TraceContext, camera: &Camera, y0: u32, band: BandMut) -> R
             let y = y0 + dy;
             for x in x0..x1 {
                 let i = (dy * width + x) as usize;
-                let layer = pixel_layer(ctx, camera, &tile, x, y, 0.0, &mut stats);
+                let pixel = (x, y, samples);
+                let layer = pixel_layer(ctx, camera, &tile, pixel, 0.0, &mut stats);
                 match alpha.as_deref_mut() {
                     Some(alpha) => (pixels[i], alpha[i]) = (layer.color, layer.alpha),
                     None => pixels[i] = layer.over(scene.background),
@@ -336,46 +346,38 @@ fn render_band(ctx: &TraceContext, camera: &Camera, y0: u32, band: BandMut) -> R
     stats
 }
 
-/// What pixel `(x, y)` sees: with one sample per pixel the layer along the ray through its
-/// centre (the volumes' jitter drawn per pixel); with `n`, the mean layer of `n` rays through
-/// the points of a Hammersley set (`i / n`, the base-2 radical inverse of `i`) rotated by a
-/// per-pixel random shift, each with its jitter from the base-3 radical inverse, also shifted:
-/// stratified in the pixel and in the offsets of the sample grid. The random shifts come from
-/// the pixel's index alone, so the image does not depend on the thread count.
-#[allow(clippy::too_many_arguments)]
+/// What `samples` of pixel `(x, y)` see ([`pixel_samples`]): with one sample per pixel the
+/// layer along the ray through its centre, with `n` the mean layer of the `n` samples' rays,
+/// or the layer of the one sample `samples` selects, at full weight.
 fn pixel_layer(
     ctx: &TraceContext,
     camera: &Camera,
     tile: &Tile,
-    x: u32,
-    y: u32,
+    (x, y, samples): (u32, u32, PixelSamples),
     front: f32,
     stats: &mut RayStats,
 ) -> Layer {
     let scene = ctx.scene;
     let pixel = u64::from(y) * u64::from(scene.width) + u64::from(x);
-    let mut rng = Rng::for_sample(RAYCAST_SEED, pixel, 0);
+    let shift = pixel_shift(pixel);
     let n = scene.spp;
-    if n == 1 {
+    let trace = |s: u32, stats: &mut RayStats| {
+        let sample = pixel_sample(shift, s, n);
         let ctx = TraceContext {
-            jitter: pixel_jitter(pixel),
+            jitter: sample.jitter,
             ..*ctx
         };
-        let ray = tile.ray(camera, x as f32 + 0.5, y as f32 + 0.5);
-        return trace_layer_from(&ctx, &ray, Interval::POSITIVE, 0, stats, front);
+        let ray = sample.ray(camera, tile, x, y);
+        trace_layer_from(&ctx, &ray, Interval::POSITIVE, 0, stats, front)
+    };
+    match samples {
+        PixelSamples::Only(s) => return trace(s, stats),
+        PixelSamples::All if n == 1 => return trace(0, stats),
+        PixelSamples::All => {}
     }
-    let shift = [rng.uniform(), rng.uniform(), rng.uniform()];
     let (mut color, mut alpha) = (Rgb::ZERO, 0.0f32);
     for s in 0..n {
-        let point = [
-            s as f32 / n as f32,
-            radical_inverse(2, s),
-            radical_inverse(3, s),
-        ];
-        let [dx, dy, jitter] = [0, 1, 2].map(|a| (point[a] + shift[a]).fract());
-        let ctx = TraceContext { jitter, ..*ctx };
-        let ray = tile.ray(camera, x as f32 + dx, y as f32 + dy);
-        let layer = trace_layer_from(&ctx, &ray, Interval::POSITIVE, 0, stats, front);
+        let layer = trace(s, stats);
         color += layer.color;
         alpha += layer.alpha;
     }
@@ -389,14 +391,14 @@ fn pixel_layer(
 /// The layers of `pixels` (row-major indices into the scene's image), each seen behind a
 /// front of opacity `front` accumulated before the ray's start ([`trace_layer_from`]): the
 /// same rays, jitter and samples as [`render`], for a ray caster that composites the front
-/// itself, with the light grids in `cache` (none built here). Ray casting only (a
-/// path-traced scene is refused).
-pub(crate) fn render_pixels_behind(
+/// itself, with the light grids in `cache` (none built here), of the `samples` of each pixel's.
+/// Ray casting only (a path-traced scene is refused).
+fn render_pixels_behind(
     scene: &Scene,
     options: RenderOptions,
     cache: &LightGridCache,
     pixels: &[(u32, f32)],
-    surfaces: SurfaceEnd,
+    (surfaces, samples): (SurfaceEnd, PixelSamples),
 ) -> Result<(Vec<Layer>, RayStats)> {
     scene.validate()?;
     if scene.is_path_traced() {
@@ -412,7 +414,9 @@ pub(crate) fn render_pixels_behind(
         scene,
         options,
         pixels,
-        |camera, tile, x, y, front, stats| pixel_layer(&ctx, camera, tile, x, y, front, stats),
+        |camera, tile, x, y, front, stats| {
+            pixel_layer(&ctx, camera, tile, (x, y, samples), front, stats)
+        },
     )
 }
 
@@ -471,18 +475,19 @@ fn map_pixels<R: Send>(
     Ok((results, stats))
 }
 
-/// Each pixel's projection of the scene's volumes before the transfer function, row-major:
-/// the ray [`render`] traces through the pixel centre, with its jitter, and no light grids
-/// (a projection is not shaded). For a scene of projecting volumes at one sample per pixel;
-/// `None` where a ray meets none.
+/// Each pixel's projection of the scene's volumes before the transfer function, row-major,
+/// along the ray of sample `sample` of the pixel's (the ray [`render`] traces, with its
+/// jitter), with no light grids (a projection is not shaded). For a scene of projecting
+/// volumes, ray cast; `None` where a ray meets none.
 pub(crate) fn render_projections(
     scene: &Scene,
     options: RenderOptions,
+    sample: u32,
 ) -> Result<(Vec<Option<ProjectionPartial>>, RayStats)> {
     scene.validate()?;
-    if scene.is_path_traced() || scene.spp != 1 {
+    if scene.is_path_traced() {
         return Err(Error::Invalid(
-            "projections before the transfer function are ray cast at one sample per pixel".into(),
+            "projections before the transfer function are ray cast".into(),
         ));
     }
     let (width, height) = (scene.width, scene.height);
@@ -499,11 +504,12 @@ pub(crate) fn render_projections(
                 let row = (0..width)
                     .map(|x| {
                         let pixel = u64::from(y) * u64::from(width) + u64::from(x);
+                        let sample = pixel_sample(pixel_shift(pixel), sample, scene.spp);
                         let ctx = TraceContext {
-                            jitter: pixel_jitter(pixel),
+                            jitter: sample.jitter,
                             ..base
                         };
-                        let ray = tile.ray(&camera, x as f32 + 0.5, y as f32 + 0.5);
+                        let ray = sample.ray(&camera, &tile, x, y);
                         stats.rays += 1;
                         project_ray(&ctx, &ray, &mut stats)
                     })
@@ -527,26 +533,6 @@ pub(crate) fn thread_pool(threads: usize) -> Result<rayon::ThreadPool> {
         .num_threads(threads)
         .build()
         .map_err(|e| Error::Invalid(format!("cannot start render threads: {e}")))
-}
-
-/// The seed of the ray caster's per-pixel random shifts.
-const RAYCAST_SEED: u64 = 0x5eed_ca57;
-
-/// The offset of pixel `pixel`'s sample grid (as a fraction of a step) at one sample per
-/// pixel, for its ray and its mirror rays: the first number of the pixel's random stream.
-pub(crate) fn pixel_jitter(pixel: u64) -> f32 {
-    Rng::for_sample(RAYCAST_SEED, pixel, 0).uniform()
-}
-
-/// The radical inverse of `i` in `base`: its digits mirrored about the radix point, in `[0, 1)`.
-fn radical_inverse(base: u32, mut i: u32) -> f32 {
-    let (mut inverse, mut scale) = (0.0f64, 1.0f64 / f64::from(base));
-    while i > 0 {
-        inverse += f64::from(i % base) * scale;
-        i /= base;
-        scale /= f64::from(base);
-    }
-    (inverse as f32).min(1.0 - f32::EPSILON / 2.0)
 }
 
 /// Builds the light grids `cache` lacks (or holds for other inputs), one z-slice per task.

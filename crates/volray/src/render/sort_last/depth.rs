@@ -25,6 +25,9 @@ use crate::scene::Scene;
 /// A crossing found by a rank: the pixel's row-major index and the distance, as 8 bytes.
 const CROSSING_BYTES: usize = 8;
 
+/// The crossings a rank found: `(pixel, t)`, the pixel's row-major index and the distance.
+pub(super) type Crossings = Vec<(u32, f32)>;
+
 /// The crossings of the threshold in this rank's brick: `(pixel, t)` for the pixels whose
 /// front lets more than `1 - DEPTH_OPACITY` through (`front`, from the transmittance scan) and
 /// whose brick is not clear (`brick`, its transmittance as if nothing lay in front), found by
@@ -34,7 +37,7 @@ pub(super) fn brick_crossings(
     options: RenderOptions,
     brick: &[f32],
     front: &[f32],
-) -> Result<(Vec<(u32, f32)>, RayStats)> {
+) -> Result<(Crossings, RayStats)> {
     let threshold = 1.0 - DEPTH_OPACITY;
     let candidates: Vec<(u32, f32)> = front
         .iter()

@@ -19,37 +19,45 @@ use crate::integrator::{
     LightGridCache, RayStats, SurfaceEnd, TraceContext, reflect, trace_layer_from,
 };
 use crate::math::{Interval, Ray, spawn_ray};
-use crate::render::{RenderOptions, pixel_jitter, thread_pool};
+use crate::render::{RenderOptions, pixel_sample, pixel_shift, thread_pool};
 use crate::scene::Scene;
 use crate::volume::{KdSplit, Lattice};
 use rayon::prelude::*;
 use std::ops::Range;
 
-/// A ray from a mirror: the `depth`-th bounce of pixel `pixel`'s ray.
+/// A ray from a mirror: the `depth`-th bounce of pixel `pixel`'s ray, whose volumes' sample
+/// grid is offset by the camera sample's `jitter`.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct MirrorRay {
     pixel: usize,
     ray: Ray,
     depth: u32,
+    jitter: f32,
 }
 
-/// Every mirror ray of the image, in pixel order and by depth within a pixel: the rays one
-/// process traces from the mirror hits of the camera's rays and of mirror rays, up to the
-/// scene's depth.
-pub(super) fn mirror_rays(scene: &Scene) -> Vec<MirrorRay> {
+/// Every mirror ray of sample `s` of the image's pixels, in pixel order and by depth within a
+/// pixel: the rays one process traces from the mirror hits of the camera's rays and of mirror
+/// rays, up to the scene's depth.
+pub(super) fn mirror_rays(scene: &Scene, s: u32) -> Vec<MirrorRay> {
     let tile = image_tile(scene);
     let pixels = tile.width as usize * tile.height as usize;
     let mut rays = Vec::new();
     for pixel in 0..pixels {
-        let Some((mut ray, mut hit, mut material)) = pixel_hit(scene, &tile, pixel) else {
+        let Some((mut ray, mut hit, mut material)) = pixel_hit(scene, &tile, pixel, s) else {
             continue;
         };
+        let jitter = pixel_sample(pixel_shift(pixel as u64), s, scene.spp()).jitter;
         let mut depth = 0;
         while material.reflect > 0.0 && depth < scene.max_depth() {
             let dir = reflect(ray.dir, hit.shading_normal);
             ray = spawn_ray(hit.point, hit.normal, dir);
             depth += 1;
-            rays.push(MirrorRay { pixel, ray, depth });
+            rays.push(MirrorRay {
+                pixel,
+                ray,
+                depth,
+                jitter,
+            });
             match scene.intersect_surfaces(&ray, Interval::POSITIVE) {
                 Some((h, m)) => (hit, material) = (h, m),
                 None => break,
@@ -65,10 +73,10 @@ fn part_len(scene: &Scene) -> usize {
     4 + scene.lights().len()
 }
 
-/// The context of `ray`'s march: its pixel's jitter, surfaces left to the caller.
+/// The context of `ray`'s march: its camera sample's jitter, surfaces left to the caller.
 fn ray_context<'a>(base: &TraceContext<'a>, ray: &MirrorRay) -> TraceContext<'a> {
     TraceContext {
-        jitter: pixel_jitter(ray.pixel as u64),
+        jitter: ray.jitter,
         surfaces: SurfaceEnd::Defer,
         ..*base
     }
@@ -129,13 +137,13 @@ pub(super) fn mirror_colors(
     comm: &dyn Comm,
     scene: &Scene,
     options: RenderOptions,
-    grids: &LightGridCache,
+    (grids, s): (&LightGridCache, u32),
     (split, whole): (&KdSplit, &Lattice),
     position_of: &[usize],
     range: Range<usize>,
 ) -> Result<(Vec<Option<Rgb>>, Traffic, RayStats)> {
     let (rank, n) = (comm.rank(), comm.size());
-    let rays = mirror_rays(scene);
+    let rays = mirror_rays(scene, s);
     let mut traffic = Traffic::default();
     let (parts, mut stats) = brick_parts(scene, options, grids, &rays)?;
     let len = part_len(scene);

@@ -19,8 +19,9 @@
 //! What can be split today: one volume, composited (emission, Lambert or Phong shading,
 //! self-shadowed through light grids, with cut-aways, crops and clip planes) with opaque
 //! and mirror surfaces, with or without a depth channel (`depth`), or projected (maximum,
-//! minimum or mean intensity, `projections`) without surfaces or depth, ray cast at one sample
-//! per pixel.
+//! minimum or mean intensity, `projections`) without surfaces or depth, ray cast at any number
+//! of samples per pixel (each sample's rays composited on their own, then averaged as one
+//! process averages them; a depth channel at one sample per pixel).
 //! [`split_refusal`] names what a scene asks for beyond that; such a scene renders over ranks
 //! image-parallel instead ([`image_parallel`](super::image_parallel)).
 
@@ -38,7 +39,9 @@ pub use comm::{Comm, LocalComm};
 pub use partial::PartialImage;
 pub use radix_k::{Traffic, composite, final_range, front_transmittance, gather, radices};
 
-use super::{BandShare, RenderOptions, RenderStats, render_into_with, render_pixels_behind};
+use super::{
+    BandShare, PixelSamples, RenderOptions, RenderStats, render_into_with, render_pixels_behind,
+};
 use crate::camera::Camera;
 use crate::color::Rgb;
 use crate::error::{Error, Result};
@@ -79,7 +82,7 @@ pub fn check_scene(scene: &Scene) -> Result<()> {
         None => Ok(()),
         Some(what) => Err(Error::Invalid(format!(
             "{what}: not yet rendered split over ranks (one composited volume, with opaque surfaces \
-             and light-grid shadows, ray cast at one sample per pixel, can be)"
+             and light-grid shadows, ray cast, can be)"
         ))),
     }
 }
@@ -96,8 +99,11 @@ pub fn split_refusal(scene: &Scene) -> Option<String> {
     if scene.is_path_traced() {
         return Some("path tracing".into());
     }
-    if scene.spp() != 1 {
-        return Some(format!("{} samples per pixel", scene.spp()));
+    if scene.spp() != 1 && scene.channels().depth {
+        return Some(format!(
+            "{} samples per pixel with a depth channel",
+            scene.spp()
+        ));
     }
     let volume = &scene.volumes()[0];
     let material = volume.material();
@@ -179,26 +185,114 @@ pub fn render_brick(
         position,
         ..RankReport::default()
     };
-    if scene.volumes()[0].material().mode().is_projection() {
-        let whole = projections::render_projection(comm, scene, options, &mut report)?;
-        return Ok((whole.map(|p| finish(scene, &p)), report));
-    }
-
-    // Self-shadowing: the light grids, whose shadow rays cross every brick.
+    // Each of a pixel's samples is one march through the bricks: composited on its own,
+    // then averaged as one process averages them.
+    let projecting = scene.volumes()[0].material().mode().is_projection();
+    let bricks = Bricks {
+        split,
+        whole,
+        order: &order,
+        position_of: &position_of,
+    };
     let started = Instant::now();
-    let (grids, traffic, rays) = light_grids::share_light_grids(comm, scene, options)?;
-    report.traffic += traffic;
+    let grids = if projecting {
+        LightGridCache::new()
+    } else {
+        // Self-shadowing: the light grids, whose shadow rays cross every brick.
+        let (grids, traffic, rays) = light_grids::share_light_grids(comm, scene, options)?;
+        report.traffic += traffic;
+        report.stats.rays += rays;
+        grids
+    };
     report.composite += started.elapsed();
+    let spp = scene.spp();
+    let mut mean: Option<PartialImage> = None;
+    let mut crossings = Vec::new();
+    for s in 0..spp {
+        let (whole, found) = if projecting {
+            let whole = projections::render_projection(comm, scene, options, s, &mut report)?;
+            (whole, Vec::new())
+        } else {
+            render_sample(comm, scene, options, (&bricks, &grids), s, &mut report)?
+        };
+        crossings.extend(found);
+        if let Some(p) = whole {
+            mean = Some(match mean {
+                None => p,
+                Some(mut sum) => {
+                    for (a, b) in sum.color.iter_mut().zip(&p.color) {
+                        *a += *b;
+                    }
+                    for (a, b) in sum.transmittance.iter_mut().zip(&p.transmittance) {
+                        *a += *b;
+                    }
+                    sum
+                }
+            });
+        }
+    }
+    if spp > 1 {
+        let scale = 1.0 / spp as f32;
+        if let Some(sum) = &mut mean {
+            sum.color.iter_mut().for_each(|c| *c *= scale);
+            sum.transmittance.iter_mut().for_each(|t| *t *= scale);
+        }
+    }
+    let depths = if scene.channels().depth {
+        let started = Instant::now();
+        let (depths, traffic, rays) = depth::gather_depths(comm, scene, options, &crossings)?;
+        report.traffic += traffic;
+        report.stats.rays += rays;
+        report.composite += started.elapsed();
+        depths
+    } else {
+        None
+    };
+    let image = mean.map(|p| {
+        let mut image = finish(scene, &p);
+        if let (Some(d), Some(depths)) = (image.depth_mut(), &depths) {
+            d.copy_from_slice(depths);
+        }
+        image
+    });
+    Ok((image, report))
+}
 
+/// The split and the order of the bricks in a sort-last render.
+struct Bricks<'a> {
+    /// The k-d split of the volume, a brick a rank.
+    split: &'a KdSplit,
+    /// The whole volume's lattice.
+    whole: &'a Lattice,
+    /// The bricks front to back.
+    order: &'a [usize],
+    /// Each brick's place in `order`.
+    position_of: &'a [usize],
+}
+
+/// Renders sample `s` of every pixel's on this rank's brick and composites it over the ranks:
+/// the whole partial image at rank 0 (`None` elsewhere) and the depth crossings this brick
+/// holds when the film keeps a depth channel. Adds the times, the traffic and the rays to
+/// `report`.
+fn render_sample(
+    comm: &dyn Comm,
+    scene: &mut Scene,
+    options: RenderOptions,
+    (bricks, grids): (&Bricks, &LightGridCache),
+    s: u32,
+    report: &mut RankReport,
+) -> Result<(Option<PartialImage>, depth::Crossings)> {
+    let samples = PixelSamples::Only(s);
     let started = Instant::now();
-    let (mut partial, stats) = render_partial(scene, options, &grids)?;
-    report.stats = stats;
-    report.stats.rays += rays;
+    let (mut partial, stats) = render_partial(scene, options, grids, samples)?;
+    report.stats.rays += stats.rays;
+    report.stats.threads = stats.threads;
+    report.stats.non_finite_pixels += stats.non_finite_pixels;
     // The light reaching each surface hit through this brick, before the brick is needed
     // by nobody else.
     let has_surfaces = !scene.objects().is_empty();
     let shadows = if has_surfaces {
-        let (factors, rays) = surfaces::brick_transmittances(scene, options)?;
+        let (factors, rays) = surfaces::brick_transmittances(scene, options, s)?;
         report.stats.rays += rays;
         Some(factors)
     } else {
@@ -207,7 +301,9 @@ pub fn render_brick(
     report.render += started.elapsed();
 
     let started = Instant::now();
-    let (front, traffic) = front_transmittance(comm, &partial.transmittance, position, &order)?;
+    let position = bricks.position_of[comm.rank()];
+    let (front, traffic) =
+        front_transmittance(comm, &partial.transmittance, position, bricks.order)?;
     report.traffic += traffic;
     report.composite += started.elapsed();
 
@@ -220,28 +316,29 @@ pub fn render_brick(
     } else {
         Vec::new()
     };
-    report.pixels_again = render_again(scene, options, &grids, &mut partial, &front)?;
+    let again = render_again(scene, options, (grids, samples), &mut partial, &front)?;
+    report.pixels_again += again;
     report.render += started.elapsed();
 
     let started = Instant::now();
-    let (finished, traffic) = composite(comm, &mut partial, position, &order)?;
+    let (finished, traffic) = composite(comm, &mut partial, position, bricks.order)?;
     report.traffic += traffic;
     if let Some(factors) = shadows {
         // The surfaces of this rank's finished pixels, behind the composited volume.
         let lights = scene.lights().len();
-        let (products, traffic) = surfaces::product_scatter(comm, &factors, lights, &position_of)?;
+        let (products, traffic) =
+            surfaces::product_scatter(comm, &factors, lights, bricks.position_of)?;
         report.traffic += traffic;
         let has_mirrors =
             scene.max_depth() > 0 && scene.materials().iter().any(|m| m.reflect > 0.0);
         let seen = if has_mirrors {
-            let bricks = (split, whole);
             let (seen, traffic, rays) = mirrors::mirror_colors(
                 comm,
                 scene,
                 options,
-                &grids,
-                bricks,
-                &position_of,
+                (grids, s),
+                (bricks.split, bricks.whole),
+                bricks.position_of,
                 finished.clone(),
             )?;
             report.traffic += traffic;
@@ -252,42 +349,33 @@ pub fn render_brick(
         };
         report.composite += started.elapsed();
         let shading = Instant::now();
-        let rays =
-            surfaces::lay_surfaces(scene, options, finished, &products, &seen, &mut partial)?;
+        let rays = surfaces::lay_surfaces(
+            scene,
+            options,
+            (finished, s),
+            &products,
+            &seen,
+            &mut partial,
+        )?;
         report.stats.rays += rays;
         report.render += shading.elapsed();
     } else {
         report.composite += started.elapsed();
     }
-    let depths = if scene.channels().depth {
-        let started = Instant::now();
-        let (depths, traffic, rays) = depth::gather_depths(comm, scene, options, &crossings)?;
-        report.traffic += traffic;
-        report.stats.rays += rays;
-        report.composite += started.elapsed();
-        depths
-    } else {
-        None
-    };
     let started = Instant::now();
-    let (whole_image, traffic) = gather(comm, partial, &position_of)?;
+    let (whole, traffic) = gather(comm, partial, bricks.position_of)?;
     report.traffic += traffic;
     report.composite += started.elapsed();
-    let image = whole_image.map(|p| {
-        let mut image = finish(scene, &p);
-        if let (Some(d), Some(depths)) = (image.depth_mut(), &depths) {
-            d.copy_from_slice(depths);
-        }
-        image
-    });
-    Ok((image, report))
+    Ok((whole, crossings))
 }
 
-/// The brick's partial image as if nothing lay in front: the film's colour and coverage.
+/// The brick's partial image of `samples` as if nothing lay in front: the film's colour and
+/// coverage.
 fn render_partial(
     scene: &mut Scene,
     options: RenderOptions,
     grids: &LightGridCache,
+    samples: PixelSamples,
 ) -> Result<(PartialImage, RenderStats)> {
     let channels = scene.channels();
     scene.set_channels(Channels {
@@ -303,7 +391,7 @@ fn render_partial(
         &|_, _| {},
         &mut |_, _| Ok(()),
         &Cancel::new(),
-        (SurfaceEnd::Defer, BandShare::WHOLE),
+        (SurfaceEnd::Defer, BandShare::WHOLE, samples),
     );
     scene.set_channels(channels);
     let stats = rendered?;
@@ -315,13 +403,13 @@ fn render_partial(
     Ok((partial, stats))
 }
 
-/// Renders again, behind their front, the pixels whose ray terminates in this brick (the
-/// front's opacity at most the termination, front and brick together past it), and empties
-/// those already terminated in front; returns how many were rendered again.
+/// Renders again, behind their front, the pixels whose ray (of `samples`) terminates in this
+/// brick (the front's opacity at most the termination, front and brick together past it),
+/// and empties those already terminated in front; returns how many were rendered again.
 fn render_again(
     scene: &Scene,
     options: RenderOptions,
-    grids: &LightGridCache,
+    (grids, samples): (&LightGridCache, PixelSamples),
     partial: &mut PartialImage,
     front: &[f32],
 ) -> Result<u64> {
@@ -334,7 +422,8 @@ fn render_again(
             again.push((i as u32, 1.0 - tf));
         }
     }
-    let (layers, _) = render_pixels_behind(scene, options, grids, &again, SurfaceEnd::Defer)?;
+    let surfaces = (SurfaceEnd::Defer, samples);
+    let (layers, _) = render_pixels_behind(scene, options, grids, &again, surfaces)?;
     for (&(i, _), layer) in again.iter().zip(&layers) {
         let (i, tf) = (i as usize, front[i as usize]);
         // The layer's colour is weighted by the front's transmittance; its alpha is the total

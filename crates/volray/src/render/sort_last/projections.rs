@@ -17,13 +17,14 @@ use std::time::Instant;
 /// Bytes per pixel on the wire: the value, the count and the kept length, as `f64`s.
 const PIXEL_BYTES: usize = 24;
 
-/// Renders this rank's brick of a projecting volume and composites over the ranks: the
-/// whole image's colour and transmittance at rank 0, `None` elsewhere. Adds the times, the
-/// traffic and the rays to `report`.
+/// Renders sample `s` of each pixel's through this rank's brick of a projecting volume and
+/// composites over the ranks: the whole image's colour and transmittance at rank 0, `None`
+/// elsewhere. Adds the times, the traffic and the rays to `report`.
 pub(super) fn render_projection(
     comm: &dyn Comm,
     scene: &Scene,
     options: RenderOptions,
+    s: u32,
     report: &mut RankReport,
 ) -> Result<Option<PartialImage>> {
     let volume = &scene.volumes()[0];
@@ -31,7 +32,7 @@ pub(super) fn render_projection(
         return Err(Error::Invalid("the volume does not project".into()));
     };
     let started = Instant::now();
-    let (partials, rays) = render_projections(scene, options)?;
+    let (partials, rays) = render_projections(scene, options, s)?;
     report.stats.rays += rays;
     report.render += started.elapsed();
 

@@ -25,23 +25,24 @@ use crate::integrator::{
 use crate::material::Material;
 use crate::math::{Interval, Ray};
 use crate::render::tile_cull::Tile;
-use crate::render::{RenderOptions, thread_pool};
+use crate::render::{RenderOptions, pixel_sample, pixel_shift, thread_pool};
 use crate::scene::Scene;
 use rayon::prelude::*;
 use std::ops::Range;
 
-/// The ray through pixel `i`'s centre (the render loop's ray at one sample per pixel) and the
-/// nearest surface it meets.
+/// The ray of sample `s` of pixel `i` (the render loop's ray, through the centre at one sample
+/// per pixel) and the nearest surface it meets.
 pub(super) fn pixel_hit<'s>(
     scene: &'s Scene,
     tile: &Tile,
     i: usize,
+    s: u32,
 ) -> Option<(Ray, Hit, &'s Material)> {
     let camera = scene
         .camera()
         .with_aspect(tile.width as f32 / tile.height as f32);
     let (x, y) = (i as u32 % tile.width, i as u32 / tile.width);
-    let ray = tile.ray(&camera, x as f32 + 0.5, y as f32 + 0.5);
+    let ray = pixel_sample(pixel_shift(i as u64), s, scene.spp()).ray(&camera, tile, x, y);
     let (hit, material) = scene.intersect_surfaces(&ray, Interval::POSITIVE)?;
     Some((ray, hit, material))
 }
@@ -52,12 +53,13 @@ pub(super) fn image_tile(scene: &Scene) -> Tile {
 }
 
 /// Per pixel and light (pixel-major, `lights` values a pixel), the grey transmittance of this
-/// rank's brick (the scene's one volume) along the shadow ray from the pixel's surface hit
-/// towards the light: 0 where a surface blocks the light, 1 where the pixel has no surface,
-/// the light does not reach the hit's lit side, or the ray misses the brick.
+/// rank's brick (the scene's one volume) along the shadow ray from the surface hit of the
+/// pixel's sample `s` towards the light: 0 where a surface blocks the light, 1 where the pixel
+/// has no surface, the light does not reach the hit's lit side, or the ray misses the brick.
 pub(super) fn brick_transmittances(
     scene: &Scene,
     options: RenderOptions,
+    s: u32,
 ) -> Result<(Vec<f32>, RayStats)> {
     let lights = scene.lights().len();
     let tile = image_tile(scene);
@@ -77,7 +79,7 @@ pub(super) fn brick_transmittances(
                 let mut stats = RayStats::default();
                 for x in 0..tile.width as usize {
                     let i = y * tile.width as usize + x;
-                    let Some((ray, hit, material)) = pixel_hit(scene, &tile, i) else {
+                    let Some((ray, hit, material)) = pixel_hit(scene, &tile, i, s) else {
                         continue;
                     };
                     let out = &mut out[x * lights..(x + 1) * lights];
@@ -189,14 +191,15 @@ pub(super) fn product_scatter(
     Ok((products, traffic))
 }
 
-/// Shades the surfaces of the pixels `range` (those this rank finished compositing, in
-/// `partial`) with the light `products` let through (per pixel of the range and light), and
-/// what a mirror's ray sees (`mirrors`, per pixel of the range), and lays each behind the
-/// volumes in front of it; a pixel whose ray terminated in a volume shows no surface.
+/// Shades the surfaces of sample `s` of the pixels `range` (those this rank finished
+/// compositing, in `partial`) with the light `products` let through (per pixel of the range
+/// and light), and what a mirror's ray sees (`mirrors`, per pixel of the range), and lays each
+/// behind the volumes in front of it; a pixel whose ray terminated in a volume shows no
+/// surface.
 pub(super) fn lay_surfaces(
     scene: &Scene,
     options: RenderOptions,
-    range: Range<usize>,
+    (range, s): (Range<usize>, u32),
     products: &[f32],
     mirrors: &[Option<Rgb>],
     partial: &mut PartialImage,
@@ -218,7 +221,7 @@ pub(super) fn lay_surfaces(
                 if *t == 0.0 {
                     return stats;
                 }
-                let Some((ray, hit, material)) = pixel_hit(scene, &tile, start + k) else {
+                let Some((ray, hit, material)) = pixel_hit(scene, &tile, start + k, s) else {
                     return stats;
                 };
                 let passed = &products[k * lights..(k + 1) * lights];
