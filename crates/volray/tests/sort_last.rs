@@ -213,7 +213,8 @@ fn opaque_surfaces_in_and_through_a_split_volume_equal_one_process() {
 }
 
 /// The depth channel of every rank count equals one process's, bit for bit, where both
-/// find the same sample, and the image shows volume, surfaces and empty space in it.
+/// find the same sample, and the image shows volume, surfaces and empty space in it; also
+/// where the picture's rays are jittered or several a pixel, as the depth's are not.
 #[test]
 fn depth_channels_of_split_volumes_equal_one_process() {
     use volray::image::Channels;
@@ -230,15 +231,28 @@ fn depth_channels_of_split_volumes_equal_one_process() {
         perspective(),
     ));
     let surfaces = with_depth(marschner_lobb_with_surfaces());
-    for (name, scene) in [("volume", alone), ("surfaces", surfaces)] {
+    let jittered = |spp: u32| {
+        let path = repo().join("examples/eroded-cube-jitter.toml");
+        let mut scene = load_scene(&path).unwrap().scene;
+        scene.set_size(96, 96).unwrap();
+        scene.set_spp(spp).unwrap();
+        with_depth(scene)
+    };
+    let scenes = [
+        ("volume", alone),
+        ("surfaces", surfaces),
+        ("jittered", jittered(1)),
+        ("jittered, 4 samples", jittered(4)),
+    ];
+    for (name, scene) in scenes {
         assert!(check_scene(&scene).is_ok(), "{name}");
         for accel in [Accel::ALL, Accel::REFERENCE] {
             let one = single(&scene, accel);
             let one_depth = one.depth().unwrap();
             let finite = one_depth.iter().filter(|d| d.is_finite()).count();
             assert!(
-                // The floor behind the spheres fills the surfaces' view.
-                finite > one_depth.len() / 4 && (name == "surfaces" || finite < one_depth.len()),
+                // The floor behind the spheres or the cube fills their view.
+                finite > one_depth.len() / 4 && (name != "volume" || finite < one_depth.len()),
                 "{name}: {finite} of {} pixels have a depth",
                 one_depth.len()
             );
@@ -333,17 +347,14 @@ fn scenes_beyond_one_composited_volume_are_refused_by_name() {
         "{err}"
     );
     let mut scene = load("head.toml");
-    scene.set_spp(4).unwrap();
-    scene.set_channels(volray::image::Channels {
-        alpha: false,
-        depth: true,
-    });
+    scene.volumes_mut()[0]
+        .material_mut()
+        .set_mode(volray::volume::VolumeMode::Isosurface);
     let err = render_local(&scene, 2, options(Accel::ALL))
         .unwrap_err()
         .to_string();
     assert!(
-        err.starts_with("4 samples per pixel with a depth channel")
-            && err.contains("not yet rendered split over ranks"),
+        err.starts_with("volume mode Isosurface") && err.contains("not yet rendered split"),
         "{err}"
     );
 }

@@ -43,8 +43,10 @@ pub fn first_depth(
 /// The volumes' part of [`first_depth`] behind a front that lets `front` of the light through
 /// (`front` above `1 - DEPTH_OPACITY`): the `t` of the sample at which the transmittance,
 /// starting from `front`, falls to the threshold before the nearest surface in `range`, or
-/// `None` when it does not. A brick of a split volume finds with it the depth of the pixels
-/// whose threshold lies in its cells, given the transmittance of the bricks in front.
+/// `None` when it does not, and the transmittance left there (at the nearest surface, or the
+/// end of `range`, when it does not fall). A brick of a split volume finds with it its own
+/// transmittance along the depth walk (from a `front` of 1) and the depth of the pixels whose
+/// threshold lies in its cells, given the transmittance of the bricks in front.
 #[must_use]
 pub fn depth_behind(
     scene: &Scene,
@@ -53,19 +55,20 @@ pub fn depth_behind(
     accel: Accel,
     front: f32,
     stats: &mut RayStats,
-) -> Option<f32> {
+) -> (Option<f32>, f32) {
     let t_end = scene
         .intersect_surfaces(ray, range)
         .map_or(range.max, |(hit, _)| hit.t);
     let mut transmittance = front;
-    volumes_depth(
+    let found = volumes_depth(
         scene,
         ray,
         Interval::new(range.min, t_end),
         accel,
         &mut transmittance,
         stats,
-    )
+    );
+    (found, transmittance)
 }
 
 /// Walks the volumes along `range` front to back, carrying `transmittance`; the `t` where it

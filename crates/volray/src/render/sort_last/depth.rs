@@ -1,11 +1,14 @@
 //! The depth channel of a sort-last render: the distance to where the opacity accumulated
 //! along a pixel's centre ray reaches [`DEPTH_OPACITY`], or to the first opaque surface.
 //!
-//! The threshold is crossed in one brick: the one whose front (the bricks before it, by the
-//! transmittance scan of the colour) still lets more than `1 - DEPTH_OPACITY` through, and
-//! whose own samples take it past. Each rank walks its candidates' rays through its brick
-//! with the depth sink of one process, starting from the front's transmittance, and sends the
-//! distances it finds to rank 0; rank 0 lays them over the surfaces' distances, which it
+//! The depth walk samples the centre ray on the unjittered grid, whatever the picture's rays
+//! do (jittered volumes, several samples per pixel), so it has a transmittance scan of its
+//! own: each rank walks every pixel's centre ray through its brick with the depth sink of one
+//! process, from a transmittance of 1, and the ranks learn the product of the bricks in front
+//! of theirs ([`front_transmittance`]). The threshold is crossed in the brick whose front still
+//! lets more than `1 - DEPTH_OPACITY` through and whose own samples take it past: that rank
+//! walks the ray again from the front's transmittance (where the front is not clear) and sends
+//! the distance to rank 0, which lays the crossings over the surfaces' distances, which it
 //! finds itself (every rank holds the surfaces). The march ends at the nearest surface, so a
 //! crossing lies in front of it.
 //!
@@ -15,7 +18,7 @@
 //! other side of it (a sample apart).
 
 use super::comm::Comm;
-use super::radix_k::Traffic;
+use super::radix_k::{Traffic, front_transmittance};
 use crate::error::{Error, Result};
 use crate::integrator::{DEPTH_OPACITY, RayStats, depth_behind};
 use crate::math::Interval;
@@ -25,43 +28,54 @@ use crate::scene::Scene;
 /// A crossing found by a rank: the pixel's row-major index and the distance, as 8 bytes.
 const CROSSING_BYTES: usize = 8;
 
-/// The crossings a rank found: `(pixel, t)`, the pixel's row-major index and the distance.
-pub(super) type Crossings = Vec<(u32, f32)>;
-
-/// The crossings of the threshold in this rank's brick: `(pixel, t)` for the pixels whose
-/// front lets more than `1 - DEPTH_OPACITY` through (`front`, from the transmittance scan) and
-/// whose brick is not clear (`brick`, its transmittance as if nothing lay in front), found by
-/// walking each pixel's centre ray through the brick from the front's transmittance.
-pub(super) fn brick_crossings(
+/// The depth image at rank 0 (`None` elsewhere) of the scene whose volume is this rank's
+/// brick, at `position` of the front-to-back order `order` (brick indices). Every rank calls
+/// it.
+pub(super) fn split_depths(
+    comm: &dyn Comm,
     scene: &Scene,
     options: RenderOptions,
-    brick: &[f32],
-    front: &[f32],
-) -> Result<(Crossings, RayStats)> {
-    let threshold = 1.0 - DEPTH_OPACITY;
-    let candidates: Vec<(u32, f32)> = front
-        .iter()
-        .zip(brick)
-        .enumerate()
-        .filter(|&(_, (&f, &b))| f > threshold && b < 1.0)
-        .map(|(i, (&f, _))| (i as u32, f))
-        .collect();
+    (position, order): (usize, &[usize]),
+) -> Result<(Option<Vec<f32>>, Traffic, RayStats)> {
     let accel = options.accel;
-    let (found, stats) = map_centre_rays(scene, options, &candidates, |ray, f, stats| {
-        depth_behind(scene, ray, Interval::POSITIVE, accel, f, stats)
+    let pixels = (scene.width() * scene.height()) as usize;
+    let every: Vec<(u32, f32)> = (0..pixels as u32).map(|i| (i, 1.0)).collect();
+    let (alone, mut stats) = map_centre_rays(scene, options, &every, |ray, _, stats| {
+        depth_behind(scene, ray, Interval::POSITIVE, accel, 1.0, stats)
     })?;
-    let crossings = candidates
-        .iter()
-        .zip(found)
-        .filter_map(|(&(i, _), t)| t.map(|t| (i, t)))
-        .collect();
-    Ok((crossings, stats))
+    let brick: Vec<f32> = alone.iter().map(|&(_, t)| t).collect();
+    let (front, mut traffic) = front_transmittance(comm, &brick, position, order)?;
+    let threshold = 1.0 - DEPTH_OPACITY;
+    // Where nothing lies in front the walk from 1 found the crossing already.
+    let mut crossings: Vec<(u32, f32)> = Vec::new();
+    let mut behind: Vec<(u32, f32)> = Vec::new();
+    for (i, (&f, &(found, b))) in front.iter().zip(&alone).enumerate() {
+        if f == 1.0 {
+            crossings.extend(found.map(|t| (i as u32, t)));
+        } else if f > threshold && b < 1.0 {
+            behind.push((i as u32, f));
+        }
+    }
+    let (found, rays) = map_centre_rays(scene, options, &behind, |ray, f, stats| {
+        depth_behind(scene, ray, Interval::POSITIVE, accel, f, stats).0
+    })?;
+    stats += rays;
+    crossings.extend(
+        behind
+            .iter()
+            .zip(found)
+            .filter_map(|(&(i, _), t)| t.map(|t| (i, t))),
+    );
+    let (depths, sent, rays) = gather_depths(comm, scene, options, &crossings)?;
+    traffic += sent;
+    stats += rays;
+    Ok((depths, traffic, stats))
 }
 
 /// The depth image at rank 0 (`None` elsewhere): each rank's crossings sent to rank 0, laid
 /// over the distances to the surfaces (`+inf` where a ray meets none); the nearest wins where
 /// ranks disagree at a boundary.
-pub(super) fn gather_depths(
+fn gather_depths(
     comm: &dyn Comm,
     scene: &Scene,
     options: RenderOptions,

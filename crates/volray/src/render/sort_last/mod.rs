@@ -21,7 +21,7 @@
 //! and mirror surfaces, with or without a depth channel (`depth`), or projected (maximum,
 //! minimum or mean intensity, `projections`) without surfaces or depth, ray cast at any number
 //! of samples per pixel (each sample's rays composited on their own, then averaged as one
-//! process averages them; a depth channel at one sample per pixel).
+//! process averages them).
 //! [`split_refusal`] names what a scene asks for beyond that; such a scene renders over ranks
 //! image-parallel instead ([`image_parallel`](super::image_parallel)).
 
@@ -98,12 +98,6 @@ pub fn split_refusal(scene: &Scene) -> Option<String> {
     }
     if scene.is_path_traced() {
         return Some("path tracing".into());
-    }
-    if scene.spp() != 1 && scene.channels().depth {
-        return Some(format!(
-            "{} samples per pixel with a depth channel",
-            scene.spp()
-        ));
     }
     let volume = &scene.volumes()[0];
     let material = volume.material();
@@ -207,15 +201,12 @@ pub fn render_brick(
     report.composite += started.elapsed();
     let spp = scene.spp();
     let mut mean: Option<PartialImage> = None;
-    let mut crossings = Vec::new();
     for s in 0..spp {
-        let (whole, found) = if projecting {
-            let whole = projections::render_projection(comm, scene, options, s, &mut report)?;
-            (whole, Vec::new())
+        let whole = if projecting {
+            projections::render_projection(comm, scene, options, s, &mut report)?
         } else {
             render_sample(comm, scene, options, (&bricks, &grids), s, &mut report)?
         };
-        crossings.extend(found);
         if let Some(p) = whole {
             mean = Some(match mean {
                 None => p,
@@ -240,7 +231,8 @@ pub fn render_brick(
     }
     let depths = if scene.channels().depth {
         let started = Instant::now();
-        let (depths, traffic, rays) = depth::gather_depths(comm, scene, options, &crossings)?;
+        let (depths, traffic, rays) =
+            depth::split_depths(comm, scene, options, (position, &order))?;
         report.traffic += traffic;
         report.stats.rays += rays;
         report.composite += started.elapsed();
@@ -271,9 +263,8 @@ struct Bricks<'a> {
 }
 
 /// Renders sample `s` of every pixel's on this rank's brick and composites it over the ranks:
-/// the whole partial image at rank 0 (`None` elsewhere) and the depth crossings this brick
-/// holds when the film keeps a depth channel. Adds the times, the traffic and the rays to
-/// `report`.
+/// the whole partial image at rank 0, `None` elsewhere. Adds the times, the traffic and the
+/// rays to `report`.
 fn render_sample(
     comm: &dyn Comm,
     scene: &mut Scene,
@@ -281,7 +272,7 @@ fn render_sample(
     (bricks, grids): (&Bricks, &LightGridCache),
     s: u32,
     report: &mut RankReport,
-) -> Result<(Option<PartialImage>, depth::Crossings)> {
+) -> Result<Option<PartialImage>> {
     let samples = PixelSamples::Only(s);
     let started = Instant::now();
     let (mut partial, stats) = render_partial(scene, options, grids, samples)?;
@@ -308,14 +299,6 @@ fn render_sample(
     report.composite += started.elapsed();
 
     let started = Instant::now();
-    let crossings = if scene.channels().depth {
-        let (crossings, rays) =
-            depth::brick_crossings(scene, options, &partial.transmittance, &front)?;
-        report.stats.rays += rays;
-        crossings
-    } else {
-        Vec::new()
-    };
     let again = render_again(scene, options, (grids, samples), &mut partial, &front)?;
     report.pixels_again += again;
     report.render += started.elapsed();
@@ -366,7 +349,7 @@ fn render_sample(
     let (whole, traffic) = gather(comm, partial, bricks.position_of)?;
     report.traffic += traffic;
     report.composite += started.elapsed();
-    Ok((whole, crossings))
+    Ok(whole)
 }
 
 /// The brick's partial image of `samples` as if nothing lay in front: the film's colour and
