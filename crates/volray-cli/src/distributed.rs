@@ -5,6 +5,7 @@
 
 use crate::AlreadyReported;
 use crate::args::RenderArgs;
+use crate::render::write_outputs;
 use anyhow::{Result, bail};
 use mpi::traits::*;
 use std::io::Write as _;
@@ -96,15 +97,7 @@ pub fn run(args: RenderArgs, comm: &MpiComm) -> Result<()> {
     let all = gather_figures(comm, report, load_time);
     let Some(image) = image else { return Ok(()) };
     let post_start = Instant::now();
-    write_image_with(
-        &output,
-        &image,
-        prepared.loaded.srgb,
-        args.layers.png_compression,
-    )?;
-    if let Some(depth) = &args.layers.depth {
-        volray::io::image_out::write_depth(depth, &image)?;
-    }
+    write_outputs(&args.layers, (&output, None), &image, prepared.loaded.srgb)?;
     let post = post_start.elapsed();
     if !args.quiet {
         let d = prepared.whole.dims();
@@ -176,10 +169,7 @@ fn run_bands(args: &RenderArgs, comm: &MpiComm, refusal: &str, start: Instant) -
     let all = gather_figures(comm, report, load_time);
     let Some(image) = image else { return Ok(()) };
     let post_start = Instant::now();
-    write_image_with(&output, &image, loaded.srgb, args.layers.png_compression)?;
-    if let Some(depth) = &args.layers.depth {
-        volray::io::image_out::write_depth(depth, &image)?;
-    }
+    write_outputs(&args.layers, (&output, None), &image, loaded.srgb)?;
     let post = post_start.elapsed();
     if !args.quiet {
         let how = Split {
@@ -467,11 +457,7 @@ fn render_frame(
 ) -> Result<Vec<u8>> {
     let (image, _) =
         volray::render::render_progressive(scene, options, cache, &|_, _| {}, &mut |_, _| Ok(()))?;
-    let path = crate::render::frame_path(output, i);
-    write_image_with(&path, &image, srgb, args.layers.png_compression)?;
-    if let Some(depth) = &args.layers.depth {
-        volray::io::image_out::write_depth(&crate::render::frame_path(depth, i), &image)?;
-    }
+    write_outputs(&args.layers, (output, Some(i)), &image, srgb)?;
     Ok(image.to_rgb8(srgb))
 }
 

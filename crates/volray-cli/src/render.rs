@@ -149,10 +149,7 @@ pub fn render_loaded(
         );
     }
     let post_start = Instant::now();
-    write_image_with(output, &image, loaded.srgb, args.layers.png_compression)?;
-    if let Some(depth) = &args.layers.depth {
-        write_depth(depth, &image)?;
-    }
+    write_outputs(&args.layers, (output, None), &image, loaded.srgb)?;
     let post_time = post_start.elapsed();
     if !args.quiet {
         let report = Report {
@@ -168,6 +165,22 @@ pub fn render_loaded(
         };
         // A closed pipe is an error here, not a panic; `main` ends quietly on it.
         write!(std::io::stdout().lock(), "{report}")?;
+    }
+    Ok(())
+}
+
+/// Writes `image` to `output` and, when `layers` asks for one, its depth image: as frame `i`
+/// of a turntable (both files numbered, [`frame_path`]) for `Some(i)`.
+pub fn write_outputs(
+    layers: &Layers,
+    (output, frame): (&Path, Option<u32>),
+    image: &volray::image::Image,
+    srgb: bool,
+) -> Result<()> {
+    let numbered = |path: &Path| frame.map_or_else(|| path.to_path_buf(), |i| frame_path(path, i));
+    write_image_with(&numbered(output), image, srgb, layers.png_compression)?;
+    if let Some(depth) = &layers.depth {
+        write_depth(&numbered(depth), image)?;
     }
     Ok(())
 }
@@ -216,15 +229,7 @@ fn render_orbit(
             &|d, t| progress.update(done_before(t) + d, t * frames as usize),
             &mut |_, _| Ok(()),
         )?;
-        write_image_with(
-            &frame_path(output, i),
-            &image,
-            srgb,
-            args.layers.png_compression,
-        )?;
-        if let Some(depth) = &args.layers.depth {
-            write_depth(&frame_path(depth, i), &image)?;
-        }
+        write_outputs(&args.layers, (output, Some(i)), &image, srgb)?;
         gif_frames.push(image.to_rgb8(srgb));
     }
     progress.finish();
