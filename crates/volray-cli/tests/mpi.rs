@@ -15,21 +15,33 @@ mod with_mpi {
     use super::common::{read_pfm, repo, scratch, volray};
     use std::path::Path;
     use std::process::{Command, Output};
+    use std::sync::atomic::{AtomicUsize, Ordering};
 
     /// `mpirun --oversubscribe -np N volray ARGS`, allowed to run as root (CI containers) and
-    /// kept to shared memory between the ranks of this one machine.
+    /// kept to shared memory between the ranks of this one machine. Each run has a session
+    /// directory of its own (`TMPDIR`): the tests start several at once, and OpenMPI's shared
+    /// one under `/tmp` is removed by whichever run ends first, which fails a run that is just
+    /// creating its own directory inside it.
     fn mpirun(n: usize, args: &[&str]) -> Output {
-        Command::new("mpirun")
+        static RUNS: AtomicUsize = AtomicUsize::new(0);
+        let session = scratch(&format!(
+            "ompi-session-{}",
+            RUNS.fetch_add(1, Ordering::Relaxed)
+        ));
+        let out = Command::new("mpirun")
             .args(["--oversubscribe", "-np", &n.to_string()])
             .arg(env!("CARGO_BIN_EXE_volray"))
             .args(args)
+            .env("TMPDIR", &session)
             .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
             .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
             .env("OMPI_MCA_btl", "self,vader")
             .env("OMPI_MCA_btl_vader_single_copy_mechanism", "none")
             .env("OMPI_MCA_rmaps_base_oversubscribe", "1")
             .output()
-            .expect("mpirun runs (install openmpi-bin)")
+            .expect("mpirun runs (install openmpi-bin)");
+        let _ = std::fs::remove_dir_all(&session);
+        out
     }
 
     fn ok(out: &Output, what: &str) {
