@@ -138,9 +138,15 @@ mod with_mpi {
 
     #[test]
     fn shipped_examples_over_mpi_ranks_equal_one_process() {
-        // The emission fields, the CT head with its light grid, cut-away and floor, and the
-        // spheres (a mirror among them) inside a volume.
-        for name in ["hydrogen", "fireball", "head", "spheres-in-volume"] {
+        // The emission fields, the CT head with its light grid, cut-away and floor, the
+        // spheres (a mirror among them) inside a volume, and the pre-integrated shells.
+        for name in [
+            "hydrogen",
+            "fireball",
+            "head",
+            "spheres-in-volume",
+            "shells-preintegrated",
+        ] {
             let scene = repo().join("examples").join(format!("{name}.toml"));
             assert_ranks_match(name, &scene, "160", "sort-last");
         }
@@ -202,11 +208,10 @@ mod with_mpi {
     #[test]
     fn examples_beyond_the_split_over_mpi_ranks_equal_one_process() {
         // Image-parallel, every rank holding the whole scene: two volumes (the head and its
-        // hot spot), pre-integration, and the path-traced clouds (fewer samples per pixel
-        // than shipped, to keep the test short).
+        // hot spot) and the path-traced clouds (fewer samples per pixel than shipped, to keep
+        // the test short).
         for (name, spp) in [
             ("head-overlay", None),
-            ("shells-preintegrated", None),
             ("cloud", Some("4")),
             ("cloud-puff", Some("8")),
         ] {
@@ -350,9 +355,10 @@ normal = [0.0, 0.0, 1.0]
 
     #[test]
     fn a_scene_beyond_the_split_and_the_memory_limit_is_refused_once_with_exit_2() {
-        // Pre-integration is not split into bricks; rendered image-parallel, every rank would
+        // An isosurface is not split into bricks; rendered image-parallel, every rank would
         // hold the whole 54 MiB volume, beyond the 48 MiB limit.
-        let scene = mlobb_scene("mpi-refused", 384, "preintegrated = true\n");
+        let iso = "mode = \"isosurface\"\niso = [128.0]\n";
+        let scene = mlobb_scene("mpi-refused", 384, iso);
         let out = scene.with_file_name("mip.png");
         let args = [
             "--max-memory",
@@ -375,7 +381,7 @@ normal = [0.0, 0.0, 1.0]
             "one rank tells: {stderr}"
         );
         assert!(
-            stderr.contains("pre-integrated classification is not split into bricks"),
+            stderr.contains("volume mode Isosurface is not split into bricks"),
             "{stderr}"
         );
         assert!(stderr.contains("need 54.0 MiB"), "{stderr}");

@@ -625,3 +625,94 @@ fn projections_with_surfaces_are_refused_by_name() {
     let err = check_scene(&scene).unwrap_err().to_string();
     assert!(err.starts_with("volume mode Mip with surfaces"), "{err}");
 }
+
+#[test]
+fn preintegrated_volumes_split_equal_one_process() {
+    use volray::color::Rgb;
+    use volray::geometry::Shape;
+    use volray::material::Material;
+    use volray::scene::Object;
+    use volray::volume::ShadowMethod;
+    // Each brick's first sample stands for the segment from the sample before it, which lies
+    // in the brick in front: read from ghost layers grown with the step (two cells in the
+    // shipped shells, 3.7 along the CT head's slices at cell_step 2).
+    let load = |name: &str| {
+        load_scene(&repo().join("examples").join(name))
+            .unwrap()
+            .scene
+    };
+    let mut shells = load("shells-preintegrated.toml");
+    shells.set_size(120, 120).unwrap();
+    for accel in [Accel::ALL, Accel::REFERENCE] {
+        assert_split_renders_match("shells", &shells, accel, 1e-5);
+    }
+    // Self-shadowed (light grids, whose shadow rays cross the bricks as segments too) over a
+    // floor the shells shadow.
+    let mut shadowed = shells.clone();
+    let floor = Object {
+        shape: Shape::Plane {
+            point: Vec3::new(0.0, 0.0, -1.05),
+            normal: Vec3::Z,
+        },
+        material: shadowed.materials().len(),
+    };
+    shadowed = {
+        let mut builder = Scene::builder(*shadowed.camera(), 120, 120)
+            .ambient(Rgb::splat(0.2))
+            .lights(shadowed.lights().to_vec())
+            .materials([Material::lambert(Rgb::splat(0.7))])
+            .objects([Object {
+                material: 0,
+                ..floor
+            }]);
+        let mut volume = shadowed.volumes()[0].clone();
+        volume
+            .material_mut()
+            .set_shading(VolumeShading::PhongShadowed);
+        volume
+            .material_mut()
+            .set_shadows(ShadowMethod::Grid { dims: [24, 24, 24] })
+            .unwrap();
+        builder = builder.volume(volume);
+        builder.build().unwrap()
+    };
+    assert_split_renders_match("shadowed shells", &shadowed, Accel::ALL, 1e-5);
+    // The CT head's cells are 3.2 x 3.2 x 1.5 mm: the step reaches furthest along z.
+    let path = repo().join("examples/head.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let pre = "cell_step = 2.0\npreintegrated = true";
+    assert_eq!(text.matches("cell_step = 0.25").count(), 1);
+    let text = text.replace("cell_step = 0.25", pre);
+    let mut head = volray::io::scene_build::scene_from_text(&path, &text)
+        .unwrap()
+        .scene;
+    head.set_size(120, 100).unwrap();
+    assert_split_renders_match("pre-integrated head", &head, Accel::ALL, 1e-5);
+}
+
+#[test]
+fn preintegrated_bricks_without_the_ghost_layers_their_step_needs_are_refused() {
+    use volray::render::sort_last::{GHOST_LAYERS, render_bricks_local};
+    use volray::volume::KdSplit;
+    let scene = load_scene(&repo().join("examples/shells-preintegrated.toml"))
+        .unwrap()
+        .scene;
+    let whole = &scene.volumes()[0];
+    let split = KdSplit::new(whole.lattice().dims(), 2).unwrap();
+    let scenes: Vec<Scene> = split
+        .bricks()
+        .iter()
+        .map(|cells| {
+            let mut s = scene.clone();
+            s.volumes_mut()[0] = whole.brick(cells, GHOST_LAYERS).unwrap();
+            s
+        })
+        .collect();
+    let err = render_bricks_local(scenes, options(Accel::ALL))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.starts_with("pre-integration at a step of 2.0") && err.contains("ghost layers"),
+        "{err}"
+    );
+}

@@ -174,6 +174,7 @@ fn volume_depth<T: Voxel>(
         avx: Avx2::detect(),
         // The depth is taken along the pixel centre's ray, on the unjittered grid.
         offset: 0.0,
+        continues: false,
     };
     let mut sink = DepthSink {
         volume,

@@ -4,6 +4,7 @@
 //! walk of a volume segment (`walk`) and its transmittance sink (`transmittance`), and surface
 //! shading with shadow rays (`surface`).
 
+mod continuation;
 mod depth;
 mod overlap;
 mod pathtrace;
@@ -23,6 +24,7 @@ pub use depth::{DEPTH_OPACITY, depth_behind, first_depth};
 
 // The tracer's parts, for the render loop; the public interface of rendering is `render`
 // (the accelerations in `Accel`, the counters in `RayStats`).
+pub(crate) use continuation::continues_before;
 pub(crate) use pathtrace::radiance::path_radiance;
 pub(crate) use raycast::composite::march;
 pub(crate) use raycast::light_grid::{

@@ -2,8 +2,9 @@
 //! from the sample before it, so each sink that classifies segments needs that sample's value
 //! (see [`Skip::TransparentSegments`](super::walk::Skip)). Within a run it is the value of the
 //! last sample taken; a run's first sample, with nothing before it in the run, takes its own
-//! value (its segment lies in transparent space, or starts the kept piece); after packets the
-//! walk left out, the sample before is reconstructed.
+//! value (its segment lies in transparent space, or starts the kept piece), unless the walk
+//! says it continues a sample outside (a brick's first, [`Sink::continues`](super::walk::Sink));
+//! after packets the walk left out, the sample before is reconstructed.
 
 use super::walk::{Skip, first_sample, sample_t};
 use crate::color::Rgb;
@@ -33,12 +34,14 @@ pub(super) struct PacketFronts {
 }
 
 impl PacketFronts {
-    /// The fronts of a run of `volume`'s samples from `t0`, on the grid of `offset`.
+    /// The fronts of a run of `volume`'s samples from `t0`, on the grid of `offset`; the
+    /// run's first sample continues one of value `before`, when given.
     #[inline]
-    pub(super) fn new(volume: &Volume, t0: f32, offset: f32) -> Self {
+    pub(super) fn new(volume: &Volume, t0: f32, offset: f32, before: Option<f32>) -> Self {
+        let first = first_sample(t0, volume.world_step, offset);
         PacketFronts {
-            last: None,
-            first: first_sample(t0, volume.world_step, offset),
+            last: before.map(|v| (first - 1, v)),
+            first,
             offset,
         }
     }
@@ -88,6 +91,19 @@ impl SampleFront {
     #[inline]
     pub(super) fn reset(&mut self) {
         self.0 = None;
+    }
+
+    /// The next sample continues one of value `before` that was not taken here.
+    #[inline]
+    pub(super) fn continues(&mut self, before: f32) {
+        self.0 = Some(before);
+    }
+
+    /// The value the next sample continues, if any, handed on to a run of packets (which
+    /// keeps its own fronts): the next reference sample then continues nothing.
+    #[inline]
+    pub(super) fn take(&mut self) -> Option<f32> {
+        self.0.take()
     }
 
     /// Colour and per-step opacity of `volume`'s reference sample of `value`: the segment

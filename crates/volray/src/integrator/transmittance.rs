@@ -67,7 +67,7 @@ pub fn volume_transmittance(
         });
         return Rgb::splat(passed);
     }
-    let p = grey_volume_transmittance(volume, ray, segment, accel, stats);
+    let p = grey_volume_transmittance(volume, ray, (segment, false), accel, stats);
     light_passed(volume, p)
 }
 
@@ -76,17 +76,19 @@ pub fn volume_transmittance(
 /// so a stopped march's `P` may be larger than the product of all samples, but not above the
 /// cutoff. The `P` of consecutive parts of a segment (the bricks of a split volume) multiply
 /// to the whole segment's, and their product falls to the cutoff exactly when the whole
-/// segment's march would stop.
+/// segment's march would stop. `continues`: the segment's first sample continues the one
+/// before it ([`Walk::continues`]; a brick's part of the shadow ray).
 #[must_use]
 pub(crate) fn grey_volume_transmittance(
     volume: &Volume,
     ray: &Ray,
-    segment: Interval,
+    (segment, continues): (Interval, bool),
     accel: Accel,
     stats: &mut RayStats,
 ) -> f32 {
     let cutoff = grey_cutoff(volume);
-    with_grid!(&volume.data, grid => grey_transmittance(volume, grid, ray, segment, cutoff, accel, stats))
+    let part = (segment, continues);
+    with_grid!(&volume.data, grid => grey_transmittance(volume, grid, ray, part, cutoff, accel, stats))
 }
 
 /// The grey transmittance at or below which every channel passes less than
@@ -124,7 +126,7 @@ fn grey_transmittance<T: Voxel>(
     volume: &Volume,
     grid: &Grid<T>,
     ray: &Ray,
-    segment: Interval,
+    (segment, continues): (Interval, bool),
     cutoff: f32,
     accel: Accel,
     stats: &mut RayStats,
@@ -137,6 +139,7 @@ fn grey_transmittance<T: Voxel>(
         avx: Avx2::detect(),
         // Shadow rays keep the fixed grid: their light is smooth enough not to ring.
         offset: 0.0,
+        continues,
     };
     let mut sink = TransmittanceSink {
         volume,
@@ -183,6 +186,11 @@ impl Sink for TransmittanceSink<'_> {
     }
 
     #[inline]
+    fn continues(&mut self, before: f32) {
+        self.front.continues(before);
+    }
+
+    #[inline]
     fn sample<T: Voxel>(&mut self, grid: &Grid<T>, _: Vec3, l: Vec3, value: f32) -> bool {
         self.stats.shadow_samples += 1;
         let volume = self.volume;
@@ -205,7 +213,7 @@ impl Sink for TransmittanceSink<'_> {
             preintegrated: volume.material.preintegrated().then(|| {
                 (
                     volume.preintegrated_table(),
-                    PacketFronts::new(volume, t0, 0.0),
+                    PacketFronts::new(volume, t0, 0.0, self.front.take()),
                 )
             }),
             cutoff: self.cutoff,
@@ -296,6 +304,7 @@ mod tests {
                     accel,
                     avx,
                     offset: 0.0,
+                    continues: false,
                 };
                 let mut sink = TransmittanceSink {
                     volume,

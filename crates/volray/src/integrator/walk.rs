@@ -80,6 +80,12 @@ pub(super) trait Sink {
     /// next run of [`Skip::TransparentSegments`].
     #[inline]
     fn cut(&mut self) {}
+
+    /// The walk's first sample continues one it does not take, of value `before`, one step
+    /// earlier ([`Walk::continues`]): a sink whose samples stand for the segment from the
+    /// sample before takes it as the first one's front. Called before any sample.
+    #[inline]
+    fn continues(&mut self, _before: f32) {}
 }
 
 /// A sink's state over one run of packets.
@@ -135,6 +141,11 @@ pub(super) struct Walk<'a> {
     /// Where the sample grid sits, as a fraction of a step in `[0, 1)`: samples at
     /// `t = (k + offset) * world_step`. 0 but for a jittered volume ([`sample_offset`]).
     pub offset: f32,
+    /// The first sample of `segment` continues the sample one step before it, which lies
+    /// outside (a brick's segment inside the whole volume's walk,
+    /// [`continues_before`](super::continuation::continues_before)): the sink hears that
+    /// sample's value ([`Sink::continues`]).
+    pub continues: bool,
 }
 
 impl Walk<'_> {
@@ -152,7 +163,15 @@ impl Walk<'_> {
             if i > 0 {
                 sink.cut();
             }
-            if (Walk { segment, ..*self }).run_piece(grid, sink) {
+            // Only a piece that begins where the segment does continues what lies before.
+            let continues = self.continues && segment.min == self.segment.min;
+            if (Walk {
+                segment,
+                continues,
+                ..*self
+            })
+            .run_piece(grid, sink)
+            {
                 return true;
             }
         }
@@ -163,6 +182,9 @@ impl Walk<'_> {
     fn run_piece<T: Voxel, S: Sink>(&self, grid: &Grid<T>, sink: &mut S) -> bool {
         let volume = self.volume;
         if !(self.accel.fast_sampling || self.accel.empty_space_skipping) {
+            if self.continues {
+                sink.continues(self.reference_before(grid));
+            }
             return self.samples(grid, self.segment.min, self.segment.max, sink);
         }
         CellSampler::with(grid, volume.lattice.cellsize(), |sampler| {
@@ -187,6 +209,23 @@ impl Walk<'_> {
             && sampler.packets_fit_i32()
             && !volume.material.needs_reference_kernels();
         let skip = self.skip(sink);
+        if self.continues {
+            // The value the whole volume's walk gave the sample before, by the same kernel.
+            let before = if packets {
+                let k = first_sample(self.segment.min, volume.world_step, self.offset) - 1;
+                let (frame, shift) = volume.sample_frame();
+                let l = frame.lattice_from_world(self.ray.origin)
+                    + volume
+                        .lattice
+                        .lattice_step(self.ray.dir * volume.world_step)
+                        * (k as f32 + self.offset)
+                    - shift;
+                sampler.value(&sampler.cell(l))
+            } else {
+                self.reference_before(grid)
+            };
+            sink.continues(before);
+        }
         let run = |t0: f32, t1: f32, sink: &mut S| {
             if packets {
                 self.packets(sampler, t0, t1, sink)
@@ -221,8 +260,12 @@ impl Walk<'_> {
         let step = volume.world_step;
         let segment = self.segment;
         let mut pending: Option<Interval> = None;
+        // A run that begins the segment follows nothing skipped: what the sink was told
+        // of the sample before (`Sink::continues`), if anything, stays.
         let mut flush = |p: Interval, sink: &mut S| {
-            sink.cut();
+            if p.min > segment.min {
+                sink.cut();
+            }
             run(p.min, p.max, sink)
         };
         let stopped = for_each_active_run(
@@ -301,6 +344,17 @@ impl Walk<'_> {
         } else {
             Skip::Nothing
         }
+    }
+
+    /// The reference sample one step before the segment's first: what the reference kernels
+    /// give it.
+    fn reference_before<T: Voxel>(&self, grid: &Grid<T>) -> f32 {
+        let step = self.volume.world_step;
+        let k = first_sample(self.segment.min, step, self.offset) - 1;
+        let l = self
+            .volume
+            .lattice_coords(self.ray.at(sample_t(k, self.offset, step)));
+        sampler::reconstruct(grid, l, self.volume.material.filter())
     }
 
     /// The reference samples `k * world_step` in `[t0, t1)`: each from its world position,

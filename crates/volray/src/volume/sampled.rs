@@ -535,14 +535,66 @@ impl Volume {
     /// plane. The kept set is convex (a box cut by half-spaces), so this is one interval.
     #[must_use]
     pub fn ray_interval(&self, ray: &Ray, range: Interval) -> Interval {
-        let lattice = &self.lattice;
-        let local = lattice.local_ray(ray);
-        let mut out = self.owned_bounds().clip(&local, range);
+        let local = self.lattice.local_ray(ray);
         if let Some(brick) = &self.brick
             && brick.on_inner_far_face(&local)
         {
             return Interval::EMPTY;
         }
+        self.clip_to_planes(ray, self.owned_bounds().clip(&local, range))
+    }
+
+    /// [`Volume::ray_interval`] of the whole volume a brick was cut from (of this volume
+    /// when it is whole): where one process's march of the whole volume samples.
+    #[must_use]
+    pub(crate) fn whole_ray_interval(&self, ray: &Ray, range: Interval) -> Interval {
+        let local = self.lattice.local_ray(ray);
+        let bounds = self.whole_lattice().local_bounds();
+        self.clip_to_planes(ray, bounds.clip(&local, range))
+    }
+
+    /// How far, in cells along each lattice axis, a brick's samples reach beyond the cells it
+    /// owns for values alone: a pre-integrated sample stands for the segment from the sample
+    /// one step before it, which may lie in the brick in front (`world_step / cellsize`);
+    /// nothing otherwise.
+    #[must_use]
+    pub(crate) fn sample_reach(&self) -> Vec3 {
+        if self.material.preintegrated() {
+            Vec3::splat(self.world_step) / self.whole_lattice().cellsize()
+        } else {
+            Vec3::ZERO
+        }
+    }
+
+    /// The ghost layers of lattice points a brick of this volume needs around its cells:
+    /// `base` (what trilinear values and gradients at the cells need), or more for a
+    /// pre-integrated volume, to hold the cell of every point a step beyond the brick's cells
+    /// (`world_step / cellsize` cells along each axis) with a layer to spare for rounding.
+    #[must_use]
+    pub fn brick_ghost(&self, base: usize) -> usize {
+        base.max(ghost_layers_for(self.sample_reach().max_element()))
+    }
+
+    /// For a brick, the fewest ghost cells its window holds beyond the cells it owns, per
+    /// axis, over its faces where the window stops inside the whole lattice (infinite on an
+    /// axis where it reaches the lattice's faces: nothing lies beyond them to read); `None`
+    /// for a whole volume.
+    #[must_use]
+    pub(crate) fn ghost_margin(&self) -> Option<Vec3> {
+        let brick = self.brick.as_ref()?;
+        let (window, whole) = (self.lattice.local_bounds(), brick.whole.local_bounds());
+        let cell = self.lattice.cellsize();
+        Some(Vec3::from_array(std::array::from_fn(|a| {
+            let low = (window.min[a] > whole.min[a])
+                .then(|| (brick.owned.min[a] - window.min[a]) / cell[a]);
+            let high = (window.max[a] < whole.max[a])
+                .then(|| (window.max[a] - brick.owned.max[a]) / cell[a]);
+            low.into_iter().chain(high).fold(f32::INFINITY, f32::min)
+        })))
+    }
+
+    /// The part of `out` on the kept side of every clip plane.
+    fn clip_to_planes(&self, ray: &Ray, mut out: Interval) -> Interval {
         for plane in self.material.clip() {
             if out.is_empty() {
                 break;
@@ -563,6 +615,18 @@ impl Volume {
             }
         }
         out
+    }
+}
+
+/// The ghost layers that hold the cell of a point `reach` cells beyond a brick's cells, with
+/// one to spare for rounding (which also absorbs a reach a few ulps over a whole number, as
+/// `cell_step` cells come out of the step's computation); 0 for no reach.
+#[must_use]
+pub(crate) fn ghost_layers_for(reach: f32) -> usize {
+    if reach > 0.0 && reach.is_finite() {
+        (reach - 1e-3).ceil().max(0.0) as usize + 1
+    } else {
+        0
     }
 }
 

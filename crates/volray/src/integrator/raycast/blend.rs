@@ -46,6 +46,7 @@ pub(super) fn composite_blend(
                     ray,
                     segment: span.range,
                     ctx,
+                    continues: false,
                 };
                 input.shade(sample.color, member.gradient(sample.l), p, stats)
             } else {

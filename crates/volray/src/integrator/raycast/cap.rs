@@ -46,6 +46,7 @@ pub(super) fn march_capped(
         if march(
             &MarchInput {
                 segment: piece,
+                continues: input.continues && piece.min == input.segment.min,
                 ..*input
             },
             acc,

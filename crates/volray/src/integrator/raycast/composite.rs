@@ -39,6 +39,7 @@ pub fn march(input: &MarchInput, acc: &mut Composite, stats: &mut RayStats) -> b
         accel: input.ctx.accel,
         avx: input.ctx.avx,
         offset: sample_offset(input.volume, input.ctx.jitter),
+        continues: input.continues,
     };
     composite_walk(&walk, input, acc, stats)
 }
@@ -117,6 +118,11 @@ impl<const LIT: bool, const PRE: bool> Sink for CompositeSink<'_, LIT, PRE> {
     }
 
     #[inline]
+    fn continues(&mut self, before: f32) {
+        self.front.continues(before);
+    }
+
+    #[inline]
     fn sample<T: Voxel>(&mut self, grid: &Grid<T>, p: Vec3, l: Vec3, value: f32) -> bool {
         let volume = self.input.volume;
         self.stats.volume_samples += 1;
@@ -169,7 +175,12 @@ impl<const LIT: bool, const PRE: bool> Sink for CompositeSink<'_, LIT, PRE> {
             out: (&mut *self.acc, &mut *self.stats),
             needs_positions,
             preintegrated: PRE.then(|| volume.preintegrated_table()),
-            fronts: PacketFronts::new(volume, t0, sample_offset(volume, input.ctx.jitter)),
+            fronts: PacketFronts::new(
+                volume,
+                t0,
+                sample_offset(volume, input.ctx.jitter),
+                self.front.take(),
+            ),
             // Kept in memory (loaded and stored by visible packets only): held in registers
             // through the loop, the sums made the compiler spill the packet's other values.
             sums: std::hint::black_box(&mut self.sums),
@@ -332,6 +343,7 @@ mod tests {
                 accel: Accel::ALL,
                 avx,
                 offset: 0.0,
+                continues: false,
             };
             composite_walk(&walk, input, acc, stats);
         }
@@ -373,6 +385,7 @@ mod tests {
                                 ray: &ray,
                                 segment,
                                 ctx: &ctx,
+                                continues: false,
                             };
                             let [portable, avx] = march_both(token, &input);
                             assert_eq!(portable, avx, "{name}: pixel ({i}, {j})");

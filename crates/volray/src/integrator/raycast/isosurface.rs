@@ -83,6 +83,7 @@ fn next_isosurface(
         accel,
         avx: Avx2::detect(),
         offset: sample_offset(volume, jitter),
+        continues: false,
     };
     with_grid!(&volume.data, grid => {
         let mut sink = IsoSink {

@@ -41,6 +41,10 @@ pub struct MarchInput<'a> {
     pub segment: Interval,
     /// The scene, optimizations and light grids.
     pub ctx: &'a TraceContext<'a>,
+    /// The segment's first sample continues the sample one step before it, which lies
+    /// outside (a brick's segment inside the whole volume's march,
+    /// [`continues_before`](crate::integrator::continues_before)).
+    pub continues: bool,
 }
 
 impl MarchInput<'_> {

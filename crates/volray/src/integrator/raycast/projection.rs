@@ -37,6 +37,7 @@ pub(crate) fn project_ray(ctx: &TraceContext, ray: &Ray, stats: &mut RayStats) -
             ray,
             segment,
             ctx,
+            continues: false,
         };
         if let Some(partial) = project_partial(&input, stats) {
             match merged.as_mut() {
@@ -59,6 +60,7 @@ pub(crate) fn project_partial(input: &MarchInput, stats: &mut RayStats) -> Optio
         accel: input.ctx.accel,
         avx: input.ctx.avx,
         offset: sample_offset(volume, input.ctx.jitter),
+        continues: false,
     };
     let projection = Projection::of(volume.material.mode())?;
     let mut sink = ProjectionSink::new(projection, volume.transfer.visible_range());

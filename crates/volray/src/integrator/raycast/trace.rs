@@ -9,7 +9,10 @@ use crate::color::Rgb;
 use crate::geometry::Hit;
 use crate::integrator::overlap::spans;
 use crate::integrator::surface::{reflect, shade_local};
-use crate::integrator::{Composite, MarchInput, RayStats, SurfaceEnd, TraceContext, march};
+use crate::integrator::walk::sample_offset;
+use crate::integrator::{
+    Composite, MarchInput, RayStats, SurfaceEnd, TraceContext, continues_before, march,
+};
 use crate::material::Material;
 use crate::math::{Interval, Ray, spawn_ray};
 use crate::volume::{Volume, VolumeMode};
@@ -211,12 +214,14 @@ fn composite_volume<'s>(
         );
         return end;
     }
+    let offset = sample_offset(volume, ctx.jitter);
     let input = MarchInput {
         volume,
         volume_index,
         ray,
         segment,
         ctx,
+        continues: continues_before(volume, ray, range, segment, offset),
     };
     let stopped = if volume.material.mode().is_projection() {
         project(&input, acc, stats)

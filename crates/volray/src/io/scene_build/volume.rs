@@ -16,7 +16,7 @@ use crate::math::{Aabb, Mat3, Vec3};
 use crate::volume::{
     Albedo, ClipPlane, ClipSphere, ControlPoint, Crop, CropRegions, Filter, GradientOpacity,
     Lattice, PhongParams, ScatterParams, ShadowMethod, StepSize, TransferFunction, Transform,
-    Volume, VolumeMaterial, VolumeMode, VolumeShading, VoxelData, VoxelType,
+    Volume, VolumeMaterial, VolumeMode, VolumeShading, VoxelData, VoxelType, ghost_layers_for,
     hypertexture::Hypertexture, preset,
 };
 
@@ -178,7 +178,7 @@ impl Builder<'_> {
             let cells = of
                 .cells(volume.lattice().dims())
                 .map_err(|e| self.err(key("data"), e.to_string()))?;
-            volume = volume.brick(&cells, of.ghost)?;
+            volume = volume.brick(&cells, volume.brick_ghost(of.ghost))?;
         }
         Ok((volume, warnings, ValueRange { values, classifies }))
     }
@@ -372,12 +372,19 @@ impl Builder<'_> {
     }
 
     /// The brick of volume table `v` to read, as the build options ask: in the file's order,
-    /// mirrored on the axes `flip` names.
+    /// mirrored on the axes `flip` names. Pre-integrated samples reach a step beyond the
+    /// brick ([`Volume::brick_ghost`]); before the file gives the spacing that is counted as
+    /// `cell_step` cells (exact for cubic cells; sort-last rendering checks the brick's
+    /// ghost layers and renders image-parallel where they fall short).
     fn brick_of(&self, v: &VolumeDesc) -> Option<BrickOf> {
+        let reach = match (v.preintegrated, v.world_step) {
+            (Some(true), None) => v.cell_step.unwrap_or(DEFAULT_CELL_STEP),
+            _ => 0.0,
+        };
         self.options.brick.map(|b| BrickOf {
             rank: b.rank,
             ranks: b.ranks,
-            ghost: b.ghost,
+            ghost: b.ghost.max(ghost_layers_for(reach)),
             flip: v.flip.unwrap_or_default(),
         })
     }

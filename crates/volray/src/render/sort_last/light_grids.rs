@@ -16,8 +16,8 @@ use super::{Comm, final_range};
 use crate::color::Rgb;
 use crate::error::Result;
 use crate::integrator::{
-    GridJob, LightGrid, LightGridCache, RayStats, grey_volume_transmittance, grid_point,
-    light_passed, light_visibility_with,
+    GridJob, LightGrid, LightGridCache, RayStats, continues_before, grey_volume_transmittance,
+    grid_point, light_passed, light_visibility_with,
 };
 use crate::render::{RenderOptions, thread_pool};
 use crate::scene::Scene;
@@ -72,8 +72,9 @@ fn brick_factors(scene: &Scene, job: GridJob, options: RenderOptions) -> (Vec<f3
                 light_visibility_with(light, q, start, |ray, range| {
                     let segment = volume.ray_interval(ray, range);
                     if !segment.is_empty() {
+                        let part = (segment, continues_before(volume, ray, range, segment, 0.0));
                         let accel = options.accel;
-                        *out = grey_volume_transmittance(volume, ray, segment, accel, &mut stats);
+                        *out = grey_volume_transmittance(volume, ray, part, accel, &mut stats);
                     }
                     Rgb::ONE
                 });

@@ -17,8 +17,10 @@
 //! over the ranks).
 //!
 //! What can be split today: one volume, composited (emission, Lambert or Phong shading,
-//! self-shadowed through light grids, with cut-aways, crops and clip planes) with opaque
-//! and mirror surfaces, with or without a depth channel (`depth`), or projected (maximum,
+//! self-shadowed through light grids, with cut-aways, crops and clip planes, pre-integrated
+//! where the bricks' ghost layers reach the sample a step before each brick's first,
+//! [`Volume::brick_ghost`](crate::volume::Volume::brick_ghost)) with opaque and mirror
+//! surfaces, with or without a depth channel (`depth`), or projected (maximum,
 //! minimum or mean intensity, `projections`) without surfaces or depth, ray cast at any number
 //! of samples per pixel (each sample's rays composited on their own, then averaged as one
 //! process averages them).
@@ -49,7 +51,7 @@ use crate::image::{Channels, Image};
 use crate::integrator::{LightGridCache, SurfaceEnd};
 use crate::render::Cancel;
 use crate::scene::Scene;
-use crate::volume::{KdSplit, Lattice, ShadowMethod, VolumeMode, VolumeShading};
+use crate::volume::{KdSplit, Lattice, ShadowMethod, VolumeMode, VolumeShading, ghost_layers_for};
 use std::time::{Duration, Instant};
 
 /// Ghost layers of lattice points around a brick's cells: one for the central differences of
@@ -125,8 +127,16 @@ pub fn split_refusal(scene: &Scene) -> Option<String> {
         }
         VolumeShading::Scatter => return Some(format!("shading {:?}", material.shading())),
     }
-    if material.preintegrated() {
-        return Some("pre-integrated classification".into());
+    // A pre-integrated sample needs the value one step before it, which the brick's ghost
+    // layers must hold.
+    if let Some(margin) = volume.ghost_margin() {
+        let reach = volume.sample_reach();
+        if (0..3).any(|a| margin[a] + 1e-3 < ghost_layers_for(reach[a]) as f32) {
+            return Some(format!(
+                "pre-integration at a step of {:.3} cells, beyond the bricks' ghost layers",
+                reach.max_element()
+            ));
+        }
     }
     None
 }
@@ -462,7 +472,8 @@ pub fn render_local(
     let mut scenes = Vec::with_capacity(ranks);
     for cells in split.bricks() {
         let mut s = template.clone();
-        s.volumes.push(whole.brick(cells, GHOST_LAYERS)?);
+        s.volumes
+            .push(whole.brick(cells, whole.brick_ghost(GHOST_LAYERS))?);
         scenes.push(s);
     }
     render_bricks_local(scenes, per_rank)

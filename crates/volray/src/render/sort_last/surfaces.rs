@@ -19,8 +19,8 @@ use crate::color::Rgb;
 use crate::error::Result;
 use crate::geometry::Hit;
 use crate::integrator::{
-    LightGridCache, RayStats, TraceContext, grey_volume_transmittance, light_passed,
-    shade_local_with,
+    LightGridCache, RayStats, TraceContext, continues_before, grey_volume_transmittance,
+    light_passed, shade_local_with,
 };
 use crate::material::Material;
 use crate::math::{Interval, Ray};
@@ -115,7 +115,11 @@ pub(super) fn hit_factors(
             if segment.is_empty() {
                 1.0
             } else {
-                grey_volume_transmittance(volume, shadow, segment, ctx.accel, s)
+                let part = (
+                    segment,
+                    continues_before(volume, shadow, range, segment, 0.0),
+                );
+                grey_volume_transmittance(volume, shadow, part, ctx.accel, s)
             }
         };
         Rgb::ONE
