@@ -217,27 +217,16 @@ pub fn render_brick(
         } else {
             render_sample(comm, scene, options, (&bricks, &grids), s, &mut report)?
         };
-        if let Some(p) = whole {
-            mean = Some(match mean {
-                None => p,
-                Some(mut sum) => {
-                    for (a, b) in sum.color.iter_mut().zip(&p.color) {
-                        *a += *b;
-                    }
-                    for (a, b) in sum.transmittance.iter_mut().zip(&p.transmittance) {
-                        *a += *b;
-                    }
-                    sum
-                }
-            });
+        match (&mut mean, whole) {
+            (Some(sum), Some(p)) => sum.add(&p),
+            (None, p) => mean = p,
+            (Some(_), None) => {}
         }
     }
-    if spp > 1 {
-        let scale = 1.0 / spp as f32;
-        if let Some(sum) = &mut mean {
-            sum.color.iter_mut().for_each(|c| *c *= scale);
-            sum.transmittance.iter_mut().for_each(|t| *t *= scale);
-        }
+    if spp > 1
+        && let Some(sum) = &mut mean
+    {
+        sum.scale(1.0 / spp as f32);
     }
     let depths = if scene.channels().depth {
         let started = Instant::now();

@@ -40,6 +40,23 @@ impl PartialImage {
         self.color.is_empty()
     }
 
+    /// Adds `other`'s colour and transmittance pixel by pixel (the images of a pixel's
+    /// samples, summed to be averaged).
+    pub(super) fn add(&mut self, other: &PartialImage) {
+        for (a, b) in self.color.iter_mut().zip(&other.color) {
+            *a += *b;
+        }
+        for (a, b) in self.transmittance.iter_mut().zip(&other.transmittance) {
+            *a += *b;
+        }
+    }
+
+    /// Scales every pixel's colour and transmittance by `s`.
+    pub(super) fn scale(&mut self, s: f32) {
+        self.color.iter_mut().for_each(|c| *c *= s);
+        self.transmittance.iter_mut().for_each(|t| *t *= s);
+    }
+
     /// The pixels `range` as bytes.
     pub(super) fn encode(&self, range: Range<usize>) -> Vec<u8> {
         let mut out = Vec::with_capacity(range.len() * PIXEL_BYTES);
