@@ -529,8 +529,12 @@ impl Builder<'_> {
             ));
         }
         let range = crate::volume::VolumeStats::of(volume.data(), 16).range;
+        // A brick holds part of the values only: its range says nothing of the whole volume's,
+        // which is checked where the whole scene is built (sort-last rendering renders an
+        // isosurface image-parallel, from the whole scene).
+        let brick = self.options.brick.is_some();
         for (k, &value) in values.iter().enumerate() {
-            let inside = range.is_some_and(|(lo, hi)| value >= lo && value <= hi);
+            let inside = brick || range.is_some_and(|(lo, hi)| value >= lo && value <= hi);
             if !value.is_finite() || !inside {
                 let (lo, hi) = range.unwrap_or((f32::NAN, f32::NAN));
                 return Err(self.err(
