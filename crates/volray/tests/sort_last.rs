@@ -617,13 +617,34 @@ fn projections_split_equal_one_process() {
 }
 
 #[test]
-fn projections_with_surfaces_are_refused_by_name() {
-    let mut scene = marschner_lobb_with_surfaces();
+fn projections_with_opaque_surfaces_split_equal_one_process() {
+    use volray::volume::VolumeMode;
+    // The surfaces end each brick's projection where they end one process's (a sphere inside
+    // the volume, one through its face), and are shaded behind the merged layer with the
+    // light the bricks let through to them (the floor under the volume's shadow).
+    for mode in [VolumeMode::Mip, VolumeMode::Minip, VolumeMode::Average] {
+        let mut scene = marschner_lobb_with_surfaces();
+        scene.volumes_mut()[0].material_mut().set_mode(mode);
+        assert!(check_scene(&scene).is_ok(), "{mode:?}");
+        let name = format!("{mode:?} with surfaces");
+        assert_split_renders_match(&name, &scene, Accel::ALL, 1e-5);
+        if mode == VolumeMode::Mip {
+            assert_split_renders_match(&name, &scene, Accel::REFERENCE, 1e-5);
+            let mut scene = scene.clone();
+            scene.set_spp(3).unwrap();
+            assert_split_renders_match(&name, &scene, Accel::ALL, 1e-5);
+        }
+    }
+    // A mirror's ray would need its own projection through the bricks.
+    let mut scene = marschner_lobb_with_surfaces_reflecting(0.6);
     scene.volumes_mut()[0]
         .material_mut()
-        .set_mode(volray::volume::VolumeMode::Mip);
+        .set_mode(VolumeMode::Mip);
     let err = check_scene(&scene).unwrap_err().to_string();
-    assert!(err.starts_with("volume mode Mip with surfaces"), "{err}");
+    assert!(
+        err.starts_with("volume mode Mip with mirror surfaces"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -648,34 +669,26 @@ fn preintegrated_volumes_split_equal_one_process() {
     }
     // Self-shadowed (light grids, whose shadow rays cross the bricks as segments too) over a
     // floor the shells shadow.
-    let mut shadowed = shells.clone();
+    let mut volume = shells.volumes()[0].clone();
+    let material = volume.material_mut();
+    material.set_shading(VolumeShading::PhongShadowed);
+    let grid = ShadowMethod::Grid { dims: [24, 24, 24] };
+    material.set_shadows(grid).unwrap();
     let floor = Object {
         shape: Shape::Plane {
             point: Vec3::new(0.0, 0.0, -1.05),
             normal: Vec3::Z,
         },
-        material: shadowed.materials().len(),
+        material: 0,
     };
-    shadowed = {
-        let mut builder = Scene::builder(*shadowed.camera(), 120, 120)
-            .ambient(Rgb::splat(0.2))
-            .lights(shadowed.lights().to_vec())
-            .materials([Material::lambert(Rgb::splat(0.7))])
-            .objects([Object {
-                material: 0,
-                ..floor
-            }]);
-        let mut volume = shadowed.volumes()[0].clone();
-        volume
-            .material_mut()
-            .set_shading(VolumeShading::PhongShadowed);
-        volume
-            .material_mut()
-            .set_shadows(ShadowMethod::Grid { dims: [24, 24, 24] })
-            .unwrap();
-        builder = builder.volume(volume);
-        builder.build().unwrap()
-    };
+    let shadowed = Scene::builder(*shells.camera(), 120, 120)
+        .ambient(Rgb::splat(0.2))
+        .lights(shells.lights().to_vec())
+        .materials([Material::lambert(Rgb::splat(0.7))])
+        .objects([floor])
+        .volume(volume)
+        .build()
+        .unwrap();
     assert_split_renders_match("shadowed shells", &shadowed, Accel::ALL, 1e-5);
     // The CT head's cells are 3.2 x 3.2 x 1.5 mm: the step reaches furthest along z.
     let path = repo().join("examples/head.toml");

@@ -477,8 +477,8 @@ fn map_pixels<R: Send>(
 
 /// Each pixel's projection of the scene's volumes before the transfer function, row-major,
 /// along the ray of sample `sample` of the pixel's (the ray [`render`] traces, with its
-/// jitter), with no light grids (a projection is not shaded). For a scene of projecting
-/// volumes, ray cast; `None` where a ray meets none.
+/// jitter) up to the nearest opaque surface, with no light grids (a projection is not
+/// shaded). For a scene of projecting volumes, ray cast; `None` where a ray meets none.
 pub(crate) fn render_projections(
     scene: &Scene,
     options: RenderOptions,
@@ -511,7 +511,12 @@ pub(crate) fn render_projections(
                         };
                         let ray = sample.ray(&camera, &tile, x, y);
                         stats.rays += 1;
-                        project_ray(&ctx, &ray, &mut stats)
+                        // As the ray caster projects: up to the nearest opaque surface.
+                        let range = Interval::POSITIVE;
+                        let end = scene
+                            .intersect_surfaces(&ray, range)
+                            .map_or(range.max, |(hit, _)| hit.t);
+                        project_ray(&ctx, &ray, Interval::new(range.min, end), &mut stats)
                     })
                     .collect();
                 (row, stats)

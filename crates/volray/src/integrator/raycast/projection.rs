@@ -25,12 +25,18 @@ pub fn project(input: &MarchInput, acc: &mut Composite, stats: &mut RayStats) ->
     acc.opacity > input.volume.material.termination()
 }
 
-/// The projection of `ray` through a scene of one volume (a sort-last brick's scene), before
-/// the transfer function; `None` when the ray misses it or it does not project. (The segments
-/// of several volumes would be merged here, where one process composites each as a layer.)
-pub(crate) fn project_ray(ctx: &TraceContext, ray: &Ray, stats: &mut RayStats) -> Option<Partial> {
+/// The projection of `ray` within `range` through a scene of one volume (a sort-last brick's
+/// scene), before the transfer function; `None` when the ray misses it or it does not
+/// project. (The segments of several volumes would be merged here, where one process
+/// composites each as a layer.)
+pub(crate) fn project_ray(
+    ctx: &TraceContext,
+    ray: &Ray,
+    range: Interval,
+    stats: &mut RayStats,
+) -> Option<Partial> {
     let mut merged: Option<Partial> = None;
-    for (volume_index, volume, segment) in ctx.scene.volumes_along(*ray, Interval::POSITIVE) {
+    for (volume_index, volume, segment) in ctx.scene.volumes_along(*ray, range) {
         let input = MarchInput {
             volume,
             volume_index,

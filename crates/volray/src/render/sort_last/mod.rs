@@ -21,7 +21,8 @@
 //! where the bricks' ghost layers reach the sample a step before each brick's first,
 //! [`Volume::brick_ghost`](crate::volume::Volume::brick_ghost)) with opaque and mirror
 //! surfaces, with or without a depth channel (`depth`), or projected (maximum,
-//! minimum or mean intensity, `projections`) without surfaces or depth, ray cast at any number
+//! minimum or mean intensity, `projections`) with opaque surfaces but no mirrors and without
+//! depth, ray cast at any number
 //! of samples per pixel (each sample's rays composited on their own, then averaged as one
 //! process averages them).
 //! [`split_refusal`] names what a scene asks for beyond that; such a scene renders over ranks
@@ -113,8 +114,11 @@ pub fn split_refusal(scene: &Scene) -> Option<String> {
                     material.mode()
                 ));
             }
-            return (!scene.objects().is_empty())
-                .then(|| format!("volume mode {:?} with surfaces", material.mode()));
+            // A mirror's ray would need its own projection through the bricks.
+            let mirrors =
+                scene.max_depth() > 0 && scene.materials().iter().any(|m| m.reflect > 0.0);
+            return (mirrors && !scene.objects().is_empty())
+                .then(|| format!("volume mode {:?} with mirror surfaces", material.mode()));
         }
         VolumeMode::Isosurface => return Some(format!("volume mode {:?}", material.mode())),
     }

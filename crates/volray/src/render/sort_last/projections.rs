@@ -4,15 +4,20 @@
 //! length of ray), so no visibility order is needed: the ranks reduce-scatter them, each
 //! rank merging every rank's partials of its own range of pixels ([`final_range`]) and
 //! mapping them through the transfer function, and rank 0 gathers the ranges.
+//!
+//! Opaque surfaces end each brick's segment, as they end one process's projection, and are
+//! laid behind the merged layer as for composited volumes ([`surfaces`](super::surfaces)):
+//! the shadow rays' transmittances through the bricks multiplied over the ranks, each rank
+//! shading the surfaces of its own range of pixels.
 
 use super::partial::PartialImage;
 use super::radix_k::{final_range, gather};
-use super::{Comm, RankReport};
+use super::{Comm, RankReport, surfaces};
 use crate::error::{Error, Result};
 use crate::integrator::{Projection, ProjectionPartial};
 use crate::render::{RenderOptions, render_projections};
 use crate::scene::Scene;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// Bytes per pixel on the wire: the value, the count and the kept length, as `f64`s.
 const PIXEL_BYTES: usize = 24;
@@ -34,6 +39,14 @@ pub(super) fn render_projection(
     let started = Instant::now();
     let (partials, rays) = render_projections(scene, options, s)?;
     report.stats.rays += rays;
+    // The light reaching each surface hit through this brick.
+    let shadows = if scene.objects().is_empty() {
+        None
+    } else {
+        let (factors, rays) = surfaces::brick_transmittances(scene, options, s)?;
+        report.stats.rays += rays;
+        Some(factors)
+    };
     report.render += started.elapsed();
 
     let started = Instant::now();
@@ -66,7 +79,7 @@ pub(super) fn render_projection(
     // opaque once past the termination.
     let mut image = PartialImage::empty(pixels);
     let termination = volume.material().termination();
-    for (i, partial) in mine.zip(&merged) {
+    for (i, partial) in mine.clone().zip(&merged) {
         if let Some((color, alpha)) = partial.layer(volume) {
             image.color[i] = color * alpha;
             image.transmittance[i] = if alpha > termination {
@@ -76,10 +89,24 @@ pub(super) fn render_projection(
             };
         }
     }
+    // Every rank finishes the pixels of its own range: rank r's position is r.
     let identity: Vec<usize> = (0..n).collect();
+    let mut shading = Duration::ZERO;
+    if let Some(factors) = shadows {
+        let lights = scene.lights().len();
+        let (products, traffic) = surfaces::product_scatter(comm, &factors, lights, &identity)?;
+        report.traffic += traffic;
+        let mirrors = vec![None; mine.len()];
+        let shading_started = Instant::now();
+        let pixels = (mine, s);
+        let rays = surfaces::lay_surfaces(scene, options, pixels, &products, &mirrors, &mut image)?;
+        report.stats.rays += rays;
+        shading = shading_started.elapsed();
+        report.render += shading;
+    }
     let (whole, traffic) = gather(comm, image, &identity)?;
     report.traffic += traffic;
-    report.composite += started.elapsed();
+    report.composite += started.elapsed().saturating_sub(shading);
     Ok(whole)
 }
 
