@@ -594,6 +594,18 @@ impl Scene {
         self.max_depth
     }
 
+    /// Whether a ray can bounce off a surface: some object's material reflects and the scene
+    /// allows a bounce.
+    #[must_use]
+    pub fn has_mirrors(&self) -> bool {
+        self.max_depth > 0
+            && self.objects.iter().any(|object| {
+                self.materials
+                    .get(object.material)
+                    .is_some_and(|material| material.reflect > 0.0)
+            })
+    }
+
     /// The light from far away that path-traced rays see when they leave the scene.
     #[must_use]
     pub fn environment(&self) -> &Environment {

@@ -115,9 +115,8 @@ pub fn split_refusal(scene: &Scene) -> Option<String> {
                 ));
             }
             // A mirror's ray would need its own projection through the bricks.
-            let mirrors =
-                scene.max_depth() > 0 && scene.materials().iter().any(|m| m.reflect > 0.0);
-            return (mirrors && !scene.objects().is_empty())
+            return scene
+                .has_mirrors()
                 .then(|| format!("volume mode {:?} with mirror surfaces", material.mode()));
         }
         VolumeMode::Isosurface => return Some(format!("volume mode {:?}", material.mode())),
@@ -315,9 +314,7 @@ fn render_sample(
         let (products, traffic) =
             surfaces::product_scatter(comm, &factors, lights, bricks.position_of)?;
         report.traffic += traffic;
-        let has_mirrors =
-            scene.max_depth() > 0 && scene.materials().iter().any(|m| m.reflect > 0.0);
-        let seen = if has_mirrors {
+        let seen = if scene.has_mirrors() {
             let (seen, traffic, rays) = mirrors::mirror_colors(
                 comm,
                 scene,
