@@ -213,14 +213,7 @@ impl Walk<'_> {
             // The value the whole volume's walk gave the sample before, by the same kernel.
             let before = if packets {
                 let k = first_sample(self.segment.min, volume.world_step, self.offset) - 1;
-                let (frame, shift) = volume.sample_frame();
-                let l = frame.lattice_from_world(self.ray.origin)
-                    + volume
-                        .lattice
-                        .lattice_step(self.ray.dir * volume.world_step)
-                        * (k as f32 + self.offset)
-                    - shift;
-                sampler.value(&sampler.cell(l))
+                sampler.value(&sampler.cell(self.lattice_line().at(k, self.offset)))
             } else {
                 self.reference_before(grid)
             };
@@ -346,6 +339,21 @@ impl Walk<'_> {
         }
     }
 
+    /// The line of the fast path's sample positions, in the volume's grid.
+    fn lattice_line(&self) -> LatticeLine {
+        let volume = self.volume;
+        // Positions in the whole lattice's coordinates, then moved into a brick's own
+        // (`BrickFrame`: exact, so a brick samples what the whole volume does).
+        let (frame, shift) = volume.sample_frame();
+        LatticeLine {
+            origin: frame.lattice_from_world(self.ray.origin),
+            step: volume
+                .lattice
+                .lattice_step(self.ray.dir * volume.world_step),
+            shift,
+        }
+    }
+
     /// The reference sample one step before the segment's first: what the reference kernels
     /// give it.
     fn reference_before<T: Voxel>(&self, grid: &Grid<T>) -> f32 {
@@ -412,7 +420,7 @@ impl Walk<'_> {
         self.packets_with(avx, sampler, t0, t1, sink)
     }
 
-    /// The packet loop of one run: positions `l_origin + k * dl`, cells, the occupancy test
+    /// The packet loop of one run: positions along the [`LatticeLine`], cells, the occupancy test
     /// (a packet whose cells the table cannot see holds only transparent samples and is
     /// skipped before any voxel is read: exact, see `occupancy`), then values, handed to the
     /// sink's run.
@@ -427,11 +435,7 @@ impl Walk<'_> {
     ) -> bool {
         let volume = self.volume;
         let step = volume.world_step;
-        // Positions in the whole lattice's coordinates, then moved into a brick's own
-        // (`BrickFrame`: exact, so a brick samples what the whole volume does).
-        let (frame, shift) = volume.sample_frame();
-        let l_origin = frame.lattice_from_world(self.ray.origin);
-        let dl = volume.lattice.lattice_step(self.ray.dir * step);
+        let line = self.lattice_line();
         let offset = self.offset;
         let mut k = first_sample(t0, step, offset);
         // Cell occupancy is tested when skipping is on and the bits cover this grid (they are
@@ -443,7 +447,8 @@ impl Walk<'_> {
         // segment lie in the union of two transparent cell ranges that meet, a transparent
         // interval. Longer steps can leap over an occupied cell between two samples.
         let segments = skip == Skip::TransparentSegments;
-        let skip_cells = (skip == Skip::Transparent || (segments && dl.abs().max_element() <= 1.0))
+        let skip_cells = (skip == Skip::Transparent
+            || (segments && line.step.abs().max_element() <= 1.0))
             && volume.occupancy.covers(sampler.voxel_count());
         let occupancy = skip_cells.then_some(&volume.occupancy);
         let bricks = (skip == Skip::Range).then(|| volume.range_bricks());
@@ -456,19 +461,10 @@ impl Walk<'_> {
             // not counted as taken.
             // SAFETY: the occupancy bits, when given, cover the sampler's voxels
             // (`skip_cells`); the offsets fit an i32 (`run` takes packets only then).
-            let before = segments.then(|| l_origin + dl * ((k - 1) as f32 + offset) - shift);
+            let before = segments.then(|| line.at(k - 1, offset));
             let (count, visible) = unsafe {
                 locate(
-                    isa,
-                    sampler,
-                    occupancy,
-                    before,
-                    (l_origin, dl, shift),
-                    k,
-                    offset,
-                    step,
-                    t1,
-                    &mut cells,
+                    isa, sampler, occupancy, before, line, k, offset, step, t1, &mut cells,
                 )
             };
             if count == 0 {
@@ -501,6 +497,25 @@ impl Walk<'_> {
         };
         run.finish();
         stopped
+    }
+}
+
+/// The fast path's sample positions along a ray: sample `k` of the grid (offset by `offset`
+/// of a step) lies at `origin + step * (k + offset) - shift` in the volume's grid, where
+/// `origin` and `step` are in the whole lattice's coordinates and `shift` moves them into a
+/// brick's own.
+#[derive(Clone, Copy, Debug)]
+struct LatticeLine {
+    origin: Vec3,
+    step: Vec3,
+    shift: Vec3,
+}
+
+impl LatticeLine {
+    /// Sample `k`'s position, by the same sum the packet lanes make.
+    #[inline(always)]
+    fn at(&self, k: i64, offset: f32) -> Vec3 {
+        self.origin + self.step * (k as f32 + offset) - self.shift
     }
 }
 
@@ -548,8 +563,9 @@ pub(crate) fn sample_offset(volume: &Volume, jitter: f32) -> f32 {
 
 /// One packet's lanes before `t_end` (their count) and cells, and whether any of those cells
 /// is occupied (always true without `occupancy`), or the cell of the sample before them, at
-/// lattice position `before`, when given. The positions are `l_origin + (k + i + offset) *
-/// dl - shift` (a brick's shift, zero for a whole volume: subtracting zero changes no bit).
+/// lattice position `before`, when given. The positions are `line`'s samples `k + i`
+/// ([`LatticeLine::at`]; a brick's shift is zero for a whole volume: subtracting zero changes
+/// no bit).
 /// The cells' fractions are filled only when it is (the positions stay in registers between
 /// the steps).
 ///
@@ -563,14 +579,15 @@ unsafe fn locate<'id, T: Voxel, I: Isa>(
     sampler: &CellSampler<'_, 'id, T>,
     occupancy: Option<&CellOccupancy>,
     before: Option<Vec3>,
-    (l_origin, dl, shift): (Vec3, Vec3, Vec3),
+    line: LatticeLine,
     k: i64,
     offset: f32,
     step: f32,
     t_end: f32,
     cells: &mut CellPacket<'id>,
 ) -> (usize, bool) {
-    let (count, l) = packet_positions(isa, l_origin, dl, k, offset, step, t_end);
+    let (count, l) = packet_positions(isa, line.origin, line.step, k, offset, step, t_end);
+    let shift = line.shift;
     let l = [
         l[0] - isa.lanes(shift.x),
         l[1] - isa.lanes(shift.y),
