@@ -33,7 +33,7 @@ mod tile_cull;
 
 pub use band_share::BandShare;
 pub use cancel::Cancel;
-use pixel_samples::{PixelSamples, pixel_sample, pixel_shift};
+use pixel_samples::{PixelSamples, image_sample};
 
 /// Side of a square tile in pixels.
 const TILE: u32 = 16;
@@ -358,11 +358,9 @@ fn pixel_layer(
     stats: &mut RayStats,
 ) -> Layer {
     let scene = ctx.scene;
-    let pixel = u64::from(y) * u64::from(scene.width) + u64::from(x);
-    let shift = pixel_shift(pixel);
     let n = scene.spp;
     let trace = |s: u32, stats: &mut RayStats| {
-        let sample = pixel_sample(shift, s, n);
+        let sample = image_sample(scene.width, (x, y), s, n);
         let ctx = TraceContext {
             jitter: sample.jitter,
             ..*ctx
@@ -503,8 +501,7 @@ pub(crate) fn render_projections(
                 let mut stats = RayStats::default();
                 let row = (0..width)
                     .map(|x| {
-                        let pixel = u64::from(y) * u64::from(width) + u64::from(x);
-                        let sample = pixel_sample(pixel_shift(pixel), sample, scene.spp);
+                        let sample = image_sample(width, (x, y), sample, scene.spp);
                         let ctx = TraceContext {
                             jitter: sample.jitter,
                             ..base

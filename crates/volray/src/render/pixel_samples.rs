@@ -50,6 +50,16 @@ pub(super) fn pixel_shift(pixel: u64) -> [f32; 3] {
     [rng.uniform(), rng.uniform(), rng.uniform()]
 }
 
+/// Sample `s` of `n` of pixel `(x, y)` of an image `width` pixels wide: the sample every
+/// render of the image takes there, whichever part of it a thread or rank traces.
+pub(super) fn image_sample(width: u32, (x, y): (u32, u32), s: u32, n: u32) -> PixelSample {
+    pixel_sample(
+        pixel_shift(u64::from(y) * u64::from(width) + u64::from(x)),
+        s,
+        n,
+    )
+}
+
 /// Sample `s` of `n` of the pixel whose random shift is `shift` ([`pixel_shift`]).
 pub(super) fn pixel_sample(shift: [f32; 3], s: u32, n: u32) -> PixelSample {
     if n <= 1 {

@@ -19,7 +19,7 @@ use crate::integrator::{
     LightGridCache, RayStats, SurfaceEnd, TraceContext, reflect, trace_layer_from,
 };
 use crate::math::{Interval, Ray, spawn_ray};
-use crate::render::{RenderOptions, pixel_sample, pixel_shift, thread_pool};
+use crate::render::{RenderOptions, image_sample, thread_pool};
 use crate::scene::Scene;
 use crate::volume::{KdSplit, Lattice};
 use rayon::prelude::*;
@@ -46,7 +46,8 @@ pub(super) fn mirror_rays(scene: &Scene, s: u32) -> Vec<MirrorRay> {
         let Some((mut ray, mut hit, mut material)) = pixel_hit(scene, &tile, pixel, s) else {
             continue;
         };
-        let jitter = pixel_sample(pixel_shift(pixel as u64), s, scene.spp()).jitter;
+        let (x, y) = (pixel as u32 % tile.width, pixel as u32 / tile.width);
+        let jitter = image_sample(tile.width, (x, y), s, scene.spp()).jitter;
         let mut depth = 0;
         while material.reflect > 0.0 && depth < scene.max_depth() {
             let dir = reflect(ray.dir, hit.shading_normal);

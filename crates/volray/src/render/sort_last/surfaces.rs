@@ -25,7 +25,7 @@ use crate::integrator::{
 use crate::material::Material;
 use crate::math::{Interval, Ray};
 use crate::render::tile_cull::Tile;
-use crate::render::{RenderOptions, pixel_sample, pixel_shift, thread_pool};
+use crate::render::{RenderOptions, image_sample, thread_pool};
 use crate::scene::Scene;
 use rayon::prelude::*;
 use std::ops::Range;
@@ -42,7 +42,7 @@ pub(super) fn pixel_hit<'s>(
         .camera()
         .with_aspect(tile.width as f32 / tile.height as f32);
     let (x, y) = (i as u32 % tile.width, i as u32 / tile.width);
-    let ray = pixel_sample(pixel_shift(i as u64), s, scene.spp()).ray(&camera, tile, x, y);
+    let ray = image_sample(tile.width, (x, y), s, scene.spp()).ray(&camera, tile, x, y);
     let (hit, material) = scene.intersect_surfaces(&ray, Interval::POSITIVE)?;
     Some((ray, hit, material))
 }
