@@ -138,14 +138,18 @@ mod with_mpi {
 
     #[test]
     fn shipped_examples_over_mpi_ranks_equal_one_process() {
-        // The emission fields, the CT head with its light grid, cut-away and floor, the
-        // spheres (a mirror among them) inside a volume, and the pre-integrated shells.
+        // The emission fields, the CT head with its light grid, cut-away and floor (and
+        // cropped in fence mode), the spheres (a mirror among them) inside a volume, the
+        // pre-integrated shells and the procedural eroded cube (every brick evaluates its part
+        // of the hypertexture).
         for name in [
             "hydrogen",
             "fireball",
             "head",
+            "head-fence",
             "spheres-in-volume",
             "shells-preintegrated",
+            "eroded-cube",
         ] {
             let scene = repo().join("examples").join(format!("{name}.toml"));
             assert_ranks_match(name, &scene, "160", "sort-last");
@@ -155,6 +159,15 @@ mod with_mpi {
         let scene = repo().join("examples/eroded-cube-jitter.toml");
         let common = ["--width", "120", "--height", "120", "--spp", "4"];
         assert_ranks_match_with("eroded-cube-jitter", &scene, &common, "sort-last");
+    }
+
+    #[test]
+    #[ignore = "needs ../shared/data beside the checkout (the full CT head): .ci/run runs it"]
+    fn the_full_ct_head_over_mpi_ranks_equals_one_process() {
+        // The shipped example that reads its data from ../shared: 256x256x113 u16, big-endian,
+        // self-shadowed by a light grid, cut away, on a floor.
+        let scene = repo().join("examples/cthead.toml");
+        assert_ranks_match("cthead", &scene, "160", "sort-last");
     }
 
     #[test]
