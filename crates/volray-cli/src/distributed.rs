@@ -142,7 +142,7 @@ struct Split {
 fn run_bands(args: &RenderArgs, comm: &MpiComm, refusal: &str, start: Instant) -> Result<()> {
     let loaded = load(args, comm, false, &BuildOptions::default()).map_err(|e| {
         anyhow::anyhow!(
-            "{refusal} is not split into bricks, so every rank reads the whole scene to render \
+            "not split into bricks ({refusal}), so every rank reads the whole scene to render \
              a share of the image: {e:#}"
         )
     });
@@ -177,7 +177,7 @@ fn run_bands(args: &RenderArgs, comm: &MpiComm, refusal: &str, start: Instant) -
             exchange: "gather",
             ranks: format!(
                 "bands of 16 rows dealt round-robin, every rank holding the whole scene: \
-                 {refusal} is not split into bricks"
+                 not split into bricks ({refusal})"
             ),
         };
         let timing = (frame_time, post);

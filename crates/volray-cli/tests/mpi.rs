@@ -305,6 +305,13 @@ normal = [0.0, 0.0, 1.0]
 "#;
         let scene = mlobb_scene("mpi-surfaces-scene", 96, surfaces);
         assert_ranks_match("surfaces", &scene, "128", "sort-last");
+        // The volume as two opaque isosurfaces among them: each rank finds the crossings in
+        // its brick and shades the visible ones with the light through every brick, and the
+        // isosurfaces shadow the sphere and the floor across the bricks.
+        let iso =
+            "mode = \"isosurface\"\niso = [90.0, 170.0]\niso_material = [\"blue\", \"floor\"]\n";
+        let scene = mlobb_scene("mpi-isosurfaces-scene", 96, &format!("{iso}{surfaces}"));
+        assert_ranks_match("isosurfaces", &scene, "128", "sort-last");
     }
 
     #[test]
@@ -368,9 +375,9 @@ normal = [0.0, 0.0, 1.0]
 
     #[test]
     fn a_scene_beyond_the_split_and_the_memory_limit_is_refused_once_with_exit_2() {
-        // An isosurface is not split into bricks; rendered image-parallel, every rank would
-        // hold the whole 54 MiB volume, beyond the 48 MiB limit.
-        let iso = "mode = \"isosurface\"\niso = [128.0]\n";
+        // A translucent isosurface is not split into bricks; rendered image-parallel, every
+        // rank would hold the whole 54 MiB volume, beyond the 48 MiB limit.
+        let iso = "mode = \"isosurface\"\niso = [128.0]\niso_opacity = [0.5]\n";
         let scene = mlobb_scene("mpi-refused", 384, iso);
         let out = scene.with_file_name("mip.png");
         let args = [
@@ -394,7 +401,7 @@ normal = [0.0, 0.0, 1.0]
             "one rank tells: {stderr}"
         );
         assert!(
-            stderr.contains("volume mode Isosurface is not split into bricks"),
+            stderr.contains("not split into bricks (translucent isosurfaces)"),
             "{stderr}"
         );
         assert!(stderr.contains("need 54.0 MiB"), "{stderr}");

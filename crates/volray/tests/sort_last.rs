@@ -346,17 +346,63 @@ fn scenes_beyond_one_composited_volume_are_refused_by_name() {
         err.starts_with("self-shadowing by exact shadow rays"),
         "{err}"
     );
-    let mut scene = load("head.toml");
-    scene.volumes_mut()[0]
-        .material_mut()
-        .set_mode(volray::volume::VolumeMode::Isosurface);
+    let scene = isosurfaces_with_surfaces(0.5);
     let err = render_local(&scene, 2, options(Accel::ALL))
         .unwrap_err()
         .to_string();
     assert!(
-        err.starts_with("volume mode Isosurface") && err.contains("not yet rendered split"),
+        err.starts_with("translucent isosurfaces") && err.contains("not yet rendered split"),
         "{err}"
     );
+    let err = check_scene(&isosurfaces_with_depth())
+        .unwrap_err()
+        .to_string();
+    assert!(err.starts_with("isosurfaces with a depth channel"), "{err}");
+}
+
+/// [`isosurfaces_with_surfaces`] at full opacity with a depth channel.
+fn isosurfaces_with_depth() -> Scene {
+    let mut scene = isosurfaces_with_surfaces(1.0);
+    scene.set_channels(volray::image::Channels {
+        alpha: false,
+        depth: true,
+    });
+    scene
+}
+
+/// The Marschner-Lobb volume of [`marschner_lobb_with_surfaces`] as two isosurfaces of
+/// `opacity` (the field's lower and upper shells, a Phong and a Lambert material) among the
+/// spheres, over the floor, lit by two point lights whose shadow rays cross the bricks.
+fn isosurfaces_with_surfaces(opacity: f32) -> Scene {
+    use volray::volume::{IsoSurface, VolumeMode};
+    let mut scene = marschner_lobb_with_surfaces();
+    let material = scene.volumes_mut()[0].material_mut();
+    material.set_mode(VolumeMode::Isosurface);
+    let shells = [(90.0, 0), (170.0, 1)].map(|(value, material)| IsoSurface {
+        value,
+        material,
+        opacity,
+    });
+    material.set_isosurfaces(shells.to_vec()).unwrap();
+    scene
+}
+
+#[test]
+fn opaque_isosurfaces_split_equal_one_process() {
+    // Each brick finds the crossings in its part of the ray, a crossing between two bricks
+    // by the brick behind (seeded with the sample before), and shades those nothing hides
+    // with the light every brick lets through; the spheres and the floor are shadowed by the
+    // isosurfaces across the bricks.
+    let scene = isosurfaces_with_surfaces(1.0);
+    assert!(check_scene(&scene).is_ok());
+    for accel in [Accel::ALL, Accel::REFERENCE] {
+        assert_split_renders_match("isosurfaces", &scene, accel, 1e-5);
+    }
+    // Several samples per pixel, each sample's crossings on their own grid offset.
+    let mut jittered = scene.clone();
+    jittered.volumes_mut()[0].material_mut().set_jitter(true);
+    jittered.set_spp(4).unwrap();
+    assert_split_renders_match("jittered isosurfaces", &jittered, Accel::ALL, 1e-5);
 }
 
 #[test]

@@ -1,17 +1,19 @@
 //! Where a brick's walk continues the whole volume's. A pre-integrated sample stands for the
-//! segment from the sample one step before it, so the first sample of a brick's segment needs
+//! segment from the sample one step before it (and an isosurface crossing lies between two
+//! samples), so the first sample of a brick's segment needs
 //! the value of a sample that lies in the brick in front of it whenever one process's walk of
 //! the whole volume takes that sample in the same kept piece. The brick reconstructs it from
 //! its ghost layers, which sort-last rendering makes reach a step beyond its cells.
 
 use super::walk::{first_sample, sample_t};
 use crate::math::{Interval, Ray};
-use crate::volume::Volume;
+use crate::volume::{Volume, VolumeMode};
 
 /// Whether the first sample of `segment`, a brick's part of `ray` within the trace's `range`
 /// on the sample grid of `offset`, continues the sample one step before it: one process's
 /// walk of the whole volume takes both in the same kept piece, and the volume pre-integrates
-/// (only then does a sample depend on the one before). False for a whole volume.
+/// or shows isosurfaces (only then does a sample depend on the one before: a segment's, or a
+/// crossing's bracket). False for a whole volume.
 #[must_use]
 pub(crate) fn continues_before(
     volume: &Volume,
@@ -20,7 +22,9 @@ pub(crate) fn continues_before(
     segment: Interval,
     offset: f32,
 ) -> bool {
-    if !(volume.is_brick() && volume.material.preintegrated()) || segment.is_empty() {
+    let depends =
+        volume.material.preintegrated() || volume.material.mode() == VolumeMode::Isosurface;
+    if !(volume.is_brick() && depends) || segment.is_empty() {
         return false;
     }
     let whole = volume.whole_ray_interval(ray, Interval::new(range.min, segment.max));

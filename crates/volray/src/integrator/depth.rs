@@ -112,13 +112,21 @@ fn segment_depth(
     if volume.material.mode() == VolumeMode::Isosurface {
         // Each surface crossed keeps `1 - opacity` of the transmittance.
         let mut found = None;
-        for_each_crossing(volume, ray, segment, accel, 0.0, stats, |hit, iso, _| {
-            *transmittance *= 1.0 - iso.opacity;
-            if *transmittance <= 1.0 - DEPTH_OPACITY {
-                found = Some(hit.t);
-            }
-            found.is_none()
-        });
+        for_each_crossing(
+            volume,
+            ray,
+            (segment, false),
+            accel,
+            0.0,
+            stats,
+            |hit, iso, _| {
+                *transmittance *= 1.0 - iso.opacity;
+                if *transmittance <= 1.0 - DEPTH_OPACITY {
+                    found = Some(hit.t);
+                }
+                found.is_none()
+            },
+        );
         return found;
     }
     with_grid!(&volume.data, grid => {

@@ -59,14 +59,6 @@ pub fn volume_transmittance(
 ) -> Rgb {
     // An opaque isosurface blocks the light where the segment crosses it; a translucent one
     // passes `1 - opacity` of it.
-    if volume.material.mode() == VolumeMode::Isosurface {
-        let mut passed = 1.0f32;
-        for_each_crossing(volume, ray, segment, accel, 0.0, stats, |_, iso, _| {
-            passed *= 1.0 - iso.opacity;
-            passed > 0.0
-        });
-        return Rgb::splat(passed);
-    }
     let p = grey_volume_transmittance(volume, ray, (segment, false), accel, stats);
     light_passed(volume, p)
 }
@@ -77,7 +69,8 @@ pub fn volume_transmittance(
 /// cutoff. The `P` of consecutive parts of a segment (the bricks of a split volume) multiply
 /// to the whole segment's, and their product falls to the cutoff exactly when the whole
 /// segment's march would stop. `continues`: the segment's first sample continues the one
-/// before it ([`Walk::continues`]; a brick's part of the shadow ray).
+/// before it ([`Walk::continues`]; a brick's part of the shadow ray). For an isosurface, the
+/// product of `1 - opacity` over the crossings.
 #[must_use]
 pub(crate) fn grey_volume_transmittance(
     volume: &Volume,
@@ -86,6 +79,15 @@ pub(crate) fn grey_volume_transmittance(
     accel: Accel,
     stats: &mut RayStats,
 ) -> f32 {
+    if volume.material.mode() == VolumeMode::Isosurface {
+        let mut passed = 1.0f32;
+        let part = (segment, continues);
+        for_each_crossing(volume, ray, part, accel, 0.0, stats, |_, iso, _| {
+            passed *= 1.0 - iso.opacity;
+            passed > 0.0
+        });
+        return passed;
+    }
     let cutoff = grey_cutoff(volume);
     let part = (segment, continues);
     with_grid!(&volume.data, grid => grey_transmittance(volume, grid, ray, part, cutoff, accel, stats))
@@ -103,9 +105,13 @@ fn grey_cutoff(volume: &Volume) -> f32 {
 }
 
 /// The light each channel passes through a volume of grey transmittance `p`: `p^a_c`, and
-/// nothing at or below the cutoff (the shadow ray's early out).
+/// nothing at or below the cutoff (the shadow ray's early out); for isosurfaces, `p` in every
+/// channel.
 #[must_use]
 pub(crate) fn light_passed(volume: &Volume, p: f32) -> Rgb {
+    if volume.material.mode() == VolumeMode::Isosurface {
+        return Rgb::splat(p);
+    }
     if p <= grey_cutoff(volume) {
         return Rgb::ZERO;
     }

@@ -3,7 +3,8 @@
 use super::{
     CellBox, CellOccupancy, ClipPlane, CutSurface, Grid, KeptPieces, Lattice, MACROCELL_CELLS,
     MacrocellGrid, PreintegratedTable, RangeBricks, RescaledTransfer, ShadowMethod, TrackingGrid,
-    TrackingScale, TransferFunction, TransferTable, VolumeMaterial, Voxel, VoxelData, sampler,
+    TrackingScale, TransferFunction, TransferTable, VolumeMaterial, VolumeMode, Voxel, VoxelData,
+    sampler,
 };
 use crate::error::{Error, Result};
 use crate::math::{Aabb, Interval, Ray, Vec3};
@@ -555,12 +556,17 @@ impl Volume {
 
     /// How far, in cells along each lattice axis, a brick's samples reach beyond the cells it
     /// owns for values alone: a pre-integrated sample stands for the segment from the sample
-    /// one step before it, which may lie in the brick in front (`world_step / cellsize`);
+    /// one step before it, which may lie in the brick in front (`world_step / cellsize`); an
+    /// isosurface crossing between that sample and the brick's first is refined there and
+    /// takes its normal from the gradient, whose central differences reach a cell further;
     /// nothing otherwise.
     #[must_use]
     pub(crate) fn sample_reach(&self) -> Vec3 {
-        if self.material.preintegrated() {
-            Vec3::splat(self.world_step) / self.whole_lattice().cellsize()
+        let step = Vec3::splat(self.world_step) / self.whole_lattice().cellsize();
+        if self.material.mode() == VolumeMode::Isosurface {
+            step + Vec3::ONE
+        } else if self.material.preintegrated() {
+            step
         } else {
             Vec3::ZERO
         }
@@ -568,8 +574,9 @@ impl Volume {
 
     /// The ghost layers of lattice points a brick of this volume needs around its cells:
     /// `base` (what trilinear values and gradients at the cells need), or more for a
-    /// pre-integrated volume, to hold the cell of every point a step beyond the brick's cells
-    /// (`world_step / cellsize` cells along each axis) with a layer to spare for rounding.
+    /// pre-integrated volume (a step beyond the brick's cells) or an isosurface (a step and a
+    /// cell), to hold the cell of every point its samples reach with a layer to spare for
+    /// rounding.
     #[must_use]
     pub fn brick_ghost(&self, base: usize) -> usize {
         base.max(ghost_layers_for(self.sample_reach().max_element()))

@@ -10,7 +10,7 @@
 //! macrocell's side then stands for the samples it did not take).
 
 use crate::geometry::Hit;
-use crate::integrator::walk::{PacketRun, Sink, Skip, Walk, sample_offset, sample_t};
+use crate::integrator::walk::{PacketRun, Sink, Skip, Walk, first_sample, sample_offset, sample_t};
 use crate::integrator::{Accel, RayStats};
 use crate::math::{Interval, Ray, Vec3};
 use crate::simd::{Avx2, Isa};
@@ -32,11 +32,13 @@ const MAX_CROSSINGS: usize = 1024;
 
 /// Calls `f` with each isosurface crossing along `segment`, front to back, while it returns
 /// true: the hit and the isosurface crossed. After a crossing the search goes on from the hit
-/// (seeded with its iso-value, so the surface just found is not found again).
+/// (seeded with its iso-value, so the surface just found is not found again). `continues`:
+/// the segment's first sample continues the one a step before it ([`Walk::continues`]; a
+/// brick's part of a ray), so a crossing between the two is found here.
 pub(crate) fn for_each_crossing(
     volume: &Volume,
     ray: &Ray,
-    segment: Interval,
+    (segment, continues): (Interval, bool),
     accel: Accel,
     jitter: f32,
     stats: &mut RayStats,
@@ -44,7 +46,7 @@ pub(crate) fn for_each_crossing(
 ) {
     let isos = volume.material.isosurfaces();
     let mut from = None;
-    let mut rest = segment;
+    let mut rest = (segment, continues);
     for _ in 0..MAX_CROSSINGS {
         let Some((hit, iso)) = next_isosurface(volume, ray, rest, accel, jitter, from, stats)
         else {
@@ -55,18 +57,19 @@ pub(crate) fn for_each_crossing(
             return;
         }
         from = Some((hit.t, isos[iso].value));
-        rest = Interval::new(hit.t, segment.max);
+        rest = (Interval::new(hit.t, segment.max), false);
     }
 }
 
 /// The first isosurface crossing of `volume` along `segment` of `ray`: the hit (geometric and
 /// shading normal the unit gradient, pointing towards larger values) and the index of the
 /// iso-value crossed in the volume's [`isosurfaces`](crate::volume::VolumeMaterial::isosurfaces).
-/// A previous crossing `from` (its `t` and value) seeds the search as its last sample.
+/// A previous crossing `from` (its `t` and value) seeds the search as its last sample, as does
+/// the sample before the segment when it `continues`.
 fn next_isosurface(
     volume: &Volume,
     ray: &Ray,
-    segment: Interval,
+    (segment, continues): (Interval, bool),
     accel: Accel,
     jitter: f32,
     from: Option<(f32, f32)>,
@@ -83,14 +86,16 @@ fn next_isosurface(
         accel,
         avx: Avx2::detect(),
         offset: sample_offset(volume, jitter),
-        continues: false,
+        continues,
     };
+    let step = volume.world_step;
     with_grid!(&volume.data, grid => {
         let mut sink = IsoSink {
             isos,
-            step: volume.world_step,
+            step,
             offset: walk.offset,
             ray,
+            before_t: sample_t(first_sample(segment.min, step, walk.offset) - 1, walk.offset, step),
             previous: from,
             bracket: None,
             samples: 0,
@@ -99,14 +104,17 @@ fn next_isosurface(
         stats.volume_samples += sink.samples;
         let (t0, t1, iso) = sink.bracket?;
         let lattice = &volume.lattice;
-        // The field along the ray in lattice coordinates: one transform, then a line.
-        let (l0, dl) = (lattice.lattice_from_world(ray.origin), lattice.lattice_step(ray.dir));
+        // The field along the ray in lattice coordinates: one transform, then a line; in the
+        // whole lattice's coordinates, then moved into a brick's own (exact, as the walk's
+        // samples are, so a brick refines and shades a crossing as the whole volume does).
+        let (frame, shift) = volume.sample_frame();
+        let (l0, dl) = (frame.lattice_from_world(ray.origin), frame.lattice_step(ray.dir));
         let filter = volume.material.filter();
-        let value = |t: f32| sampler::reconstruct(grid, l0 + dl * t, filter);
+        let value = |t: f32| sampler::reconstruct(grid, l0 + dl * t - shift, filter);
         let tol = ROOT_TOLERANCE * volume.world_step;
         let t = refine(value, t0, t1, isos[iso].value, tol);
         let point = ray.at(t);
-        let l = lattice.lattice_from_world(point);
+        let l = volume.lattice_coords(point);
         let g = match (volume.material.iso_normal(), filter) {
             (IsoNormal::Analytic, Filter::Trilinear | Filter::Nearest) => {
                 sampler::trilinear_gradient(grid, l, lattice.cellsize())
@@ -189,6 +197,8 @@ struct IsoSink<'a> {
     /// The walk's sample-grid offset.
     offset: f32,
     ray: &'a Ray,
+    /// The `t` of the sample one step before the segment's first.
+    before_t: f32,
     previous: Option<(f32, f32)>,
     bracket: Option<(f32, f32, usize)>,
     samples: u64,
@@ -248,6 +258,15 @@ impl<'a> Sink for IsoSink<'a> {
     #[inline]
     fn cut(&mut self) {
         self.previous = None;
+    }
+
+    /// The sample before the segment, in the brick in front, brackets a crossing with the
+    /// segment's first as it does in the whole volume's walk.
+    #[inline]
+    fn continues(&mut self, before: f32) {
+        if before.is_finite() {
+            self.previous = Some((self.before_t, before));
+        }
     }
 
     #[inline]

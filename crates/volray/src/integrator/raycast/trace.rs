@@ -183,6 +183,8 @@ fn composite_volume<'s>(
     stats: &mut RayStats,
 ) -> Option<VolumeEnd<'s>> {
     let scene = ctx.scene;
+    let offset = sample_offset(volume, ctx.jitter);
+    let continues = continues_before(volume, ray, range, segment, offset);
     if volume.material.mode() == VolumeMode::Isosurface {
         // Opaque surfaces end the ray; translucent ones are shaded (local light, no mirror
         // image) and composited like a sample, and the search goes on behind them.
@@ -191,7 +193,7 @@ fn composite_volume<'s>(
         for_each_crossing(
             volume,
             ray,
-            segment,
+            (segment, continues),
             ctx.accel,
             ctx.jitter,
             stats,
@@ -214,14 +216,13 @@ fn composite_volume<'s>(
         );
         return end;
     }
-    let offset = sample_offset(volume, ctx.jitter);
     let input = MarchInput {
         volume,
         volume_index,
         ray,
         segment,
         ctx,
-        continues: continues_before(volume, ray, range, segment, offset),
+        continues,
     };
     let stopped = if volume.material.mode().is_projection() {
         project(&input, acc, stats)
@@ -231,4 +232,52 @@ fn composite_volume<'s>(
         march(&input, acc, stats)
     };
     stopped.then_some(VolumeEnd::Terminated)
+}
+
+/// The first opaque isosurface a camera ray (traced over [`Interval::POSITIVE`], as
+/// [`trace_layer_from`] traces it) meets in front of every other surface, and the index of
+/// its material in the scene's: the hit [`trace_layer_from`] shades where the ray ends on an
+/// isosurface. In a sort-last render the scene holds one brick, so the crossing is the
+/// brick's (translucent isosurfaces in front are passed over).
+pub(crate) fn first_isosurface_hit(
+    ctx: &TraceContext,
+    ray: &Ray,
+    stats: &mut RayStats,
+) -> Option<(Hit, usize)> {
+    let scene = ctx.scene;
+    let range = Interval::POSITIVE;
+    let t_end = scene
+        .intersect_surfaces(ray, range)
+        .map_or(range.max, |(hit, _)| hit.t);
+    let range = Interval::new(range.min, t_end);
+    for (_, volume, segment) in scene.volumes_along(*ray, range) {
+        if volume.material.mode() != VolumeMode::Isosurface {
+            continue;
+        }
+        let offset = sample_offset(volume, ctx.jitter);
+        let part = (
+            segment,
+            continues_before(volume, ray, range, segment, offset),
+        );
+        let mut found = None;
+        for_each_crossing(
+            volume,
+            ray,
+            part,
+            ctx.accel,
+            ctx.jitter,
+            stats,
+            |hit, iso, _| {
+                if iso.opacity >= 1.0 {
+                    found = Some((hit, iso.material));
+                    return false;
+                }
+                true
+            },
+        );
+        if found.is_some() {
+            return found;
+        }
+    }
+    None
 }

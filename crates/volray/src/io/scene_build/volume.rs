@@ -373,12 +373,19 @@ impl Builder<'_> {
 
     /// The brick of volume table `v` to read, as the build options ask: in the file's order,
     /// mirrored on the axes `flip` names. Pre-integrated samples reach a step beyond the
-    /// brick ([`Volume::brick_ghost`]); before the file gives the spacing that is counted as
-    /// `cell_step` cells (exact for cubic cells; sort-last rendering checks the brick's
-    /// ghost layers and renders image-parallel where they fall short).
+    /// brick, and isosurfaces a cell further ([`Volume::brick_ghost`]); before the file gives
+    /// the spacing that is counted as `cell_step` cells, or as one cell for a `world_step`
+    /// (exact for cubic cells; sort-last rendering checks the brick's ghost layers and renders
+    /// image-parallel where they fall short).
     fn brick_of(&self, v: &VolumeDesc) -> Option<BrickOf> {
-        let reach = match (v.preintegrated, v.world_step) {
-            (Some(true), None) => v.cell_step.unwrap_or(DEFAULT_CELL_STEP),
+        let step = match v.world_step {
+            Some(_) => 1.0,
+            None => v.cell_step.unwrap_or(DEFAULT_CELL_STEP),
+        };
+        let mode = v.mode.as_deref().and_then(VolumeMode::parse);
+        let reach = match (mode, v.preintegrated) {
+            (Some(VolumeMode::Isosurface), _) => step + 1.0,
+            (_, Some(true)) => step,
             _ => 0.0,
         };
         self.options.brick.map(|b| BrickOf {

@@ -22,7 +22,9 @@
 //! [`Volume::brick_ghost`](crate::volume::Volume::brick_ghost)) with opaque and mirror
 //! surfaces, with or without a depth channel (`depth`), or projected (maximum,
 //! minimum or mean intensity, `projections`) with opaque surfaces but no mirrors and without
-//! depth, ray cast at any number
+//! depth, or as opaque isosurfaces (`isosurfaces`) with opaque surfaces but no mirrors and
+//! without depth, where the ghost layers reach a step and a cell beyond each brick, ray cast
+//! at any number
 //! of samples per pixel (each sample's rays composited on their own, then averaged as one
 //! process averages them).
 //! [`split_refusal`] names what a scene asks for beyond that; such a scene renders over ranks
@@ -30,6 +32,7 @@
 
 pub(crate) mod comm;
 mod depth;
+mod isosurfaces;
 mod light_grids;
 mod mirrors;
 mod partial;
@@ -84,8 +87,9 @@ pub fn check_scene(scene: &Scene) -> Result<()> {
     match split_refusal(scene) {
         None => Ok(()),
         Some(what) => Err(Error::Invalid(format!(
-            "{what}: not yet rendered split over ranks (one composited volume, with opaque surfaces \
-             and light-grid shadows, ray cast, can be)"
+            "{what}: not yet rendered split over ranks (one volume, ray cast: composited with \
+             light-grid shadows, projected, or as opaque isosurfaces, with opaque surfaces, can \
+             be)"
         ))),
     }
 }
@@ -119,9 +123,15 @@ pub fn split_refusal(scene: &Scene) -> Option<String> {
                 .has_mirrors()
                 .then(|| format!("volume mode {:?} with mirror surfaces", material.mode()));
         }
-        VolumeMode::Isosurface => return Some(format!("volume mode {:?}", material.mode())),
+        VolumeMode::Isosurface => {
+            if let Some(reason) = isosurface_refusal(scene) {
+                return Some(reason);
+            }
+        }
     }
     match material.shading() {
+        // An isosurface is shaded with its surface material, not the volume's shading.
+        _ if material.mode() == VolumeMode::Isosurface => {}
         VolumeShading::Emission | VolumeShading::Lambert | VolumeShading::Phong => {}
         VolumeShading::PhongShadowed => {
             if let ShadowMethod::Exact = volume.shadow_method() {
@@ -130,18 +140,46 @@ pub fn split_refusal(scene: &Scene) -> Option<String> {
         }
         VolumeShading::Scatter => return Some(format!("shading {:?}", material.shading())),
     }
-    // A pre-integrated sample needs the value one step before it, which the brick's ghost
-    // layers must hold.
+    // A pre-integrated sample needs the value one step before it, as does an isosurface
+    // crossing (with a cell more for its normal), which the brick's ghost layers must hold.
     if let Some(margin) = volume.ghost_margin() {
         let reach = volume.sample_reach();
         if (0..3).any(|a| margin[a] + 1e-3 < ghost_layers_for(reach[a]) as f32) {
+            let step = volume.world_step() / volume.whole_lattice().cellsize();
+            let what = match material.mode() {
+                VolumeMode::Isosurface => "isosurfaces",
+                _ => "pre-integration",
+            };
             return Some(format!(
-                "pre-integration at a step of {:.3} cells, beyond the bricks' ghost layers",
-                reach.max_element()
+                "{what} at a step of {:.3} cells, beyond the bricks' ghost layers",
+                step.max_element()
             ));
         }
     }
     None
+}
+
+/// What an isosurface scene asks for beyond the split: the crossings' shading is split (the
+/// light through every brick, `isosurfaces`) for opaque surfaces only, whose colour is one
+/// crossing's; a mirror's ray and the depth of a crossing would need more.
+fn isosurface_refusal(scene: &Scene) -> Option<String> {
+    let material = scene.volumes()[0].material();
+    if material.isosurfaces().iter().any(|iso| iso.opacity < 1.0) {
+        return Some("translucent isosurfaces".into());
+    }
+    let reflects = material.isosurfaces().iter().any(|iso| {
+        scene
+            .materials()
+            .get(iso.material)
+            .is_some_and(|m| m.reflect > 0.0)
+    });
+    if scene.has_mirrors() || (reflects && scene.max_depth() > 0) {
+        return Some("isosurfaces with mirrors".into());
+    }
+    scene
+        .channels()
+        .depth
+        .then(|| "isosurfaces with a depth channel".into())
 }
 
 /// The bricks' front-to-back order for `camera` (brick indices of `split`, a split of
@@ -301,8 +339,17 @@ fn render_sample(
     report.composite += started.elapsed();
 
     let started = Instant::now();
-    let again = render_again(scene, options, (grids, samples), &mut partial, &front)?;
-    report.pixels_again += again;
+    if scene.volumes()[0].material().mode() == VolumeMode::Isosurface {
+        // Crossings are opaque: a ray that ends in this brick ends at its crossing, which is
+        // shaded here with the light from every brick.
+        let (traffic, stats) =
+            isosurfaces::shade_visible_crossings(comm, scene, options, (&front, s), &mut partial)?;
+        report.traffic += traffic;
+        report.stats.rays += stats;
+    } else {
+        let again = render_again(scene, options, (grids, samples), &mut partial, &front)?;
+        report.pixels_again += again;
+    }
     report.render += started.elapsed();
 
     let started = Instant::now();

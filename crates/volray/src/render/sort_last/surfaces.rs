@@ -30,19 +30,24 @@ use crate::scene::Scene;
 use rayon::prelude::*;
 use std::ops::Range;
 
-/// The ray of sample `s` of pixel `i` (the render loop's ray, through the centre at one sample
-/// per pixel) and the nearest surface it meets.
+/// The ray of sample `s` of pixel `i` of the whole image `tile`: the render loop's ray, through
+/// the centre at one sample per pixel.
+pub(super) fn pixel_ray(scene: &Scene, tile: &Tile, i: usize, s: u32) -> Ray {
+    let camera = scene
+        .camera()
+        .with_aspect(tile.width as f32 / tile.height as f32);
+    let (x, y) = (i as u32 % tile.width, i as u32 / tile.width);
+    image_sample(tile.width, (x, y), s, scene.spp()).ray(&camera, tile, x, y)
+}
+
+/// [`pixel_ray`] and the nearest surface it meets.
 pub(super) fn pixel_hit<'s>(
     scene: &'s Scene,
     tile: &Tile,
     i: usize,
     s: u32,
 ) -> Option<(Ray, Hit, &'s Material)> {
-    let camera = scene
-        .camera()
-        .with_aspect(tile.width as f32 / tile.height as f32);
-    let (x, y) = (i as u32 % tile.width, i as u32 / tile.width);
-    let ray = image_sample(tile.width, (x, y), s, scene.spp()).ray(&camera, tile, x, y);
+    let ray = pixel_ray(scene, tile, i, s);
     let (hit, material) = scene.intersect_surfaces(&ray, Interval::POSITIVE)?;
     Some((ray, hit, material))
 }

@@ -1,0 +1,250 @@
+//! Opaque isosurfaces in a sort-last render. A brick finds the crossings in its part of each
+//! camera ray (the first one seeded with the sample a step before, in the brick in front, so
+//! a crossing between bricks is found by the brick behind and by no other), and the
+//! front-to-back composite keeps the nearest: a crossing is opaque. What the composite cannot
+//! give is the light at the crossing, whose shadow rays leave the brick. So once the ranks
+//! know the transmittance in front of their bricks, each rank sends every other one its
+//! visible crossings (those with nothing opaque in front); every rank finds its brick's
+//! transmittance along their shadow rays, sends it back, and each rank shades its crossings
+//! with the products, in rank order, before the colours are composited.
+
+use super::Comm;
+use super::partial::PartialImage;
+use super::radix_k::Traffic;
+use super::surfaces::{hit_factors, image_tile, pixel_ray, shade_hit};
+use super::wire::{from_bytes, to_bytes};
+use crate::error::{Error, Result};
+use crate::geometry::Hit;
+use crate::integrator::{LightGridCache, RayStats, TraceContext, first_isosurface_hit};
+use crate::math::Vec3;
+use crate::render::{RenderOptions, image_sample, thread_pool};
+use crate::scene::Scene;
+use rayon::prelude::*;
+
+/// Floats a crossing takes on the wire: its pixel and material (as bits), `t` and normal.
+const CROSSING_LEN: usize = 6;
+
+/// A visible crossing of this rank's brick: the pixel, the hit on its camera ray, and the
+/// index of the surface material.
+#[derive(Clone, Copy, Debug)]
+struct Crossing {
+    pixel: usize,
+    hit: Hit,
+    material: usize,
+}
+
+/// Shades this rank's isosurface crossings of sample `s` that nothing opaque hides (`front`,
+/// the transmittance in front of the brick per pixel, above zero) with the light that every
+/// brick lets through to them, into `partial`; the others are left as they are (hidden, or
+/// not the brick's). Every rank calls it; returns the traffic and the rays traced.
+pub(super) fn shade_visible_crossings(
+    comm: &dyn Comm,
+    scene: &Scene,
+    options: RenderOptions,
+    (front, s): (&[f32], u32),
+    partial: &mut PartialImage,
+) -> Result<(Traffic, RayStats)> {
+    let (rank, n) = (comm.rank(), comm.size());
+    let lights = scene.lights().len();
+    let cache = LightGridCache::new();
+    let base = TraceContext::new(scene, options.accel, &cache);
+    let pool = thread_pool(options.threads)?;
+    let (mine, mut stats) = visible_crossings(scene, &base, &pool, (front, s), partial);
+
+    // Every rank's visible crossings, to every rank.
+    let others: Vec<usize> = (0..n).filter(|&r| r != rank).collect();
+    let encoded = to_bytes(&encode(&mine));
+    let sends: Vec<(usize, &[u8])> = others.iter().map(|&r| (r, &encoded[..])).collect();
+    let received = comm.exchange(&sends, &others)?;
+    let mut traffic = Traffic {
+        messages: others.len() as u64,
+        bytes_sent: (encoded.len() * others.len()) as u64,
+        ..Traffic::default()
+    };
+    let pixels = partial.len();
+    let mut theirs = Vec::with_capacity(others.len());
+    for (&r, bytes) in others.iter().zip(&received) {
+        traffic.bytes_received += bytes.len() as u64;
+        theirs.push(decode(scene, bytes, (pixels, s), r)?);
+    }
+
+    // This brick's light for each rank's crossings, back to that rank.
+    let factors = |crossings: &[Crossing], stats: &mut RayStats| {
+        brick_factors(scene, &base, &pool, s, crossings, stats)
+    };
+    let back: Vec<Vec<u8>> = theirs
+        .iter()
+        .map(|c| to_bytes(&factors(c, &mut stats)))
+        .collect();
+    let sends: Vec<(usize, &[u8])> = others
+        .iter()
+        .zip(&back)
+        .map(|(&r, b)| (r, &b[..]))
+        .collect();
+    let received = comm.exchange(&sends, &others)?;
+    traffic.messages += others.len() as u64;
+    traffic.bytes_sent += back.iter().map(|b| b.len() as u64).sum::<u64>();
+
+    // The products, in rank order, then the shading.
+    let mut products = vec![1.0f32; mine.len() * lights];
+    let mut received = received.into_iter();
+    for r in 0..n {
+        let from_r = if r == rank {
+            factors(&mine, &mut stats)
+        } else {
+            let b = received.next().unwrap_or_default();
+            traffic.bytes_received += b.len() as u64;
+            from_bytes(
+                &b,
+                products.len(),
+                &format!("isosurface light from rank {r}"),
+            )?
+        };
+        for (p, f) in products.iter_mut().zip(from_r) {
+            *p *= f;
+        }
+    }
+    let tile = image_tile(scene);
+    for (k, c) in mine.iter().enumerate() {
+        let ray = pixel_ray(scene, &tile, c.pixel, s);
+        let material = &scene.materials()[c.material];
+        let passed = &products[k * lights..(k + 1) * lights];
+        partial.color[c.pixel] = shade_hit(&base, (&ray, &c.hit, material), passed, &mut stats);
+    }
+    Ok((traffic, stats))
+}
+
+/// This brick's crossings of sample `s` in the pixels where the brick is opaque (its
+/// transmittance 0: in isosurface mode only a crossing makes it so) and nothing opaque lies in
+/// front, in pixel order.
+fn visible_crossings(
+    scene: &Scene,
+    base: &TraceContext,
+    pool: &rayon::ThreadPool,
+    (front, s): (&[f32], u32),
+    partial: &PartialImage,
+) -> (Vec<Crossing>, RayStats) {
+    let tile = image_tile(scene);
+    let found: Vec<(Option<Crossing>, RayStats)> = pool.install(|| {
+        (0..partial.len())
+            .into_par_iter()
+            .map(|pixel| {
+                let mut stats = RayStats::default();
+                if front[pixel] == 0.0 || partial.transmittance[pixel] != 0.0 {
+                    return (None, stats);
+                }
+                let (x, y) = (pixel as u32 % tile.width, pixel as u32 / tile.width);
+                let ctx = TraceContext {
+                    jitter: image_sample(tile.width, (x, y), s, scene.spp()).jitter,
+                    ..*base
+                };
+                let ray = pixel_ray(scene, &tile, pixel, s);
+                let crossing =
+                    first_isosurface_hit(&ctx, &ray, &mut stats).map(|(hit, material)| Crossing {
+                        pixel,
+                        hit,
+                        material,
+                    });
+                (crossing, stats)
+            })
+            .collect()
+    });
+    let mut stats = RayStats::default();
+    let mut crossings = Vec::new();
+    for (c, st) in found {
+        stats += st;
+        crossings.extend(c);
+    }
+    (crossings, stats)
+}
+
+/// Per crossing and light, this brick's transmittance along the crossing's shadow rays
+/// ([`hit_factors`]; 1 for a light its shading sends no ray to).
+fn brick_factors(
+    scene: &Scene,
+    base: &TraceContext,
+    pool: &rayon::ThreadPool,
+    s: u32,
+    crossings: &[Crossing],
+    stats: &mut RayStats,
+) -> Vec<f32> {
+    let lights = scene.lights().len();
+    let tile = image_tile(scene);
+    let mut factors = vec![1.0f32; crossings.len() * lights];
+    if lights == 0 {
+        return factors;
+    }
+    let found: RayStats = pool.install(|| {
+        factors
+            .par_chunks_mut(lights)
+            .zip(crossings.par_iter())
+            .map(|(out, c)| {
+                let mut stats = RayStats::default();
+                let ray = pixel_ray(scene, &tile, c.pixel, s);
+                let material = &scene.materials()[c.material];
+                hit_factors(base, (&ray, &c.hit, material), out, &mut stats);
+                stats
+            })
+            .reduce(RayStats::default, |mut a, b| {
+                a += b;
+                a
+            })
+    });
+    *stats += found;
+    factors
+}
+
+/// `crossings` on the wire: pixel and material as bits, `t`, the normal.
+fn encode(crossings: &[Crossing]) -> Vec<f32> {
+    crossings
+        .iter()
+        .flat_map(|c| {
+            let n = c.hit.normal;
+            [
+                f32::from_bits(c.pixel as u32),
+                f32::from_bits(c.material as u32),
+                c.hit.t,
+                n.x,
+                n.y,
+                n.z,
+            ]
+        })
+        .collect()
+}
+
+/// The crossings of sample `s` rank `rank` sent: at most one a pixel of an image of
+/// `pixels`, each with a pixel and a material the scene has; the hit lies on the pixel's
+/// camera ray at `t`, where the sender found it.
+fn decode(
+    scene: &Scene,
+    bytes: &[u8],
+    (pixels, s): (usize, u32),
+    rank: usize,
+) -> Result<Vec<Crossing>> {
+    let what = format!("isosurface crossings from rank {rank}");
+    let count = bytes.len() / (4 * CROSSING_LEN);
+    if count > pixels {
+        return Err(Error::Invalid(format!(
+            "{count} {what} for an image of {pixels} pixels"
+        )));
+    }
+    let values = from_bytes(bytes, count * CROSSING_LEN, &what)?;
+    let tile = image_tile(scene);
+    let mut crossings = Vec::with_capacity(count);
+    for v in values.chunks_exact(CROSSING_LEN) {
+        let (pixel, material) = (v[0].to_bits() as usize, v[1].to_bits() as usize);
+        if pixel >= pixels || material >= scene.materials().len() {
+            return Err(Error::Invalid(format!(
+                "{what}: pixel {pixel} or material {material} out of range"
+            )));
+        }
+        let t = v[2];
+        let ray = pixel_ray(scene, &tile, pixel, s);
+        crossings.push(Crossing {
+            pixel,
+            hit: Hit::flat(t, ray.at(t), Vec3::new(v[3], v[4], v[5])),
+            material,
+        });
+    }
+    Ok(crossings)
+}
