@@ -7,7 +7,7 @@
 
 use super::walk::{first_sample, sample_t};
 use crate::math::{Interval, Ray};
-use crate::volume::{Volume, VolumeMode};
+use crate::volume::Volume;
 
 /// Whether the first sample of `segment`, a brick's part of `ray` within the trace's `range`
 /// on the sample grid of `offset`, continues the sample one step before it: one process's
@@ -22,8 +22,7 @@ pub(crate) fn continues_before(
     segment: Interval,
     offset: f32,
 ) -> bool {
-    let depends =
-        volume.material.preintegrated() || volume.material.mode() == VolumeMode::Isosurface;
+    let depends = volume.material.sample_reach().depends_on_previous();
     if !(volume.is_brick() && depends) || segment.is_empty() {
         return false;
     }

@@ -38,6 +38,7 @@ pub use medium::material::{
 };
 pub use medium::mode::VolumeMode;
 pub(crate) use medium::phase::HenyeyGreenstein;
+pub(crate) use medium::reach::SampleReach;
 pub use medium::shading::{Albedo, PhongParams, ScatterParams, ShadowMethod, VolumeShading};
 pub(crate) use sample::cell_sampler::{CellPacket, CellSampler, LANES};
 pub use sample::sampler;

@@ -3,8 +3,7 @@
 use super::{
     CellBox, CellOccupancy, ClipPlane, CutSurface, Grid, KeptPieces, Lattice, MACROCELL_CELLS,
     MacrocellGrid, PreintegratedTable, RangeBricks, RescaledTransfer, ShadowMethod, TrackingGrid,
-    TrackingScale, TransferFunction, TransferTable, VolumeMaterial, VolumeMode, Voxel, VoxelData,
-    sampler,
+    TrackingScale, TransferFunction, TransferTable, VolumeMaterial, Voxel, VoxelData, sampler,
 };
 use crate::error::{Error, Result};
 use crate::math::{Aabb, Interval, Ray, Vec3};
@@ -563,13 +562,7 @@ impl Volume {
     #[must_use]
     pub(crate) fn sample_reach(&self) -> Vec3 {
         let step = Vec3::splat(self.world_step) / self.whole_lattice().cellsize();
-        if self.material.mode() == VolumeMode::Isosurface {
-            step + Vec3::ONE
-        } else if self.material.preintegrated() {
-            step
-        } else {
-            Vec3::ZERO
-        }
+        self.material.sample_reach().cells(step)
     }
 
     /// The ghost layers of lattice points a brick of this volume needs around its cells:

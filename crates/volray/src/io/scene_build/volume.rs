@@ -15,9 +15,9 @@ use crate::io::window::BrickOf;
 use crate::math::{Aabb, Mat3, Vec3};
 use crate::volume::{
     Albedo, ClipPlane, ClipSphere, ControlPoint, Crop, CropRegions, Filter, GradientOpacity,
-    Lattice, PhongParams, ScatterParams, ShadowMethod, StepSize, TransferFunction, Transform,
-    Volume, VolumeMaterial, VolumeMode, VolumeShading, VoxelData, VoxelType, ghost_layers_for,
-    hypertexture::Hypertexture, preset,
+    Lattice, PhongParams, SampleReach, ScatterParams, ShadowMethod, StepSize, TransferFunction,
+    Transform, Volume, VolumeMaterial, VolumeMode, VolumeShading, VoxelData, VoxelType,
+    ghost_layers_for, hypertexture::Hypertexture, preset,
 };
 
 /// The attenuation per world unit at the top of the default opacity ramp of a ParaView colour
@@ -383,11 +383,9 @@ impl Builder<'_> {
             None => v.cell_step.unwrap_or(DEFAULT_CELL_STEP),
         };
         let mode = v.mode.as_deref().and_then(VolumeMode::parse);
-        let reach = match (mode, v.preintegrated) {
-            (Some(VolumeMode::Isosurface), _) => step + 1.0,
-            (_, Some(true)) => step,
-            _ => 0.0,
-        };
+        let reach = SampleReach::of(mode.unwrap_or_default(), v.preintegrated == Some(true))
+            .cells(Vec3::splat(step))
+            .x;
         self.options.brick.map(|b| BrickOf {
             rank: b.rank,
             ranks: b.ranks,

@@ -3,6 +3,7 @@
 use super::cut::{ClipSphere, Crop};
 use super::iso_normal::IsoNormal;
 use super::mode::VolumeMode;
+use super::reach::SampleReach;
 use super::shading::{Albedo, PhongParams, ScatterParams, ShadowMethod, VolumeShading};
 use crate::color::Rgb;
 use crate::error::{Error, Result};
@@ -189,6 +190,12 @@ impl VolumeMaterial {
     #[inline]
     pub fn preintegrated(&self) -> bool {
         self.preintegrated
+    }
+
+    /// What a sample of this material depends on besides its own point.
+    #[must_use]
+    pub(crate) fn sample_reach(&self) -> SampleReach {
+        SampleReach::of(self.mode, self.preintegrated)
     }
 
     /// How values between lattice points are reconstructed.

@@ -8,4 +8,5 @@ pub(super) mod iso_normal;
 pub(super) mod material;
 pub(super) mod mode;
 pub(super) mod phase;
+pub(super) mod reach;
 pub(super) mod shading;
