@@ -55,7 +55,9 @@ use crate::image::{Channels, Image};
 use crate::integrator::{LightGridCache, SurfaceEnd};
 use crate::render::Cancel;
 use crate::scene::Scene;
-use crate::volume::{KdSplit, Lattice, ShadowMethod, VolumeMode, VolumeShading, ghost_layers_for};
+use crate::volume::{
+    KdSplit, Lattice, ShadowMethod, Volume, VolumeMode, VolumeShading, ghost_layers_for,
+};
 use std::time::{Duration, Instant};
 
 /// Ghost layers of lattice points around a brick's cells: one for the central differences of
@@ -123,25 +125,29 @@ pub fn split_refusal(scene: &Scene) -> Option<String> {
                 .has_mirrors()
                 .then(|| format!("volume mode {:?} with mirror surfaces", material.mode()));
         }
-        VolumeMode::Isosurface => {
-            if let Some(reason) = isosurface_refusal(scene) {
-                return Some(reason);
-            }
-        }
-    }
-    match material.shading() {
         // An isosurface is shaded with its surface material, not the volume's shading.
-        _ if material.mode() == VolumeMode::Isosurface => {}
-        VolumeShading::Emission | VolumeShading::Lambert | VolumeShading::Phong => {}
-        VolumeShading::PhongShadowed => {
-            if let ShadowMethod::Exact = volume.shadow_method() {
-                return Some("self-shadowing by exact shadow rays (light grids can be)".into());
-            }
+        VolumeMode::Isosurface => {
+            return isosurface_refusal(scene).or_else(|| reach_refusal(volume));
         }
-        VolumeShading::Scatter => return Some(format!("shading {:?}", material.shading())),
     }
-    // A pre-integrated sample needs the value one step before it, as does an isosurface
-    // crossing (with a cell more for its normal), which the brick's ghost layers must hold.
+    shading_refusal(volume).or_else(|| reach_refusal(volume))
+}
+
+/// What a composited volume's shading asks for that the split does not give.
+fn shading_refusal(volume: &Volume) -> Option<String> {
+    match volume.material().shading() {
+        VolumeShading::Emission | VolumeShading::Lambert | VolumeShading::Phong => None,
+        VolumeShading::PhongShadowed => matches!(volume.shadow_method(), ShadowMethod::Exact)
+            .then(|| "self-shadowing by exact shadow rays (light grids can be)".into()),
+        VolumeShading::Scatter => Some(format!("shading {:?}", VolumeShading::Scatter)),
+    }
+}
+
+/// Whether a brick's ghost layers fall short of what its first samples read: a pre-integrated
+/// sample needs the value one step before it, as does an isosurface crossing (with a cell
+/// more for its normal).
+fn reach_refusal(volume: &Volume) -> Option<String> {
+    let material = volume.material();
     if let Some(margin) = volume.ghost_margin() {
         let reach = volume.sample_reach();
         if (0..3).any(|a| margin[a] + 1e-3 < ghost_layers_for(reach[a]) as f32) {
