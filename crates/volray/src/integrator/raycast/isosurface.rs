@@ -61,6 +61,51 @@ pub(crate) fn for_each_crossing(
     }
 }
 
+/// Where a walk of a segment's isosurface crossings ([`first_opaque_crossing`]) ended.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum CrossingsEnd {
+    /// On an opaque crossing: the hit and the index of its surface material.
+    Opaque(Hit, usize),
+    /// Where the caller stopped it at a translucent crossing.
+    Stopped,
+    /// At the end of the segment.
+    Through,
+}
+
+/// The crossings of `part` of `ray` ([`for_each_crossing`]) front to back up to the first
+/// opaque one: each translucent one before it goes to `translucent`, which returns false to
+/// stop there.
+pub(crate) fn first_opaque_crossing(
+    volume: &Volume,
+    ray: &Ray,
+    part: (Interval, bool),
+    (accel, jitter): (Accel, f32),
+    stats: &mut RayStats,
+    mut translucent: impl FnMut(Hit, &IsoSurface, &mut RayStats) -> bool,
+) -> CrossingsEnd {
+    let mut end = CrossingsEnd::Through;
+    for_each_crossing(
+        volume,
+        ray,
+        part,
+        accel,
+        jitter,
+        stats,
+        |hit, iso, stats| {
+            if iso.opacity >= 1.0 {
+                end = CrossingsEnd::Opaque(hit, iso.material);
+                return false;
+            }
+            if !translucent(hit, iso, stats) {
+                end = CrossingsEnd::Stopped;
+                return false;
+            }
+            true
+        },
+    );
+    end
+}
+
 /// The first isosurface crossing of `volume` along `segment` of `ray`: the hit (geometric and
 /// shading normal the unit gradient, pointing towards larger values) and the index of the
 /// iso-value crossed in the volume's [`isosurfaces`](crate::volume::VolumeMaterial::isosurfaces).

@@ -3,7 +3,7 @@
 
 use super::blend::composite_blend;
 use super::cap::march_capped;
-use super::isosurface::for_each_crossing;
+use super::isosurface::{CrossingsEnd, first_opaque_crossing};
 use super::projection::project;
 use crate::color::Rgb;
 use crate::geometry::Hit;
@@ -188,33 +188,28 @@ fn composite_volume<'s>(
     if volume.material.mode() == VolumeMode::Isosurface {
         // Opaque surfaces end the ray; translucent ones are shaded (local light, no mirror
         // image) and composited like a sample, and the search goes on behind them.
-        let mut end = None;
         let termination = volume.material.termination();
-        for_each_crossing(
+        let part = (segment, continues);
+        let end = first_opaque_crossing(
             volume,
             ray,
-            (segment, continues),
-            ctx.accel,
-            ctx.jitter,
+            part,
+            (ctx.accel, ctx.jitter),
             stats,
             |hit, iso, stats| {
                 let material = &scene.materials[iso.material];
-                if iso.opacity >= 1.0 {
-                    end = Some(VolumeEnd::Surface(hit, material));
-                    return false;
-                }
-                acc.add(
-                    shade_local(ctx, &hit, material, ray.dir, stats),
-                    iso.opacity,
-                );
-                if acc.opacity > termination {
-                    end = Some(VolumeEnd::Terminated);
-                    return false;
-                }
-                true
+                let color = shade_local(ctx, &hit, material, ray.dir, stats);
+                acc.add(color, iso.opacity);
+                acc.opacity <= termination
             },
         );
-        return end;
+        return match end {
+            CrossingsEnd::Opaque(hit, material) => {
+                Some(VolumeEnd::Surface(hit, &scene.materials[material]))
+            }
+            CrossingsEnd::Stopped => Some(VolumeEnd::Terminated),
+            CrossingsEnd::Through => None,
+        };
     }
     let input = MarchInput {
         volume,
@@ -259,24 +254,11 @@ pub(crate) fn first_isosurface_hit(
             segment,
             continues_before(volume, ray, range, segment, offset),
         );
-        let mut found = None;
-        for_each_crossing(
-            volume,
-            ray,
-            part,
-            ctx.accel,
-            ctx.jitter,
-            stats,
-            |hit, iso, _| {
-                if iso.opacity >= 1.0 {
-                    found = Some((hit, iso.material));
-                    return false;
-                }
-                true
-            },
-        );
-        if found.is_some() {
-            return found;
+        let walk = (ctx.accel, ctx.jitter);
+        if let CrossingsEnd::Opaque(hit, material) =
+            first_opaque_crossing(volume, ray, part, walk, stats, |_, _, _| true)
+        {
+            return Some((hit, material));
         }
     }
     None
