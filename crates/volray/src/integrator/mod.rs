@@ -66,9 +66,10 @@ pub(crate) struct TraceContext<'a> {
 pub(crate) enum SurfaceEnd {
     /// Shades it (with what its mirror sees) as the colour behind the volumes in front.
     Shade,
-    /// Only ends the volumes' march there: the layer is what lies in front of the surface, and
-    /// the caller adds the surface behind it (sort-last rendering, where the light reaching a
-    /// surface crosses the bricks of every rank).
+    /// Only ends the volumes' march there: the layer is what lies in front of the surface (or
+    /// of an opaque isosurface crossing, with coverage 1), and the caller adds the surface
+    /// behind it (sort-last rendering, where the light reaching a surface crosses the bricks
+    /// of every rank).
     Defer,
 }
 

@@ -95,6 +95,14 @@ pub(crate) fn trace_layer_from(
                 alpha: 1.0,
             };
         }
+        // An opaque isosurface crossing ends the ray like a terminated march; the caller
+        // shades a deferred one.
+        VolumeEnd::Surface(..) if ctx.surfaces == SurfaceEnd::Defer => {
+            return Layer {
+                color: acc.color,
+                alpha: 1.0,
+            };
+        }
         // An isosurface in front of every other surface.
         VolumeEnd::Surface(hit, material) => surface = Some((hit, material)),
         // The caller adds the surface, if any, behind what lies in front of it.

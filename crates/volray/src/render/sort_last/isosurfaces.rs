@@ -6,13 +6,15 @@
 //! know the transmittance in front of their bricks, each rank sends every other one its
 //! visible crossings (those with nothing opaque in front); every rank finds its brick's
 //! transmittance along their shadow rays, sends it back, and each rank shades its crossings
-//! with the products, in rank order, before the colours are composited.
+//! with the products, in rank order, before the colours are composited. (The brick's own
+//! render leaves its crossings unshaded, [`SurfaceEnd::Defer`](crate::integrator::SurfaceEnd).)
 
 use super::Comm;
 use super::partial::PartialImage;
 use super::radix_k::Traffic;
-use super::surfaces::{hit_factors, image_tile, pixel_ray, shade_hit};
+use super::surfaces::{hit_factors, image_tile, pixel_ray, rank_order_products, shade_hit};
 use super::wire::{from_bytes, to_bytes};
+use crate::color::Rgb;
 use crate::error::{Error, Result};
 use crate::geometry::Hit;
 use crate::integrator::{LightGridCache, RayStats, TraceContext, first_isosurface_hit};
@@ -86,30 +88,26 @@ pub(super) fn shade_visible_crossings(
     traffic.bytes_sent += back.iter().map(|b| b.len() as u64).sum::<u64>();
 
     // The products, in rank order, then the shading.
-    let mut products = vec![1.0f32; mine.len() * lights];
-    let mut received = received.into_iter();
-    for r in 0..n {
-        let from_r = if r == rank {
-            factors(&mine, &mut stats)
-        } else {
-            let b = received.next().unwrap_or_default();
-            traffic.bytes_received += b.len() as u64;
-            from_bytes(
-                &b,
-                products.len(),
-                &format!("isosurface light from rank {r}"),
-            )?
-        };
-        for (p, f) in products.iter_mut().zip(from_r) {
-            *p *= f;
-        }
-    }
+    let own = factors(&mine, &mut stats);
+    let products =
+        rank_order_products((rank, n), &own, received, &mut traffic, "isosurface light")?;
     let tile = image_tile(scene);
-    for (k, c) in mine.iter().enumerate() {
-        let ray = pixel_ray(scene, &tile, c.pixel, s);
-        let material = &scene.materials()[c.material];
-        let passed = &products[k * lights..(k + 1) * lights];
-        partial.color[c.pixel] = shade_hit(&base, (&ray, &c.hit, material), passed, &mut stats);
+    let shaded: Vec<(Rgb, RayStats)> = pool.install(|| {
+        mine.par_iter()
+            .enumerate()
+            .map(|(k, c)| {
+                let mut stats = RayStats::default();
+                let ray = pixel_ray(scene, &tile, c.pixel, s);
+                let material = &scene.materials()[c.material];
+                let passed = &products[k * lights..(k + 1) * lights];
+                let color = shade_hit(&base, (&ray, &c.hit, material), passed, &mut stats);
+                (color, stats)
+            })
+            .collect()
+    });
+    for (c, (color, st)) in mine.iter().zip(shaded) {
+        partial.color[c.pixel] = color;
+        stats += st;
     }
     Ok((traffic, stats))
 }

@@ -183,21 +183,42 @@ pub(super) fn product_scatter(
     for (_, b) in &sends {
         traffic.bytes_sent += b.len() as u64;
     }
-    let mut products = vec![1.0f32; mine.len()];
+    let products = rank_order_products(
+        (rank, n),
+        &factors[mine],
+        received,
+        &mut traffic,
+        "shadow factors",
+    )?;
+    Ok((products, traffic))
+}
+
+/// The products of every rank's factors, multiplied in rank order so that they do not depend
+/// on the order messages arrive in: this rank's `own`, and the others' `received` (in the
+/// order of the ranks other than this one, each as many factors as `own`), the bytes they
+/// took counted in `traffic`.
+pub(super) fn rank_order_products(
+    (rank, n): (usize, usize),
+    own: &[f32],
+    received: Vec<Vec<u8>>,
+    traffic: &mut Traffic,
+    what: &str,
+) -> Result<Vec<f32>> {
+    let mut products = vec![1.0f32; own.len()];
     let mut received = received.into_iter();
     for r in 0..n {
-        let from_r: Vec<f32> = if r == rank {
-            factors[mine.clone()].to_vec()
+        let from_r = if r == rank {
+            own.to_vec()
         } else {
             let b = received.next().unwrap_or_default();
             traffic.bytes_received += b.len() as u64;
-            from_bytes(&b, mine.len(), &format!("shadow factors from rank {r}"))?
+            from_bytes(&b, own.len(), &format!("{what} from rank {r}"))?
         };
         for (p, f) in products.iter_mut().zip(from_r) {
             *p *= f;
         }
     }
-    Ok((products, traffic))
+    Ok(products)
 }
 
 /// Shades the surfaces of sample `s` of the pixels `range` (those this rank finished
