@@ -528,11 +528,14 @@ impl Builder<'_> {
                 "an isosurface volume needs at least one iso-value",
             ));
         }
-        let range = crate::volume::VolumeStats::of(volume.data(), 16).range;
         // A brick holds part of the values only: its range says nothing of the whole volume's,
-        // which is checked where the whole scene is built (sort-last rendering renders an
-        // isosurface image-parallel, from the whole scene).
+        // which is checked where the whole scene is built.
         let brick = self.options.brick.is_some();
+        let range = if brick {
+            None
+        } else {
+            volume.data().value_range()
+        };
         for (k, &value) in values.iter().enumerate() {
             let inside = brick || range.is_some_and(|(lo, hi)| value >= lo && value <= hi);
             if !value.is_finite() || !inside {

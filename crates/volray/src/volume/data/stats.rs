@@ -42,23 +42,41 @@ impl VolumeStats {
     #[must_use]
     pub fn of(data: &VoxelData, bins: usize) -> Self {
         let bins = bins.max(1);
-        let range = data.value_range();
-        let mut histogram = vec![0u64; bins];
-        let mut non_finite = 0;
-        with_grid!(data, g => {
-            use crate::volume::Voxel;
-            // In f64: a range spanning most of f32 (-3.4e38 .. 3.4e38) overflows f32.
-            let (lo, hi) = range.map_or((0.0, 1.0), |(lo, hi)| (f64::from(lo), f64::from(hi)));
-            let width = if hi > lo { (hi - lo) / bins as f64 } else { 1.0 };
-            for v in g.data().iter().map(|v| v.to_f32()) {
-                if !v.is_finite() {
-                    non_finite += 1;
-                    continue;
-                }
-                let bin = ((f64::from(v) - lo) / width) as usize;
-                histogram[bin.min(bins - 1)] += 1;
+        let (range, histogram, non_finite) = match data {
+            // 8- and 16-bit voxels: a count per value, then a bin per value present, so the
+            // cost per voxel is one increment.
+            VoxelData::U8(g) => small_integer(g.data(), bins, usize::from, |i| i as f32),
+            VoxelData::I8(g) => small_integer(
+                g.data(),
+                bins,
+                |v| (i16::from(v) + 128) as usize,
+                |i| i as f32 - 128.0,
+            ),
+            VoxelData::U16(g) => small_integer(g.data(), bins, usize::from, |i| i as f32),
+            VoxelData::I16(g) => small_integer(
+                g.data(),
+                bins,
+                |v| (i32::from(v) + 32768) as usize,
+                |i| i as f32 - 32768.0,
+            ),
+            _ => {
+                let range = data.value_range();
+                let bin_of = BinOf::new(range, bins);
+                let mut histogram = vec![0u64; bins];
+                let mut non_finite = 0;
+                with_grid!(data, g => {
+                    use crate::volume::Voxel;
+                    for v in g.data().iter().map(|v| v.to_f32()) {
+                        if v.is_finite() {
+                            histogram[bin_of.bin(v)] += 1;
+                        } else {
+                            non_finite += 1;
+                        }
+                    }
+                });
+                (range, histogram, non_finite)
             }
-        });
+        };
         VolumeStats {
             dims: data.dims(),
             voxel_type: data.voxel_type(),
@@ -67,6 +85,68 @@ impl VolumeStats {
             non_finite,
         }
     }
+}
+
+/// The bin of a finite value among `bins` equal-width bins over a range (the last bin holding
+/// the maximum).
+struct BinOf {
+    lo: f64,
+    width: f64,
+    bins: usize,
+}
+
+impl BinOf {
+    fn new(range: Option<(f32, f32)>, bins: usize) -> Self {
+        // In f64: a range spanning most of f32 (-3.4e38 .. 3.4e38) overflows f32.
+        let (lo, hi) = range.map_or((0.0, 1.0), |(lo, hi)| (f64::from(lo), f64::from(hi)));
+        let width = if hi > lo {
+            (hi - lo) / bins as f64
+        } else {
+            1.0
+        };
+        BinOf { lo, width, bins }
+    }
+
+    fn bin(&self, v: f32) -> usize {
+        (((f64::from(v) - self.lo) / self.width) as usize).min(self.bins - 1)
+    }
+}
+
+/// Range, histogram and non-finite count (none) of integer voxels of at most 16 bits:
+/// `index` maps a voxel to its place in value order (below 2^16), `value` maps it back.
+fn small_integer<V: Copy>(
+    voxels: &[V],
+    bins: usize,
+    index: impl Fn(V) -> usize,
+    value: impl Fn(usize) -> f32,
+) -> (Option<(f32, f32)>, Vec<u64>, u64) {
+    const VALUES: usize = 1 << 16;
+    // Four tables, so that runs of equal voxels do not wait on one counter.
+    let mut counts = vec![[0u64; 4]; VALUES];
+    let mut quads = voxels.chunks_exact(4);
+    for q in &mut quads {
+        for (lane, &v) in q.iter().enumerate() {
+            counts[index(v)][lane] += 1;
+        }
+    }
+    for &v in quads.remainder() {
+        counts[index(v)][0] += 1;
+    }
+    let present = |i: &usize| counts[*i].iter().any(|&c| c > 0);
+    let first = (0..VALUES).find(present);
+    let last = (0..VALUES).rev().find(present);
+    let range = first.zip(last).map(|(a, b)| (value(a), value(b)));
+    let bin_of = BinOf::new(range, bins);
+    let mut histogram = vec![0u64; bins];
+    if let Some((a, b)) = first.zip(last) {
+        for (i, c) in counts.iter().enumerate().take(b + 1).skip(a) {
+            let total: u64 = c.iter().sum();
+            if total > 0 {
+                histogram[bin_of.bin(value(i))] += total;
+            }
+        }
+    }
+    (range, histogram, 0)
 }
 
 #[cfg(test)]
@@ -89,6 +169,41 @@ mod tests {
         assert!(edges.iter().all(|e| e.is_finite()), "{edges:?}");
         assert_eq!(edges[2], 0.0);
         assert_eq!(s.bin_start(4), None);
+    }
+
+    #[test]
+    fn small_integers_bin_as_their_values() {
+        // The count-per-value path against the value-by-value one, for each 8- and 16-bit
+        // type, with negative values and a count of voxels that is not a multiple of four.
+        let values: Vec<i32> = vec![
+            -7, 3, 3, 100, -128, 127, 0, 0, 0, 55, 12, 12, 9, -1, 4, 4, 80, -90,
+        ];
+        let dims = [3, 3, 2];
+        let f32s =
+            VoxelData::F32(Grid::new(dims, values.iter().map(|&v| v as f32).collect()).unwrap());
+        let expected = VolumeStats::of(&f32s, 7);
+        let i8s =
+            VoxelData::I8(Grid::new(dims, values.iter().map(|&v| v as i8).collect()).unwrap());
+        let i16s = VoxelData::I16(
+            Grid::new(dims, values.iter().map(|&v| v as i16 * 100).collect()).unwrap(),
+        );
+        let shifted: Vec<i32> = values.iter().map(|v| v + 128).collect();
+        let u8s =
+            VoxelData::U8(Grid::new(dims, shifted.iter().map(|&v| v as u8).collect()).unwrap());
+        let u16s = VoxelData::U16(
+            Grid::new(dims, shifted.iter().map(|&v| v as u16 * 200).collect()).unwrap(),
+        );
+        for (data, range) in [
+            (&i8s, (-128.0, 127.0)),
+            (&i16s, (-12800.0, 12700.0)),
+            (&u8s, (0.0, 255.0)),
+            (&u16s, (0.0, 51000.0)),
+        ] {
+            let s = VolumeStats::of(data, 7);
+            assert_eq!(s.range, Some(range), "{:?}", data.voxel_type());
+            assert_eq!(s.histogram, expected.histogram, "{:?}", data.voxel_type());
+            assert_eq!(s.non_finite, 0);
+        }
     }
 
     #[test]
