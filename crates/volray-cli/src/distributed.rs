@@ -270,6 +270,8 @@ fn prepare_agreed(args: &RenderArgs, comm: &MpiComm) -> Result<Plan> {
         .zip(&agreed)
         .any(|(r, a)| r.classifies && r.values != *a);
     let loaded = if differs {
+        // The first build goes before the second is read: one brick in memory at a time.
+        drop(loaded);
         agree(comm, rebuild(args, comm, agreed))?
     } else {
         agree(comm, Ok(loaded))?
