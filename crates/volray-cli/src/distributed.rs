@@ -12,7 +12,7 @@ use std::io::Write as _;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use volray::io::image_out::{ImageFormat, write_image_with};
-use volray::io::scene_build::{BrickPart, BuildOptions, load_scene_with};
+use volray::io::scene_build::{BrickPart, BuildOptions, check_iso_values, load_scene_with};
 use volray::render::RenderOptions;
 use volray::render::image_parallel::render_share;
 use volray::render::sort_last::{
@@ -265,6 +265,9 @@ fn prepare_agreed(args: &RenderArgs, comm: &MpiComm) -> Result<Plan> {
         .zip(&high)
         .map(|(&l, &h)| (l <= h).then_some((l, h)))
         .collect();
+    // An iso-value outside the whole data's range, which no brick's build can tell.
+    let checked = check_iso_values(&args.scene, &loaded.scene, &agreed).map_err(Into::into);
+    agree(comm, checked)?;
     let differs = ranges
         .iter()
         .zip(&agreed)

@@ -413,6 +413,51 @@ normal = [0.0, 0.0, 1.0]
     }
 
     #[test]
+    fn an_iso_value_outside_the_whole_data_is_refused_over_ranks_as_by_one_process() {
+        // No brick alone can tell whether an iso-value lies in the whole data's range
+        // (0 .. 255): the ranks agree on that range, refuse 300 with one process's error,
+        // once, writing nothing, and render 254.9, which few bricks' values reach.
+        let scene = mlobb_scene(
+            "mpi-iso-range",
+            32,
+            "mode = \"isosurface\"\niso = [300.0]\n",
+        );
+        let out = scene.with_file_name("out.png");
+        let args = [
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "-q",
+        ];
+        let one = volray(&args);
+        let one_err = String::from_utf8_lossy(&one.stderr);
+        assert_eq!(one.status.code(), Some(2), "{one_err}");
+        assert!(
+            one_err.contains("volume[0].iso[0]: 300 is outside"),
+            "{one_err}"
+        );
+        let run = mpirun(3, &args);
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{stderr}");
+        assert_eq!(
+            stderr.matches("volray: error:").count(),
+            1,
+            "one rank tells: {stderr}"
+        );
+        let line = one_err
+            .lines()
+            .find(|l| l.contains("volray: error:"))
+            .unwrap();
+        assert!(stderr.contains(line), "{stderr}");
+        assert!(!out.exists(), "nothing written");
+        let text = std::fs::read_to_string(&scene).unwrap();
+        std::fs::write(&scene, text.replace("iso = [300.0]", "iso = [254.9]")).unwrap();
+        ok(&mpirun(3, &args), "an iso-value inside the whole range");
+        assert!(out.exists());
+    }
+
+    #[test]
     fn progressive_renders_over_ranks_end_with_one_process_image() {
         // A path-traced cloud (image-parallel: rank 0 writes every pass's gathered image) and
         // the CT head (split: one pass, as in one process).

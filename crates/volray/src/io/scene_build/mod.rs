@@ -94,6 +94,60 @@ pub struct BrickPart {
     pub ghost: usize,
 }
 
+/// Checks the iso-values of each isosurface volume of `scene` (built from the scene file
+/// `path` with [`BuildOptions::brick`]) against `ranges`, the whole data's value range of each
+/// volume in scene order, which a brick's build cannot know: the error one process's build of
+/// the whole scene gives.
+pub fn check_iso_values(
+    path: &Path,
+    scene: &crate::scene::Scene,
+    ranges: &[Option<(f32, f32)>],
+) -> Result<()> {
+    for (i, volume) in scene.volumes().iter().enumerate() {
+        let material = volume.material();
+        if material.mode() != crate::volume::VolumeMode::Isosurface {
+            continue;
+        }
+        let values: Vec<f32> = material.isosurfaces().iter().map(|s| s.value).collect();
+        let range = ranges.get(i).copied().flatten();
+        if let Some((key, message)) = iso_value_error(i, &values, Some(range)) {
+            return Err(Error::Scene {
+                path: path.into(),
+                key,
+                message,
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The key and message of the error for the first of volume `i`'s iso-values that is not
+/// finite or, where the data's value range is known (`Some`), lies outside it.
+fn iso_value_error(
+    i: usize,
+    values: &[f32],
+    range: Option<Option<(f32, f32)>>,
+) -> Option<(String, String)> {
+    for (k, &value) in values.iter().enumerate() {
+        let key = format!("volume[{i}].iso[{k}]");
+        if !value.is_finite() {
+            return Some((key, format!("must be a finite number, got {value}")));
+        }
+        match range {
+            Some(Some((lo, hi))) if value < lo || value > hi => {
+                let message =
+                    format!("{value} is outside the data's range {lo} .. {hi}: no surface there");
+                return Some((key, message));
+            }
+            Some(None) => {
+                return Some((key, "the data has no finite value: no surface there".into()));
+            }
+            _ => {}
+        }
+    }
+    None
+}
+
 /// A warning when some voxels of volume `i` are NaN or infinite: they are transparent (no
 /// medium when path traced), which the author may not expect of their data.
 fn non_finite(i: usize, volume: &crate::volume::Volume) -> Option<String> {
@@ -529,22 +583,14 @@ impl Builder<'_> {
             ));
         }
         // A brick holds part of the values only: its range says nothing of the whole volume's,
-        // which is checked where the whole scene is built.
-        let brick = self.options.brick.is_some();
-        let range = if brick {
-            None
-        } else {
-            volume.data().value_range()
-        };
-        for (k, &value) in values.iter().enumerate() {
-            let inside = brick || range.is_some_and(|(lo, hi)| value >= lo && value <= hi);
-            if !value.is_finite() || !inside {
-                let (lo, hi) = range.unwrap_or((f32::NAN, f32::NAN));
-                return Err(self.err(
-                    format!("volume[{i}].iso[{k}]"),
-                    format!("{value} is outside the data's range {lo} .. {hi}: no surface there"),
-                ));
-            }
+        // which the ranks check together ([`check_iso_values`]).
+        let range = self
+            .options
+            .brick
+            .is_none()
+            .then(|| volume.data().value_range());
+        if let Some((k, message)) = iso_value_error(i, values, range) {
+            return Err(self.err(k, message));
         }
         let names = v.iso_material.as_deref().unwrap_or(&[]);
         if !names.is_empty() && names.len() != values.len() {
