@@ -180,6 +180,9 @@ impl Builder<'_> {
                 .map_err(|e| self.err(key("data"), e.to_string()))?;
             volume = volume.brick(&cells, volume.brick_ghost(of.ghost))?;
         }
+        // An isosurface's image does not depend on its colormap (its surfaces have their own
+        // materials, its shadows block light by crossings): a brick's needs no whole range.
+        let classifies = classifies && volume.material().mode() != VolumeMode::Isosurface;
         Ok((volume, warnings, ValueRange { values, classifies }))
     }
 
