@@ -3,12 +3,12 @@
 use super::cut::{ClipSphere, Crop};
 use super::iso_normal::IsoNormal;
 use super::mode::VolumeMode;
-use super::reach::SampleReach;
+
 use super::shading::{Albedo, PhongParams, ScatterParams, ShadowMethod, VolumeShading};
 use crate::color::Rgb;
 use crate::error::{Error, Result};
 use crate::math::Vec3;
-use crate::volume::{Filter, GradientOpacity};
+use crate::volume::{Filter, GradientOpacity, SampleReach};
 
 /// The opacity at which a march stops unless a volume says otherwise (in code and in scene
 /// files).
