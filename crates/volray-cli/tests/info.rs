@@ -89,6 +89,12 @@ fn data_spanning_most_of_f32_gets_finite_labels() {
     let out = String::from_utf8_lossy(&run.stdout);
     assert!(run.status.success(), "{out}");
     assert!(out.contains("range     -3.4e38 .. 3.4e38"), "{out}");
-    assert!(!out.contains("NaN") && !out.contains("inf"), "{out}");
+    // The figures, not the file's path (which may hold "inf").
+    let figures: Vec<&str> = out.lines().filter(|l| !l.starts_with("file")).collect();
+    let figures = figures.join("\n");
+    assert!(
+        !figures.contains("NaN") && !figures.contains("inf"),
+        "{out}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -25,9 +25,12 @@ pub fn shared_data() -> PathBuf {
     p
 }
 
-/// A fresh empty folder for one test.
+/// A fresh empty folder for one test, under cargo's temporary folder for tests in `target/`,
+/// named by the test binary and `name`: the next run of the same test empties it, so runs do
+/// not pile up folders (and the last run's files stay there to look at).
 pub fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("volray-cli-{}-{name}", std::process::id()));
+    let tmp = Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let dir = tmp.join(format!("volray-cli-{}-{name}", env!("CARGO_CRATE_NAME")));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     dir
