@@ -42,23 +42,13 @@ impl VolumeStats {
     #[must_use]
     pub fn of(data: &VoxelData, bins: usize) -> Self {
         let bins = bins.max(1);
-        let (range, histogram, non_finite) = match data {
+        let ((range, histogram), non_finite) = match data {
             // 8- and 16-bit voxels: a count per value, then a bin per value present, so the
             // cost per voxel is one increment.
-            VoxelData::U8(g) => small_integer(g.data(), bins, usize::from, |i| i as f32),
-            VoxelData::I8(g) => small_integer(
-                g.data(),
-                bins,
-                |v| (i16::from(v) + 128) as usize,
-                |i| i as f32 - 128.0,
-            ),
-            VoxelData::U16(g) => small_integer(g.data(), bins, usize::from, |i| i as f32),
-            VoxelData::I16(g) => small_integer(
-                g.data(),
-                bins,
-                |v| (i32::from(v) + 32768) as usize,
-                |i| i as f32 - 32768.0,
-            ),
+            VoxelData::U8(g) => (small_integer(g.data(), bins), 0),
+            VoxelData::I8(g) => (small_integer(g.data(), bins), 0),
+            VoxelData::U16(g) => (small_integer(g.data(), bins), 0),
+            VoxelData::I16(g) => (small_integer(g.data(), bins), 0),
             _ => {
                 let range = data.value_range();
                 let bin_of = BinOf::new(range, bins);
@@ -74,7 +64,7 @@ impl VolumeStats {
                         }
                     }
                 });
-                (range, histogram, non_finite)
+                ((range, histogram), non_finite)
             }
         };
         VolumeStats {
@@ -112,41 +102,84 @@ impl BinOf {
     }
 }
 
-/// Range, histogram and non-finite count (none) of integer voxels of at most 16 bits:
-/// `index` maps a voxel to its place in value order (below 2^16), `value` maps it back.
-fn small_integer<V: Copy>(
-    voxels: &[V],
-    bins: usize,
-    index: impl Fn(V) -> usize,
-    value: impl Fn(usize) -> f32,
-) -> (Option<(f32, f32)>, Vec<u64>, u64) {
+/// An integer voxel type of at most 16 bits, whose values index a table of counts.
+trait SmallInteger: Copy {
+    /// Distinct values of the type.
+    const VALUES: usize;
+    /// The voxel's place in value order, below [`Self::VALUES`].
+    fn index(self) -> usize;
+    /// The value at place `i` in value order.
+    fn value(i: usize) -> f32;
+}
+
+impl SmallInteger for u8 {
+    const VALUES: usize = 1 << 8;
+    fn index(self) -> usize {
+        usize::from(self)
+    }
+    fn value(i: usize) -> f32 {
+        i as f32
+    }
+}
+
+impl SmallInteger for i8 {
+    const VALUES: usize = 1 << 8;
+    fn index(self) -> usize {
+        usize::from(self as u8 ^ 0x80)
+    }
+    fn value(i: usize) -> f32 {
+        i as f32 - 128.0
+    }
+}
+
+impl SmallInteger for u16 {
     const VALUES: usize = 1 << 16;
+    fn index(self) -> usize {
+        usize::from(self)
+    }
+    fn value(i: usize) -> f32 {
+        i as f32
+    }
+}
+
+impl SmallInteger for i16 {
+    const VALUES: usize = 1 << 16;
+    fn index(self) -> usize {
+        usize::from(self as u16 ^ 0x8000)
+    }
+    fn value(i: usize) -> f32 {
+        i as f32 - 32768.0
+    }
+}
+
+/// Range and histogram of small integer voxels (which are all finite).
+fn small_integer<V: SmallInteger>(voxels: &[V], bins: usize) -> (Option<(f32, f32)>, Vec<u64>) {
     // Four tables, so that runs of equal voxels do not wait on one counter.
-    let mut counts = vec![[0u64; 4]; VALUES];
+    let mut counts = vec![[0u64; 4]; V::VALUES];
     let mut quads = voxels.chunks_exact(4);
     for q in &mut quads {
         for (lane, &v) in q.iter().enumerate() {
-            counts[index(v)][lane] += 1;
+            counts[v.index()][lane] += 1;
         }
     }
     for &v in quads.remainder() {
-        counts[index(v)][0] += 1;
+        counts[v.index()][0] += 1;
     }
     let present = |i: &usize| counts[*i].iter().any(|&c| c > 0);
-    let first = (0..VALUES).find(present);
-    let last = (0..VALUES).rev().find(present);
-    let range = first.zip(last).map(|(a, b)| (value(a), value(b)));
+    let first = (0..V::VALUES).find(present);
+    let last = (0..V::VALUES).rev().find(present);
+    let range = first.zip(last).map(|(a, b)| (V::value(a), V::value(b)));
     let bin_of = BinOf::new(range, bins);
     let mut histogram = vec![0u64; bins];
     if let Some((a, b)) = first.zip(last) {
         for (i, c) in counts.iter().enumerate().take(b + 1).skip(a) {
             let total: u64 = c.iter().sum();
             if total > 0 {
-                histogram[bin_of.bin(value(i))] += total;
+                histogram[bin_of.bin(V::value(i))] += total;
             }
         }
     }
-    (range, histogram, 0)
+    (range, histogram)
 }
 
 #[cfg(test)]
