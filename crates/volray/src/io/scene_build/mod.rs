@@ -109,8 +109,8 @@ pub fn check_iso_values(
             continue;
         }
         let values: Vec<f32> = material.isosurfaces().iter().map(|s| s.value).collect();
-        let range = ranges.get(i).copied().flatten();
-        if let Some((key, message)) = iso_value_error(i, &values, Some(range)) {
+        let range = DataRange::Known(ranges.get(i).copied().flatten());
+        if let Some((key, message)) = iso_value_error(i, &values, range) {
             return Err(Error::Scene {
                 path: path.into(),
                 key,
@@ -121,28 +121,33 @@ pub fn check_iso_values(
     Ok(())
 }
 
+/// What a build knows of a volume's finite values.
+#[derive(Clone, Copy, Debug)]
+enum DataRange {
+    /// Nothing: a brick holds part of the values only.
+    Unknown,
+    /// Their smallest and largest (`None` when there is no finite value).
+    Known(Option<(f32, f32)>),
+}
+
 /// The key and message of the error for the first of volume `i`'s iso-values that is not
-/// finite or, where the data's value range is known (`Some`), lies outside it.
-fn iso_value_error(
-    i: usize,
-    values: &[f32],
-    range: Option<Option<(f32, f32)>>,
-) -> Option<(String, String)> {
+/// finite or, where the data's value range is known, lies outside it.
+fn iso_value_error(i: usize, values: &[f32], range: DataRange) -> Option<(String, String)> {
     for (k, &value) in values.iter().enumerate() {
         let key = format!("volume[{i}].iso[{k}]");
         if !value.is_finite() {
             return Some((key, format!("must be a finite number, got {value}")));
         }
         match range {
-            Some(Some((lo, hi))) if value < lo || value > hi => {
+            DataRange::Known(Some((lo, hi))) if value < lo || value > hi => {
                 let message =
                     format!("{value} is outside the data's range {lo} .. {hi}: no surface there");
                 return Some((key, message));
             }
-            Some(None) => {
+            DataRange::Known(None) => {
                 return Some((key, "the data has no finite value: no surface there".into()));
             }
-            _ => {}
+            DataRange::Known(Some(_)) | DataRange::Unknown => {}
         }
     }
     None
@@ -584,11 +589,10 @@ impl Builder<'_> {
         }
         // A brick holds part of the values only: its range says nothing of the whole volume's,
         // which the ranks check together ([`check_iso_values`]).
-        let range = self
-            .options
-            .brick
-            .is_none()
-            .then(|| volume.data().value_range());
+        let range = match self.options.brick {
+            None => DataRange::Known(volume.data().value_range()),
+            Some(_) => DataRange::Unknown,
+        };
         if let Some((k, message)) = iso_value_error(i, values, range) {
             return Err(self.err(k, message));
         }

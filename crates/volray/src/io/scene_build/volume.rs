@@ -96,7 +96,12 @@ impl Builder<'_> {
             ColormapDesc::Points(_) => "",
         };
         let slicer = self.slicer_preset(i, name)?;
-        let classifies = slicer.is_none()
+        // An isosurface's image does not depend on its colormap (its surfaces have their own
+        // materials, its shadows block light by crossings): a brick's needs no whole range.
+        let isosurface =
+            v.mode.as_deref().and_then(VolumeMode::parse) == Some(VolumeMode::Isosurface);
+        let classifies = !isosurface
+            && slicer.is_none()
             && match name.strip_prefix("paraview:") {
                 Some(_) => v.range.is_none(),
                 None => {
@@ -180,9 +185,6 @@ impl Builder<'_> {
                 .map_err(|e| self.err(key("data"), e.to_string()))?;
             volume = volume.brick(&cells, volume.brick_ghost(of.ghost))?;
         }
-        // An isosurface's image does not depend on its colormap (its surfaces have their own
-        // materials, its shadows block light by crossings): a brick's needs no whole range.
-        let classifies = classifies && volume.material().mode() != VolumeMode::Isosurface;
         Ok((volume, warnings, ValueRange { values, classifies }))
     }
 
