@@ -209,32 +209,31 @@ fn prepare(
     args: &RenderArgs,
     comm: &MpiComm,
 ) -> Result<Result<(volray::io::scene_build::LoadedScene, PathBuf), String>> {
-    let (loaded, output) = load(args, comm, false, &brick_options(comm, None))?;
+    let (loaded, output) = load(args, comm, false, &brick_options(comm))?;
     Ok(match split_refusal(&loaded.scene) {
         None => Ok((loaded, output)),
         Some(refusal) => Err(refusal),
     })
 }
 
-/// What this rank builds: its brick of each volume, classified over `value_ranges`.
-fn brick_options(comm: &MpiComm, value_ranges: Option<Vec<Option<(f32, f32)>>>) -> BuildOptions {
+/// What this rank builds: its brick of each volume.
+fn brick_options(comm: &MpiComm) -> BuildOptions {
     BuildOptions {
         brick: Some(BrickPart {
             rank: comm.rank(),
             ranks: comm.size(),
             ghost: GHOST_LAYERS,
         }),
-        value_ranges,
     }
 }
 
-/// Every rank's scene with its brick, classified as the whole volume is: after a first build,
-/// the ranks agree on each volume's value range (the lowest low and the highest high of their
+/// Every rank's scene with its brick, classified as the whole volume is: after the build, the
+/// ranks agree on each volume's value range (the lowest low and the highest high of their
 /// bricks'), and where a classification spans the range and a rank's brick range differs, that
-/// rank builds its scene again with the whole range.
+/// rank spreads it over the whole range.
 fn prepare_agreed(args: &RenderArgs, comm: &MpiComm) -> Result<Plan> {
     // Every rank reads the same scene description, so all make the same plan.
-    let (loaded, output) = match agree(comm, prepare(args, comm))? {
+    let (mut loaded, output) = match agree(comm, prepare(args, comm))? {
         Ok(brick) => brick,
         Err(refusal) => return Ok(Plan::Bands(refusal)),
     };
@@ -268,17 +267,8 @@ fn prepare_agreed(args: &RenderArgs, comm: &MpiComm) -> Result<Plan> {
     // An iso-value outside the whole data's range, which no brick's build can tell.
     let checked = check_iso_values(&args.scene, &loaded.scene, &agreed).map_err(Into::into);
     agree(comm, checked)?;
-    let differs = ranges
-        .iter()
-        .zip(&agreed)
-        .any(|(r, a)| r.classifies && r.values != *a);
-    let loaded = if differs {
-        // The first build goes before the second is read: one brick in memory at a time.
-        drop(loaded);
-        agree(comm, rebuild(args, comm, agreed))?
-    } else {
-        agree(comm, Ok(loaded))?
-    };
+    let classified = loaded.classify_over(&agreed).map_err(Into::into);
+    agree(comm, classified)?;
     let whole = *loaded.scene.volumes()[0].whole_lattice();
     let split = KdSplit::new(whole.dims(), comm.size())?;
     let prepared = Prepared {
@@ -287,16 +277,6 @@ fn prepare_agreed(args: &RenderArgs, comm: &MpiComm) -> Result<Plan> {
         whole,
     };
     Ok(Plan::Bricks(Box::new(prepared), output))
-}
-
-/// This rank's scene built again, its volumes classified over the agreed `value_ranges`.
-fn rebuild(
-    args: &RenderArgs,
-    comm: &MpiComm,
-    value_ranges: Vec<Option<(f32, f32)>>,
-) -> Result<volray::io::scene_build::LoadedScene> {
-    let (loaded, _) = load(args, comm, false, &brick_options(comm, Some(value_ranges)))?;
-    Ok(loaded)
 }
 
 /// Reads the scene and applies the command line (size, samples, channels); rank 0 first checks

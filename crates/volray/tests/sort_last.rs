@@ -509,22 +509,21 @@ fn rays_lying_in_a_cut_plane_are_marched_once() {
 
 /// Each rank's scene built with only its brick of each volume read, the value range agreed
 /// over the ranks as the MPI front end does: the smallest low and largest high of the bricks',
-/// the scenes built again with it when a classification spans the range.
+/// over which each brick spreads a classification that spans the range.
 fn brick_scenes(path: &std::path::Path, ranks: usize) -> Vec<Scene> {
     use volray::io::scene_build::{BrickPart, BuildOptions, load_scene_with};
     use volray::render::sort_last::GHOST_LAYERS;
-    let build = |rank, value_ranges| {
+    let build = |rank| {
         let options = BuildOptions {
             brick: Some(BrickPart {
                 rank,
                 ranks,
                 ghost: GHOST_LAYERS,
             }),
-            value_ranges,
         };
         load_scene_with(path, &options).unwrap()
     };
-    let first: Vec<_> = (0..ranks).map(|r| build(r, None)).collect();
+    let first: Vec<_> = (0..ranks).map(build).collect();
     let volumes = first[0].value_ranges.len();
     let agreed: Vec<Option<(f32, f32)>> = (0..volumes)
         .map(|v| {
@@ -534,14 +533,12 @@ fn brick_scenes(path: &std::path::Path, ranks: usize) -> Vec<Scene> {
                 .reduce(|a, b| (a.0.min(b.0), a.1.max(b.1)))
         })
         .collect();
-    let classifies = first
-        .iter()
-        .any(|l| l.value_ranges.iter().any(|r| r.classifies));
-    if !classifies {
-        return first.into_iter().map(|l| l.scene).collect();
-    }
-    (0..ranks)
-        .map(|r| build(r, Some(agreed.clone())).scene)
+    first
+        .into_iter()
+        .map(|mut l| {
+            l.classify_over(&agreed).unwrap();
+            l.scene
+        })
         .collect()
 }
 
@@ -623,10 +620,9 @@ fn bricks_read_from_raw_and_nrrd_files_render_as_the_whole_volume() {
                     ranks: 8,
                     ghost: GHOST_LAYERS,
                 }),
-                value_ranges: None,
             };
             let loaded = load_scene_with(&path, &alone).unwrap();
-            assert!(loaded.value_ranges[0].classifies);
+            assert!(loaded.value_ranges[0].fitted.is_some());
             let brick_range = loaded.value_ranges[0].values.unwrap();
             assert!(brick_range != whole.volumes()[0].data().value_range().unwrap());
         }

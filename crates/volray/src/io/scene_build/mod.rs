@@ -3,6 +3,7 @@
 
 use super::scene_file::*;
 
+mod fitted;
 mod inputs;
 mod path_settings;
 mod volume;
@@ -18,6 +19,7 @@ use crate::scene::{
     DEFAULT_AMBIENT, DEFAULT_MAX_DEPTH, Integrator, MAX_SPP, Object, Scene, SurfaceIndex,
 };
 use crate::volume::VolumeShading;
+pub use fitted::{DEFAULT_OPACITY, FittedTransfer};
 pub use inputs::SceneInputs;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -57,15 +59,39 @@ pub struct LoadedScene {
     pub value_ranges: Vec<ValueRange>,
 }
 
-/// The finite values of one volume's voxels, and whether its classification spans them.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// The finite values of one volume's voxels, and how its classification spans them.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct ValueRange {
     /// Smallest and largest finite value; `None` when there is none.
     pub values: Option<(f32, f32)>,
-    /// Whether the transfer function was fitted to the data's range (a named preset, a
-    /// ParaView map without `range`): then a brick's classification needs the whole volume's
-    /// range ([`BuildOptions::value_ranges`]) to equal the whole volume's.
-    pub classifies: bool,
+    /// The transfer function's recipe when it was spread over the data's range (a named
+    /// preset, a ParaView map without `range`): then a brick's classification must be spread
+    /// over the whole volume's range ([`LoadedScene::classify_over`]) to equal the whole
+    /// volume's. `None` for an isosurface volume, whose image does not depend on it.
+    pub fitted: Option<FittedTransfer>,
+}
+
+impl LoadedScene {
+    /// Spreads each volume's classification that spans its data's range
+    /// ([`ValueRange::fitted`]) over `ranges` instead, the whole volume's value range of each
+    /// in scene order, where that differs from the voxels built: what a brick of a sort-last
+    /// render needs to classify as the whole volume, without reading its voxels again.
+    pub fn classify_over(&mut self, ranges: &[Option<(f32, f32)>]) -> Result<()> {
+        let volumes = self.scene.volumes_mut().iter_mut();
+        for (i, (volume, built)) in volumes.zip(&self.value_ranges).enumerate() {
+            let Some(fitted) = &built.fitted else {
+                continue;
+            };
+            let whole = ranges.get(i).copied().flatten();
+            if whole == built.values {
+                continue;
+            }
+            let located = |e: Error| Error::Invalid(format!("volume[{i}].colormap: {e}"));
+            let transfer = fitted.over(whole.unwrap_or((0.0, 1.0))).map_err(located)?;
+            volume.set_transfer(transfer).map_err(located)?;
+        }
+        Ok(())
+    }
 }
 
 /// How [`load_scene_with`] builds a scene beyond what its file says: as one rank of a
@@ -74,11 +100,9 @@ pub struct ValueRange {
 pub struct BuildOptions {
     /// Build only this brick of each volume, reading only its voxels where the format allows
     /// ([`ReadOptions::brick`](crate::io::ReadOptions::brick)); every other part of the scene
-    /// is built whole.
+    /// is built whole; a classification spread over the data's range spans the brick's
+    /// ([`LoadedScene::classify_over`] spreads it over the whole volume's).
     pub brick: Option<BrickPart>,
-    /// The value range of each volume's whole data, in scene order, for classifications fitted
-    /// to it; `None` takes each volume's own voxels (a brick's when built).
-    pub value_ranges: Option<Vec<Option<(f32, f32)>>>,
 }
 
 /// Brick `rank` of the k-d split ([`KdSplit`](crate::volume::KdSplit)) of a volume's lattice

@@ -1,6 +1,7 @@
 //! Building `[[volume]]` tables: data, placement, transfer function, sampling and shading.
 
 use super::ValueRange;
+use super::fitted::FittedTransfer;
 use super::{Builder, DEFAULT_CELL_STEP};
 use crate::error::{Error, Result};
 use crate::io::colormap::read_colormap;
@@ -17,13 +18,8 @@ use crate::volume::{
     Albedo, ClipPlane, ClipSphere, ControlPoint, Crop, CropRegions, Filter, GradientOpacity,
     Lattice, PhongParams, SampleReach, ScatterParams, ShadowMethod, StepSize, TransferFunction,
     Transform, Volume, VolumeMaterial, VolumeMode, VolumeShading, VoxelData, VoxelType,
-    ghost_layers_for, hypertexture::Hypertexture, preset,
+    ghost_layers_for, hypertexture::Hypertexture,
 };
-
-/// The attenuation per world unit at the top of the default opacity ramp of a ParaView colour
-/// map, as the `grey` preset's.
-#[cfg(feature = "formats")]
-const DEFAULT_OPACITY: f32 = 4.0;
 
 /// Default baking resolution of a procedural volume, per axis.
 pub const DEFAULT_RESOLUTION: usize = 128;
@@ -86,29 +82,13 @@ impl Builder<'_> {
         let ratio = lattice.cellsize() / file_spacing;
         let world_per_file_unit = (ratio.x * ratio.y * ratio.z).cbrt();
         let values = data.value_range();
-        let range = match &self.options.value_ranges {
-            Some(ranges) => ranges.get(i).copied().flatten(),
-            None => values,
-        }
-        .unwrap_or((0.0, 1.0));
+        let range = values.unwrap_or((0.0, 1.0));
         let name = match &v.colormap {
             ColormapDesc::Name(name) => name.as_str(),
             ColormapDesc::Points(_) => "",
         };
         let slicer = self.slicer_preset(i, name)?;
-        // An isosurface's image does not depend on its colormap (its surfaces have their own
-        // materials, its shadows block light by crossings): a brick's needs no whole range.
-        let isosurface =
-            v.mode.as_deref().and_then(VolumeMode::parse) == Some(VolumeMode::Isosurface);
-        let classifies = !isosurface
-            && slicer.is_none()
-            && match name.strip_prefix("paraview:") {
-                Some(_) => v.range.is_none(),
-                None => {
-                    matches!(&v.colormap, ColormapDesc::Name(n) if !n.contains(['/', '.', '\\']))
-                }
-            };
-        let transfer = match &slicer {
+        let (transfer, fitted) = match &slicer {
             Some(p) => {
                 if !p.gradient_opacity_is_one() {
                     warnings.push(format!(
@@ -117,8 +97,10 @@ impl Builder<'_> {
                         p.name
                     ));
                 }
-                p.transfer_function(world_per_file_unit)
-                    .map_err(|e| self.err(key("colormap"), e.to_string()))?
+                let transfer = p
+                    .transfer_function(world_per_file_unit)
+                    .map_err(|e| self.err(key("colormap"), e.to_string()))?;
+                (transfer, None)
             }
             None => match name.strip_prefix("paraview:") {
                 Some(name) => {
@@ -131,7 +113,11 @@ impl Builder<'_> {
                             );
                         }
                     };
-                    self.paraview(i, name, v.opacity.as_deref(), span)?
+                    let map = self.paraview(i, name, v.opacity.as_deref())?;
+                    let transfer = map
+                        .over(span)
+                        .map_err(|e| self.err(key("colormap"), e.to_string()))?;
+                    (transfer, v.range.is_none().then_some(map))
                 }
                 None => {
                     let other = "a colormap other than paraview:";
@@ -185,7 +171,11 @@ impl Builder<'_> {
                 .map_err(|e| self.err(key("data"), e.to_string()))?;
             volume = volume.brick(&cells, volume.brick_ghost(of.ghost))?;
         }
-        Ok((volume, warnings, ValueRange { values, classifies }))
+        // An isosurface's image does not depend on its colormap (its surfaces have their own
+        // materials, its shadows block light by crossings): a brick's needs no whole range.
+        let isosurface = volume.material().mode() == VolumeMode::Isosurface;
+        let fitted = fitted.filter(|_| !isosurface);
+        Ok((volume, warnings, ValueRange { values, fitted }))
     }
 
     /// How the volume is lit: `shading` and the keys of its model. Keys left out keep
@@ -731,28 +721,26 @@ impl Builder<'_> {
         }
     }
 
-    /// A ParaView colour map spread over the data's `range`, with the `opacity` ramp given (or
-    /// 0 at the range's low end to 4 per world unit at its high end).
+    /// The ParaView colour map `name` with the `opacity` ramp given, checked.
     #[cfg(feature = "formats")]
     fn paraview(
         &self,
         i: usize,
         name: &str,
         opacity: Option<&[[f32; 2]]>,
-        range: (f32, f32),
-    ) -> Result<TransferFunction> {
+    ) -> Result<FittedTransfer> {
         let key = |k: &str| format!("volume[{i}].{k}");
-        let map = find_color_map(name).ok_or_else(|| {
-            self.err(
+        if find_color_map(name).is_none() {
+            return Err(self.err(
                 key("colormap"),
                 format!(
                     "no ParaView colour map `{name}` (the names are those of ParaView's \
                      ColorMaps.json, e.g. \"Cool to Warm\", \"Viridis\", \"Jet\")"
                 ),
-            )
-        })?;
-        let ramp: Vec<(f32, f32)> = match opacity {
-            None => vec![(range.0, 0.0), (range.1, DEFAULT_OPACITY)],
+            ));
+        }
+        let opacity = match opacity {
+            None => None,
             Some(points) => {
                 let ok = !points.is_empty()
                     && points
@@ -766,11 +754,13 @@ impl Builder<'_> {
                          attenuations of 0 or more",
                     ));
                 }
-                points.iter().map(|p| (p[0], p[1])).collect()
+                Some(points.iter().map(|p| (p[0], p[1])).collect())
             }
         };
-        map.transfer_function(range, &ramp)
-            .map_err(|e| self.err(key("colormap"), e.to_string()))
+        Ok(FittedTransfer::ParaView {
+            name: name.into(),
+            opacity,
+        })
     }
 
     #[cfg(not(feature = "formats"))]
@@ -779,26 +769,27 @@ impl Builder<'_> {
         i: usize,
         _name: &str,
         _opacity: Option<&[[f32; 2]]>,
-        _range: (f32, f32),
-    ) -> Result<TransferFunction> {
+    ) -> Result<FittedTransfer> {
         Err(self.err(
             format!("volume[{i}].colormap"),
             "ParaView colour maps need the `formats` feature",
         ))
     }
 
+    /// The transfer function of `colormap` (a preset spread over `range`, a file, inline
+    /// points), with the recipe of a preset.
     fn transfer(
         &self,
         i: usize,
         colormap: &ColormapDesc,
         range: (f32, f32),
-    ) -> Result<TransferFunction> {
+    ) -> Result<(TransferFunction, Option<FittedTransfer>)> {
         let colormap = match colormap {
             ColormapDesc::Name(name) => name.as_str(),
-            ColormapDesc::Points(points) => return self.inline_transfer(i, points),
+            ColormapDesc::Points(points) => return Ok((self.inline_transfer(i, points)?, None)),
         };
         if colormap.contains(['/', '.', '\\']) {
-            return read_colormap(&self.resolve(colormap));
+            return Ok((read_colormap(&self.resolve(colormap))?, None));
         }
         let key = format!("volume[{i}].colormap");
         if !crate::volume::PRESET_NAMES.contains(&colormap) {
@@ -810,7 +801,8 @@ impl Builder<'_> {
                 ),
             ));
         }
-        preset(colormap, range).ok_or_else(|| {
+        let fitted = FittedTransfer::Preset(colormap.into());
+        let transfer = fitted.over(range).map_err(|_| {
             self.err(
                 key,
                 format!(
@@ -819,7 +811,8 @@ impl Builder<'_> {
                     range.0, range.1
                 ),
             )
-        })
+        })?;
+        Ok((transfer, Some(fitted)))
     }
 
     /// `colormap = [[value, r, g, b, attenuation], ...]`: the points of a colormap file, inline.
