@@ -51,6 +51,8 @@ pub mod math;
 pub mod render;
 pub mod scene;
 mod simd;
+#[cfg(test)]
+mod test_files;
 pub mod volume;
 
 pub use error::{Error, Result};

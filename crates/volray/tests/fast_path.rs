@@ -96,7 +96,8 @@ fn marschner_lobb_shaded_and_unshaded() {
         // The bench scene's camera and transfer function on a 64^3 lattice in the same box.
         let text = std::fs::read_to_string(repo().join("bench").join(file)).unwrap();
         let text = text.replace("data/mlobb_256.nrrd", "unused.nrrd");
-        let dir = std::env::temp_dir().join(format!("volray-fast-{}-{file}", std::process::id()));
+        let dir =
+            std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("fast-path-{file}"));
         std::fs::create_dir_all(&dir).unwrap();
         volray::io::nrrd::write_nrrd(&dir.join("unused.nrrd"), &marschner_lobb_u8(8), Vec3::ONE)
             .unwrap();

@@ -180,7 +180,7 @@ fn ratio_tracking_through_a_turned_medium_matches_the_upright_one() {
 
 /// A scene file in a fresh folder with `files` beside it, loaded.
 fn load(name: &str, scene: &str, files: &[(&str, &[u8])]) -> volray::Result<Scene> {
-    let dir = std::env::temp_dir().join(format!("volray-placement-{}-{name}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("placement-{name}"));
     std::fs::create_dir_all(&dir).unwrap();
     for (file, bytes) in files {
         std::fs::write(dir.join(file), bytes).unwrap();
@@ -245,10 +245,8 @@ fn metaimage_of_turned_cube(name: &str, r: Mat3) -> std::path::PathBuf {
         unreachable!("marschner_lobb_u8 is u8")
     };
     bytes.extend_from_slice(grid.data());
-    let path = std::env::temp_dir().join(format!(
-        "volray-placement-{}-{name}.mha",
-        std::process::id()
-    ));
+    let path =
+        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("placement-{name}.mha"));
     std::fs::write(&path, bytes).unwrap();
     path
 }

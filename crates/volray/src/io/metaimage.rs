@@ -473,11 +473,7 @@ mod tests {
     use super::*;
 
     fn write(name: &str, bytes: &[u8]) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("volray-mha-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let p = dir.join(name);
-        std::fs::write(&p, bytes).unwrap();
-        p
+        crate::test_files::write("mha", name, bytes)
     }
 
     const HEAD: &str = "ObjectType = Image\nNDims = 3\nDimSize = 2 2 2\n";

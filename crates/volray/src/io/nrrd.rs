@@ -525,11 +525,7 @@ mod tests {
     use crate::volume::Grid;
 
     fn write(name: &str, bytes: &[u8]) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("volray-nrrd-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let p = dir.join(name);
-        std::fs::write(&p, bytes).unwrap();
-        p
+        crate::test_files::write("nrrd", name, bytes)
     }
 
     fn u16_be_payload() -> Vec<u8> {

@@ -2,11 +2,7 @@ use super::*;
 use crate::math::Vec3;
 
 fn scratch(name: &str, bytes: &[u8]) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("volray-mesh-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join(name);
-    std::fs::write(&path, bytes).unwrap();
-    path
+    crate::test_files::write("mesh", name, bytes)
 }
 
 /// A unit square as two triangles, with normals +z, in PLY of `format` (binary bodies given

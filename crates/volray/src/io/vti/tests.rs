@@ -3,11 +3,7 @@ use crate::math::Vec3;
 use std::io::Write;
 
 fn write(name: &str, bytes: &[u8]) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("volray-vti-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join(name);
-    std::fs::write(&p, bytes).unwrap();
-    p
+    crate::test_files::write("vti", name, bytes)
 }
 
 /// Standard base64, padded.
