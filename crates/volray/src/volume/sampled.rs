@@ -399,6 +399,9 @@ impl Volume {
         self.macrocells.update_active(&self.rescaled, &self.table);
         self.macrocells
             .update_majorants(&self.transfer, self.density_scale);
+        // The old bits go before the new are built: a bit a voxel, they are tens of MiB for
+        // a brick of a large volume, and no step below can fail.
+        self.occupancy = CellOccupancy::default();
         self.occupancy = CellOccupancy::build(&self.data, &self.table);
         self.preintegrated = OnceLock::new();
         self.choose_tracking();

@@ -10,8 +10,9 @@ use crate::volume::{Grid, LANES, Narrow, TransferTable, Voxel, VoxelData};
 use crate::with_grid;
 
 /// The occupancy bits, indexed like voxels (the cell whose lowest corner is voxel `o` has bit
-/// `o`; the bits of the last row, column and slice, which start no cell, stay clear).
-#[derive(Clone, Debug, PartialEq)]
+/// `o`; the bits of the last row, column and slice, which start no cell, stay clear). The
+/// default has no bits (no cell).
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct CellOccupancy {
     bits: Vec<u64>,
 }
