@@ -6,8 +6,6 @@ use super::{Builder, DEFAULT_CELL_STEP};
 use crate::error::{Error, Result};
 use crate::io::colormap::read_colormap;
 use crate::io::memory::checked_volume_bytes;
-#[cfg(feature = "formats")]
-use crate::io::presets::paraview::find_color_map;
 use crate::io::presets::slicer::{SlicerPreset, shipped_presets};
 use crate::io::raw::Endian;
 use crate::io::scene_file::*;
@@ -721,7 +719,8 @@ impl Builder<'_> {
         }
     }
 
-    /// The ParaView colour map `name` with the `opacity` ramp given, checked.
+    /// The ParaView colour map `name` with the `opacity` ramp given, checked (the name is
+    /// looked up when the map is spread over a range, [`FittedTransfer::over`]).
     #[cfg(feature = "formats")]
     fn paraview(
         &self,
@@ -730,15 +729,6 @@ impl Builder<'_> {
         opacity: Option<&[[f32; 2]]>,
     ) -> Result<FittedTransfer> {
         let key = |k: &str| format!("volume[{i}].{k}");
-        if find_color_map(name).is_none() {
-            return Err(self.err(
-                key("colormap"),
-                format!(
-                    "no ParaView colour map `{name}` (the names are those of ParaView's \
-                     ColorMaps.json, e.g. \"Cool to Warm\", \"Viridis\", \"Jet\")"
-                ),
-            ));
-        }
         let opacity = match opacity {
             None => None,
             Some(points) => {
