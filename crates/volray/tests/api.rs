@@ -2,6 +2,9 @@
 //! code, render it (whole, or into its own buffer with a cancellation flag), read a volume file
 //! and a scene file, write images. Only `volray::...` paths a user would import appear here.
 
+mod common;
+use common::scratch;
+
 use volray::camera::Camera;
 use volray::color::Rgb;
 use volray::environment::Environment;
@@ -101,8 +104,7 @@ fn files_in_and_images_out() {
         .scene;
     scene.set_size(16, 16).unwrap();
     let (image, _) = render(&scene, RenderOptions::default(), &|_, _| {}).unwrap();
-    let dir = std::env::temp_dir().join(format!("volray-api-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("api");
     let pfm = dir.join("hydrogen.pfm");
     write_image(&pfm, &image, false).unwrap();
     write_image(&dir.join("hydrogen.png"), &image, true).unwrap();

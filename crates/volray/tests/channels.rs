@@ -4,7 +4,7 @@
 //! PFM files that carry them.
 
 mod common;
-use common::{STEP, constant_volume, ortho_scene, repo, slab};
+use common::{STEP, constant_volume, ortho_scene, repo, scratch, slab};
 use volray::color::Rgb;
 use volray::environment::Environment;
 use volray::geometry::Shape;
@@ -243,8 +243,7 @@ fn path_traced_alpha_is_the_fraction_of_paths_that_meet_the_medium() {
 
 #[test]
 fn openexr_keeps_colour_alpha_and_depth_and_png_stores_straight_alpha() {
-    let dir = std::env::temp_dir().join(format!("volray-channels-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("channels");
     let mut scene = load_scene(&repo().join("examples/hydrogen.toml"))
         .unwrap()
         .scene;

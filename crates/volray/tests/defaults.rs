@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::repo;
+use common::{repo, scratch};
 use volray::color::Rgb;
 use volray::io::load_scene;
 use volray::math::{Aabb, Vec3};
@@ -14,8 +14,7 @@ use volray::volume::{
 
 #[test]
 fn code_and_scene_files_share_the_volume_defaults() {
-    let dir = std::env::temp_dir().join(format!("volray-defaults-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("defaults");
     let data = repo().join("examples/data/headsq_quarter_64x64x93_int16_le.raw");
     let scene = dir.join("scene.toml");
     std::fs::write(
@@ -49,8 +48,7 @@ fn code_and_scene_files_share_the_volume_defaults() {
 
 #[test]
 fn the_scene_builder_and_scene_files_share_the_scene_defaults() {
-    let dir = std::env::temp_dir().join(format!("volray-scene-defaults-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("scene-defaults");
     let file = dir.join("scene.toml");
     std::fs::write(
         &file,

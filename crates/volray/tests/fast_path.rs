@@ -2,7 +2,7 @@
 //! channel, and empty-space skipping exact up to float rounding.
 
 mod common;
-use common::{max_difference, repo, shared_data};
+use common::{max_difference, repo, scratch, shared_data};
 use volray::image::Image;
 use volray::integrator::Accel;
 use volray::io::colormap::read_colormap;
@@ -96,9 +96,7 @@ fn marschner_lobb_shaded_and_unshaded() {
         // The bench scene's camera and transfer function on a 64^3 lattice in the same box.
         let text = std::fs::read_to_string(repo().join("bench").join(file)).unwrap();
         let text = text.replace("data/mlobb_256.nrrd", "unused.nrrd");
-        let dir =
-            std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("fast-path-{file}"));
-        std::fs::create_dir_all(&dir).unwrap();
+        let dir = scratch(file);
         volray::io::nrrd::write_nrrd(&dir.join("unused.nrrd"), &marschner_lobb_u8(8), Vec3::ONE)
             .unwrap();
         std::fs::copy(

@@ -4,7 +4,7 @@
 //! in scene files with their errors.
 
 mod common;
-use common::repo;
+use common::{repo, scratch};
 use std::sync::Arc;
 use volray::camera::Camera;
 use volray::color::Rgb;
@@ -210,8 +210,7 @@ fn transforms_move_vertices_and_normals_and_a_mirror_keeps_triangles_facing_out(
 
 #[test]
 fn scene_files_place_mesh_objects_and_name_their_errors() {
-    let dir = std::env::temp_dir().join(format!("volray-meshes-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("meshes");
     std::fs::write(
         dir.join("tri.obj"),
         "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1 2 3\n",

@@ -4,6 +4,7 @@
 //! infinity is refused when the volume is built.
 
 mod common;
+use common::scratch;
 
 use volray::camera::Camera;
 use volray::color::Rgb;
@@ -118,8 +119,7 @@ shading = "scatter"
 
 #[test]
 fn an_expression_that_overflows_to_nan_renders_as_no_medium() {
-    let dir = std::env::temp_dir().join(format!("volray-non-finite-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("non-finite");
     std::fs::write(dir.join("nan.toml"), OVERFLOWING).unwrap();
     let scene = load_scene(&dir.join("nan.toml")).unwrap().scene;
     std::fs::remove_dir_all(&dir).unwrap();

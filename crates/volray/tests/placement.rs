@@ -3,7 +3,7 @@
 //! quarter turn equals the axis-aligned lattice with its data permuted.
 
 mod common;
-use common::repo;
+use common::{repo, scratch};
 use volray::camera::Camera;
 use volray::color::Rgb;
 use volray::image::Image;
@@ -180,8 +180,7 @@ fn ratio_tracking_through_a_turned_medium_matches_the_upright_one() {
 
 /// A scene file in a fresh folder with `files` beside it, loaded.
 fn load(name: &str, scene: &str, files: &[(&str, &[u8])]) -> volray::Result<Scene> {
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("placement-{name}"));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch(name);
     for (file, bytes) in files {
         std::fs::write(dir.join(file), bytes).unwrap();
     }
@@ -245,8 +244,7 @@ fn metaimage_of_turned_cube(name: &str, r: Mat3) -> std::path::PathBuf {
         unreachable!("marschner_lobb_u8 is u8")
     };
     bytes.extend_from_slice(grid.data());
-    let path =
-        std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("placement-{name}.mha"));
+    let path = scratch(name).join("cube.mha");
     std::fs::write(&path, bytes).unwrap();
     path
 }
@@ -257,7 +255,6 @@ fn a_metaimage_turned_by_its_transform_matrix_renders_as_the_upright_one_seen_tu
     let read = |name: &str, r: Mat3| {
         let path = metaimage_of_turned_cube(name, r);
         let loaded = volray::io::load_volume(&path, None).unwrap();
-        std::fs::remove_file(&path).unwrap();
         (loaded.file_lattice().unwrap(), loaded.data)
     };
     let (upright_lattice, upright_data) = read("upright", Mat3::IDENTITY);

@@ -1,14 +1,16 @@
 //! Transfer functions users already have, named in scene files: 3D Slicer's presets
 //! (`slicer:NAME`) and ParaView's colour maps (`paraview:NAME` with an `opacity` ramp).
 
+mod common;
+use common::scratch;
+
 use volray::io::presets::slicer::{attenuation, shipped_presets};
 use volray::io::scene_from_text;
 use volray::volume::VolumeShading;
 
 /// A scene of one 8x8x8 u8 ramp volume (written beside it) with the given volume keys.
 fn scene(name: &str, keys: &str) -> volray::Result<volray::io::scene_build::LoadedScene> {
-    let dir = std::env::temp_dir().join(format!("volray-presets-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch(name);
     let voxels: Vec<u8> = (0..512).map(|i| (i % 8 * 30) as u8).collect();
     std::fs::write(dir.join("ramp.raw"), voxels).unwrap();
     let text = format!(

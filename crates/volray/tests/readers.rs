@@ -2,7 +2,7 @@
 //! runs them where the folder is) and on the files shipped in examples/data.
 
 mod common;
-use common::{repo, shared_data};
+use common::{repo, scratch, shared_data};
 use volray::io::raw::Endian;
 use volray::io::{RawLayout, load_volume};
 use volray::math::Vec3;
@@ -301,8 +301,7 @@ fn python(script: &str) -> String {
 fn npy_files_round_trip_through_numpy() {
     use volray::io::npy::{read_npy, write_npy};
     use volray::volume::Grid;
-    let dir = std::env::temp_dir().join(format!("volray-npy-numpy-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("npy-numpy");
     // volray writes, NumPy reads: shape (z, y, x) and element [z][y][x] = voxel (x, y, z).
     let values: Vec<i16> = (0..5 * 4 * 3).map(|i| (i * 37 % 101 - 50) as i16).collect();
     let data = VoxelData::I16(Grid::new([5, 4, 3], values).unwrap());
@@ -381,8 +380,7 @@ fn pydicom_stack(folder: &std::path::Path, out: &std::path::Path) -> String {
 #[ignore = "needs ../shared and python3 with numpy and pydicom"]
 fn dicom_series_equal_pydicom_stacks_sorted_by_position() {
     let d = shared_data();
-    let tmp = std::env::temp_dir().join(format!("volray-dicom-{}", std::process::id()));
-    std::fs::create_dir_all(&tmp).unwrap();
+    let tmp = scratch("dicom");
     // CT: Explicit VR, HU through RescaleIntercept -1024, names that sort wrongly as text.
     // MR: Implicit VR, no rescale.
     for (folder, voxel_type, first, last, range) in [
@@ -464,8 +462,7 @@ fn dicom_series_equal_pydicom_stacks_sorted_by_position() {
 #[ignore = "needs ../shared and dcm2niix"]
 fn a_dicom_series_and_its_dcm2niix_nifti_land_on_the_same_world_box() {
     let d = shared_data();
-    let tmp = std::env::temp_dir().join(format!("volray-dcm2niix-{}", std::process::id()));
-    std::fs::create_dir_all(&tmp).unwrap();
+    let tmp = scratch("dcm2niix");
     for folder in ["dicom_ct_series", "dicom_mr_series"] {
         let status = std::process::Command::new("dcm2niix")
             .args(["-z", "n", "-f", folder, "-o"])

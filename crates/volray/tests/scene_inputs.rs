@@ -1,6 +1,9 @@
 //! Volumes held in memory and colormaps written inline: a scene built from memory renders as
 //! the same scene read from files, and lent voxel memory is never written.
 
+mod common;
+use common::scratch;
+
 use std::path::Path;
 use std::sync::Arc;
 use volray::io::npy::write_npy;
@@ -37,8 +40,7 @@ const POINTS: &str =
 
 #[test]
 fn a_volume_in_memory_renders_as_the_same_voxels_read_from_a_file() {
-    let dir = std::env::temp_dir().join(format!("volray-inputs-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("inputs");
     let grid = Grid::new([12, 10, 8], ramp()).unwrap();
     write_npy(&dir.join("ramp.npy"), &VoxelData::U16(grid)).unwrap();
     let colormap = dir.join("ramp.colormap.txt");

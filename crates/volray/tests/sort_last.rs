@@ -4,7 +4,7 @@
 //! same algorithm runs over MPI in the `volray` binary).
 
 mod common;
-use common::{max_difference, repo};
+use common::{max_difference, repo, scratch};
 use volray::camera::Camera;
 use volray::image::Image;
 use volray::integrator::Accel;
@@ -291,8 +291,7 @@ fn mirrors_in_and_through_a_split_volume_equal_one_process() {
 fn the_shipped_mesh_in_a_volume_splits_as_one_process() {
     // The bone mesh of the CT head inside the translucent skin, over a floor the head
     // shadows: 221k triangles replicated on every rank.
-    let dir = std::env::temp_dir().join(format!("volray-sort-last-mesh-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("mesh");
     let mesh = dir.join("head-bone.obj");
     let status = std::process::Command::new("python3")
         .arg(repo().join("examples/isosurface.py"))
@@ -547,8 +546,7 @@ fn bricks_read_from_raw_and_nrrd_files_render_as_the_whole_volume() {
     use volray::io::scene_build::load_scene_with;
     use volray::render::sort_last::{GHOST_LAYERS, render_bricks_local};
     use volray::volume::{Grid, KdSplit, VoxelData};
-    let dir = std::env::temp_dir().join(format!("volray-bricks-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch("bricks");
     // Marschner-Lobb as u16 (values 0 .. 63750, so a preset over the data's range differs
     // per brick unless the range is agreed), on a lattice of unequal sides.
     let ml = marschner_lobb_u8(41)

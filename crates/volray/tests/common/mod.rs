@@ -97,3 +97,15 @@ pub fn shared_data() -> PathBuf {
     );
     p
 }
+
+/// A fresh empty folder for one test, under cargo's temporary folder for tests in `target/`,
+/// named by the test binary and `name`: the next run of the same test empties it, so runs do
+/// not pile up folders in the system's temporary folder (and a failed run's files stay there
+/// to look at).
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("volray-{}-{name}", env!("CARGO_CRATE_NAME")));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
