@@ -267,7 +267,9 @@ fn prepare_agreed(args: &RenderArgs, comm: &MpiComm) -> Result<Plan> {
     // An iso-value outside the whole data's range, which no brick's build can tell.
     let checked = check_iso_values(&args.scene, &loaded.scene, &agreed).map_err(Into::into);
     agree(comm, checked)?;
-    let classified = loaded.classify_over(&agreed).map_err(Into::into);
+    let classified = loaded
+        .classify_over(&args.scene, &agreed)
+        .map_err(Into::into);
     agree(comm, classified)?;
     let whole = *loaded.scene.volumes()[0].whole_lattice();
     let split = KdSplit::new(whole.dims(), comm.size())?;

@@ -134,3 +134,37 @@ fn unknown_names_and_misplaced_keys_name_the_key() {
         assert!(e.contains(expect), "{keys}: {e}");
     }
 }
+
+#[test]
+fn a_classification_spread_again_over_the_whole_range_names_the_scene_and_the_key() {
+    use volray::io::scene_build::FittedTransfer;
+    let mut loaded = scene("respread", "colormap = \"paraview:Jet\"").unwrap();
+    // The build over the ramp's values 0 .. 210 spread the map over them.
+    let fitted = loaded.value_ranges[0].fitted.clone();
+    assert!(
+        matches!(fitted, Some(FittedTransfer::ParaView { .. })),
+        "{fitted:?}"
+    );
+    assert_eq!(loaded.value_ranges[0].values, Some((0.0, 210.0)));
+    let file = std::path::Path::new("whole.toml");
+    loaded.classify_over(file, &[Some((0.0, 420.0))]).unwrap();
+    let tf = loaded.scene.volumes()[0].transfer();
+    assert_eq!(
+        tf.lookup(420.0),
+        fitted.unwrap().over((0.0, 420.0)).unwrap().lookup(420.0)
+    );
+    // A recipe that cannot be spread is refused with the volume's key in the scene file.
+    loaded.value_ranges[0].fitted = Some(FittedTransfer::ParaView {
+        name: "Nothing".into(),
+        opacity: None,
+    });
+    let e = loaded
+        .classify_over(file, &[Some((0.0, 630.0))])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("whole.toml") && e.contains("volume[0].colormap"),
+        "{e}"
+    );
+    assert!(e.contains("no ParaView colour map `Nothing`"), "{e}");
+}

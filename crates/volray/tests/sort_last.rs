@@ -535,7 +535,7 @@ fn brick_scenes(path: &std::path::Path, ranks: usize) -> Vec<Scene> {
     first
         .into_iter()
         .map(|mut l| {
-            l.classify_over(&agreed).unwrap();
+            l.classify_over(path, &agreed).unwrap();
             l.scene
         })
         .collect()

@@ -6,7 +6,7 @@ use crate::volume::{TransferFunction, preset};
 
 /// The attenuation per world unit at the top of the default opacity ramp of a ParaView colour
 /// map, as the `grey` preset's.
-pub const DEFAULT_OPACITY: f32 = 4.0;
+const DEFAULT_OPACITY: f32 = 4.0;
 
 /// A transfer function spread over the data's value range, as a scene's colormap asks: a
 /// named preset, or a ParaView colour map without `range`. A brick's build spreads it over
@@ -27,8 +27,8 @@ pub enum FittedTransfer {
     /// A preset of [`PRESET_NAMES`](crate::volume::PRESET_NAMES).
     Preset(String),
     /// A ParaView colour map of that name with its opacity ramp, `(value, attenuation per
-    /// world unit)` points; `None` ramps from 0 at the range's low end to [`DEFAULT_OPACITY`]
-    /// at its high end.
+    /// world unit)` points; `None` ramps from 0 at the range's low end to 4 at its high end,
+    /// as the `grey` preset does.
     ParaView {
         /// The map's name in ParaView's `ColorMaps.json`.
         name: String,

@@ -19,7 +19,7 @@ use crate::scene::{
     DEFAULT_AMBIENT, DEFAULT_MAX_DEPTH, Integrator, MAX_SPP, Object, Scene, SurfaceIndex,
 };
 use crate::volume::VolumeShading;
-pub use fitted::{DEFAULT_OPACITY, FittedTransfer};
+pub use fitted::FittedTransfer;
 pub use inputs::SceneInputs;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -75,8 +75,9 @@ impl LoadedScene {
     /// Spreads each volume's classification that spans its data's range
     /// ([`ValueRange::fitted`]) over `ranges` instead, the whole volume's value range of each
     /// in scene order, where that differs from the voxels built: what a brick of a sort-last
-    /// render needs to classify as the whole volume, without reading its voxels again.
-    pub fn classify_over(&mut self, ranges: &[Option<(f32, f32)>]) -> Result<()> {
+    /// render needs to classify as the whole volume, without reading its voxels again. An
+    /// error names the scene file `path` it was built from and the volume's key.
+    pub fn classify_over(&mut self, path: &Path, ranges: &[Option<(f32, f32)>]) -> Result<()> {
         let volumes = self.scene.volumes_mut().iter_mut();
         for (i, (volume, built)) in volumes.zip(&self.value_ranges).enumerate() {
             let Some(fitted) = &built.fitted else {
@@ -86,7 +87,11 @@ impl LoadedScene {
             if whole == built.values {
                 continue;
             }
-            let located = |e: Error| Error::Invalid(format!("volume[{i}].colormap: {e}"));
+            let located = |e: Error| Error::Scene {
+                path: path.into(),
+                key: format!("volume[{i}].colormap"),
+                message: e.to_string(),
+            };
             let transfer = fitted.over(whole.unwrap_or((0.0, 1.0))).map_err(located)?;
             volume.set_transfer(transfer).map_err(located)?;
         }
