@@ -174,8 +174,21 @@ mod with_mpi {
     fn depth_images_over_mpi_ranks_equal_one_process() {
         // The spheres inside a volume: the depth is a sphere's, the floor's or where the
         // volume's opacity reaches one half, found in whichever brick it lies.
-        let dir = scratch("mpi-depth");
         let scene = repo().join("examples/spheres-in-volume.toml");
+        assert_depths_match("mpi-depth", &scene);
+        // Opaque isosurfaces: the depth of the first crossing, which may lie between two
+        // bricks' samples.
+        let iso = "mode = \"isosurface\"\niso = [90.0, 170.0]\n";
+        assert_depths_match(
+            "mpi-iso-depth",
+            &mlobb_scene("mpi-iso-depth-scene", 64, iso),
+        );
+    }
+
+    /// `scene`'s depth image over 1 to 8 ranks, rendered sort-last, has the bytes of one
+    /// process's, of which at least a quarter of the pixels are finite.
+    fn assert_depths_match(name: &str, scene: &Path) {
+        let dir = scratch(name);
         let scene = scene.to_str().unwrap();
         let size = ["--width", "120", "--height", "120"];
         let render = |depth: &Path, out: &Path| {
@@ -201,7 +214,10 @@ mod with_mpi {
             .chunks_exact(4)
             .filter(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]).is_finite())
             .count();
-        assert!(finite > 120 * 120 / 4, "{finite} pixels have a depth");
+        assert!(
+            finite > 120 * 120 / 4,
+            "{name}: {finite} pixels have a depth"
+        );
         for n in [1, 2, 3, 4, 8] {
             let (depth, image) = (dir.join(format!("depth-{n}.pfm")), dir.join("split.pfm"));
             let run = mpirun(n, &strs(&render(&depth, &image)));
@@ -209,11 +225,11 @@ mod with_mpi {
             let stdout = String::from_utf8_lossy(&run.stdout);
             assert!(
                 n == 1 || stdout.contains("volray render report (sort-last over MPI)"),
-                "the depth renders sort-last: {stdout}"
+                "{name}: the depth renders sort-last: {stdout}"
             );
             assert!(
                 std::fs::read(&depth).unwrap() == one,
-                "{n} ranks: the depth differs"
+                "{name}, {n} ranks: the depth differs"
             );
         }
     }

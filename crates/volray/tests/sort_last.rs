@@ -243,6 +243,7 @@ fn depth_channels_of_split_volumes_equal_one_process() {
         ("surfaces", surfaces),
         ("jittered", jittered(1)),
         ("jittered, 4 samples", jittered(4)),
+        ("isosurfaces", isosurfaces_with_depth()),
     ];
     for (name, scene) in scenes {
         assert!(check_scene(&scene).is_ok(), "{name}");
@@ -353,10 +354,6 @@ fn scenes_beyond_one_composited_volume_are_refused_by_name() {
         err.starts_with("translucent isosurfaces") && err.contains("not yet rendered split"),
         "{err}"
     );
-    let err = check_scene(&isosurfaces_with_depth())
-        .unwrap_err()
-        .to_string();
-    assert!(err.starts_with("isosurfaces with a depth channel"), "{err}");
 }
 
 /// [`isosurfaces_with_surfaces`] at full opacity with a depth channel.

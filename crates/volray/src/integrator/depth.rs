@@ -9,7 +9,7 @@
 use super::overlap::{Member, Span, for_each_sample, span_grid, spans};
 use super::raycast::isosurface::for_each_crossing;
 use super::walk::{PacketRun, Sink, Skip, Walk};
-use super::{Accel, RayStats};
+use super::{Accel, RayStats, continues_before};
 use crate::math::{Interval, Ray, Vec3};
 use crate::scene::Scene;
 use crate::simd::{Avx2, Isa};
@@ -87,7 +87,8 @@ fn volumes_depth(
             .find_map(|span| match span.members[..] {
                 [index] => {
                     let volume = &scene.volumes()[index];
-                    segment_depth(volume, ray, span.range, accel, transmittance, stats)
+                    let part = (span.range, false);
+                    segment_depth(volume, ray, part, accel, transmittance, stats)
                 }
                 _ => blend_depth(scene, ray, span, transmittance, stats),
             })
@@ -95,16 +96,21 @@ fn volumes_depth(
         scene
             .volumes_along(*ray, range)
             .find_map(|(_, volume, segment)| {
-                segment_depth(volume, ray, segment, accel, transmittance, stats)
+                // A brick's first crossing may lie between its first sample and the one a
+                // step before it, in the brick in front; the depth walk is unjittered.
+                let part = (segment, continues_before(volume, ray, range, segment, 0.0));
+                segment_depth(volume, ray, part, accel, transmittance, stats)
             })
     }
 }
 
 /// The depth within one volume's `segment`, if the transmittance falls to the threshold there.
+/// `continues`: the segment's first sample continues the one a step before it (a brick's
+/// part of the ray, [`continues_before`]), which brackets an isosurface crossing with it.
 fn segment_depth(
     volume: &Volume,
     ray: &Ray,
-    segment: Interval,
+    (segment, continues): (Interval, bool),
     accel: Accel,
     transmittance: &mut f32,
     stats: &mut RayStats,
@@ -115,7 +121,7 @@ fn segment_depth(
         for_each_crossing(
             volume,
             ray,
-            (segment, false),
+            (segment, continues),
             accel,
             0.0,
             stats,

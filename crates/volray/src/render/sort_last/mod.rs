@@ -22,8 +22,8 @@
 //! [`Volume::brick_ghost`](crate::volume::Volume::brick_ghost)) with opaque and mirror
 //! surfaces, with or without a depth channel (`depth`), or projected (maximum,
 //! minimum or mean intensity, `projections`) with opaque surfaces but no mirrors and without
-//! depth, or as opaque isosurfaces (`isosurfaces`) with opaque surfaces but no mirrors and
-//! without depth, where the ghost layers reach a step and a cell beyond each brick, ray cast
+//! depth, or as opaque isosurfaces (`isosurfaces`) with opaque surfaces but no mirrors, with
+//! or without depth, where the ghost layers reach a step and a cell beyond each brick, ray cast
 //! at any number
 //! of samples per pixel (each sample's rays composited on their own, then averaged as one
 //! process averages them).
@@ -167,7 +167,7 @@ fn reach_refusal(volume: &Volume) -> Option<String> {
 
 /// What an isosurface scene asks for beyond the split: the crossings' shading is split (the
 /// light through every brick, `isosurfaces`) for opaque surfaces only, whose colour is one
-/// crossing's; a mirror's ray and the depth of a crossing would need more.
+/// crossing's; a mirror's ray would need more.
 fn isosurface_refusal(scene: &Scene) -> Option<String> {
     let material = scene.volumes()[0].material();
     if material.isosurfaces().iter().any(|iso| iso.opacity < 1.0) {
@@ -179,13 +179,8 @@ fn isosurface_refusal(scene: &Scene) -> Option<String> {
             .get(iso.material)
             .is_some_and(|m| m.reflect > 0.0)
     });
-    if scene.has_mirrors() || (reflects && scene.max_depth() > 0) {
-        return Some("isosurfaces with mirrors".into());
-    }
-    scene
-        .channels()
-        .depth
-        .then(|| "isosurfaces with a depth channel".into())
+    (scene.has_mirrors() || (reflects && scene.max_depth() > 0))
+        .then(|| "isosurfaces with mirrors".into())
 }
 
 /// The bricks' front-to-back order for `camera` (brick indices of `split`, a split of
