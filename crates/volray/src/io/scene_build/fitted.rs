@@ -6,6 +6,7 @@ use crate::volume::{TransferFunction, preset};
 
 /// The attenuation per world unit at the top of the default opacity ramp of a ParaView colour
 /// map, as the `grey` preset's.
+#[cfg(feature = "formats")]
 const DEFAULT_OPACITY: f32 = 4.0;
 
 /// A transfer function spread over the data's value range, as a scene's colormap asks: a
