@@ -171,6 +171,22 @@ mod with_mpi {
     }
 
     #[test]
+    fn a_step_reaching_beyond_the_ghost_layers_counted_before_reading_splits_over_mpi_ranks() {
+        // The CT head's cells are 3.2 x 3.2 x 1.5 mm: pre-integrated at two cells a step, the
+        // step reaches 3.7 cells along the slices, more than the layers counted before the
+        // file gives its spacing; each rank reads its brick again with enough.
+        let text = std::fs::read_to_string(repo().join("examples/head.toml")).unwrap();
+        assert_eq!(text.matches("cell_step = 0.25").count(), 1);
+        let data = repo().join("examples/data");
+        let text = text
+            .replace("cell_step = 0.25", "cell_step = 2.0\npreintegrated = true")
+            .replace("\"data/", &format!("\"{}/", data.display()));
+        let scene = scratch("mpi-preintegrated-head-scene").join("head.toml");
+        std::fs::write(&scene, text).unwrap();
+        assert_ranks_match("preintegrated-head", &scene, "96", "sort-last");
+    }
+
+    #[test]
     fn depth_images_over_mpi_ranks_equal_one_process() {
         // The spheres inside a volume: the depth is a sphere's, the floor's or where the
         // volume's opacity reaches one half, found in whichever brick it lies.

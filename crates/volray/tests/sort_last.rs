@@ -573,6 +573,21 @@ fn bricks_read_from_raw_and_nrrd_files_render_as_the_whole_volume() {
              colormap = [[0.0, 0.0, 0.0, 0.0, 0.0], [20000.0, 1.0, 0.6, 0.2, 4.0], \
              [63750.0, 0.9, 0.9, 1.0, 20.0]]\nshading = \"lambert\"\n",
         ),
+        // Steps whose reach along the finest axis only the file's spacing tells: the bricks
+        // are read again with as many ghost layers as it takes.
+        (
+            "NRRD of unequal cells, pre-integrated at two cells a step",
+            "[[volume]]\ndata = \"ml.nrrd\"\n\
+             colormap = [[0.0, 0.0, 0.0, 0.0, 0.0], [20000.0, 1.0, 0.6, 0.2, 0.5], \
+             [63750.0, 0.9, 0.9, 1.0, 2.0]]\nshading = \"lambert\"\n\
+             preintegrated = true\ncell_step = 2.0\n",
+        ),
+        (
+            "NRRD of unequal cells, an isosurface at a world step",
+            "[[volume]]\ndata = \"ml.nrrd\"\ncolormap = \"grey\"\nmode = \"isosurface\"\n\
+             iso = [30000.0]\n\
+             world_step = 0.06\n",
+        ),
     ];
     for (name, volume) in scenes {
         let path = dir.join("scene.toml");
@@ -589,9 +604,10 @@ fn bricks_read_from_raw_and_nrrd_files_render_as_the_whole_volume() {
             let scenes = brick_scenes(&path, ranks);
             // Each brick read from the file is the whole volume's brick, voxel for voxel.
             let split = KdSplit::new(whole.volumes()[0].lattice().dims(), ranks).unwrap();
+            let ghost = whole.volumes()[0].brick_ghost(GHOST_LAYERS);
             for (rank, s) in scenes.iter().enumerate() {
                 let expected = whole.volumes()[0]
-                    .brick(&split.bricks()[rank], GHOST_LAYERS)
+                    .brick(&split.bricks()[rank], ghost)
                     .unwrap();
                 let got = &s.volumes()[0];
                 assert_eq!(

@@ -43,5 +43,6 @@ pub use medium::shading::{Albedo, PhongParams, ScatterParams, ShadowMethod, Volu
 pub(crate) use sample::cell_sampler::{CellPacket, CellSampler, LANES};
 pub use sample::sampler;
 pub use sample::sampler::Filter;
+#[cfg(feature = "scene-files")]
 pub(crate) use sampled::ghost_layers_for;
 pub use sampled::{MAX_SAMPLES_PER_RAY, StepSize, Volume, default_light_grid};

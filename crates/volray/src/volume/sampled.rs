@@ -596,6 +596,17 @@ impl Volume {
         })))
     }
 
+    /// Whether this brick's ghost layers fall short, on some axis, of the cells its samples
+    /// reach beyond the cells it owns ([`Volume::sample_reach`]); false for a whole volume.
+    #[must_use]
+    pub(crate) fn ghost_falls_short(&self) -> bool {
+        let Some(margin) = self.ghost_margin() else {
+            return false;
+        };
+        let reach = self.sample_reach();
+        (0..3).any(|a| margin[a] + 1e-3 < ghost_layers_for(reach[a]) as f32)
+    }
+
     /// The part of `out` on the kept side of every clip plane.
     fn clip_to_planes(&self, ray: &Ray, mut out: Interval) -> Interval {
         for plane in self.material.clip() {

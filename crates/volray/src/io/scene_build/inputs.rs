@@ -68,7 +68,7 @@ impl SceneInputs {
             if inputs.volumes.contains_key(name) {
                 continue;
             }
-            let mut volume = builder.read_data(i, v, name)?;
+            let mut volume = builder.read_data(i, v, name, 0)?;
             volume.data = volume.data.into_shared();
             inputs.volumes.insert(
                 name.clone(),

@@ -40,11 +40,31 @@ fn reader_keys(v: &VolumeDesc) -> [(&'static str, bool); 6] {
 }
 
 impl Builder<'_> {
-    /// The volume of table `i`, with what its file's reader reported.
+    /// The volume of table `i`, with what its file's reader reported. A brick read from a
+    /// file takes as many ghost layers as its samples reach ([`Volume::brick_ghost`]), which
+    /// a world step or unequal cells make known only once the file gives its spacing: then the
+    /// brick is read again with them.
     pub(super) fn volume(
         &self,
         i: usize,
         v: &VolumeDesc,
+    ) -> Result<(Volume, Vec<String>, ValueRange)> {
+        let built = self.volume_with_ghost(i, v, 0)?;
+        if !built.0.ghost_falls_short() {
+            return Ok(built);
+        }
+        let ghost = built.0.brick_ghost(0);
+        // The first read's voxels go before the second's come.
+        drop(built);
+        self.volume_with_ghost(i, v, ghost)
+    }
+
+    /// [`Builder::volume`] with at least `least_ghost` ghost layers read around a brick.
+    fn volume_with_ghost(
+        &self,
+        i: usize,
+        v: &VolumeDesc,
+        least_ghost: usize,
     ) -> Result<(Volume, Vec<String>, ValueRange)> {
         let key = |k: &str| format!("volume[{i}].{k}");
         let mut warnings = Vec::new();
@@ -52,7 +72,7 @@ impl Builder<'_> {
         // the final lattice's cells give the scale at which presets per millimetre apply; and
         // where the data lies in the lattice when it is a brick's window of it.
         let (data, lattice, file_spacing, window_lo) = match (&v.data, &v.density) {
-            (Some(file), None) => self.sampled_data(i, v, file, &mut warnings)?,
+            (Some(file), None) => self.sampled_data(i, v, file, least_ghost, &mut warnings)?,
             (None, Some(expression)) => {
                 let (data, lattice) = self.procedural_data(i, v, expression)?;
                 let cells = lattice.cellsize();
@@ -146,7 +166,7 @@ impl Builder<'_> {
             "cell_step"
         });
         // The brick in the lattice's own order (the data are already flipped upright).
-        let brick = self.brick_of(v).map(|b| BrickOf {
+        let brick = self.brick_of(v, least_ghost).map(|b| BrickOf {
             flip: [false; 3],
             ..b
         });
@@ -354,12 +374,19 @@ impl Builder<'_> {
     }
 
     /// Reads the file `file` of volume table `i` with the reader keys the table gives.
-    pub(super) fn read_data(&self, i: usize, v: &VolumeDesc, file: &str) -> Result<LoadedVolume> {
+    /// A brick is read with at least `least_ghost` ghost layers ([`Builder::brick_of`]).
+    pub(super) fn read_data(
+        &self,
+        i: usize,
+        v: &VolumeDesc,
+        file: &str,
+        least_ghost: usize,
+    ) -> Result<LoadedVolume> {
         let options = ReadOptions {
             raw: self.raw_layout(i, v)?,
             array: v.array.clone(),
             series: v.series.clone(),
-            brick: self.brick_of(v),
+            brick: self.brick_of(v, least_ghost),
         };
         read_volume(&self.resolve(file), &options)
     }
@@ -368,9 +395,9 @@ impl Builder<'_> {
     /// mirrored on the axes `flip` names. Pre-integrated samples reach a step beyond the
     /// brick, and isosurfaces a cell further ([`Volume::brick_ghost`]); before the file gives
     /// the spacing that is counted as `cell_step` cells, or as one cell for a `world_step`
-    /// (exact for cubic cells; sort-last rendering checks the brick's ghost layers and renders
-    /// image-parallel where they fall short).
-    fn brick_of(&self, v: &VolumeDesc) -> Option<BrickOf> {
+    /// (exact for cubic cells; where that falls short, [`Builder::volume`] reads the brick
+    /// again with `least_ghost` layers, as many as the built volume's samples reach).
+    fn brick_of(&self, v: &VolumeDesc, least_ghost: usize) -> Option<BrickOf> {
         let step = match v.world_step {
             Some(_) => 1.0,
             None => v.cell_step.unwrap_or(DEFAULT_CELL_STEP),
@@ -382,7 +409,7 @@ impl Builder<'_> {
         self.options.brick.map(|b| BrickOf {
             rank: b.rank,
             ranks: b.ranks,
-            ghost: b.ghost.max(ghost_layers_for(reach)),
+            ghost: b.ghost.max(ghost_layers_for(reach)).max(least_ghost),
             flip: v.flip.unwrap_or_default(),
         })
     }
@@ -393,6 +420,7 @@ impl Builder<'_> {
         i: usize,
         v: &VolumeDesc,
         file: &str,
+        least_ghost: usize,
         warnings: &mut Vec<String>,
     ) -> Result<(VoxelData, Lattice, Vec3, Option<[usize; 3]>)> {
         let key = |k: &str| format!("volume[{i}].{k}");
@@ -410,7 +438,7 @@ impl Builder<'_> {
                         self.unused(&key(k), given, "a volume held in memory")?;
                     }
                 }
-                match self.brick_of(v) {
+                match self.brick_of(v, least_ghost) {
                     Some(b) => {
                         let window = b
                             .file_window(held.data.dims())
@@ -420,7 +448,7 @@ impl Builder<'_> {
                     None => held.clone(),
                 }
             }
-            None => self.read_data(i, v, file)?,
+            None => self.read_data(i, v, file, least_ghost)?,
         };
         warnings.extend(
             loaded

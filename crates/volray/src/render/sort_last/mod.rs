@@ -55,9 +55,7 @@ use crate::image::{Channels, Image};
 use crate::integrator::{LightGridCache, SurfaceEnd};
 use crate::render::Cancel;
 use crate::scene::Scene;
-use crate::volume::{
-    KdSplit, Lattice, ShadowMethod, Volume, VolumeMode, VolumeShading, ghost_layers_for,
-};
+use crate::volume::{KdSplit, Lattice, ShadowMethod, Volume, VolumeMode, VolumeShading};
 use std::time::{Duration, Instant};
 
 /// Ghost layers of lattice points around a brick's cells: one for the central differences of
@@ -147,22 +145,18 @@ fn shading_refusal(volume: &Volume) -> Option<String> {
 /// sample needs the value one step before it, as does an isosurface crossing (with a cell
 /// more for its normal).
 fn reach_refusal(volume: &Volume) -> Option<String> {
-    let material = volume.material();
-    if let Some(margin) = volume.ghost_margin() {
-        let reach = volume.sample_reach();
-        if (0..3).any(|a| margin[a] + 1e-3 < ghost_layers_for(reach[a]) as f32) {
-            let step = volume.world_step() / volume.whole_lattice().cellsize();
-            let what = match material.mode() {
-                VolumeMode::Isosurface => "isosurfaces",
-                _ => "pre-integration",
-            };
-            return Some(format!(
-                "{what} at a step of {:.3} cells, beyond the bricks' ghost layers",
-                step.max_element()
-            ));
-        }
+    if !volume.ghost_falls_short() {
+        return None;
     }
-    None
+    let step = volume.world_step() / volume.whole_lattice().cellsize();
+    let what = match volume.material().mode() {
+        VolumeMode::Isosurface => "isosurfaces",
+        _ => "pre-integration",
+    };
+    Some(format!(
+        "{what} at a step of {:.3} cells, beyond the bricks' ghost layers",
+        step.max_element()
+    ))
 }
 
 /// What an isosurface scene asks for beyond the split: the crossings' shading is split (the
