@@ -314,10 +314,15 @@ impl<'a> Sink for IsoSink<'a> {
         }
     }
 
+    /// The sample's `t` is its grid index's, as the packets and the sample before a
+    /// segment have it (the distance back from `p` may differ in the last bit), so a bracket
+    /// and its refined crossing do not depend on which kernel took the sample, or on where a
+    /// brick's segment begins.
     #[inline]
     fn sample<T: Voxel>(&mut self, _: &Grid<T>, p: Vec3, _: Vec3, value: f32) -> bool {
         let t = (p - self.ray.origin).dot(self.ray.dir);
-        self.take(t, value)
+        let k = (t / self.step - self.offset).round() as i64;
+        self.take(sample_t(k, self.offset, self.step), value)
     }
 
     #[inline(always)]
