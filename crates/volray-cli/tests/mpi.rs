@@ -344,6 +344,11 @@ normal = [0.0, 0.0, 1.0]
             "mode = \"isosurface\"\niso = [90.0, 170.0]\niso_material = [\"blue\", \"floor\"]\n";
         let scene = mlobb_scene("mpi-isosurfaces-scene", 96, &format!("{iso}{surfaces}"));
         assert_ranks_match("isosurfaces", &scene, "128", "sort-last");
+        // Translucent: every crossing a ray shows, over several bricks, is shaded with the
+        // light through every brick and weighted by the transmittance in front of it.
+        let translucent = format!("{iso}iso_opacity = [0.4, 0.7]\n{surfaces}");
+        let scene = mlobb_scene("mpi-translucent-isosurfaces-scene", 96, &translucent);
+        assert_ranks_match("translucent isosurfaces", &scene, "128", "sort-last");
     }
 
     #[test]
@@ -407,10 +412,15 @@ normal = [0.0, 0.0, 1.0]
 
     #[test]
     fn a_scene_beyond_the_split_and_the_memory_limit_is_refused_once_with_exit_2() {
-        // A translucent isosurface is not split into bricks; rendered image-parallel, every
-        // rank would hold the whole 54 MiB volume, beyond the 48 MiB limit.
-        let iso = "mode = \"isosurface\"\niso = [128.0]\niso_opacity = [0.5]\n";
-        let scene = mlobb_scene("mpi-refused", 384, iso);
+        // Self-shadowing by exact shadow rays is not split into bricks; rendered
+        // image-parallel, every rank would hold the whole 54 MiB volume, beyond the 48 MiB
+        // limit.
+        let scene = mlobb_scene("mpi-refused", 384, "");
+        let text = std::fs::read_to_string(&scene).unwrap().replace(
+            "shading = \"phong\"",
+            "shading = \"phong-shadowed\"\nshadows = \"exact\"",
+        );
+        std::fs::write(&scene, text).unwrap();
         let out = scene.with_file_name("mip.png");
         let args = [
             "--max-memory",
@@ -433,7 +443,7 @@ normal = [0.0, 0.0, 1.0]
             "one rank tells: {stderr}"
         );
         assert!(
-            stderr.contains("not split into bricks (translucent isosurfaces)"),
+            stderr.contains("not split into bricks (self-shadowing by exact shadow rays"),
             "{stderr}"
         );
         assert!(stderr.contains("need 54.0 MiB"), "{stderr}");

@@ -244,6 +244,10 @@ fn depth_channels_of_split_volumes_equal_one_process() {
         ("jittered", jittered(1)),
         ("jittered, 4 samples", jittered(4)),
         ("isosurfaces", isosurfaces_with_depth()),
+        (
+            "translucent isosurfaces",
+            with_depth(as_isosurfaces(marschner_lobb_with_surfaces(), [0.4, 0.7])),
+        ),
     ];
     for (name, scene) in scenes {
         assert!(check_scene(&scene).is_ok(), "{name}");
@@ -346,12 +350,12 @@ fn scenes_beyond_one_composited_volume_are_refused_by_name() {
         err.starts_with("self-shadowing by exact shadow rays"),
         "{err}"
     );
-    let scene = isosurfaces_with_surfaces(0.5);
+    let scene = as_isosurfaces(marschner_lobb_with_surfaces_reflecting(0.5), [1.0, 0.5]);
     let err = render_local(&scene, 2, options(Accel::ALL))
         .unwrap_err()
         .to_string();
     assert!(
-        err.starts_with("translucent isosurfaces") && err.contains("not yet rendered split"),
+        err.starts_with("isosurfaces with mirrors") && err.contains("not yet rendered split"),
         "{err}"
     );
 }
@@ -370,17 +374,70 @@ fn isosurfaces_with_depth() -> Scene {
 /// `opacity` (the field's lower and upper shells, a Phong and a Lambert material) among the
 /// spheres, over the floor, lit by two point lights whose shadow rays cross the bricks.
 fn isosurfaces_with_surfaces(opacity: f32) -> Scene {
+    as_isosurfaces(marschner_lobb_with_surfaces(), [opacity; 2])
+}
+
+/// `scene`'s Marschner-Lobb volume as the two isosurfaces of [`isosurfaces_with_surfaces`],
+/// the lower shell of `opacity[0]`, the upper of `opacity[1]`.
+fn as_isosurfaces(mut scene: Scene, opacity: [f32; 2]) -> Scene {
     use volray::volume::{IsoSurface, VolumeMode};
-    let mut scene = marschner_lobb_with_surfaces();
     let material = scene.volumes_mut()[0].material_mut();
     material.set_mode(VolumeMode::Isosurface);
-    let shells = [(90.0, 0), (170.0, 1)].map(|(value, material)| IsoSurface {
-        value,
-        material,
-        opacity,
-    });
+    let shells =
+        [(90.0, 0, opacity[0]), (170.0, 1, opacity[1])].map(|(value, material, opacity)| {
+            IsoSurface {
+                value,
+                material,
+                opacity,
+            }
+        });
     material.set_isosurfaces(shells.to_vec()).unwrap();
     scene
+}
+
+#[test]
+fn translucent_isosurfaces_split_equal_one_process() {
+    // Every crossing a ray shows, in any brick, is shaded with the light through every brick
+    // (the shells shadow each other, the spheres and the floor) and weighted by the
+    // transmittance in front of it, the bricks' in front included.
+    let translucent = as_isosurfaces(marschner_lobb_with_surfaces(), [0.4, 0.7]);
+    assert!(check_scene(&translucent).is_ok());
+    let opaque = isosurfaces_with_surfaces(1.0);
+    let seen_through = max_difference(
+        &single(&translucent, Accel::ALL),
+        &single(&opaque, Accel::ALL),
+    );
+    assert!(
+        seen_through > 0.1,
+        "the shells hide as much ({seen_through})"
+    );
+    for accel in [Accel::ALL, Accel::REFERENCE] {
+        assert_split_renders_match("translucent isosurfaces", &translucent, accel, 1e-5);
+    }
+    // A translucent shell over an opaque one, which ends the ray in whichever brick it lies.
+    let over_opaque = as_isosurfaces(marschner_lobb_with_surfaces(), [0.5, 1.0]);
+    assert_split_renders_match("translucent over opaque", &over_opaque, Accel::ALL, 1e-5);
+    // A ray stops at the crossing where its opacity passes the termination, in the brick
+    // where that is; the bricks behind count for nothing there.
+    let mut stopping = translucent.clone();
+    stopping.volumes_mut()[0]
+        .material_mut()
+        .set_termination(0.5)
+        .unwrap();
+    let stopped = max_difference(
+        &single(&stopping, Accel::ALL),
+        &single(&translucent, Accel::ALL),
+    );
+    assert!(
+        stopped > 0.01,
+        "the termination changes nothing ({stopped})"
+    );
+    assert_split_renders_match("terminating", &stopping, Accel::ALL, 1e-5);
+    // Several samples per pixel, each sample's crossings on their own grid offset.
+    let mut jittered = translucent.clone();
+    jittered.volumes_mut()[0].material_mut().set_jitter(true);
+    jittered.set_spp(4).unwrap();
+    assert_split_renders_match("jittered", &jittered, Accel::ALL, 1e-5);
 }
 
 #[test]

@@ -35,7 +35,7 @@ pub(crate) use raycast::projection::{Partial as ProjectionPartial, Projection, p
 #[cfg(target_arch = "x86_64")]
 pub(crate) use raycast::sample_shading::shade_packet_avx2;
 pub(crate) use raycast::sample_shading::{shade_packet, shade_sample_lit};
-pub(crate) use raycast::trace::{Layer, first_isosurface_hit, trace_layer_from};
+pub(crate) use raycast::trace::{Layer, isosurface_crossings, trace_layer_from};
 pub(crate) use surface::{reflect, shade_local_with};
 pub(crate) use transmittance::{grey_volume_transmittance, light_passed};
 

@@ -195,7 +195,9 @@ fn composite_volume<'s>(
     let continues = continues_before(volume, ray, range, segment, offset);
     if volume.material.mode() == VolumeMode::Isosurface {
         // Opaque surfaces end the ray; translucent ones are shaded (local light, no mirror
-        // image) and composited like a sample, and the search goes on behind them.
+        // image) and composited like a sample, and the search goes on behind them. A
+        // deferred render leaves them unshaded too: only their opacity is composited here
+        // (the caller shades them, `isosurface_crossings`).
         let termination = volume.material.termination();
         let part = (segment, continues);
         let end = first_opaque_crossing(
@@ -205,8 +207,13 @@ fn composite_volume<'s>(
             (ctx.accel, ctx.jitter),
             stats,
             |hit, iso, stats| {
-                let material = &scene.materials[iso.material];
-                let color = shade_local(ctx, &hit, material, ray.dir, stats);
+                let color = match ctx.surfaces {
+                    SurfaceEnd::Shade => {
+                        let material = &scene.materials[iso.material];
+                        shade_local(ctx, &hit, material, ray.dir, stats)
+                    }
+                    SurfaceEnd::Defer => Rgb::ZERO,
+                };
                 acc.add(color, iso.opacity);
                 acc.opacity <= termination
             },
@@ -237,22 +244,42 @@ fn composite_volume<'s>(
     stopped.then_some(VolumeEnd::Terminated)
 }
 
-/// The first opaque isosurface a camera ray (traced over [`Interval::POSITIVE`], as
-/// [`trace_layer_from`] traces it) meets in front of every other surface, and the index of
-/// its material in the scene's: the hit [`trace_layer_from`] shades where the ray ends on an
-/// isosurface. In a sort-last render the scene holds one brick, so the crossing is the
-/// brick's (translucent isosurfaces in front are passed over).
-pub(crate) fn first_isosurface_hit(
+/// An isosurface crossing a camera ray shows: the hit, the index of its surface material in
+/// the scene's, and the weight of its shaded colour in the ray's.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct SeenCrossing {
+    /// The crossing on the camera ray.
+    pub hit: Hit,
+    /// The index of its surface material.
+    pub material: usize,
+    /// Its opacity times the transmittance in front of it.
+    pub weight: f32,
+}
+
+/// The isosurface crossings a camera ray (traced over [`Interval::POSITIVE`], as
+/// [`trace_layer_from`] traces it behind a front of opacity `front`) shows in front of every
+/// other surface, into `seen`, front to back, each with the weight [`trace_layer_from`] gives
+/// its shaded colour: the translucent ones up to the first opaque one (included) or to the
+/// one at which the opacity passes the volume's termination. Returns whether the ray ended
+/// there (on an opaque crossing, or terminated). In a sort-last render the scene holds one brick, so the crossings are the
+/// brick's, and `front` is the bricks' in front.
+pub(crate) fn isosurface_crossings(
     ctx: &TraceContext,
     ray: &Ray,
+    front: f32,
+    seen: &mut Vec<SeenCrossing>,
     stats: &mut RayStats,
-) -> Option<(Hit, usize)> {
+) -> bool {
     let scene = ctx.scene;
     let range = Interval::POSITIVE;
     let t_end = scene
         .intersect_surfaces(ray, range)
         .map_or(range.max, |(hit, _)| hit.t);
     let range = Interval::new(range.min, t_end);
+    let mut acc = Composite {
+        color: Rgb::ZERO,
+        opacity: front,
+    };
     for (_, volume, segment) in scene.volumes_along(*ray, range) {
         if volume.material.mode() != VolumeMode::Isosurface {
             continue;
@@ -262,12 +289,30 @@ pub(crate) fn first_isosurface_hit(
             segment,
             continues_before(volume, ray, range, segment, offset),
         );
+        let termination = volume.material.termination();
         let walk = (ctx.accel, ctx.jitter);
-        if let CrossingsEnd::Opaque(hit, material) =
-            first_opaque_crossing(volume, ray, part, walk, stats, |_, _, _| true)
-        {
-            return Some((hit, material));
+        // The weights are `Composite::add`'s, as the picture's ray composites the crossings.
+        let end = first_opaque_crossing(volume, ray, part, walk, stats, |hit, iso, _| {
+            seen.push(SeenCrossing {
+                hit,
+                material: iso.material,
+                weight: iso.opacity * (1.0 - acc.opacity),
+            });
+            acc.add(Rgb::ZERO, iso.opacity);
+            acc.opacity <= termination
+        });
+        match end {
+            CrossingsEnd::Opaque(hit, material) => {
+                seen.push(SeenCrossing {
+                    hit,
+                    material,
+                    weight: 1.0 - acc.opacity,
+                });
+                return true;
+            }
+            CrossingsEnd::Stopped => return true,
+            CrossingsEnd::Through => {}
         }
     }
-    None
+    false
 }

@@ -1,13 +1,16 @@
-//! Opaque isosurfaces in a sort-last render. A brick finds the crossings in its part of each
-//! camera ray (the first one seeded with the sample a step before, in the brick in front, so
-//! a crossing between bricks is found by the brick behind and by no other), and the
-//! front-to-back composite keeps the nearest: a crossing is opaque. What the composite cannot
-//! give is the light at the crossing, whose shadow rays leave the brick. So once the ranks
-//! know the transmittance in front of their bricks, each rank sends every other one its
-//! visible crossings (those with nothing opaque in front); every rank finds its brick's
-//! transmittance along their shadow rays, sends it back, and each rank shades its crossings
-//! with the products, in rank order, before the colours are composited. (The brick's own
-//! render leaves its crossings unshaded, [`SurfaceEnd::Defer`](crate::integrator::SurfaceEnd).)
+//! Isosurfaces in a sort-last render. A brick finds the crossings in its part of each camera
+//! ray (the first one seeded with the sample a step before, in the brick in front, so a
+//! crossing between bricks is found by the brick behind and by no other), and the
+//! front-to-back composite of the bricks' transmittances is the ray's: each translucent
+//! crossing keeps `1 - opacity` of it, an opaque one none. What the composite cannot give is
+//! the light at a crossing, whose shadow rays leave the brick. So once the ranks know the
+//! transmittance in front of their bricks, each rank walks its crossings again behind that
+//! front, up to the first opaque one or to where the opacity passes the termination (as one
+//! process's ray stops there), and sends every other rank those it keeps; every rank finds its
+//! brick's transmittance along their shadow rays, sends it back, and each rank shades its
+//! crossings with the products, in rank order, and sums them with the weights of the walk
+//! before the colours are composited. (The brick's own render leaves its crossings unshaded,
+//! [`SurfaceEnd::Defer`](crate::integrator::SurfaceEnd).)
 
 use super::Comm;
 use super::partial::PartialImage;
@@ -17,7 +20,7 @@ use super::wire::{from_bytes, to_bytes};
 use crate::color::Rgb;
 use crate::error::{Error, Result};
 use crate::geometry::Hit;
-use crate::integrator::{LightGridCache, RayStats, TraceContext, first_isosurface_hit};
+use crate::integrator::{LightGridCache, RayStats, TraceContext, isosurface_crossings};
 use crate::math::Vec3;
 use crate::render::{RenderOptions, image_sample, thread_pool};
 use crate::scene::Scene;
@@ -26,19 +29,22 @@ use rayon::prelude::*;
 /// Floats a crossing takes on the wire: its pixel and material (as bits), `t` and normal.
 const CROSSING_LEN: usize = 6;
 
-/// A visible crossing of this rank's brick: the pixel, the hit on its camera ray, and the
-/// index of the surface material.
+/// A visible crossing of this rank's brick: the pixel, the hit on its camera ray, the index
+/// of the surface material, and the weight of its shaded colour in the brick's partial
+/// colour (which holds what the brick adds as if nothing lay in front).
 #[derive(Clone, Copy, Debug)]
 struct Crossing {
     pixel: usize,
     hit: Hit,
     material: usize,
+    weight: f32,
 }
 
-/// Shades this rank's isosurface crossings of sample `s` that nothing opaque hides (`front`,
-/// the transmittance in front of the brick per pixel, above zero) with the light that every
-/// brick lets through to them, into `partial`; the others are left as they are (hidden, or
-/// not the brick's). Every rank calls it; returns the traffic and the rays traced.
+/// Shades this rank's isosurface crossings of sample `s` that the bricks in front let be seen
+/// (`front`, the transmittance in front of the brick per pixel) with the light that every
+/// brick lets through to them, into `partial`; a pixel terminated in front gets nothing from
+/// the brick, and one that terminates in it nothing from those behind. Every rank calls it;
+/// returns the traffic and the rays traced.
 pub(super) fn shade_visible_crossings(
     comm: &dyn Comm,
     scene: &Scene,
@@ -105,31 +111,37 @@ pub(super) fn shade_visible_crossings(
             })
             .collect()
     });
+    // In front-to-back order, as one process's ray adds them.
     for (c, (color, st)) in mine.iter().zip(shaded) {
-        partial.color[c.pixel] = color;
+        partial.color[c.pixel] += color * c.weight;
         stats += st;
     }
     Ok((traffic, stats))
 }
 
-/// This brick's crossings of sample `s` in the pixels where the brick is opaque (its
-/// transmittance 0: in isosurface mode only a crossing makes it so) and nothing opaque lies in
-/// front, in pixel order.
+/// This brick's crossings of sample `s` that its pixels show behind their front, in pixel
+/// order and front to back along each ray; the pixels' colour and transmittance in `partial`
+/// made what the brick adds behind that front (no colour yet where it shows crossings, full
+/// transmittance where the ray terminated in front, none where it ends in the brick).
 fn visible_crossings(
     scene: &Scene,
     base: &TraceContext,
     pool: &rayon::ThreadPool,
     (front, s): (&[f32], u32),
-    partial: &PartialImage,
+    partial: &mut PartialImage,
 ) -> (Vec<Crossing>, RayStats) {
     let tile = image_tile(scene);
-    let found: Vec<(Option<Crossing>, RayStats)> = pool.install(|| {
+    let termination = scene.volumes()[0].material().termination();
+    let walked: Vec<(usize, Vec<Crossing>, f32, RayStats)> = pool.install(|| {
         (0..partial.len())
             .into_par_iter()
+            .filter(|&pixel| partial.transmittance[pixel] < 1.0)
             .map(|pixel| {
                 let mut stats = RayStats::default();
-                if front[pixel] == 0.0 || partial.transmittance[pixel] != 0.0 {
-                    return (None, stats);
+                let tf = front[pixel];
+                if tf == 0.0 || 1.0 - tf > termination {
+                    // One process's ray stopped in front: the brick counts for nothing.
+                    return (pixel, Vec::new(), 1.0, stats);
                 }
                 let (x, y) = (pixel as u32 % tile.width, pixel as u32 / tile.width);
                 let ctx = TraceContext {
@@ -137,21 +149,33 @@ fn visible_crossings(
                     ..*base
                 };
                 let ray = pixel_ray(scene, &tile, pixel, s);
-                let crossing =
-                    first_isosurface_hit(&ctx, &ray, &mut stats).map(|(hit, material)| Crossing {
+                let mut seen = Vec::new();
+                let ended = isosurface_crossings(&ctx, &ray, 1.0 - tf, &mut seen, &mut stats);
+                // The weights are behind the front; the partial colour is as if none lay there.
+                let crossings = seen
+                    .into_iter()
+                    .map(|c| Crossing {
                         pixel,
-                        hit,
-                        material,
-                    });
-                (crossing, stats)
+                        hit: c.hit,
+                        material: c.material,
+                        weight: c.weight / tf,
+                    })
+                    .collect();
+                let t = if ended {
+                    0.0
+                } else {
+                    partial.transmittance[pixel]
+                };
+                (pixel, crossings, t, stats)
             })
             .collect()
     });
     let mut stats = RayStats::default();
     let mut crossings = Vec::new();
-    for (c, st) in found {
+    for (pixel, found, t, st) in walked {
         stats += st;
-        crossings.extend(c);
+        (partial.color[pixel], partial.transmittance[pixel]) = (Rgb::ZERO, t);
+        crossings.extend(found);
     }
     (crossings, stats)
 }
@@ -210,9 +234,9 @@ fn encode(crossings: &[Crossing]) -> Vec<f32> {
         .collect()
 }
 
-/// The crossings of sample `s` rank `rank` sent: at most one a pixel of an image of
-/// `pixels`, each with a pixel and a material the scene has; the hit lies on the pixel's
-/// camera ray at `t`, where the sender found it.
+/// The crossings of sample `s` rank `rank` sent: in pixel order, each with a pixel of an
+/// image of `pixels` and a material the scene has; the hit lies on the pixel's camera ray at
+/// `t`, where the sender found it. (The weight stays with the sender.)
 fn decode(
     scene: &Scene,
     bytes: &[u8],
@@ -221,19 +245,19 @@ fn decode(
 ) -> Result<Vec<Crossing>> {
     let what = format!("isosurface crossings from rank {rank}");
     let count = bytes.len() / (4 * CROSSING_LEN);
-    if count > pixels {
-        return Err(Error::Invalid(format!(
-            "{count} {what} for an image of {pixels} pixels"
-        )));
-    }
     let values = from_bytes(bytes, count * CROSSING_LEN, &what)?;
     let tile = image_tile(scene);
-    let mut crossings = Vec::with_capacity(count);
+    let mut crossings: Vec<Crossing> = Vec::with_capacity(count);
     for v in values.chunks_exact(CROSSING_LEN) {
         let (pixel, material) = (v[0].to_bits() as usize, v[1].to_bits() as usize);
         if pixel >= pixels || material >= scene.materials().len() {
             return Err(Error::Invalid(format!(
                 "{what}: pixel {pixel} or material {material} out of range"
+            )));
+        }
+        if crossings.last().is_some_and(|c| c.pixel > pixel) {
+            return Err(Error::Invalid(format!(
+                "{what}: pixel {pixel} out of order"
             )));
         }
         let t = v[2];
@@ -242,6 +266,7 @@ fn decode(
             pixel,
             hit: Hit::flat(t, ray.at(t), Vec3::new(v[3], v[4], v[5])),
             material,
+            weight: 0.0,
         });
     }
     Ok(crossings)

@@ -22,8 +22,8 @@
 //! [`Volume::brick_ghost`](crate::volume::Volume::brick_ghost)) with opaque and mirror
 //! surfaces, with or without a depth channel (`depth`), or projected (maximum,
 //! minimum or mean intensity, `projections`) with opaque surfaces but no mirrors and without
-//! depth, or as opaque isosurfaces (`isosurfaces`) with opaque surfaces but no mirrors, with
-//! or without depth, where the ghost layers reach a step and a cell beyond each brick, ray cast
+//! depth, or as isosurfaces (`isosurfaces`, opaque or translucent) with opaque surfaces but no
+//! mirrors, with or without depth, where the ghost layers reach a step and a cell beyond each brick, ray cast
 //! at any number
 //! of samples per pixel (each sample's rays composited on their own, then averaged as one
 //! process averages them).
@@ -88,8 +88,7 @@ pub fn check_scene(scene: &Scene) -> Result<()> {
         None => Ok(()),
         Some(what) => Err(Error::Invalid(format!(
             "{what}: not yet rendered split over ranks (one volume, ray cast: composited with \
-             light-grid shadows, projected, or as opaque isosurfaces, with opaque surfaces, can \
-             be)"
+             light-grid shadows, projected, or as isosurfaces, with opaque surfaces, can be)"
         ))),
     }
 }
@@ -160,13 +159,10 @@ fn reach_refusal(volume: &Volume) -> Option<String> {
 }
 
 /// What an isosurface scene asks for beyond the split: the crossings' shading is split (the
-/// light through every brick, `isosurfaces`) for opaque surfaces only, whose colour is one
-/// crossing's; a mirror's ray would need more.
+/// light through every brick, `isosurfaces`), but a mirror's ray would need its own
+/// crossings through the bricks.
 fn isosurface_refusal(scene: &Scene) -> Option<String> {
     let material = scene.volumes()[0].material();
-    if material.isosurfaces().iter().any(|iso| iso.opacity < 1.0) {
-        return Some("translucent isosurfaces".into());
-    }
     let reflects = material.isosurfaces().iter().any(|iso| {
         scene
             .materials()
