@@ -142,6 +142,7 @@ fn next_isosurface(
             ray,
             before_t: sample_t(first_sample(segment.min, step, walk.offset) - 1, walk.offset, step),
             previous: from,
+            after: from.map_or(f32::NEG_INFINITY, |(t, _)| t),
             bracket: None,
             samples: 0,
         };
@@ -245,6 +246,10 @@ struct IsoSink<'a> {
     /// The `t` of the sample one step before the segment's first.
     before_t: f32,
     previous: Option<(f32, f32)>,
+    /// The previous crossing's `t`: a sample there is the crossing itself, whose value the
+    /// walk may reconstruct a rounding away from the iso-value the refinement found there
+    /// (on its side of the surface or the other), so it brackets nothing.
+    after: f32,
     bracket: Option<(f32, f32, usize)>,
     samples: u64,
 }
@@ -254,6 +259,9 @@ impl IsoSink<'_> {
     #[inline(always)]
     fn take(&mut self, t: f32, value: f32) -> bool {
         self.samples += 1;
+        if t <= self.after {
+            return false;
+        }
         if let Some((t0, v0)) = self.previous
             && let Some(iso) = crossed(self.isos, v0, value)
         {
@@ -395,5 +403,33 @@ mod tests {
         assert_eq!(refine(|t| t, 0.0, 1.0, 0.0, 1e-6), 0.0);
         let step = refine(|t| if t < 0.3 { 0.0 } else { 1.0 }, 0.0, 1.0, 0.5, 1e-6);
         assert!((step - 0.3).abs() < 1e-6, "{step}");
+    }
+
+    #[test]
+    fn a_sample_at_the_previous_crossing_brackets_nothing() {
+        // The refinement put a crossing of 90 exactly on a sample, which the walk
+        // reconstructs a rounding below 90: the search from there must not find that crossing
+        // again (which would end the search), but the next one.
+        let isos = [90.0, 170.0].map(|value| IsoSurface {
+            value,
+            material: 0,
+            opacity: 0.5,
+        });
+        let ray = Ray::new(Vec3::ZERO, Vec3::X);
+        let mut sink = IsoSink {
+            isos: &isos,
+            step: 0.5,
+            offset: 0.0,
+            ray: &ray,
+            before_t: 876.5,
+            previous: Some((877.0, 90.0)),
+            after: 877.0,
+            bracket: None,
+            samples: 0,
+        };
+        assert!(!sink.take(877.0, 89.99999));
+        assert!(!sink.take(877.5, 95.0));
+        assert!(sink.take(878.0, 171.0));
+        assert_eq!(sink.bracket, Some((877.5, 878.0, 1)));
     }
 }
