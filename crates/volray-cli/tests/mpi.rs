@@ -199,6 +199,17 @@ mod with_mpi {
             "mpi-iso-depth",
             &mlobb_scene("mpi-iso-depth-scene", 64, iso),
         );
+        // Translucent ones: the crossing that takes the transmittance to one half.
+        let translucent = format!("{iso}iso_opacity = [0.4, 0.7]\n");
+        assert_depths_match(
+            "mpi-translucent-iso-depth",
+            &mlobb_scene("mpi-translucent-iso-depth-scene", 64, &translucent),
+        );
+        // A projection: where the opacity of its samples reaches one half.
+        assert_depths_match(
+            "mpi-mip-depth",
+            &mlobb_scene("mpi-mip-depth-scene", 64, "mode = \"mip\"\n"),
+        );
     }
 
     /// `scene`'s depth image over 1 to 8 ranks, rendered sort-last, has the bytes of one

@@ -231,6 +231,12 @@ fn depth_channels_of_split_volumes_equal_one_process() {
         perspective(),
     ));
     let surfaces = with_depth(marschner_lobb_with_surfaces());
+    // A projection's depth is where the opacity its samples would composite to reaches one
+    // half, as a composited volume's.
+    let mut mip = marschner_lobb_with_surfaces();
+    mip.volumes_mut()[0]
+        .material_mut()
+        .set_mode(volray::volume::VolumeMode::Mip);
     let jittered = |spp: u32| {
         let path = repo().join("examples/eroded-cube-jitter.toml");
         let mut scene = load_scene(&path).unwrap().scene;
@@ -248,6 +254,7 @@ fn depth_channels_of_split_volumes_equal_one_process() {
             "translucent isosurfaces",
             with_depth(as_isosurfaces(marschner_lobb_with_surfaces(), [0.4, 0.7])),
         ),
+        ("MIP", with_depth(mip)),
     ];
     for (name, scene) in scenes {
         assert!(check_scene(&scene).is_ok(), "{name}");

@@ -21,8 +21,8 @@
 //! where the bricks' ghost layers reach the sample a step before each brick's first,
 //! [`Volume::brick_ghost`](crate::volume::Volume::brick_ghost)) with opaque and mirror
 //! surfaces, with or without a depth channel (`depth`), or projected (maximum,
-//! minimum or mean intensity, `projections`) with opaque surfaces but no mirrors and without
-//! depth, or as isosurfaces (`isosurfaces`, opaque or translucent) with opaque surfaces but no
+//! minimum or mean intensity, `projections`) with opaque surfaces but no mirrors, with or
+//! without depth, or as isosurfaces (`isosurfaces`, opaque or translucent) with opaque surfaces but no
 //! mirrors, with or without depth, where the ghost layers reach a step and a cell beyond each brick, ray cast
 //! at any number
 //! of samples per pixel (each sample's rays composited on their own, then averaged as one
@@ -109,14 +109,9 @@ pub fn split_refusal(scene: &Scene) -> Option<String> {
     let material = volume.material();
     match material.mode() {
         VolumeMode::Composite => {}
-        // A projection is neither shaded nor pre-integrated.
+        // A projection is neither shaded nor pre-integrated; its depth is the opacity's,
+        // walked as a composited volume's is (`depth`).
         VolumeMode::Mip | VolumeMode::Minip | VolumeMode::Average => {
-            if scene.channels().depth {
-                return Some(format!(
-                    "volume mode {:?} with a depth channel",
-                    material.mode()
-                ));
-            }
             // A mirror's ray would need its own projection through the bricks.
             return scene
                 .has_mirrors()
