@@ -261,8 +261,8 @@ pub(crate) struct SeenCrossing {
 /// other surface, into `seen`, front to back, each with the weight [`trace_layer_from`] gives
 /// its shaded colour: the translucent ones up to the first opaque one (included) or to the
 /// one at which the opacity passes the volume's termination. Returns whether the ray ended
-/// there (on an opaque crossing, or terminated). In a sort-last render the scene holds one brick, so the crossings are the
-/// brick's, and `front` is the bricks' in front.
+/// there (on an opaque crossing, or terminated). In a sort-last render the scene holds one
+/// brick, so the crossings are the brick's, and `front` is the bricks' in front.
 pub(crate) fn isosurface_crossings(
     ctx: &TraceContext,
     ray: &Ray,

@@ -16,17 +16,19 @@
 //! that crosses every brick to reach them (the bricks' shadow-ray transmittances multiplied
 //! over the ranks).
 //!
-//! What can be split today: one volume, composited (emission, Lambert or Phong shading,
-//! self-shadowed through light grids, with cut-aways, crops and clip planes, pre-integrated
-//! where the bricks' ghost layers reach the sample a step before each brick's first,
-//! [`Volume::brick_ghost`](crate::volume::Volume::brick_ghost)) with opaque and mirror
-//! surfaces, with or without a depth channel (`depth`), or projected (maximum,
-//! minimum or mean intensity, `projections`) with opaque surfaces but no mirrors, with or
-//! without depth, or as isosurfaces (`isosurfaces`, opaque or translucent) with opaque surfaces but no
-//! mirrors, with or without depth, where the ghost layers reach a step and a cell beyond each brick, ray cast
-//! at any number
-//! of samples per pixel (each sample's rays composited on their own, then averaged as one
-//! process averages them).
+//! What can be split today: one volume, ray cast at any number of samples per pixel (each
+//! sample's rays composited on their own, then averaged as one process averages them):
+//! - composited (emission, Lambert or Phong shading, self-shadowed through light grids, with
+//!   cut-aways, crops and clip planes, pre-integrated where the bricks' ghost layers reach the
+//!   sample a step before each brick's first,
+//!   [`Volume::brick_ghost`](crate::volume::Volume::brick_ghost)) with opaque and mirror
+//!   surfaces;
+//! - projected (maximum, minimum or mean intensity, `projections`) with opaque surfaces but no
+//!   mirrors;
+//! - as isosurfaces (`isosurfaces`, opaque or translucent) with opaque surfaces but no
+//!   mirrors, where the ghost layers reach a step and a cell beyond each brick;
+//!
+//! each with or without a depth channel (`depth`).
 //! [`split_refusal`] names what a scene asks for beyond that; such a scene renders over ranks
 //! image-parallel instead ([`image_parallel`](super::image_parallel)).
 
