@@ -192,7 +192,6 @@ fn volume_depth<T: Voxel>(
     };
     let mut sink = DepthSink {
         volume,
-        ray,
         p: *transmittance,
         t: None,
         stats,
@@ -205,7 +204,6 @@ fn volume_depth<T: Voxel>(
 /// The depth sink: the transmittance so far and the `t` where it fell to the threshold.
 struct DepthSink<'a> {
     volume: &'a Volume,
-    ray: &'a Ray,
     p: f32,
     t: Option<f32>,
     stats: &'a mut RayStats,
@@ -227,14 +225,14 @@ impl<'a> Sink for DepthSink<'a> {
     }
 
     #[inline]
-    fn sample<T: Voxel>(&mut self, grid: &Grid<T>, p: Vec3, l: Vec3, value: f32) -> bool {
+    fn sample<T: Voxel>(&mut self, grid: &Grid<T>, t: f32, _: Vec3, l: Vec3, value: f32) -> bool {
         self.stats.volume_samples += 1;
         let alpha = self.volume.rescaled.lookup(value).1;
         if alpha > 0.0 {
             self.p *= 1.0 - alpha * self.volume.gradient_factor(grid, l);
         }
         if self.p <= THRESHOLD {
-            self.t = Some((p - self.ray.origin).dot(self.ray.dir));
+            self.t = Some(t);
             return true;
         }
         false

@@ -197,7 +197,7 @@ impl Sink for TransmittanceSink<'_> {
     }
 
     #[inline]
-    fn sample<T: Voxel>(&mut self, grid: &Grid<T>, _: Vec3, l: Vec3, value: f32) -> bool {
+    fn sample<T: Voxel>(&mut self, grid: &Grid<T>, _: f32, _: Vec3, l: Vec3, value: f32) -> bool {
         self.stats.shadow_samples += 1;
         let volume = self.volume;
         let alpha = self

@@ -54,9 +54,11 @@ pub(super) trait Sink {
     where
         Self: 'r;
 
-    /// One sample of the reference path at world position `p`, lattice coordinates `l`, with
-    /// the reconstructed `value` (`grid` for what else the sink needs, such as a gradient).
-    fn sample<T: Voxel>(&mut self, grid: &Grid<T>, p: Vec3, l: Vec3, value: f32) -> bool;
+    /// One sample of the reference path: grid sample `t` along the ray ([`sample_t`], the
+    /// distance the packets give their lanes), at world position `p`, lattice coordinates
+    /// `l`, with the reconstructed `value` (`grid` for what else the sink needs, such as a
+    /// gradient).
+    fn sample<T: Voxel>(&mut self, grid: &Grid<T>, t: f32, p: Vec3, l: Vec3, value: f32) -> bool;
 
     /// Starts a run of fast samples at `t0`.
     fn begin_run(&mut self, t0: f32) -> Self::Run<'_>;
@@ -379,7 +381,7 @@ impl Walk<'_> {
             k += 1;
             let p = self.ray.at(t);
             let l = self.volume.lattice_coords(p);
-            if sink.sample(grid, p, l, sampler::reconstruct(grid, l, filter)) {
+            if sink.sample(grid, t, p, l, sampler::reconstruct(grid, l, filter)) {
                 return true;
             }
         }

@@ -123,7 +123,7 @@ impl<const LIT: bool, const PRE: bool> Sink for CompositeSink<'_, LIT, PRE> {
     }
 
     #[inline]
-    fn sample<T: Voxel>(&mut self, grid: &Grid<T>, p: Vec3, l: Vec3, value: f32) -> bool {
+    fn sample<T: Voxel>(&mut self, grid: &Grid<T>, _: f32, p: Vec3, l: Vec3, value: f32) -> bool {
         let volume = self.input.volume;
         self.stats.volume_samples += 1;
         let (color, alpha) = self.front.classify(volume, PRE, value);

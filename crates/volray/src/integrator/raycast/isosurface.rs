@@ -139,7 +139,6 @@ fn next_isosurface(
             isos,
             step,
             offset: walk.offset,
-            ray,
             before_t: sample_t(first_sample(segment.min, step, walk.offset) - 1, walk.offset, step),
             previous: from,
             after: from.map_or(f32::NEG_INFINITY, |(t, _)| t),
@@ -242,7 +241,6 @@ struct IsoSink<'a> {
     step: f32,
     /// The walk's sample-grid offset.
     offset: f32,
-    ray: &'a Ray,
     /// The `t` of the sample one step before the segment's first.
     before_t: f32,
     previous: Option<(f32, f32)>,
@@ -323,14 +321,11 @@ impl<'a> Sink for IsoSink<'a> {
     }
 
     /// The sample's `t` is its grid index's, as the packets and the sample before a
-    /// segment have it (the distance back from `p` may differ in the last bit), so a bracket
-    /// and its refined crossing do not depend on which kernel took the sample, or on where a
-    /// brick's segment begins.
+    /// segment have it, so a bracket and its refined crossing do not depend on which kernel
+    /// took the sample, or on where a brick's segment begins.
     #[inline]
-    fn sample<T: Voxel>(&mut self, _: &Grid<T>, p: Vec3, _: Vec3, value: f32) -> bool {
-        let t = (p - self.ray.origin).dot(self.ray.dir);
-        let k = (t / self.step - self.offset).round() as i64;
-        self.take(sample_t(k, self.offset, self.step), value)
+    fn sample<T: Voxel>(&mut self, _: &Grid<T>, t: f32, _: Vec3, _: Vec3, value: f32) -> bool {
+        self.take(t, value)
     }
 
     #[inline(always)]
@@ -415,12 +410,10 @@ mod tests {
             material: 0,
             opacity: 0.5,
         });
-        let ray = Ray::new(Vec3::ZERO, Vec3::X);
         let mut sink = IsoSink {
             isos: &isos,
             step: 0.5,
             offset: 0.0,
-            ray: &ray,
             before_t: 876.5,
             previous: Some((877.0, 90.0)),
             after: 877.0,

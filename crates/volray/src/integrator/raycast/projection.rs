@@ -247,7 +247,7 @@ impl Sink for ProjectionSink {
     }
 
     #[inline]
-    fn sample<T: Voxel>(&mut self, _: &Grid<T>, _: Vec3, _: Vec3, value: f32) -> bool {
+    fn sample<T: Voxel>(&mut self, _: &Grid<T>, _: f32, _: Vec3, _: Vec3, value: f32) -> bool {
         self.count += 1;
         self.add(value);
         false
