@@ -15,7 +15,7 @@ use crate::integrator::{
 };
 use crate::material::Material;
 use crate::math::{Interval, Ray, spawn_ray};
-use crate::volume::{Volume, VolumeMode};
+use crate::volume::{IsoSurface, Volume, VolumeMode};
 
 /// What a ray sees before the background: colour premultiplied by the coverage `alpha`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -191,33 +191,28 @@ fn composite_volume<'s>(
     stats: &mut RayStats,
 ) -> Option<VolumeEnd<'s>> {
     let scene = ctx.scene;
-    let offset = sample_offset(volume, ctx.jitter);
-    let continues = continues_before(volume, ray, range, segment, offset);
     if volume.material.mode() == VolumeMode::Isosurface {
         // Opaque surfaces end the ray; translucent ones are shaded (local light, no mirror
         // image) and composited like a sample, and the search goes on behind them. A
         // deferred render leaves them unshaded too: only their opacity is composited here
         // (the caller shades them, `isosurface_crossings`).
-        let termination = volume.material.termination();
-        let part = (segment, continues);
-        let end = first_opaque_crossing(
-            volume,
-            ray,
-            part,
-            (ctx.accel, ctx.jitter),
-            stats,
-            |hit, iso, stats| {
-                let color = match ctx.surfaces {
+        let part = (volume, segment);
+        let end =
+            composite_crossings(
+                ctx,
+                ray,
+                range,
+                part,
+                acc,
+                stats,
+                |hit, iso, _, stats| match ctx.surfaces {
                     SurfaceEnd::Shade => {
                         let material = &scene.materials[iso.material];
                         shade_local(ctx, &hit, material, ray.dir, stats)
                     }
                     SurfaceEnd::Defer => Rgb::ZERO,
-                };
-                acc.add(color, iso.opacity);
-                acc.opacity <= termination
-            },
-        );
+                },
+            );
         return match end {
             CrossingsEnd::Opaque(hit, material) => {
                 Some(VolumeEnd::Surface(hit, &scene.materials[material]))
@@ -226,13 +221,14 @@ fn composite_volume<'s>(
             CrossingsEnd::Through => None,
         };
     }
+    let offset = sample_offset(volume, ctx.jitter);
     let input = MarchInput {
         volume,
         volume_index,
         ray,
         segment,
         ctx,
-        continues,
+        continues: continues_before(volume, ray, range, segment, offset),
     };
     let stopped = if volume.material.mode().is_projection() {
         project(&input, acc, stats)
@@ -242,6 +238,34 @@ fn composite_volume<'s>(
         march(&input, acc, stats)
     };
     stopped.then_some(VolumeEnd::Terminated)
+}
+
+/// Composites the isosurface crossings of `volume`'s `segment` of `ray` (`range` is the whole
+/// trace's) into `acc`, front to back: each translucent one with the colour `shade` gives it
+/// (called with the crossing's weight in the ray, its opacity times the transmittance in
+/// front of it), up to the first opaque one or to the one at which the opacity passes the
+/// volume's termination.
+fn composite_crossings(
+    ctx: &TraceContext,
+    ray: &Ray,
+    range: Interval,
+    (volume, segment): (&Volume, Interval),
+    acc: &mut Composite,
+    stats: &mut RayStats,
+    mut shade: impl FnMut(Hit, &IsoSurface, f32, &mut RayStats) -> Rgb,
+) -> CrossingsEnd {
+    let offset = sample_offset(volume, ctx.jitter);
+    let part = (
+        segment,
+        continues_before(volume, ray, range, segment, offset),
+    );
+    let termination = volume.material.termination();
+    let walk = (ctx.accel, ctx.jitter);
+    first_opaque_crossing(volume, ray, part, walk, stats, |hit, iso, stats| {
+        let color = shade(hit, iso, iso.opacity * (1.0 - acc.opacity), stats);
+        acc.add(color, iso.opacity);
+        acc.opacity <= termination
+    })
 }
 
 /// An isosurface crossing a camera ray shows: the hit, the index of its surface material in
@@ -284,23 +308,23 @@ pub(crate) fn isosurface_crossings(
         if volume.material.mode() != VolumeMode::Isosurface {
             continue;
         }
-        let offset = sample_offset(volume, ctx.jitter);
-        let part = (
-            segment,
-            continues_before(volume, ray, range, segment, offset),
+        let part = (volume, segment);
+        let end = composite_crossings(
+            ctx,
+            ray,
+            range,
+            part,
+            &mut acc,
+            stats,
+            |hit, iso, weight, _| {
+                seen.push(SeenCrossing {
+                    hit,
+                    material: iso.material,
+                    weight,
+                });
+                Rgb::ZERO
+            },
         );
-        let termination = volume.material.termination();
-        let walk = (ctx.accel, ctx.jitter);
-        // The weights are `Composite::add`'s, as the picture's ray composites the crossings.
-        let end = first_opaque_crossing(volume, ray, part, walk, stats, |hit, iso, _| {
-            seen.push(SeenCrossing {
-                hit,
-                material: iso.material,
-                weight: iso.opacity * (1.0 - acc.opacity),
-            });
-            acc.add(Rgb::ZERO, iso.opacity);
-            acc.opacity <= termination
-        });
         match end {
             CrossingsEnd::Opaque(hit, material) => {
                 seen.push(SeenCrossing {
