@@ -136,7 +136,9 @@ fn visible_crossings(
         (0..partial.len())
             .into_par_iter()
             .filter(|&pixel| partial.transmittance[pixel] < 1.0)
-            .map(|pixel| {
+            // One list of crossings per worker, emptied into each pixel's (no allocation
+            // where a pixel shows none).
+            .map_init(Vec::new, |seen, pixel| {
                 let mut stats = RayStats::default();
                 let tf = front[pixel];
                 if tf == 0.0 || 1.0 - tf > termination {
@@ -149,11 +151,11 @@ fn visible_crossings(
                     ..*base
                 };
                 let ray = pixel_ray(scene, &tile, pixel, s);
-                let mut seen = Vec::new();
-                let ended = isosurface_crossings(&ctx, &ray, 1.0 - tf, &mut seen, &mut stats);
+                seen.clear();
+                let ended = isosurface_crossings(&ctx, &ray, 1.0 - tf, seen, &mut stats);
                 // The weights are behind the front; the partial colour is as if none lay there.
                 let crossings = seen
-                    .into_iter()
+                    .drain(..)
                     .map(|c| Crossing {
                         pixel,
                         hit: c.hit,
