@@ -249,7 +249,7 @@ fn depth_channels_of_split_volumes_equal_one_process() {
         ("surfaces", surfaces),
         ("jittered", jittered(1)),
         ("jittered, 4 samples", jittered(4)),
-        ("isosurfaces", isosurfaces_with_depth()),
+        ("isosurfaces", with_depth(isosurfaces_with_surfaces(1.0))),
         (
             "translucent isosurfaces",
             with_depth(as_isosurfaces(marschner_lobb_with_surfaces(), [0.4, 0.7])),
@@ -268,6 +268,15 @@ fn depth_channels_of_split_volumes_equal_one_process() {
                 "{name}: {finite} of {} pixels have a depth",
                 one_depth.len()
             );
+            // The volume puts the depth in front of the surfaces in many pixels.
+            let bare = single(&without_volume(&scene), accel);
+            let nearer = (one_depth.iter().zip(bare.depth().unwrap()))
+                .filter(|(d, bare)| d < bare)
+                .count();
+            assert!(
+                nearer > one_depth.len() / 10,
+                "{name}: the volume is nearer than the surfaces in {nearer} pixels"
+            );
             for ranks in RANKS {
                 let (split, _) = render_local(&scene, ranks, options(accel)).unwrap();
                 let depth = split.depth().expect("the split image has a depth channel");
@@ -282,6 +291,17 @@ fn depth_channels_of_split_volumes_equal_one_process() {
             }
         }
     }
+}
+
+/// `scene` with its volume invisible: composited without attenuation.
+fn without_volume(scene: &Scene) -> Scene {
+    let mut scene = scene.clone();
+    let volume = &mut scene.volumes_mut()[0];
+    volume
+        .material_mut()
+        .set_mode(volray::volume::VolumeMode::Composite);
+    volume.set_density_scale(0.0).unwrap();
+    scene
 }
 
 #[test]
@@ -365,16 +385,6 @@ fn scenes_beyond_one_composited_volume_are_refused_by_name() {
         err.starts_with("isosurfaces with mirrors") && err.contains("not yet rendered split"),
         "{err}"
     );
-}
-
-/// [`isosurfaces_with_surfaces`] at full opacity with a depth channel.
-fn isosurfaces_with_depth() -> Scene {
-    let mut scene = isosurfaces_with_surfaces(1.0);
-    scene.set_channels(volray::image::Channels {
-        alpha: false,
-        depth: true,
-    });
-    scene
 }
 
 /// The Marschner-Lobb volume of [`marschner_lobb_with_surfaces`] as two isosurfaces of
