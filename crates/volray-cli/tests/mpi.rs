@@ -360,6 +360,16 @@ normal = [0.0, 0.0, 1.0]
         let translucent = format!("{iso}iso_opacity = [0.4, 0.7]\n{surfaces}");
         let scene = mlobb_scene("mpi-translucent-isosurfaces-scene", 96, &translucent);
         assert_ranks_match("translucent isosurfaces", &scene, "128", "sort-last");
+        // The maximum intensity projection with the sphere a mirror: each mirror ray is
+        // projected through every brick in its own direction and its partials merged.
+        let mirror = surfaces.replace("shininess = 40\n", "shininess = 40\nreflect = 0.6\n");
+        assert_ne!(mirror, surfaces);
+        let scene = mlobb_scene(
+            "mpi-mip-mirror-scene",
+            96,
+            &format!("mode = \"mip\"\n{mirror}"),
+        );
+        assert_ranks_match("MIP with a mirror", &scene, "128", "sort-last");
     }
 
     #[test]

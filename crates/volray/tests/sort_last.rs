@@ -762,16 +762,32 @@ fn projections_with_opaque_surfaces_split_equal_one_process() {
             assert_split_renders_match(&name, &scene, Accel::ALL, 1e-5);
         }
     }
-    // A mirror's ray would need its own projection through the bricks.
-    let mut scene = marschner_lobb_with_surfaces_reflecting(0.6);
-    scene.volumes_mut()[0]
-        .material_mut()
-        .set_mode(VolumeMode::Mip);
-    let err = check_scene(&scene).unwrap_err().to_string();
-    assert!(
-        err.starts_with("volume mode Mip with mirror surfaces"),
-        "{err}"
-    );
+}
+
+#[test]
+fn projections_with_mirrors_split_equal_one_process() {
+    use volray::volume::VolumeMode;
+    // Each mirror ray (from a sphere inside the volume, one through its face) is projected
+    // through the bricks in its own direction, merged, and shaded where it ends.
+    for mode in [VolumeMode::Mip, VolumeMode::Minip, VolumeMode::Average] {
+        let projecting = |reflect: f32| {
+            let mut scene = marschner_lobb_with_surfaces_reflecting(reflect);
+            scene.volumes_mut()[0].material_mut().set_mode(mode);
+            scene
+        };
+        let (scene, matte) = (projecting(0.6), projecting(0.0));
+        assert!(check_scene(&scene).is_ok(), "{mode:?}");
+        let mirrored = max_difference(&single(&scene, Accel::ALL), &single(&matte, Accel::ALL));
+        assert!(
+            mirrored > 0.1,
+            "{mode:?}: the mirrors show nothing ({mirrored})"
+        );
+        let name = format!("{mode:?} with mirrors");
+        assert_split_renders_match(&name, &scene, Accel::ALL, 1e-5);
+        if mode == VolumeMode::Mip {
+            assert_split_renders_match(&name, &scene, Accel::REFERENCE, 1e-5);
+        }
+    }
 }
 
 #[test]

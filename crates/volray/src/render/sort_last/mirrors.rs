@@ -6,8 +6,11 @@
 //! ends on; the rank that finishes the ray's pixel receives these from every rank, composites
 //! the bricks front to back from the ray's origin, and where the ray terminates in a brick it
 //! asks that brick's rank to march the ray again behind its true front (as the camera's rays
-//! are, so the ray stops at the sample one process stops at). The pixel's rank then shades the
-//! ends of the pixel's mirror rays, deepest first, into what the pixel's mirror sees.
+//! are, so the ray stops at the sample one process stops at). A projecting volume's bricks
+//! give each mirror ray their projection before the transfer function instead, which the
+//! pixel's rank merges in any order, as the camera's rays are merged
+//! ([`projections`](super::projections)). The pixel's rank then shades the ends of the pixel's
+//! mirror rays, deepest first, into what the pixel's mirror sees.
 
 use super::radix_k::Traffic;
 use super::surfaces::{hit_factors, image_tile, pixel_hit, shade_hit};
@@ -16,7 +19,8 @@ use super::{Comm, final_range};
 use crate::color::Rgb;
 use crate::error::{Error, Result};
 use crate::integrator::{
-    LightGridCache, RayStats, SurfaceEnd, TraceContext, reflect, trace_layer_from,
+    LightGridCache, Projection, ProjectionPartial, RayStats, SurfaceEnd, TraceContext, project_ray,
+    reflect, trace_layer_from,
 };
 use crate::math::{Interval, Ray, spawn_ray};
 use crate::render::{RenderOptions, image_sample, thread_pool};
@@ -68,10 +72,56 @@ pub(super) fn mirror_rays(scene: &Scene, s: u32) -> Vec<MirrorRay> {
     rays
 }
 
-/// Floats a rank sends per mirror ray: the brick's colour and transmittance along it, then
-/// its shadow factor per light at the surface the ray ends on.
+/// What a brick gives a mirror ray ahead of its shadow factors.
+#[derive(Clone, Copy, Debug)]
+enum PartKind {
+    /// Its colour and transmittance along the ray, composited in the ray's brick order.
+    Composited,
+    /// Its projection before the transfer function (the value, the count and the kept chord,
+    /// each `f64` as the bits of two `f32`s), merged in any order.
+    Projected(Projection),
+}
+
+impl PartKind {
+    /// The kind of `scene`'s one volume.
+    fn of(scene: &Scene) -> Self {
+        match Projection::of(scene.volumes()[0].material().mode()) {
+            Some(projection) => PartKind::Projected(projection),
+            None => PartKind::Composited,
+        }
+    }
+
+    /// Its floats.
+    fn len(self) -> usize {
+        match self {
+            PartKind::Composited => 4,
+            PartKind::Projected(_) => 6,
+        }
+    }
+}
+
+/// Floats a rank sends per mirror ray: the brick's [`PartKind`] part along it, then its
+/// shadow factor per light at the surface the ray ends on.
 fn part_len(scene: &Scene) -> usize {
-    4 + scene.lights().len()
+    PartKind::of(scene).len() + scene.lights().len()
+}
+
+/// `values` as the bits of two `f32`s each, high half first.
+fn put_f64s(out: &mut [f32], values: [f64; 3]) {
+    for (pair, v) in out.chunks_exact_mut(2).zip(values) {
+        let bits = v.to_bits();
+        pair[0] = f32::from_bits((bits >> 32) as u32);
+        pair[1] = f32::from_bits(bits as u32);
+    }
+}
+
+/// The three `f64`s [`put_f64s`] put in `part`.
+fn get_f64s(part: &[f32]) -> [f64; 3] {
+    let f = |k: usize| {
+        let (hi, lo) = (part[2 * k].to_bits(), part[2 * k + 1].to_bits());
+        f64::from_bits((u64::from(hi) << 32) | u64::from(lo))
+    };
+    [f(0), f(1), f(2)]
 }
 
 /// The context of `ray`'s march: its camera sample's jitter, surfaces left to the caller.
@@ -90,6 +140,7 @@ fn brick_parts(
     grids: &LightGridCache,
     rays: &[MirrorRay],
 ) -> Result<(Vec<f32>, RayStats)> {
+    let kind = PartKind::of(scene);
     let len = part_len(scene);
     let mut parts = vec![1.0f32; rays.len() * len];
     let base = TraceContext::new(scene, options.accel, grids);
@@ -100,13 +151,26 @@ fn brick_parts(
             .map(|(out, r)| {
                 let mut stats = RayStats::default();
                 let ctx = ray_context(&base, r);
-                let layer =
-                    trace_layer_from(&ctx, &r.ray, Interval::POSITIVE, r.depth, &mut stats, 0.0);
-                let c = layer.color;
-                out[..4].copy_from_slice(&[c.x, c.y, c.z, 1.0 - layer.alpha]);
-                if let Some((hit, material)) = scene.intersect_surfaces(&r.ray, Interval::POSITIVE)
-                {
-                    hit_factors(&base, (&r.ray, &hit, material), &mut out[4..], &mut stats);
+                let range = Interval::POSITIVE;
+                let end = scene.intersect_surfaces(&r.ray, range);
+                match kind {
+                    PartKind::Composited => {
+                        let layer = trace_layer_from(&ctx, &r.ray, range, r.depth, &mut stats, 0.0);
+                        let c = layer.color;
+                        out[..4].copy_from_slice(&[c.x, c.y, c.z, 1.0 - layer.alpha]);
+                    }
+                    PartKind::Projected(projection) => {
+                        // As one process projects: up to the nearest opaque surface.
+                        let t_end = end.map_or(range.max, |(hit, _)| hit.t);
+                        let segment = Interval::new(range.min, t_end);
+                        let p = project_ray(&ctx, &r.ray, segment, &mut stats)
+                            .unwrap_or_else(|| ProjectionPartial::empty(projection));
+                        put_f64s(&mut out[..6], [p.value, p.summed as f64, p.chord]);
+                    }
+                }
+                if let Some((hit, material)) = end {
+                    let factors = &mut out[kind.len()..];
+                    hit_factors(&base, (&r.ray, &hit, material), factors, &mut stats);
                 }
                 stats
             })
@@ -147,6 +211,7 @@ pub(super) fn mirror_colors(
     let rays = mirror_rays(scene, s);
     let mut traffic = Traffic::default();
     let (parts, mut stats) = brick_parts(scene, options, grids, &rays)?;
+    let kind = PartKind::of(scene);
     let len = part_len(scene);
     let pixels = scene.width() as usize * scene.height() as usize;
     // The mirror rays each rank finishes: a run of the list, which is in pixel order.
@@ -180,6 +245,121 @@ pub(super) fn mirror_colors(
         });
     }
 
+    let parts = RayParts {
+        rays: &rays,
+        mine: mine.clone(),
+        of_rank: &of_rank,
+        len,
+    };
+    let states = match kind {
+        PartKind::Composited => {
+            let bricks = (split, whole);
+            composite_in_order(
+                comm,
+                (scene, options, grids),
+                bricks,
+                &parts,
+                &mut traffic,
+                &mut stats,
+            )?
+        }
+        PartKind::Projected(projection) => merge_projections(scene, projection, &parts),
+    };
+
+    // The ends of each pixel's mirror rays, deepest first.
+    let ctx = TraceContext::new(scene, options.accel, grids);
+    let head = kind.len();
+    let mut seen = vec![None; range.len()];
+    let mut k = mine.len();
+    let mut behind: Option<Rgb> = None;
+    while k > 0 {
+        k -= 1;
+        let m = &rays[mine.start + k];
+        let state = &states[k];
+        let end = if state.terminated {
+            Rgb::ZERO
+        } else {
+            match scene.intersect_surfaces(&m.ray, Interval::POSITIVE) {
+                Some((hit, material)) => {
+                    let passed: Vec<f32> = (head..len)
+                        .map(|l| (0..n).map(|r| of_rank[r][k * len + l]).product())
+                        .collect();
+                    let local = shade_hit(&ctx, (&m.ray, &hit, material), &passed, &mut stats);
+                    let deeper = k + 1 < mine.len() && rays[mine.start + k + 1].pixel == m.pixel;
+                    match behind.filter(|_| deeper) {
+                        Some(b) => local * (1.0 - material.reflect) + b * material.reflect,
+                        None => local,
+                    }
+                }
+                None => scene.background(),
+            }
+        };
+        let color = state.color + end * state.transmittance;
+        if m.depth == 1 {
+            seen[m.pixel - range.start] = Some(color);
+        }
+        behind = Some(color);
+    }
+    Ok((seen, traffic, stats))
+}
+
+/// Every rank's parts of the mirror rays this rank finishes.
+struct RayParts<'a> {
+    /// Every mirror ray, in pixel order.
+    rays: &'a [MirrorRay],
+    /// The run of `rays` this rank finishes.
+    mine: Range<usize>,
+    /// Per rank, its parts of the rays of `mine` ([`part_len`] floats each).
+    of_rank: &'a [Vec<f32>],
+    /// Floats per part.
+    len: usize,
+}
+
+/// Each of this rank's mirror rays of a projecting volume: the bricks' projections merged and
+/// mapped through the transfer function, a layer opaque once past the termination, as the
+/// camera's rays are.
+fn merge_projections(scene: &Scene, projection: Projection, parts: &RayParts) -> Vec<RayComposite> {
+    let volume = &scene.volumes()[0];
+    let termination = volume.material().termination();
+    let len = parts.len;
+    (0..parts.mine.len())
+        .map(|k| {
+            let mut merged = ProjectionPartial::empty(projection);
+            for of_rank in parts.of_rank {
+                let [value, summed, chord] = get_f64s(&of_rank[k * len..k * len + 6]);
+                merged.merge(&ProjectionPartial {
+                    value,
+                    summed: summed as u64,
+                    chord,
+                    ..merged
+                });
+            }
+            let (color, alpha) = merged.layer(volume).unwrap_or((Rgb::ZERO, 0.0));
+            let terminated = alpha > termination;
+            RayComposite {
+                color: color * alpha,
+                transmittance: if terminated { 0.0 } else { 1.0 - alpha },
+                next: parts.of_rank.len(),
+                terminated,
+            }
+        })
+        .collect()
+}
+
+/// Each of this rank's mirror rays composited front to back from its origin over the bricks'
+/// parts, up to the brick it terminates in, which marches it again behind its front (every
+/// rank answers the others' requests).
+fn composite_in_order(
+    comm: &dyn Comm,
+    (scene, options, grids): (&Scene, RenderOptions, &LightGridCache),
+    (split, whole): (&KdSplit, &Lattice),
+    parts: &RayParts,
+    traffic: &mut Traffic,
+    stats: &mut RayStats,
+) -> Result<Vec<RayComposite>> {
+    let (rank, n) = (comm.rank(), comm.size());
+    let (rays, mine, of_rank, len) = (parts.rays, parts.mine.clone(), parts.of_rank, parts.len);
+    let others: Vec<usize> = (0..n).filter(|&r| r != rank).collect();
     // Front to back from each ray's origin, up to the brick the ray terminates in.
     let termination = scene.volumes()[0].material().termination();
     let orders: Vec<Vec<usize>> = rays[mine.clone()]
@@ -200,7 +380,7 @@ pub(super) fn mirror_colors(
     let mut asked: Vec<Vec<usize>> = vec![Vec::new(); n];
     for (k, state) in states.iter_mut().enumerate() {
         if let Some(b) =
-            composite_until_termination(state, &orders[k], &of_rank, k, len, termination)
+            composite_until_termination(state, &orders[k], of_rank, k, len, termination)
         {
             // The ray's index travels as the bits of a u32.
             let index = f32::from_bits(u32::try_from(mine.start + k).unwrap_or(u32::MAX));
@@ -212,7 +392,7 @@ pub(super) fn mirror_colors(
     // The marches behind their fronts: requests out, answers (colour, alpha) back.
     let request_bytes: Vec<Vec<u8>> = requests.iter().map(|r| to_bytes(r)).collect();
     let sends: Vec<(usize, &[u8])> = others.iter().map(|&r| (r, &request_bytes[r][..])).collect();
-    let incoming = exchange(comm, &sends, &others, &mut traffic)?;
+    let incoming = exchange(comm, &sends, &others, traffic)?;
     let base = TraceContext::new(scene, options.accel, grids);
     let answer = |asks: &[f32], stats: &mut RayStats| -> Result<Vec<f32>> {
         let mut out = Vec::with_capacity(asks.len() * 2);
@@ -240,10 +420,10 @@ pub(super) fn mirror_colors(
             let b = incoming.next().unwrap_or_default();
             from_bytes(&b, b.len() / 4, "requests")?
         };
-        answers[r] = to_bytes(&answer(&asks, &mut stats)?);
+        answers[r] = to_bytes(&answer(&asks, stats)?);
     }
     let sends: Vec<(usize, &[u8])> = others.iter().map(|&r| (r, &answers[r][..])).collect();
-    let replies = exchange(comm, &sends, &others, &mut traffic)?;
+    let replies = exchange(comm, &sends, &others, traffic)?;
     let mut replies = replies.into_iter();
     for b in 0..n {
         let values = if b == rank {
@@ -267,45 +447,11 @@ pub(super) fn mirror_colors(
                 state.transmittance = 1.0 - v[3];
                 // Not terminated after all (rounding): the bricks behind follow as they are,
                 // with no termination left to find.
-                composite_until_termination(state, &orders[k], &of_rank, k, len, f32::INFINITY);
+                composite_until_termination(state, &orders[k], of_rank, k, len, f32::INFINITY);
             }
         }
     }
-
-    // The ends of each pixel's mirror rays, deepest first.
-    let ctx = TraceContext::new(scene, options.accel, grids);
-    let mut seen = vec![None; range.len()];
-    let mut k = mine.len();
-    let mut behind: Option<Rgb> = None;
-    while k > 0 {
-        k -= 1;
-        let m = &rays[mine.start + k];
-        let state = &states[k];
-        let end = if state.terminated {
-            Rgb::ZERO
-        } else {
-            match scene.intersect_surfaces(&m.ray, Interval::POSITIVE) {
-                Some((hit, material)) => {
-                    let passed: Vec<f32> = (0..len - 4)
-                        .map(|l| (0..n).map(|r| of_rank[r][k * len + 4 + l]).product())
-                        .collect();
-                    let local = shade_hit(&ctx, (&m.ray, &hit, material), &passed, &mut stats);
-                    let deeper = k + 1 < mine.len() && rays[mine.start + k + 1].pixel == m.pixel;
-                    match behind.filter(|_| deeper) {
-                        Some(b) => local * (1.0 - material.reflect) + b * material.reflect,
-                        None => local,
-                    }
-                }
-                None => scene.background(),
-            }
-        };
-        let color = state.color + end * state.transmittance;
-        if m.depth == 1 {
-            seen[m.pixel - range.start] = Some(color);
-        }
-        behind = Some(color);
-    }
-    Ok((seen, traffic, stats))
+    Ok(states)
 }
 
 /// Composites the bricks' parts of ray `k` (`of_rank[b][k * len ..]`) into `state` in

@@ -23,8 +23,8 @@
 //!   sample a step before each brick's first,
 //!   [`Volume::brick_ghost`](crate::volume::Volume::brick_ghost)) with opaque and mirror
 //!   surfaces;
-//! - projected (maximum, minimum or mean intensity, `projections`) with opaque surfaces but no
-//!   mirrors;
+//! - projected (maximum, minimum or mean intensity, `projections`) with opaque and mirror
+//!   surfaces;
 //! - as isosurfaces (`isosurfaces`, opaque or translucent) with opaque surfaces but no
 //!   mirrors, where the ghost layers reach a step and a cell beyond each brick;
 //!
@@ -90,7 +90,8 @@ pub fn check_scene(scene: &Scene) -> Result<()> {
         None => Ok(()),
         Some(what) => Err(Error::Invalid(format!(
             "{what}: not yet rendered split over ranks (one volume, ray cast: composited with \
-             light-grid shadows, projected, or as isosurfaces, with opaque surfaces, can be)"
+             light-grid shadows or projected, with opaque and mirror surfaces, or as \
+             isosurfaces with opaque surfaces, can be)"
         ))),
     }
 }
@@ -112,13 +113,9 @@ pub fn split_refusal(scene: &Scene) -> Option<String> {
     match material.mode() {
         VolumeMode::Composite => {}
         // A projection is neither shaded nor pre-integrated; its depth is the opacity's,
-        // walked as a composited volume's is (`depth`).
-        VolumeMode::Mip | VolumeMode::Minip | VolumeMode::Average => {
-            // A mirror's ray would need its own projection through the bricks.
-            return scene
-                .has_mirrors()
-                .then(|| format!("volume mode {:?} with mirror surfaces", material.mode()));
-        }
+        // walked as a composited volume's is (`depth`); a mirror's ray is projected through
+        // the bricks as a camera ray is (`mirrors`).
+        VolumeMode::Mip | VolumeMode::Minip | VolumeMode::Average => return None,
         // An isosurface is shaded with its surface material, not the volume's shading.
         VolumeMode::Isosurface => {
             return isosurface_refusal(scene).or_else(|| reach_refusal(volume));
@@ -242,7 +239,8 @@ pub fn render_brick(
     let mut mean: Option<PartialImage> = None;
     for s in 0..spp {
         let whole = if projecting {
-            projections::render_projection(comm, scene, options, s, &mut report)?
+            let at = (split, bricks.whole, s);
+            projections::render_projection(comm, scene, options, at, &mut report)?
         } else {
             render_sample(comm, scene, options, (&bricks, &grids), s, &mut report)?
         };

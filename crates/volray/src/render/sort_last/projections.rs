@@ -8,15 +8,17 @@
 //! Opaque surfaces end each brick's segment, as they end one process's projection, and are
 //! laid behind the merged layer as for composited volumes ([`surfaces`](super::surfaces)):
 //! the shadow rays' transmittances through the bricks multiplied over the ranks, each rank
-//! shading the surfaces of its own range of pixels.
+//! shading the surfaces of its own range of pixels, with what their mirrors see
+//! ([`mirrors`](super::mirrors): each mirror ray's projection merged over the bricks too).
 
 use super::partial::PartialImage;
 use super::radix_k::{final_range, gather};
-use super::{Comm, RankReport, surfaces};
+use super::{Comm, RankReport, mirrors, surfaces};
 use crate::error::{Error, Result};
-use crate::integrator::{Projection, ProjectionPartial};
+use crate::integrator::{LightGridCache, Projection, ProjectionPartial};
 use crate::render::{RenderOptions, render_projections};
 use crate::scene::Scene;
+use crate::volume::{KdSplit, Lattice};
 use std::time::{Duration, Instant};
 
 /// Bytes per pixel on the wire: the value, the count and the kept length, as `f64`s.
@@ -24,12 +26,13 @@ const PIXEL_BYTES: usize = 24;
 
 /// Renders sample `s` of each pixel's through this rank's brick of a projecting volume and
 /// composites over the ranks: the whole image's colour and transmittance at rank 0, `None`
-/// elsewhere. Adds the times, the traffic and the rays to `report`.
+/// elsewhere. `split` and `whole` are the k-d split and the whole volume's lattice. Adds the
+/// times, the traffic and the rays to `report`.
 pub(super) fn render_projection(
     comm: &dyn Comm,
     scene: &Scene,
     options: RenderOptions,
-    s: u32,
+    (split, whole, s): (&KdSplit, &Lattice, u32),
     report: &mut RankReport,
 ) -> Result<Option<PartialImage>> {
     let volume = &scene.volumes()[0];
@@ -96,10 +99,26 @@ pub(super) fn render_projection(
         let lights = scene.lights().len();
         let (products, traffic) = surfaces::product_scatter(comm, &factors, lights, &identity)?;
         report.traffic += traffic;
-        let mirrors = vec![None; mine.len()];
+        let seen = if scene.has_mirrors() {
+            let grids = LightGridCache::new();
+            let (seen, traffic, rays) = mirrors::mirror_colors(
+                comm,
+                scene,
+                options,
+                (&grids, s),
+                (split, whole),
+                &identity,
+                mine.clone(),
+            )?;
+            report.traffic += traffic;
+            report.stats.rays += rays;
+            seen
+        } else {
+            vec![None; mine.len()]
+        };
         let shading_started = Instant::now();
         let pixels = (mine, s);
-        let rays = surfaces::lay_surfaces(scene, options, pixels, &products, &mirrors, &mut image)?;
+        let rays = surfaces::lay_surfaces(scene, options, pixels, &products, &seen, &mut image)?;
         report.stats.rays += rays;
         shading = shading_started.elapsed();
         report.render += shading;
