@@ -613,7 +613,7 @@ fn brick_scenes(path: &std::path::Path, ranks: usize) -> Vec<Scene> {
 }
 
 #[test]
-fn bricks_read_from_raw_and_nrrd_files_render_as_the_whole_volume() {
+fn bricks_read_from_raw_nrrd_and_metaimage_files_render_as_the_whole_volume() {
     use volray::io::scene_build::load_scene_with;
     use volray::render::sort_last::{GHOST_LAYERS, render_bricks_local};
     use volray::volume::{Grid, KdSplit, VoxelData};
@@ -631,6 +631,12 @@ fn bricks_read_from_raw_and_nrrd_files_render_as_the_whole_volume() {
     let be: Vec<u8> = values.iter().flat_map(|v| v.to_be_bytes()).collect();
     std::fs::write(dir.join("ml.raw"), &be).unwrap();
     volray::io::nrrd::write_nrrd(&dir.join("ml.nrrd"), &data, Vec3::new(1.0, 1.2, 0.9)).unwrap();
+    let mut mha = b"ObjectType = Image\nNDims = 3\nDimSize = 41 37 33\nElementType = MET_USHORT\n\
+                    BinaryDataByteOrderMSB = True\nElementSpacing = 1.1 1 0.8\n\
+                    Offset = 3 -2 1\nElementDataFile = LOCAL\n"
+        .to_vec();
+    mha.extend(&be);
+    std::fs::write(dir.join("ml.mha"), &mha).unwrap();
     let view = "[image]\nwidth = 72\nheight = 60\n[camera]\nkind = \"perspective\"\n\
                 eye = [1.3, 0.8, 1.5]\nlookat = [0.0, 0.0, 0.0]\nfov = 40.0\n\
                 [[light]]\nkind = \"headlight\"\n";
@@ -646,6 +652,10 @@ fn bricks_read_from_raw_and_nrrd_files_render_as_the_whole_volume() {
             "[[volume]]\ndata = \"ml.nrrd\"\nflip = [false, true, false]\n\
              colormap = [[0.0, 0.0, 0.0, 0.0, 0.0], [20000.0, 1.0, 0.6, 0.2, 4.0], \
              [63750.0, 0.9, 0.9, 1.0, 20.0]]\nshading = \"lambert\"\n",
+        ),
+        (
+            "MetaImage placed by its header (LPS), streamed",
+            "[[volume]]\ndata = \"ml.mha\"\ncolormap = \"fire\"\nshading = \"phong\"\n",
         ),
         // Steps whose reach along the finest axis only the file's spacing tells: the bricks
         // are read again with as many ghost layers as it takes.

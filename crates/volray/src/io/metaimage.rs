@@ -16,12 +16,14 @@
 //! scan land on the same world box. The rows of `TransformMatrix` are the directions of the
 //! lattice axes i, j, k, as ITK reads them.
 
-use super::memory::checked_volume_bytes;
+use super::memory::file_volume_bytes;
 use super::raw::Endian;
 use super::stream::{
-    Compression, open_regular_file, read_ascii_values, read_line_bounded, read_payload, skip,
+    Compression, open_regular_file, read_ascii_values, read_line_bounded, read_payload,
+    read_payload_window, skip,
 };
 use super::volume_file::{FilePlacement, LoadedVolume};
+use super::window::{BrickOf, VoxelWindow};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::volume::VoxelType;
@@ -87,22 +89,41 @@ enum DataFile {
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn read_metaimage(path: &Path) -> Result<LoadedVolume> {
+    read_metaimage_brick(path, None)
+}
+
+/// [`read_metaimage`] of one brick of the volume (all of it for `None`): binary voxels, raw
+/// or compressed, are streamed up to the brick's last row, those outside it dropped, so
+/// memory holds only the brick. Ascii voxels are read whole (the caller cuts them).
+pub fn read_metaimage_brick(path: &Path, brick: Option<&BrickOf>) -> Result<LoadedVolume> {
     let (file, len) = open_regular_file(path)?;
-    read_stream(path, BufReader::new(file), Some(len))
+    read_stream(path, BufReader::new(file), Some(len), brick)
 }
 
 /// [`read_metaimage`] from a stream (bytes in memory, an archive member): the header, then the
 /// local data or the separate data file it names (relative to `path`'s folder). `path` names
 /// the source in errors.
 pub fn read_metaimage_from(path: &Path, reader: impl BufRead) -> Result<LoadedVolume> {
-    read_stream(path, reader, None)
+    read_stream(path, reader, None, None)
 }
 
-fn read_stream(path: &Path, reader: impl BufRead, len: Option<u64>) -> Result<LoadedVolume> {
+fn read_stream(
+    path: &Path,
+    reader: impl BufRead,
+    len: Option<u64>,
+    brick: Option<&BrickOf>,
+) -> Result<LoadedVolume> {
     let mut reader = reader;
     let (header, header_bytes) = read_header(path, &mut reader)?;
-    let data_bytes =
-        checked_volume_bytes(path, header.dims.map(|n| n as u64), header.voxel_type)? as u64;
+    let window = match brick {
+        Some(b) if header.binary => b
+            .file_window(header.dims)
+            .map_err(|e| Error::data(path, e.to_string()))?,
+        _ => VoxelWindow::whole(header.dims),
+    };
+    let whole = window.is_whole(header.dims);
+    // The whole data's bytes, checked against the budget when the whole is read.
+    let data_bytes = file_volume_bytes(path, header.dims, header.voxel_type, &window)?;
     let (data_path, mut data, data_len): (PathBuf, Box<dyn BufRead>, Option<u64>) =
         match &header.data_file {
             DataFile::Separate(file) => {
@@ -147,14 +168,21 @@ fn read_stream(path: &Path, reader: impl BufRead, len: Option<u64>) -> Result<Lo
             Some(n) if header.compressed => Box::new(data.take(n)),
             _ => data,
         };
-        read_payload(
-            &data_path,
-            &mut data,
-            compression,
-            header.dims,
-            header.voxel_type,
-            header.endian,
-        )?
+        let (dims, voxel_type, endian) = (header.dims, header.voxel_type, header.endian);
+        if whole {
+            read_payload(&data_path, &mut data, compression, dims, voxel_type, endian)?
+        } else {
+            let data = &mut data;
+            read_payload_window(
+                &data_path,
+                data,
+                compression,
+                dims,
+                window,
+                voxel_type,
+                endian,
+            )?
+        }
     };
     let to_ras = Vec3::new(-1.0, -1.0, 1.0);
     let s = header.spacing;
@@ -163,7 +191,12 @@ fn read_stream(path: &Path, reader: impl BufRead, len: Option<u64>) -> Result<Lo
         origin: header.origin * to_ras,
         axes,
     };
-    Ok(LoadedVolume::placed(voxels, Some(s), Some(placement)))
+    let loaded = LoadedVolume::placed(voxels, Some(s), Some(placement));
+    Ok(if whole {
+        loaded
+    } else {
+        loaded.in_whole(header.dims, window.lo)
+    })
 }
 
 /// Where the data start in a separate file of `len` bytes whose header size is `-1`.
@@ -521,6 +554,59 @@ mod tests {
             format!("{HEAD}ElementType = MET_UCHAR\nHeaderSize = -1\nElementDataFile = t.raw\n");
         let data = read_metaimage(&write("t.mhd", h.as_bytes())).unwrap().data;
         assert_eq!(data.at(1, 1, 1), 70.0);
+    }
+
+    #[test]
+    fn a_brick_streamed_from_raw_or_compressed_data_equals_the_whole_volume_cut() {
+        use std::io::Write;
+        // 9 x 7 x 6 big-endian shorts, local and raw, then in a separate zlib file.
+        let dims = [9usize, 7, 6];
+        let voxels: Vec<u8> = (0..9 * 7 * 6)
+            .flat_map(|i| ((i * 37 % 1009) as i16 - 300).to_be_bytes())
+            .collect();
+        let head = "ObjectType = Image\nNDims = 3\nDimSize = 9 7 6\nElementType = MET_SHORT\n\
+                    BinaryDataByteOrderMSB = True\n";
+        let mut local = format!("{head}ElementDataFile = LOCAL\n").into_bytes();
+        local.extend(&voxels);
+        let local = write("brick.mha", &local);
+        let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::fast());
+        z.write_all(&voxels).unwrap();
+        write("brick.zraw", &z.finish().unwrap());
+        let separate = format!("{head}CompressedData = True\nElementDataFile = brick.zraw\n");
+        let separate = write("brick.mhd", separate.as_bytes());
+        for path in [&local, &separate] {
+            let whole = read_metaimage(path).unwrap();
+            assert_eq!(whole.data.dims(), dims);
+            for (ranks, flip) in [(2, [false; 3]), (3, [true, false, true]), (5, [false; 3])] {
+                for rank in 0..ranks {
+                    let brick = BrickOf {
+                        rank,
+                        ranks,
+                        ghost: 2,
+                        flip,
+                    };
+                    let window = brick.file_window(dims).unwrap();
+                    let read = read_metaimage_brick(path, Some(&brick)).unwrap();
+                    assert_eq!((read.whole_dims, read.window_lo), (dims, window.lo));
+                    let cut = whole.data.window(window.lo, window.dims).unwrap();
+                    assert_eq!(read.data, cut, "{}: rank {rank} of {ranks}", path.display());
+                    assert_eq!(read.placement, whole.placement);
+                }
+            }
+        }
+        // Cut short inside the data: an error naming the file, for a brick too.
+        let bytes = std::fs::read(&local).unwrap();
+        let short = write("short-brick.mha", &bytes[..bytes.len() - 40]);
+        let brick = BrickOf {
+            rank: 1,
+            ranks: 2,
+            ghost: 2,
+            flip: [false; 3],
+        };
+        let err = read_metaimage_brick(&short, Some(&brick))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("short-brick.mha"), "{err}");
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! Picking the reader for a volume file.
 
 #[cfg(feature = "formats")]
-use super::metaimage::read_metaimage;
+use super::metaimage::read_metaimage_brick;
 #[cfg(feature = "formats")]
 use super::nanovdb::read_nanovdb;
 #[cfg(feature = "formats")]
@@ -70,8 +70,8 @@ pub struct ReadOptions {
     /// largest when `None`.
     pub series: Option<String>,
     /// One brick of the volume to read instead of all of it: raw and NRRD files seek to its
-    /// rows, compressed NRRD data is streamed and the rest dropped; the other formats are read
-    /// whole, then cut.
+    /// rows; compressed NRRD data, NIfTI and binary MetaImage data are streamed and the rest
+    /// dropped; the other formats are read whole, then cut.
     pub brick: Option<BrickOf>,
 }
 
@@ -392,7 +392,9 @@ pub fn read_volume(path: &Path, options: &ReadOptions) -> Result<LoadedVolume> {
             read_nifti_brick(path, options.brick.as_ref()).map_err(in_file(path))?
         }
         #[cfg(feature = "formats")]
-        (VolumeFormat::MetaImage, None) => read_metaimage(path).map_err(in_file(path))?,
+        (VolumeFormat::MetaImage, None) => {
+            read_metaimage_brick(path, options.brick.as_ref()).map_err(in_file(path))?
+        }
         #[cfg(feature = "formats")]
         (VolumeFormat::VtkLegacy, None) => {
             read_vtk_legacy(path, options.array.as_deref()).map_err(in_file(path))?
