@@ -613,7 +613,7 @@ fn brick_scenes(path: &std::path::Path, ranks: usize) -> Vec<Scene> {
 }
 
 #[test]
-fn bricks_read_from_raw_nrrd_and_metaimage_files_render_as_the_whole_volume() {
+fn bricks_read_from_volume_files_render_as_the_whole_volume() {
     use volray::io::scene_build::load_scene_with;
     use volray::render::sort_last::{GHOST_LAYERS, render_bricks_local};
     use volray::volume::{Grid, KdSplit, VoxelData};
@@ -637,6 +637,7 @@ fn bricks_read_from_raw_nrrd_and_metaimage_files_render_as_the_whole_volume() {
         .to_vec();
     mha.extend(&be);
     std::fs::write(dir.join("ml.mha"), &mha).unwrap();
+    volray::io::npy::write_npy(&dir.join("ml.npy"), &data).unwrap();
     let view = "[image]\nwidth = 72\nheight = 60\n[camera]\nkind = \"perspective\"\n\
                 eye = [1.3, 0.8, 1.5]\nlookat = [0.0, 0.0, 0.0]\nfov = 40.0\n\
                 [[light]]\nkind = \"headlight\"\n";
@@ -656,6 +657,10 @@ fn bricks_read_from_raw_nrrd_and_metaimage_files_render_as_the_whole_volume() {
         (
             "MetaImage placed by its header (LPS), streamed",
             "[[volume]]\ndata = \"ml.mha\"\ncolormap = \"fire\"\nshading = \"phong\"\n",
+        ),
+        (
+            "NumPy array, streamed",
+            "[[volume]]\ndata = \"ml.npy\"\nflip = [false, true, false]\ncolormap = \"fire\"\n",
         ),
         // Steps whose reach along the finest axis only the file's spacing tells: the bricks
         // are read again with as many ghost layers as it takes.

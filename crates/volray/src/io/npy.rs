@@ -6,10 +6,11 @@
 //! Fortran-order one (`(i, j, k)`, as nibabel's arrays are saved). Both read straight into the
 //! voxel array, without a transpose. The format has no spacing or placement.
 
-use super::memory::checked_volume_bytes;
+use super::memory::file_volume_bytes;
 use super::raw::{Endian, read_voxels};
 use super::stream::open_regular_file;
 use super::volume_file::LoadedVolume;
+use super::window::{BrickOf, VoxelWindow, read_window_streaming};
 use crate::error::{Error, Result};
 use crate::volume::{VoxelData, VoxelType};
 use std::io::{BufRead, BufReader};
@@ -34,16 +35,27 @@ const MAX_HEADER: usize = 1 << 20;
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn read_npy(path: &Path) -> Result<LoadedVolume> {
+    read_npy_brick(path, None)
+}
+
+/// [`read_npy`] of one brick of the volume (all of it for `None`): the voxels are streamed up
+/// to the brick's last row, those outside it dropped, so memory holds only the brick.
+pub fn read_npy_brick(path: &Path, brick: Option<&BrickOf>) -> Result<LoadedVolume> {
     let (file, len) = open_regular_file(path)?;
-    read_stream(path, BufReader::new(file), Some(len))
+    read_stream(path, BufReader::new(file), Some(len), brick)
 }
 
 /// [`read_npy`] from a stream; `path` names the source in errors.
 pub fn read_npy_from(path: &Path, reader: impl BufRead) -> Result<LoadedVolume> {
-    read_stream(path, reader, None)
+    read_stream(path, reader, None, None)
 }
 
-fn read_stream(path: &Path, mut reader: impl BufRead, len: Option<u64>) -> Result<LoadedVolume> {
+fn read_stream(
+    path: &Path,
+    mut reader: impl BufRead,
+    len: Option<u64>,
+    brick: Option<&BrickOf>,
+) -> Result<LoadedVolume> {
     let truncated = |e: std::io::Error| {
         if e.kind() == std::io::ErrorKind::UnexpectedEof {
             Error::data(path, "truncated: the file ends inside its header")
@@ -87,7 +99,15 @@ fn read_stream(path: &Path, mut reader: impl BufRead, len: Option<u64>) -> Resul
     let header =
         std::str::from_utf8(&header).map_err(|_| Error::data(path, "the header is not text"))?;
     let array = parse_header(header).map_err(|m| Error::data(path, format!("header: {m}")))?;
-    let bytes = checked_volume_bytes(path, array.dims.map(|n| n as u64), array.voxel_type)? as u64;
+    let window = match brick {
+        Some(b) => b
+            .file_window(array.dims)
+            .map_err(|e| Error::data(path, e.to_string()))?,
+        None => VoxelWindow::whole(array.dims),
+    };
+    let whole = window.is_whole(array.dims);
+    // The whole array's bytes, checked against the budget when the whole is read.
+    let bytes = file_volume_bytes(path, array.dims, array.voxel_type, &window)?;
     if let Some(len) = len {
         let available = len.saturating_sub((prefix + header_len) as u64);
         if available < bytes {
@@ -101,14 +121,13 @@ fn read_stream(path: &Path, mut reader: impl BufRead, len: Option<u64>) -> Resul
             ));
         }
     }
-    let data = read_voxels(
-        path,
-        &mut reader,
-        array.dims,
-        array.voxel_type,
-        array.endian,
-    )?;
-    Ok(LoadedVolume::bare(data))
+    let (dims, voxel_type, endian) = (array.dims, array.voxel_type, array.endian);
+    Ok(if whole {
+        LoadedVolume::bare(read_voxels(path, &mut reader, dims, voxel_type, endian)?)
+    } else {
+        let data = read_window_streaming(path, &mut reader, dims, window, voxel_type, endian)?;
+        LoadedVolume::bare(data).in_whole(dims, window.lo)
+    })
 }
 
 /// What the header says.
@@ -288,6 +307,46 @@ mod tests {
         );
         let f = read_npy_from(Path::new("f.npy"), &f[..]).unwrap().data;
         assert_eq!(f, c);
+    }
+
+    #[test]
+    fn a_brick_streamed_from_the_array_equals_the_whole_volume_cut() {
+        let dims = [9usize, 7, 6];
+        let payload: Vec<u8> = (0..9 * 7 * 6)
+            .flat_map(|i| ((i * 37 % 1009) as i16 - 300).to_be_bytes())
+            .collect();
+        let header = "{'descr': '>i2', 'fortran_order': False, 'shape': (6, 7, 9), }\n";
+        let file = npy(1, header, &payload);
+        let path = Path::new("memory.npy");
+        let whole = read_npy_from(path, &file[..]).unwrap();
+        assert_eq!(whole.data.dims(), dims);
+        for (ranks, flip) in [(2, [false; 3]), (3, [true, false, true]), (5, [false; 3])] {
+            for rank in 0..ranks {
+                let brick = BrickOf {
+                    rank,
+                    ranks,
+                    ghost: 2,
+                    flip,
+                };
+                let window = brick.file_window(dims).unwrap();
+                let read = read_stream(path, &file[..], None, Some(&brick)).unwrap();
+                assert_eq!((read.whole_dims, read.window_lo), (dims, window.lo));
+                let cut = whole.data.window(window.lo, window.dims).unwrap();
+                assert_eq!(read.data, cut, "rank {rank} of {ranks}");
+            }
+        }
+        // Cut short inside the data: an error naming the source, for a brick too.
+        let brick = BrickOf {
+            rank: 1,
+            ranks: 2,
+            ghost: 2,
+            flip: [false; 3],
+        };
+        let short = &file[..file.len() - 40];
+        let err = read_stream(path, short, None, Some(&brick))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("memory.npy"), "{err}");
     }
 
     #[test]

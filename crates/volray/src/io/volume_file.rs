@@ -7,7 +7,7 @@ use super::nanovdb::read_nanovdb;
 #[cfg(feature = "formats")]
 use super::nifti::read_nifti_brick;
 #[cfg(feature = "formats")]
-use super::npy::read_npy;
+use super::npy::read_npy_brick;
 #[cfg(feature = "formats")]
 use super::nrrd::read_nrrd_brick;
 use super::raw::{Endian, read_raw_window};
@@ -70,8 +70,8 @@ pub struct ReadOptions {
     /// largest when `None`.
     pub series: Option<String>,
     /// One brick of the volume to read instead of all of it: raw and NRRD files seek to its
-    /// rows; compressed NRRD data, NIfTI and binary MetaImage data are streamed and the rest
-    /// dropped; the other formats are read whole, then cut.
+    /// rows; compressed NRRD data, NIfTI, binary MetaImage and NumPy data are streamed and the
+    /// rest dropped; the other formats are read whole, then cut.
     pub brick: Option<BrickOf>,
 }
 
@@ -400,7 +400,9 @@ pub fn read_volume(path: &Path, options: &ReadOptions) -> Result<LoadedVolume> {
             read_vtk_legacy(path, options.array.as_deref()).map_err(in_file(path))?
         }
         #[cfg(feature = "formats")]
-        (VolumeFormat::Npy, None) => read_npy(path).map_err(in_file(path))?,
+        (VolumeFormat::Npy, None) => {
+            read_npy_brick(path, options.brick.as_ref()).map_err(in_file(path))?
+        }
         #[cfg(feature = "formats")]
         (VolumeFormat::Vti, None) => {
             read_vti(path, options.array.as_deref()).map_err(in_file(path))?
