@@ -638,6 +638,12 @@ fn bricks_read_from_volume_files_render_as_the_whole_volume() {
     mha.extend(&be);
     std::fs::write(dir.join("ml.mha"), &mha).unwrap();
     volray::io::npy::write_npy(&dir.join("ml.npy"), &data).unwrap();
+    let mut vtk = b"# vtk DataFile Version 3.0\nml\nBINARY\nDATASET STRUCTURED_POINTS\n\
+                    DIMENSIONS 41 37 33\nSPACING 1 0.9 1.2\nORIGIN 0 0 0\nPOINT_DATA 50061\n\
+                    SCALARS ml unsigned_short\nLOOKUP_TABLE default\n"
+        .to_vec();
+    vtk.extend(&be);
+    std::fs::write(dir.join("ml.vtk"), &vtk).unwrap();
     let view = "[image]\nwidth = 72\nheight = 60\n[camera]\nkind = \"perspective\"\n\
                 eye = [1.3, 0.8, 1.5]\nlookat = [0.0, 0.0, 0.0]\nfov = 40.0\n\
                 [[light]]\nkind = \"headlight\"\n";
@@ -657,6 +663,10 @@ fn bricks_read_from_volume_files_render_as_the_whole_volume() {
         (
             "MetaImage placed by its header (LPS), streamed",
             "[[volume]]\ndata = \"ml.mha\"\ncolormap = \"fire\"\nshading = \"phong\"\n",
+        ),
+        (
+            "legacy VTK, binary, streamed",
+            "[[volume]]\ndata = \"ml.vtk\"\ncolormap = \"fire\"\nshading = \"lambert\"\n",
         ),
         (
             "NumPy array, streamed",

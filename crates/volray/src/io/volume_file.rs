@@ -14,7 +14,7 @@ use super::raw::{Endian, read_raw_window};
 #[cfg(feature = "formats")]
 use super::vti::read_vti;
 #[cfg(feature = "formats")]
-use super::vtk_legacy::read_vtk_legacy;
+use super::vtk_legacy::read_vtk_legacy_brick;
 use super::window::{BrickOf, VoxelWindow};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
@@ -70,8 +70,8 @@ pub struct ReadOptions {
     /// largest when `None`.
     pub series: Option<String>,
     /// One brick of the volume to read instead of all of it: raw and NRRD files seek to its
-    /// rows; compressed NRRD data, NIfTI, binary MetaImage and NumPy data are streamed and the
-    /// rest dropped; the other formats are read whole, then cut.
+    /// rows; compressed NRRD data, NIfTI, NumPy and binary MetaImage and legacy VTK data are
+    /// streamed and the rest dropped; the other formats are read whole, then cut.
     pub brick: Option<BrickOf>,
 }
 
@@ -397,7 +397,8 @@ pub fn read_volume(path: &Path, options: &ReadOptions) -> Result<LoadedVolume> {
         }
         #[cfg(feature = "formats")]
         (VolumeFormat::VtkLegacy, None) => {
-            read_vtk_legacy(path, options.array.as_deref()).map_err(in_file(path))?
+            let array = options.array.as_deref();
+            read_vtk_legacy_brick(path, array, options.brick.as_ref()).map_err(in_file(path))?
         }
         #[cfg(feature = "formats")]
         (VolumeFormat::Npy, None) => {

@@ -9,12 +9,14 @@
 //! Keywords are matched without regard to case, as VTK does. The lattice's axes are the world
 //! axes: the format has no orientation.
 
-use super::memory::checked_volume_bytes;
+use super::memory::file_volume_bytes;
 use super::raw::Endian;
 use super::stream::{
     Compression, open_regular_file, read_ascii_values, read_line_bounded, read_payload,
+    read_payload_window,
 };
 use super::volume_file::{FilePlacement, LoadedVolume};
+use super::window::{BrickOf, VoxelWindow};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::volume::{VoxelData, VoxelType};
@@ -38,8 +40,19 @@ const MAX_LINE: usize = 64 << 10;
 /// # Ok::<(), volray::Error>(())
 /// ```
 pub fn read_vtk_legacy(path: &Path, array: Option<&str>) -> Result<LoadedVolume> {
+    read_vtk_legacy_brick(path, array, None)
+}
+
+/// [`read_vtk_legacy`] of one brick of the volume (all of it for `None`): binary voxels are
+/// streamed up to the brick's last row, those outside it dropped, so memory holds only the
+/// brick. Ascii voxels are read whole (the caller cuts them).
+pub fn read_vtk_legacy_brick(
+    path: &Path,
+    array: Option<&str>,
+    brick: Option<&BrickOf>,
+) -> Result<LoadedVolume> {
     let (file, _) = open_regular_file(path)?;
-    read_vtk_legacy_from(path, BufReader::new(file), array)
+    read_stream(path, BufReader::new(file), array, brick)
 }
 
 /// [`read_vtk_legacy`] from a stream; `path` names the source in errors.
@@ -48,11 +61,21 @@ pub fn read_vtk_legacy_from(
     reader: impl BufRead,
     array: Option<&str>,
 ) -> Result<LoadedVolume> {
+    read_stream(path, reader, array, None)
+}
+
+fn read_stream(
+    path: &Path,
+    reader: impl BufRead,
+    array: Option<&str>,
+    brick: Option<&BrickOf>,
+) -> Result<LoadedVolume> {
     let mut r = Lines {
         path,
         reader: Box::new(reader),
         line: 0,
         buf: Vec::new(),
+        brick: brick.copied(),
     };
     let first = r.next_raw()?.unwrap_or_default();
     if !first
@@ -253,6 +276,8 @@ struct Lines<'a> {
     reader: Box<dyn BufRead + 'a>,
     line: usize,
     buf: Vec<u8>,
+    /// The brick of binary voxels to keep; all of them for `None`.
+    brick: Option<BrickOf>,
 }
 
 impl Lines<'_> {
@@ -363,17 +388,33 @@ impl Lines<'_> {
             )));
         }
         let dims = geometry.dims(self)?;
-        checked_volume_bytes(self.path, dims.map(|n| n as u64), voxel_type)?;
+        let window = match (self.brick, encoding) {
+            (Some(b), Encoding::Binary) => b
+                .file_window(dims)
+                .map_err(|e| Error::data(self.path, e.to_string()))?,
+            _ => VoxelWindow::whole(dims),
+        };
+        // The whole array's bytes, checked against the budget when the whole is read.
+        file_volume_bytes(self.path, dims, voxel_type, &window)?;
+        let (path, reader) = (self.path, &mut *self.reader);
         let data = match encoding {
+            Encoding::Binary if !window.is_whole(dims) => {
+                let none = Compression::None;
+                let data =
+                    read_payload_window(path, reader, none, dims, window, voxel_type, Endian::Big)?;
+                return Ok(Some(
+                    located(data, geometry, name).in_whole(dims, window.lo),
+                ));
+            }
             Encoding::Binary => read_payload(
-                self.path,
-                &mut *self.reader,
+                path,
+                reader,
                 Compression::None,
                 dims,
                 voxel_type,
                 Endian::Big,
             )?,
-            Encoding::Ascii => read_ascii_values(self.path, dims, &mut *self.reader)?,
+            Encoding::Ascii => read_ascii_values(path, dims, reader)?,
         };
         Ok(Some(located(data, geometry, name)))
     }
@@ -482,6 +523,48 @@ mod tests {
             e.contains("no point array `third`; the file has first, second"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_brick_streamed_from_binary_points_equals_the_whole_volume_cut() {
+        // 9 x 7 x 6 big-endian shorts after a cell array.
+        let dims = [9usize, 7, 6];
+        let mut f = format!(
+            "{HEAD}BINARY\nDATASET STRUCTURED_POINTS\nDIMENSIONS 9 7 6\nSPACING 0.5 1 2\n\
+             ORIGIN 1 2 3\nCELL_DATA 1\nSCALARS c float\nLOOKUP_TABLE default\n"
+        )
+        .into_bytes();
+        f.extend(9f32.to_be_bytes());
+        f.extend(b"\nPOINT_DATA 378\nSCALARS v short\nLOOKUP_TABLE default\n");
+        f.extend((0..9 * 7 * 6).flat_map(|i| ((i * 37 % 1009) as i16 - 300).to_be_bytes()));
+        let path = Path::new("t.vtk");
+        let whole = read(&f, None).unwrap();
+        assert_eq!(whole.data.dims(), dims);
+        for (ranks, flip) in [(2, [false; 3]), (3, [true, false, true]), (5, [false; 3])] {
+            for rank in 0..ranks {
+                let brick = BrickOf {
+                    rank,
+                    ranks,
+                    ghost: 2,
+                    flip,
+                };
+                let window = brick.file_window(dims).unwrap();
+                let read = read_stream(path, &f[..], None, Some(&brick)).unwrap();
+                assert_eq!((read.whole_dims, read.window_lo), (dims, window.lo));
+                let cut = whole.data.window(window.lo, window.dims).unwrap();
+                assert_eq!(read.data, cut, "rank {rank} of {ranks}");
+                assert_eq!(read.placement, whole.placement);
+            }
+        }
+        // Cut short inside the data: an error naming the source, for a brick too.
+        let brick = BrickOf {
+            rank: 1,
+            ranks: 2,
+            ghost: 2,
+            flip: [false; 3],
+        };
+        let err = read_stream(path, &f[..f.len() - 40], None, Some(&brick)).unwrap_err();
+        assert!(err.to_string().contains("t.vtk"), "{err}");
     }
 
     #[test]
