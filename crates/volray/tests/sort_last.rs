@@ -644,6 +644,17 @@ fn bricks_read_from_volume_files_render_as_the_whole_volume() {
         .to_vec();
     vtk.extend(&be);
     std::fs::write(dir.join("ml.vtk"), &vtk).unwrap();
+    let le: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let mut vti = b"<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"1.0\">\n\
+                    <ImageData WholeExtent=\"0 40 0 36 0 32\" Origin=\"0 0 0\" Spacing=\"0.9 1 1.2\">\n\
+                    <Piece Extent=\"0 40 0 36 0 32\">\n<PointData>\n\
+                    <DataArray type=\"UInt16\" Name=\"ml\" format=\"appended\" offset=\"0\"/>\n\
+                    </PointData>\n</Piece>\n</ImageData>\n<AppendedData encoding=\"raw\">\n_"
+        .to_vec();
+    vti.extend((le.len() as u32).to_le_bytes());
+    vti.extend(&le);
+    vti.extend(b"\n</AppendedData>\n</VTKFile>\n");
+    std::fs::write(dir.join("ml.vti"), &vti).unwrap();
     let view = "[image]\nwidth = 72\nheight = 60\n[camera]\nkind = \"perspective\"\n\
                 eye = [1.3, 0.8, 1.5]\nlookat = [0.0, 0.0, 0.0]\nfov = 40.0\n\
                 [[light]]\nkind = \"headlight\"\n";
@@ -667,6 +678,10 @@ fn bricks_read_from_volume_files_render_as_the_whole_volume() {
         (
             "legacy VTK, binary, streamed",
             "[[volume]]\ndata = \"ml.vtk\"\ncolormap = \"fire\"\nshading = \"lambert\"\n",
+        ),
+        (
+            "VTI, appended raw, streamed",
+            "[[volume]]\ndata = \"ml.vti\"\ncolormap = \"fire\"\nshading = \"phong\"\n",
         ),
         (
             "NumPy array, streamed",

@@ -12,7 +12,7 @@ use super::npy::read_npy_brick;
 use super::nrrd::read_nrrd_brick;
 use super::raw::{Endian, read_raw_window};
 #[cfg(feature = "formats")]
-use super::vti::read_vti;
+use super::vti::read_vti_brick;
 #[cfg(feature = "formats")]
 use super::vtk_legacy::read_vtk_legacy_brick;
 use super::window::{BrickOf, VoxelWindow};
@@ -70,8 +70,8 @@ pub struct ReadOptions {
     /// largest when `None`.
     pub series: Option<String>,
     /// One brick of the volume to read instead of all of it: raw and NRRD files seek to its
-    /// rows; compressed NRRD data, NIfTI, NumPy and binary MetaImage and legacy VTK data are
-    /// streamed and the rest dropped; the other formats are read whole, then cut.
+    /// rows; compressed NRRD data, NIfTI, NumPy and binary MetaImage, legacy VTK and VTI data
+    /// are streamed and the rest dropped; the other formats are read whole, then cut.
     pub brick: Option<BrickOf>,
 }
 
@@ -406,7 +406,8 @@ pub fn read_volume(path: &Path, options: &ReadOptions) -> Result<LoadedVolume> {
         }
         #[cfg(feature = "formats")]
         (VolumeFormat::Vti, None) => {
-            read_vti(path, options.array.as_deref()).map_err(in_file(path))?
+            let array = options.array.as_deref();
+            read_vti_brick(path, array, options.brick.as_ref()).map_err(in_file(path))?
         }
         #[cfg(feature = "formats")]
         (VolumeFormat::NanoVdb, None) => {

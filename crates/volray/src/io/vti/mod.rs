@@ -14,10 +14,11 @@
 mod base64;
 mod scan;
 
-use super::memory::{check_allocation, checked_volume_bytes};
+use super::memory::{check_allocation, file_volume_bytes};
 use super::raw::{Endian, read_voxels};
 use super::stream::{open_regular_file, read_ascii_values};
 use super::volume_file::{FilePlacement, LoadedVolume};
+use super::window::{BrickOf, VoxelWindow, read_window_streaming};
 use crate::error::{Error, Result};
 use crate::volume::{VoxelData, VoxelType};
 use base64::Base64Reader;
@@ -47,8 +48,20 @@ use std::path::Path;
 /// # Ok::<(), Box<dyn std::error::Error>>(())
 /// ```
 pub fn read_vti(path: &Path, array: Option<&str>) -> Result<LoadedVolume> {
+    read_vti_brick(path, array, None)
+}
+
+/// [`read_vti`] of one brick of the volume (all of it for `None`): binary voxels (inline or
+/// appended, raw, base64 or compressed) are streamed up to the brick's last row, those
+/// outside it dropped, so memory holds only the brick. Ascii voxels are read whole (the
+/// caller cuts them).
+pub fn read_vti_brick(
+    path: &Path,
+    array: Option<&str>,
+    brick: Option<&BrickOf>,
+) -> Result<LoadedVolume> {
     let (file, len) = open_regular_file(path)?;
-    read_vti_from(path, file, len, array)
+    read_source(path, file, len, array, brick)
 }
 
 /// [`read_vti`] from any seekable source of `len` bytes (a file, bytes in memory); `path`
@@ -68,11 +81,28 @@ pub fn read_vti_from(
     len: u64,
     array: Option<&str>,
 ) -> Result<LoadedVolume> {
+    read_source(path, source, len, array, None)
+}
+
+fn read_source(
+    path: &Path,
+    source: impl Read + Seek,
+    len: u64,
+    array: Option<&str>,
+    brick: Option<&BrickOf>,
+) -> Result<LoadedVolume> {
     let mut reader = BufReader::new(source);
     let layout = scan(path, &mut reader)?;
     let (tag, voxel_type) = choose(path, &layout, array)?;
     let dims = layout.dims;
-    checked_volume_bytes(path, dims.map(|n| n as u64), voxel_type)?;
+    let window = match brick {
+        Some(b) if tag.format != ArrayFormat::Ascii => b
+            .file_window(dims)
+            .map_err(|e| Error::data(path, e.to_string()))?,
+        _ => VoxelWindow::whole(dims),
+    };
+    // The whole array's bytes, checked against the budget when the whole is read.
+    file_volume_bytes(path, dims, voxel_type, &window)?;
     let start = match tag.format {
         ArrayFormat::Appended { offset } => {
             let base = layout.appended.ok_or_else(|| {
@@ -115,14 +145,19 @@ pub fn read_vti_from(
     } else {
         Box::new(reader)
     };
-    let data =
-        read_binary(path, &layout, tag, voxel_type, &mut source, len).map_err(|e| match e {
-            Error::Io { source, .. } if source.kind() == std::io::ErrorKind::InvalidData => {
-                Error::data(path, format!("array `{}`: {source}", tag.name))
-            }
-            other => other,
-        })?;
-    Ok(located(data, &layout, &tag.name))
+    let array = (tag, voxel_type, window);
+    let data = read_binary(path, &layout, array, &mut source, len).map_err(|e| match e {
+        Error::Io { source, .. } if source.kind() == std::io::ErrorKind::InvalidData => {
+            Error::data(path, format!("array `{}`: {source}", tag.name))
+        }
+        other => other,
+    })?;
+    let loaded = located(data, &layout, &tag.name);
+    Ok(if window.is_whole(dims) {
+        loaded
+    } else {
+        loaded.in_whole(dims, window.lo)
+    })
 }
 
 /// The character data of an element: the bytes of `R` up to the next `<`.
@@ -202,17 +237,25 @@ fn choose<'a>(
 }
 
 /// Reads the binary data of `tag` (after any base64 decoding): the header words, then the
-/// voxels, decompressed block by block when the file names a compressor.
+/// voxels of `window`, decompressed block by block when the file names a compressor.
 fn read_binary(
     path: &Path,
     layout: &Layout,
-    tag: &ArrayTag,
-    voxel_type: VoxelType,
+    (tag, voxel_type, window): (&ArrayTag, VoxelType, VoxelWindow),
     source: &mut dyn Read,
     file_len: u64,
 ) -> Result<VoxelData> {
     let dims = layout.dims;
-    let expected = checked_volume_bytes(path, dims.map(|n| n as u64), voxel_type)? as u64;
+    let expected = file_volume_bytes(path, dims, voxel_type, &window)?;
+    let voxels = |source: &mut dyn Read| {
+        let endian = layout.endian;
+        if window.is_whole(dims) {
+            read_voxels(path, source, dims, voxel_type, endian)
+        } else {
+            read_window_streaming(path, source, dims, window, voxel_type, endian)
+        }
+        .map_err(|e| retag(path, tag, e))
+    };
     let word = |source: &mut dyn Read| -> Result<u64> {
         let mut b = [0u8; 8];
         let n = layout.header_bytes;
@@ -237,8 +280,7 @@ fn read_binary(
                 ),
             ));
         }
-        return read_voxels(path, source, dims, voxel_type, layout.endian)
-            .map_err(|e| retag(path, tag, e));
+        return voxels(source);
     }
     let blocks = word(source)?;
     let block_size = word(source)?;
@@ -288,7 +330,7 @@ fn read_binary(
         buf: Vec::new(),
         pos: 0,
     };
-    read_voxels(path, &mut stream, dims, voxel_type, layout.endian).map_err(|e| retag(path, tag, e))
+    voxels(&mut stream)
 }
 
 /// The data of a truncated header word.

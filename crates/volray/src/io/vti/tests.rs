@@ -227,3 +227,71 @@ fn lying_or_unsupported_files_are_refused_by_name() {
         .to_string();
     assert!(e.contains("no point array `c`; the file has b"), "{e}");
 }
+
+#[test]
+fn a_brick_streamed_from_any_binary_encoding_equals_the_whole_volume_cut() {
+    // 9 x 7 x 6 Int16: inline base64, appended raw, and appended zlib in blocks of 100 bytes.
+    let dims = [9usize, 7, 6];
+    let raw: Vec<u8> = (0..9 * 7 * 6)
+        .flat_map(|i| ((i * 37 % 1009) as i16 - 300).to_le_bytes())
+        .collect();
+    let file = |attrs: &str, format: &str, inline: &str, appended: &[u8]| {
+        let mut f = format!(
+            "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"1.0\" {attrs}>\n\
+             <ImageData WholeExtent=\"0 8 0 6 0 5\" Origin=\"1 2 3\" Spacing=\"0.5 1 2\">\n\
+             <Piece Extent=\"0 8 0 6 0 5\">\n<PointData>\n\
+             <DataArray type=\"Int16\" Name=\"v\" format=\"{format}\"{}>{inline}</DataArray>\n\
+             </PointData>\n</Piece>\n</ImageData>\n",
+            if format == "appended" {
+                " offset=\"0\""
+            } else {
+                ""
+            }
+        )
+        .into_bytes();
+        if !appended.is_empty() {
+            f.extend(b"<AppendedData encoding=\"raw\">\n   _");
+            f.extend(appended);
+            f.extend(b"\n</AppendedData>\n");
+        }
+        f.extend(b"</VTKFile>\n");
+        f
+    };
+    let mut plain = (raw.len() as u32).to_le_bytes().to_vec();
+    plain.extend(&raw);
+    let blocks: Vec<Vec<u8>> = raw.chunks(100).map(zlib).collect();
+    let mut words = vec![blocks.len() as u32, 100, (raw.len() % 100) as u32];
+    words.extend(blocks.iter().map(|b| b.len() as u32));
+    let mut compressed: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+    compressed.extend(blocks.concat());
+    let zlib_attrs = "compressor=\"vtkZLibDataCompressor\"";
+    let cases = [
+        ("inline base64", file("", "binary", &b64(&plain), b"")),
+        ("appended raw", file("", "appended", "", &plain)),
+        (
+            "appended zlib",
+            file(zlib_attrs, "appended", "", &compressed),
+        ),
+    ];
+    for (what, bytes) in cases {
+        let path = write("brick.vti", &bytes);
+        let whole = read_vti(&path, None).unwrap_or_else(|e| panic!("{what}: {e}"));
+        assert_eq!(whole.data.dims(), dims, "{what}");
+        for (ranks, flip) in [(2, [false; 3]), (3, [true, false, true]), (5, [false; 3])] {
+            for rank in 0..ranks {
+                let brick = BrickOf {
+                    rank,
+                    ranks,
+                    ghost: 2,
+                    flip,
+                };
+                let window = brick.file_window(dims).unwrap();
+                let read = read_vti_brick(&path, None, Some(&brick)).unwrap();
+                assert_eq!((read.whole_dims, read.window_lo), (dims, window.lo));
+                let cut = whole.data.window(window.lo, window.dims).unwrap();
+                assert_eq!(read.data, cut, "{what}: rank {rank} of {ranks}");
+                assert_eq!(read.placement, whole.placement, "{what}");
+            }
+        }
+    }
+}
