@@ -8,8 +8,10 @@
 //! is kept exact in two steps: every rank first renders its brick as if nothing lay in front,
 //! the ranks then learn per pixel the transmittance of the bricks in front of theirs (an
 //! exclusive product scan), and the rank in whose brick a pixel's ray terminates renders that
-//! pixel again behind its true front, so it stops at the very sample one process stops at,
-//! and the bricks behind count for nothing there.
+//! pixel again behind its true front, so it stops at the very sample one process stops at
+//! (unless, with two bricks or more in front, the opacity reaches the termination within a
+//! float's rounding of a sample: their front is a product of their totals, one process's a
+//! product of samples), and the bricks behind count for nothing there.
 //!
 //! Opaque surfaces are held by every rank: they end each brick's march, and once the bricks
 //! are composited each rank shades the surfaces of the pixels it finished, with the light
