@@ -23,7 +23,7 @@ use super::stream::{
     read_payload_window, skip,
 };
 use super::volume_file::{FilePlacement, LoadedVolume};
-use super::window::{BrickOf, VoxelWindow};
+use super::window::{BrickOf, brick_window};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::volume::VoxelType;
@@ -115,12 +115,8 @@ fn read_stream(
 ) -> Result<LoadedVolume> {
     let mut reader = reader;
     let (header, header_bytes) = read_header(path, &mut reader)?;
-    let window = match brick {
-        Some(b) if header.binary => b
-            .file_window(header.dims)
-            .map_err(|e| Error::data(path, e.to_string()))?,
-        _ => VoxelWindow::whole(header.dims),
-    };
+    // Ascii voxels are read whole.
+    let window = brick_window(path, brick.filter(|_| header.binary), header.dims)?;
     let whole = window.is_whole(header.dims);
     // The whole data's bytes, checked against the budget when the whole is read.
     let data_bytes = file_volume_bytes(path, header.dims, header.voxel_type, &window)?;
@@ -558,6 +554,7 @@ mod tests {
 
     #[test]
     fn a_brick_streamed_from_raw_or_compressed_data_equals_the_whole_volume_cut() {
+        use crate::io::window::assert_bricks_read_as_cut;
         use std::io::Write;
         // 9 x 7 x 6 big-endian shorts, local and raw, then in a separate zlib file.
         let dims = [9usize, 7, 6];
@@ -577,22 +574,10 @@ mod tests {
         for path in [&local, &separate] {
             let whole = read_metaimage(path).unwrap();
             assert_eq!(whole.data.dims(), dims);
-            for (ranks, flip) in [(2, [false; 3]), (3, [true, false, true]), (5, [false; 3])] {
-                for rank in 0..ranks {
-                    let brick = BrickOf {
-                        rank,
-                        ranks,
-                        ghost: 2,
-                        flip,
-                    };
-                    let window = brick.file_window(dims).unwrap();
-                    let read = read_metaimage_brick(path, Some(&brick)).unwrap();
-                    assert_eq!((read.whole_dims, read.window_lo), (dims, window.lo));
-                    let cut = whole.data.window(window.lo, window.dims).unwrap();
-                    assert_eq!(read.data, cut, "{}: rank {rank} of {ranks}", path.display());
-                    assert_eq!(read.placement, whole.placement);
-                }
-            }
+            let what = path.display().to_string();
+            assert_bricks_read_as_cut(&what, &whole, |brick| {
+                read_metaimage_brick(path, Some(brick))
+            });
         }
         // Cut short inside the data: an error naming the file, for a brick too.
         let bytes = std::fs::read(&local).unwrap();

@@ -11,7 +11,7 @@
 use super::memory::file_volume_bytes;
 use super::raw::{Endian, read_voxels};
 use super::volume_file::{FilePlacement, LoadedVolume};
-use super::window::{BrickOf, VoxelWindow, read_window_streaming};
+use super::window::{BrickOf, brick_window, read_window_streaming};
 use crate::error::{Error, Result};
 use crate::math::{Mat3, Quat, Vec3};
 use crate::volume::{Grid, VoxelData, VoxelType};
@@ -84,12 +84,7 @@ fn read_nifti_brick_from(
         other => Error::data(path, format!("not a readable NIfTI-1 file: {other}")),
     })?;
     let (dims, voxel_type) = check_header(path, &header)?;
-    let window = match brick {
-        Some(b) => b
-            .file_window(dims)
-            .map_err(|e| Error::data(path, e.to_string()))?,
-        None => VoxelWindow::whole(dims),
-    };
+    let window = brick_window(path, brick, dims)?;
     let whole = window.is_whole(dims);
     file_volume_bytes(path, dims, voxel_type, &window)?;
     let endian = match header.endianness {
@@ -228,6 +223,7 @@ mod tests {
     #[test]
     fn a_brick_streamed_from_plain_or_gzipped_data_equals_the_whole_volume_cut() {
         use crate::io::window::BrickOf;
+        use crate::io::window::assert_bricks_read_as_cut;
         // 9 x 7 x 6 i16 scaled by slope 2 and intercept 1: the window is scaled as the whole.
         let dims = [9usize, 7, 6];
         let mut h = vec![0u8; HEADER_BYTES];
@@ -255,21 +251,9 @@ mod tests {
         for bytes in [&h[..], &gz[..]] {
             let whole = read_nifti_from(path, bytes).unwrap();
             assert_eq!(whole.data.dims(), dims);
-            for (ranks, flip) in [(2, [false; 3]), (3, [true, false, true]), (5, [false; 3])] {
-                for rank in 0..ranks {
-                    let brick = BrickOf {
-                        rank,
-                        ranks,
-                        ghost: 2,
-                        flip,
-                    };
-                    let window = brick.file_window(dims).unwrap();
-                    let read = read_nifti_brick_from(path, bytes, Some(&brick)).unwrap();
-                    assert_eq!((read.whole_dims, read.window_lo), (dims, window.lo));
-                    let cut = whole.data.window(window.lo, window.dims).unwrap();
-                    assert_eq!(read.data, cut, "rank {rank} of {ranks}");
-                }
-            }
+            assert_bricks_read_as_cut("memory.nii", &whole, |brick| {
+                read_nifti_brick_from(path, bytes, Some(brick))
+            });
             // Cut short inside the data: an error naming the source, for a brick too.
             let brick = BrickOf {
                 rank: 1,

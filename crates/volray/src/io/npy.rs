@@ -10,7 +10,7 @@ use super::memory::file_volume_bytes;
 use super::raw::{Endian, read_voxels};
 use super::stream::open_regular_file;
 use super::volume_file::LoadedVolume;
-use super::window::{BrickOf, VoxelWindow, read_window_streaming};
+use super::window::{BrickOf, brick_window, read_window_streaming};
 use crate::error::{Error, Result};
 use crate::volume::{VoxelData, VoxelType};
 use std::io::{BufRead, BufReader};
@@ -99,12 +99,7 @@ fn read_stream(
     let header =
         std::str::from_utf8(&header).map_err(|_| Error::data(path, "the header is not text"))?;
     let array = parse_header(header).map_err(|m| Error::data(path, format!("header: {m}")))?;
-    let window = match brick {
-        Some(b) => b
-            .file_window(array.dims)
-            .map_err(|e| Error::data(path, e.to_string()))?,
-        None => VoxelWindow::whole(array.dims),
-    };
+    let window = brick_window(path, brick, array.dims)?;
     let whole = window.is_whole(array.dims);
     // The whole array's bytes, checked against the budget when the whole is read.
     let bytes = file_volume_bytes(path, array.dims, array.voxel_type, &window)?;
@@ -311,6 +306,7 @@ mod tests {
 
     #[test]
     fn a_brick_streamed_from_the_array_equals_the_whole_volume_cut() {
+        use crate::io::window::assert_bricks_read_as_cut;
         let dims = [9usize, 7, 6];
         let payload: Vec<u8> = (0..9 * 7 * 6)
             .flat_map(|i| ((i * 37 % 1009) as i16 - 300).to_be_bytes())
@@ -320,21 +316,9 @@ mod tests {
         let path = Path::new("memory.npy");
         let whole = read_npy_from(path, &file[..]).unwrap();
         assert_eq!(whole.data.dims(), dims);
-        for (ranks, flip) in [(2, [false; 3]), (3, [true, false, true]), (5, [false; 3])] {
-            for rank in 0..ranks {
-                let brick = BrickOf {
-                    rank,
-                    ranks,
-                    ghost: 2,
-                    flip,
-                };
-                let window = brick.file_window(dims).unwrap();
-                let read = read_stream(path, &file[..], None, Some(&brick)).unwrap();
-                assert_eq!((read.whole_dims, read.window_lo), (dims, window.lo));
-                let cut = whole.data.window(window.lo, window.dims).unwrap();
-                assert_eq!(read.data, cut, "rank {rank} of {ranks}");
-            }
-        }
+        assert_bricks_read_as_cut("memory.npy", &whole, |brick| {
+            read_stream(path, &file[..], None, Some(brick))
+        });
         // Cut short inside the data: an error naming the source, for a brick too.
         let brick = BrickOf {
             rank: 1,

@@ -13,7 +13,7 @@ use super::stream::{
     Compression, open_regular_file, read_ascii_values, read_payload, read_payload_window, skip,
 };
 use super::volume_file::{FilePlacement, LoadedVolume};
-use super::window::{BrickOf, VoxelWindow, read_window_seeking};
+use super::window::{BrickOf, VoxelWindow, brick_window, read_window_seeking};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::volume::{VoxelData, VoxelType};
@@ -110,12 +110,7 @@ fn read_nrrd_stream(
     let mut reader = reader;
     let (header_text, header_len) = read_header(path, &mut reader)?;
     let header = parse_header(path, &header_text)?;
-    let window = match brick {
-        Some(b) => b
-            .file_window(header.dims)
-            .map_err(|e| Error::data(path, e.to_string()))?,
-        None => VoxelWindow::whole(header.dims),
-    };
+    let window = brick_window(path, brick, header.dims)?;
     let whole = window.is_whole(header.dims);
     let data_bytes = file_volume_bytes(path, header.dims, header.voxel_type, &window)?;
     let (data_path, mut data, data_len): (PathBuf, Box<dyn BufRead>, Option<u64>) =
@@ -700,6 +695,7 @@ mod tests {
 
     #[test]
     fn a_brick_read_by_seeking_or_streaming_equals_the_whole_volume_cut() {
+        use crate::io::window::assert_bricks_read_as_cut;
         let dims = [9, 7, 6];
         let values: Vec<u16> = (0..9 * 7 * 6).map(|i| (i * 37 % 1009) as u16).collect();
         let payload: Vec<u8> = values.iter().flat_map(|v| v.to_be_bytes()).collect();
@@ -731,30 +727,9 @@ mod tests {
         for file in &files {
             let whole = read_nrrd(file).unwrap();
             assert_eq!(whole.data.dims(), dims);
-            for (ranks, flip) in [
-                (2, [false; 3]),
-                (3, [true, false, true]),
-                (5, [false, true, false]),
-            ] {
-                for rank in 0..ranks {
-                    let brick = BrickOf {
-                        rank,
-                        ranks,
-                        ghost: 2,
-                        flip,
-                    };
-                    let window = brick.file_window(dims).unwrap();
-                    let read = read_nrrd_brick(file, Some(&brick)).unwrap();
-                    assert_eq!(
-                        (read.whole_dims, read.window_lo),
-                        (dims, window.lo),
-                        "{}",
-                        file.display()
-                    );
-                    let cut = whole.data.window(window.lo, window.dims).unwrap();
-                    assert_eq!(read.data, cut, "{} rank {rank} of {ranks}", file.display());
-                }
-            }
+            assert_bricks_read_as_cut(&file.display().to_string(), &whole, |brick| {
+                read_nrrd_brick(file, Some(brick))
+            });
         }
         // Attached raw data shorter than the header says is truncated, for a brick too.
         let short = write("w-short.nrrd", &attached[..attached.len() - 3]);

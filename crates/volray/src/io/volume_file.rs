@@ -15,7 +15,7 @@ use super::raw::{Endian, read_raw_window};
 use super::vti::read_vti_brick;
 #[cfg(feature = "formats")]
 use super::vtk_legacy::read_vtk_legacy_brick;
-use super::window::{BrickOf, VoxelWindow};
+use super::window::{BrickOf, VoxelWindow, brick_window};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::volume::{Lattice, VoxelData, VoxelType};
@@ -359,10 +359,7 @@ pub fn read_volume(path: &Path, options: &ReadOptions) -> Result<LoadedVolume> {
     }
     let loaded = match (format, raw) {
         (VolumeFormat::Raw, Some(l)) => {
-            let window = match &options.brick {
-                Some(b) => b.file_window(l.dims).map_err(in_file(path))?,
-                None => VoxelWindow::whole(l.dims),
-            };
+            let window = brick_window(path, options.brick.as_ref(), l.dims)?;
             let data = read_raw_window(path, l.dims, l.voxel_type, l.endian, l.offset, window)
                 .map_err(in_file(path))?;
             LoadedVolume::bare(data).in_whole(l.dims, window.lo)

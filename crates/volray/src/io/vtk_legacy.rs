@@ -16,7 +16,7 @@ use super::stream::{
     read_payload_window,
 };
 use super::volume_file::{FilePlacement, LoadedVolume};
-use super::window::{BrickOf, VoxelWindow};
+use super::window::{BrickOf, brick_window};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::volume::{VoxelData, VoxelType};
@@ -388,12 +388,9 @@ impl Lines<'_> {
             )));
         }
         let dims = geometry.dims(self)?;
-        let window = match (self.brick, encoding) {
-            (Some(b), Encoding::Binary) => b
-                .file_window(dims)
-                .map_err(|e| Error::data(self.path, e.to_string()))?,
-            _ => VoxelWindow::whole(dims),
-        };
+        // Ascii voxels are read whole.
+        let brick = self.brick.as_ref().filter(|_| encoding == Encoding::Binary);
+        let window = brick_window(self.path, brick, dims)?;
         // The whole array's bytes, checked against the budget when the whole is read.
         file_volume_bytes(self.path, dims, voxel_type, &window)?;
         let (path, reader) = (self.path, &mut *self.reader);
@@ -527,6 +524,7 @@ mod tests {
 
     #[test]
     fn a_brick_streamed_from_binary_points_equals_the_whole_volume_cut() {
+        use crate::io::window::assert_bricks_read_as_cut;
         // 9 x 7 x 6 big-endian shorts after a cell array.
         let dims = [9usize, 7, 6];
         let mut f = format!(
@@ -540,22 +538,9 @@ mod tests {
         let path = Path::new("t.vtk");
         let whole = read(&f, None).unwrap();
         assert_eq!(whole.data.dims(), dims);
-        for (ranks, flip) in [(2, [false; 3]), (3, [true, false, true]), (5, [false; 3])] {
-            for rank in 0..ranks {
-                let brick = BrickOf {
-                    rank,
-                    ranks,
-                    ghost: 2,
-                    flip,
-                };
-                let window = brick.file_window(dims).unwrap();
-                let read = read_stream(path, &f[..], None, Some(&brick)).unwrap();
-                assert_eq!((read.whole_dims, read.window_lo), (dims, window.lo));
-                let cut = whole.data.window(window.lo, window.dims).unwrap();
-                assert_eq!(read.data, cut, "rank {rank} of {ranks}");
-                assert_eq!(read.placement, whole.placement);
-            }
-        }
+        assert_bricks_read_as_cut("t.vtk", &whole, |brick| {
+            read_stream(path, &f[..], None, Some(brick))
+        });
         // Cut short inside the data: an error naming the source, for a brick too.
         let brick = BrickOf {
             rank: 1,

@@ -125,6 +125,54 @@ impl BrickOf {
     }
 }
 
+/// The window of a file's `dims` grid a reader reads for `brick`: the brick's
+/// ([`BrickOf::file_window`]), or the whole grid for `None`; an error names the file at
+/// `path`.
+pub(crate) fn brick_window(
+    path: &Path,
+    brick: Option<&BrickOf>,
+    dims: [usize; 3],
+) -> Result<VoxelWindow> {
+    match brick {
+        Some(b) => b.file_window(dims).map_err(|e| match e {
+            Error::Invalid(message) => Error::data(path, message),
+            other => other,
+        }),
+        None => Ok(VoxelWindow::whole(dims)),
+    }
+}
+
+/// Asserts that `read` gives every rank's brick of `whole` (2, 3 and 5 ranks, some flipped,
+/// two ghost layers) as the window of `whole` the brick covers, placed as `whole` is.
+#[cfg(test)]
+pub(crate) fn assert_bricks_read_as_cut(
+    what: &str,
+    whole: &super::volume_file::LoadedVolume,
+    read: impl Fn(&BrickOf) -> Result<super::volume_file::LoadedVolume>,
+) {
+    let dims = whole.data.dims();
+    for (ranks, flip) in [
+        (2, [false; 3]),
+        (3, [true, false, true]),
+        (5, [false, true, false]),
+    ] {
+        for rank in 0..ranks {
+            let brick = BrickOf {
+                rank,
+                ranks,
+                ghost: 2,
+                flip,
+            };
+            let window = brick.file_window(dims).unwrap();
+            let got = read(&brick).unwrap_or_else(|e| panic!("{what}: {e}"));
+            assert_eq!((got.whole_dims, got.window_lo), (dims, window.lo), "{what}");
+            let cut = whole.data.window(window.lo, window.dims).unwrap();
+            assert_eq!(got.data, cut, "{what}: rank {rank} of {ranks}");
+            assert_eq!(got.placement, whole.placement, "{what}");
+        }
+    }
+}
+
 /// Where the bytes of a volume's rows come from, in increasing offsets.
 trait RowSource {
     /// Fills `buf` with the bytes at `offset` (from the first voxel), at or past the end of

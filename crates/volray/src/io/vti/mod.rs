@@ -18,7 +18,7 @@ use super::memory::{check_allocation, file_volume_bytes};
 use super::raw::{Endian, read_voxels};
 use super::stream::{open_regular_file, read_ascii_values};
 use super::volume_file::{FilePlacement, LoadedVolume};
-use super::window::{BrickOf, VoxelWindow, read_window_streaming};
+use super::window::{BrickOf, VoxelWindow, brick_window, read_window_streaming};
 use crate::error::{Error, Result};
 use crate::volume::{VoxelData, VoxelType};
 use base64::Base64Reader;
@@ -95,12 +95,12 @@ fn read_source(
     let layout = scan(path, &mut reader)?;
     let (tag, voxel_type) = choose(path, &layout, array)?;
     let dims = layout.dims;
-    let window = match brick {
-        Some(b) if tag.format != ArrayFormat::Ascii => b
-            .file_window(dims)
-            .map_err(|e| Error::data(path, e.to_string()))?,
-        _ => VoxelWindow::whole(dims),
-    };
+    // Ascii voxels are read whole.
+    let window = brick_window(
+        path,
+        brick.filter(|_| tag.format != ArrayFormat::Ascii),
+        dims,
+    )?;
     // The whole array's bytes, checked against the budget when the whole is read.
     file_volume_bytes(path, dims, voxel_type, &window)?;
     let start = match tag.format {

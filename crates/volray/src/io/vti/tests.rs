@@ -230,6 +230,7 @@ fn lying_or_unsupported_files_are_refused_by_name() {
 
 #[test]
 fn a_brick_streamed_from_any_binary_encoding_equals_the_whole_volume_cut() {
+    use crate::io::window::assert_bricks_read_as_cut;
     // 9 x 7 x 6 Int16: inline base64, appended raw, and appended zlib in blocks of 100 bytes.
     let dims = [9usize, 7, 6];
     let raw: Vec<u8> = (0..9 * 7 * 6)
@@ -277,21 +278,8 @@ fn a_brick_streamed_from_any_binary_encoding_equals_the_whole_volume_cut() {
         let path = write("brick.vti", &bytes);
         let whole = read_vti(&path, None).unwrap_or_else(|e| panic!("{what}: {e}"));
         assert_eq!(whole.data.dims(), dims, "{what}");
-        for (ranks, flip) in [(2, [false; 3]), (3, [true, false, true]), (5, [false; 3])] {
-            for rank in 0..ranks {
-                let brick = BrickOf {
-                    rank,
-                    ranks,
-                    ghost: 2,
-                    flip,
-                };
-                let window = brick.file_window(dims).unwrap();
-                let read = read_vti_brick(&path, None, Some(&brick)).unwrap();
-                assert_eq!((read.whole_dims, read.window_lo), (dims, window.lo));
-                let cut = whole.data.window(window.lo, window.dims).unwrap();
-                assert_eq!(read.data, cut, "{what}: rank {rank} of {ranks}");
-                assert_eq!(read.placement, whole.placement, "{what}");
-            }
-        }
+        assert_bricks_read_as_cut(what, &whole, |brick| {
+            read_vti_brick(&path, None, Some(brick))
+        });
     }
 }
