@@ -171,6 +171,27 @@ mod with_mpi {
     }
 
     #[test]
+    #[ignore = "needs ../shared/data beside the checkout (the CT DICOM series): .ci/run runs it"]
+    fn a_dicom_series_over_mpi_ranks_equals_one_process() {
+        // 28 CT slices of 512x512 in HU: each rank opens the slices its brick spans and keeps
+        // its rows and columns of each; the skin and bone preset spans the range the ranks
+        // agree on.
+        let series = repo().join("../shared/data/dicom_ct_series");
+        let dir = scratch("mpi-dicom-scene");
+        let scene = dir.join("scene.toml");
+        let text = format!(
+            "[image]\nwidth = 96\nheight = 96\n[camera]\nkind = \"perspective\"\n\
+             eye = [2.6, -3.6, 1.6]\nlookat = [0.0, 0.0, 0.0]\nup = [0.0, 0.0, 1.0]\n\
+             fov = 36.0\n[[light]]\nkind = \"headlight\"\n[[volume]]\ndata = {:?}\n\
+             center = [0.0, 0.0, 0.0]\nsize = 2.0\ncolormap = \"ct-skin-bone\"\n\
+             shading = \"phong\"\n",
+            series.display().to_string()
+        );
+        std::fs::write(&scene, text).unwrap();
+        assert_ranks_match("dicom-ct", &scene, "96", "sort-last");
+    }
+
+    #[test]
     fn a_step_reaching_beyond_the_ghost_layers_counted_before_reading_splits_over_mpi_ranks() {
         // The CT head's cells are 3.2 x 3.2 x 1.5 mm: pre-integrated at two cells a step, the
         // step reaches 3.7 cells along the slices, more than the layers counted before the

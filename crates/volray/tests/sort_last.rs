@@ -4,7 +4,7 @@
 //! same algorithm runs over MPI in the `volray` binary).
 
 mod common;
-use common::{max_difference, repo, scratch};
+use common::{max_difference, repo, scratch, shared_data};
 use volray::camera::Camera;
 use volray::image::Image;
 use volray::integrator::Accel;
@@ -751,6 +751,50 @@ fn bricks_read_from_volume_files_render_as_the_whole_volume() {
             let brick_range = loaded.value_ranges[0].values.unwrap();
             assert!(brick_range != whole.volumes()[0].data().value_range().unwrap());
         }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+#[ignore = "needs ../shared/data (the CT DICOM series)"]
+fn a_dicom_series_read_brick_by_brick_renders_as_the_whole_series() {
+    // Each rank opens only the slices its brick spans and keeps its rows and columns of each.
+    use volray::render::sort_last::render_bricks_local;
+    let series = shared_data().join("dicom_ct_series");
+    let dir = scratch("dicom-bricks");
+    let path = dir.join("scene.toml");
+    let scene = format!(
+        "[image]\nwidth = 64\nheight = 56\n[camera]\nkind = \"perspective\"\n\
+         eye = [2.6, -3.6, 1.6]\nlookat = [0.0, 0.0, 0.0]\nup = [0.0, 0.0, 1.0]\nfov = 36.0\n\
+         [[light]]\nkind = \"headlight\"\n\
+         [[volume]]\ndata = {:?}\ncenter = [0.0, 0.0, 0.0]\nsize = 2.0\ncolormap = \"ct-skin-bone\"\n\
+         shading = \"phong\"\n",
+        series.display().to_string()
+    );
+    std::fs::write(&path, scene).unwrap();
+    let whole = load_scene(&path).unwrap().scene;
+    let one = single(&whole, Accel::ALL);
+    let lit = one
+        .pixels()
+        .iter()
+        .filter(|p| p.max_element() > 0.1)
+        .count();
+    assert!(
+        lit > one.pixels().len() / 10,
+        "{lit} pixels lit: the phantom is not seen"
+    );
+    for ranks in [2, 3, 4, 8] {
+        let scenes = brick_scenes(&path, ranks);
+        let voxels = |s: &Scene| s.volumes()[0].lattice().dims().iter().product::<usize>();
+        let held = scenes.iter().map(voxels).max().unwrap();
+        let share = held as f64 / voxels(&whole) as f64;
+        assert!(
+            share < 1.2 / ranks as f64,
+            "{ranks} ranks: a rank holds {share} of the voxels"
+        );
+        let (image, _) = render_bricks_local(scenes, options(Accel::ALL)).unwrap();
+        let d = max_difference(&one, &image);
+        assert!(d <= 1e-5, "{ranks} ranks: differs by {d}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

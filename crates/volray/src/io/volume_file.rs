@@ -71,7 +71,8 @@ pub struct ReadOptions {
     pub series: Option<String>,
     /// One brick of the volume to read instead of all of it: raw and NRRD files seek to its
     /// rows; compressed NRRD data, NIfTI, NumPy and binary MetaImage, legacy VTK and VTI data
-    /// are streamed and the rest dropped; the other formats are read whole, then cut.
+    /// are streamed and the rest dropped; a DICOM series opens only the slices the brick
+    /// spans; the other formats are read whole, then cut.
     pub brick: Option<BrickOf>,
 }
 
@@ -332,8 +333,8 @@ pub fn read_volume(path: &Path, options: &ReadOptions) -> Result<LoadedVolume> {
                 "`dims`, `type`, `endian`, `offset` and `array` do not apply to a DICOM series",
             ));
         }
-        let loaded = super::dicom::read_dicom(path, options.series.as_deref())?;
-        return cut_to_brick(path, loaded, options.brick.as_ref());
+        let series = options.series.as_deref();
+        return super::dicom::read_dicom_brick(path, series, options.brick.as_ref());
     }
     if options.series.is_some() {
         return Err(Error::data(

@@ -5,7 +5,9 @@
 //! groups the images by SeriesInstanceUID and orders a series' slices by ImagePositionPatient
 //! projected on the slice normal (the cross product of ImageOrientationPatient's two
 //! directions), never by file name. The second reads the pixel data slice by slice into the
-//! voxel array, RescaleSlope and RescaleIntercept applied (CT in Hounsfield units).
+//! voxel array, RescaleSlope and RescaleIntercept applied (CT in Hounsfield units). Asked
+//! for one brick of the volume ([`read_dicom_brick`]), the second pass opens only the slices
+//! the brick spans and keeps only its rows and columns of each.
 //!
 //! The placement: voxel (i, j, k) lies at the first slice's position plus i column steps
 //! along the row direction, j row steps along the column direction and k slice gaps along the
@@ -22,6 +24,7 @@ mod slice;
 
 use super::memory::checked_volume_bytes;
 use super::volume_file::{FilePlacement, LoadedVolume};
+use super::window::{BrickOf, VoxelWindow, brick_window};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::volume::{Grid, VoxelData, VoxelType};
@@ -90,9 +93,20 @@ pub fn dicom_files(path: &Path) -> Result<Vec<PathBuf>> {
 /// file, the series that file belongs to, from the files in its folder. `series` chooses
 /// among several by SeriesInstanceUID or SeriesNumber.
 pub fn read_dicom(path: &Path, series: Option<&str>) -> Result<LoadedVolume> {
+    read_dicom_brick(path, series, None)
+}
+
+/// Reads `brick` of the DICOM series at `path` (all of it for `None`), as [`read_dicom`]
+/// chooses the series: every header is read, to order the stack, but only the slices the
+/// brick spans are opened for their pixels.
+pub fn read_dicom_brick(
+    path: &Path,
+    series: Option<&str>,
+    brick: Option<&BrickOf>,
+) -> Result<LoadedVolume> {
     if path.is_dir() {
         let files = dicom_files(path)?;
-        return read_dicom_series(path, &files, series);
+        return read_series(path, &files, series, brick);
     }
     let len = std::fs::metadata(path)
         .map_err(|e| Error::io(path, e))?
@@ -106,7 +120,12 @@ pub fn read_dicom(path: &Path, series: Option<&str>) -> Result<LoadedVolume> {
         folder
     };
     let files = dicom_files(folder)?;
-    read_dicom_series(folder, &files, Some(series.unwrap_or(&own.series_uid)))
+    read_series(
+        folder,
+        &files,
+        Some(series.unwrap_or(&own.series_uid)),
+        brick,
+    )
 }
 
 /// The image headers of `files`, with how many files were not DICOM.
@@ -171,6 +190,16 @@ pub fn read_dicom_series(
     files: &[PathBuf],
     series: Option<&str>,
 ) -> Result<LoadedVolume> {
+    read_series(origin, files, series, None)
+}
+
+/// [`read_dicom_series`] of `brick` of the volume (all of it for `None`).
+fn read_series(
+    origin: &Path,
+    files: &[PathBuf],
+    series: Option<&str>,
+    brick: Option<&BrickOf>,
+) -> Result<LoadedVolume> {
     let (slices, foreign) = headers(files)?;
     let all = summaries(&slices);
     let chosen = match series {
@@ -206,7 +235,8 @@ pub fn read_dicom_series(
         .filter(|s| s.series_uid == chosen.uid)
         .collect();
     let geometry = stack(&mut slices, &mut warnings)?;
-    let data = read_voxels(&slices, geometry.dims)?;
+    let window = brick_window(origin, brick, geometry.dims)?;
+    let data = read_voxels(&slices, window)?;
     let to_ras = Vec3::new(-1.0, -1.0, 1.0);
     let placement = FilePlacement {
         origin: geometry.origin * to_ras,
@@ -218,7 +248,8 @@ pub fn read_dicom_series(
         geometry.axes[2].length(),
     );
     let first = &slices[0];
-    let mut loaded = LoadedVolume::placed(data, Some(spacing), Some(placement));
+    let mut loaded = LoadedVolume::placed(data, Some(spacing), Some(placement))
+        .in_whole(geometry.dims, window.lo);
     loaded.details = vec![
         ("series".into(), chosen.to_string()),
         ("modality".into(), first.modality.clone()),
@@ -463,10 +494,12 @@ fn storage(slices: &[Slice]) -> Storage {
     }
 }
 
-/// Reads the sorted slices' pixels into one voxel array (x along a row, y down the rows, z
-/// along the stack), rescaled as [`storage`] decides.
-fn read_voxels(slices: &[Slice], dims: [usize; 3]) -> Result<VoxelData> {
+/// Reads `window` of the sorted slices' pixels into one voxel array (x along a row, y down
+/// the rows, z along the stack), rescaled as [`storage`] decides for the whole series: only
+/// the slices the window spans are opened, and only its rows and columns of each are kept.
+fn read_voxels(slices: &[Slice], window: VoxelWindow) -> Result<VoxelData> {
     let storage = storage(slices);
+    let (lo, dims) = (window.lo, window.dims);
     let voxel_type = match storage {
         Storage::Stored(t) | Storage::Integer(t) => t,
         Storage::Float => VoxelType::F32,
@@ -476,9 +509,13 @@ fn read_voxels(slices: &[Slice], dims: [usize; 3]) -> Result<VoxelData> {
     macro_rules! fill {
         ($variant:ident, $t:ty, $convert:expr) => {{
             let mut out: Vec<$t> = Vec::with_capacity(total);
-            for s in slices {
+            for s in &slices[lo[2]..lo[2] + dims[2]] {
                 let convert = $convert;
-                out.extend(read_pixels(s)?.into_iter().map(|v| convert(s, v)));
+                let pixels = read_pixels(s)?;
+                for row in pixels.chunks_exact(s.columns).skip(lo[1]).take(dims[1]) {
+                    let kept = &row[lo[0]..lo[0] + dims[0]];
+                    out.extend(kept.iter().map(|&v| convert(s, v)));
+                }
             }
             VoxelData::$variant(Grid::new(dims, out)?)
         }};

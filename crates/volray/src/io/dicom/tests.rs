@@ -6,7 +6,7 @@ use dicom_core::{DataElement, PrimitiveValue, VR};
 use dicom_dictionary_std::tags;
 use dicom_object::{FileMetaTableBuilder, InMemDicomObject};
 
-/// One 3x2 slice of 16-bit pixels.
+/// One slice of 16-bit pixels, 3x2 unless made otherwise.
 struct SliceSpec {
     series: &'static str,
     position: [f64; 3],
@@ -14,7 +14,9 @@ struct SliceSpec {
     slope: f64,
     intercept: f64,
     signed: bool,
-    pixels: [u16; 6],
+    columns: u16,
+    rows: u16,
+    pixels: Vec<u16>,
 }
 
 impl SliceSpec {
@@ -26,7 +28,9 @@ impl SliceSpec {
             slope: 1.0,
             intercept: 0.0,
             signed: false,
-            pixels: [0, 1, 2, 3, 4, z as u16],
+            columns: 3,
+            rows: 2,
+            pixels: vec![0, 1, 2, 3, 4, z as u16],
         }
     }
 }
@@ -51,8 +55,8 @@ fn write(dir: &Path, name: &str, s: &SliceSpec) {
         DataElement::new(tags::IMAGE_ORIENTATION_PATIENT, VR::DS, ds(&s.orientation)),
         DataElement::new(tags::PIXEL_SPACING, VR::DS, ds(&[0.5, 0.25])),
         DataElement::new(tags::SAMPLES_PER_PIXEL, VR::US, PrimitiveValue::from(1u16)),
-        DataElement::new(tags::ROWS, VR::US, PrimitiveValue::from(2u16)),
-        DataElement::new(tags::COLUMNS, VR::US, PrimitiveValue::from(3u16)),
+        DataElement::new(tags::ROWS, VR::US, PrimitiveValue::from(s.rows)),
+        DataElement::new(tags::COLUMNS, VR::US, PrimitiveValue::from(s.columns)),
         DataElement::new(tags::BITS_ALLOCATED, VR::US, PrimitiveValue::from(16u16)),
         DataElement::new(tags::BITS_STORED, VR::US, PrimitiveValue::from(12u16)),
         DataElement::new(
@@ -248,5 +252,61 @@ fn stacks_that_are_not_one_volume_are_refused() {
     let dir = folder("single", &[("a", SliceSpec::at(1.0))]);
     let e = read_dicom(&dir, None).unwrap_err().to_string();
     assert!(e.contains("a series of one slice is an image"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn bricks_open_only_their_slices_and_read_as_the_whole_series_cut() {
+    // 7x6 pixels in 8 slices, named against their order, rescaled to signed integers.
+    let (columns, rows) = (7u16, 6u16);
+    let names: Vec<String> = (0..8).map(|k| (7 - k).to_string()).collect();
+    let named: Vec<(&str, SliceSpec)> = (0..8u16)
+        .map(|k| {
+            let pixels = (0..columns * rows)
+                .map(|i| (i * 37 + k * 101) % 4001)
+                .collect();
+            let spec = SliceSpec {
+                columns,
+                rows,
+                pixels,
+                slope: 2.0,
+                intercept: -1024.0,
+                ..SliceSpec::at(f64::from(k) * 1.5)
+            };
+            (names[usize::from(k)].as_str(), spec)
+        })
+        .collect();
+    let dir = folder("bricks", &named);
+    let whole = read_dicom(&dir, None).unwrap();
+    assert_eq!(whole.data.dims(), [7, 6, 8]);
+    assert_eq!(whole.data.voxel_type(), VoxelType::I16);
+    crate::io::window::assert_bricks_read_as_cut("a DICOM series", &whole, |brick| {
+        read_dicom_brick(&dir, None, Some(brick))
+    });
+    // A brick opens the pixels of its own slices only: the far slice's pixel data, made
+    // floats, is refused when the whole series is read, not when the front brick is.
+    let brick = BrickOf {
+        rank: 0,
+        ranks: 2,
+        ghost: 2,
+        flip: [false; 3],
+    };
+    let window = brick.file_window([7, 6, 8]).unwrap();
+    assert!(window.lo[2] + window.dims[2] < 8, "{window:?}");
+    let far = dir.join("0");
+    let mut bytes = std::fs::read(&far).unwrap();
+    let at = bytes
+        .windows(6)
+        .position(|w| w == b"\xe0\x7f\x10\x00OW")
+        .unwrap();
+    bytes[at + 4..at + 6].copy_from_slice(b"OF");
+    std::fs::write(&far, &bytes).unwrap();
+    let front = read_dicom_brick(&dir, None, Some(&brick)).unwrap();
+    assert_eq!(
+        front.data,
+        whole.data.window(window.lo, window.dims).unwrap()
+    );
+    let e = read_dicom(&dir, None).unwrap_err().to_string();
+    assert!(e.contains("does not match BitsAllocated"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
