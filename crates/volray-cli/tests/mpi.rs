@@ -192,6 +192,26 @@ mod with_mpi {
     }
 
     #[test]
+    fn a_nanovdb_grid_over_mpi_ranks_equals_one_process() {
+        // The shipped teapot cloud, ray cast: each rank densifies only its brick of the
+        // sparse grid.
+        let cloud = repo().join("examples/data/teapot_cloud.nvdb");
+        let dir = scratch("mpi-nanovdb-scene");
+        let scene = dir.join("scene.toml");
+        let text = format!(
+            "[image]\nwidth = 96\nheight = 96\n[camera]\nkind = \"perspective\"\n\
+             eye = [2.6, -3.6, 1.6]\nlookat = [0.0, 0.0, 0.0]\nup = [0.0, 0.0, 1.0]\n\
+             fov = 36.0\n[[light]]\nkind = \"headlight\"\n[[volume]]\ndata = {:?}\n\
+             center = [0.0, 0.0, 0.0]\nsize = 2.0\n\
+             colormap = [[0.0, 0.0, 0.0, 0.0, 0.0], [50.0, 0.9, 0.9, 1.0, 40.0]]\n\
+             shading = \"lambert\"\n",
+            cloud.display().to_string()
+        );
+        std::fs::write(&scene, text).unwrap();
+        assert_ranks_match("nanovdb", &scene, "96", "sort-last");
+    }
+
+    #[test]
     fn a_step_reaching_beyond_the_ghost_layers_counted_before_reading_splits_over_mpi_ranks() {
         // The CT head's cells are 3.2 x 3.2 x 1.5 mm: pre-integrated at two cells a step, the
         // step reaches 3.7 cells along the slices, more than the layers counted before the

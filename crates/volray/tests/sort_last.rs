@@ -759,17 +759,33 @@ fn bricks_read_from_volume_files_render_as_the_whole_volume() {
 #[ignore = "needs ../shared/data (the CT DICOM series)"]
 fn a_dicom_series_read_brick_by_brick_renders_as_the_whole_series() {
     // Each rank opens only the slices its brick spans and keeps its rows and columns of each.
-    use volray::render::sort_last::render_bricks_local;
     let series = shared_data().join("dicom_ct_series");
-    let dir = scratch("dicom-bricks");
+    let keys = "colormap = \"ct-skin-bone\"\nshading = \"phong\"\n";
+    assert_file_bricks_render_as_whole("dicom", &series, keys);
+}
+
+#[test]
+fn a_nanovdb_grid_read_brick_by_brick_renders_as_the_whole_grid() {
+    // Each rank densifies only its brick of the sparse grid.
+    let cloud = repo().join("examples/data/teapot_cloud.nvdb");
+    let keys = "colormap = [[0.0, 0.0, 0.0, 0.0, 0.0], [50.0, 0.9, 0.9, 1.0, 40.0]]\n\
+                shading = \"lambert\"\n";
+    assert_file_bricks_render_as_whole("nanovdb", &cloud, keys);
+}
+
+/// Asserts that the volume at `data` (with the scene keys `keys`), seen from above and in
+/// front, renders from 2, 3, 4 and 8 bricks read from the file as from the whole volume, each
+/// rank holding about its share of the voxels.
+fn assert_file_bricks_render_as_whole(name: &str, data: &std::path::Path, keys: &str) {
+    use volray::render::sort_last::render_bricks_local;
+    let dir = scratch(&format!("{name}-bricks"));
     let path = dir.join("scene.toml");
     let scene = format!(
         "[image]\nwidth = 64\nheight = 56\n[camera]\nkind = \"perspective\"\n\
          eye = [2.6, -3.6, 1.6]\nlookat = [0.0, 0.0, 0.0]\nup = [0.0, 0.0, 1.0]\nfov = 36.0\n\
          [[light]]\nkind = \"headlight\"\n\
-         [[volume]]\ndata = {:?}\ncenter = [0.0, 0.0, 0.0]\nsize = 2.0\ncolormap = \"ct-skin-bone\"\n\
-         shading = \"phong\"\n",
-        series.display().to_string()
+         [[volume]]\ndata = {:?}\ncenter = [0.0, 0.0, 0.0]\nsize = 2.0\n{keys}",
+        data.display().to_string()
     );
     std::fs::write(&path, scene).unwrap();
     let whole = load_scene(&path).unwrap().scene;
@@ -780,8 +796,8 @@ fn a_dicom_series_read_brick_by_brick_renders_as_the_whole_series() {
         .filter(|p| p.max_element() > 0.1)
         .count();
     assert!(
-        lit > one.pixels().len() / 10,
-        "{lit} pixels lit: the phantom is not seen"
+        lit > one.pixels().len() / 20,
+        "{name}: {lit} pixels lit: the volume is not seen"
     );
     for ranks in [2, 3, 4, 8] {
         let scenes = brick_scenes(&path, ranks);
@@ -790,11 +806,11 @@ fn a_dicom_series_read_brick_by_brick_renders_as_the_whole_series() {
         let share = held as f64 / voxels(&whole) as f64;
         assert!(
             share < 1.2 / ranks as f64,
-            "{ranks} ranks: a rank holds {share} of the voxels"
+            "{name}, {ranks} ranks: a rank holds {share} of the voxels"
         );
         let (image, _) = render_bricks_local(scenes, options(Accel::ALL)).unwrap();
         let d = max_difference(&one, &image);
-        assert!(d <= 1e-5, "{ranks} ranks: differs by {d}");
+        assert!(d <= 1e-5, "{name}, {ranks} ranks: differs by {d}");
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -2,7 +2,9 @@
 //! written from the format's published layout (NanoVDB.h / PNanoVDB.h, version 32.x). Reads
 //! the first float grid of a file with codec NONE or ZIP (zlib) and densifies it over its
 //! index bounding box: every voxel gets the value a NanoVDB lookup returns there (leaf values,
-//! tile values of internal nodes and the root, the background elsewhere).
+//! tile values of internal nodes and the root, the background elsewhere). Asked for one
+//! brick of the grid ([`read_nanovdb_brick`]), it densifies only the brick's window: the
+//! file, sparse, is read whole, but memory holds the brick's voxels only.
 //!
 //! Layout used (little-endian, byte offsets):
 //! - file header (16): magic `NanoVDB0`, version u32, grid count u16, codec u16;
@@ -20,6 +22,8 @@
 //! - leaves (8^3): origin `i32[3]` at 0, 96 bytes of header, then 512 f32 values, x slowest.
 
 use super::memory::{check_allocation, checked_volume_bytes, memory_budget};
+use super::volume_file::{FilePlacement, LoadedVolume};
+use super::window::{BrickOf, VoxelWindow, brick_window};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::volume::{Grid, VoxelData, VoxelType};
@@ -62,10 +66,30 @@ pub struct DenseVdb {
 
 /// Reads the first grid of the NanoVDB file at `path`, densified.
 pub fn read_nanovdb(path: &Path) -> Result<DenseVdb> {
+    Ok(read_nanovdb_window(path, None)?.0)
+}
+
+/// Reads `brick` of the first grid of the NanoVDB file at `path` (all of it for `None`),
+/// densified over the brick's window of the grid's index bounding box only, placed where the
+/// file puts the whole grid.
+pub fn read_nanovdb_brick(path: &Path, brick: Option<&BrickOf>) -> Result<LoadedVolume> {
+    let (vdb, window, whole) = read_nanovdb_window(path, brick)?;
+    let s = vdb.voxel_size;
+    let placement = FilePlacement {
+        origin: vdb.origin,
+        axes: [Vec3::X * s.x, Vec3::Y * s.y, Vec3::Z * s.z],
+    };
+    Ok(LoadedVolume::placed(vdb.data, Some(s), Some(placement)).in_whole(whole, window.lo))
+}
+
+/// The grid of the file at `path` densified over `brick`'s window, the window and the whole
+/// grid's dims.
+fn read_nanovdb_window(path: &Path, brick: Option<&BrickOf>) -> Result<Densified> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let size = file.metadata().map_err(|e| Error::io(path, e))?.len();
     check_allocation(path, size)?;
-    read_nanovdb_from(path, file)
+    let bytes = read_bounded(path, file)?;
+    parse(path, &bytes, brick)
 }
 
 /// [`read_nanovdb`] from a stream (a socket, an archive member, bytes in memory); `path` names
@@ -80,6 +104,12 @@ pub fn read_nanovdb(path: &Path) -> Result<DenseVdb> {
 /// assert!(e.to_string().contains("memory.nvdb"), "{e}");
 /// ```
 pub fn read_nanovdb_from(path: &Path, reader: impl Read) -> Result<DenseVdb> {
+    let bytes = read_bounded(path, reader)?;
+    Ok(parse(path, &bytes, None)?.0)
+}
+
+/// All of `reader`, refused when it outgrows the memory the process may allocate.
+fn read_bounded(path: &Path, reader: impl Read) -> Result<Vec<u8>> {
     let budget = memory_budget();
     let mut bytes = Vec::new();
     reader
@@ -92,11 +122,12 @@ pub fn read_nanovdb_from(path: &Path, reader: impl Read) -> Result<DenseVdb> {
             format!("the stream is larger than the {budget} this process may allocate"),
         ));
     }
-    parse(path, &bytes)
+    Ok(bytes)
 }
 
-/// The first grid of the NanoVDB file held in `bytes`, densified.
-fn parse(path: &Path, bytes: &[u8]) -> Result<DenseVdb> {
+/// The first grid of the NanoVDB file held in `bytes`, densified over `brick`'s window (all
+/// of it for `None`); with the window and the whole grid's dims.
+fn parse(path: &Path, bytes: &[u8], brick: Option<&BrickOf>) -> Result<Densified> {
     let err = |m: String| Error::data(path, m);
     let file = Bytes {
         data: bytes,
@@ -157,6 +188,7 @@ fn parse(path: &Path, bytes: &[u8]) -> Result<DenseVdb> {
             what: "grid buffer",
         },
         name,
+        brick,
     )
 }
 
@@ -205,6 +237,10 @@ impl<'a> Bytes<'a> {
     }
 }
 
+/// A grid densified over a window of its index bounding box: the voxels, the window and the
+/// whole box's dims.
+type Densified = (DenseVdb, VoxelWindow, [usize; 3]);
+
 /// The dense target: the index box and the voxels over it.
 struct Dense {
     min: [i64; 3],
@@ -228,6 +264,13 @@ impl Dense {
         }
     }
 
+    /// Whether the cube `[origin, origin + side)` meets the box.
+    fn meets(&self, origin: [i64; 3], side: i64) -> bool {
+        (0..3).all(|a| {
+            origin[a] + side > self.min[a] && origin[a] < self.min[a] + self.dims[a] as i64
+        })
+    }
+
     fn set(&mut self, ijk: [i64; 3], value: f32) {
         let l = [0, 1, 2].map(|a| ijk[a] - self.min[a]);
         if (0..3).all(|a| l[a] >= 0 && l[a] < self.dims[a] as i64) {
@@ -237,7 +280,9 @@ impl Dense {
     }
 }
 
-fn densify(path: &Path, g: Bytes, name: String) -> Result<DenseVdb> {
+/// The grid in `g` densified over `brick`'s window of its index bounding box (all of it for
+/// `None`), with the window and the whole box's dims.
+fn densify(path: &Path, g: Bytes, name: String, brick: Option<&BrickOf>) -> Result<Densified> {
     let err = |m: String| Error::data(path, m);
     if g.slice(0, 8).map_err(err)? != MAGIC {
         return Err(err("the grid buffer has no `NanoVDB0` magic".into()));
@@ -363,14 +408,15 @@ fn densify(path: &Path, g: Bytes, name: String) -> Result<DenseVdb> {
             content.describe()
         )));
     }
-    let dims_u64 = [0, 1, 2].map(|a| (max[a] - min[a] + 1) as u64);
-    checked_volume_bytes(path, dims_u64, VoxelType::F32)?;
-    let dims = dims_u64.map(|n| n as usize);
+    // The box's sides fit an i32's range, so a usize each; only the window is allocated.
+    let whole = [0, 1, 2].map(|a| (max[a] - min[a] + 1) as usize);
+    let window = brick_window(path, brick, whole)?;
+    checked_volume_bytes(path, window.dims.map(|n| n as u64), VoxelType::F32)?;
     let background = g.f32(root + 28).map_err(err)?;
     let mut dense = Dense {
-        min,
-        dims,
-        values: vec![background; dims.iter().product()],
+        min: [0, 1, 2].map(|a| min[a] + window.lo[a] as i64),
+        dims: window.dims,
+        values: vec![background; window.dims.iter().product()],
     };
     // Root tiles without a child: constant 4096^3 regions.
     for tile in root_tiles.iter().filter(|t| t.child == 0) {
@@ -384,6 +430,9 @@ fn densify(path: &Path, g: Bytes, name: String) -> Result<DenseVdb> {
     for n in 0..counts[0] as usize {
         let leaf = leaves + n * LEAF_SIZE;
         let origin = leaf_origin(&g, leaf).map_err(err)?;
+        if !dense.meets(origin, 8) {
+            continue;
+        }
         let values = g.slice(leaf + LEAF_VALUES, 512 * 4).map_err(err)?;
         for (i, v) in values.chunks_exact(4).enumerate() {
             let ijk = [
@@ -400,12 +449,13 @@ fn densify(path: &Path, g: Bytes, name: String) -> Result<DenseVdb> {
         (translation[1] + scale[1] * min[1] as f64) as f32,
         (translation[2] + scale[2] * min[2] as f64) as f32,
     );
-    Ok(DenseVdb {
-        data: VoxelData::F32(Grid::new(dims, dense.values)?),
+    let vdb = DenseVdb {
+        data: VoxelData::F32(Grid::new(window.dims, dense.values)?),
         voxel_size,
         origin,
         name,
-    })
+    };
+    Ok((vdb, window, whole))
 }
 
 /// A tile of the root table.
@@ -580,7 +630,7 @@ mod tests {
     }
 
     fn read(bytes: &[u8]) -> Result<DenseVdb> {
-        parse(Path::new("s.nvdb"), bytes)
+        Ok(parse(Path::new("s.nvdb"), bytes, None)?.0)
     }
 
     #[test]
@@ -588,6 +638,20 @@ mod tests {
         let grid = read(&synthetic([0, 0, 0, 3, 4, 5], &[(0, 0, true, 2.0)], [0; 3])).unwrap();
         assert_eq!(grid.data.dims(), [4, 5, 6]);
         assert_eq!((grid.data.at(0, 0, 0), grid.data.at(3, 4, 5)), (2.0, 2.0));
+    }
+
+    #[test]
+    fn bricks_densify_as_the_whole_grid_cut() {
+        // The shipped teapot cloud: leaves, internal tiles and the background.
+        let path = Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../examples/data/teapot_cloud.nvdb"
+        ));
+        let whole = read_nanovdb_brick(path, None).unwrap();
+        assert!(!whole.is_window());
+        crate::io::window::assert_bricks_read_as_cut("teapot_cloud.nvdb", &whole, |brick| {
+            read_nanovdb_brick(path, Some(brick))
+        });
     }
 
     #[test]

@@ -3,7 +3,7 @@
 #[cfg(feature = "formats")]
 use super::metaimage::read_metaimage_brick;
 #[cfg(feature = "formats")]
-use super::nanovdb::read_nanovdb;
+use super::nanovdb::read_nanovdb_brick;
 #[cfg(feature = "formats")]
 use super::nifti::read_nifti_brick;
 #[cfg(feature = "formats")]
@@ -72,7 +72,8 @@ pub struct ReadOptions {
     /// One brick of the volume to read instead of all of it: raw and NRRD files seek to its
     /// rows; compressed NRRD data, NIfTI, NumPy and binary MetaImage, legacy VTK and VTI data
     /// are streamed and the rest dropped; a DICOM series opens only the slices the brick
-    /// spans; the other formats are read whole, then cut.
+    /// spans; a NanoVDB grid is densified over the brick only; ascii data is read whole, then
+    /// cut.
     pub brick: Option<BrickOf>,
 }
 
@@ -409,13 +410,7 @@ pub fn read_volume(path: &Path, options: &ReadOptions) -> Result<LoadedVolume> {
         }
         #[cfg(feature = "formats")]
         (VolumeFormat::NanoVdb, None) => {
-            let vdb = read_nanovdb(path).map_err(in_file(path))?;
-            let s = vdb.voxel_size;
-            let placement = FilePlacement {
-                origin: vdb.origin,
-                axes: [Vec3::X * s.x, Vec3::Y * s.y, Vec3::Z * s.z],
-            };
-            LoadedVolume::placed(vdb.data, Some(s), Some(placement))
+            read_nanovdb_brick(path, options.brick.as_ref()).map_err(in_file(path))?
         }
         #[cfg(not(feature = "formats"))]
         (_, None) => {
