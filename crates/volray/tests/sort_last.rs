@@ -655,6 +655,53 @@ fn bricks_read_from_volume_files_render_as_the_whole_volume() {
     vti.extend(&le);
     vti.extend(b"\n</AppendedData>\n</VTKFile>\n");
     std::fs::write(dir.join("ml.vti"), &vti).unwrap();
+    // The same values as ascii numbers, a few a line.
+    let numbers: String = values
+        .iter()
+        .enumerate()
+        .map(|(i, v)| format!("{v}{}", if i % 7 == 6 { '\n' } else { ' ' }))
+        .collect();
+    let nrrd = "NRRD0004\ntype: ushort\ndimension: 3\nsizes: 41 37 33\nencoding: ascii\n\n";
+    std::fs::write(dir.join("ascii.nrrd"), format!("{nrrd}{numbers}")).unwrap();
+    let mha = "ObjectType = Image\nNDims = 3\nDimSize = 41 37 33\nElementType = MET_USHORT\n\
+               BinaryData = False\nElementDataFile = LOCAL\n";
+    std::fs::write(dir.join("ascii.mha"), format!("{mha}{numbers}")).unwrap();
+    let vtk = "# vtk DataFile Version 3.0\nml\nASCII\nDATASET STRUCTURED_POINTS\n\
+               DIMENSIONS 41 37 33\nSPACING 1 1 1\nORIGIN 0 0 0\nPOINT_DATA 50061\n\
+               SCALARS ml unsigned_short\nLOOKUP_TABLE default\n";
+    std::fs::write(dir.join("ascii.vtk"), format!("{vtk}{numbers}")).unwrap();
+    let vti = format!(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"1.0\">\n\
+         <ImageData WholeExtent=\"0 40 0 36 0 32\" Origin=\"0 0 0\" Spacing=\"1 1 1\">\n\
+         <Piece Extent=\"0 40 0 36 0 32\">\n<PointData>\n\
+         <DataArray type=\"UInt16\" Name=\"ml\" format=\"ascii\">\n{numbers}</DataArray>\n\
+         </PointData>\n</Piece>\n</ImageData>\n</VTKFile>\n"
+    );
+    std::fs::write(dir.join("ascii.vti"), vti).unwrap();
+    // A brick parses the numbers up to its last only: with the file's last number spoiled,
+    // the front brick of two still reads, the whole does not.
+    for name in ["ascii.nrrd", "ascii.mha", "ascii.vtk", "ascii.vti"] {
+        use volray::io::volume_file::{ReadOptions, read_volume};
+        use volray::io::window::BrickOf;
+        let text = std::fs::read_to_string(dir.join(name)).unwrap();
+        let last = text.rfind(char::is_numeric).unwrap();
+        let at = text[..last].rfind(char::is_whitespace).unwrap() + 1;
+        let spoiled = dir.join(format!("spoiled-{name}"));
+        std::fs::write(&spoiled, format!("{}x{}", &text[..at], &text[at + 1..])).unwrap();
+        let brick = BrickOf {
+            rank: 0,
+            ranks: 2,
+            ghost: 2,
+            flip: [false; 3],
+        };
+        let front = ReadOptions {
+            brick: Some(brick),
+            ..ReadOptions::default()
+        };
+        read_volume(&spoiled, &front).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let e = read_volume(&spoiled, &ReadOptions::default()).unwrap_err();
+        assert!(e.to_string().contains("is not a number"), "{name}: {e}");
+    }
     let view = "[image]\nwidth = 72\nheight = 60\n[camera]\nkind = \"perspective\"\n\
                 eye = [1.3, 0.8, 1.5]\nlookat = [0.0, 0.0, 0.0]\nfov = 40.0\n\
                 [[light]]\nkind = \"headlight\"\n";
@@ -682,6 +729,22 @@ fn bricks_read_from_volume_files_render_as_the_whole_volume() {
         (
             "VTI, appended raw, streamed",
             "[[volume]]\ndata = \"ml.vti\"\ncolormap = \"fire\"\nshading = \"phong\"\n",
+        ),
+        (
+            "ascii NRRD, parsed to the brick's last number",
+            "[[volume]]\ndata = \"ascii.nrrd\"\ncolormap = \"fire\"\nshading = \"phong\"\n",
+        ),
+        (
+            "ascii MetaImage, parsed to the brick's last number",
+            "[[volume]]\ndata = \"ascii.mha\"\ncolormap = \"fire\"\n",
+        ),
+        (
+            "ascii legacy VTK, parsed to the brick's last number",
+            "[[volume]]\ndata = \"ascii.vtk\"\nflip = [true, false, false]\ncolormap = \"fire\"\n",
+        ),
+        (
+            "ascii VTI, parsed to the brick's last number",
+            "[[volume]]\ndata = \"ascii.vti\"\ncolormap = \"fire\"\nshading = \"lambert\"\n",
         ),
         (
             "NumPy array, streamed",

@@ -19,7 +19,7 @@
 use super::memory::file_volume_bytes;
 use super::raw::Endian;
 use super::stream::{
-    Compression, open_regular_file, read_ascii_values, read_line_bounded, read_payload,
+    Compression, open_regular_file, read_ascii_window, read_line_bounded, read_payload,
     read_payload_window, skip,
 };
 use super::volume_file::{FilePlacement, LoadedVolume};
@@ -94,7 +94,7 @@ pub fn read_metaimage(path: &Path) -> Result<LoadedVolume> {
 
 /// [`read_metaimage`] of one brick of the volume (all of it for `None`): binary voxels, raw
 /// or compressed, are streamed up to the brick's last row, those outside it dropped, so
-/// memory holds only the brick. Ascii voxels are read whole (the caller cuts them).
+/// memory holds only the brick; so are ascii numbers, parsed up to the brick's last.
 pub fn read_metaimage_brick(path: &Path, brick: Option<&BrickOf>) -> Result<LoadedVolume> {
     let (file, len) = open_regular_file(path)?;
     read_stream(path, BufReader::new(file), Some(len), brick)
@@ -115,8 +115,7 @@ fn read_stream(
 ) -> Result<LoadedVolume> {
     let mut reader = reader;
     let (header, header_bytes) = read_header(path, &mut reader)?;
-    // Ascii voxels are read whole.
-    let window = brick_window(path, brick.filter(|_| header.binary), header.dims)?;
+    let window = brick_window(path, brick, header.dims)?;
     let whole = window.is_whole(header.dims);
     // The whole data's bytes, checked against the budget when the whole is read.
     let data_bytes = file_volume_bytes(path, header.dims, header.voxel_type, &window)?;
@@ -153,7 +152,7 @@ fn read_stream(
     }
     skip(&data_path, &mut data, 0, skip_bytes)?;
     let voxels = if !header.binary {
-        read_ascii_values(&data_path, header.dims, &mut data)?
+        read_ascii_window(&data_path, header.dims, window, &mut data)?
     } else {
         let compression = if header.compressed {
             Compression::Detect

@@ -10,7 +10,7 @@
 use super::memory::file_volume_bytes;
 use super::raw::Endian;
 use super::stream::{
-    Compression, open_regular_file, read_ascii_values, read_payload, read_payload_window, skip,
+    Compression, open_regular_file, read_ascii_window, read_payload, read_payload_window, skip,
 };
 use super::volume_file::{FilePlacement, LoadedVolume};
 use super::window::{BrickOf, VoxelWindow, brick_window, read_window_seeking};
@@ -217,10 +217,7 @@ fn read_nrrd_stream(
                 endian,
             )?
         }
-        Encoding::Ascii => {
-            let all = read_ascii_values(&data_path, header.dims, &mut data)?;
-            all.window(window.lo, window.dims)?
-        }
+        Encoding::Ascii => read_ascii_window(&data_path, header.dims, window, &mut data)?,
     };
     Ok(placed_window(voxels, &header, header.dims, window))
 }

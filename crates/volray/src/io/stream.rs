@@ -180,20 +180,31 @@ pub(crate) fn read_payload_window(
 /// Longest number accepted in ascii data; longer runs of non-space bytes are not numbers.
 const MAX_ASCII_TOKEN: usize = 64;
 
-/// Reads `dims` whitespace-separated numbers from `data`, stopping after the last one needed.
-/// Values are kept as f32: ascii data holds no more precision than that in practice. Errors
-/// give the byte offset from the start of the data.
-pub(crate) fn read_ascii_values(
+/// Reads `window` of a grid of `dims` whitespace-separated numbers from `data`, stopping
+/// after the window's last: every number up to it is parsed (and checked), those outside the
+/// window dropped, so memory holds the window only. Values are kept as f32: ascii data holds
+/// no more precision than that in practice. Errors give the byte offset from the start of
+/// the data.
+pub(crate) fn read_ascii_window(
     path: &Path,
     dims: [usize; 3],
+    window: VoxelWindow,
     data: &mut dyn BufRead,
 ) -> Result<VoxelData> {
     let count = dims.iter().product::<usize>();
-    let mut values: Vec<f32> = Vec::new();
+    let mut kept = Kept::new(dims, window);
+    if !window.is_whole(dims) {
+        // The whole was checked against the budget by the caller; a window is checked here.
+        let wanted = window.dims.map(|n| n as u64);
+        let bytes = super::memory::checked_volume_bytes(path, wanted, VoxelType::F32)?;
+        kept.values.reserve_exact(bytes / 4);
+    }
+    let needed = kept.needed();
+    let mut parsed = 0usize;
     let mut token = Vec::with_capacity(MAX_ASCII_TOKEN);
     let mut offset = 0u64;
     let mut end = false;
-    while values.len() < count && !end {
+    while parsed < needed && !end {
         let buf = data.fill_buf().map_err(|e| Error::io(path, e))?;
         end = buf.is_empty();
         let mut used = 0;
@@ -214,9 +225,10 @@ pub(crate) fn read_ascii_values(
             }
             if !token.is_empty() {
                 let at = offset + used as u64 - 1 - token.len() as u64;
-                values.push(parse_ascii_value(path, &token, at)?);
+                kept.push(parsed, parse_ascii_value(path, &token, at)?);
+                parsed += 1;
                 token.clear();
-                if values.len() == count {
+                if parsed == needed {
                     break;
                 }
             }
@@ -225,16 +237,51 @@ pub(crate) fn read_ascii_values(
         data.consume(used);
         if end && !token.is_empty() {
             let at = offset - token.len() as u64;
-            values.push(parse_ascii_value(path, &token, at)?);
+            kept.push(parsed, parse_ascii_value(path, &token, at)?);
+            parsed += 1;
         }
     }
-    if values.len() < count {
+    if parsed < needed {
         return Err(Error::data(
             path,
-            format!("truncated: {} values, the dims need {count}", values.len()),
+            format!("truncated: {parsed} values, the dims need {count}"),
         ));
     }
-    Ok(VoxelData::F32(Grid::new(dims, values)?))
+    Ok(VoxelData::F32(Grid::new(window.dims, kept.values)?))
+}
+
+/// The values of a window of a grid, kept from the grid's values in file order.
+struct Kept {
+    dims: [usize; 3],
+    window: VoxelWindow,
+    values: Vec<f32>,
+}
+
+impl Kept {
+    fn new(dims: [usize; 3], window: VoxelWindow) -> Self {
+        Kept {
+            dims,
+            window,
+            values: Vec::new(),
+        }
+    }
+
+    /// How many of the grid's values, in file order, reach the window's last.
+    fn needed(&self) -> usize {
+        let (lo, n, d) = (self.window.lo, self.window.dims, self.dims);
+        let last = [0, 1, 2].map(|a| lo[a] + n[a] - 1);
+        (last[2] * d[1] + last[1]) * d[0] + last[0] + 1
+    }
+
+    /// Keeps value `v`, the grid's `index`-th in file order, when it lies in the window.
+    fn push(&mut self, index: usize, v: f32) {
+        let (lo, n, d) = (self.window.lo, self.window.dims, self.dims);
+        let (x, y, z) = (index % d[0], index / d[0] % d[1], index / (d[0] * d[1]));
+        let inside = |c: usize, a: usize| c >= lo[a] && c < lo[a] + n[a];
+        if inside(x, 0) && inside(y, 1) && inside(z, 2) {
+            self.values.push(v);
+        }
+    }
 }
 
 fn parse_ascii_value(path: &Path, token: &[u8], at: u64) -> Result<f32> {
@@ -256,6 +303,64 @@ fn parse_ascii_value(path: &Path, token: &[u8], at: u64) -> Result<f32> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ascii_windows_keep_the_whole_grid_cut_and_stop_after_their_last_number() {
+        use crate::io::window::BrickOf;
+        let dims = [9usize, 7, 6];
+        // Numbers of every shape, split over lines at random-looking places.
+        let text: String = (0..9 * 7 * 6)
+            .map(|i| {
+                let v = format!("{}", (i * 37 % 1009) as f32 / 8.0 - 30.0);
+                if i % 11 == 0 { v + "\n" } else { v + " \t" }
+            })
+            .collect();
+        let p = Path::new("a.txt");
+        let whole =
+            read_ascii_window(p, dims, VoxelWindow::whole(dims), &mut text.as_bytes()).unwrap();
+        assert_eq!(
+            whole.at(8, 6, 5),
+            (((9 * 7 * 6 - 1) * 37 % 1009) as f32 / 8.0 - 30.0)
+        );
+        for ranks in [2, 3, 5] {
+            for rank in 0..ranks {
+                let brick = BrickOf {
+                    rank,
+                    ranks,
+                    ghost: 2,
+                    flip: [rank % 2 == 1, false, rank == 0],
+                };
+                let window = brick.file_window(dims).unwrap();
+                let got = read_ascii_window(p, dims, window, &mut text.as_bytes()).unwrap();
+                assert_eq!(
+                    got,
+                    whole.window(window.lo, window.dims).unwrap(),
+                    "{window:?}"
+                );
+            }
+        }
+        // A front window ends before the data's last number: the rest is not parsed, so a
+        // bad token past it is not seen; one inside it is, with its byte offset.
+        let window = VoxelWindow {
+            lo: [0, 0, 0],
+            dims: [9, 7, 2],
+        };
+        let cut = text.len() - 40;
+        let spoiled = format!("{} x1 {}", &text[..cut], &text[cut..]);
+        read_ascii_window(p, dims, window, &mut spoiled.as_bytes()).unwrap();
+        let all = VoxelWindow::whole(dims);
+        let e = read_ascii_window(p, dims, all, &mut spoiled.as_bytes())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(&format!("`x1` at byte {}", cut + 1)), "{e}");
+        let e = read_ascii_window(p, dims, window, &mut &text.as_bytes()[..60])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("truncated") && e.contains("the dims need 378"),
+            "{e}"
+        );
+    }
 
     #[test]
     fn a_line_at_the_bound_passes_and_one_past_it_fails() {

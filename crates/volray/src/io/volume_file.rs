@@ -70,10 +70,9 @@ pub struct ReadOptions {
     /// largest when `None`.
     pub series: Option<String>,
     /// One brick of the volume to read instead of all of it: raw and NRRD files seek to its
-    /// rows; compressed NRRD data, NIfTI, NumPy and binary MetaImage, legacy VTK and VTI data
+    /// rows; compressed or ascii NRRD data, NIfTI, NumPy, MetaImage, legacy VTK and VTI data
     /// are streamed and the rest dropped; a DICOM series opens only the slices the brick
-    /// spans; a NanoVDB grid is densified over the brick only; ascii data is read whole, then
-    /// cut.
+    /// spans; a NanoVDB grid is densified over the brick only.
     pub brick: Option<BrickOf>,
 }
 

@@ -12,7 +12,7 @@
 use super::memory::file_volume_bytes;
 use super::raw::Endian;
 use super::stream::{
-    Compression, open_regular_file, read_ascii_values, read_line_bounded, read_payload,
+    Compression, open_regular_file, read_ascii_window, read_line_bounded, read_payload,
     read_payload_window,
 };
 use super::volume_file::{FilePlacement, LoadedVolume};
@@ -45,7 +45,7 @@ pub fn read_vtk_legacy(path: &Path, array: Option<&str>) -> Result<LoadedVolume>
 
 /// [`read_vtk_legacy`] of one brick of the volume (all of it for `None`): binary voxels are
 /// streamed up to the brick's last row, those outside it dropped, so memory holds only the
-/// brick. Ascii voxels are read whole (the caller cuts them).
+/// brick; so are ascii numbers, parsed up to the brick's last.
 pub fn read_vtk_legacy_brick(
     path: &Path,
     array: Option<&str>,
@@ -388,9 +388,7 @@ impl Lines<'_> {
             )));
         }
         let dims = geometry.dims(self)?;
-        // Ascii voxels are read whole.
-        let brick = self.brick.as_ref().filter(|_| encoding == Encoding::Binary);
-        let window = brick_window(self.path, brick, dims)?;
+        let window = brick_window(self.path, self.brick.as_ref(), dims)?;
         // The whole array's bytes, checked against the budget when the whole is read.
         file_volume_bytes(self.path, dims, voxel_type, &window)?;
         let (path, reader) = (self.path, &mut *self.reader);
@@ -411,7 +409,12 @@ impl Lines<'_> {
                 voxel_type,
                 Endian::Big,
             )?,
-            Encoding::Ascii => read_ascii_values(path, dims, reader)?,
+            Encoding::Ascii => {
+                let data = read_ascii_window(path, dims, window, reader)?;
+                return Ok(Some(
+                    located(data, geometry, name).in_whole(dims, window.lo),
+                ));
+            }
         };
         Ok(Some(located(data, geometry, name)))
     }

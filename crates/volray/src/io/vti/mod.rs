@@ -16,7 +16,7 @@ mod scan;
 
 use super::memory::{check_allocation, file_volume_bytes};
 use super::raw::{Endian, read_voxels};
-use super::stream::{open_regular_file, read_ascii_values};
+use super::stream::{open_regular_file, read_ascii_window};
 use super::volume_file::{FilePlacement, LoadedVolume};
 use super::window::{BrickOf, VoxelWindow, brick_window, read_window_streaming};
 use crate::error::{Error, Result};
@@ -53,8 +53,8 @@ pub fn read_vti(path: &Path, array: Option<&str>) -> Result<LoadedVolume> {
 
 /// [`read_vti`] of one brick of the volume (all of it for `None`): binary voxels (inline or
 /// appended, raw, base64 or compressed) are streamed up to the brick's last row, those
-/// outside it dropped, so memory holds only the brick. Ascii voxels are read whole (the
-/// caller cuts them).
+/// outside it dropped, so memory holds only the brick; so are ascii numbers, parsed up to
+/// the brick's last.
 pub fn read_vti_brick(
     path: &Path,
     array: Option<&str>,
@@ -95,12 +95,7 @@ fn read_source(
     let layout = scan(path, &mut reader)?;
     let (tag, voxel_type) = choose(path, &layout, array)?;
     let dims = layout.dims;
-    // Ascii voxels are read whole.
-    let window = brick_window(
-        path,
-        brick.filter(|_| tag.format != ArrayFormat::Ascii),
-        dims,
-    )?;
+    let window = brick_window(path, brick, dims)?;
     // The whole array's bytes, checked against the budget when the whole is read.
     file_volume_bytes(path, dims, voxel_type, &window)?;
     let start = match tag.format {
@@ -134,8 +129,8 @@ fn read_source(
         .map_err(|e| Error::io(path, e))?;
     let base64 = match tag.format {
         ArrayFormat::Ascii => {
-            let data = read_ascii_values(path, dims, &mut UntilTag(reader))?;
-            return Ok(located(data, &layout, &tag.name));
+            let data = read_ascii_window(path, dims, window, &mut UntilTag(reader))?;
+            return Ok(located(data, &layout, &tag.name).in_whole(dims, window.lo));
         }
         ArrayFormat::Binary => true,
         ArrayFormat::Appended { .. } => layout.appended.is_some_and(|a| a.base64),
