@@ -177,18 +177,13 @@ mod with_mpi {
         // its rows and columns of each; the skin and bone preset spans the range the ranks
         // agree on.
         let series = repo().join("../shared/data/dicom_ct_series");
-        let dir = scratch("mpi-dicom-scene");
-        let scene = dir.join("scene.toml");
-        let text = format!(
-            "[image]\nwidth = 96\nheight = 96\n[camera]\nkind = \"perspective\"\n\
-             eye = [2.6, -3.6, 1.6]\nlookat = [0.0, 0.0, 0.0]\nup = [0.0, 0.0, 1.0]\n\
-             fov = 36.0\n[[light]]\nkind = \"headlight\"\n[[volume]]\ndata = {:?}\n\
-             center = [0.0, 0.0, 0.0]\nsize = 2.0\ncolormap = \"ct-skin-bone\"\n\
-             shading = \"phong\"\n",
-            series.display().to_string()
+        let keys = "colormap = \"ct-skin-bone\"\nshading = \"phong\"\n";
+        assert_ranks_match(
+            "dicom-ct",
+            &file_scene("dicom", &series, keys),
+            "96",
+            "sort-last",
         );
-        std::fs::write(&scene, text).unwrap();
-        assert_ranks_match("dicom-ct", &scene, "96", "sort-last");
     }
 
     #[test]
@@ -196,19 +191,31 @@ mod with_mpi {
         // The shipped teapot cloud, ray cast: each rank densifies only its brick of the
         // sparse grid.
         let cloud = repo().join("examples/data/teapot_cloud.nvdb");
-        let dir = scratch("mpi-nanovdb-scene");
-        let scene = dir.join("scene.toml");
+        let keys = "colormap = [[0.0, 0.0, 0.0, 0.0, 0.0], [50.0, 0.9, 0.9, 1.0, 40.0]]\n\
+                    shading = \"lambert\"\n";
+        assert_ranks_match(
+            "nanovdb",
+            &file_scene("nanovdb", &cloud, keys),
+            "96",
+            "sort-last",
+        );
+    }
+
+    /// A scene of the volume at `data` (with the volume keys `keys`) fitted in a box of side 2
+    /// at the origin, seen from above and in front by a headlight, in a new directory; returns
+    /// the scene's path.
+    fn file_scene(name: &str, data: &Path, keys: &str) -> std::path::PathBuf {
+        let scene = scratch(&format!("mpi-{name}-scene")).join("scene.toml");
         let text = format!(
             "[image]\nwidth = 96\nheight = 96\n[camera]\nkind = \"perspective\"\n\
-             eye = [2.6, -3.6, 1.6]\nlookat = [0.0, 0.0, 0.0]\nup = [0.0, 0.0, 1.0]\n\
-             fov = 36.0\n[[light]]\nkind = \"headlight\"\n[[volume]]\ndata = {:?}\n\
-             center = [0.0, 0.0, 0.0]\nsize = 2.0\n\
-             colormap = [[0.0, 0.0, 0.0, 0.0, 0.0], [50.0, 0.9, 0.9, 1.0, 40.0]]\n\
-             shading = \"lambert\"\n",
-            cloud.display().to_string()
+             eye = [2.6, -3.6, 1.6]\n\
+             lookat = [0.0, 0.0, 0.0]\nup = [0.0, 0.0, 1.0]\nfov = 36.0\n\
+             [[light]]\nkind = \"headlight\"\n[[volume]]\ndata = {:?}\n\
+             center = [0.0, 0.0, 0.0]\nsize = 2.0\n{keys}",
+            data.display().to_string()
         );
         std::fs::write(&scene, text).unwrap();
-        assert_ranks_match("nanovdb", &scene, "96", "sort-last");
+        scene
     }
 
     #[test]
