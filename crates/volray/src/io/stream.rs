@@ -266,9 +266,13 @@ impl Kept {
         }
     }
 
-    /// How many of the grid's values, in file order, reach the window's last.
+    /// How many of the grid's values, in file order, reach the window's last (none for an
+    /// empty window, which the grid then refuses).
     fn needed(&self) -> usize {
         let (lo, n, d) = (self.window.lo, self.window.dims, self.dims);
+        if n.contains(&0) {
+            return 0;
+        }
         let last = [0, 1, 2].map(|a| lo[a] + n[a] - 1);
         (last[2] * d[1] + last[1]) * d[0] + last[0] + 1
     }
@@ -360,6 +364,10 @@ mod tests {
             e.contains("truncated") && e.contains("the dims need 378"),
             "{e}"
         );
+        // An empty grid reads no number and is refused, without a panic.
+        let empty = [0, 7, 6];
+        let e = read_ascii_window(p, empty, VoxelWindow::whole(empty), &mut text.as_bytes());
+        assert!(e.is_err());
     }
 
     #[test]
