@@ -419,26 +419,7 @@ pub fn read_volume(path: &Path, options: &ReadOptions) -> Result<LoadedVolume> {
             ));
         }
     };
-    cut_to_brick(path, loaded, options.brick.as_ref())
-}
-
-/// The brick of a volume its reader read whole (and the volume as it is when its reader
-/// read the brick, or no brick is asked for).
-fn cut_to_brick(
-    path: &Path,
-    loaded: LoadedVolume,
-    brick: Option<&BrickOf>,
-) -> Result<LoadedVolume> {
-    match brick {
-        Some(b) if !loaded.is_window() => {
-            let window = b.file_window(loaded.whole_dims).map_err(in_file(path))?;
-            if window.is_whole(loaded.whole_dims) {
-                return Ok(loaded);
-            }
-            loaded.cut(window).map_err(in_file(path))
-        }
-        _ => Ok(loaded),
-    }
+    Ok(loaded)
 }
 
 /// Names `path` in an error that a reader's storage step returned without it (such as a grid

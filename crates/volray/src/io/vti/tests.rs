@@ -36,12 +36,18 @@ fn zlib(bytes: &[u8]) -> Vec<u8> {
 
 /// A 3x2x2 file with `attrs` on VTKFile, `arrays` in PointData and `appended` after.
 fn file(attrs: &str, arrays: &str, appended: &[u8]) -> Vec<u8> {
-    let mut f = format!(
+    let f = format!(
         "<?xml version=\"1.0\"?>\n<!-- a comment with <tags> -->\n<VTKFile type=\"ImageData\" version=\"1.0\" {attrs}>\n\
          <ImageData WholeExtent=\"1 3 0 1 -1 0\" Origin=\"10 0 0\" Spacing=\"0.5 1 2\" Direction=\"0 -1 0 1 0 0 0 0 1\">\n\
          <Piece Extent=\"1 3 0 1 -1 0\">\n<PointData Scalars=\"b\">\n{arrays}</PointData>\n<CellData/>\n</Piece>\n</ImageData>\n"
     )
     .into_bytes();
+    close(f, appended)
+}
+
+/// `f`, a file up to its ImageData, with `appended` as raw AppendedData (none when empty) and
+/// the closing tag.
+fn close(mut f: Vec<u8>, appended: &[u8]) -> Vec<u8> {
     if !appended.is_empty() {
         f.extend(b"<AppendedData encoding=\"raw\">\n   _");
         f.extend(appended);
@@ -237,7 +243,7 @@ fn a_brick_streamed_from_any_binary_encoding_equals_the_whole_volume_cut() {
         .flat_map(|i| ((i * 37 % 1009) as i16 - 300).to_le_bytes())
         .collect();
     let file = |attrs: &str, format: &str, inline: &str, appended: &[u8]| {
-        let mut f = format!(
+        let f = format!(
             "<?xml version=\"1.0\"?>\n<VTKFile type=\"ImageData\" version=\"1.0\" {attrs}>\n\
              <ImageData WholeExtent=\"0 8 0 6 0 5\" Origin=\"1 2 3\" Spacing=\"0.5 1 2\">\n\
              <Piece Extent=\"0 8 0 6 0 5\">\n<PointData>\n\
@@ -250,13 +256,7 @@ fn a_brick_streamed_from_any_binary_encoding_equals_the_whole_volume_cut() {
             }
         )
         .into_bytes();
-        if !appended.is_empty() {
-            f.extend(b"<AppendedData encoding=\"raw\">\n   _");
-            f.extend(appended);
-            f.extend(b"\n</AppendedData>\n");
-        }
-        f.extend(b"</VTKFile>\n");
-        f
+        close(f, appended)
     };
     let mut plain = (raw.len() as u32).to_le_bytes().to_vec();
     plain.extend(&raw);
