@@ -2,9 +2,12 @@
 //! written from the format's published layout (NanoVDB.h / PNanoVDB.h, version 32.x). Reads
 //! the first float grid of a file with codec NONE or ZIP (zlib) and densifies it over its
 //! index bounding box: every voxel gets the value a NanoVDB lookup returns there (leaf values,
-//! tile values of internal nodes and the root, the background elsewhere). Asked for one
-//! brick of the grid ([`read_nanovdb_brick`]), it densifies only the brick's window: the
-//! file, sparse, is read whole, but memory holds the brick's voxels only.
+//! tile values of internal nodes and the root, the background elsewhere). The file is read
+//! once, front to back: the nodes above the leaves into memory, then the leaves, the last and
+//! largest array, one at a time into the dense grid. Asked for one brick of the grid
+//! ([`read_nanovdb_brick`]), it densifies only the brick's window and reads only the leaves
+//! that meet it (found from the lower nodes), seeking past the others in a file of codec NONE
+//! and inflating past them in a ZIP one: memory holds the nodes and the brick's voxels.
 //!
 //! Layout used (little-endian, byte offsets):
 //! - file header (16): magic `NanoVDB0`, version u32, grid count u16, codec u16;
@@ -21,7 +24,7 @@
 //!   child offset from the node);
 //! - leaves (8^3): origin `i32[3]` at 0, 96 bytes of header, then 512 f32 values, x slowest.
 
-use super::memory::{check_allocation, checked_volume_bytes, memory_budget};
+use super::memory::{check_allocation, checked_volume_bytes};
 use super::volume_file::{FilePlacement, LoadedVolume};
 use super::window::{BrickOf, VoxelWindow, brick_window};
 use crate::error::{Error, Result};
@@ -36,6 +39,8 @@ const META: usize = 176;
 const GRID_DATA: usize = 672;
 const ROOT_TILES: usize = 64;
 const ROOT_TILE: usize = 32;
+/// Bytes of the tree's data after the grid's: node offsets, node and tile counts, voxels.
+const TREE_DATA: usize = 64;
 const LEAF_VALUES: usize = 96;
 const LEAF_SIZE: usize = LEAF_VALUES + 512 * 4;
 /// NanoVDB's grid type code for 32-bit floats.
@@ -87,14 +92,11 @@ pub fn read_nanovdb_brick(path: &Path, brick: Option<&BrickOf>) -> Result<Loaded
 fn read_nanovdb_window(path: &Path, brick: Option<&BrickOf>) -> Result<Densified> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let size = file.metadata().map_err(|e| Error::io(path, e))?.len();
-    check_allocation(path, size)?;
-    let bytes = read_bounded(path, file)?;
-    parse(path, &bytes, brick)
+    parse(path, std::io::BufReader::new(file), Some(size), brick)
 }
 
 /// [`read_nanovdb`] from a stream (a socket, an archive member, bytes in memory); `path` names
-/// the source in errors. The grid's nodes point anywhere in the buffer, so the stream is read
-/// whole first, refused when it outgrows the memory the process may allocate.
+/// the source in errors. The stream is read once, front to back, as a file is.
 ///
 /// ```
 /// use std::path::Path;
@@ -104,92 +106,207 @@ fn read_nanovdb_window(path: &Path, brick: Option<&BrickOf>) -> Result<Densified
 /// assert!(e.to_string().contains("memory.nvdb"), "{e}");
 /// ```
 pub fn read_nanovdb_from(path: &Path, reader: impl Read) -> Result<DenseVdb> {
-    let bytes = read_bounded(path, reader)?;
-    Ok(parse(path, &bytes, None)?.0)
+    Ok(parse(path, Streamed(reader), None, None)?.0)
 }
 
-/// All of `reader`, refused when it outgrows the memory the process may allocate.
-fn read_bounded(path: &Path, reader: impl Read) -> Result<Vec<u8>> {
-    let budget = memory_budget();
-    let mut bytes = Vec::new();
-    reader
-        .take(budget.bytes.saturating_add(1))
-        .read_to_end(&mut bytes)
-        .map_err(|e| Error::io(path, e))?;
-    if bytes.len() as u64 > budget.bytes {
-        return Err(Error::data(
-            path,
-            format!("the stream is larger than the {budget} this process may allocate"),
-        ));
+/// A stream whose bytes can be passed over unused: sought past in a file, read and dropped
+/// from a stream.
+trait Pass: Read {
+    /// Passes over up to `len` bytes; returns how many there were.
+    fn pass(&mut self, len: u64) -> std::io::Result<u64>;
+}
+
+/// A file passes by seeking; a seek past the end succeeds, so [`parse`] first checks the grid
+/// buffer against the file's length.
+impl Pass for std::io::BufReader<std::fs::File> {
+    fn pass(&mut self, len: u64) -> std::io::Result<u64> {
+        let by = i64::try_from(len).map_err(|_| std::io::ErrorKind::InvalidInput)?;
+        self.seek_relative(by)?;
+        Ok(len)
     }
-    Ok(bytes)
 }
 
-/// The first grid of the NanoVDB file held in `bytes`, densified over `brick`'s window (all
-/// of it for `None`); with the window and the whole grid's dims.
-fn parse(path: &Path, bytes: &[u8], brick: Option<&BrickOf>) -> Result<Densified> {
+/// A stream passed over by reading: a socket, bytes in memory, an inflating ZIP buffer.
+struct Streamed<R>(R);
+
+impl<R: Read> Read for Streamed<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        self.0.read(buf)
+    }
+}
+
+impl<R: Read> Pass for Streamed<R> {
+    fn pass(&mut self, len: u64) -> std::io::Result<u64> {
+        std::io::copy(&mut self.0.by_ref().take(len), &mut std::io::sink())
+    }
+}
+
+impl<P: Pass + ?Sized> Pass for &mut P {
+    fn pass(&mut self, len: u64) -> std::io::Result<u64> {
+        (**self).pass(len)
+    }
+}
+
+impl<P: Pass> Pass for std::io::Take<P> {
+    fn pass(&mut self, len: u64) -> std::io::Result<u64> {
+        let limit = self.limit();
+        let passed = self.get_mut().pass(len.min(limit))?;
+        self.set_limit(self.limit() - passed);
+        Ok(passed)
+    }
+}
+
+impl<P: Pass> Pass for Counted<P> {
+    fn pass(&mut self, len: u64) -> std::io::Result<u64> {
+        let passed = self.inner.pass(len)?;
+        self.at += passed;
+        Ok(passed)
+    }
+}
+
+/// A stream that counts the bytes read from it, so that errors can name offsets.
+struct Counted<R> {
+    inner: R,
+    at: u64,
+}
+
+impl<R: Read> Read for Counted<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.at += n as u64;
+        Ok(n)
+    }
+}
+
+impl<P: Pass> Counted<P> {
+    /// Passes over the next `len` bytes of the `what`.
+    fn skip(&mut self, len: u64, what: &str) -> std::result::Result<(), String> {
+        let start = self.at;
+        let passed = self
+            .pass(len)
+            .map_err(|e| format!("the {what} does not read at byte {}: {e}", self.at))?;
+        if passed < len {
+            return Err(format!(
+                "truncated: the {what} ends at byte {}, within the {len} bytes from byte {start}",
+                self.at
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl<R: Read> Counted<R> {
+    fn new(inner: R) -> Self {
+        Counted { inner, at: 0 }
+    }
+
+    /// The next `len` bytes of the `what`; the buffer grows with the bytes that arrive, so a
+    /// length claimed by a few bytes of header allocates no more than the stream holds.
+    fn read_part(&mut self, len: u64, what: &str) -> std::result::Result<Vec<u8>, String> {
+        let start = self.at;
+        let mut out = Vec::new();
+        self.by_ref()
+            .take(len)
+            .read_to_end(&mut out)
+            .map_err(|e| format!("the {what} does not read at byte {}: {e}", self.at))?;
+        if (out.len() as u64) < len {
+            return Err(format!(
+                "truncated: the {what} ends at byte {}, within the {len} bytes from byte {start}",
+                self.at
+            ));
+        }
+        Ok(out)
+    }
+}
+
+/// The first grid of the NanoVDB file read from `reader` (of `file_len` bytes where known),
+/// densified over `brick`'s window (all of it for `None`); with the window and the whole
+/// grid's dims. A ZIP grid buffer is inflated as it streams.
+fn parse(
+    path: &Path,
+    reader: impl Pass,
+    file_len: Option<u64>,
+    brick: Option<&BrickOf>,
+) -> Result<Densified> {
     let err = |m: String| Error::data(path, m);
-    let file = Bytes {
-        data: bytes,
-        what: "file",
+    let mut file = Counted::new(reader);
+    let magic = file.read_part(FILE_HEADER as u64, "file header");
+    let header = match magic {
+        Ok(h) if &h[..8] == MAGIC => h,
+        _ => return Err(err("not a NanoVDB file (no `NanoVDB0` magic)".into())),
     };
-    if bytes.len() < FILE_HEADER || &bytes[..8] != MAGIC {
-        return Err(err("not a NanoVDB file (no `NanoVDB0` magic)".into()));
-    }
-    let grid_count = file.u16(12).map_err(err)?;
-    let codec = file.u16(14).map_err(err)?;
+    let header = Bytes {
+        data: &header,
+        what: "file header",
+    };
+    let grid_count = header.u16(12).map_err(err)?;
+    let codec = header.u16(14).map_err(err)?;
     if grid_count == 0 {
         return Err(err("the file holds no grid".into()));
     }
-    let meta = FILE_HEADER;
-    let grid_size = file.u64(meta).map_err(err)? as usize;
-    let name_size = file.u32(meta + 136).map_err(err)? as usize;
-    let grid_type = file.u32(meta + 32).map_err(err)?;
+    let meta = file.read_part(META as u64, "grid metadata").map_err(err)?;
+    let meta = Bytes {
+        data: &meta,
+        what: "grid metadata",
+    };
+    let grid_size = meta.u64(0).map_err(err)?;
+    let name_size = u64::from(meta.u32(136).map_err(err)?);
+    let grid_type = meta.u32(32).map_err(err)?;
     if grid_type != GRID_TYPE_FLOAT {
         return Err(err(format!(
             "grid type {grid_type} is not supported (only float grids, type {GRID_TYPE_FLOAT})"
         )));
     }
-    let name_at = meta + META;
-    let name_bytes = file.slice(name_at, name_size).map_err(err)?;
-    let name = String::from_utf8_lossy(name_bytes)
+    let name_bytes = file.read_part(name_size, "grid name").map_err(err)?;
+    let name = String::from_utf8_lossy(&name_bytes)
         .trim_end_matches('\0')
         .to_string();
-    let buffer_at = name_at + name_size;
-    let decompressed;
-    let grid: &[u8] = match codec {
-        0 => file.slice(buffer_at, grid_size).map_err(err)?,
+    // The declared sizes must fit in what the file holds before any of them is read.
+    let fits = |what: &str, at: u64, len: u64| -> Result<()> {
+        match file_len {
+            Some(file_len) if at.saturating_add(len) > file_len => Err(err(format!(
+                "truncated: the {what} of {len} bytes at byte {at} lies past the end of the file \
+                 ({file_len} bytes)"
+            ))),
+            _ => Ok(()),
+        }
+    };
+    match codec {
+        0 => {
+            fits("grid buffer", file.at, grid_size)?;
+            let grid = file.by_ref().take(grid_size);
+            densify(path, grid, grid_size, "grid buffer", name, brick)
+        }
         1 => {
-            let compressed = file.u64(buffer_at).map_err(err)? as usize;
-            let stream = file.slice(buffer_at + 8, compressed).map_err(err)?;
-            // The grid size comes from the file: check it against memory before allocating.
-            super::memory::check_allocation(path, grid_size as u64)?;
-            let mut out = Vec::with_capacity(grid_size);
-            flate2::read::ZlibDecoder::new(stream)
-                .take(grid_size as u64 + 1)
-                .read_to_end(&mut out)
+            let size = file.read_part(8, "ZIP size").map_err(err)?;
+            let compressed = u64::from_le_bytes(size.try_into().expect("8 bytes"));
+            fits("ZIP grid buffer", file.at, compressed)?;
+            let stream = file.by_ref().take(compressed);
+            let mut grid = Counted::new(Streamed(flate2::read::ZlibDecoder::new(stream)));
+            let what = "ZIP grid buffer";
+            let densified = densify(
+                path,
+                &mut grid.by_ref().take(grid_size),
+                grid_size,
+                what,
+                name,
+                brick,
+            )?;
+            // Inflating to the end checks the stream's checksum and that it holds exactly the
+            // buffer the header declares.
+            std::io::copy(&mut grid.by_ref().take(grid_size + 1), &mut std::io::sink())
                 .map_err(|e| err(format!("the ZIP grid buffer does not inflate: {e}")))?;
-            if out.len() != grid_size {
+            if grid.at != grid_size {
                 return Err(err(format!(
                     "the ZIP grid buffer inflates to {} bytes, the header says {grid_size}",
-                    out.len()
+                    grid.at
                 )));
             }
-            decompressed = out;
-            &decompressed
+            Ok(densified)
         }
-        2 => return Err(err("codec BLOSC is not supported (use NONE or ZIP)".into())),
-        c => return Err(err(format!("unknown codec {c}"))),
-    };
-    densify(
-        path,
-        Bytes {
-            data: grid,
-            what: "grid buffer",
-        },
-        name,
-        brick,
-    )
+        2 => Err(err("codec BLOSC is not supported (use NONE or ZIP)".into())),
+        c => Err(err(format!("unknown codec {c}"))),
+    }
 }
 
 /// Bounds-checked little-endian reads; errors say where the data ran out.
@@ -271,6 +388,24 @@ impl Dense {
         })
     }
 
+    /// Sets the voxels of the leaf at `at` in `g` where it meets the box.
+    fn add_leaf(&mut self, g: &Bytes, at: usize) -> std::result::Result<(), String> {
+        let origin = leaf_origin(g, at)?;
+        if !self.meets(origin, 8) {
+            return Ok(());
+        }
+        let values = g.slice(at + LEAF_VALUES, 512 * 4)?;
+        for (i, v) in values.chunks_exact(4).enumerate() {
+            let ijk = [
+                origin[0] + (i >> 6) as i64,
+                origin[1] + ((i >> 3) & 7) as i64,
+                origin[2] + (i & 7) as i64,
+            ];
+            self.set(ijk, f32::from_le_bytes(v.try_into().expect("4 bytes")));
+        }
+        Ok(())
+    }
+
     fn set(&mut self, ijk: [i64; 3], value: f32) {
         let l = [0, 1, 2].map(|a| ijk[a] - self.min[a]);
         if (0..3).all(|a| l[a] >= 0 && l[a] < self.dims[a] as i64) {
@@ -280,50 +415,80 @@ impl Dense {
     }
 }
 
-/// The grid in `g` densified over `brick`'s window of its index bounding box (all of it for
-/// `None`), with the window and the whole box's dims.
-fn densify(path: &Path, g: Bytes, name: String, brick: Option<&BrickOf>) -> Result<Densified> {
+/// The front of a grid buffer, read from its stream as far as the nodes reach.
+struct Front<R> {
+    stream: Counted<R>,
+    bytes: Vec<u8>,
+    /// The buffer's declared size.
+    size: u64,
+    what: &'static str,
+}
+
+impl<R: Pass> Front<R> {
+    /// Reads the buffer up to byte `end`, refusing an end past the declared size.
+    fn extend_to(&mut self, end: usize) -> std::result::Result<(), String> {
+        if end as u64 > self.size {
+            return Err(format!(
+                "truncated: {} bytes from offset {} lie past the end of the {} ({} bytes)",
+                end - self.bytes.len().min(end),
+                self.bytes.len().min(end),
+                self.what,
+                self.size
+            ));
+        }
+        let more = (end - self.bytes.len().min(end)) as u64;
+        let part = self.stream.read_part(more, self.what)?;
+        self.bytes.extend_from_slice(&part);
+        Ok(())
+    }
+
+    fn bytes(&self) -> Bytes<'_> {
+        Bytes {
+            data: &self.bytes,
+            what: self.what,
+        }
+    }
+}
+
+/// The grid of the buffer streamed from `grid` (`size` bytes, named `what` in errors)
+/// densified over `brick`'s window of its index bounding box (all of it for `None`), with the
+/// window and the whole box's dims. The nodes above the leaves are read into memory; the
+/// leaves, NanoVDB's last and largest array, stream past one at a time, and only those that
+/// meet the window are kept.
+fn densify(
+    path: &Path,
+    grid: impl Pass,
+    size: u64,
+    what: &'static str,
+    name: String,
+    brick: Option<&BrickOf>,
+) -> Result<Densified> {
     let err = |m: String| Error::data(path, m);
+    let mut front = Front {
+        stream: Counted::new(grid),
+        bytes: Vec::new(),
+        size,
+        what,
+    };
+    let tree = GRID_DATA;
+    front.extend_to(tree + TREE_DATA).map_err(err)?;
+    let g = front.bytes();
     if g.slice(0, 8).map_err(err)? != MAGIC {
-        return Err(err("the grid buffer has no `NanoVDB0` magic".into()));
+        return Err(err(format!("the {what} has no `NanoVDB0` magic")));
     }
     if g.u32(636).map_err(err)? != GRID_TYPE_FLOAT {
         return Err(err("the grid is not a float grid".into()));
     }
-    // The index-to-world map must be a scale and a translation (no rotation or shear).
-    let mut scale = [0.0f64; 3];
-    for r in 0..3 {
-        for c in 0..3 {
-            let m = g.f64(384 + 8 * (3 * r + c)).map_err(err)?;
-            if r == c {
-                scale[r] = m;
-            } else if m != 0.0 {
-                return Err(err("rotated or sheared grids are not supported".into()));
-            }
-        }
-    }
-    if scale
-        .iter()
-        .any(|s| s.is_nan() || *s <= 0.0 || s.is_infinite())
-    {
-        return Err(err(format!("voxel size {scale:?} is not positive")));
-    }
-    let translation = [0, 1, 2]
-        .map(|a| g.f64(528 + 8 * a))
-        .into_iter()
-        .collect::<std::result::Result<Vec<_>, _>>()
-        .map_err(err)?;
-    let tree = GRID_DATA;
+    let (scale, translation) = index_to_world(&g).map_err(err)?;
     let offset = |i: usize| -> std::result::Result<usize, String> {
         // Within the buffer, so that the offsets added to it below cannot overflow.
         usize::try_from(g.u64(tree + 8 * i)?)
             .ok()
             .and_then(|o| o.checked_add(tree))
-            .filter(|&at| at <= g.data.len())
+            .filter(|&at| at as u64 <= size)
             .ok_or_else(|| {
                 format!(
-                    "node offset {i} of the tree lies past the end of the grid buffer ({} bytes)",
-                    g.data.len()
+                    "node offset {i} of the tree lies past the end of the {what} ({size} bytes)"
                 )
             })
     };
@@ -338,10 +503,13 @@ fn densify(path: &Path, g: Bytes, name: String, brick: Option<&BrickOf>) -> Resu
         .into_iter()
         .collect::<std::result::Result<Vec<_>, _>>()
         .map_err(err)?;
-    let table_size = g.u32(root + 24).map_err(err)? as usize;
-    // Every node array must lie in the buffer before any node is visited: counts come from
-    // the file, and a few bytes must not claim billions of nodes.
-    for (what, first, count, size) in [
+    front
+        .extend_to(front.bytes.len().max(root + ROOT_TILES))
+        .map_err(err)?;
+    let table_size = front.bytes().u32(root + 24).map_err(err)? as usize;
+    // Every node array must lie in the buffer before any node is read: counts come from the
+    // file, and a few bytes must not claim billions of nodes.
+    let arrays = [
         ("root tiles", root + ROOT_TILES, table_size, ROOT_TILE),
         (
             "upper nodes",
@@ -356,11 +524,32 @@ fn densify(path: &Path, g: Bytes, name: String, brick: Option<&BrickOf>) -> Resu
             internal_node_size(4),
         ),
         ("leaves", leaves, counts[0] as usize, LEAF_SIZE),
-    ] {
-        let bytes = count.saturating_mul(size);
-        g.slice(first, bytes)
-            .map_err(|m| err(format!("{count} {what}: {m}")))?;
+    ];
+    let mut ends = [0usize; 4];
+    for (end, (what_nodes, first, count, node_size)) in ends.iter_mut().zip(arrays) {
+        let bytes = count.saturating_mul(node_size);
+        *end = first.saturating_add(bytes);
+        if *end as u64 > size {
+            return Err(err(format!(
+                "{count} {what_nodes}: truncated: {bytes} bytes at offset {first} lie past the \
+                 end of the {what} ({size} bytes)"
+            )));
+        }
     }
+    let nodes_end = ends[..3].iter().copied().max().unwrap_or(0);
+    // The leaves stream when they follow the other nodes, as NanoVDB writes them; a buffer
+    // laid out otherwise is read whole up to its last leaf.
+    let leaves_stream = leaves >= nodes_end;
+    let front_end = if leaves_stream {
+        nodes_end
+    } else {
+        nodes_end.max(ends[3])
+    };
+    check_allocation(path, front_end as u64)?;
+    front
+        .extend_to(front.bytes.len().max(front_end))
+        .map_err(err)?;
+    let g = front.bytes();
     let bbox = [0, 1, 2, 3, 4, 5]
         .map(|i| g.i32(root + 4 * i))
         .into_iter()
@@ -384,23 +573,23 @@ fn densify(path: &Path, g: Bytes, name: String, brick: Option<&BrickOf>) -> Resu
         .collect::<std::result::Result<Vec<_>, String>>()
         .map_err(err)?;
     // The bounding box is that of the active voxels, which lie in leaves and active tiles:
-    // one reaching beyond them is corrupt, and densifying it would allocate for nothing.
+    // one reaching beyond them is corrupt, and densifying it would allocate for nothing. The
+    // leaves are where the lower nodes' children are, known before the leaves are read.
     let mut content = Extent::EMPTY;
     for tile in root_tiles.iter().filter(|t| t.child == 0 && t.active) {
         content.add(tile.origin, 4096);
     }
     // Upper nodes (32^3 children of 128^3) and lower nodes (16^3 children of 8^3).
     let internal = [(uppers, counts[2], 5, 7), (lowers, counts[1], 4, 3)];
-    visit_internal_tiles(&g, &internal, |at, side, _, active| {
-        if active {
-            content.add(at, side);
+    visit_internal_entries(&g, &internal, |at, side, entry| {
+        match entry {
+            Entry::Tile { active: true, .. } => content.add(at, side),
+            Entry::Child { .. } if side == 8 => content.add(at, side),
+            Entry::Tile { .. } | Entry::Child { .. } => {}
         }
         Ok(())
     })
     .map_err(err)?;
-    for n in 0..counts[0] as usize {
-        content.add(leaf_origin(&g, leaves + n * LEAF_SIZE).map_err(err)?, 8);
-    }
     if !content.holds(min, max) {
         return Err(err(format!(
             "the index bounding box {min:?}..{max:?} reaches beyond the grid's leaves and \
@@ -422,25 +611,71 @@ fn densify(path: &Path, g: Bytes, name: String, brick: Option<&BrickOf>) -> Resu
     for tile in root_tiles.iter().filter(|t| t.child == 0) {
         dense.fill_cube(tile.origin, 4096, tile.value);
     }
-    visit_internal_tiles(&g, &internal, |at, side, entry, _| {
-        dense.fill_cube(at, side, g.f32(entry)?);
+    // The leaves a brick needs: the lower nodes' children whose cubes meet its window (a
+    // NanoVDB lookup reaches no other leaf); the whole grid reads them all.
+    let leaf_count = counts[0] as usize;
+    let mut needed = Vec::new();
+    visit_internal_entries(&g, &internal, |at, side, entry| {
+        match entry {
+            Entry::Tile { value_at, .. } => dense.fill_cube(at, side, g.f32(value_at)?),
+            Entry::Child { node, entry_at } if side == 8 && brick.is_some() => {
+                let leaf = usize::try_from(g.i64(entry_at)?)
+                    .ok()
+                    .and_then(|child| child.checked_add(node)?.checked_sub(leaves))
+                    .filter(|d| d % LEAF_SIZE == 0 && d / LEAF_SIZE < leaf_count);
+                match leaf {
+                    Some(d) if dense.meets(at, 8) => needed.push(d / LEAF_SIZE),
+                    Some(_) => {}
+                    None => {
+                        return Err(format!(
+                            "a lower node at offset {node} points to a leaf outside the {} \
+                             leaves at offset {leaves}",
+                            leaf_count
+                        ));
+                    }
+                }
+            }
+            Entry::Child { .. } => {}
+        }
         Ok(())
     })
     .map_err(err)?;
-    for n in 0..counts[0] as usize {
-        let leaf = leaves + n * LEAF_SIZE;
-        let origin = leaf_origin(&g, leaf).map_err(err)?;
-        if !dense.meets(origin, 8) {
-            continue;
+    needed.sort_unstable();
+    needed.dedup();
+    let chosen: Box<dyn Iterator<Item = usize>> = match brick {
+        None => Box::new(0..leaf_count),
+        Some(_) => Box::new(needed.into_iter()),
+    };
+    if leaves_stream {
+        // `next`: the leaf the stream has come to.
+        let mut next = 0;
+        front
+            .stream
+            .skip((leaves - front.bytes.len()) as u64, what)
+            .map_err(err)?;
+        let mut leaf = vec![0u8; LEAF_SIZE];
+        for n in chosen {
+            front
+                .stream
+                .skip(((n - next) * LEAF_SIZE) as u64, what)
+                .map_err(err)?;
+            next = n + 1;
+            let at = front.stream.at;
+            front.stream.read_exact(&mut leaf).map_err(|e| {
+                err(format!(
+                    "truncated: the {what} ends within leaf {n} of {leaf_count}, at byte {at} \
+                     or after ({e})"
+                ))
+            })?;
+            let leaf = Bytes {
+                data: &leaf,
+                what: "leaf",
+            };
+            dense.add_leaf(&leaf, 0).map_err(err)?;
         }
-        let values = g.slice(leaf + LEAF_VALUES, 512 * 4).map_err(err)?;
-        for (i, v) in values.chunks_exact(4).enumerate() {
-            let ijk = [
-                origin[0] + (i >> 6) as i64,
-                origin[1] + ((i >> 3) & 7) as i64,
-                origin[2] + (i & 7) as i64,
-            ];
-            dense.set(ijk, f32::from_le_bytes(v.try_into().expect("4 bytes")));
+    } else {
+        for n in chosen {
+            dense.add_leaf(&g, leaves + n * LEAF_SIZE).map_err(err)?;
         }
     }
     let voxel_size = Vec3::new(scale[0] as f32, scale[1] as f32, scale[2] as f32);
@@ -456,6 +691,33 @@ fn densify(path: &Path, g: Bytes, name: String, brick: Option<&BrickOf>) -> Resu
         name,
     };
     Ok((vdb, window, whole))
+}
+
+/// The grid's index-to-world map, which must be a scale and a translation (no rotation or
+/// shear): the scale and the translation per axis.
+fn index_to_world(g: &Bytes) -> std::result::Result<([f64; 3], [f64; 3]), String> {
+    let mut scale = [0.0f64; 3];
+    for r in 0..3 {
+        for c in 0..3 {
+            let m = g.f64(384 + 8 * (3 * r + c))?;
+            if r == c {
+                scale[r] = m;
+            } else if m != 0.0 {
+                return Err("rotated or sheared grids are not supported".into());
+            }
+        }
+    }
+    if scale
+        .iter()
+        .any(|s| s.is_nan() || *s <= 0.0 || s.is_infinite())
+    {
+        return Err(format!("voxel size {scale:?} is not positive"));
+    }
+    let mut translation = [0.0f64; 3];
+    for (a, t) in translation.iter_mut().enumerate() {
+        *t = g.f64(528 + 8 * a)?;
+    }
+    Ok((scale, translation))
 }
 
 /// A tile of the root table.
@@ -516,13 +778,23 @@ const fn internal_node_size(log2dim: u32) -> usize {
     32 + 2 * (entries / 8) + 32 + 8 * entries
 }
 
-/// Calls `visit(origin, side, entry_offset, active)` for each entry without a child of the
+/// One entry of an internal node.
+#[derive(Clone, Copy)]
+enum Entry {
+    /// A constant region: where its value lies in the buffer, and whether it is active.
+    Tile { value_at: usize, active: bool },
+    /// A child node: the node's offset in the buffer and where the child's offset from it
+    /// lies.
+    Child { node: usize, entry_at: usize },
+}
+
+/// Calls `visit(origin, side, entry)` for each entry of the
 /// internal nodes of each level `(first, count, log2dim, child_log2)`: `count` nodes of
 /// `2^log2dim` children of `2^child_log2` voxels each, at `first`.
-fn visit_internal_tiles(
+fn visit_internal_entries(
     g: &Bytes,
     levels: &[(usize, u32, u32, u32)],
-    mut visit: impl FnMut([i64; 3], i64, usize, bool) -> std::result::Result<(), String>,
+    mut visit: impl FnMut([i64; 3], i64, Entry) -> std::result::Result<(), String>,
 ) -> std::result::Result<(), String> {
     for &(first, count, log2dim, child_log2) in levels {
         visit_level(g, first, count as usize, log2dim, child_log2, &mut visit)?;
@@ -530,14 +802,14 @@ fn visit_internal_tiles(
     Ok(())
 }
 
-/// [`visit_internal_tiles`] for one level.
+/// [`visit_internal_entries`] for one level.
 fn visit_level(
     g: &Bytes,
     first: usize,
     count: usize,
     log2dim: u32,
     child_log2: u32,
-    visit: &mut impl FnMut([i64; 3], i64, usize, bool) -> std::result::Result<(), String>,
+    visit: &mut impl FnMut([i64; 3], i64, Entry) -> std::result::Result<(), String>,
 ) -> std::result::Result<(), String> {
     let entries = 1usize << (3 * log2dim);
     let mask_bytes = entries / 8;
@@ -555,15 +827,23 @@ fn visit_level(
         let dim = 1usize << log2dim;
         for i in 0..entries {
             let bit = |mask: &[u8]| mask[i / 8] & (1 << (i % 8)) != 0;
-            if bit(child_mask) {
-                continue;
-            }
             let at = [
                 origin[0] + (i / (dim * dim)) as i64 * side,
                 origin[1] + ((i / dim) % dim) as i64 * side,
                 origin[2] + (i % dim) as i64 * side,
             ];
-            visit(at, side, table + 8 * i, bit(value_mask))?;
+            let entry = if bit(child_mask) {
+                Entry::Child {
+                    node,
+                    entry_at: table + 8 * i,
+                }
+            } else {
+                Entry::Tile {
+                    value_at: table + 8 * i,
+                    active: bit(value_mask),
+                }
+            };
+            visit(at, side, entry)?;
         }
     }
     Ok(())
@@ -630,7 +910,13 @@ mod tests {
     }
 
     fn read(bytes: &[u8]) -> Result<DenseVdb> {
-        Ok(parse(Path::new("s.nvdb"), bytes, None)?.0)
+        Ok(parse(
+            Path::new("s.nvdb"),
+            Streamed(bytes),
+            Some(bytes.len() as u64),
+            None,
+        )?
+        .0)
     }
 
     #[test]
@@ -651,6 +937,55 @@ mod tests {
         assert!(!whole.is_window());
         crate::io::window::assert_bricks_read_as_cut("teapot_cloud.nvdb", &whole, |brick| {
             read_nanovdb_brick(path, Some(brick))
+        });
+    }
+
+    /// The shipped teapot cloud (codec ZIP) rewritten with codec NONE: the same header and
+    /// the inflated grid buffer.
+    fn teapot_uncompressed() -> (Vec<u8>, Vec<u8>) {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../examples/data/teapot_cloud.nvdb"
+        );
+        let zip = std::fs::read(path).unwrap();
+        let field = |at: usize, n: usize| {
+            u64::from_le_bytes(std::array::from_fn(|i| if i < n { zip[at + i] } else { 0 }))
+                as usize
+        };
+        assert_eq!(field(14, 2), 1, "the shipped cloud is ZIP");
+        let buffer_at = FILE_HEADER + META + field(FILE_HEADER + 136, 4);
+        let compressed = field(buffer_at, 8);
+        let mut grid = Vec::new();
+        flate2::read::ZlibDecoder::new(&zip[buffer_at + 8..buffer_at + 8 + compressed])
+            .read_to_end(&mut grid)
+            .unwrap();
+        let mut none = zip[..buffer_at].to_vec();
+        none[14..16].copy_from_slice(&0u16.to_le_bytes());
+        none[FILE_HEADER + 168..FILE_HEADER + 170].copy_from_slice(&0u16.to_le_bytes());
+        none.extend(grid);
+        (zip, none)
+    }
+
+    #[test]
+    fn leaves_stream_past_as_read_and_a_file_cut_among_them_names_the_leaf() {
+        let (zip, none) = teapot_uncompressed();
+        let (a, b) = (read(&zip).unwrap(), read(&none).unwrap());
+        assert_eq!(a.data, b.data, "codec NONE and ZIP give the same grid");
+        // From a stream of unknown length too (no size to check against up front).
+        let cut = &none[..none.len() - 3 * LEAF_SIZE];
+        let e = read_nanovdb_from(Path::new("s.nvdb"), cut)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("s.nvdb") && e.contains("truncated"), "{e}");
+        assert!(e.contains("ends within leaf"), "{e}");
+        let e = read(cut).unwrap_err().to_string();
+        assert!(e.contains("lies past the end of the file"), "{e}");
+        // From a file of codec NONE, bricks seek past the leaves they do not need.
+        let path = crate::test_files::write("nanovdb", "teapot-none.nvdb", &none);
+        let whole = read_nanovdb_brick(&path, None).unwrap();
+        assert_eq!(whole.data, a.data);
+        crate::io::window::assert_bricks_read_as_cut("teapot-none.nvdb", &whole, |brick| {
+            read_nanovdb_brick(&path, Some(brick))
         });
     }
 
