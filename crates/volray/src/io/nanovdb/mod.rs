@@ -24,12 +24,15 @@
 //!   child offset from the node);
 //! - leaves (8^3): origin `i32[3]` at 0, 96 bytes of header, then 512 f32 values, x slowest.
 
+mod source;
+
 use super::memory::{check_allocation, checked_volume_bytes};
 use super::volume_file::{FilePlacement, LoadedVolume};
 use super::window::{BrickOf, VoxelWindow, brick_window};
 use crate::error::{Error, Result};
 use crate::math::Vec3;
 use crate::volume::{Grid, VoxelData, VoxelType};
+use source::{Counted, Pass, Streamed};
 use std::io::Read;
 use std::path::Path;
 
@@ -107,116 +110,6 @@ fn read_nanovdb_window(path: &Path, brick: Option<&BrickOf>) -> Result<Densified
 /// ```
 pub fn read_nanovdb_from(path: &Path, reader: impl Read) -> Result<DenseVdb> {
     Ok(parse(path, Streamed(reader), None, None)?.0)
-}
-
-/// A stream whose bytes can be passed over unused: sought past in a file, read and dropped
-/// from a stream.
-trait Pass: Read {
-    /// Passes over up to `len` bytes; returns how many there were.
-    fn pass(&mut self, len: u64) -> std::io::Result<u64>;
-}
-
-/// A file passes by seeking; a seek past the end succeeds, so [`parse`] first checks the grid
-/// buffer against the file's length.
-impl Pass for std::io::BufReader<std::fs::File> {
-    fn pass(&mut self, len: u64) -> std::io::Result<u64> {
-        let by = i64::try_from(len).map_err(|_| std::io::ErrorKind::InvalidInput)?;
-        self.seek_relative(by)?;
-        Ok(len)
-    }
-}
-
-/// A stream passed over by reading: a socket, bytes in memory, an inflating ZIP buffer.
-struct Streamed<R>(R);
-
-impl<R: Read> Read for Streamed<R> {
-    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        self.0.read(buf)
-    }
-}
-
-impl<R: Read> Pass for Streamed<R> {
-    fn pass(&mut self, len: u64) -> std::io::Result<u64> {
-        std::io::copy(&mut self.0.by_ref().take(len), &mut std::io::sink())
-    }
-}
-
-impl<P: Pass + ?Sized> Pass for &mut P {
-    fn pass(&mut self, len: u64) -> std::io::Result<u64> {
-        (**self).pass(len)
-    }
-}
-
-impl<P: Pass> Pass for std::io::Take<P> {
-    fn pass(&mut self, len: u64) -> std::io::Result<u64> {
-        let limit = self.limit();
-        let passed = self.get_mut().pass(len.min(limit))?;
-        self.set_limit(self.limit() - passed);
-        Ok(passed)
-    }
-}
-
-impl<P: Pass> Pass for Counted<P> {
-    fn pass(&mut self, len: u64) -> std::io::Result<u64> {
-        let passed = self.inner.pass(len)?;
-        self.at += passed;
-        Ok(passed)
-    }
-}
-
-/// A stream that counts the bytes read from it, so that errors can name offsets.
-struct Counted<R> {
-    inner: R,
-    at: u64,
-}
-
-impl<R: Read> Read for Counted<R> {
-    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        let n = self.inner.read(buf)?;
-        self.at += n as u64;
-        Ok(n)
-    }
-}
-
-impl<P: Pass> Counted<P> {
-    /// Passes over the next `len` bytes of the `what`.
-    fn skip(&mut self, len: u64, what: &str) -> std::result::Result<(), String> {
-        let start = self.at;
-        let passed = self
-            .pass(len)
-            .map_err(|e| format!("the {what} does not read at byte {}: {e}", self.at))?;
-        if passed < len {
-            return Err(format!(
-                "truncated: the {what} ends at byte {}, within the {len} bytes from byte {start}",
-                self.at
-            ));
-        }
-        Ok(())
-    }
-}
-
-impl<R: Read> Counted<R> {
-    fn new(inner: R) -> Self {
-        Counted { inner, at: 0 }
-    }
-
-    /// The next `len` bytes of the `what`; the buffer grows with the bytes that arrive, so a
-    /// length claimed by a few bytes of header allocates no more than the stream holds.
-    fn read_part(&mut self, len: u64, what: &str) -> std::result::Result<Vec<u8>, String> {
-        let start = self.at;
-        let mut out = Vec::new();
-        self.by_ref()
-            .take(len)
-            .read_to_end(&mut out)
-            .map_err(|e| format!("the {what} does not read at byte {}: {e}", self.at))?;
-        if (out.len() as u64) < len {
-            return Err(format!(
-                "truncated: the {what} ends at byte {}, within the {len} bytes from byte {start}",
-                self.at
-            ));
-        }
-        Ok(out)
-    }
 }
 
 /// The first grid of the NanoVDB file read from `reader` (of `file_len` bytes where known),
