@@ -187,8 +187,11 @@ fn parse(
             )?;
             // Inflating to the end checks the stream's checksum and that it holds exactly the
             // buffer the header declares.
-            std::io::copy(&mut grid.by_ref().take(grid_size + 1), &mut std::io::sink())
-                .map_err(|e| err(format!("the ZIP grid buffer does not inflate: {e}")))?;
+            std::io::copy(
+                &mut grid.by_ref().take(grid_size.saturating_add(1)),
+                &mut std::io::sink(),
+            )
+            .map_err(|e| err(format!("the ZIP grid buffer does not inflate: {e}")))?;
             if grid.at != grid_size {
                 return Err(err(format!(
                     "the ZIP grid buffer inflates to {} bytes, the header says {grid_size}",
@@ -512,9 +515,11 @@ fn densify(
         match entry {
             Entry::Tile { value_at, .. } => dense.fill_cube(at, side, g.f32(value_at)?),
             Entry::Child { node, entry_at } if side == 8 && brick.is_some() => {
-                let leaf = usize::try_from(g.i64(entry_at)?)
+                // Child offsets are signed, from the node.
+                let leaf = i64::try_from(node)
                     .ok()
-                    .and_then(|child| child.checked_add(node)?.checked_sub(leaves))
+                    .and_then(|node| node.checked_add(g.i64(entry_at).ok()?))
+                    .and_then(|at| usize::try_from(at).ok()?.checked_sub(leaves))
                     .filter(|d| d % LEAF_SIZE == 0 && d / LEAF_SIZE < leaf_count);
                 match leaf {
                     Some(d) if dense.meets(at, 8) => needed.push(d / LEAF_SIZE),
@@ -790,6 +795,21 @@ mod tests {
             grid[at + 16..at + 20].copy_from_slice(&u32::from(active).to_le_bytes());
             grid[at + 20..at + 24].copy_from_slice(&value.to_le_bytes());
         }
+        file_of(grid)
+    }
+
+    fn read(bytes: &[u8]) -> Result<DenseVdb> {
+        Ok(parse(
+            Path::new("s.nvdb"),
+            Streamed(bytes),
+            Some(bytes.len() as u64),
+            None,
+        )?
+        .0)
+    }
+
+    /// A NanoVDB file (codec NONE) of a grid buffer `grid`, named "".
+    fn file_of(grid: Vec<u8>) -> Vec<u8> {
         let mut file = MAGIC.to_vec();
         file.extend(0x0020_0000u32.to_le_bytes());
         file.extend(1u16.to_le_bytes());
@@ -802,14 +822,125 @@ mod tests {
         file
     }
 
-    fn read(bytes: &[u8]) -> Result<DenseVdb> {
-        Ok(parse(
-            Path::new("s.nvdb"),
-            Streamed(bytes),
-            Some(bytes.len() as u64),
-            None,
-        )?
-        .0)
+    /// The entry of child `i` of the internal node at `node` (of `log2dim`) in `g`.
+    fn entry_at(node: usize, log2dim: u32, i: usize) -> usize {
+        let mask_bytes = (1usize << (3 * log2dim)) / 8;
+        node + 32 + 2 * mask_bytes + 32 + 8 * i
+    }
+
+    /// The lower node's entry of the leaf in [`tree_file`].
+    const LEAF_ENTRY: usize = 258;
+
+    /// A NanoVDB file (codec NONE) with one node of each level, as NanoVDB lays them out
+    /// (leaves last) or with the leaves first: the root's tile points to an upper node whose
+    /// first child is a lower node; the lower node's first entry is an active tile of 3.0,
+    /// its entry 258 the leaf at (8, 0, 16), whose voxel `i` (x slowest) holds `i`, and its
+    /// other entries inactive tiles of the background, 0.25. Index box (0, 0, 0)..(15, 7, 23).
+    /// Returns the file and the offset of the lower node's leaf entry in it.
+    fn tree_file(leaves_first: bool) -> (Vec<u8>, usize) {
+        let (upper_size, lower_size) = (internal_node_size(5), internal_node_size(4));
+        let root = GRID_DATA + TREE_DATA;
+        let tiles_end = root + ROOT_TILES + ROOT_TILE;
+        let (leaf, upper, lower) = if leaves_first {
+            let upper = tiles_end + LEAF_SIZE;
+            (tiles_end, upper, upper + upper_size)
+        } else {
+            (
+                tiles_end + upper_size + lower_size,
+                tiles_end,
+                tiles_end + upper_size,
+            )
+        };
+        let mut g = vec![0u8; tiles_end + upper_size + lower_size + LEAF_SIZE];
+        let mut put = |at: usize, bytes: &[u8]| g[at..at + bytes.len()].copy_from_slice(bytes);
+        put(0, MAGIC);
+        for a in 0..3 {
+            put(384 + 8 * (3 * a + a), &1.0f64.to_le_bytes());
+        }
+        put(636, &GRID_TYPE_FLOAT.to_le_bytes());
+        for (i, at) in [leaf, lower, upper, root].into_iter().enumerate() {
+            put(GRID_DATA + 8 * i, &((at - GRID_DATA) as u64).to_le_bytes());
+            if i < 3 {
+                put(GRID_DATA + 32 + 4 * i, &1u32.to_le_bytes());
+            }
+        }
+        for (i, c) in [0i32, 0, 0, 15, 7, 23].iter().enumerate() {
+            put(root + 4 * i, &c.to_le_bytes());
+        }
+        put(root + 24, &1u32.to_le_bytes());
+        put(root + 28, &0.25f32.to_le_bytes());
+        put(
+            root + ROOT_TILES + 8,
+            &((upper - root) as i64).to_le_bytes(),
+        );
+        // Child masks, then the child offsets (signed, from the node).
+        let child_of = |node: usize, log2dim: u32, i: usize, child: usize| {
+            let mask_bytes = (1usize << (3 * log2dim)) / 8;
+            (
+                node + 32 + mask_bytes + i / 8,
+                1u8 << (i % 8),
+                child as i64 - node as i64,
+            )
+        };
+        for a in 0..4096 {
+            put(entry_at(lower, 4, a), &0.25f32.to_le_bytes());
+        }
+        put(entry_at(lower, 4, 0), &3.0f32.to_le_bytes());
+        put(lower + 32, &[1]);
+        for (node, log2dim, i, child) in [(upper, 5, 0, lower), (lower, 4, LEAF_ENTRY, leaf)] {
+            let (mask_at, bit, offset) = child_of(node, log2dim, i, child);
+            put(mask_at, &[bit]);
+            put(entry_at(node, log2dim, i), &offset.to_le_bytes());
+        }
+        put(leaf, &8i32.to_le_bytes());
+        put(leaf + 8, &16i32.to_le_bytes());
+        for i in 0..512 {
+            put(leaf + LEAF_VALUES + 4 * i, &(i as f32).to_le_bytes());
+        }
+        let leaf_entry = FILE_HEADER + META + entry_at(lower, 4, LEAF_ENTRY);
+        (file_of(g), leaf_entry)
+    }
+
+    #[test]
+    fn a_tree_densifies_from_its_tiles_and_leaves_in_either_layout_and_by_bricks() {
+        for leaves_first in [false, true] {
+            let (bytes, _) = tree_file(leaves_first);
+            let grid = read(&bytes).unwrap();
+            assert_eq!(
+                grid.data.dims(),
+                [16, 8, 24],
+                "leaves first: {leaves_first}"
+            );
+            // The active tile, a leaf voxel (1, 2, 3) = 64 + 16 + 3, an inactive tile.
+            assert_eq!(grid.data.at(0, 0, 0), 3.0);
+            assert_eq!(grid.data.at(9, 2, 19), 83.0);
+            assert_eq!(grid.data.at(15, 7, 0), 0.25);
+            let path =
+                crate::test_files::write("nanovdb", &format!("tree-{leaves_first}.nvdb"), &bytes);
+            let whole = read_nanovdb_brick(&path, None).unwrap();
+            assert_eq!(whole.data, grid.data);
+            crate::io::window::assert_bricks_read_as_cut("tree.nvdb", &whole, |brick| {
+                read_nanovdb_brick(&path, Some(brick))
+            });
+        }
+        // A lower node whose leaf lies outside the leaves: a brick, which follows the lower
+        // nodes to its leaves, refuses it.
+        let (mut bytes, leaf_entry) = tree_file(false);
+        bytes[leaf_entry..leaf_entry + 8].copy_from_slice(&(1i64 << 40).to_le_bytes());
+        let path = crate::test_files::write("nanovdb", "tree-astray.nvdb", &bytes);
+        let brick = BrickOf {
+            rank: 0,
+            ranks: 2,
+            ghost: 2,
+            flip: [false; 3],
+        };
+        let e = read_nanovdb_brick(&path, Some(&brick))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("tree-astray.nvdb") && e.contains("points to a leaf outside"),
+            "{e}"
+        );
     }
 
     #[test]
