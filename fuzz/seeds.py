@@ -76,6 +76,41 @@ def nanovdb(bbox, tiles, codec=0):
 put("nanovdb", "root-tile", nanovdb([0, 0, 0, 3, 4, 5], [(0, 1, 2.0)]))
 put("nanovdb", "two-tiles-zip", nanovdb([0, 0, 0, 7, 3, 3], [(0, 1, 2.0), (1, 0, 5.0)], codec=1))
 
+def nanovdb_tree():
+    """A root tile pointing to an upper node, whose first child is a lower node with an active
+    tile of 3.0 and, at entry 258, the leaf at (8, 0, 16); leaves last, as NanoVDB lays them."""
+    def internal(log2dim):
+        return 32 + 2 * (1 << (3 * log2dim)) // 8 + 32 + 8 * (1 << (3 * log2dim))
+    def entry(node, log2dim, i):
+        return node + 32 + 2 * (1 << (3 * log2dim)) // 8 + 32 + 8 * i
+    root = 672 + 64
+    upper = root + 64 + 32
+    lower = upper + internal(5)
+    leaf = lower + internal(4)
+    grid = bytearray(leaf + 96 + 4 * 512)
+    grid[0:8] = b"NanoVDB0"
+    for a in range(3):
+        struct.pack_into("<d", grid, 384 + 8 * (3 * a + a), 1.0)
+    struct.pack_into("<I", grid, 636, 1)
+    struct.pack_into("<4Q3I", grid, 672, leaf - 672, lower - 672, upper - 672, root - 672, 1, 1, 1)
+    struct.pack_into("<6iIf", grid, root, 0, 0, 0, 15, 7, 23, 1, 0.25)
+    struct.pack_into("<Qq", grid, root + 64, 0, upper - root)
+    for i in range(4096):
+        struct.pack_into("<f", grid, entry(lower, 4, i), 0.25)
+    struct.pack_into("<f", grid, entry(lower, 4, 0), 3.0)
+    grid[lower + 32] = 1
+    for node, log2dim, i, child in [(upper, 5, 0, lower), (lower, 4, 258, leaf)]:
+        grid[node + 32 + (1 << (3 * log2dim)) // 8 + i // 8] |= 1 << (i % 8)
+        struct.pack_into("<q", grid, entry(node, log2dim, i), child - node)
+    struct.pack_into("<3i", grid, leaf, 8, 0, 16)
+    struct.pack_into("<512f", grid, leaf + 96, *range(512))
+    meta = bytearray(176)
+    struct.pack_into("<Q", meta, 0, len(grid))
+    struct.pack_into("<I", meta, 32, 1)
+    return b"NanoVDB0" + struct.pack("<IHH", 0x00200000, 1, 0) + bytes(meta) + bytes(grid)
+
+put("nanovdb", "tree", nanovdb_tree())
+
 mha = "ObjectType = Image\nNDims = 3\nDimSize = 2 2 2\nElementSpacing = 1 1 2\n"
 put("metaimage", "local-u8", (mha + "ElementType = MET_UCHAR\nOffset = 1 2 3\n"
     "TransformMatrix = 0 1 0 -1 0 0 0 0 1\nElementDataFile = LOCAL\n").encode() + bytes(range(8)))
