@@ -10,7 +10,9 @@ use std::sync::OnceLock;
 /// when the fuzzer stops.
 fn input_file() -> &'static PathBuf {
     static FILE: OnceLock<PathBuf> = OnceLock::new();
-    FILE.get_or_init(|| std::env::temp_dir().join(format!("volray-fuzz-{}.nvdb", std::process::id())))
+    FILE.get_or_init(|| {
+        std::env::temp_dir().join(format!("volray-fuzz-{}.nvdb", std::process::id()))
+    })
 }
 
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
