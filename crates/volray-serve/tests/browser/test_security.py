@@ -110,7 +110,9 @@ def test_hostile_messages_close_only_their_connection(serve, context):
 def test_a_public_address_requires_the_token(serve, context):
     server = serve(HEAD, "--host", "0.0.0.0")
     assert server.token and len(server.token) == 32
-    for path in ["/", "/assets/app.js", "/status", f"/?token={server.token[:-1]}0"]:
+    # A token one character off: its last hex digit changed (never to itself).
+    wrong = server.token[:-1] + ("1" if server.token[-1] == "0" else "0")
+    for path in ["/", "/assets/app.js", "/status", f"/?token={wrong}"]:
         status, _ = get(server, path)
         assert status == 403, path
     ws_headers = {"Upgrade": "websocket", "Connection": "Upgrade", "Sec-WebSocket-Version": "13",
