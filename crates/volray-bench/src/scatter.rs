@@ -42,16 +42,18 @@ pub fn scatter(args: &BenchArgs) -> Result<()> {
             .path_settings()
             .with_context(|| format!("{} is not path traced", path.display()))?
             .spp;
-        // What "auto" tracks through: the cost model's choice for the first volume.
-        let chosen = match scene
-            .volumes()
-            .first()
-            .and_then(|v| v.tracking_macrocell_cells())
-        {
-            Some(cells) => format!("{cells}^3-cell macrocells"),
-            None => "one global majorant".to_string(),
+        // What "auto" tracks through: the closed form of a homogeneous medium, else the
+        // cost model's choice, for the first volume.
+        let first = scene.volumes().first();
+        let chosen = match (
+            first.and_then(|v| v.homogeneous_medium()),
+            first.and_then(|v| v.tracking_macrocell_cells()),
+        ) {
+            (Some(_), _) => "samples a homogeneous medium in closed form".to_string(),
+            (None, Some(cells)) => format!("tracks through {cells}^3-cell macrocells"),
+            (None, None) => "tracks through one global majorant".to_string(),
         };
-        outln!("{name}: auto tracks through {chosen}")?;
+        outln!("{name}: auto {chosen}")?;
         for kind in [
             MajorantKind::Auto,
             MajorantKind::Local,

@@ -335,8 +335,11 @@ pub enum MajorantKind {
     /// Chosen per volume by the expected work of a tracking call (the default): local
     /// majorants per macrocell (of the volume's grid, or of one coarsened by 2, 4, ...) where
     /// the null collisions they save outweigh the cost of walking the macrocells, else one
-    /// global majorant (a dense or homogeneous medium). [`Volume::tracking_macrocell_cells`]
-    /// tells which.
+    /// global majorant (a dense medium). [`Volume::tracking_macrocell_cells`] tells which. A
+    /// homogeneous medium (every voxel one value) is sampled in closed form instead
+    /// ([`Volume::homogeneous_medium`]).
+    ///
+    /// [`Volume::homogeneous_medium`]: crate::volume::Volume::homogeneous_medium
     ///
     /// [`Volume::tracking_macrocell_cells`]: crate::volume::Volume::tracking_macrocell_cells
     Auto,

@@ -294,3 +294,188 @@ fn scene_files_name_the_majorant_and_auto_is_the_default() {
         "{err}"
     );
 }
+
+/// The unit cube filled with one medium (every voxel 1, attenuation `SIGMA`), with a sphere of
+/// radius 0.2 about the centre cut away, so a ray through the middle crosses two kept pieces.
+const SIGMA: f32 = 3.0;
+
+fn homogeneous(scatter: ScatterParams) -> Volume {
+    let lattice = Lattice::new(Aabb::new(Vec3::ZERO, Vec3::ONE), [4, 4, 4]).unwrap();
+    let point = ControlPoint {
+        value: 1.0,
+        color: Rgb::new(0.9, 0.7, 0.5),
+        attenuation: SIGMA,
+    };
+    let tf = TransferFunction::new(vec![point]).unwrap();
+    let mut material = VolumeMaterial::new(VolumeShading::Scatter);
+    material.set_scatter(scatter).unwrap();
+    let sphere = volray::volume::ClipSphere::new(Vec3::splat(0.5), 0.2).unwrap();
+    material.set_clip_sphere(Some(sphere));
+    let data = VoxelData::F32(Grid::new([4, 4, 4], vec![1.0; 64]).unwrap());
+    Volume::new(lattice, data, tf, StepSize::Cells(0.5), 1.0)
+        .unwrap()
+        .with_material(material)
+}
+
+#[test]
+fn a_homogeneous_medium_is_tracked_in_closed_form_with_the_distribution_tracking_gives() {
+    let v = homogeneous(ScatterParams::default());
+    assert_eq!(
+        v.homogeneous_medium(),
+        Some((SIGMA, Rgb::new(0.9, 0.7, 0.5)))
+    );
+    // Through the middle along x: 0.6 of medium in two pieces around the hole.
+    let ray = Ray::new(Vec3::new(0.0, 0.5, 0.5), Vec3::X);
+    let segment = volray::math::Interval::new(0.0, 1.0);
+    let kept = 0.6f32;
+    let want = (-SIGMA * kept).exp();
+    let hole = |t: f32| (0.3..=0.7).contains(&t);
+
+    // Ratio tracking: exact under auto (no random numbers drawn, no tentative collisions),
+    // an estimate of the same value when a majorant is forced.
+    let (mut rng, mut stats) = (Rng::new(3, 1), RayStats::default());
+    let mut before = rng.clone();
+    let exact = ratio_track(&v, &ray, segment, MajorantKind::Auto, &mut rng, &mut stats);
+    assert!((exact - want).abs() < 1e-6 * want, "{exact} vs {want}");
+    assert_eq!(
+        rng.uniform(),
+        before.uniform(),
+        "the closed form draws no random number"
+    );
+    assert_eq!(stats.null_collisions, 0);
+    let n = 40_000;
+    let tracked: f64 = (0..n)
+        .map(|_| {
+            ratio_track(
+                &v,
+                &ray,
+                segment,
+                MajorantKind::Global,
+                &mut rng,
+                &mut stats,
+            ) as f64
+        })
+        .sum::<f64>()
+        / n as f64;
+    let se = (want as f64 * (1.0 - want as f64) / n as f64).sqrt();
+    assert!(
+        (tracked - want as f64).abs() < 4.0 * se,
+        "{tracked} vs {want}"
+    );
+
+    // Delta tracking: the same escape probability and the same distribution of collision
+    // distances (their mean), never a collision in the cut-away hole.
+    let flights = |kind: MajorantKind, rng: &mut Rng| {
+        let mut stats = RayStats::default();
+        let ts: Vec<f32> = (0..n)
+            .filter_map(|_| delta_track(&v, &ray, segment, kind, rng, &mut stats))
+            .map(|c| {
+                assert!((c.sigma_t - SIGMA).abs() < 1e-5, "{kind:?}: {}", c.sigma_t);
+                c.t
+            })
+            .collect();
+        (ts, stats)
+    };
+    let (closed, closed_stats) = flights(MajorantKind::Auto, &mut rng);
+    let (global, _) = flights(MajorantKind::Global, &mut rng);
+    assert_eq!(closed_stats.null_collisions, 0);
+    assert_eq!(closed_stats.real_collisions, closed.len() as u64);
+    let escaped = 1.0 - closed.len() as f64 / n as f64;
+    assert!(
+        (escaped - want as f64).abs() < 4.0 * se,
+        "{escaped} vs {want}"
+    );
+    assert!(closed.iter().all(|&t| segment.contains(t) && !hole(t)));
+    let mean = |ts: &[f32]| ts.iter().map(|&t| t as f64).sum::<f64>() / ts.len() as f64;
+    let spread = |ts: &[f32]| {
+        let m = mean(ts);
+        (ts.iter().map(|&t| (t as f64 - m).powi(2)).sum::<f64>() / ts.len() as f64).sqrt()
+    };
+    let se_t = (spread(&closed).powi(2) / closed.len() as f64
+        + spread(&global).powi(2) / global.len() as f64)
+        .sqrt();
+    assert!(
+        (mean(&closed) - mean(&global)).abs() < 4.0 * se_t,
+        "mean collision distance {} (closed form) vs {} (tracked), se {se_t}",
+        mean(&closed),
+        mean(&global)
+    );
+    // Behind the hole as often as Beer-Lambert says: P(t > 0.7) = exp(-0.3 sigma) - exp(-0.6 sigma).
+    let behind = closed.iter().filter(|&&t| t > 0.7).count() as f64 / n as f64;
+    let p = ((-0.3 * SIGMA).exp() - (-0.6 * SIGMA).exp()) as f64;
+    assert!(
+        (behind - p).abs() < 4.0 * (p * (1.0 - p) / n as f64).sqrt(),
+        "{behind} vs {p}"
+    );
+}
+
+#[test]
+fn a_volume_is_homogeneous_only_while_every_voxel_and_its_medium_agree() {
+    let mut v = homogeneous(ScatterParams::default());
+    assert_eq!(v.homogeneous_medium().map(|m| m.0), Some(SIGMA));
+    // A new density or transfer function renews the medium.
+    v.set_density_scale(2.0).unwrap();
+    assert_eq!(v.homogeneous_medium().map(|m| m.0), Some(2.0 * SIGMA));
+    // One voxel apart, and it is tracked.
+    let mut values = vec![1.0f32; 64];
+    values[21] = 0.5;
+    let lattice = Lattice::new(Aabb::new(Vec3::ZERO, Vec3::ONE), [4, 4, 4]).unwrap();
+    let data = VoxelData::F32(Grid::new([4, 4, 4], values).unwrap());
+    let point = ControlPoint {
+        value: 1.0,
+        color: Rgb::ONE,
+        attenuation: SIGMA,
+    };
+    let tf = TransferFunction::new(vec![point]).unwrap();
+    let uneven = Volume::new(lattice, data, tf, StepSize::Cells(0.5), 1.0).unwrap();
+    assert_eq!(uneven.homogeneous_medium(), None);
+}
+
+#[test]
+fn a_homogeneous_medium_renders_the_image_tracking_renders() {
+    let path = |majorant, seed| PathSettings {
+        spp: 64,
+        max_depth: 64,
+        seed,
+        majorant,
+    };
+    let sky = Environment::Constant(Rgb::new(1.0, 0.9, 0.8));
+    let sun = Light::Directional {
+        direction: Vec3::new(-0.3, 0.5, -1.0).normalize(),
+        color: Rgb::splat(2.0),
+    };
+    let scatter = ScatterParams {
+        albedo: Albedo::Constant(0.8),
+        g: 0.3,
+        emission: 0.0,
+    };
+    let render_with = |majorant, seed| {
+        let s = scene(homogeneous(scatter), sky, vec![sun], path(majorant, seed));
+        render_threads(&s, 2)
+    };
+    let (closed, closed_stats) = render_with(MajorantKind::Auto, 1);
+    let (tracked, tracked_stats) = render_with(MajorantKind::Global, 2);
+    assert_eq!(closed_stats.rays.null_collisions, 0);
+    assert!(
+        tracked_stats.rays.null_collisions > 0,
+        "the forced majorant tracks"
+    );
+    assert!(
+        closed_stats.rays.real_collisions > 64 * 64,
+        "too few scattering events"
+    );
+    let (mean, se) = mean_difference(&closed, &tracked);
+    eprintln!("homogeneous medium: closed form - tracked {mean:.5} (se {se:.5})");
+    assert!(
+        mean.abs() < 4.0 * se + 1e-6,
+        "closed form vs tracked: {mean} (se {se})"
+    );
+    // Deterministic across thread counts, as every path-traced image.
+    let s = scene(
+        homogeneous(scatter),
+        sky,
+        vec![sun],
+        path(MajorantKind::Auto, 1),
+    );
+    assert_eq!(render_threads(&s, 1).0.pixels(), closed.pixels());
+}

@@ -5,6 +5,7 @@ use super::{
     MacrocellGrid, PreintegratedTable, RangeBricks, RescaledTransfer, ShadowMethod, TrackingGrid,
     TrackingScale, TransferFunction, TransferTable, VolumeMaterial, Voxel, VoxelData, sampler,
 };
+use crate::color::Rgb;
 use crate::error::{Error, Result};
 use crate::math::{Aabb, Interval, Ray, Vec3};
 use std::sync::OnceLock;
@@ -87,6 +88,10 @@ pub struct Volume {
     /// whose material asks for pre-integration need it) and dropped when the transfer
     /// function or the density changes.
     pub(crate) preintegrated: OnceLock<PreintegratedTable>,
+    /// The one value every voxel holds, if they all hold the same
+    /// ([`VoxelData::constant_value`]): found once (the voxels never change after
+    /// construction), for the choice of `tracking`.
+    pub(crate) constant: OnceLock<Option<f32>>,
     /// Where this volume sits in the volume it is a brick of ([`Volume::brick`]); `None` for
     /// a whole volume.
     pub(crate) brick: Option<BrickFrame>,
@@ -155,13 +160,7 @@ impl Volume {
         macrocells.update_active(&rescaled, &table);
         macrocells.update_majorants(&transfer, density_scale);
         let occupancy = CellOccupancy::build(&data, &table);
-        let tracking = TrackingGrid::choose(
-            &macrocells,
-            &transfer,
-            density_scale,
-            tracking_scale(&lattice),
-        );
-        Ok(Volume {
+        let mut volume = Volume {
             lattice,
             data,
             transfer,
@@ -172,11 +171,14 @@ impl Volume {
             table,
             macrocells,
             occupancy,
-            tracking,
+            tracking: TrackingGrid::Global,
             bricks: OnceLock::new(),
             preintegrated: OnceLock::new(),
+            constant: OnceLock::new(),
             brick: None,
-        })
+        };
+        volume.choose_tracking();
+        Ok(volume)
     }
 
     /// The brick of this volume that owns `cells` (of the whole lattice), for sort-last
@@ -408,20 +410,61 @@ impl Volume {
         Ok(())
     }
 
-    /// Renews the tracking majorants' choice after the macrocells' majorants changed.
+    /// Renews the tracking majorants' choice after the macrocells' majorants changed: the
+    /// closed form where every voxel holds the same value, else the cost model's choice.
     fn choose_tracking(&mut self) {
-        let scale = tracking_scale(&self.lattice);
-        self.tracking =
-            TrackingGrid::choose(&self.macrocells, &self.transfer, self.density_scale, scale);
+        let constant = *self.constant.get_or_init(|| self.data.constant_value());
+        self.tracking = match constant {
+            Some(value) => {
+                let (color, attenuation) = self.transfer.lookup(value);
+                TrackingGrid::Homogeneous {
+                    sigma_t: attenuation * self.density_scale,
+                    color,
+                }
+            }
+            None => {
+                let scale = tracking_scale(&self.lattice);
+                TrackingGrid::choose(&self.macrocells, &self.transfer, self.density_scale, scale)
+            }
+        };
     }
 
     /// The macrocell edge, in lattice cells, of the local majorants that delta and ratio
     /// tracking walk under `[path] majorant = "auto"` (the default), or `None` when one
-    /// global majorant is expected to cost less (a dense or homogeneous medium, where
-    /// walking the macrocells costs more than the null collisions it saves).
+    /// global majorant is expected to cost less (a dense medium, where walking the
+    /// macrocells costs more than the null collisions it saves) and for a homogeneous
+    /// medium, which is not tracked ([`Volume::homogeneous_medium`]).
     #[must_use]
     pub fn tracking_macrocell_cells(&self) -> Option<usize> {
         self.tracking_grid().map(MacrocellGrid::cells)
+    }
+
+    /// The extinction `sigma_t` and the transfer-function colour of a homogeneous medium:
+    /// when every voxel holds the same finite value, every point of the box has the same
+    /// medium, so delta and ratio tracking under `[path] majorant = "auto"` sample it in
+    /// closed form (free flights `-ln(1 - u) / sigma_t`, transmittance `exp(-sigma_t d)`).
+    /// `None` for any other volume.
+    ///
+    /// ```
+    /// use volray::color::Rgb;
+    /// use volray::math::{Aabb, Vec3};
+    /// use volray::volume::*;
+    ///
+    /// let lattice = Lattice::new(Aabb::new(Vec3::ZERO, Vec3::ONE), [2, 2, 2]).unwrap();
+    /// let point = ControlPoint { value: 1.0, color: Rgb::ONE, attenuation: 3.0 };
+    /// let tf = TransferFunction::new(vec![point]).unwrap();
+    /// let fog = VoxelData::F32(Grid::new([2, 2, 2], vec![1.0; 8])?);
+    /// let fog = Volume::new(lattice, fog, tf, StepSize::Cells(0.5), 2.0)?;
+    /// assert_eq!(fog.homogeneous_medium(), Some((6.0, Rgb::ONE)));
+    /// # Ok::<(), volray::Error>(())
+    /// ```
+    #[must_use]
+    #[inline]
+    pub fn homogeneous_medium(&self) -> Option<(f32, Rgb)> {
+        match self.tracking {
+            TrackingGrid::Homogeneous { sigma_t, color } => Some((sigma_t, color)),
+            TrackingGrid::Macrocells | TrackingGrid::Coarse(_) | TrackingGrid::Global => None,
+        }
     }
 
     /// The grid of local majorants tracking walks, `None` for one global majorant.
@@ -429,7 +472,7 @@ impl Volume {
         match &self.tracking {
             TrackingGrid::Macrocells => Some(&self.macrocells),
             TrackingGrid::Coarse(grid) => Some(grid),
-            TrackingGrid::Global => None,
+            TrackingGrid::Global | TrackingGrid::Homogeneous { .. } => None,
         }
     }
 

@@ -157,10 +157,83 @@ fn for_each_tentative(
     });
 }
 
+/// The medium `MajorantKind::Auto` samples in closed form: a homogeneous volume's
+/// ([`Volume::homogeneous_medium`]), where a majorant equal to `sigma_t` makes every tentative
+/// collision real and tracking reduces to the exponential distribution. `Local` and `Global`
+/// always track (for comparison).
+fn closed_form(volume: &Volume, kind: MajorantKind) -> Option<(f32, Rgb)> {
+    match kind {
+        MajorantKind::Auto => volume.homogeneous_medium(),
+        MajorantKind::Local | MajorantKind::Global => None,
+    }
+}
+
+/// The first collision in a homogeneous medium of extinction `sigma_t` along `segment`: one
+/// exponential free flight of rate `sigma_t`, laid along the kept pieces of the segment in
+/// turn (cut-away space holds no medium, and the distribution is memoryless, so the flight
+/// left over at a piece's end continues in the next). The same distribution delta tracking
+/// gives, from one random number.
+#[inline(never)]
+fn closed_form_collision(
+    volume: &Volume,
+    ray: &Ray,
+    segment: Interval,
+    (sigma_t, color): (f32, Rgb),
+    rng: &mut Rng,
+    stats: &mut RayStats,
+) -> Option<Collision> {
+    if !(sigma_t > 0.0 && sigma_t.is_finite()) {
+        return None;
+    }
+    let mut flight = free_step(sigma_t, rng);
+    for &piece in volume.kept_pieces(ray, segment).as_slice() {
+        let t = piece.min + flight;
+        if t < piece.max {
+            stats.real_collisions += 1;
+            return Some(Collision { t, sigma_t, color });
+        }
+        flight -= piece.max - piece.min;
+    }
+    None
+}
+
+/// Beer-Lambert transmittance `exp(-sigma_t d)` of a homogeneous medium over the length `d`
+/// of `segment` that its cuts keep: what ratio tracking estimates, exactly.
+#[inline(never)]
+fn closed_form_transmittance(volume: &Volume, ray: &Ray, segment: Interval, sigma_t: f32) -> f32 {
+    let kept: f32 = volume
+        .kept_pieces(ray, segment)
+        .as_slice()
+        .iter()
+        .map(|p| p.max - p.min)
+        .sum();
+    if sigma_t > 0.0 {
+        (-sigma_t * kept).exp()
+    } else {
+        1.0
+    }
+}
+
 /// Delta (Woodcock) tracking along `segment`: tentative collisions at rate `majorant`, each
 /// real with probability `sigma_t / majorant`. Returns the first real collision, or `None`
 /// when the ray leaves the segment (with probability equal to the segment's transmittance).
+/// A homogeneous medium under `Auto` is sampled in closed form instead.
 pub fn delta_track(
+    volume: &Volume,
+    ray: &Ray,
+    segment: Interval,
+    kind: MajorantKind,
+    rng: &mut Rng,
+    stats: &mut RayStats,
+) -> Option<Collision> {
+    match closed_form(volume, kind) {
+        Some(medium) => closed_form_collision(volume, ray, segment, medium, rng, stats),
+        None => tracked_collision(volume, ray, segment, kind, rng, stats),
+    }
+}
+
+/// [`delta_track`] by tentative collisions.
+fn tracked_collision(
     volume: &Volume,
     ray: &Ray,
     segment: Interval,
@@ -190,8 +263,24 @@ const ROULETTE_BELOW: f32 = 0.1;
 
 /// Ratio tracking along `segment`: at each tentative collision the transmittance estimate is
 /// multiplied by `1 - sigma_t / majorant`. Unbiased; once the estimate is small, Russian
-/// roulette ends most walks early without bias.
+/// roulette ends most walks early without bias. A homogeneous medium under `Auto` gives its
+/// exact transmittance instead (no variance, no random numbers).
 pub fn ratio_track(
+    volume: &Volume,
+    ray: &Ray,
+    segment: Interval,
+    kind: MajorantKind,
+    rng: &mut Rng,
+    stats: &mut RayStats,
+) -> f32 {
+    match closed_form(volume, kind) {
+        Some((sigma_t, _)) => closed_form_transmittance(volume, ray, segment, sigma_t),
+        None => tracked_transmittance(volume, ray, segment, kind, rng, stats),
+    }
+}
+
+/// [`ratio_track`] by tentative collisions.
+fn tracked_transmittance(
     volume: &Volume,
     ray: &Ray,
     segment: Interval,

@@ -6,6 +6,7 @@
 //! made per volume from its majorants, by the expected work of one tracking call.
 
 use super::macrocell::MacrocellGrid;
+use crate::color::Rgb;
 use crate::volume::TransferFunction;
 
 /// The set-up of a walk through the macrocells, in tentative collisions (each a random number,
@@ -23,6 +24,14 @@ pub(crate) enum TrackingGrid {
     Coarse(MacrocellGrid),
     /// One majorant for the whole volume.
     Global,
+    /// No majorant: every point of the box holds the same medium, whose free flights and
+    /// transmittance have closed forms.
+    Homogeneous {
+        /// The extinction everywhere in the box.
+        sigma_t: f32,
+        /// The transfer function's colour everywhere in the box.
+        color: Rgb,
+    },
 }
 
 /// What the cost model needs of a volume's lattice, in world units.

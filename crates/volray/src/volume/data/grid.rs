@@ -391,6 +391,29 @@ impl VoxelData {
         with_grid!(self, g => g.dims())
     }
 
+    /// The one value every voxel holds (as f32, which is what reconstruction reads), when
+    /// they all hold the same finite value; `None` otherwise. Stops at the first voxel that
+    /// differs.
+    ///
+    /// ```
+    /// use volray::volume::{Grid, VoxelData};
+    ///
+    /// let fog = VoxelData::U8(Grid::new([2, 2, 2], vec![7; 8])?);
+    /// assert_eq!(fog.constant_value(), Some(7.0));
+    /// let mut values = vec![0.5f32; 8];
+    /// values[7] = f32::NAN;
+    /// assert_eq!(VoxelData::F32(Grid::new([2, 2, 2], values)?).constant_value(), None);
+    /// # Ok::<(), volray::Error>(())
+    /// ```
+    #[must_use]
+    pub fn constant_value(&self) -> Option<f32> {
+        with_grid!(self, g => {
+            let voxels = g.data();
+            let first = voxels.first()?.to_f32();
+            (first.is_finite() && voxels.iter().all(|v| v.to_f32() == first)).then_some(first)
+        })
+    }
+
     /// The voxel type.
     #[must_use]
     pub fn voxel_type(&self) -> VoxelType {
