@@ -515,22 +515,9 @@ fn densify(
         match entry {
             Entry::Tile { value_at, .. } => dense.fill_cube(at, side, g.f32(value_at)?),
             Entry::Child { node, entry_at } if side == 8 && brick.is_some() => {
-                // Child offsets are signed, from the node.
-                let leaf = i64::try_from(node)
-                    .ok()
-                    .and_then(|node| node.checked_add(g.i64(entry_at).ok()?))
-                    .and_then(|at| usize::try_from(at).ok()?.checked_sub(leaves))
-                    .filter(|d| d % LEAF_SIZE == 0 && d / LEAF_SIZE < leaf_count);
-                match leaf {
-                    Some(d) if dense.meets(at, 8) => needed.push(d / LEAF_SIZE),
-                    Some(_) => {}
-                    None => {
-                        return Err(format!(
-                            "a lower node at offset {node} points to a leaf outside the {} \
-                             leaves at offset {leaves}",
-                            leaf_count
-                        ));
-                    }
+                let n = leaf_index(&g, (node, entry_at), (leaves, leaf_count))?;
+                if dense.meets(at, 8) {
+                    needed.push(n);
                 }
             }
             Entry::Child { .. } => {}
@@ -540,37 +527,12 @@ fn densify(
     .map_err(err)?;
     needed.sort_unstable();
     needed.dedup();
-    let chosen: Box<dyn Iterator<Item = usize>> = match brick {
-        None => Box::new(0..leaf_count),
-        Some(_) => Box::new(needed.into_iter()),
+    let chosen = match brick {
+        None => (0..leaf_count).collect(),
+        Some(_) => needed,
     };
     if leaves_stream {
-        // `next`: the leaf the stream has come to.
-        let mut next = 0;
-        front
-            .stream
-            .skip((leaves - front.bytes.len()) as u64, what)
-            .map_err(err)?;
-        let mut leaf = vec![0u8; LEAF_SIZE];
-        for n in chosen {
-            front
-                .stream
-                .skip(((n - next) * LEAF_SIZE) as u64, what)
-                .map_err(err)?;
-            next = n + 1;
-            let at = front.stream.at;
-            front.stream.read_exact(&mut leaf).map_err(|e| {
-                err(format!(
-                    "truncated: the {what} ends within leaf {n} of {leaf_count}, at byte {at} \
-                     or after ({e})"
-                ))
-            })?;
-            let leaf = Bytes {
-                data: &leaf,
-                what: "leaf",
-            };
-            dense.add_leaf(&leaf, 0).map_err(err)?;
-        }
+        stream_leaves(&mut front, (leaves, leaf_count), &chosen, &mut dense).map_err(err)?;
     } else {
         for n in chosen {
             dense.add_leaf(&g, leaves + n * LEAF_SIZE).map_err(err)?;
@@ -589,6 +551,63 @@ fn densify(
         name,
     };
     Ok((vdb, window, whole))
+}
+
+/// The index of the leaf that the child entry at `entry_at` of the lower node at `node`
+/// points to, among the `leaf_count` leaves at `leaves`; an error for an entry pointing
+/// anywhere else. Child offsets are signed, from the node.
+fn leaf_index(
+    g: &Bytes,
+    (node, entry_at): (usize, usize),
+    (leaves, leaf_count): (usize, usize),
+) -> std::result::Result<usize, String> {
+    i64::try_from(node)
+        .ok()
+        .and_then(|node| node.checked_add(g.i64(entry_at).ok()?))
+        .and_then(|at| usize::try_from(at).ok()?.checked_sub(leaves))
+        .filter(|d| d % LEAF_SIZE == 0 && d / LEAF_SIZE < leaf_count)
+        .map(|d| d / LEAF_SIZE)
+        .ok_or_else(|| {
+            format!(
+                "a lower node at offset {node} points to a leaf outside the {leaf_count} \
+                 leaves at offset {leaves}"
+            )
+        })
+}
+
+/// Reads the leaves `chosen` (indices in increasing order) of the `leaf_count` at offset
+/// `leaves` from the stream behind `front`, which has read the buffer up to them, into
+/// `dense`, passing the others by one at a time: only one leaf is held at once.
+fn stream_leaves<R: Pass>(
+    front: &mut Front<R>,
+    (leaves, leaf_count): (usize, usize),
+    chosen: &[usize],
+    dense: &mut Dense,
+) -> std::result::Result<(), String> {
+    let what = front.what;
+    front
+        .stream
+        .skip((leaves - front.bytes.len()) as u64, what)?;
+    // `next`: the leaf the stream has come to.
+    let mut next = 0;
+    let mut leaf = vec![0u8; LEAF_SIZE];
+    for &n in chosen {
+        front.stream.skip(((n - next) * LEAF_SIZE) as u64, what)?;
+        next = n + 1;
+        let at = front.stream.at;
+        front.stream.read_exact(&mut leaf).map_err(|e| {
+            format!(
+                "truncated: the {what} ends within leaf {n} of {leaf_count}, at byte {at} or \
+                 after ({e})"
+            )
+        })?;
+        let leaf = Bytes {
+            data: &leaf,
+            what: "leaf",
+        };
+        dense.add_leaf(&leaf, 0)?;
+    }
+    Ok(())
 }
 
 /// The grid's index-to-world map, which must be a scale and a translation (no rotation or
