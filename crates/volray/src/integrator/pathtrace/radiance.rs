@@ -63,7 +63,11 @@ pub fn path_radiance(
                 radiance += throughput * albedo * ls.color * tr * phase.eval(ray.dir.dot(ls.wi));
             }
             throughput *= albedo;
-            ray = Ray::new(p, phase.sample(ray.dir, rng.uniform(), rng.uniform()));
+            // The phase function's samples are unit vectors already.
+            ray = Ray {
+                origin: p,
+                dir: phase.sample(ray.dir, rng.uniform(), rng.uniform()),
+            };
         } else if let Some((hit, material)) = surface {
             if depth >= max_depth {
                 break;

@@ -28,18 +28,28 @@ impl HenyeyGreenstein {
     #[must_use]
     pub fn sample(&self, dir: Vec3, u1: f32, u2: f32) -> Vec3 {
         let g = self.g;
-        let cos_theta = if g.abs() < 1e-3 {
-            1.0 - 2.0 * u1
-        } else {
-            // Inverse of the cumulative distribution of cos(theta).
-            let s = (1.0 - g * g) / (1.0 - g + 2.0 * g * u1);
-            ((1.0 + g * g - s * s) / (2.0 * g)).clamp(-1.0, 1.0)
-        };
-        let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
-        let phi = 2.0 * PI * u2;
+        if g.abs() < 1e-3 {
+            // Isotropic: the new direction does not depend on `dir`, so it is drawn on the
+            // sphere itself, with no frame about `dir` to build and nothing to renormalize
+            // (`sin^2 + cos^2 = 1` to rounding). Scattering is a path's longest chain of
+            // dependent arithmetic, and isotropic media are the common case.
+            return sphere_point(1.0 - 2.0 * u1, u2);
+        }
+        // Inverse of the cumulative distribution of cos(theta).
+        let s = (1.0 - g * g) / (1.0 - g + 2.0 * g * u1);
+        let cos_theta = ((1.0 + g * g - s * s) / (2.0 * g)).clamp(-1.0, 1.0);
+        let local = sphere_point(cos_theta, u2);
         let (t, b) = dir.any_orthonormal_pair();
-        (t * (sin_theta * phi.cos()) + b * (sin_theta * phi.sin()) + dir * cos_theta).normalize()
+        (t * local.x + b * local.y + dir * local.z).normalize()
     }
+}
+
+/// The unit vector at polar cosine `cos_theta` about +z and azimuth `2 pi u`.
+#[inline]
+fn sphere_point(cos_theta: f32, u: f32) -> Vec3 {
+    let sin_theta = (1.0 - cos_theta * cos_theta).max(0.0).sqrt();
+    let (sin_phi, cos_phi) = (2.0 * PI * u).sin_cos();
+    Vec3::new(sin_theta * cos_phi, sin_theta * sin_phi, cos_theta)
 }
 
 #[cfg(test)]
