@@ -24,7 +24,8 @@ impl HenyeyGreenstein {
 
     /// A new propagation direction for a ray travelling along unit `dir`, distributed as the
     /// phase function, from two uniform numbers in `[0, 1)`. The pdf equals [`Self::eval`], so
-    /// the path weight `eval / pdf` is 1.
+    /// the path weight `eval / pdf` is 1. The direction is a unit vector (to rounding), so a
+    /// scattered ray takes it as it is.
     #[must_use]
     pub fn sample(&self, dir: Vec3, u1: f32, u2: f32) -> Vec3 {
         let g = self.g;
